@@ -1,0 +1,136 @@
+"""Read and write :class:`Parameters` as commented TOML (and as nested plain dicts).
+
+The dict and TOML shapes are the same: one table per section, one key per field; a waviness
+surface is a list of ``{order, amplitude, phase}`` tables, ``ball_phase_offsets`` a list of
+floats. Writing is done by hand (tomllib only reads) and floats are written with ``repr`` so
+that a dump-load round trip gives an equal ``Parameters``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from typing import Any
+
+from ._params import Harmonic, Parameters, Waviness
+
+__all__ = [
+    "parameters_to_dict",
+    "parameters_from_dict",
+    "parameters_to_toml",
+    "parameters_from_toml",
+    "load_parameters",
+    "dump_parameters",
+]
+
+_HEADER = """\
+# mwa_kernels parameters: moment wheel on nonlinear ball bearings
+# (Wang, Han, Luo, Qing, J. Sound Vib. 406 (2017) 124-145; defaults = Tables 1-2,
+# restated in MODEL.md section 1). SI units unless a comment says otherwise.
+# Any subset of these keys may be given: the rest keep their defaults. A waviness
+# surface given replaces that surface's whole list of harmonics.
+"""
+
+
+def _harmonic_dict(h: Harmonic) -> dict[str, Any]:
+    return {f.name: getattr(h, f.name) for f in dataclasses.fields(h)}
+
+
+def parameters_to_dict(params: Parameters) -> dict[str, dict[str, Any]]:
+    """Nested plain dicts (section -> key -> value), the same shape as the TOML file."""
+    out: dict[str, dict[str, Any]] = {}
+    for sec in dataclasses.fields(params):
+        obj = getattr(params, sec.name)
+        table: dict[str, Any] = {}
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if f.metadata.get("kind") == "harmonics":
+                value = [_harmonic_dict(h) for h in value]
+            elif isinstance(value, tuple):
+                value = list(value)
+            table[f.name] = value
+        out[sec.name] = table
+    return out
+
+
+def parameters_from_dict(data: Mapping[str, Any], base: Parameters | None = None) -> Parameters:
+    """``base`` (default :meth:`Parameters.paper`) with the keys of ``data`` overridden.
+
+    Unknown sections or keys raise ValueError naming the full key path.
+    """
+    return (Parameters.paper() if base is None else base).with_overrides(data)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        # repr is the shortest exact form; it always has '.', 'e' or is inf/nan (rejected
+        # by validation), so tomllib reads it back as the same float.
+        if not math.isfinite(value):
+            raise ValueError(f"cannot write the non-finite float {value!r} to TOML")
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)  # JSON escapes are valid TOML escapes
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write a {type(value).__name__} to TOML")
+
+
+def _comment(meta: Mapping[str, Any]) -> str:
+    return f"  # {meta.get('doc', '')} [{meta.get('unit', '-')}]"
+
+
+def parameters_to_toml(params: Parameters) -> str:
+    """A complete TOML document for ``params``, every key commented with its doc and unit."""
+    lines = [_HEADER]
+    data = parameters_to_dict(params)
+    for sec in dataclasses.fields(params):
+        obj = getattr(params, sec.name)
+        lines.append(f"[{sec.name}]  # {sec.metadata['doc']}")
+        if isinstance(obj, Waviness):
+            lines.append("# order [-], amplitude [m], phase [rad]; phase convention: "
+                         "[model].waviness_phase")
+        for f in dataclasses.fields(obj):
+            value = data[sec.name][f.name]
+            if f.metadata.get("kind") == "harmonics" and value:
+                # One harmonic per line: a multi-line array, commented after its '['.
+                lines.append(f"{f.name} = [{_comment(f.metadata)}")
+                lines.extend(f"    {_toml_value(h)}," for h in value)
+                lines.append("]")
+            else:
+                lines.append(f"{f.name} = {_toml_value(value)}{_comment(f.metadata)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def parameters_from_toml(text: str, base: Parameters | None = None) -> Parameters:
+    """Parse TOML ``text`` and override ``base`` (default :meth:`Parameters.paper`) with it.
+
+    A TOML syntax error raises ValueError carrying tomllib's message.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"invalid TOML: {exc}") from exc
+    return parameters_from_dict(data, base)
+
+
+def load_parameters(path: str | os.PathLike[str], *, base: Parameters | None = None) -> Parameters:
+    """Read a TOML parameter file (UTF-8); missing keys keep ``base``'s (the paper's) values."""
+    with open(path, encoding="utf-8") as fh:
+        return parameters_from_toml(fh.read(), base)
+
+
+def dump_parameters(params: Parameters, path: str | os.PathLike[str]) -> None:
+    """Write ``params`` as a complete, commented TOML file (UTF-8)."""
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(parameters_to_toml(params))

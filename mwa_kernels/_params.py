@@ -1,0 +1,448 @@
+"""Typed, immutable, validated model parameters (MODEL.md section 1, paper Tables 1-2).
+
+Every field is SI except where its metadata says otherwise (``deg``, ``rpm``); each field
+carries ``metadata={"unit": ..., "doc": ...}`` and, where it has one, its valid range as
+``min`` / ``min_exclusive`` / ``max`` / ``max_exclusive``. The range checks are driven from
+that metadata by one small set of helpers, plus a few explicit cross-field checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import numbers
+import operator
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+__all__ = ["BearingGeometry", "Material", "Lubricant", "Harmonic", "Waviness", "Wheel",
+           "Operation", "ModelOptions", "Parameters"]
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _p(default: Any = dataclasses.MISSING, unit: str = "-", doc: str = "", *,
+       kind: str = "float", **rules: Any) -> Any:
+    """A dataclass field whose metadata holds unit, doc, kind and range rules."""
+    return field(default=default, metadata={"unit": unit, "doc": doc, "kind": kind, **rules})
+
+
+def _fmt(x: Any) -> str:
+    """Short, exact text for a value in a message (50.0 -> '50', 0.003 -> '0.003')."""
+    if isinstance(x, float) and math.isfinite(x) and x.is_integer() and abs(x) < 1e16:
+        return str(int(x))
+    return str(int(x)) if isinstance(x, int) and not isinstance(x, bool) else repr(x)
+
+
+def _u(unit: str) -> str:
+    return "" if unit == "-" else f" {unit}"
+
+
+def _wrong_type(label: str, value: Any, expected: str) -> ValueError:
+    return ValueError(f"{label} = {value!r} has the wrong type {type(value).__name__}: "
+                      f"expected {expected}")
+
+
+def _as_number(label: str, value: Any, unit: str, integer: bool = False) -> Any:
+    """``value`` as a finite float (or an int); bool is refused, being a mistake as a number."""
+    want = numbers.Integral if integer else numbers.Real
+    if isinstance(value, bool) or not isinstance(value, want):
+        raise _wrong_type(label, value, "an integer" if integer else f"a real number [{unit}]")
+    if integer:
+        return int(value)
+    if not math.isfinite(value := float(value)):
+        raise ValueError(f"{label} = {_fmt(value)}{_u(unit)} is not finite")
+    return value
+
+
+def _as_list(label: str, value: Any, expected: str) -> list[Any]:
+    # A str or dict is iterable too, but never what a list-valued field means.
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
+        raise _wrong_type(label, value, expected)
+    return list(value)
+
+
+_RULES = {"min": (">=", operator.ge, "["), "min_exclusive": (">", operator.gt, "("),
+          "max": ("<=", operator.le, "]"), "max_exclusive": ("<", operator.lt, ")")}
+
+
+def _check_range(label: str, value: float, unit: str, rules: Mapping[str, Any],
+                 integer: bool = False, bound_name: str | None = None) -> None:
+    """Raise unless ``value`` meets the min/max ``rules``; ``bound_name`` names a bound that
+    comes from another field (e.g. 'ball_diameter/2')."""
+    bounds = [(_RULES[k], rules[k]) for k in _RULES if k in rules]
+    if all(test(value, b) for (_, test, _), b in bounds):
+        return
+    if len(bounds) == 2:  # an interval: "in [0, 45) deg"
+        (lo, hi) = bounds
+        text = f"in {lo[0][2]}{_fmt(lo[1])}, {_fmt(hi[1])}{hi[0][2]}{_u(unit)}"
+    else:
+        (op, _, _), b = bounds[0]
+        text = f"{op} {bound_name + ' = ' if bound_name else ''}{_fmt(b)}{_u(unit)}"
+    raise ValueError(f"{label} = {_fmt(value)}{_u(unit)} is out of range: must be "
+                     f"{'an integer ' if integer else ''}{text}")
+
+
+def _validate_fields(obj: Any) -> None:
+    """Type-convert and range-check every float / int / choice field of ``obj`` in place."""
+    section = getattr(type(obj), "_SECTION", "")
+    for f in dataclasses.fields(obj):
+        meta, value, kind = f.metadata, getattr(obj, f.name), f.metadata.get("kind")
+        label, unit = f"{section}.{f.name}" if section else f.name, meta.get("unit", "-")
+        if kind in ("float", "int"):
+            value = _as_number(label, value, unit, integer=kind == "int")
+            _check_range(label, value, unit, meta, integer=kind == "int")
+        elif kind == "choice":
+            if not isinstance(value, str) or value not in meta["choices"]:
+                allowed = ", ".join(repr(c) for c in meta["choices"])
+                raise ValueError(f"{label} = {value!r} is not valid: must be one of {allowed}")
+        else:
+            continue  # composite fields are checked by their class
+        object.__setattr__(obj, f.name, value)  # frozen: store the normalised value
+
+
+def _check_keys(path: str, given: Any, allowed: list[str]) -> None:
+    """Reject keys not in ``allowed``, naming the full key path and the closest match."""
+    prefix = f"{path}." if path else ""
+    for key in given:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1)
+            hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
+            raise ValueError(f"unknown key '{prefix}{key}'{hint}")
+
+
+# --------------------------------------------------------------------------- sections
+
+_POS = {"min_exclusive": 0.0}
+_NONNEG = {"min": 0.0}
+
+
+@dataclass(frozen=True, slots=True)
+class BearingGeometry:
+    """B7004C angular contact ball bearing geometry (paper Table 2). Lengths in m."""
+
+    _SECTION: ClassVar[str] = "bearing"
+
+    n_balls: int = _p(12, "-", "number of balls N_b", kind="int", min=3)
+    ball_diameter: float = _p(6e-3, "m", "ball diameter d_b", **_POS)
+    pitch_diameter: float = _p(31e-3, "m", "pitch diameter d_e", **_POS)
+    contact_angle_deg: float = _p(15.0, "deg", "nominal contact angle beta0",
+                                  min=0.0, max_exclusive=45.0)
+    inner_groove_radius: float = _p(3.1e-3, "m", "inner groove curvature radius r_gi", **_POS)
+    outer_groove_radius: float = _p(3.1e-3, "m", "outer groove curvature radius r_go", **_POS)
+    raceway_control_inner: float = _p(1.0, "-", "raceway-control coefficient lambda_i", **_NONNEG)
+    raceway_control_outer: float = _p(1.0, "-", "raceway-control coefficient lambda_o", **_NONNEG)
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+        d_b = self.ball_diameter
+        _check_range("bearing.pitch_diameter", self.pitch_diameter, "m",
+                     {"min_exclusive": d_b}, bound_name="ball_diameter")
+        for name in ("inner_groove_radius", "outer_groove_radius"):
+            # r_g <= r_b would give a conformal or negative groove offset L0 = r_g - r_b.
+            _check_range(f"bearing.{name}", getattr(self, name), "m",
+                         {"min_exclusive": d_b / 2}, bound_name="ball_diameter/2")
+
+    # Derived quantities, MODEL.md section 1 ("Derived") and section 4 (L_i0, L_o0).
+    @property
+    def ball_radius(self) -> float:
+        """r_b = d_b/2 [m]."""
+        return self.ball_diameter / 2
+
+    @property
+    def contact_angle(self) -> float:
+        """beta0 [rad]."""
+        return math.radians(self.contact_angle_deg)
+
+    @property
+    def gamma(self) -> float:
+        """gamma = d_b cos(beta0) / d_e [-]."""
+        return self.ball_diameter * math.cos(self.contact_angle) / self.pitch_diameter
+
+    @property
+    def inner_raceway_diameter(self) -> float:
+        """d_ri = d_e - d_b cos(beta0) [m] (not Table 2's 20 mm bore, MODEL.md section 1)."""
+        return self.pitch_diameter - self.ball_diameter * math.cos(self.contact_angle)
+
+    @property
+    def outer_raceway_diameter(self) -> float:
+        """d_ro = d_e + d_b cos(beta0) [m] (not Table 2's 42 mm outside diameter)."""
+        return self.pitch_diameter + self.ball_diameter * math.cos(self.contact_angle)
+
+    @property
+    def outer_groove_centre_radius(self) -> float:
+        """R_o = d_e/2 - (r_go - r_b) cos(beta0) [m]: radius of the outer groove-centre locus."""
+        return self.pitch_diameter / 2 - self.outer_groove_offset * math.cos(self.contact_angle)
+
+    @property
+    def inner_groove_offset(self) -> float:
+        """L_i0 = r_gi - r_b [m]: inner groove centre to ball centre, unloaded."""
+        return self.inner_groove_radius - self.ball_radius
+
+    @property
+    def outer_groove_offset(self) -> float:
+        """L_o0 = r_go - r_b [m]: outer groove centre to ball centre, unloaded."""
+        return self.outer_groove_radius - self.ball_radius
+
+
+@dataclass(frozen=True, slots=True)
+class Material:
+    """Elastic properties of balls and races alike (paper Table 2)."""
+
+    _SECTION: ClassVar[str] = "material"
+
+    elastic_modulus: float = _p(2.075e11, "Pa", "elastic modulus E", **_POS)
+    poisson_ratio: float = _p(0.3, "-", "Poisson's ratio nu", min_exclusive=-1.0,
+                              max_exclusive=0.5)
+    density: float = _p(7800.0, "kg/m^3", "density rho", **_POS)
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+
+    @property
+    def effective_modulus(self) -> float:
+        """E' = E / (1 - nu^2) [Pa] (MODEL.md section 2)."""
+        return self.elastic_modulus / (1.0 - self.poisson_ratio**2)
+
+
+@dataclass(frozen=True, slots=True)
+class Lubricant:
+    """Lubricant for the Hamrock-Dowson film thickness (paper Table 2, Eq. 15)."""
+
+    _SECTION: ClassVar[str] = "lubricant"
+
+    viscosity: float = _p(1.2e-3, "Pa s", "viscosity at ambient pressure eta0", **_POS)
+    pressure_viscosity: float = _p(2.2e-8, "1/Pa", "pressure-viscosity coefficient alpha_p",
+                                   **_NONNEG)
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class Harmonic:
+    """One waviness harmonic: amplitude [m] * cos(order * ... + phase [rad]) (MODEL.md sec. 3)."""
+
+    order: int = _p(unit="-", doc="harmonic order n", kind="int", min=1)
+    amplitude: float = _p(unit="m", doc="amplitude", **_NONNEG)
+    phase: float = _p(0.0, "rad", "phase")
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+
+
+_SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+_HARMONIC_KEYS = [f.name for f in dataclasses.fields(Harmonic)]
+
+
+def _surface(default_doc: str) -> Any:
+    doc = f"{default_doc}, harmonics {{order, amplitude, phase}}"
+    return field(default=(), metadata={"unit": "m", "kind": "harmonics", "doc": doc})
+
+
+@dataclass(frozen=True, slots=True)
+class Waviness:
+    """Waviness of the race and ball surfaces (MODEL.md section 3, Eqs. 6-12).
+
+    Each surface is a tuple of :class:`Harmonic` (amplitudes in m, phases in rad); lists and
+    ``{order, amplitude, phase}`` dicts are accepted and converted. ``ball_phase_offsets``
+    [rad] is empty or one extra phase per ball (ball-to-ball variation).
+    """
+
+    _SECTION: ClassVar[str] = "waviness"
+    SURFACES: ClassVar[tuple[str, ...]] = _SURFACES
+
+    inner_radial: tuple[Harmonic, ...] = _surface("inner-race radial waviness p_i")
+    inner_axial: tuple[Harmonic, ...] = _surface("inner-race axial waviness q_i")
+    outer_radial: tuple[Harmonic, ...] = _surface("outer-race radial waviness p_o")
+    outer_axial: tuple[Harmonic, ...] = _surface("outer-race axial waviness q_o")
+    ball: tuple[Harmonic, ...] = _surface("ball waviness w")
+    ball_phase_offsets: tuple[float, ...] = field(default=(), metadata={
+        "unit": "rad", "kind": "floats", "doc": "per-ball phase offset of the ball waviness"})
+
+    def __post_init__(self) -> None:
+        for name in _SURFACES:
+            object.__setattr__(self, name, _to_harmonics(f"waviness.{name}", getattr(self, name)))
+        label = "waviness.ball_phase_offsets"
+        offsets = _as_list(label, self.ball_phase_offsets, "a list of real numbers [rad]")
+        object.__setattr__(self, "ball_phase_offsets", tuple(
+            _as_number(f"{label}[{j}]", v, "rad") for j, v in enumerate(offsets)))
+
+    @classmethod
+    def smooth(cls) -> Waviness:
+        """No waviness on any surface."""
+        return cls()
+
+    @classmethod
+    def paper_case(cls, n_balls: int = 12, amplitude: float = 1e-7) -> Waviness:
+        """The paper's case (section 4.1): radial waviness of orders 1..n_balls, ``amplitude``
+        [m] (0.1 um), phase 0, on both races; axial and ball waviness zero (MODEL.md sec. 1)."""
+        harmonics = tuple(Harmonic(n, amplitude, 0.0) for n in range(1, n_balls + 1))
+        return cls(inner_radial=harmonics, outer_radial=harmonics)
+
+    def max_harmonics(self) -> int:
+        """The largest number of harmonics on any one surface (sizes the kernel arrays)."""
+        return max(len(getattr(self, name)) for name in _SURFACES)
+
+    @property
+    def is_smooth(self) -> bool:
+        """True when no surface carries a harmonic."""
+        return self.max_harmonics() == 0
+
+
+def _to_harmonics(label: str, value: Any) -> tuple[Harmonic, ...]:
+    out = []
+    for i, item in enumerate(_as_list(label, value, "a list of {order, amplitude, phase}")):
+        where = f"{label}[{i}]"
+        if isinstance(item, Harmonic):
+            out.append(item)
+            continue
+        if not isinstance(item, Mapping):
+            raise _wrong_type(where, item, "a table {order, amplitude, phase}")
+        _check_keys(where, item, _HARMONIC_KEYS)
+        missing = [k for k in ("order", "amplitude") if k not in item]
+        if missing:
+            raise ValueError(f"{where} is missing the key(s) {', '.join(missing)}")
+        try:
+            out.append(Harmonic(**item))
+        except ValueError as exc:  # Harmonic names the bare field; add where it sits
+            raise ValueError(f"{where}.{exc}") from None
+    return tuple(out)
+
+
+@dataclass(frozen=True, slots=True)
+class Wheel:
+    """The 13-DOF moment wheel: flywheel, spindle and bracket (paper Table 1, MODEL.md 1, 5)."""
+
+    _SECTION: ClassVar[str] = "wheel"
+
+    flywheel_mass: float = _p(5.2, "kg", "flywheel mass m_fw", **_POS)
+    flywheel_diametral_inertia: float = _p(3.5e-2, "kg m^2", "flywheel diametral inertia I_d",
+                                           **_POS)
+    flywheel_polar_inertia: float = _p(7e-2, "kg m^2", "flywheel polar inertia I_p", **_POS)
+    static_imbalance: float = _p(5e-6, "kg m", "static imbalance U_s", **_NONNEG)
+    dynamic_imbalance: float = _p(4e-6, "kg m^2", "dynamic imbalance U_d", **_NONNEG)
+    static_imbalance_phase: float = _p(0.0, "rad", "static imbalance phase phi_s")
+    dynamic_imbalance_phase: float = _p(0.0, "rad", "dynamic imbalance phase phi_d")
+    damping_coefficient: float = _p(2e-5, "s", "proportional damping, C1 = varsigma K1", **_NONNEG)
+    lower_bearing_offset: float = _p(30e-3, "m", "lower bearing below flywheel centre l1", **_POS)
+    upper_bearing_offset: float = _p(30e-3, "m", "upper bearing above flywheel centre l2", **_POS)
+    spindle_mass: float = _p(1.5, "kg", "spindle mass m_s", **_POS)
+    spindle_inertia: float = _p(2e-3, "kg m^2", "spindle moment of inertia I_sd", **_POS)
+    spindle_stiffness_x1: float = _p(1e7, "N/m", "spindle stiffness k_x1 at z = -l1", **_POS)
+    spindle_stiffness_y1: float = _p(1e7, "N/m", "spindle stiffness k_y1 at z = -l1", **_POS)
+    spindle_stiffness_x2: float = _p(6e6, "N/m", "spindle stiffness k_x2 at z = +l2", **_POS)
+    spindle_stiffness_y2: float = _p(6e6, "N/m", "spindle stiffness k_y2 at z = +l2", **_POS)
+    spindle_coupling_xz: float = _p(1e6, "N/m", "spindle axial-transversal coupling k_sxz", **_POS)
+    spindle_coupling_yz: float = _p(1e6, "N/m", "spindle axial-transversal coupling k_syz", **_POS)
+    spindle_axial_stiffness: float = _p(1e8, "N/m", "spindle axial stiffness k_sz = k_z1", **_POS)
+    bracket_mass: float = _p(1.5, "kg", "mounting bracket mass m_f", **_POS)
+    bracket_stiffness_x: float = _p(1e8, "N/m", "bracket stiffness to ground k_fx", **_POS)
+    bracket_stiffness_y: float = _p(1e8, "N/m", "bracket stiffness to ground k_fy", **_POS)
+    bracket_stiffness_z: float = _p(1e9, "N/m", "bracket axial stiffness to ground k_fz", **_POS)
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class Operation:
+    """Operating point: wheel speed [rpm], axial preload [N], gravity [m/s^2].
+
+    ``preload`` is a PLACEHOLDER: the paper gives no preload (MODEL.md sections 1 and 8);
+    50 N stands in until a later calibration replaces it.
+    """
+
+    _SECTION: ClassVar[str] = "operation"
+
+    speed_rpm: float = _p(5000.0, "rpm", "wheel speed Omega", min=0.0, max=100000.0)
+    preload: float = _p(50.0, "N", "axial preload F_a of each bearing (PLACEHOLDER, not in "
+                        "the paper)", **_POS)
+    gravity: float = _p(9.81, "m/s^2", "gravity along -Z (0 in orbit)", **_NONNEG)
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+
+    @property
+    def angular_speed(self) -> float:
+        """Omega [rad/s], from ``speed_rpm``."""
+        return self.speed_rpm * (2.0 * math.pi / 60.0)
+
+
+@dataclass(frozen=True, slots=True)
+class ModelOptions:
+    """Modelling choices that MODEL.md leaves open (sections 2-6)."""
+
+    _SECTION: ClassVar[str] = "model"
+
+    formulation: str = _p("consistent", "-", "'consistent' (MODEL.md) or 'paper' (literal "
+                          "Eqs. 13-14, 27, 41)", kind="choice", choices=("consistent", "paper"))
+    waviness_phase: str = _p("paper", "-", "waviness phase convention 'paper' or 'geometric'",
+                             kind="choice", choices=("paper", "geometric"))
+    hertz: str = _p("exact", "-", "Hertz ellipticity 'exact' or 'hamrock-brewe' approximation",
+                    kind="choice", choices=("exact", "hamrock-brewe"))
+
+    def __post_init__(self) -> None:
+        _validate_fields(self)
+
+
+def _section(cls: type, doc: str, factory: Any = None) -> Any:
+    return field(default_factory=factory or cls,
+                 metadata={"unit": "-", "doc": doc, "kind": "section", "type": cls})
+
+
+@dataclass(frozen=True, slots=True)
+class Parameters:
+    """All parameters of one run; defaults are the paper's (Tables 1-2, MODEL.md section 1)."""
+
+    bearing: BearingGeometry = _section(BearingGeometry, "bearing geometry")
+    material: Material = _section(Material, "ball and race material")
+    lubricant: Lubricant = _section(Lubricant, "lubricant")
+    waviness: Waviness = _section(Waviness, "surface waviness", Waviness.paper_case)
+    wheel: Wheel = _section(Wheel, "moment wheel")
+    operation: Operation = _section(Operation, "operating point")
+    model: ModelOptions = _section(ModelOptions, "model options")
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value, cls = getattr(self, f.name), f.metadata["type"]
+            if not isinstance(value, cls):
+                raise _wrong_type(f.name, value, cls.__name__)
+        n_off, n_balls = len(self.waviness.ball_phase_offsets), self.bearing.n_balls
+        if n_off not in (0, n_balls):
+            raise ValueError(f"waviness.ball_phase_offsets has {n_off} entries: must be empty "
+                             f"or one per ball (bearing.n_balls = {n_balls})")
+
+    @classmethod
+    def paper(cls) -> Parameters:
+        """The paper's parameters (with the placeholder preload, see :class:`Operation`)."""
+        return cls()
+
+    def replace(self, **changes: Any) -> Parameters:
+        """A copy with whole sections replaced, re-validated."""
+        _check_keys("", changes, [f.name for f in dataclasses.fields(self)])
+        return dataclasses.replace(self, **changes)
+
+    def with_overrides(self, mapping: Mapping[str, Any]) -> Parameters:
+        """A copy with the keys of a nested mapping, e.g. ``{"bearing": {"n_balls": 10}}``,
+        overridden and re-validated. A waviness surface given replaces that whole surface."""
+        sections = {f.name: f.metadata["type"] for f in dataclasses.fields(self)}
+        changes: dict[str, Any] = {}
+        for name, sub in mapping.items():
+            owner = [f"{s}.{name}" for s, c in sections.items()
+                     if name in [g.name for g in dataclasses.fields(c)]]
+            if name not in sections and owner:  # a key given outside its table
+                raise ValueError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
+            _check_keys("", [name], list(sections))
+            current = getattr(self, name)
+            if isinstance(sub, sections[name]):
+                changes[name] = sub
+                continue
+            if not isinstance(sub, Mapping):
+                raise _wrong_type(name, sub, "a table of keys")
+            _check_keys(name, sub, [f.name for f in dataclasses.fields(current)])
+            changes[name] = dataclasses.replace(current, **sub)
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,270 @@
+"""Batched quasi-static load distribution and bearing stiffness (MODEL.md sections 4 and 6), as a
+labelled xarray Dataset. The solve itself is the Taichi kernel of kernels/_load_distribution.py."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from .._params import ModelOptions, Parameters
+from .._runtime import ensure_runtime
+from ..kernels import _layout as L
+from ._batch import DEFAULT_TOLERANCE, pack_batch
+
+DOFS = ("u", "v", "w", "theta_u", "theta_v")
+FORCE_COMPONENTS = ("f_u", "f_v", "f_w", "m_u", "m_v")
+_DOF_UNITS = ("m", "m", "m", "rad", "rad")
+_FORCE_UNITS = ("N", "N", "N", "N m", "N m")
+_BALL_ATTRS = {
+    "Q_inner": ("N", "inner contact load Q_i"),
+    "Q_outer": ("N", "outer contact load Q_o"),
+    "beta_inner": ("rad", "inner contact angle beta_i"),
+    "beta_outer": ("rad", "outer contact angle beta_o"),
+    "delta_inner": ("m", "inner contact deflection delta_i"),
+    "delta_outer": ("m", "outer contact deflection delta_o"),
+    "film_inner": ("m", "inner central film thickness h_ci"),
+    "film_outer": ("m", "outer central film thickness h_co"),
+}
+
+
+def _per_config(name: str, value, n: int, shape: tuple[int, ...] = ()) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape == shape:
+        arr = np.broadcast_to(arr, (n, *shape))
+    if arr.shape != (n, *shape):
+        raise ValueError(f"{name} has shape {arr.shape}: must be {shape or 'a scalar'} or ({n}, {', '.join(map(str, shape))})"
+                         .replace(", )", ")"))
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        index = np.argwhere(bad)[0]
+        raise ValueError(f"{name}[{', '.join(map(str, index))}] = {arr[tuple(index)]} is not finite")
+    return np.array(arr)
+
+
+def _with_model(p: Parameters, formulation: str | None, waviness_phase: str | None, hertz: str | None) -> Parameters:
+    if formulation is None and waviness_phase is None and hertz is None:
+        return p
+    m = p.model
+    model = ModelOptions(formulation=formulation or m.formulation, waviness_phase=waviness_phase or m.waviness_phase,
+                         hertz=hertz or m.hertz)
+    return p.replace(model=model)
+
+
+@dataclass
+class _Prepared:
+    params: list
+    loads: np.ndarray
+    speeds: np.ndarray
+    times: np.ndarray
+    smooth: np.ndarray
+    batch: object
+    dtype: type
+
+
+def _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs,
+             tolerance, extra_sizes=()) -> _Prepared:
+    """Validate and broadcast the inputs of a batch, then pack the kernel tables."""
+    if params is None:
+        params = Parameters.paper()
+    plist = [params] if isinstance(params, Parameters) else list(params)
+    for i, p in enumerate(plist):
+        if not isinstance(p, Parameters):
+            raise ValueError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
+    sizes = {len(plist), *extra_sizes}
+    for value, ndim in ((load, 2), (speed_rpm, 1), (waviness_time, 1)):
+        if value is not None and np.ndim(value) == ndim:
+            sizes.add(len(value))
+    if n_configs is not None:
+        sizes.add(int(n_configs))
+    n = max(sizes)
+    if len(plist) == 1:
+        plist = plist * n
+    if len(plist) != n or any(s not in (1, n) for s in sizes):
+        raise ValueError(f"batch sizes disagree: {sorted(sizes)} (params, load, speed_rpm, waviness_time, n_configs)")
+    plist = [_with_model(p, formulation, waviness_phase, hertz) for p in plist]
+    if load is None:
+        loads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
+    else:
+        loads = _per_config("load", load, n, (5,))
+    speeds = (np.array([p.operation.speed_rpm for p in plist]) if speed_rpm is None
+              else _per_config("speed_rpm", speed_rpm, n))
+    out_of_range = (speeds < 0) | (speeds > 1e5)
+    if out_of_range.any():
+        i = int(np.argmax(out_of_range))
+        raise ValueError(f"speed_rpm[{i}] = {speeds[i]} rpm is out of range: must be in [0, 100000] rpm")
+    smooth = np.full(n, waviness_time is None)
+    times = np.zeros(n) if waviness_time is None else _per_config("waviness_time", waviness_time, n)
+    if tolerance is not None and not (0.0 < float(tolerance) < 1e-2):
+        raise ValueError(f"tolerance = {tolerance} is out of range: must be in (0, 0.01)")
+    runtime = ensure_runtime()
+    tol = DEFAULT_TOLERANCE[runtime.precision] if tolerance is None else float(tolerance)
+    batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype)
+    return _Prepared(plist, loads, speeds, times, smooth, batch, runtime.dtype)
+
+
+def solve_load_distribution(
+    params: Parameters | Sequence[Parameters] | None = None,
+    *,
+    load: Sequence[float] | np.ndarray | None = None,
+    speed_rpm: float | Sequence[float] | np.ndarray | None = None,
+    waviness_time: float | Sequence[float] | np.ndarray | None = None,
+    formulation: str | None = None,
+    waviness_phase: str | None = None,
+    hertz: str | None = None,
+    n_configs: int | None = None,
+    initial_displacement: np.ndarray | None = None,
+    tolerance: float | None = None,
+) -> xr.Dataset:
+    """Solve the load distribution (Eq. 24) of a batch of single bearings in one kernel launch.
+
+    ``params``: one Parameters (default: the paper's) or one per configuration. ``load``: the external
+    load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m], shape (5,) or (n, 5); default the
+    preload [0, 0, F_a, 0, 0]. ``speed_rpm``: scalar or (n,), default each configuration's
+    operation.speed_rpm. ``waviness_time`` [s]: None for smooth races and balls, else the time at
+    which the configured waviness (and the ball azimuths) are frozen. ``formulation``,
+    ``waviness_phase``, ``hertz`` override the configurations' model options. ``n_configs`` sets the
+    batch size when everything else is scalar. ``initial_displacement`` (n, 5) replaces the built-in
+    start. ``tolerance``: residuals relative to the load scale F_s (default 1e-11 in f64).
+    Returns a Dataset with dims (config, ball), (config, dof) and (config, force_component, dof)
+    and a per-configuration ``status`` (0 = converged; see ``status_message``).
+    """
+    prep = _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs, tolerance)
+    n = len(prep.params)
+    start = (prep.batch.start if initial_displacement is None
+             else _per_config("initial_displacement", initial_displacement, n, (5,)))
+    result = _run_kernel(prep.batch, np.ascontiguousarray(start, dtype=prep.dtype), prep.dtype)
+    return _to_dataset(prep, result)
+
+
+def bearing_force(
+    displacement: Sequence[float] | np.ndarray,
+    params: Parameters | Sequence[Parameters] | None = None,
+    *,
+    speed_rpm: float | Sequence[float] | np.ndarray | None = None,
+    waviness_time: float | Sequence[float] | np.ndarray | None = None,
+    formulation: str | None = None,
+    waviness_phase: str | None = None,
+    hertz: str | None = None,
+    tolerance: float | None = None,
+) -> xr.Dataset:
+    """Restoring force f(u) (Eq. 23) and stiffness -df/du at prescribed race displacements
+    ``displacement`` (5,) or (n, 5) [m, rad], every ball in equilibrium (Eqs. 20-21), the race not.
+    Same per-ball outputs and labels as solve_load_distribution."""
+    disp = np.asarray(displacement, dtype=float)
+    extra = (len(disp),) if disp.ndim == 2 else ()
+    prep = _prepare(params, None, speed_rpm, waviness_time, formulation, waviness_phase, hertz, None, tolerance, extra)
+    n = len(prep.params)
+    disp = _per_config("displacement", disp, n, (5,))
+    from ..kernels._load_distribution import load_distribution_kernels
+
+    nb = prep.batch.n_balls_max
+    out = _outputs(n, nb, prep.dtype, disp)
+    residual = np.zeros(n, prep.dtype)
+    load_distribution_kernels().evaluate(
+        prep.batch.table, prep.batch.harmonics, prep.batch.ball_phase, out["balls"], out["ball_out"],
+        out["displacement"], 0, out["force"], out["stiffness"], out["status"], out["unloaded"], residual,
+    )
+    out["residual"][:, 1] = residual
+    out["residual"][:, 0] = np.nan
+    prep.loads = np.zeros((n, 5))
+    return _to_dataset(prep, out)
+
+
+def _outputs(n: int, nb: int, dtype, displacement: np.ndarray) -> dict[str, np.ndarray]:
+    return {
+        "balls": np.zeros((n, nb, 4), dtype),
+        "ball_out": np.full((n, nb, L.N_BALL_OUTPUTS), np.nan, dtype),
+        "displacement": np.ascontiguousarray(displacement, dtype=dtype).copy(),
+        "force": np.full((n, 5), np.nan, dtype),
+        "stiffness": np.full((n, 5, 5), np.nan, dtype),
+        "stiffness_fd": np.full((n, 5), np.nan, dtype),
+        "status": np.zeros(n, np.int32),
+        "iterations": np.zeros(n, np.int32),
+        "unloaded": np.zeros(n, np.int32),
+        "residual": np.zeros((n, 2), dtype),
+    }
+
+
+def _run_kernel(batch, start: np.ndarray, dtype) -> dict[str, np.ndarray]:
+    from ..kernels._load_distribution import load_distribution_kernels
+
+    out = _outputs(batch.table.shape[0], batch.n_balls_max, dtype, start)
+    load_distribution_kernels().solve(
+        batch.table, batch.harmonics, batch.ball_phase, out["balls"], out["ball_out"], out["displacement"], 0,
+        out["force"], out["stiffness"], out["stiffness_fd"], out["status"], out["iterations"], out["unloaded"],
+        out["residual"],
+    )
+    return out
+
+
+def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
+    plist, batch, loads, speeds, times, smooth = prep.params, prep.batch, prep.loads, prep.speeds, prep.times, prep.smooth
+    n, nb = batch.table.shape[0], batch.n_balls_max
+    n_balls = np.array([p.bearing.n_balls for p in plist])
+    ok = r["status"] == L.STATUS_CONVERGED
+    ball_valid = np.arange(nb)[None, :] < n_balls[:, None]
+    data = {}
+    for k, name in enumerate(L.BALL_OUTPUTS):
+        values = np.where(ball_valid, r["ball_out"][:, :, k], np.nan).astype(float)
+        unit, long_name = _BALL_ATTRS[name]
+        data[name] = (("config", "ball"), values, {"units": unit, "long_name": long_name})
+    from ..kernels._bearing import CONTACT_LOSS_FRACTION
+
+    scale = np.array([c.load_scale for c in batch.constants])
+    threshold = (CONTACT_LOSS_FRACTION * scale)[:, None]
+    for side in ("inner", "outer"):
+        lost = ball_valid & ~(r["ball_out"][:, :, 0 if side == "inner" else 1] > threshold)
+        data[f"contact_lost_{side}"] = (("config", "ball"), lost,
+                                        {"long_name": f"{side} contact carries less than {CONTACT_LOSS_FRACTION:g} F_s"})
+    data["displacement"] = (("config", "dof"), r["displacement"].astype(float),
+                            {"units": "m (u, v, w), rad (theta_u, theta_v)",
+                             "long_name": "outer-race displacement relative to the inner race (pre-deflection)"})
+    data["restoring_force"] = (("config", "force_component"), r["force"].astype(float),
+                               {"units": "N (f_u, f_v, f_w), N m (m_u, m_v)",
+                                "long_name": "bearing restoring force on the outer race f(u) (Eq. 23)"})
+    data["external_load"] = (("config", "force_component"), loads, {"units": "N, N m", "long_name": "external load on the outer race"})
+    data["stiffness"] = (("config", "force_component", "dof"), r["stiffness"].astype(float),
+                         {"units": "N/m, N/rad, N m/m, N m/rad", "long_name": "bearing stiffness K_b = -df/du (full, analytic)"})
+    fd = r["stiffness_fd"].astype(float)
+    data["stiffness_fd_diagonal"] = (("config", "dof"), fd,
+                                     {"units": "N/m, N m/rad", "long_name": "paper's stiffness: central difference of each f_k along u_k"})
+    paper = np.array([p.model.formulation == "paper" for p in plist])
+    linear = np.where(paper[:, None, None], fd[:, :, None] * np.eye(5)[None], r["stiffness"].astype(float))
+    data["linear_stiffness"] = (("config", "force_component", "dof"), linear,
+                                {"units": "N/m, N/rad, N m/m, N m/rad",
+                                 "long_name": "stiffness the formulation uses (full matrix; diagonal FD under 'paper')"})
+    data["status"] = (("config",), r["status"], {"long_name": "0 converged, 1 iteration limit, 2 ball failed, 3 singular, 4 non-finite"})
+    data["status_message"] = (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in r["status"]], dtype=object))
+    data["iterations"] = (("config",), r["iterations"], {"long_name": "Newton iterations of the race equilibrium"})
+    data["balls_unloaded"] = (("config",), r["unloaded"], {"long_name": "balls with a lost contact"})
+    data["residual_race"] = (("config",), r["residual"][:, 0].astype(float), {"units": "1", "long_name": "max |F_ext + f| / scale"})
+    data["residual_ball"] = (("config",), r["residual"][:, 1].astype(float), {"units": "1", "long_name": "max ball |R| / F_s"})
+    consts = batch.constants
+    coords = {
+        "config": np.arange(n),
+        "ball": np.arange(nb),
+        "dof": list(DOFS),
+        "force_component": list(FORCE_COMPONENTS),
+        "dof_unit": ("dof", list(_DOF_UNITS)),
+        "force_unit": ("force_component", list(_FORCE_UNITS)),
+        "speed_rpm": ("config", speeds, {"units": "rpm", "long_name": "wheel speed"}),
+        "waviness_time": ("config", np.where(smooth, np.nan, times), {"units": "s", "long_name": "time the waviness is frozen at (NaN: smooth)"}),
+        "formulation": ("config", [p.model.formulation for p in plist]),
+        "waviness_phase": ("config", [p.model.waviness_phase for p in plist]),
+        "n_balls": ("config", n_balls),
+        "contact_angle_deg": ("config", [p.bearing.contact_angle_deg for p in plist], {"units": "deg"}),
+        "K_inner": ("config", [c.inner.stiffness for c in consts], {"units": "N/m^1.5", "long_name": "Hertz stiffness K_i"}),
+        "K_outer": ("config", [c.outer.stiffness for c in consts], {"units": "N/m^1.5", "long_name": "Hertz stiffness K_o"}),
+        "centrifugal_force": ("config", [c.kinematics.centrifugal_force for c in consts], {"units": "N"}),
+        "gyroscopic_moment": ("config", [c.kinematics.gyroscopic_moment for c in consts], {"units": "N m"}),
+        "cage_frequency": ("config", [c.kinematics.cage_speed / (2 * math.pi) for c in consts], {"units": "Hz"}),
+        "load_scale": ("config", scale, {"units": "N", "long_name": "load scale F_s of the tolerances"}),
+    }
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(title="mwa_kernels bearing load distribution", model="MODEL.md sections 2-4, 6",
+                    converged=int(ok.sum()), failed=int((~ok).sum()))
+    return ds

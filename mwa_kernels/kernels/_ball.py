@@ -1,0 +1,197 @@
+"""Equilibrium of one ball between its races (MODEL.md section 4, paper Eqs. 16-22).
+
+Unknowns: the ball-centre displacement v = (v_y, v_z). Newton iteration with the analytic 2x2
+Jacobian (film coupling included through the contact derivatives), backtracking on |R|, started
+from the caller's warm start.
+"""
+
+
+import taichi as ti
+
+from . import _layout as L
+from ._contact import Contact, contact, contact_force, search_dload
+from ._waviness import BallWaviness
+
+_BALL_ITERATIONS = 100
+_RESTART_AT = 40  # iterations from the warm start before a restart from the cold start
+_MIN_STEP = 1.0 / 1024.0
+_SWITCH_STEP = 1.0 / 16.0  # line-search step below which the alternative direction is tried
+_FLOOR = 1e-12  # [m] smallest closure assumed for the search direction at an open contact
+
+
+@ti.dataclass
+class Ball:
+    """Converged state of one ball.
+
+    ``v`` ball-centre displacement (v_y, v_z) [m]; ``inner``/``outer`` the two contacts;
+    ``race_force`` (Q_y, Q_z) on the outer race [N] (Eq. 22 without Q_theta); ``stiffness`` the 2x2
+    matrix -d(Q_y, Q_z)/d(zeta, eta) with the ball kept in equilibrium [N/m]; ``residual`` |R| [N];
+    ``converged`` 1 or 0; ``iterations``.
+    """
+
+    v: ti.math.vec2
+    inner: Contact
+    outer: Contact
+    race_force: ti.math.vec2
+    stiffness: ti.math.mat2
+    residual: float
+    converged: ti.i32
+    iterations: ti.i32
+
+
+@ti.func
+def contact_offsets(prm: ti.template(), c, wav: BallWaviness):
+    """(Ld0, Ldel0) of the inner and outer contact for the configuration's formulation (MODEL.md section 4).
+
+    consistent: the film and ball waviness compress the contact (Ldel0 = L0 - w);
+    paper: Eqs. 13-14 literally, L = L0 + p - w (- h, added in the contact law) in d and delta alike.
+    """
+    li, lo = prm[c, L.L_INNER], prm[c, L.L_OUTER]
+    ld_i, ldel_i, ld_o, ldel_o = li, li - wav.w_inner, lo, lo - wav.w_outer
+    if prm[c, L.FORMULATION] > 0.5:
+        ld_i = li + wav.p_inner - wav.w_inner
+        ld_o = lo + wav.p_outer - wav.w_outer
+        ldel_i, ldel_o = ld_i, ld_o
+    return ti.math.vec4(ld_i, ldel_i, ld_o, ldel_o)
+
+
+@ti.func
+def _v_from_inner(offsets, e0, d_inner):
+    # d_i = Ld0_i e0 + (-v_y, v_z)  ->  v
+    return ti.math.vec2(offsets[0] * e0[0] - d_inner[0], d_inner[1] - offsets[0] * e0[1])
+
+
+@ti.func
+def _v_from_outer(offsets, e0, zeta, eta, d_outer):
+    # d_o = Ld0_o e0 + (v_y - zeta, eta - v_z)  ->  v
+    return ti.math.vec2(d_outer[0] - offsets[2] * e0[0] + zeta, eta + offsets[2] * e0[1] - d_outer[1])
+
+
+@ti.func
+def _inner_gap(offsets, e0, v):
+    # dry inner deflection |d_i| - Ldel0_i at ball position v (no film)
+    return (offsets[0] * e0 + ti.math.vec2(-v[0], v[1])).norm() - offsets[1]
+
+
+@ti.func
+def cold_start(prm: ti.template(), c, zeta, eta, offsets):
+    """A start for the ball's Newton iteration without a previous solution (no film).
+
+    Where the races squeeze the ball (rigid approach > 0 along the line of the groove centres), the
+    ball sits on that line with the approach shared so that K_i delta_i^1.5 = K_o delta_o^1.5. Where
+    they leave it loose, a turning bearing throws it against the outer race: there it balances its
+    centrifugal force and friction with the inner contact open, which in the close-conforming grooves
+    can lie microns along the groove; if the inner race is reached on the way, the ball starts where
+    it just touches it.
+    """
+    e0 = ti.math.vec2(prm[c, L.COS_B0], prm[c, L.SIN_B0])
+    span = (offsets[0] + offsets[2]) * e0 + ti.math.vec2(-zeta, eta)  # d_i + d_o, fixed by the races
+    approach = span.norm() - offsets[1] - offsets[3]
+    inner_deflection = approach / (1.0 + ti.pow(prm[c, L.K_INNER] / prm[c, L.K_OUTER], 2.0 / 3.0))
+    v_line = _v_from_inner(offsets, e0, (offsets[1] + inner_deflection) * span / span.norm())
+    v = v_line
+    fc = prm[c, L.CENTRIFUGAL]
+    if approach <= 0.0 and fc > 0.0:
+        m_i, m_o = prm[c, L.FRICTION_INNER], prm[c, L.FRICTION_OUTER]
+        # Eqs. 20-21 with Q_i = 0: Q_o (cos b, -sin b) + m_o (sin b, cos b) = (F_c + m_i sin b0, m_i cos b0)
+        target = ti.math.vec2(fc + m_i * e0[1], m_i * e0[0])
+        q_o = ti.sqrt(ti.max(target.norm_sqr() - m_o * m_o, 0.0))
+        beta_o = ti.atan2(m_o, q_o) - ti.atan2(target[1], target[0])
+        l_o = offsets[3] + ti.pow(q_o / prm[c, L.K_OUTER], 2.0 / 3.0)
+        d_o = l_o * ti.math.vec2(ti.cos(beta_o), ti.sin(beta_o))
+        # d_o = Ld0_o e0 + (v_y - zeta, eta - v_z)
+        v = _v_from_outer(offsets, e0, zeta, eta, d_o)
+        if _inner_gap(offsets, e0, v) > 0.0:
+            # roll back along the outer groove (radius l_o) towards the line of centres, where the
+            # inner contact is open, to the angle at which it just touches
+            lo, hi = ti.atan2(span[1], span[0]), beta_o
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                v_mid = _v_from_outer(offsets, e0, zeta, eta, l_o * ti.math.vec2(ti.cos(mid), ti.sin(mid)))
+                if _inner_gap(offsets, e0, v_mid) > 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+            v = _v_from_outer(offsets, e0, zeta, eta, l_o * ti.math.vec2(ti.cos(hi), ti.sin(hi)))
+    return v
+
+
+@ti.func
+def _newton_step(inner_jac, outer_jac, residual):
+    # dR/dv with r_inner = (-v_y, v_z), r_outer = (v_y - zeta, eta - v_z); -J^-1 R (0 if singular)
+    jac = ti.math.mat2([[-inner_jac[0, 0] - outer_jac[0, 0], inner_jac[0, 1] + outer_jac[0, 1]],
+                        [-inner_jac[1, 0] - outer_jac[1, 0], inner_jac[1, 1] + outer_jac[1, 1]]])
+    step = ti.math.vec2(0.0, 0.0)
+    if ti.abs(jac.determinant()) > 0.0:
+        step = -(jac.inverse() @ residual)
+    return step
+
+
+@ti.func
+def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, tol) -> Ball:
+    """Solve R(v) = 0 (Eqs. 20-21) for one ball with race-relative displacement (zeta, eta) [m].
+
+    ``offsets`` from contact_offsets; ``v_start`` the warm start [m]; ``guess`` the previous contact
+    deflections (delta_i, delta_o) [m] for the film iteration (<= 0: none); ``tol`` on |R| [N].
+    """
+    e0 = ti.math.vec2(prm[c, L.COS_B0], prm[c, L.SIN_B0])
+    kappa = prm[c, L.FORMULATION]
+    fc = prm[c, L.CENTRIFUGAL]
+    m_i, m_o = prm[c, L.FRICTION_INNER], prm[c, L.FRICTION_OUTER]
+    out = Ball(v=v_start, residual=1e300, converged=0)
+    trial = ti.math.vec2(v_start[0], v_start[1])
+    step = ti.math.vec2(0.0, 0.0)
+    lam = 1.0
+    film_guess = ti.math.vec2(guess[0], guess[1])
+    alternative = ti.math.vec2(0.0, 0.0)
+    switched = 1
+    for it in range(_BALL_ITERATIONS):
+        if it == _RESTART_AT:
+            # A warm start can sit where the landscape is flat (a ball the races are letting go of,
+            # held only by its film or a small centrifugal force): start afresh from the cold start.
+            trial = cold_start(prm, c, zeta, eta, offsets)
+            out.residual = 1e300
+            film_guess = ti.math.vec2(0.0, 0.0)
+            step = ti.math.vec2(0.0, 0.0)
+            lam = 1.0
+            switched = 1
+        ci = contact(ti.math.vec2(-trial[0], trial[1]), e0, offsets[0], offsets[1], kappa,
+                     prm[c, L.K_INNER], prm[c, L.FILM_INNER], prm[c, L.FILM_CAP_INNER], film_guess[0])
+        co = contact(ti.math.vec2(-zeta + trial[0], eta - trial[1]), e0, offsets[2], offsets[3], kappa,
+                     prm[c, L.K_OUTER], prm[c, L.FILM_OUTER], prm[c, L.FILM_CAP_OUTER], film_guess[1])
+        p_i, b_i = contact_force(ci, m_i, ci.dload)
+        p_o, a_o = contact_force(co, m_o, co.dload)
+        residual = p_i - p_o + ti.math.vec2(fc, 0.0)  # Eqs. 20-21
+        norm = residual.norm()
+        out.iterations = it + 1
+        if norm < out.residual or lam < _MIN_STEP:
+            out.v, out.inner, out.outer, out.race_force, out.residual = trial, ci, co, p_o, norm
+            film_guess = ti.math.vec2(ci.deflection, co.deflection)
+            if norm <= tol:
+                out.converged = 1
+                break
+            step = _newton_step(b_i, a_o, residual)
+            # the alternative direction, for where the exact one fails: an open contact's slope
+            # taken as that of a contact closed by `floor`, so a step can see a contact it would close
+            floor = ti.max(0.1 * ti.max(ci.deflection, co.deflection), _FLOOR)
+            _, b_f = contact_force(ci, m_i, search_dload(ci, prm[c, L.K_INNER], floor))
+            _, a_f = contact_force(co, m_o, search_dload(co, prm[c, L.K_OUTER], floor))
+            alternative = _newton_step(b_f, a_f, residual)
+            switched = 0
+            lam = 1.0
+        else:
+            lam *= 0.5
+            if lam < _SWITCH_STEP and switched == 0:
+                step, lam, switched = alternative, 1.0, 1
+        trial = out.v + lam * step
+    _, inner_jac = contact_force(out.inner, m_i, out.inner.dload)
+    _, outer_jac = contact_force(out.outer, m_o, out.outer.dload)
+    # Condensed stiffness of the ball: with X = A So (So = diag(1, -1)), dR/d(zeta, eta) = X,
+    # d(Q_y, Q_z)/d(zeta, eta) = -X - X J^-1 X with the ball kept in equilibrium.
+    x = ti.math.mat2([[outer_jac[0, 0], -outer_jac[0, 1]], [outer_jac[1, 0], -outer_jac[1, 1]]])
+    jac = ti.math.mat2([[-inner_jac[0, 0], inner_jac[0, 1]], [-inner_jac[1, 0], inner_jac[1, 1]]]) - x
+    det = jac.determinant()
+    out.stiffness = x
+    if ti.abs(det) > 1e-300:
+        out.stiffness = x + x @ jac.inverse() @ x
+    return out

@@ -1,0 +1,113 @@
+"""One ball-raceway contact: Hertz law with the load-dependent film (MODEL.md sections 2 and 4).
+
+Geometry of a contact (Eqs. 16-19): the vector from the groove-curvature centre to the ball centre is
+d = (Ld0 - kappa h) e0 + r, with e0 = (cos b0, sin b0) and r the displacement part (ball and race);
+the deflection is delta = |d| - Ldel0 + h. The two formulations differ only in these constants:
+  consistent: Ld0 = L0, Ldel0 = L0 - w, kappa = 0  (film and ball waviness compress the contact);
+  paper:      Ld0 = Ldel0 = L0 + p - w, kappa = 1  (Eqs. 13-14 read literally).
+The film is h = H Q^-0.067 = Hd delta^-0.1005 with Hd = H K^-0.067 (Eq. 15), held at h_max below
+the load of W = 1e-9 (bearing/_film.py): h(delta) = min(Hd delta^-b, h_max), and h_max where Q = 0.
+F(delta) = delta - (|d(h)| - Ldel0 + h) is then strictly increasing, so each geometry has one
+deflection: open (Q = 0) where even the thickest film leaves a gap, loaded otherwise, with a load
+that is continuous in the geometry. The reported film of an open contact is 0 (MODEL.md section 2).
+"""
+
+import taichi as ti
+
+FILM_DELTA_EXPONENT = 1.5 * 0.067  # h ~ delta^-b since Q ~ delta^1.5 and h ~ Q^-0.067
+_FILM_ITERATIONS = 50
+
+
+@ti.dataclass
+class Contact:
+    """State of one contact and its derivatives with respect to the displacement part r.
+
+    ``load`` Q [N]; ``cos_beta``/``sin_beta`` of the contact angle; ``deflection`` delta [m] (negative
+    for an open contact); ``film`` h [m]; ``length`` |d| [m]; ``dload`` dQ/dr [N/m];
+    ``dbeta`` d beta/dr [rad/m], ``ddelta`` d delta/dr [-] (film coupling included).
+    """
+
+    load: float
+    cos_beta: float
+    sin_beta: float
+    deflection: float
+    film: float
+    length: float
+    dload: ti.math.vec2
+    dbeta: ti.math.vec2
+    ddelta: ti.math.vec2
+
+
+@ti.func
+def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_guess) -> Contact:
+    """Solve the contact relation (film coupled) at displacement part ``r`` and return its state."""
+    b = FILM_DELTA_EXPONENT
+    h = h_max  # the film where the load is least; 0 at rest
+    d = (ld0 - kappa * h) * e0 + r
+    length = d.norm()
+    delta = length - ldel0 + h
+    mu = 0.0  # -dh/ddelta
+    if hd > 0.0 and delta > 0.0:
+        # the film thins below h_max only where Hd delta^-b < h_max, i.e. delta > delta_min
+        delta_min = ti.pow(hd / h_max, 1.0 / b)
+        if delta > delta_min:
+            # F(delta_cap) >= 0: start right of the root (or at the warm start), never below delta_min
+            if delta_guess > delta_min and delta_guess < delta:
+                delta = delta_guess
+            for _ in range(_FILM_ITERATIONS):
+                h = hd * ti.pow(delta, -b)
+                d = (ld0 - kappa * h) * e0 + r
+                length = d.norm()
+                residual = delta - (length - ldel0 + h)
+                slope = 1.0 + b * h / delta * (1.0 - kappa * d.dot(e0) / length)
+                new_delta = ti.max(delta - residual / slope, delta_min)
+                converged = ti.abs(new_delta - delta) <= 1e-15 * new_delta
+                delta = new_delta
+                if converged:
+                    break
+            h = hd * ti.pow(delta, -b)
+            d = (ld0 - kappa * h) * e0 + r
+            length = d.norm()
+            mu = b * h / delta
+    unit = d / length
+    normal = ti.math.vec2(-unit[1], unit[0])
+    out = Contact(deflection=delta, film=h, length=length, cos_beta=unit[0], sin_beta=unit[1])
+    # Implicit derivatives through the film (dh = -mu ddelta, mu = b h / delta where the film thins):
+    # ddelta/dr = unit / D, D = 1 + mu (1 - kappa unit.e0); dd/dr = I + kappa mu e0 (unit / D)^T.
+    denominator = 1.0 + mu * (1.0 - kappa * unit.dot(e0))
+    ddelta = unit / denominator
+    out.ddelta = ddelta
+    out.dbeta = (normal + kappa * mu * normal.dot(e0) * ddelta) / length
+    if delta > 0.0:
+        root = ti.sqrt(delta)
+        out.load = stiffness * delta * root  # Q = K delta^1.5
+        out.dload = 1.5 * stiffness * root * ddelta
+    else:
+        out.load = 0.0
+        out.film = 0.0
+        out.dload = ti.math.vec2(0.0, 0.0)
+    return out
+
+
+@ti.func
+def search_dload(ct: Contact, stiffness, floor):
+    """dQ/dr for the Newton search direction: exact for a loaded contact; for an open one, the slope
+    of a contact closed by ``floor`` [m], so that a step can see the contact it would close. The
+    residuals stay exact, so the solution does; only the path to it changes."""
+    dload = ct.dload
+    if ct.load <= 0.0:
+        dload = 1.5 * stiffness * ti.sqrt(floor) * ct.ddelta
+    return dload
+
+
+@ti.func
+def contact_force(ct: Contact, friction, dload):
+    """Force (y, z) that the contact exerts on the ball's inner side of Eqs. 20-21, i.e.
+    (Q cos b + m sin b, -Q sin b + m cos b) with m = lambda M_g / d_b [N], and its 2x2 derivative
+    with respect to the displacement part r, given dQ/dr = ``dload``."""
+    c, s, q = ct.cos_beta, ct.sin_beta, ct.load
+    force = ti.math.vec2(q * c + friction * s, -q * s + friction * c)
+    d_dq = ti.math.vec2(c, -s)
+    d_dbeta = ti.math.vec2(-q * s + friction * c, -q * c - friction * s)
+    jac = d_dq.outer_product(dload) + d_dbeta.outer_product(ct.dbeta)
+    return force, jac

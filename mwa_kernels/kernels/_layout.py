@@ -1,0 +1,64 @@
+"""Column layout of the per-configuration parameter table handed to the bearing kernels.
+
+One row per configuration, one column per slot below, in the runtime's float type. Kernels take
+the table as an ndarray argument, so they compile once and serve any batch size and any mix of
+speeds, formulations and waviness conventions. ``bearing/_batch.py`` fills it.
+"""
+
+
+N_BALLS = 0  # number of balls N_b (stored as a float)
+COS_B0 = 1  # cos of the nominal contact angle
+SIN_B0 = 2
+L_INNER = 3  # L_i0 = r_gi - r_b [m]
+L_OUTER = 4  # L_o0 = r_go - r_b [m]
+R_OUTER = 5  # R_o, radius of the outer groove-centre locus [m]
+K_INNER = 6  # Hertz stiffness K_i [N/m^1.5]
+K_OUTER = 7
+FILM_INNER = 8  # film coefficient in deflection form: h = FILM * delta^-FILM_DELTA_EXPONENT [m^1.1005]
+FILM_OUTER = 9
+CENTRIFUGAL = 10  # F_c [N]
+FRICTION_INNER = 11  # lambda_i M_g / d_b [N]
+FRICTION_OUTER = 12  # lambda_o M_g / d_b [N]
+TILT_MOMENT = 13  # Q_theta = lambda_o M_g r_go / d_b [N m]
+CAGE_SPEED = 14  # omega_c [rad/s]
+SPIN_SPEED = 15  # omega_s [rad/s]
+SPEED = 16  # Omega [rad/s]
+TIME = 17  # time at which the waviness is read [s]
+FORMULATION = 18  # 0 consistent, 1 paper (MODEL.md section 4)
+WAVINESS_PHASE = 19  # 0 paper, 1 geometric (MODEL.md section 3)
+FORCE_SCALE = 20  # load scale F_s [N] for the convergence tests
+TOLERANCE = 21  # relative residual tolerance (of F_s)
+FILM_CAP_INNER = 22  # largest film thickness h_max [m], Hamrock-Dowson at the load of W = FILM_MIN_LOAD
+FILM_CAP_OUTER = 23
+LOAD = 24  # 5 slots: external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m]
+N_SLOTS = LOAD + 5
+
+FORMULATION_CODES = {"consistent": 0, "paper": 1}
+WAVINESS_PHASE_CODES = {"paper": 0, "geometric": 1}
+
+# Waviness surfaces, the second axis of the harmonic table [config, surface, harmonic, (order, amplitude, phase)].
+SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+
+# Per-ball outputs, the last axis of the ball table.
+BALL_OUTPUTS = (
+    "Q_inner", "Q_outer", "beta_inner", "beta_outer",
+    "delta_inner", "delta_outer", "film_inner", "film_outer",
+)
+N_BALL_OUTPUTS = len(BALL_OUTPUTS)
+
+# Per-configuration status codes.
+STATUS_CONVERGED = 0
+STATUS_MAX_ITERATIONS = 1
+STATUS_BALL_FAILED = 2
+STATUS_SINGULAR = 3
+STATUS_NON_FINITE = 4
+STATUS_MESSAGES = {
+    STATUS_CONVERGED: "converged",
+    STATUS_MAX_ITERATIONS: "load distribution did not converge within the iteration limit: "
+    "the load may exceed what the bearing can carry (an axial load of the wrong sign, or a radial "
+    "load with no preload); raise the preload or lower the load",
+    STATUS_BALL_FAILED: "a ball equilibrium did not converge: check the waviness amplitude against "
+    "the contact deflection",
+    STATUS_SINGULAR: "bearing stiffness matrix singular: all balls unloaded",
+    STATUS_NON_FINITE: "non-finite value in the solution",
+}
