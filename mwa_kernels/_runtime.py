@@ -8,7 +8,9 @@ settings is an error: re-initialising Taichi invalidates every kernel and field 
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
 import threading
 import warnings
 from dataclasses import dataclass
@@ -58,7 +60,8 @@ def ensure_runtime(arch: str | None = None, precision: str | None = None) -> Run
             return _state
         arch_name = _resolve(arch, "MWA_ARCH", "cpu", _VALID_ARCHS, "arch")
         precision_name = _resolve(precision, "MWA_PRECISION", "f64", _VALID_PRECISIONS, "precision")
-        with warnings.catch_warnings():
+        # Taichi prints its banner and arch line on stdout, which belongs to our output (--json).
+        with warnings.catch_warnings(), contextlib.redirect_stdout(sys.stderr):
             # Taichi 1.7 calls locale.getdefaultlocale(), deprecated since Python 3.11.
             warnings.filterwarnings("ignore", message=".*getdefaultlocale", category=DeprecationWarning)
             _init_taichi(arch_name, precision_name)

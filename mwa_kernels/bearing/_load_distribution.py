@@ -212,14 +212,12 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         values = np.where(ball_valid, r["ball_out"][:, :, k], np.nan).astype(float)
         unit, long_name = _BALL_ATTRS[name]
         data[name] = (("config", "ball"), values, {"units": unit, "long_name": long_name})
-    from ..kernels._bearing import CONTACT_LOSS_FRACTION
-
     scale = np.array([c.load_scale for c in batch.constants])
-    threshold = (CONTACT_LOSS_FRACTION * scale)[:, None]
+    threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
     for side in ("inner", "outer"):
         lost = ball_valid & ~(r["ball_out"][:, :, 0 if side == "inner" else 1] > threshold)
         data[f"contact_lost_{side}"] = (("config", "ball"), lost,
-                                        {"long_name": f"{side} contact carries less than {CONTACT_LOSS_FRACTION:g} F_s"})
+                                        {"long_name": f"{side} contact carries less than {L.CONTACT_LOSS_FRACTION:g} F_s"})
     data["displacement"] = (("config", "dof"), r["displacement"].astype(float),
                             {"units": "m (u, v, w), rad (theta_u, theta_v)",
                              "long_name": "outer-race displacement relative to the inner race (pre-deflection)"})

@@ -6,7 +6,7 @@ from the caller's warm start.
 """
 
 
-import taichi as ti
+from ._taichi import ti
 
 from . import _layout as L
 from ._contact import Contact, contact, contact_force, search_dload

@@ -1,7 +1,7 @@
 """The bearing's restoring force and stiffness from its balls (MODEL.md section 4, paper Eqs. 4-5, 22-23)."""
 
 
-import taichi as ti
+from ._taichi import ti
 
 from . import _layout as L
 from ._ball import ball_equilibrium, cold_start, contact_offsets
@@ -9,9 +9,6 @@ from ._waviness import ball_azimuth, ball_waviness
 
 vec5 = ti.types.vector(5, float)
 mat5 = ti.types.matrix(5, 5, float)
-
-#: A contact carrying less than this fraction of the load scale F_s counts as lost.
-CONTACT_LOSS_FRACTION = 1e-6
 
 
 @ti.dataclass
@@ -44,7 +41,7 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     r_o = prm[c, L.R_OUTER]
     tilt_moment = prm[c, L.TILT_MOMENT]
     tol = prm[c, L.TOLERANCE] * prm[c, L.FORCE_SCALE]
-    loss = CONTACT_LOSS_FRACTION * prm[c, L.FORCE_SCALE]
+    loss = L.CONTACT_LOSS_FRACTION * prm[c, L.FORCE_SCALE]
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
     for j in range(balls.shape[1]):
         if j < n_balls:

@@ -12,7 +12,7 @@ deflection: open (Q = 0) where even the thickest film leaves a gap, loaded other
 that is continuous in the geometry. The reported film of an open contact is 0 (MODEL.md section 2).
 """
 
-import taichi as ti
+from ._taichi import ti
 
 FILM_DELTA_EXPONENT = 1.5 * 0.067  # h ~ delta^-b since Q ~ delta^1.5 and h ~ Q^-0.067
 _FILM_ITERATIONS = 50

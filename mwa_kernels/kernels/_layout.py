@@ -46,6 +46,9 @@ BALL_OUTPUTS = (
 )
 N_BALL_OUTPUTS = len(BALL_OUTPUTS)
 
+#: A contact carrying less than this fraction of the load scale F_s counts as lost.
+CONTACT_LOSS_FRACTION = 1e-6
+
 # Per-configuration status codes.
 STATUS_CONVERGED = 0
 STATUS_MAX_ITERATIONS = 1

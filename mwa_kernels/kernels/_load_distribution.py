@@ -10,7 +10,7 @@ difference of each f_k along its own u_k with the balls re-solved (the diagonal 
 """
 
 
-import taichi as ti
+from ._taichi import ti
 
 from . import _layout as L
 from ._bearing import bearing_state, solve5, vec5

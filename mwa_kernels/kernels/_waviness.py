@@ -3,7 +3,7 @@
 
 import math
 
-import taichi as ti
+from ._taichi import ti
 
 from . import _layout as L
 

@@ -1,0 +1,186 @@
+"""The ``mwa`` command line: ``mwa config`` and ``mwa bearing`` (more commands come with the
+system model and the studies). Bad arguments give one line on stderr and exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from ._config_io import load_parameters, parameters_to_toml
+from ._params import ModelOptions, Operation, Parameters
+
+
+class UsageError(Exception):
+    """A bad argument: reported as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line instead of argparse's usage block
+        raise UsageError(message)
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="mwa", description="Moment wheel assemblies on nonlinear ball bearings (Wang et al. 2017).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    config = sub.add_parser("config", help="write the default parameter set (paper Tables 1-2) as commented TOML")
+    config.add_argument("--dump", nargs="?", const="-", metavar="FILE", required=True,
+                        help="write to FILE (stdout without FILE)")
+    config.add_argument("--config", metavar="FILE.toml", help="start from this file instead of the defaults")
+
+    bearing = sub.add_parser("bearing", help="solve one bearing's load distribution and stiffness")
+    bearing.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    bearing.add_argument("--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)")
+    bearing.add_argument("--radial", type=float, default=0.0, metavar="N", help="radial load F_u along u [N]")
+    bearing.add_argument("--moment", type=float, default=0.0, metavar="NM",
+                         help="moment M_v about v, in the plane of the radial load [N m]")
+    bearing.add_argument("--speed", type=float, metavar="RPM", help="wheel speed [rpm] (default: operation.speed_rpm)")
+    bearing.add_argument("--formulation", choices=["consistent", "paper"], help="MODEL.md section 4")
+    bearing.add_argument("--waviness-phase", choices=["paper", "geometric"], help="MODEL.md section 3")
+    bearing.add_argument("--hertz", choices=["exact", "hamrock-brewe"], help="contact stiffness (MODEL.md section 2)")
+    bearing.add_argument("--waviness-at", type=float, metavar="T",
+                         help="use the configured waviness frozen at time T [s] (default: smooth races and balls)")
+    bearing.add_argument("--json", action="store_true", help="print one JSON object in SI units (angles in rad)")
+    bearing.add_argument("--plot", metavar="FILE.png", help="save a figure of the contact loads and angles")
+    return parser
+
+
+def _parameters(args: argparse.Namespace) -> Parameters:
+    params = load_parameters(args.config) if args.config else Parameters.paper()
+    model = params.model
+    changes = {k: getattr(args, k, None) for k in ("formulation", "waviness_phase", "hertz")}
+    if any(v is not None for v in changes.values()):
+        params = params.replace(model=ModelOptions(**{k: v or getattr(model, k) for k, v in changes.items()}))
+    op = params.operation
+    if getattr(args, "preload", None) is not None or getattr(args, "speed", None) is not None:
+        # validated like any Operation: a bad value is a ValueError naming the option's field
+        params = params.replace(operation=Operation(
+            speed_rpm=op.speed_rpm if args.speed is None else args.speed,
+            preload=op.preload if args.preload is None else args.preload, gravity=op.gravity))
+    return params
+
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    params = load_parameters(args.config) if args.config else Parameters.paper()
+    text = parameters_to_toml(params)
+    if args.dump == "-":
+        sys.stdout.write(text)
+    else:
+        with open(args.dump, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    return 0
+
+
+def _finite(name: str, value: float) -> float:
+    if not math.isfinite(value):
+        raise ValueError(f"--{name} = {value} is not finite")
+    return value
+
+
+def _cmd_bearing(args: argparse.Namespace) -> int:
+    for name in ("radial", "moment", "waviness_at"):
+        value = getattr(args, name)
+        if value is not None:
+            _finite(name.replace("_", "-"), value)
+    params = _parameters(args)
+    from .bearing import solve_load_distribution
+
+    load = [args.radial, 0.0, params.operation.preload, 0.0, args.moment]
+    ds = solve_load_distribution(params, load=load, waviness_time=args.waviness_at).isel(config=0)
+    report = _bearing_report(ds, params)
+    if args.plot:
+        from .plotting import plot_load_distribution
+
+        plot_load_distribution(ds.expand_dims("config"), labels=[f"{params.operation.speed_rpm:g} rpm"], path=args.plot,
+                               title=f"F_a {load[2]:g} N, F_u {load[0]:g} N, M_v {load[4]:g} N m")
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(_bearing_table(report))
+    return 0 if report["status"] == "converged" else 1
+
+
+def _bearing_report(ds, params: Parameters) -> dict:
+    balls = []
+    for j in range(params.bearing.n_balls):
+        ball = {name: float(ds[name].values[j]) for name in (
+            "Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer", "film_inner", "film_outer")}
+        ball["azimuth"] = 2 * math.pi * j / params.bearing.n_balls
+        ball["contact_lost"] = bool(ds.contact_lost_inner.values[j] or ds.contact_lost_outer.values[j])
+        balls.append(ball)
+    stiffness = ds.linear_stiffness.values
+    return {
+        "status": str(ds.status_message.values),
+        "status_code": int(ds.status),
+        "formulation": params.model.formulation,
+        "waviness_phase": params.model.waviness_phase,
+        "hertz": params.model.hertz,
+        "speed_rpm": float(ds.speed_rpm),
+        "waviness_time": None if math.isnan(float(ds.waviness_time)) else float(ds.waviness_time),
+        "load": [float(x) for x in ds.external_load.values],
+        "K_inner": float(ds.K_inner),
+        "K_outer": float(ds.K_outer),
+        "displacement": [float(x) for x in ds.displacement.values],
+        "dofs": ["u", "v", "w", "theta_u", "theta_v"],
+        "restoring_force": [float(x) for x in ds.restoring_force.values],
+        "stiffness": [[float(x) for x in row] for row in stiffness],
+        "stiffness_full": [[float(x) for x in row] for row in ds.stiffness.values],
+        "centrifugal_force": float(ds.centrifugal_force),
+        "gyroscopic_moment": float(ds.gyroscopic_moment),
+        "balls_unloaded": int(ds.balls_unloaded),
+        "iterations": int(ds.iterations),
+        "balls": balls,
+    }
+
+
+def _bearing_table(r: dict) -> str:
+    u = r["displacement"]
+    lines = [
+        f"Bearing load distribution: {r['status']}",
+        f"  formulation {r['formulation']}, Hertz {r['hertz']}, speed {r['speed_rpm']:g} rpm, "
+        + ("smooth races and balls" if r["waviness_time"] is None
+           else f"waviness ({r['waviness_phase']} phase) frozen at t = {r['waviness_time']:g} s"),
+        f"  load F_u {r['load'][0]:g} N, F_w (preload) {r['load'][2]:g} N, M_v {r['load'][4]:g} N m",
+        f"  K_inner {r['K_inner']:.5e} N/m^1.5   K_outer {r['K_outer']:.5e} N/m^1.5",
+        f"  F_c {r['centrifugal_force']:.4g} N   M_g {r['gyroscopic_moment']:.4g} N m",
+        f"  pre-deflection u {u[0] * 1e6:.4f} um, v {u[1] * 1e6:.4f} um, w {u[2] * 1e6:.4f} um, "
+        f"theta_u {u[3] * 1e3:.4f} mrad, theta_v {u[4] * 1e3:.4f} mrad",
+        "",
+        "  ball  azimuth   Q_i [N]   Q_o [N]  beta_i  beta_o  delta_i [um] delta_o [um]  h_i [nm]  h_o [nm]",
+    ]
+    for j, b in enumerate(r["balls"]):
+        lines.append(
+            f"  {j:4d} {math.degrees(b['azimuth']):7.1f}  {b['Q_inner']:8.3f}  {b['Q_outer']:8.3f}"
+            f"  {math.degrees(b['beta_inner']):6.2f}  {math.degrees(b['beta_outer']):6.2f}"
+            f"  {b['delta_inner'] * 1e6:11.4f}  {b['delta_outer'] * 1e6:11.4f}"
+            f"  {b['film_inner'] * 1e9:8.2f}  {b['film_outer'] * 1e9:8.2f}" + ("  lost contact" if b["contact_lost"] else ""))
+    lines += ["", "  stiffness -df/du (rows f_u f_v f_w m_u m_v; columns u v w theta_u theta_v; N/m, N/rad, N m/m, N m/rad)"
+              + (" [paper: diagonal by finite differences]" if r["formulation"] == "paper" else "")]
+    for row in r["stiffness"]:
+        lines.append("  " + " ".join(f"{x:12.4e}" for x in row))
+    k = np.array(r["stiffness"])
+    lines.append(f"  axial {k[2, 2]:.4e} N/m, radial {k[0, 0]:.4e} N/m, tilt {k[3, 3]:.4e} N m/rad")
+    return "\n".join(lines)
+
+
+_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mwa`` console script; returns the exit code."""
+    try:
+        args = _build_parser().parse_args(argv)
+        return _COMMANDS[args.command](args)
+    except (UsageError, ValueError, FileNotFoundError, IsADirectoryError) as exc:
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"mwa: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

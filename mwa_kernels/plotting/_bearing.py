@@ -1,0 +1,42 @@
+"""Figure of one bearing's load distribution: contact loads and angles around the bearing."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def plot_load_distribution(ds, labels=None, path=None, title=None):
+    """Contact loads Q_i, Q_o [N] and angles beta_i, beta_o [deg] against ball azimuth for every
+    configuration of a solve_load_distribution dataset (one line style per configuration).
+    Returns the matplotlib Figure; saves it to ``path`` if given."""
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_q, ax_b) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True)
+    for c in range(ds.sizes["config"]):
+        one = ds.isel(config=c)
+        n = int(one.n_balls)
+        azimuth = np.degrees(2 * np.pi * np.arange(n) / n)
+        label = labels[c] if labels is not None else f"config {c}"
+        line, = ax_q.plot(azimuth, one.Q_outer.values[:n], "o-", label=f"{label}: outer")
+        ax_q.plot(azimuth, one.Q_inner.values[:n], "s--", color=line.get_color(), label=f"{label}: inner")
+        ax_b.plot(azimuth, np.degrees(one.beta_outer.values[:n]), "o-", color=line.get_color())
+        ax_b.plot(azimuth, np.degrees(one.beta_inner.values[:n]), "s--", color=line.get_color())
+        lost = (one.contact_lost_inner.values | one.contact_lost_outer.values)[:n]
+        if lost.any():
+            ax_q.plot(azimuth[lost], np.zeros(lost.sum()), "x", color="k", ms=9)
+    ax_q.set_ylabel("contact load Q [N]")
+    ax_b.set_ylabel("contact angle beta [deg]")
+    ax_b.set_xlabel("ball azimuth phi_j [deg]")
+    ax_b.set_xticks(np.arange(0, 361, 60))
+    ax_q.legend(fontsize=8, ncol=2)
+    ax_q.grid(alpha=0.3)
+    ax_b.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        fig.savefig(path, dpi=120)
+    return fig
