@@ -168,10 +168,12 @@ def test_film_changes_the_pre_deflection_only_in_the_consistent_formulation():
         assert (ds.status == 0).all()
         assert float(ds.film_inner[0, 0]) > 1e-8 and float(ds.film_inner[1, 0]) == 0.0
         shift[formulation] = float(ds.displacement[0, 2] - ds.displacement[1, 2])
-    film = float(solve_load_distribution(speed_rpm=5000.0).film_inner[0, 0])
-    # consistent: the film acts as interference at both contacts, the races spread apart by about
-    # the film thickness projected on the axis; paper: it cancels to first order (MODEL.md section 4)
-    assert shift["consistent"] < -0.5 * film * math.sin(math.radians(15))
+    ds = solve_load_distribution(speed_rpm=5000.0).isel(config=0, ball=0)
+    films = float(ds.film_inner + ds.film_outer)
+    beta = 0.5 * float(ds.beta_inner + ds.beta_outer)
+    # consistent: the films are interference along the contact line, so the races part axially by
+    # about (h_i + h_o) / sin(beta); paper: the film cancels to first order (MODEL.md section 4)
+    assert shift["consistent"] == pytest.approx(-films / math.sin(beta), rel=0.1)  # a first-order estimate
     assert abs(shift["paper"]) < 1e-3 * abs(shift["consistent"])
 
 
