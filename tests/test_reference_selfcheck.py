@@ -129,9 +129,11 @@ def test_radial_load_unloads_balls():
     assert 0 < np.count_nonzero(open_) < N_B
     assert np.all(r["Q_outer"][open_] == 0.0)
     assert np.all(r["Q_inner"][~open_] > 0.0)
-    # the loaded zone faces the load (+u pushes the outer race toward phi = pi)
-    phi = r["phi"]
-    assert np.all(np.cos(phi[open_]) > 0.0)
+    # the load is along u: the distribution is symmetric, Q(phi) = Q(-phi)
+    # (with the tilt free, the race also tilts about v: the unloaded balls sit
+    # near phi = +-90 deg, not opposite the load)
+    mirror = (-np.arange(N_B)) % N_B
+    np.testing.assert_allclose(r["Q_inner"][mirror], r["Q_inner"], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(r["force"], [-200.0, 0.0, -50.0, 0.0, 0.0],
                                atol=1e-11 * 200.0)
 
@@ -181,3 +183,25 @@ def test_waviness_converges_and_warm_start_reproduces(phase, formulation):
     np.testing.assert_allclose(warm["displacement"], cold["displacement"],
                                rtol=1e-9, atol=1e-16)
     np.testing.assert_allclose(warm["Q_inner"], cold["Q_inner"], rtol=1e-9)
+
+
+def test_stiffness_symmetric_at_rest(axial_rest):
+    """At rest the contact forces derive from a potential, so the bearing
+    stiffness -df/du (central differences of the load that holds the race at
+    a displacement) is symmetric. Checked through the load-displacement map:
+    perturb each load component and compare the compliance matrix."""
+    base_load = np.array([0.0, 0.0, 50.0, 0.0, 0.0])
+    R_o = axial_rest["R_o"]
+    steps = np.array([1.0, 1.0, 1.0, R_o, R_o]) * 0.5  # N, N m
+    x0 = dict(displacement=axial_rest["displacement"], v=axial_rest["v"])
+    C = np.empty((5, 5))
+    for k in range(5):
+        du = []
+        for sign in (1.0, -1.0):
+            load = base_load.copy()
+            load[k] += sign * steps[k]
+            r = reference_load_distribution(default_params(load=list(load)), x0=x0)
+            assert r["success"]
+            du.append(r["displacement"])
+        C[:, k] = (du[0] - du[1]) / (2.0 * steps[k])
+    assert np.max(np.abs(C - C.T)) < 1e-3 * np.max(np.abs(C))

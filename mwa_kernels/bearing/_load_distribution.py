@@ -212,6 +212,9 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         values = np.where(ball_valid, r["ball_out"][:, :, k], np.nan).astype(float)
         unit, long_name = _BALL_ATTRS[name]
         data[name] = (("config", "ball"), values, {"units": unit, "long_name": long_name})
+    for k, name in enumerate(("ball_v_y", "ball_v_z")):
+        data[name] = (("config", "ball"), np.where(ball_valid, r["balls"][:, :, k], np.nan).astype(float),
+                      {"units": "m", "long_name": f"ball-centre displacement {name[-3:]} (MODEL.md section 4)"})
     scale = np.array([c.load_scale for c in batch.constants])
     threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
     for side in ("inner", "outer"):
