@@ -47,7 +47,30 @@ def _build_parser() -> argparse.ArgumentParser:
                          help="use the configured waviness frozen at time T [s] (default: smooth races and balls)")
     bearing.add_argument("--json", action="store_true", help="print one JSON object in SI units (angles in rad)")
     bearing.add_argument("--plot", metavar="FILE.png", help="save a figure of the contact loads and angles")
+
+    campbell = sub.add_parser("campbell", help="Campbell diagram of the linearised wheel")
+    campbell.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    campbell.add_argument("--speeds", default="0:5000:51", metavar="A:B:N | S1,S2,...",
+                          help="speed grid [rpm]: N points from A to B, or a list (default 0:5000:51)")
+    campbell.add_argument("--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)")
+    campbell.add_argument("--formulation", choices=["consistent", "paper"], help="MODEL.md sections 4-6")
+    campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
+    campbell.add_argument("--json", action="store_true", help="print one JSON object")
+    campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")
     return parser
+
+
+def _speed_grid(text: str) -> list[float]:
+    try:
+        if ":" in text:
+            start, stop, count = text.split(":")
+            count = int(count)
+            if count < 1:
+                raise ValueError
+            return list(np.linspace(float(start), float(stop), count))
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--speeds {text!r} is invalid: use A:B:N (N >= 1 points) or a list S1,S2,...") from None
 
 
 def _parameters(args: argparse.Namespace) -> Parameters:
@@ -168,7 +191,44 @@ def _bearing_table(r: dict) -> str:
     return "\n".join(lines)
 
 
-_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing}
+def _cmd_campbell(args: argparse.Namespace) -> int:
+    speeds = _speed_grid(args.speeds)
+    if any(not math.isfinite(x) or x < 0 or x > 1e5 for x in speeds):
+        raise ValueError(f"--speeds {args.speeds!r}: every speed must be in [0, 100000] rpm")
+    if args.modes < 1:
+        raise ValueError(f"--modes = {args.modes} is out of range: must be >= 1")
+    args.speed = None
+    params = _parameters(args)
+    from .linear import linearize, modal_analysis
+
+    campbell = modal_analysis(linearize(params, speeds))
+    n = min(args.modes, campbell.dataset.sizes["mode"])
+    if args.plot:
+        campbell.plot(args.plot, n_modes=n)
+    report = campbell.to_json()
+    for key in ("frequency_hz", "damping_ratio", "whirl"):
+        report[key] = [row[:n] for row in report[key]]
+    report["crossings"] = [c for c in report["crossings"] if c["mode"] < n]
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(_campbell_table(report))
+    return 0
+
+
+def _campbell_table(r: dict) -> str:
+    lines = [f"Campbell diagram: {r['formulation']} formulation, preload {r['preload']:g} N", "",
+             "  speed [rpm]  " + "  ".join(f"mode {m + 1:>2}  " for m in range(len(r["frequency_hz"][0])))]
+    short = {"forward": "F", "backward": "B", "none": "-"}
+    for speed, freqs, whirls in zip(r["speed_rpm"], r["frequency_hz"], r["whirl"]):
+        lines.append(f"  {speed:11.1f}  " + "  ".join(f"{f:8.2f} {short[w]}" for f, w in zip(freqs, whirls)))
+    lines += ["", "  frequencies in Hz; F forward, B backward whirl, - none (axial or planar)", "", "  crossings:"]
+    for c in r["crossings"]:
+        lines.append(f"    mode {c['mode'] + 1} x {c['line']:>5} at {c['speed_rpm']:8.1f} rpm, {c['frequency_hz']:7.2f} Hz ({c['whirl']})")
+    return "\n".join(lines)
+
+
+_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -176,7 +236,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = _build_parser().parse_args(argv)
         return _COMMANDS[args.command](args)
-    except (UsageError, ValueError, FileNotFoundError, IsADirectoryError) as exc:
+    except (UsageError, ValueError, RuntimeError, FileNotFoundError, IsADirectoryError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"mwa: error: {message}", file=sys.stderr)
         return 2

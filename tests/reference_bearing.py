@@ -16,9 +16,11 @@ The contact deflections are eliminated exactly, per contact, by a scalar
 monotone root solve (safeguarded Newton in ln(delta), then polished in delta):
 
 * Omega > 0: the film h(Q) with Q = K delta^1.5 makes the contact relation
-  implicit (MODEL.md section 2); it has exactly one root delta > 0 for every
-  geometry (see ``_Contact.solve``), so every contact carries a positive,
-  possibly astronomically small, load. No clipping.
+  implicit (MODEL.md section 2). The film is held at h_max = h(W = 1e-9)
+  below that load (FILM_MIN_LOAD, the package's README "Film at vanishing
+  load"); the relation then has exactly one root delta > 0 unless the
+  contact stays open even with the thickest film, where Q = 0 and the
+  reported film is 0 (see ``_Contact.solve``).
 * Omega = 0: no film; delta is explicit and Q = K max(delta, 0)^1.5.
 
 Residuals: outer-race equilibrium load + f(u) = 0 (Eqs 23-24), and per ball
@@ -33,8 +35,11 @@ R1 = R2 = 0 holds for a whole region of (v_y, v_z). The reported
 
 Everything is scaled: lengths by 1e-6 m (tilts by 1e-6 m / R_o), forces by
 the load scale F_s, moments by F_s R_o. Solved with scipy.optimize.root
-("hybr", then "lm" as a fallback) and polished with Newton steps on a
-central finite-difference Jacobian.
+"hybr" on the coupled system; if that fails (typically balls that nearly
+lose contact at speed), fallbacks in turn: a nested solve (race DOFs by
+"hybr", each ball's 2x2 equilibrium by damped Newton from several starts),
+a continuation in an added axial load, and "lm". Finally polished with
+Newton steps on a central finite-difference Jacobian.
 """
 
 from __future__ import annotations
@@ -306,9 +311,10 @@ class _Contact:
 
         Omega = 0: delta = S explicitly, Q = K max(delta, 0)^1.5.
         Omega > 0: F(delta) = delta - S(delta) is strictly increasing on
-        (0, inf), -> -inf as delta -> 0+ (film -> inf) and -> +inf as
-        delta -> inf, so it has one root delta > 0 (consistent: dS = h' < 0;
-        paper: dS = (1 - cos(beta - beta0)) h' <= 0, h' < 0). Solved in x = ln delta
+        (0, inf) (consistent: dS = h' <= 0; paper: dS = (1 - cos(beta - beta0)) h'
+        <= 0) and -> +inf as delta -> inf; as delta -> 0+ the film is capped
+        at h_max, so F(0+) = -S(0+): one root delta > 0 when S(0+) > 0, else
+        the contact is open (Q = 0, film reported 0). Solved in x = ln delta
         by safeguarded (bracketed) Newton, then polished by Newton in delta.
         """
         if not self.has_film:
@@ -545,7 +551,7 @@ def _ball_residuals(b, disp, vy, vz):
     return np.stack([s["R1"], s["R2"]], axis=1) / b.F_s
 
 
-def _ball_newton(b, disp, vy, vz, max_iter=60, tol=2e-15):
+def _ball_newton(b, disp, vy, vz, max_iter=40, tol=2e-15):
     """Damped Newton on every ball's 2x2 equilibrium at once (the balls are
     independent for a given race displacement), with a central-difference
     2x2 Jacobian per ball and per-ball backtracking on |R_j|. A ball stops
@@ -567,7 +573,7 @@ def _ball_newton(b, disp, vy, vz, max_iter=60, tol=2e-15):
             step = -np.einsum("nij,nj->ni", np.linalg.pinv(J), r) * ell
             t = np.ones(b.N)
             todo = active.copy()
-            for _ in range(30):
+            for _ in range(25):
                 vy_try = np.where(todo, vy + t * step[:, 0], vy)
                 vz_try = np.where(todo, vz + t * step[:, 1], vz)
                 r_try = _ball_residuals(b, disp, vy_try, vz_try)
@@ -635,7 +641,7 @@ class _NestedSolver:
         zu0 = z0[:5].copy()
         with np.errstate(all="ignore"):
             sol = optimize.root(self.residual, zu0, method="hybr",
-                                options=dict(xtol=1e-15, maxfev=400))
+                                options=dict(xtol=1e-15, maxfev=150))
         disp = sol.x * b.x_scale[:5]
         vy, vz = self.balls(disp)
         return b.pack(disp, vy, vz)

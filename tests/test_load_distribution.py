@@ -24,7 +24,7 @@ def test_pure_axial_preload_loads_all_balls_alike(speed, formulation):
     assert int(ds.status) == 0
     for name in ("Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer", "film_inner"):
         values = ds[name].values
-        # identical to the solver's precision (ball residuals below 1e-11 F_s)
+        # identical to the solver's precision (ball residuals below 1e-12 F_s)
         assert np.ptp(values) <= 1e-10 * np.abs(values).max(), name
     f = ds.restoring_force.values
     assert np.abs(f[[0, 1]]).max() <= 1e-9 * f_a and np.abs(f[[3, 4]]).max() <= 1e-9 * f_a * R_O
@@ -86,7 +86,7 @@ def test_radial_load_turned_by_one_ball_turns_the_solution(speed):
     ds = solve_load_distribution(load=np.stack([load, turned]), speed_rpm=speed)
     assert (ds.status == 0).all()
     a, b = ds.isel(config=0), ds.isel(config=1)
-    # absolute floors: a ball barely touching is only defined to the residual tolerance (1e-11 F_s),
+    # absolute floors: a ball barely touching is only defined to the residual tolerance (1e-12 F_s),
     # i.e. to ~1e-13 m of deflection
     floors = {"Q": 1e-9 * float(a.load_scale), "beta": 1e-9, "delta": 1e-12}
     for name in ("Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer"):

@@ -139,7 +139,7 @@ def test_radial_load_unloads_balls():
 
 
 def test_radial_load_at_speed_keeps_all_contacts():
-    """At Omega > 0 every contact carries a positive (film) load."""
+    """At Omega > 0 the film keeps every contact of this case loaded."""
     r = reference_load_distribution(
         default_params(load=[200.0, 0.0, 50.0, 0.0, 0.0], speed_rpm=5000.0))
     assert r["success"] and r["residual_max"] < 1e-13

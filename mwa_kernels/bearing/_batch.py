@@ -18,8 +18,17 @@ from ._film import FILM_LOAD_EXPONENT, film_cap, film_coefficient
 from ._hertz import HertzContact, hertz_contact
 from ._kinematics import BallKinematics, ball_kinematics
 
-#: Default relative tolerance of the ball and race residuals (of the load scale), f64.
-DEFAULT_TOLERANCE = {"f64": 1e-11, "f32": 1e-5}
+#: Default relative tolerance of the race residual (of the load scale F_s), by precision.
+DEFAULT_TOLERANCE = {"f64": 1e-10, "f32": 1e-4}
+#: Balls are solved 100 times tighter than the race (N_b ball errors add up in the race force),
+#: but not below what the precision resolves.
+BALL_TOLERANCE_FACTOR = 0.01
+BALL_TOLERANCE_FLOOR = {"f64": 1e-13, "f32": 1e-5}
+
+
+def ball_tolerance(tolerance: float, precision: str) -> float:
+    """Relative ball residual tolerance that goes with the race ``tolerance``."""
+    return max(BALL_TOLERANCE_FACTOR * tolerance, BALL_TOLERANCE_FLOOR[precision])
 
 
 @lru_cache(maxsize=4096)
@@ -87,6 +96,7 @@ def pack_batch(
     smooth: np.ndarray,
     tolerance: float,
     dtype=np.float64,
+    precision: str = "f64",
 ) -> BearingBatch:
     """Tables for len(params) configurations; ``loads`` (n, 5), ``speeds_rpm``, ``times`` [s] and
     ``smooth`` (ignore the waviness) per configuration."""
@@ -127,6 +137,7 @@ def pack_batch(
         row[L.WAVINESS_PHASE] = L.WAVINESS_PHASE_CODES[p.model.waviness_phase]
         row[L.FORCE_SCALE] = scale
         row[L.TOLERANCE] = tolerance
+        row[L.BALL_TOLERANCE] = ball_tolerance(tolerance, precision)
         row[L.LOAD : L.LOAD + 5] = loads[c]
         if not smooth[c]:
             for s, name in enumerate(L.SURFACES):

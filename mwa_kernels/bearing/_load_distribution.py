@@ -102,7 +102,7 @@ def _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase
         raise ValueError(f"tolerance = {tolerance} is out of range: must be in (0, 0.01)")
     runtime = ensure_runtime()
     tol = DEFAULT_TOLERANCE[runtime.precision] if tolerance is None else float(tolerance)
-    batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype)
+    batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype, runtime.precision)
     return _Prepared(plist, loads, speeds, times, smooth, batch, runtime.dtype)
 
 
@@ -128,7 +128,7 @@ def solve_load_distribution(
     which the configured waviness (and the ball azimuths) are frozen. ``formulation``,
     ``waviness_phase``, ``hertz`` override the configurations' model options. ``n_configs`` sets the
     batch size when everything else is scalar. ``initial_displacement`` (n, 5) replaces the built-in
-    start. ``tolerance``: residuals relative to the load scale F_s (default 1e-11 in f64).
+    start. ``tolerance``: race residual relative to the load scale F_s (default 1e-10 in f64; balls 1/100 of it).
     Returns a Dataset with dims (config, ball), (config, dof) and (config, force_component, dof)
     and a per-configuration ``status`` (0 = converged; see ``status_message``).
     """

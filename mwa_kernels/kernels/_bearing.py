@@ -40,7 +40,7 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     out.stiffness = mat5(0.0)
     r_o = prm[c, L.R_OUTER]
     tilt_moment = prm[c, L.TILT_MOMENT]
-    tol = prm[c, L.TOLERANCE] * prm[c, L.FORCE_SCALE]
+    tol = prm[c, L.BALL_TOLERANCE] * prm[c, L.FORCE_SCALE]
     loss = L.CONTACT_LOSS_FRACTION * prm[c, L.FORCE_SCALE]
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
     for j in range(balls.shape[1]):

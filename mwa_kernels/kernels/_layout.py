@@ -27,10 +27,11 @@ TIME = 17  # time at which the waviness is read [s]
 FORMULATION = 18  # 0 consistent, 1 paper (MODEL.md section 4)
 WAVINESS_PHASE = 19  # 0 paper, 1 geometric (MODEL.md section 3)
 FORCE_SCALE = 20  # load scale F_s [N] for the convergence tests
-TOLERANCE = 21  # relative residual tolerance (of F_s)
+TOLERANCE = 21  # relative race residual tolerance (of F_s)
 FILM_CAP_INNER = 22  # largest film thickness h_max [m], Hamrock-Dowson at the load of W = FILM_MIN_LOAD
 FILM_CAP_OUTER = 23
-LOAD = 24  # 5 slots: external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m]
+BALL_TOLERANCE = 24  # relative ball residual tolerance (of F_s)
+LOAD = 25  # 5 slots: external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m]
 N_SLOTS = LOAD + 5
 
 FORMULATION_CODES = {"consistent": 0, "paper": 1}

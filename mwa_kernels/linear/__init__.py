@@ -1,0 +1,9 @@
+"""Linearised wheel: Campbell diagram, whirl, critical speeds, harmonic response (MODEL.md section 6)."""
+
+from ._campbell import Campbell, excitation_lines, modal_analysis
+from ._harmonic import harmonic_response, imbalance_response
+from ._linearize import LinearSystem, linearize
+from ._modal import mac, quadratic_eigen
+
+__all__ = ["Campbell", "LinearSystem", "excitation_lines", "harmonic_response", "imbalance_response", "linearize",
+           "mac", "modal_analysis", "quadratic_eigen"]

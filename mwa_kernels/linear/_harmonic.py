@@ -1,0 +1,30 @@
+"""Steady harmonic response of the linearised wheel (MODEL.md section 6; the start state of MODEL.md
+section 7): X = (-w^2 M + i w (C1 + Omega G) + K)^-1 F for q(t) = Re(X e^{i w t})."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._linearize import LinearSystem
+
+
+def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequency: float) -> np.ndarray:
+    """Complex amplitude X (13,) of the response to F(t) = Re(force e^{i w t}) at speed ``index``
+    of ``linear``, w = ``frequency`` [rad/s]; ``force`` (13,) complex [N, N m]."""
+    system = linear.system
+    w = float(frequency)
+    dynamic = -w * w * system.mass + 1j * w * linear.damping(index) + linear.stiffness[index]
+    return np.linalg.solve(dynamic, np.asarray(force, complex))
+
+
+def imbalance_response(linear: LinearSystem) -> dict[str, np.ndarray]:
+    """Steady response to the static and dynamic imbalance at every speed of ``linear`` (w = Omega).
+
+    Returns ``q`` (n, 13) complex amplitudes [m, rad] and ``bearing_force`` (n, 5) complex amplitudes
+    of the linearised total bearing force on the flywheel, -K_fw (q_fw - q_s) [N, N m].
+    """
+    system = linear.system
+    q = np.array([harmonic_response(linear, i, system.imbalance_amplitude(w), w) for i, w in enumerate(linear.speeds)])
+    k_fw = linear.stiffness[:, :5, :5] - system.stiffness[None, :5, :5]
+    force = -np.einsum("nij,nj->ni", k_fw, q[:, :5] - q[:, 5:10])
+    return {"q": q, "bearing_force": force}

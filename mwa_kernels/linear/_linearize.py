@@ -1,0 +1,69 @@
+"""The wheel linearised about the preloaded bearings at each speed (MODEL.md section 6, Eqs. 41-45)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from .._params import ModelOptions, Operation, Parameters
+from ..bearing import rpm_to_rad_s, solve_load_distribution
+from ..system import SystemModel
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """M, C1, G and the speed-dependent K = K1 + bearing blocks, for a grid of speeds.
+
+    ``speeds_rpm`` (n,); ``stiffness`` (n, 13, 13) [N/m, N/rad]; ``bearing`` the load-distribution
+    dataset behind it (one configuration per speed); ``system`` the SystemModel.
+    """
+
+    system: SystemModel
+    speeds_rpm: np.ndarray
+    stiffness: np.ndarray = field(repr=False)
+    bearing: xr.Dataset = field(repr=False)
+
+    @property
+    def speeds(self) -> np.ndarray:
+        """Omega [rad/s] per speed."""
+        return np.array([rpm_to_rad_s(s) for s in self.speeds_rpm])
+
+    def damping(self, index: int) -> np.ndarray:
+        """C1 + Omega G at speed ``index`` [N s/m]."""
+        return self.system.damping + self.speeds[index] * self.system.gyroscopic
+
+
+def linearize(
+    params: Parameters | None = None,
+    speeds_rpm: Sequence[float] | np.ndarray = (0.0, 5000.0),
+    *,
+    preload: float | None = None,
+    formulation: str | None = None,
+) -> LinearSystem:
+    """Linearise the wheel at each speed: K_b = -df/du of one bearing at its preloaded state u_o
+    (centrifugal and gyroscopic ball loads and film at that speed), the full 5x5 matrix under
+    ``consistent`` and its finite-difference diagonal under ``paper`` (MODEL.md section 6), put
+    into K1 through both bearing transforms. Gravity does not enter: the linearisation is about
+    the preload state, as in the paper."""
+    params = params or Parameters.paper()
+    if formulation is not None:
+        m = params.model
+        params = params.replace(model=ModelOptions(formulation=formulation, waviness_phase=m.waviness_phase,
+                                                   hertz=m.hertz))
+    if preload is not None:
+        op = params.operation
+        params = params.replace(operation=Operation(speed_rpm=op.speed_rpm, preload=preload, gravity=op.gravity))
+    speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
+    if speeds.ndim != 1 or speeds.size == 0:
+        raise ValueError(f"speeds_rpm has shape {speeds.shape}: must be a non-empty list of speeds")
+    bearing = solve_load_distribution(params, speed_rpm=speeds)
+    failed = np.nonzero(bearing.status.values != 0)[0]
+    if failed.size:
+        raise RuntimeError(f"bearing load distribution failed at {speeds[failed]} rpm: "
+                           f"{bearing.status_message.values[failed[0]]}")
+    system = SystemModel.from_parameters(params)
+    stiffness = system.stiffness[None] + system.bearing_stiffness_blocks(bearing.linear_stiffness.values)
+    return LinearSystem(system, speeds, stiffness, bearing)

@@ -1,0 +1,143 @@
+"""System matrices and load vectors of the wheel (MODEL.md section 5, paper Eqs. 25-40).
+
+One place for them: the linear analysis and the time integrator both build on ``SystemModel``.
+Generalised coordinates q = [u_fw, v_fw, w_fw, theta_u_fw, theta_v_fw, u_s, v_s, w_s,
+theta_u_s, theta_v_s, u_f, v_f, w_f] (m, rad). A point at height z on a body moves by
+(u + z theta_v, v - z theta_u).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._params import Parameters
+
+DOF_NAMES = ("u_fw", "v_fw", "w_fw", "theta_u_fw", "theta_v_fw", "u_s", "v_s", "w_s", "theta_u_s",
+             "theta_v_s", "u_f", "v_f", "w_f")
+DOF_UNITS = ("m", "m", "m", "rad", "rad", "m", "m", "m", "rad", "rad", "m", "m", "m")
+N_DOF = 13
+FLYWHEEL = slice(0, 5)
+SPINDLE = slice(5, 10)
+
+
+def bearing_transforms(lower_offset: float, upper_offset: float, formulation: str = "consistent"):
+    """(T_L, T_U): outer-race displacement of the lower / upper bearing from the relative
+    flywheel-spindle displacement, u_b = T (q_fw - q_s) + u_o (Eqs. 25-27).
+
+    Rigid-body transforms by default; the upper bearing frame is turned half a turn about X (the
+    face-to-face pair). ``formulation="paper"`` adds the paper's Eq. 27 entries T_L[3,1] = -1/l1,
+    T_L[4,0] = 1/l1, T_U[3,1] = 1/l2, T_U[4,0] = 1/l2, which tilt a bearing under a pure translation.
+    """
+    l1, l2 = lower_offset, upper_offset
+    lower = np.array([[1, 0, 0, 0, -l1], [0, 1, 0, l1, 0], [0, 0, 1, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, 1]], float)
+    upper = np.array([[1, 0, 0, 0, l2], [0, -1, 0, l2, 0], [0, 0, -1, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, -1]], float)
+    if formulation == "paper":
+        lower[3, 1], lower[4, 0] = -1.0 / l1, 1.0 / l1
+        upper[3, 1], upper[4, 0] = 1.0 / l2, 1.0 / l2
+    elif formulation != "consistent":
+        raise ValueError(f"formulation = {formulation!r} is invalid: must be 'consistent' or 'paper'")
+    return lower, upper
+
+
+def _structural_stiffness(w) -> np.ndarray:
+    """K1 of Eqs. 34, 37-39 (MODEL.md section 5): spindle and bracket; the bearings couple the flywheel."""
+    k = np.zeros((N_DOF, N_DOF))
+    l1, l2 = w.lower_bearing_offset, w.upper_bearing_offset
+    kx1, ky1, kx2, ky2 = w.spindle_stiffness_x1, w.spindle_stiffness_y1, w.spindle_stiffness_x2, w.spindle_stiffness_y2
+    kz = w.spindle_axial_stiffness
+    entries = {
+        (5, 5): kx1 + kx2, (5, 9): kx2 * l2 - kx1 * l1, (5, 7): -w.spindle_coupling_xz, (5, 10): -kx1,
+        (6, 6): ky1 + ky2, (6, 8): ky1 * l1 - ky2 * l2, (6, 7): -w.spindle_coupling_yz, (6, 11): -ky1,
+        (7, 7): kz, (7, 12): -kz,
+        (8, 8): ky1 * l1**2 + ky2 * l2**2, (8, 11): -ky1 * l1,
+        (9, 9): kx1 * l1**2 + kx2 * l2**2, (9, 10): kx1 * l1,
+        (10, 10): kx1 + w.bracket_stiffness_x, (11, 11): ky1 + w.bracket_stiffness_y,
+        (12, 12): kz + w.bracket_stiffness_z,
+    }
+    for (i, j), value in entries.items():
+        k[i, j] = k[j, i] = value
+    return k
+
+
+@dataclass(frozen=True)
+class SystemModel:
+    """Matrices of M q'' + (C1 + Omega G) q' + K1 q = F_b + F_e + F_g (Eq. 32), SI units.
+
+    ``mass`` M, ``stiffness`` K1 [N/m, N/rad], ``damping`` C1 = varsigma K1 [N s/m],
+    ``gyroscopic`` G (G[3,4] = I_p, G[4,3] = -I_p) [kg m^2]; ``lower``/``upper`` the bearing
+    transforms T_L, T_U; ``gravity`` g [m/s^2] along -Z.
+    """
+
+    params: Parameters
+    gravity: float
+    formulation: str
+    mass: np.ndarray = field(repr=False)
+    stiffness: np.ndarray = field(repr=False)
+    damping: np.ndarray = field(repr=False)
+    gyroscopic: np.ndarray = field(repr=False)
+    lower: np.ndarray = field(repr=False)
+    upper: np.ndarray = field(repr=False)
+
+    @classmethod
+    def from_parameters(cls, params: Parameters | None = None, *, gravity: float | None = None,
+                        formulation: str | None = None) -> "SystemModel":
+        """The model of ``params`` (default: the paper's); ``gravity`` [m/s^2] defaults to
+        operation.gravity (9.81 ground test, 0 in orbit), ``formulation`` to model.formulation."""
+        params = params or Parameters.paper()
+        w = params.wheel
+        g = params.operation.gravity if gravity is None else float(gravity)
+        if not (np.isfinite(g) and g >= 0):
+            raise ValueError(f"gravity = {g} m/s^2 is out of range: must be finite and >= 0")
+        formulation = formulation or params.model.formulation
+        mass = np.diag([w.flywheel_mass] * 3 + [w.flywheel_diametral_inertia] * 2 + [w.spindle_mass] * 3
+                       + [w.spindle_inertia] * 2 + [w.bracket_mass] * 3)
+        k1 = _structural_stiffness(w)
+        gyro = np.zeros((N_DOF, N_DOF))
+        gyro[3, 4], gyro[4, 3] = w.flywheel_polar_inertia, -w.flywheel_polar_inertia  # Eq. 1
+        lower, upper = bearing_transforms(w.lower_bearing_offset, w.upper_bearing_offset, formulation)
+        return cls(params, g, formulation, mass, k1, w.damping_coefficient * k1, gyro, lower, upper)
+
+    def bearing_stiffness_blocks(self, bearing_stiffness: np.ndarray) -> np.ndarray:
+        """13x13 contribution of the bearing pair for a bearing stiffness K_b (5x5, or (..., 5, 5)):
+        [[K_fw, -K_fw], [-K_fw, K_fw]] on (flywheel, spindle), K_fw = T_L^T K_b T_L + T_U^T K_b T_U
+        (Eqs. 43-45)."""
+        kb = np.asarray(bearing_stiffness, float)
+        k_fw = self.lower.T @ kb @ self.lower + self.upper.T @ kb @ self.upper
+        out = np.zeros(kb.shape[:-2] + (N_DOF, N_DOF))
+        out[..., FLYWHEEL, FLYWHEEL] = k_fw
+        out[..., FLYWHEEL, SPINDLE] = -k_fw
+        out[..., SPINDLE, FLYWHEEL] = -k_fw
+        out[..., SPINDLE, SPINDLE] = k_fw
+        return out
+
+    def gravity_load(self) -> np.ndarray:
+        """F_g = -g [0, 0, m_fw, 0, 0, 0, 0, m_s, 0, 0, 0, 0, m_f] [N] (Eq. 32)."""
+        w = self.params.wheel
+        f = np.zeros(N_DOF)
+        f[2], f[7], f[12] = -self.gravity * w.flywheel_mass, -self.gravity * w.spindle_mass, -self.gravity * w.bracket_mass
+        return f
+
+    def imbalance_amplitude(self, speed: float) -> np.ndarray:
+        """Complex amplitude F of the imbalance load F_e(t) = Re(F e^{i Omega t}) at ``speed`` Omega
+        [rad/s] (Eqs. 2-3, 36): Omega^2 [U_s e^{i phi_s}, -i U_s e^{i phi_s}, 0, U_d e^{i phi_d},
+        -i U_d e^{i phi_d}, 0, ...] [N, N m]."""
+        w = self.params.wheel
+        f = np.zeros(N_DOF, complex)
+        s = w.static_imbalance * np.exp(1j * w.static_imbalance_phase)
+        d = w.dynamic_imbalance * np.exp(1j * w.dynamic_imbalance_phase)
+        f[0], f[1], f[3], f[4] = s, -1j * s, d, -1j * d
+        return speed**2 * f
+
+    def imbalance_load(self, speed: float, time) -> np.ndarray:
+        """F_e(t) [N, N m], shape (..., 13), at ``speed`` [rad/s] and ``time`` [s]."""
+        t = np.asarray(time, float)[..., None]
+        return np.real(self.imbalance_amplitude(speed) * np.exp(1j * speed * t))
+
+    def ground_force(self, q: np.ndarray) -> np.ndarray:
+        """Force into the ground through the bracket springs [k_fx u_f, k_fy v_f, k_fz w_f] [N]."""
+        w = self.params.wheel
+        q = np.asarray(q)
+        return np.stack([w.bracket_stiffness_x * q[..., 10], w.bracket_stiffness_y * q[..., 11],
+                         w.bracket_stiffness_z * q[..., 12]], axis=-1)
