@@ -336,8 +336,8 @@ class Wheel:
     spindle_stiffness_y1: float = _p(1e7, "N/m", "spindle stiffness k_y1 at z = -l1", **_POS)
     spindle_stiffness_x2: float = _p(6e6, "N/m", "spindle stiffness k_x2 at z = +l2", **_POS)
     spindle_stiffness_y2: float = _p(6e6, "N/m", "spindle stiffness k_y2 at z = +l2", **_POS)
-    spindle_coupling_xz: float = _p(1e6, "N/m", "spindle axial-transversal coupling k_sxz", **_POS)
-    spindle_coupling_yz: float = _p(1e6, "N/m", "spindle axial-transversal coupling k_syz", **_POS)
+    spindle_coupling_xz: float = _p(1e6, "N/m", "spindle axial-transversal coupling k_sxz", **_NONNEG)
+    spindle_coupling_yz: float = _p(1e6, "N/m", "spindle axial-transversal coupling k_syz", **_NONNEG)
     spindle_axial_stiffness: float = _p(1e8, "N/m", "spindle axial stiffness k_sz = k_z1", **_POS)
     bracket_mass: float = _p(1.5, "kg", "mounting bracket mass m_f", **_POS)
     bracket_stiffness_x: float = _p(1e8, "N/m", "bracket stiffness to ground k_fx", **_POS)
@@ -352,15 +352,16 @@ class Wheel:
 class Operation:
     """Operating point: wheel speed [rpm], axial preload [N], gravity [m/s^2].
 
-    ``preload`` is a PLACEHOLDER: the paper gives no preload (MODEL.md sections 1 and 8);
-    50 N stands in until a later calibration replaces it.
+    ``preload``: the paper gives none (MODEL.md sections 1 and 8). 82.8 N is the value for which
+    the linear model best reproduces the paper's Fig. 14 (consistent formulation;
+    ``studies/calibrate_preload.py``, README "Calibration").
     """
 
     _SECTION: ClassVar[str] = "operation"
 
     speed_rpm: float = _p(5000.0, "rpm", "wheel speed Omega", min=0.0, max=100000.0)
-    preload: float = _p(50.0, "N", "axial preload F_a of each bearing (PLACEHOLDER, not in "
-                        "the paper)", **_POS)
+    preload: float = _p(82.8, "N", "axial preload F_a of each bearing (not in the paper: "
+                        "calibrated against Fig. 14)", **_POS)
     gravity: float = _p(9.81, "m/s^2", "gravity along -Z (0 in orbit)", **_NONNEG)
 
     def __post_init__(self) -> None:
@@ -418,7 +419,7 @@ class Parameters:
 
     @classmethod
     def paper(cls) -> Parameters:
-        """The paper's parameters (with the placeholder preload, see :class:`Operation`)."""
+        """The paper's parameters (with the calibrated preload, see :class:`Operation`)."""
         return cls()
 
     def replace(self, **changes: Any) -> Parameters:

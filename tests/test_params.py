@@ -52,7 +52,7 @@ def test_defaults_match_model_tables():
     assert (w.spindle_stiffness_x1, w.spindle_stiffness_x2, w.spindle_axial_stiffness) == (
         1e7, 6e6, 1e8)
     assert (w.bracket_mass, w.bracket_stiffness_x, w.bracket_stiffness_z) == (1.5, 1e8, 1e9)
-    assert (p.operation.speed_rpm, p.operation.preload, p.operation.gravity) == (5000.0, 50.0,
+    assert (p.operation.speed_rpm, p.operation.preload, p.operation.gravity) == (5000.0, 82.8,
                                                                                  9.81)
     assert p.model == ModelOptions("consistent", "paper", "exact")
 
@@ -91,7 +91,7 @@ def test_every_field_has_unit_and_doc():
     units = {f.name: f.metadata["unit"] for f in dataclasses.fields(BearingGeometry)}
     assert units["contact_angle_deg"] == "deg" and units["n_balls"] == "-"
     assert {f.name: f.metadata["unit"] for f in dataclasses.fields(Operation)}["speed_rpm"] == "rpm"
-    assert "PLACEHOLDER" in Operation.__doc__
+    assert "calibrated against Fig. 14" in dict((f.name, f.metadata["doc"]) for f in dataclasses.fields(Operation))["preload"]
 
 
 # --------------------------------------------------------------------------- validation
