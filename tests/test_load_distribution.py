@@ -174,7 +174,11 @@ def test_film_changes_the_pre_deflection_only_in_the_consistent_formulation():
     # consistent: the films are interference along the contact line, so the races part axially by
     # about (h_i + h_o) / sin(beta); paper: the film cancels to first order (MODEL.md section 4)
     assert shift["consistent"] == pytest.approx(-films / math.sin(beta), rel=0.1)  # a first-order estimate
-    assert abs(shift["paper"]) < 1e-3 * abs(shift["consistent"])
+    # paper: the film enters only through eps = 1 - cos(beta - beta0) (kernels/_contact.py), so what
+    # is left of it is eps times the consistent shift, a few parts in 1e4 here
+    eps = 1 - math.cos(max(float(ds.beta_inner), float(ds.beta_outer)) - math.radians(15))
+    assert abs(shift["paper"]) < 2 * eps * films / math.sin(beta)
+    assert abs(shift["paper"]) < 1e-2 * abs(shift["consistent"])
 
 
 def test_failure_is_flagged_not_silent():
