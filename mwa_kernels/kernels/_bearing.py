@@ -27,9 +27,9 @@ class BearingState:
 
 @ti.func
 def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
-                  ball_out: ti.template(), c, u, warm) -> BearingState:
+                  ball_out: ti.template(), c, u, t, warm) -> BearingState:
     """Solve every ball of configuration c at race displacement u = [u, v, w, theta_u, theta_v]
-    (relative to the inner race) and sum them up (Eq. 23).
+    (relative to the inner race) at time t [s] (ball azimuths, waviness) and sum them up (Eq. 23).
 
     ``balls[c, j, :]`` holds (v_y, v_z, delta_i, delta_o), the warm start, read when ``warm`` is
     nonzero and always written back; ``ball_out[c, j, :]`` receives the per-ball outputs
@@ -45,9 +45,9 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
     for j in range(balls.shape[1]):
         if j < n_balls:
-            phi = ball_azimuth(prm, c, j)
+            phi = ball_azimuth(prm, c, j, t)
             cp, sp = ti.cos(phi), ti.sin(phi)
-            wav = ball_waviness(prm, harm, ball_phase, c, j)
+            wav = ball_waviness(prm, harm, ball_phase, c, j, t)
             # Eqs. 4-5 and 12: race displacement seen by ball j, waviness included
             zeta = u[0] * cp + u[1] * sp + wav.p_outer - wav.p_inner
             eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner

@@ -23,7 +23,7 @@ TILT_MOMENT = 13  # Q_theta = lambda_o M_g r_go / d_b [N m]
 CAGE_SPEED = 14  # omega_c [rad/s]
 SPIN_SPEED = 15  # omega_s [rad/s]
 SPEED = 16  # Omega [rad/s]
-TIME = 17  # time at which the waviness is read [s]
+TIME = 17  # time at which the load distribution reads the waviness and ball azimuths [s]
 FORMULATION = 18  # 0 consistent, 1 paper (MODEL.md section 4)
 WAVINESS_PHASE = 19  # 0 paper, 1 geometric (MODEL.md section 3)
 FORCE_SCALE = 20  # load scale F_s [N] for the convergence tests

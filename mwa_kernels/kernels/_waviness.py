@@ -22,9 +22,9 @@ class BallWaviness:
 
 
 @ti.func
-def ball_azimuth(prm: ti.template(), c, j):
-    """phi_j(t) = omega_c t + 2 pi j / N_b [rad], j = 0..N_b-1 (MODEL.md section 3)."""
-    return prm[c, L.CAGE_SPEED] * prm[c, L.TIME] + 2.0 * math.pi * j / prm[c, L.N_BALLS]
+def ball_azimuth(prm: ti.template(), c, j, t):
+    """phi_j(t) = omega_c t + 2 pi j / N_b [rad] at time t [s], j = 0..N_b-1 (MODEL.md section 3)."""
+    return prm[c, L.CAGE_SPEED] * t + 2.0 * math.pi * j / prm[c, L.N_BALLS]
 
 
 @ti.func
@@ -37,17 +37,16 @@ def _surface(harm: ti.template(), c, s, angle_rate, angle_offset):
 
 
 @ti.func
-def ball_waviness(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), c, j) -> BallWaviness:
-    """Waviness at ball j of configuration c at the table's time, in the configuration's convention.
+def ball_waviness(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), c, j, t) -> BallWaviness:
+    """Waviness at ball j of configuration c at time t [s], in the configuration's convention.
 
     ``paper`` (as printed, Eqs. 6-11): race angle n omega t + 2 pi j/N_b + psi, ball n omega_s t (+ pi) + theta.
     ``geometric``: race profile read at the contact, n phi_j + psi (inner, fixed) and
     n (phi_j - Omega t) + psi (outer, turning); ball n omega_s t + theta and n (omega_s t + pi) + theta.
     """
-    t = prm[c, L.TIME]
     wc, ws, wo = prm[c, L.CAGE_SPEED], prm[c, L.SPIN_SPEED], prm[c, L.SPEED]
     slot = 2.0 * math.pi * j / prm[c, L.N_BALLS]
-    phi = ball_azimuth(prm, c, j)
+    phi = ball_azimuth(prm, c, j, t)
     ball_offset = ball_phase[c, j]
     out = BallWaviness()
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
