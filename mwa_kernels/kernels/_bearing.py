@@ -27,13 +27,13 @@ class BearingState:
 
 @ti.func
 def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
-                  ball_out: ti.template(), c, u, t, warm) -> BearingState:
+                  ball_out: ti.template(), c, first, u, t, warm) -> BearingState:
     """Solve every ball of configuration c at race displacement u = [u, v, w, theta_u, theta_v]
     (relative to the inner race) at time t [s] (ball azimuths, waviness) and sum them up (Eq. 23).
 
-    ``balls[c, j, :]`` holds (v_y, v_z, delta_i, delta_o), the warm start, read when ``warm`` is
-    nonzero and always written back; ``ball_out[c, j, :]`` receives the per-ball outputs
-    (layout.BALL_OUTPUTS).
+    ``balls[c, first + j, :]`` holds (v_y, v_z, delta_i, delta_o) of ball j, the warm start, read
+    when ``warm`` is nonzero and always written back; ``ball_out[c, first + j, :]`` receives the
+    per-ball outputs (layout.BALL_OUTPUTS). ``first`` lets one array hold several bearings.
     """
     out = BearingState(balls_converged=1, unloaded=0, ball_residual=0.0)
     out.force = vec5(0.0)
@@ -43,45 +43,44 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     tol = prm[c, L.BALL_TOLERANCE] * prm[c, L.FORCE_SCALE]
     loss = L.CONTACT_LOSS_FRACTION * prm[c, L.FORCE_SCALE]
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
-    for j in range(balls.shape[1]):
-        if j < n_balls:
-            phi = ball_azimuth(prm, c, j, t)
-            cp, sp = ti.cos(phi), ti.sin(phi)
-            wav = ball_waviness(prm, harm, ball_phase, c, j, t)
-            # Eqs. 4-5 and 12: race displacement seen by ball j, waviness included
-            zeta = u[0] * cp + u[1] * sp + wav.p_outer - wav.p_inner
-            eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner
-            offsets = contact_offsets(prm, c, wav)
-            v_start = ti.math.vec2(balls[c, j, 0], balls[c, j, 1])
-            guess = ti.math.vec2(balls[c, j, 2], balls[c, j, 3])
-            if warm == 0:
-                v_start = cold_start(prm, c, zeta, eta, offsets)
-                guess = ti.math.vec2(0.0, 0.0)
-            ball = ball_equilibrium(prm, c, zeta, eta, offsets, v_start, guess, tol)
-            balls[c, j, 0], balls[c, j, 1] = ball.v[0], ball.v[1]
-            balls[c, j, 2], balls[c, j, 3] = ball.inner.deflection, ball.outer.deflection
-            ball_out[c, j, 0] = ball.inner.load
-            ball_out[c, j, 1] = ball.outer.load
-            ball_out[c, j, 2] = ti.atan2(ball.inner.sin_beta, ball.inner.cos_beta)
-            ball_out[c, j, 3] = ti.atan2(ball.outer.sin_beta, ball.outer.cos_beta)
-            ball_out[c, j, 4] = ball.inner.deflection
-            ball_out[c, j, 5] = ball.outer.deflection
-            ball_out[c, j, 6] = ball.inner.film
-            ball_out[c, j, 7] = ball.outer.film
-            if ball.converged == 0:
-                out.balls_converged = 0
-            if ball.inner.load <= loss or ball.outer.load <= loss:
-                out.unloaded += 1
-            out.ball_residual = ti.max(out.ball_residual, ball.residual)
-            # Eq. 23: f += T_j^T (Q_y, Q_z, Q_theta); K_b += T'^T k T' over the (zeta, eta) rows of T_j
-            a = vec5(cp, sp, 0.0, 0.0, 0.0)
-            b = vec5(0.0, 0.0, 1.0, r_o * sp, -r_o * cp)
-            out.force += a * ball.race_force[0] + b * ball.race_force[1]
-            out.force[3] += tilt_moment * sp
-            out.force[4] -= tilt_moment * cp
-            k = ball.stiffness
-            out.stiffness += (k[0, 0] * a.outer_product(a) + k[0, 1] * a.outer_product(b)
-                              + k[1, 0] * b.outer_product(a) + k[1, 1] * b.outer_product(b))
+    for j in range(n_balls):
+        phi = ball_azimuth(prm, c, j, t)
+        cp, sp = ti.cos(phi), ti.sin(phi)
+        wav = ball_waviness(prm, harm, ball_phase, c, j, t)
+        # Eqs. 4-5 and 12: race displacement seen by ball j, waviness included
+        zeta = u[0] * cp + u[1] * sp + wav.p_outer - wav.p_inner
+        eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner
+        offsets = contact_offsets(prm, c, wav)
+        v_start = ti.math.vec2(balls[c, first + j, 0], balls[c, first + j, 1])
+        guess = ti.math.vec2(balls[c, first + j, 2], balls[c, first + j, 3])
+        if warm == 0:
+            v_start = cold_start(prm, c, zeta, eta, offsets)
+            guess = ti.math.vec2(0.0, 0.0)
+        ball = ball_equilibrium(prm, c, zeta, eta, offsets, v_start, guess, tol)
+        balls[c, first + j, 0], balls[c, first + j, 1] = ball.v[0], ball.v[1]
+        balls[c, first + j, 2], balls[c, first + j, 3] = ball.inner.deflection, ball.outer.deflection
+        ball_out[c, first + j, 0] = ball.inner.load
+        ball_out[c, first + j, 1] = ball.outer.load
+        ball_out[c, first + j, 2] = ti.atan2(ball.inner.sin_beta, ball.inner.cos_beta)
+        ball_out[c, first + j, 3] = ti.atan2(ball.outer.sin_beta, ball.outer.cos_beta)
+        ball_out[c, first + j, 4] = ball.inner.deflection
+        ball_out[c, first + j, 5] = ball.outer.deflection
+        ball_out[c, first + j, 6] = ball.inner.film
+        ball_out[c, first + j, 7] = ball.outer.film
+        if ball.converged == 0:
+            out.balls_converged = 0
+        if ball.inner.load <= loss or ball.outer.load <= loss:
+            out.unloaded += 1
+        out.ball_residual = ti.max(out.ball_residual, ball.residual)
+        # Eq. 23: f += T_j^T (Q_y, Q_z, Q_theta); K_b += T'^T k T' over the (zeta, eta) rows of T_j
+        a = vec5(cp, sp, 0.0, 0.0, 0.0)
+        b = vec5(0.0, 0.0, 1.0, r_o * sp, -r_o * cp)
+        out.force += a * ball.race_force[0] + b * ball.race_force[1]
+        out.force[3] += tilt_moment * sp
+        out.force[4] -= tilt_moment * cp
+        k = ball.stiffness
+        out.stiffness += (k[0, 0] * a.outer_product(a) + k[0, 1] * a.outer_product(b)
+                          + k[1, 0] * b.outer_product(a) + k[1, 1] * b.outer_product(b))
     return out
 
 

@@ -99,17 +99,32 @@ class SystemModel:
         lower, upper = bearing_transforms(w.lower_bearing_offset, w.upper_bearing_offset, formulation)
         return cls(params, g, formulation, mass, k1, w.damping_coefficient * k1, gyro, lower, upper)
 
-    def bearing_stiffness_blocks(self, bearing_stiffness: np.ndarray) -> np.ndarray:
+    def bearing_stiffness_blocks(self, bearing_stiffness: np.ndarray, upper_stiffness: np.ndarray | None = None) -> np.ndarray:
         """13x13 contribution of the bearing pair for a bearing stiffness K_b (5x5, or (..., 5, 5)):
         [[K_fw, -K_fw], [-K_fw, K_fw]] on (flywheel, spindle), K_fw = T_L^T K_b T_L + T_U^T K_b T_U
-        (Eqs. 43-45)."""
+        (Eqs. 43-45); ``upper_stiffness`` gives the upper bearing its own K_b (e.g. under gravity)."""
         kb = np.asarray(bearing_stiffness, float)
-        k_fw = self.lower.T @ kb @ self.lower + self.upper.T @ kb @ self.upper
-        out = np.zeros(kb.shape[:-2] + (N_DOF, N_DOF))
+        ku = kb if upper_stiffness is None else np.asarray(upper_stiffness, float)
+        k_fw = self.lower.T @ kb @ self.lower + self.upper.T @ ku @ self.upper
+        out = np.zeros(k_fw.shape[:-2] + (N_DOF, N_DOF))
         out[..., FLYWHEEL, FLYWHEEL] = k_fw
         out[..., FLYWHEEL, SPINDLE] = -k_fw
         out[..., SPINDLE, FLYWHEEL] = -k_fw
         out[..., SPINDLE, SPINDLE] = k_fw
+        return out
+
+    def bearing_displacements(self, q: np.ndarray, pre_deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(u_L, u_U): outer-race displacements of the two bearings at state q (..., 13) (Eqs. 25-26)."""
+        rel = np.asarray(q)[..., FLYWHEEL] - np.asarray(q)[..., SPINDLE]
+        return rel @ self.lower.T + pre_deflection, rel @ self.upper.T + pre_deflection
+
+    def bearing_load(self, f_lower: np.ndarray, f_upper: np.ndarray) -> np.ndarray:
+        """F_b (..., 13): f_L + f_U = T_L^T f(u_L) + T_U^T f(u_U) on the flywheel, the opposite on the
+        spindle (Eqs. 28-32)."""
+        fb = np.asarray(f_lower) @ self.lower + np.asarray(f_upper) @ self.upper
+        out = np.zeros(fb.shape[:-1] + (N_DOF,))
+        out[..., FLYWHEEL] = fb
+        out[..., SPINDLE] = -fb
         return out
 
     def gravity_load(self) -> np.ndarray:

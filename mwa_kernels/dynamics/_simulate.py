@@ -1,0 +1,205 @@
+"""Batched nonlinear time response of the wheel (MODEL.md section 7): host side of the Taichi
+integrator (kernels/_integrator.py), returning a labelled Dataset (config, time, channel)."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time as _time
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+
+from .._params import ModelOptions, Operation, Parameters
+from .._runtime import ensure_runtime
+from ..bearing import solve_load_distribution
+from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
+from ..kernels import _layout as L
+from ..system import DOF_NAMES, SystemModel
+from ._start import static_equilibrium, steady_start
+
+CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My", "ground_Fx", "ground_Fy", "ground_Fz")
+_CHANNEL_UNITS = ("N", "N", "N", "N m", "N m", "N", "N", "N")
+#: Default step [s]: RK4 needs dt < 2.8 / omega_max for stability; the highest mode is ~4 kHz
+#: (omega_max ~ 2.5e4 rad/s), and 1e-5 s keeps 25 steps per period of it (phase error ~1e-5).
+DEFAULT_DT = 1e-5
+
+
+def _per_config(name, value, n, default):
+    arr = np.asarray(default if value is None else value, float)
+    arr = np.broadcast_to(arr, (n,)) if arr.ndim == 0 else arr
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite scalar or one value per configuration ({n})")
+    return np.array(arr)
+
+
+def simulate(
+    params: Parameters | Sequence[Parameters] | None = None,
+    *,
+    speed_rpm: float | Sequence[float] | None = None,
+    t_end: float = 0.5,
+    dt: float = DEFAULT_DT,
+    sample_rate: float = 10_000.0,
+    waviness: bool = True,
+    formulation: str | None = None,
+    waviness_phase: str | None = None,
+    record_dofs: bool = False,
+    steady_start_state: bool = True,
+    chunk_samples: int = 500,
+    progress: bool = False,
+) -> xr.Dataset:
+    """Integrate a batch of wheel configurations from their start state to ``t_end`` [s].
+
+    Each configuration has its own speed (``speed_rpm``, default operation.speed_rpm), imbalance,
+    preload, waviness and formulation (its Parameters). ``dt`` [s] is the RK4 step; the channels are
+    recorded at ``sample_rate`` [Hz] (a divisor of 1/dt). ``waviness=False`` runs smooth bearings.
+    The start is the static equilibrium under gravity plus, with ``steady_start_state``, the linear
+    steady imbalance response. Returns a Dataset with dims (config, time, channel) and a status per
+    configuration; a configuration that fails is flagged and frozen, the others go on.
+    """
+    plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
+    if formulation or waviness_phase:
+        plist = [p.replace(model=ModelOptions(formulation=formulation or p.model.formulation,
+                                              waviness_phase=waviness_phase or p.model.waviness_phase,
+                                              hertz=p.model.hertz)) for p in plist]
+    speeds = None if speed_rpm is None else np.atleast_1d(np.asarray(speed_rpm, float))
+    n = max(len(plist), 1 if speeds is None else len(speeds))
+    plist = plist * n if len(plist) == 1 else plist
+    speeds = _per_config("speed_rpm", speeds, n, [p.operation.speed_rpm for p in plist])
+    plist = [p.replace(operation=Operation(speed_rpm=s, preload=p.operation.preload, gravity=p.operation.gravity))
+             for p, s in zip(plist, speeds)]
+    for name, value, lo in (("t_end", t_end, 0.0), ("dt", dt, 0.0), ("sample_rate", sample_rate, 0.0)):
+        if not (math.isfinite(value) and value > lo):
+            raise ValueError(f"{name} = {value} is out of range: must be finite and > {lo}")
+    if dt > 1e-4:
+        raise ValueError(f"dt = {dt} s is out of range: must be <= 1e-4 s (RK4 stability with ~4 kHz modes)")
+    every = int(round(1.0 / (sample_rate * dt)))
+    if every < 1 or abs(every * dt * sample_rate - 1.0) > 1e-9:
+        raise ValueError(f"sample_rate = {sample_rate} Hz must divide 1/dt = {1 / dt:g} Hz")
+    n_samples = int(math.floor(t_end / (every * dt) + 1e-9))
+    if n_samples < 1:
+        raise ValueError(f"t_end = {t_end} s is shorter than one sample (1/sample_rate)")
+
+    runtime = ensure_runtime()
+    # 1. quasi-static preload of one bearing at each configuration's speed (MODEL.md section 4)
+    pre = solve_load_distribution(plist, speed_rpm=speeds)
+    status = np.where(pre.status.values == 0, L.STATUS_CONVERGED, pre.status.values).astype(np.int32)
+    pre_deflection = pre.displacement.values
+    systems = [SystemModel.from_parameters(p) for p in plist]
+    # 2. static equilibrium under gravity; 3. steady start state
+    q_static, k_l, k_u = static_equilibrium(systems, pre_deflection, speeds)
+    if steady_start_state:
+        q0, v0 = steady_start(systems, q_static, k_l, k_u, speeds)
+    else:
+        q0, v0 = q_static.copy(), np.zeros_like(q_static)
+
+    dtype = runtime.dtype
+    # the preload sets each bearing's load scale (the tolerances), as in the load distribution
+    preloads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
+    batch = pack_batch(plist, preloads, speeds, np.zeros(n), np.full(n, not waviness),
+                       DEFAULT_TOLERANCE[runtime.precision], dtype, runtime.precision)
+    nb = batch.n_balls_max
+    drive = np.zeros((n, 27))
+    for i, (s, p) in enumerate(zip(systems, plist)):
+        w = p.wheel
+        drive[i, 0] = 2 * math.pi * speeds[i] / 60
+        drive[i, 1] = w.flywheel_polar_inertia
+        drive[i, 2:4] = w.static_imbalance * math.cos(w.static_imbalance_phase), w.static_imbalance * math.sin(w.static_imbalance_phase)
+        drive[i, 4:6] = w.dynamic_imbalance * math.cos(w.dynamic_imbalance_phase), w.dynamic_imbalance * math.sin(w.dynamic_imbalance_phase)
+        drive[i, 6:11] = pre_deflection[i]
+        drive[i, 11:24] = s.gravity_load()
+        drive[i, 24:27] = w.bracket_stiffness_x, w.bracket_stiffness_y, w.bracket_stiffness_z
+    arrays = dict(
+        minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
+        k1=np.array([s.stiffness for s in systems]),
+        c1=np.array([s.damping for s in systems]),
+        tl=np.array([s.lower for s in systems]),
+        tu=np.array([s.upper for s in systems]),
+    )
+    arrays = {k: np.ascontiguousarray(v, dtype) for k, v in arrays.items()}
+    drive = np.ascontiguousarray(drive, dtype)
+    q_state, v_state = np.ascontiguousarray(q0, dtype), np.ascontiguousarray(v0, dtype)
+    balls = _warm_balls(batch, systems, q0, pre_deflection, dtype)
+    ball_out = np.zeros((n, 2 * nb, L.N_BALL_OUTPUTS), dtype)
+    failures = np.zeros(n, np.int64)
+
+    from ..kernels._integrator import integrator_kernels
+
+    kernels = integrator_kernels()
+    channels = np.full((n, n_samples, len(CHANNELS)), np.nan)
+    dofs = np.full((n, n_samples if record_dofs else 1, 13), np.nan)
+    started = _time.perf_counter()
+    done = 0
+    while done < n_samples:
+        m = min(chunk_samples, n_samples - done)
+        ch = np.zeros((n, m, len(CHANNELS)), dtype)
+        dq = np.zeros((n, m if record_dofs else 1, 13), dtype)
+        kernels.advance(batch.table, batch.harmonics, batch.ball_phase, balls, ball_out, arrays["minv"], arrays["k1"],
+                        arrays["c1"], arrays["tl"], arrays["tu"], drive, q_state, v_state, float(dt), done * every,
+                        m * every, every, ch, dq, int(record_dofs), status, failures)
+        channels[:, done:done + m] = ch
+        if record_dofs:
+            dofs[:, done:done + m] = dq
+        done += m
+        if progress:
+            elapsed = _time.perf_counter() - started
+            eta = elapsed / done * (n_samples - done)
+            print(f"\rsimulate: {done * every * dt:8.4f} / {n_samples * every * dt:.4f} s simulated, "
+                  f"{elapsed:6.1f} s elapsed, ETA {eta:6.1f} s", end="", file=sys.stderr, flush=True)
+    if progress:
+        print(file=sys.stderr)
+    frozen = status != L.STATUS_CONVERGED
+    channels[frozen] = np.where(np.isfinite(channels[frozen]), channels[frozen], np.nan)
+    return _dataset(plist, speeds, channels, dofs if record_dofs else None, every * dt, status, failures,
+                    q_static, dt, waviness)
+
+
+def _warm_balls(batch, systems, q0, pre_deflection, dtype):
+    """Ball warm starts (v_y, v_z, delta_i, delta_o) of both bearings at the start state."""
+    from ..kernels._load_distribution import load_distribution_kernels
+
+    n, nb = batch.table.shape[0], batch.n_balls_max
+    u = np.array([np.concatenate(s.bearing_displacements(q, po)) for s, q, po in zip(systems, q0, pre_deflection)])
+    balls = np.zeros((n, 2 * nb, 4), dtype)
+    for b in range(2):
+        part = np.zeros((n, nb, 4), dtype)
+        kernels = load_distribution_kernels()
+        kernels.evaluate(batch.table, batch.harmonics, batch.ball_phase, part, np.zeros((n, nb, L.N_BALL_OUTPUTS), dtype),
+                         np.ascontiguousarray(u[:, 5 * b:5 * b + 5], dtype), 0, np.zeros((n, 5), dtype),
+                         np.zeros((n, 5, 5), dtype), np.zeros(n, np.int32), np.zeros(n, np.int32), np.zeros(n, dtype))
+        balls[:, b * nb:(b + 1) * nb] = part
+    return balls
+
+
+def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, q_static, dt, waviness) -> xr.Dataset:
+    n, n_samples = channels.shape[:2]
+    data = {
+        "channels": (("config", "time", "channel"), channels,
+                     {"long_name": "bearing force on the flywheel (f_L + f_U) and force into the ground",
+                      "units": "N, N m (see channel_unit)"}),
+        "status": (("config",), status, {"long_name": "0 ok, 4 non-finite (frozen)"}),
+        "status_message": (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object)),
+        "ball_failures": (("config",), failures, {"long_name": "right-hand sides with a ball equilibrium not converged"}),
+        "q_static": (("config", "dof"), q_static, {"units": "m, rad", "long_name": "static equilibrium under gravity"}),
+    }
+    if dofs is not None:
+        data["dofs"] = (("config", "time", "dof"), dofs, {"units": "m, rad"})
+    w = [p.wheel for p in plist]
+    coords = {
+        "config": np.arange(n),
+        "time": ("time", np.arange(n_samples) * sample_dt, {"units": "s"}),
+        "channel": list(CHANNELS),
+        "channel_unit": ("channel", list(_CHANNEL_UNITS)),
+        "dof": list(DOF_NAMES),
+        "speed_rpm": ("config", speeds, {"units": "rpm"}),
+        "preload": ("config", [p.operation.preload for p in plist], {"units": "N"}),
+        "gravity": ("config", [p.operation.gravity for p in plist], {"units": "m/s^2"}),
+        "static_imbalance": ("config", [x.static_imbalance for x in w], {"units": "kg m"}),
+        "dynamic_imbalance": ("config", [x.dynamic_imbalance for x in w], {"units": "kg m^2"}),
+        "formulation": ("config", [p.model.formulation for p in plist]),
+        "waviness_phase": ("config", [p.model.waviness_phase for p in plist]),
+    }
+    return xr.Dataset(data, coords=coords, attrs={"title": "mwa_kernels time response", "dt_s": dt,
+                                                   "integrator": "RK4, fixed step", "waviness": int(waviness),
+                                                   "model": "MODEL.md sections 5 and 7"})
