@@ -67,3 +67,82 @@ def test_batch_independence_and_determinism():
 def test_bad_settings_are_rejected(kwargs, message):
     with pytest.raises(ValueError, match=message):
         simulate(**kwargs)
+
+
+def _bearing_potential(u_points, u_o, params):
+    """V(u) - V(u_o) = -int f . du along the straight path from u_o (Gauss-Legendre, 8 points)."""
+    nodes, weights = np.polynomial.legendre.leggauss(8)
+    s = 0.5 * (nodes + 1.0)
+    path = u_o + s[None, :, None] * (u_points - u_o)[:, None, :]
+    f = mk.bearing_force(path.reshape(-1, 5), params, speed_rpm=0.0).restoring_force.values.reshape(path.shape)
+    return -0.5 * np.einsum("k,nki,ni->n", weights, f, u_points - u_o)
+
+
+def test_energy_is_conserved_without_damping_speed_gravity_or_excitation():
+    conservative = P.replace(
+        wheel=dataclasses.replace(P.wheel, static_imbalance=0.0, dynamic_imbalance=0.0, damping_coefficient=0.0),
+        operation=mk.Operation(speed_rpm=0.0, preload=P.operation.preload, gravity=0.0))
+    q0 = np.zeros(13)
+    q0[[0, 1, 2, 3, 5, 11]] = [2e-7, -1e-7, 3e-7, 4e-6, -1e-7, 5e-8]
+    from mwa_kernels.system import SystemModel
+
+    system = SystemModel.from_parameters(conservative)
+    u_o = mk.solve_load_distribution(conservative, speed_rpm=0.0).displacement.values[0]
+    drift = {}
+    for dt in (1e-5, 5e-6):
+        ds = simulate(conservative, t_end=0.05, dt=dt, sample_rate=500.0, waviness=False, record_dofs=True,
+                      initial_state=(q0, np.zeros(13)))
+        assert int(ds.status[0]) == 0
+        q, v = ds.dofs.values[0], ds.velocities.values[0]
+        u_l, u_u = system.bearing_displacements(q, u_o)
+        energy = (0.5 * np.einsum("ni,ij,nj->n", v, system.mass, v)
+                  + 0.5 * np.einsum("ni,ij,nj->n", q, system.stiffness, q)
+                  + _bearing_potential(u_l, u_o, conservative) + _bearing_potential(u_u, u_o, conservative))
+        assert energy[0] > 0
+        drift[dt] = np.ptp(energy) / energy[0]
+    # over ~5 rocking periods and ~200 of the 4 kHz mode the only loss is RK4's own amplitude error,
+    # (omega dt)^6 / 144 per step: small, and falling ~32-fold per halving of the step (dt^5 in time)
+    assert drift[1e-5] < 1e-3
+    assert 16 < drift[1e-5] / drift[5e-6] < 64
+
+
+def test_halving_the_step_cuts_the_error_sixteen_fold():
+    finals = {}
+    for dt in (2e-5, 1e-5, 5e-6, 2.5e-6):
+        ds = simulate(speed_rpm=5000.0, t_end=0.004, dt=dt, sample_rate=2500.0, record_dofs=True)
+        finals[dt] = ds.dofs.values[0, -1]
+    error = {dt: np.abs(finals[dt] - finals[2.5e-6]).max() for dt in (2e-5, 1e-5, 5e-6)}
+    # errors against the finest run: e(h) ~ C h^4 (1 + ...), so the ratio tends to 16 from below
+    # (the reference's own error takes ~1/16 off the last ratio)
+    assert 12 < error[2e-5] / error[1e-5] < 20
+    assert 12 < error[1e-5] / error[5e-6] < 20
+
+
+def _line_amplitude(signal, time, omega):
+    """Complex amplitude A of A e^{i omega t} (real part) fitted with a constant, least squares."""
+    basis = np.column_stack([np.cos(omega * time), -np.sin(omega * time), np.ones_like(time)])
+    coef, *_ = np.linalg.lstsq(basis, signal, rcond=None)
+    return coef[0] + 1j * coef[1]
+
+
+def test_small_imbalance_matches_the_linear_harmonic_response():
+    tiny = P.replace(wheel=dataclasses.replace(P.wheel, static_imbalance=5e-8, dynamic_imbalance=4e-8))
+    speed = 3000.0
+    ds = simulate(tiny, speed_rpm=speed, t_end=0.1, sample_rate=5000.0, waviness=False)
+    omega = speed * 2 * np.pi / 60
+    settled = ds.time.values > 0.02
+    from mwa_kernels.dynamics import static_equilibrium, steady_start
+    from mwa_kernels.system import SystemModel
+
+    system = SystemModel.from_parameters(tiny)
+    u_o = mk.solve_load_distribution(tiny, speed_rpm=speed).displacement.values
+    q_s, k_l, k_u = static_equilibrium([system], u_o, np.array([speed]))
+    k = system.stiffness + system.bearing_stiffness_blocks(k_l[0], k_u[0])
+    dynamic = -omega**2 * system.mass + 1j * omega * (system.damping + omega * system.gyroscopic) + k
+    x = np.linalg.solve(dynamic, system.imbalance_amplitude(omega))
+    k_fw = (k - system.stiffness)[:5, :5]
+    linear = -k_fw @ (x[:5] - x[5:10])
+    for i, name in enumerate(("bearing_Fx", "bearing_Fy", "bearing_Mx", "bearing_My")):
+        component = [0, 1, 3, 4][i]
+        amp = _line_amplitude(ds.channels.sel(channel=name).values[0][settled], ds.time.values[settled], omega)
+        assert abs(amp) == pytest.approx(abs(linear[component]), rel=0.02), name

@@ -14,7 +14,7 @@ import numpy as np
 
 from .._params import BearingGeometry, Material, Parameters
 from ..kernels import _layout as L
-from ._film import FILM_LOAD_EXPONENT, film_cap, film_coefficient
+from ._film import FILM_DELTA_EXPONENT, FILM_LOAD_EXPONENT, film_cap, film_coefficient
 from ._hertz import HertzContact, hertz_contact
 from ._kinematics import BallKinematics, ball_kinematics
 
@@ -127,6 +127,9 @@ def pack_batch(
         row[L.FILM_OUTER] = h_o * outer.stiffness ** -FILM_LOAD_EXPONENT
         row[L.FILM_CAP_INNER] = film_cap(h_i, inner, mat)
         row[L.FILM_CAP_OUTER] = film_cap(h_o, outer, mat)
+        for slot, cap, coeff in ((L.FILM_THIN_INNER, row[L.FILM_CAP_INNER], row[L.FILM_INNER]),
+                                 (L.FILM_THIN_OUTER, row[L.FILM_CAP_OUTER], row[L.FILM_OUTER])):
+            row[slot] = (coeff / cap) ** (1.0 / FILM_DELTA_EXPONENT) if cap > 0 else 0.0
         row[L.CENTRIFUGAL] = kin.centrifugal_force
         row[L.FRICTION_INNER] = g.raceway_control_inner * gyro  # lambda_i M_g / d_b (Eqs. 20-21)
         row[L.FRICTION_OUTER] = g.raceway_control_outer * gyro
@@ -141,7 +144,9 @@ def pack_batch(
         row[L.LOAD : L.LOAD + 5] = loads[c]
         if not smooth[c]:
             for s, name in enumerate(L.SURFACES):
-                for k, hm in enumerate(getattr(p.waviness, name)):
+                surface = getattr(p.waviness, name)
+                row[L.HARMONICS + s] = len(surface)
+                for k, hm in enumerate(surface):
                     harm[c, s, k] = (hm.order, hm.amplitude, hm.phase)
             if p.waviness.ball_phase_offsets:
                 ball_phase[c, : g.n_balls] = p.waviness.ball_phase_offsets

@@ -19,6 +19,8 @@ FILM_LOAD_EXPONENT = 0.067
 #: below the loads it was fitted to), the film stays finite, a contact can open, and the load is a
 #: continuous function of the geometry. Loaded contacts (W > 1e-9) follow Eq. 15 exactly.
 FILM_MIN_LOAD = 1e-9
+#: Exponent of the deflection: h ~ delta^-FILM_DELTA_EXPONENT, since Q ~ delta^1.5.
+FILM_DELTA_EXPONENT = 1.5 * FILM_LOAD_EXPONENT
 
 
 def film_coefficient(

@@ -21,9 +21,10 @@ from ._start import static_equilibrium, steady_start
 
 CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My", "ground_Fx", "ground_Fy", "ground_Fz")
 _CHANNEL_UNITS = ("N", "N", "N", "N m", "N m", "N", "N", "N")
-#: Default step [s]: RK4 needs dt < 2.8 / omega_max for stability; the highest mode is ~4 kHz
-#: (omega_max ~ 2.5e4 rad/s), and 1e-5 s keeps 25 steps per period of it (phase error ~1e-5).
-DEFAULT_DT = 1e-5
+#: Default step [s]. RK4 is stable for omega dt < 2.8; the highest mode is ~4 kHz (omega_max ~ 2.5e4
+#: rad/s, limit 1.1e-4 s). 2e-5 s keeps 12 steps per period of it; the measured error against a
+#: 2.5e-6 s run falls 16-fold per halving from there (RK4's fourth order), 1e-4 relative at 2e-5 s.
+DEFAULT_DT = 2e-5
 
 
 def _per_config(name, value, n, default):
@@ -46,6 +47,7 @@ def simulate(
     waviness_phase: str | None = None,
     record_dofs: bool = False,
     steady_start_state: bool = True,
+    initial_state: tuple[np.ndarray, np.ndarray] | None = None,
     chunk_samples: int = 500,
     progress: bool = False,
 ) -> xr.Dataset:
@@ -55,7 +57,8 @@ def simulate(
     preload, waviness and formulation (its Parameters). ``dt`` [s] is the RK4 step; the channels are
     recorded at ``sample_rate`` [Hz] (a divisor of 1/dt). ``waviness=False`` runs smooth bearings.
     The start is the static equilibrium under gravity plus, with ``steady_start_state``, the linear
-    steady imbalance response. Returns a Dataset with dims (config, time, channel) and a status per
+    steady imbalance response; ``initial_state`` (q0, q0') [m, rad, m/s, rad/s], each (n, 13) or (13,),
+    replaces it. ``record_dofs`` also records q and q' (variables ``dofs``, ``velocities``). Returns a Dataset with dims (config, time, channel) and a status per
     configuration; a configuration that fails is flagged and frozen, the others go on.
     """
     plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
@@ -89,7 +92,12 @@ def simulate(
     systems = [SystemModel.from_parameters(p) for p in plist]
     # 2. static equilibrium under gravity; 3. steady start state
     q_static, k_l, k_u = static_equilibrium(systems, pre_deflection, speeds)
-    if steady_start_state:
+    if initial_state is not None:
+        q0 = np.broadcast_to(np.asarray(initial_state[0], float), (n, 13)).copy()
+        v0 = np.broadcast_to(np.asarray(initial_state[1], float), (n, 13)).copy()
+        if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
+            raise ValueError("initial_state must be finite")
+    elif steady_start_state:
         q0, v0 = steady_start(systems, q_static, k_l, k_u, speeds)
     else:
         q0, v0 = q_static.copy(), np.zeros_like(q_static)
@@ -128,13 +136,13 @@ def simulate(
 
     kernels = integrator_kernels()
     channels = np.full((n, n_samples, len(CHANNELS)), np.nan)
-    dofs = np.full((n, n_samples if record_dofs else 1, 13), np.nan)
+    dofs = np.full((n, n_samples if record_dofs else 1, 26), np.nan)
     started = _time.perf_counter()
     done = 0
     while done < n_samples:
         m = min(chunk_samples, n_samples - done)
         ch = np.zeros((n, m, len(CHANNELS)), dtype)
-        dq = np.zeros((n, m if record_dofs else 1, 13), dtype)
+        dq = np.zeros((n, m if record_dofs else 1, 26), dtype)
         kernels.advance(batch.table, batch.harmonics, batch.ball_phase, balls, ball_out, arrays["minv"], arrays["k1"],
                         arrays["c1"], arrays["tl"], arrays["tu"], drive, q_state, v_state, float(dt), done * every,
                         m * every, every, ch, dq, int(record_dofs), status, failures)
@@ -184,7 +192,8 @@ def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, q_stati
         "q_static": (("config", "dof"), q_static, {"units": "m, rad", "long_name": "static equilibrium under gravity"}),
     }
     if dofs is not None:
-        data["dofs"] = (("config", "time", "dof"), dofs, {"units": "m, rad"})
+        data["dofs"] = (("config", "time", "dof"), dofs[..., :13], {"units": "m, rad"})
+        data["velocities"] = (("config", "time", "dof"), dofs[..., 13:], {"units": "m/s, rad/s"})
     w = [p.wheel for p in plist]
     coords = {
         "config": np.arange(n),

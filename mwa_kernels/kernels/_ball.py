@@ -128,11 +128,12 @@ def _newton_step(inner_jac, outer_jac, residual):
 
 
 @ti.func
-def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, tol) -> Ball:
+def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, tol, with_stiffness: ti.template()) -> Ball:
     """Solve R(v) = 0 (Eqs. 20-21) for one ball with race-relative displacement (zeta, eta) [m].
 
     ``offsets`` from contact_offsets; ``v_start`` the warm start [m]; ``guess`` the previous contact
-    deflections (delta_i, delta_o) [m] for the film iteration (<= 0: none); ``tol`` on |R| [N].
+    deflections (delta_i, delta_o) [m] for the film iteration (<= 0: none); ``tol`` on |R| [N];
+    ``with_stiffness`` (compile time) also condenses the ball's stiffness (the time integrator does not).
     """
     e0 = ti.math.vec2(prm[c, L.COS_B0], prm[c, L.SIN_B0])
     kappa = prm[c, L.FORMULATION]
@@ -156,9 +157,11 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
             lam = 1.0
             switched = 1
         ci = contact(ti.math.vec2(-trial[0], trial[1]), e0, offsets[0], offsets[1], kappa,
-                     prm[c, L.K_INNER], prm[c, L.FILM_INNER], prm[c, L.FILM_CAP_INNER], film_guess[0])
+                     prm[c, L.K_INNER], prm[c, L.FILM_INNER], prm[c, L.FILM_CAP_INNER], prm[c, L.FILM_THIN_INNER],
+                     film_guess[0])
         co = contact(ti.math.vec2(-zeta + trial[0], eta - trial[1]), e0, offsets[2], offsets[3], kappa,
-                     prm[c, L.K_OUTER], prm[c, L.FILM_OUTER], prm[c, L.FILM_CAP_OUTER], film_guess[1])
+                     prm[c, L.K_OUTER], prm[c, L.FILM_OUTER], prm[c, L.FILM_CAP_OUTER], prm[c, L.FILM_THIN_OUTER],
+                     film_guess[1])
         p_i, b_i = contact_force(ci, m_i, ci.dload)
         p_o, a_o = contact_force(co, m_o, co.dload)
         residual = p_i - p_o + ti.math.vec2(fc, 0.0)  # Eqs. 20-21
@@ -184,14 +187,15 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
             if lam < _SWITCH_STEP and switched == 0:
                 step, lam, switched = alternative, 1.0, 1
         trial = out.v + lam * step
-    _, inner_jac = contact_force(out.inner, m_i, out.inner.dload)
-    _, outer_jac = contact_force(out.outer, m_o, out.outer.dload)
-    # Condensed stiffness of the ball: with X = A So (So = diag(1, -1)), dR/d(zeta, eta) = X,
-    # d(Q_y, Q_z)/d(zeta, eta) = -X - X J^-1 X with the ball kept in equilibrium.
-    x = ti.math.mat2([[outer_jac[0, 0], -outer_jac[0, 1]], [outer_jac[1, 0], -outer_jac[1, 1]]])
-    jac = ti.math.mat2([[-inner_jac[0, 0], inner_jac[0, 1]], [-inner_jac[1, 0], inner_jac[1, 1]]]) - x
-    det = jac.determinant()
-    out.stiffness = x
-    if ti.abs(det) > 1e-300:
-        out.stiffness = x + x @ jac.inverse() @ x
+    if ti.static(with_stiffness):
+        _, inner_jac = contact_force(out.inner, m_i, out.inner.dload)
+        _, outer_jac = contact_force(out.outer, m_o, out.outer.dload)
+        # Condensed stiffness of the ball: with X = A So (So = diag(1, -1)), dR/d(zeta, eta) = X,
+        # d(Q_y, Q_z)/d(zeta, eta) = -X - X J^-1 X with the ball kept in equilibrium.
+        x = ti.math.mat2([[outer_jac[0, 0], -outer_jac[0, 1]], [outer_jac[1, 0], -outer_jac[1, 1]]])
+        jac = ti.math.mat2([[-inner_jac[0, 0], inner_jac[0, 1]], [-inner_jac[1, 0], inner_jac[1, 1]]]) - x
+        det = jac.determinant()
+        out.stiffness = x
+        if ti.abs(det) > 1e-300:
+            out.stiffness = x + x @ jac.inverse() @ x
     return out

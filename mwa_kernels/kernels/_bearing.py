@@ -27,13 +27,15 @@ class BearingState:
 
 @ti.func
 def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
-                  ball_out: ti.template(), c, first, u, t, warm) -> BearingState:
+                  ball_out: ti.template(), c, first, u, t, warm, with_details: ti.template()) -> BearingState:
     """Solve every ball of configuration c at race displacement u = [u, v, w, theta_u, theta_v]
     (relative to the inner race) at time t [s] (ball azimuths, waviness) and sum them up (Eq. 23).
 
     ``balls[c, first + j, :]`` holds (v_y, v_z, delta_i, delta_o) of ball j, the warm start, read
     when ``warm`` is nonzero and always written back; ``ball_out[c, first + j, :]`` receives the
     per-ball outputs (layout.BALL_OUTPUTS). ``first`` lets one array hold several bearings.
+    ``with_details`` (compile time): also the stiffness, the per-ball outputs and the loss count;
+    the time integrator needs only the force.
     """
     out = BearingState(balls_converged=1, unloaded=0, ball_residual=0.0)
     out.force = vec5(0.0)
@@ -56,21 +58,23 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
         if warm == 0:
             v_start = cold_start(prm, c, zeta, eta, offsets)
             guess = ti.math.vec2(0.0, 0.0)
-        ball = ball_equilibrium(prm, c, zeta, eta, offsets, v_start, guess, tol)
+        ball = ball_equilibrium(prm, c, zeta, eta, offsets, v_start, guess, tol, with_details)
         balls[c, first + j, 0], balls[c, first + j, 1] = ball.v[0], ball.v[1]
         balls[c, first + j, 2], balls[c, first + j, 3] = ball.inner.deflection, ball.outer.deflection
-        ball_out[c, first + j, 0] = ball.inner.load
-        ball_out[c, first + j, 1] = ball.outer.load
-        ball_out[c, first + j, 2] = ti.atan2(ball.inner.sin_beta, ball.inner.cos_beta)
-        ball_out[c, first + j, 3] = ti.atan2(ball.outer.sin_beta, ball.outer.cos_beta)
-        ball_out[c, first + j, 4] = ball.inner.deflection
-        ball_out[c, first + j, 5] = ball.outer.deflection
-        ball_out[c, first + j, 6] = ball.inner.film
-        ball_out[c, first + j, 7] = ball.outer.film
+        if ti.static(with_details):
+            ball_out[c, first + j, 0] = ball.inner.load
+            ball_out[c, first + j, 1] = ball.outer.load
+            ball_out[c, first + j, 2] = ti.atan2(ball.inner.sin_beta, ball.inner.cos_beta)
+            ball_out[c, first + j, 3] = ti.atan2(ball.outer.sin_beta, ball.outer.cos_beta)
+            ball_out[c, first + j, 4] = ball.inner.deflection
+            ball_out[c, first + j, 5] = ball.outer.deflection
+            ball_out[c, first + j, 6] = ball.inner.film
+            ball_out[c, first + j, 7] = ball.outer.film
         if ball.converged == 0:
             out.balls_converged = 0
-        if ball.inner.load <= loss or ball.outer.load <= loss:
-            out.unloaded += 1
+        if ti.static(with_details):
+            if ball.inner.load <= loss or ball.outer.load <= loss:
+                out.unloaded += 1
         out.ball_residual = ti.max(out.ball_residual, ball.residual)
         # Eq. 23: f += T_j^T (Q_y, Q_z, Q_theta); K_b += T'^T k T' over the (zeta, eta) rows of T_j
         a = vec5(cp, sp, 0.0, 0.0, 0.0)
@@ -78,9 +82,10 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
         out.force += a * ball.race_force[0] + b * ball.race_force[1]
         out.force[3] += tilt_moment * sp
         out.force[4] -= tilt_moment * cp
-        k = ball.stiffness
-        out.stiffness += (k[0, 0] * a.outer_product(a) + k[0, 1] * a.outer_product(b)
-                          + k[1, 0] * b.outer_product(a) + k[1, 1] * b.outer_product(b))
+        if ti.static(with_details):
+            k = ball.stiffness
+            out.stiffness += (k[0, 0] * a.outer_product(a) + k[0, 1] * a.outer_product(b)
+                              + k[1, 0] * b.outer_product(a) + k[1, 1] * b.outer_product(b))
     return out
 
 

@@ -14,7 +14,7 @@ that is continuous in the geometry. The reported film of an open contact is 0 (M
 
 from ._taichi import ti
 
-FILM_DELTA_EXPONENT = 1.5 * 0.067  # h ~ delta^-b since Q ~ delta^1.5 and h ~ Q^-0.067
+FILM_DELTA_EXPONENT = 1.5 * 0.067  # h ~ delta^-b since Q ~ delta^1.5 and h ~ Q^-0.067 (bearing/_film.py)
 _FILM_ITERATIONS = 50
 
 
@@ -39,8 +39,9 @@ class Contact:
 
 
 @ti.func
-def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_guess) -> Contact:
-    """Solve the contact relation (film coupled) at displacement part ``r`` and return its state."""
+def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_guess) -> Contact:
+    """Solve the contact relation (film coupled) at displacement part ``r`` and return its state.
+    ``delta_min`` = (Hd / h_max)^(1/b), the deflection above which the film thins (host-computed)."""
     b = FILM_DELTA_EXPONENT
     h = h_max  # the film where the load is least; 0 at rest
     d = (ld0 - kappa * h) * e0 + r
@@ -49,7 +50,6 @@ def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_guess) -> Cont
     mu = 0.0  # -dh/ddelta
     if hd > 0.0 and delta > 0.0:
         # the film thins below h_max only where Hd delta^-b < h_max, i.e. delta > delta_min
-        delta_min = ti.pow(hd / h_max, 1.0 / b)
         if delta > delta_min:
             # F(delta_cap) >= 0: start right of the root (or at the warm start), never below delta_min
             if delta_guess > delta_min and delta_guess < delta:

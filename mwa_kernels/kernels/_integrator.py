@@ -49,7 +49,7 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
         if b == 1:
             t_b = tu
         u_b = t_b @ rel + u_o  # Eqs. 25-26
-        state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, b * nb, u_b, t, 1)
+        state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, b * nb, u_b, t, 1, False)
         fb += t_b.transpose() @ state.force  # Eqs. 28-29
         if state.balls_converged == 0:
             converged = 0
@@ -109,7 +109,7 @@ class IntegratorKernels:
         ball_failures: ti.types.ndarray(ndim=1),
     ):
         """Advance every configuration by ``n_steps`` RK4 steps of ``dt`` [s] from step ``step0``
-        (time = step * dt), recording the channels (and the DOFs) of the state at the start of every
+        (time = step * dt), recording the channels (and q, q') of the state at the start of every
         ``every``-th step into sample ``(step - step0) // every``. A configuration whose state turns
         non-finite is flagged and frozen."""
         for c in range(prm.shape[0]):
@@ -139,6 +139,7 @@ class IntegratorKernels:
                             if record_dofs != 0:
                                 for i in ti.static(range(13)):
                                     dofs[c, m, i] = q[i]
+                                    dofs[c, m, 13 + i] = v[i]
                         weight = 1.0 / 3.0
                         if stage == 0 or stage == 3:
                             weight = 1.0 / 6.0

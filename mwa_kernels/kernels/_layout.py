@@ -31,7 +31,10 @@ TOLERANCE = 21  # relative race residual tolerance (of F_s)
 FILM_CAP_INNER = 22  # largest film thickness h_max [m], Hamrock-Dowson at the load of W = FILM_MIN_LOAD
 FILM_CAP_OUTER = 23
 BALL_TOLERANCE = 24  # relative ball residual tolerance (of F_s)
-LOAD = 25  # 5 slots: external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m]
+FILM_THIN_INNER = 25  # delta above which the film thins below h_max: (Hd / h_max)^(1/b) [m]
+FILM_THIN_OUTER = 26
+HARMONICS = 27  # 5 slots: number of harmonics on each surface (layout.SURFACES order)
+LOAD = 32  # 5 slots: external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m]
 N_SLOTS = LOAD + 5
 
 FORMULATION_CODES = {"consistent": 0, "paper": 1}

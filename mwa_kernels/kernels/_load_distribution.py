@@ -76,7 +76,7 @@ class LoadDistributionKernels:
             warm_c = warm
             last_merit = 1e300
             for it in range(_MAX_NEWTON + 11):
-                state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, trial, prm[c, L.TIME], warm_c)
+                state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, trial, prm[c, L.TIME], warm_c, True)
                 warm_c = 1
                 if mode == _NEWTON:
                     r = load + state.force
@@ -176,7 +176,7 @@ class LoadDistributionKernels:
             u = vec5(0.0)
             for i in ti.static(range(5)):
                 u[i] = displacement[c, i]
-            state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, u, prm[c, L.TIME], warm)
+            state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, u, prm[c, L.TIME], warm, True)
             for i in ti.static(range(5)):
                 force[c, i] = state.force[i]
                 for k in ti.static(range(5)):

@@ -28,10 +28,10 @@ def ball_azimuth(prm: ti.template(), c, j, t):
 
 
 @ti.func
-def _surface(harm: ti.template(), c, s, angle_rate, angle_offset):
+def _surface(prm: ti.template(), harm: ti.template(), c, s, angle_rate, angle_offset):
     # sum_k A_k cos(n_k * angle_rate + angle_offset + psi_k) over the harmonics of surface s
     total = 0.0
-    for k in range(harm.shape[2]):
+    for k in range(ti.cast(prm[c, L.HARMONICS + s] + 0.5, ti.i32)):
         total += harm[c, s, k, 1] * ti.cos(harm[c, s, k, 0] * angle_rate + angle_offset + harm[c, s, k, 2])
     return total
 
@@ -50,17 +50,17 @@ def ball_waviness(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     ball_offset = ball_phase[c, j]
     out = BallWaviness()
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
-        out.p_inner = _surface(harm, c, 0, wc * t, slot)
-        out.q_inner = _surface(harm, c, 1, wc * t, slot)
-        out.p_outer = _surface(harm, c, 2, (wo - wc) * t, slot)
-        out.q_outer = _surface(harm, c, 3, (wo - wc) * t, slot)
-        out.w_inner = _surface(harm, c, 4, ws * t, ball_offset)
-        out.w_outer = _surface(harm, c, 4, ws * t, ball_offset + math.pi)
+        out.p_inner = _surface(prm, harm, c, 0, wc * t, slot)
+        out.q_inner = _surface(prm, harm, c, 1, wc * t, slot)
+        out.p_outer = _surface(prm, harm, c, 2, (wo - wc) * t, slot)
+        out.q_outer = _surface(prm, harm, c, 3, (wo - wc) * t, slot)
+        out.w_inner = _surface(prm, harm, c, 4, ws * t, ball_offset)
+        out.w_outer = _surface(prm, harm, c, 4, ws * t, ball_offset + math.pi)
     else:  # geometric
-        out.p_inner = _surface(harm, c, 0, phi, 0.0)
-        out.q_inner = _surface(harm, c, 1, phi, 0.0)
-        out.p_outer = _surface(harm, c, 2, phi - wo * t, 0.0)
-        out.q_outer = _surface(harm, c, 3, phi - wo * t, 0.0)
-        out.w_inner = _surface(harm, c, 4, ws * t, ball_offset)
-        out.w_outer = _surface(harm, c, 4, ws * t + math.pi, ball_offset)
+        out.p_inner = _surface(prm, harm, c, 0, phi, 0.0)
+        out.q_inner = _surface(prm, harm, c, 1, phi, 0.0)
+        out.p_outer = _surface(prm, harm, c, 2, phi - wo * t, 0.0)
+        out.q_outer = _surface(prm, harm, c, 3, phi - wo * t, 0.0)
+        out.w_inner = _surface(prm, harm, c, 4, ws * t, ball_offset)
+        out.w_outer = _surface(prm, harm, c, 4, ws * t + math.pi, ball_offset)
     return out
