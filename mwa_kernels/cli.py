@@ -57,6 +57,21 @@ def _build_parser() -> argparse.ArgumentParser:
     campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
     campbell.add_argument("--json", action="store_true", help="print one JSON object")
     campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")
+
+    simulate = sub.add_parser("simulate", help="nonlinear time response of the wheel (batched RK4 in Taichi)")
+    simulate.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    simulate.add_argument("--speed", default=None, metavar="RPM[,RPM...]",
+                          help="wheel speed(s) [rpm]; a list runs as one batch (default: operation.speed_rpm)")
+    simulate.add_argument("--t-end", type=float, default=0.5, metavar="S", help="simulated time [s] (default 0.5)")
+    simulate.add_argument("--dt", type=float, default=None, metavar="S", help="RK4 step [s] (default 2e-5)")
+    simulate.add_argument("--sample-rate", type=float, default=10_000.0, metavar="HZ", help="output rate (default 10 kHz)")
+    simulate.add_argument("--settle", type=float, default=0.1, metavar="S",
+                          help="initial interval left out of the --json summary [s] (default 0.1)")
+    simulate.add_argument("--formulation", choices=["consistent", "paper"])
+    simulate.add_argument("--waviness-phase", choices=["paper", "geometric"])
+    simulate.add_argument("--smooth", action="store_true", help="smooth races and balls (no waviness)")
+    simulate.add_argument("-o", "--output", metavar="OUT.nc", help="write the time series dataset as NetCDF")
+    simulate.add_argument("--json", action="store_true", help="print a summary: status, settled RMS and Omega-line amplitude per channel")
     return parser
 
 
@@ -228,7 +243,58 @@ def _campbell_table(r: dict) -> str:
     return "\n".join(lines)
 
 
-_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell}
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    speeds = None if args.speed is None else _speed_grid(args.speed)
+    if speeds is not None and any(not math.isfinite(x) or x < 0 or x > 1e5 for x in speeds):
+        raise ValueError(f"--speed {args.speed!r}: every speed must be in [0, 100000] rpm")
+    if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
+        raise ValueError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end)")
+    args.preload = None
+    saved_speed, args.speed = args.speed, None
+    params = _parameters(args)
+    args.speed = saved_speed
+    from .dynamics import DEFAULT_DT, simulate
+
+    ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=args.dt or DEFAULT_DT, sample_rate=args.sample_rate,
+                  waviness=not args.smooth, progress=True)
+    if args.output:
+        ds.to_netcdf(args.output)
+    summary = _simulation_summary(ds, args.settle)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for c in summary["configs"]:
+            print(f"config {c['config']}: {c['speed_rpm']:g} rpm, {c['status']}")
+            for name, value in c["channels"].items():
+                print(f"  {name:11s} RMS {value['rms']:.5g}  Omega-line amplitude {value['omega_amplitude']:.5g}")
+    return 0 if all(c["status"] == "converged" for c in summary["configs"]) else 1
+
+
+def _simulation_summary(ds, settle: float) -> dict:
+    time = ds.time.values
+    keep = time >= settle
+    out = []
+    for c in range(ds.sizes["config"]):
+        omega = 2 * math.pi * float(ds.speed_rpm[c]) / 60
+        channels = {}
+        for name in ds.channel.values:
+            x = ds.channels.sel(channel=name).values[c][keep]
+            t = time[keep]
+            centred = x - x.mean()
+            if omega > 0:
+                basis = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+                coef = np.linalg.lstsq(basis, x, rcond=None)[0]
+                amplitude = float(math.hypot(coef[0], coef[1]))
+            else:
+                amplitude = 0.0
+            channels[str(name)] = {"rms": float(np.sqrt(np.mean(centred**2))), "mean": float(x.mean()),
+                                   "omega_amplitude": amplitude, "unit": str(ds.channel_unit.sel(channel=name).values)}
+        out.append({"config": c, "speed_rpm": float(ds.speed_rpm[c]), "status": str(ds.status_message.values[c]),
+                    "ball_failures": int(ds.ball_failures[c]), "channels": channels})
+    return {"t_end": float(time[-1]), "settle": settle, "configs": out}
+
+
+_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell, "simulate": _cmd_simulate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

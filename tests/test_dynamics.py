@@ -146,3 +146,28 @@ def test_small_imbalance_matches_the_linear_harmonic_response():
         component = [0, 1, 3, 4][i]
         amp = _line_amplitude(ds.channels.sel(channel=name).values[0][settled], ds.time.values[settled], omega)
         assert abs(amp) == pytest.approx(abs(linear[component]), rel=0.02), name
+
+
+def test_simulate_command_writes_netcdf_and_a_json_summary(tmp_path, capsys):
+    import json
+
+    import xarray as xr
+
+    from mwa_kernels.cli import main
+
+    out = tmp_path / "run.nc"
+    code = main(["simulate", "--speed", "3000,5000", "--t-end", "0.02", "--settle", "0.005", "--smooth",
+                 "--json", "-o", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0
+    summary = json.loads(captured.out)
+    assert [c["speed_rpm"] for c in summary["configs"]] == [3000.0, 5000.0]
+    for c in summary["configs"]:
+        assert c["status"] == "converged"
+        assert set(c["channels"]) == {"bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My",
+                                      "ground_Fx", "ground_Fy", "ground_Fz"}
+        assert c["channels"]["bearing_Fx"]["omega_amplitude"] > 0
+    ds = xr.open_dataset(out)
+    assert ds.channels.dims == ("config", "time", "channel") and ds.sizes["time"] == 200
+    assert "simulate:" in captured.err  # the progress line
+    assert main(["simulate", "--settle", "2", "--t-end", "1"]) == 2

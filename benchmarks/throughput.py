@@ -1,0 +1,49 @@
+"""Throughput of the batched nonlinear integrator (MODEL.md section 7): simulated configuration-seconds
+per wall-clock second for batches of configurations of the full model (both bearings, every ball
+re-solved at every right-hand side, f64, the paper's waviness, default step).
+
+    python benchmarks/throughput.py [--sizes 1,64,256,1024] [--t-end 0.01]
+
+Prints the compile time and a table with the throughput and the cost of one right-hand side
+(everything but the 24 ball solves in it, the 13x13 products and the loads, is a few hundred
+flops, so nearly all of that cost is the ball solves).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from mwa_kernels.dynamics import DEFAULT_DT, simulate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="1,64,256,1024")
+    parser.add_argument("--t-end", type=float, default=0.01, help="simulated time per configuration [s]")
+    args = parser.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+
+    start = time.perf_counter()
+    simulate(t_end=2 * DEFAULT_DT * 5, sample_rate=1 / (2 * DEFAULT_DT))
+    print(f"first call (Taichi init, compile or cache load of both kernels, a 10-step run): {time.perf_counter() - start:.2f} s")
+    print(f"step {DEFAULT_DT:g} s, RK4 (4 right-hand sides a step), 2 bearings x 12 balls")
+    print()
+    print("| configurations | wall [s] | config-s / s | right-hand side [us, per configuration] |")
+    print("|---:|---:|---:|---:|")
+    for n in sizes:
+        speeds = np.linspace(1000.0, 5000.0, n)
+        t0 = time.perf_counter()
+        ds = simulate(speed_rpm=speeds, t_end=args.t_end, sample_rate=1000.0)
+        wall = time.perf_counter() - t0
+        rhs = 4 * round(args.t_end / DEFAULT_DT) * n
+        assert int(ds.status.max()) == 0
+        print(f"| {n} | {wall:.2f} | {n * args.t_end / wall:.3f} | {1e6 * wall / rhs:.1f} |")
+    print()
+    print("The paper: 18,760 s of computing for 1 s of one wheel (MATLAB ODE45), i.e. 5.3e-5 config-s / s.")
+
+
+if __name__ == "__main__":
+    main()
