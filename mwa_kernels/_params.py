@@ -367,11 +367,6 @@ class Operation:
     def __post_init__(self) -> None:
         _validate_fields(self)
 
-    @property
-    def angular_speed(self) -> float:
-        """Omega [rad/s], from ``speed_rpm``."""
-        return self.speed_rpm * (2.0 * math.pi / 60.0)
-
 
 @dataclass(frozen=True, slots=True)
 class ModelOptions:

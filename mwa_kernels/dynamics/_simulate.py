@@ -112,7 +112,6 @@ def simulate(
     for i, (s, p) in enumerate(zip(systems, plist)):
         w = p.wheel
         drive[i, 0] = 2 * math.pi * speeds[i] / 60
-        drive[i, 1] = w.flywheel_polar_inertia
         drive[i, 2:4] = w.static_imbalance * math.cos(w.static_imbalance_phase), w.static_imbalance * math.sin(w.static_imbalance_phase)
         drive[i, 4:6] = w.dynamic_imbalance * math.cos(w.dynamic_imbalance_phase), w.dynamic_imbalance * math.sin(w.dynamic_imbalance_phase)
         drive[i, 6:11] = pre_deflection[i]
@@ -121,7 +120,8 @@ def simulate(
     arrays = dict(
         minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
         k1=np.array([s.stiffness for s in systems]),
-        c1=np.array([s.damping for s in systems]),
+        # C1 + Omega G: the gyroscopic coupling enters the kernel through the damping matrix
+        c1=np.array([s.damping + 2 * math.pi * sp / 60 * s.gyroscopic for s, sp in zip(systems, speeds)]),
         tl=np.array([s.lower for s in systems]),
         tu=np.array([s.upper for s in systems]),
     )

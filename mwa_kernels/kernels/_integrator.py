@@ -13,7 +13,7 @@ vec13 = ti.types.vector(13, float)
 mat5 = ti.types.matrix(5, 5, float)
 
 # columns of the per-configuration drive table
-OMEGA, POLAR, STATIC_C, STATIC_S, DYNAMIC_C, DYNAMIC_S = 0, 1, 2, 3, 4, 5
+OMEGA, STATIC_C, STATIC_S, DYNAMIC_C, DYNAMIC_S = 0, 2, 3, 4, 5  # slot 1 unused
 PRE_DEFLECTION = 6  # 5 slots: u_o
 GRAVITY = 11  # 13 slots: F_g
 GROUND = 24  # 3 slots: k_fx, k_fy, k_fz
@@ -35,7 +35,7 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
          ball_out: ti.template(), minv: ti.template(), k1: ti.template(), c1: ti.template(),
          drive: ti.template(), c, tl, tu, q, v, t):
     """(q'', total bearing force on the flywheel [f_L + f_U], balls converged) at state (q, q') and
-    time t: M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32)."""
+    time t: M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32); ``c1`` holds C1 + Omega G."""
     rel = vec5(0.0)
     u_o = vec5(0.0)
     for i in ti.static(range(5)):
@@ -65,10 +65,6 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
     force[1] += w2 * (drive[c, STATIC_S] * co + drive[c, STATIC_C] * so)
     force[3] += w2 * (drive[c, DYNAMIC_C] * co - drive[c, DYNAMIC_S] * so)
     force[4] += w2 * (drive[c, DYNAMIC_S] * co + drive[c, DYNAMIC_C] * so)
-    # gyroscopic G[3,4] = I_p, G[4,3] = -I_p
-    ip = drive[c, POLAR]
-    force[3] -= omega * ip * v[4]
-    force[4] += omega * ip * v[3]
     acc = vec13(0.0)
     for i in ti.static(range(13)):
         s = force[i] + drive[c, GRAVITY + i]

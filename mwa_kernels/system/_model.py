@@ -144,15 +144,3 @@ class SystemModel:
         d = w.dynamic_imbalance * np.exp(1j * w.dynamic_imbalance_phase)
         f[0], f[1], f[3], f[4] = s, -1j * s, d, -1j * d
         return speed**2 * f
-
-    def imbalance_load(self, speed: float, time) -> np.ndarray:
-        """F_e(t) [N, N m], shape (..., 13), at ``speed`` [rad/s] and ``time`` [s]."""
-        t = np.asarray(time, float)[..., None]
-        return np.real(self.imbalance_amplitude(speed) * np.exp(1j * speed * t))
-
-    def ground_force(self, q: np.ndarray) -> np.ndarray:
-        """Force into the ground through the bracket springs [k_fx u_f, k_fy v_f, k_fz w_f] [N]."""
-        w = self.params.wheel
-        q = np.asarray(q)
-        return np.stack([w.bracket_stiffness_x * q[..., 10], w.bracket_stiffness_y * q[..., 11],
-                         w.bracket_stiffness_z * q[..., 12]], axis=-1)
