@@ -171,3 +171,21 @@ def test_simulate_command_writes_netcdf_and_a_json_summary(tmp_path, capsys):
     assert ds.channels.dims == ("config", "time", "channel") and ds.sizes["time"] == 200
     assert "simulate:" in captured.err  # the progress line
     assert main(["simulate", "--settle", "2", "--t-end", "1"]) == 2
+
+
+@pytest.mark.parametrize("steady", [True, False])
+def test_the_steady_start_leaves_no_transient_worth_the_name(steady):
+    # smooth bearings: after the settling interval the bearing force should be the Omega line alone
+    speed = 5000.0
+    ds = simulate(speed_rpm=speed, t_end=0.1, sample_rate=5000.0, waviness=False, steady_start_state=steady)
+    omega = speed * 2 * np.pi / 60
+    settled = ds.time.values >= 0.02
+    t = ds.time.values[settled]
+    x = ds.channels.sel(channel="bearing_Fx").values[0][settled]
+    basis = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+    left = np.sqrt(np.mean((x - basis @ coef) ** 2)) / np.hypot(coef[0], coef[1])
+    if steady:
+        assert left < 0.01  # what is left of the start-up transient: under 1 % of the Omega line
+    else:
+        assert left > 0.1  # a start from rest rings: the flywheel modes are barely damped
