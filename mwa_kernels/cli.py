@@ -88,18 +88,19 @@ def _speed_grid(text: str) -> list[float]:
         raise UsageError(f"--speeds {text!r} is invalid: use A:B:N (N >= 1 points) or a list S1,S2,...") from None
 
 
-def _parameters(args: argparse.Namespace) -> Parameters:
+def _parameters(args: argparse.Namespace, speed: float | None = None, preload: float | None = None) -> Parameters:
+    """The configured parameters with the command's model options, ``speed`` [rpm] and ``preload`` [N]."""
     params = load_parameters(args.config) if args.config else Parameters.paper()
     model = params.model
     changes = {k: getattr(args, k, None) for k in ("formulation", "waviness_phase", "hertz")}
     if any(v is not None for v in changes.values()):
         params = params.replace(model=ModelOptions(**{k: v or getattr(model, k) for k, v in changes.items()}))
     op = params.operation
-    if getattr(args, "preload", None) is not None or getattr(args, "speed", None) is not None:
+    if preload is not None or speed is not None:
         # validated like any Operation: a bad value is a ValueError naming the option's field
         params = params.replace(operation=Operation(
-            speed_rpm=op.speed_rpm if args.speed is None else args.speed,
-            preload=op.preload if args.preload is None else args.preload, gravity=op.gravity))
+            speed_rpm=op.speed_rpm if speed is None else speed,
+            preload=op.preload if preload is None else preload, gravity=op.gravity))
     return params
 
 
@@ -125,7 +126,7 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None:
             _finite(name.replace("_", "-"), value)
-    params = _parameters(args)
+    params = _parameters(args, speed=args.speed, preload=args.preload)
     from .bearing import solve_load_distribution
 
     load = [args.radial, 0.0, params.operation.preload, 0.0, args.moment]
@@ -212,8 +213,7 @@ def _cmd_campbell(args: argparse.Namespace) -> int:
         raise ValueError(f"--speeds {args.speeds!r}: every speed must be in [0, 100000] rpm")
     if args.modes < 1:
         raise ValueError(f"--modes = {args.modes} is out of range: must be >= 1")
-    args.speed = None
-    params = _parameters(args)
+    params = _parameters(args, preload=args.preload)
     from .linear import linearize, modal_analysis
 
     campbell = modal_analysis(linearize(params, speeds))
@@ -249,10 +249,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         raise ValueError(f"--speed {args.speed!r}: every speed must be in [0, 100000] rpm")
     if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
         raise ValueError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end)")
-    args.preload = None
-    saved_speed, args.speed = args.speed, None
     params = _parameters(args)
-    args.speed = saved_speed
     from .dynamics import DEFAULT_DT, simulate
 
     ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=args.dt or DEFAULT_DT, sample_rate=args.sample_rate,
