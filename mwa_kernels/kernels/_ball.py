@@ -15,6 +15,8 @@ from ._waviness import BallWaviness
 _BALL_ITERATIONS = 100
 _RESTART_AT = 40  # iterations from the warm start before a restart from the cold start
 _MIN_STEP = 1.0 / 1024.0
+#: Largest Newton step, of the smaller contact deflection, taken unconfirmed in time integration.
+_ONE_STEP = 1e-2
 _SWITCH_STEP = 1.0 / 16.0  # line-search step below which the alternative direction is tried
 _FLOOR = 1e-12  # [m] smallest closure assumed for the search direction at an open contact
 
@@ -174,6 +176,19 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
                 out.converged = 1
                 break
             step = _newton_step(b_i, a_o, residual)
+            if ti.static(not with_stiffness):
+                # Time integration: the warm start is a few nanometres off, so one Newton step
+                # lands within O(step^2); take it, with the race force linearised along it
+                # (dP_o/dv = A_o So), instead of evaluating the contacts again to confirm.
+                small = step.norm() <= _ONE_STEP * ti.min(ci.deflection, co.deflection)
+                if it == 0 and ci.load > 0.0 and co.load > 0.0 and small:
+                    x = ti.math.mat2([[a_o[0, 0], -a_o[0, 1]], [a_o[1, 0], -a_o[1, 1]]])
+                    out.v = trial + step
+                    out.race_force = p_o + x @ step
+                    out.inner.deflection += ci.ddelta.dot(ti.math.vec2(-step[0], step[1]))
+                    out.outer.deflection += co.ddelta.dot(ti.math.vec2(step[0], -step[1]))
+                    out.converged = 1
+                    break
             # the alternative direction, for where the exact one fails: an open contact's slope
             # taken as that of a contact closed by `floor`, so a step can see a contact it would close
             floor = ti.max(0.1 * ti.max(ci.deflection, co.deflection), _FLOOR)
