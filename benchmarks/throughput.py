@@ -4,18 +4,20 @@ re-solved at every right-hand side, f64, the paper's waviness, default step).
 
     python benchmarks/throughput.py [--sizes 1,64,256,1024] [--t-end 0.01]
 
-Prints the compile time and a table with the throughput and the cost of one right-hand side
-(everything but the 24 ball solves in it, the 13x13 products and the loads, is a few hundred
-flops, so nearly all of that cost is the ball solves).
+Prints the compile time, a table with the throughput and the cost of one right-hand side, and the
+share of the ball solves in it, from the cost's growth with the number of balls (runs with 6 and 12
+balls per bearing: cost = fixed + per-ball x N_b).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
 
+import mwa_kernels as mk
 from mwa_kernels.dynamics import DEFAULT_DT, simulate
 
 
@@ -41,6 +43,19 @@ def main() -> None:
         rhs = 4 * round(args.t_end / DEFAULT_DT) * n
         assert int(ds.status.max()) == 0
         print(f"| {n} | {wall:.2f} | {n * args.t_end / wall:.3f} | {1e6 * wall / rhs:.1f} |")
+    print()
+    costs = {}
+    for n_balls in (6, 12):
+        params = mk.Parameters.paper().replace(bearing=dataclasses.replace(mk.Parameters.paper().bearing, n_balls=n_balls),
+                                               waviness=mk.Waviness.paper_case(n_balls=n_balls))
+        t0 = time.perf_counter()
+        simulate([params] * 256, t_end=args.t_end, sample_rate=1000.0)
+        costs[n_balls] = (time.perf_counter() - t0) / (4 * round(args.t_end / DEFAULT_DT) * 256)
+    per_ball = (costs[12] - costs[6]) / (2 * 6)  # per ball of the pair, per right-hand side
+    share = per_ball * 24 / costs[12]
+    share_text = f"{100 * share:.0f} %" if share < 0.95 else "all but the noise (>= 95 %)"
+    print(f"ball solves: {1e9 * per_ball:.0f} ns per ball per right-hand side (both cores), "
+          f"{share_text} of the right-hand side (256 configurations, 12 balls)")
     print()
     print("The paper: 18,760 s of computing for 1 s of one wheel (MATLAB ODE45), i.e. 5.3e-5 config-s / s.")
 

@@ -146,7 +146,7 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
     step = ti.math.vec2(0.0, 0.0)
     lam = 1.0
     film_guess = ti.math.vec2(guess[0], guess[1])
-    alternative = ti.math.vec2(0.0, 0.0)
+    accepted_residual = ti.math.vec2(0.0, 0.0)
     switched = 1
     for it in range(_BALL_ITERATIONS):
         if it == _RESTART_AT:
@@ -189,18 +189,19 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
                     out.outer.deflection += co.ddelta.dot(ti.math.vec2(step[0], -step[1]))
                     out.converged = 1
                     break
-            # the alternative direction, for where the exact one fails: an open contact's slope
-            # taken as that of a contact closed by `floor`, so a step can see a contact it would close
-            floor = ti.max(0.1 * ti.max(ci.deflection, co.deflection), _FLOOR)
-            _, b_f = contact_force(ci, m_i, search_dload(ci, prm[c, L.K_INNER], floor))
-            _, a_f = contact_force(co, m_o, search_dload(co, prm[c, L.K_OUTER], floor))
-            alternative = _newton_step(b_f, a_f, residual)
+            accepted_residual = residual
             switched = 0
             lam = 1.0
         else:
             lam *= 0.5
             if lam < _SWITCH_STEP and switched == 0:
-                step, lam, switched = alternative, 1.0, 1
+                # the alternative direction, where the exact one fails: an open contact's slope taken
+                # as that of a contact closed by `floor`, so a step can see a contact it would close
+                ai, ao = out.inner, out.outer
+                floor = ti.max(0.1 * ti.max(ai.deflection, ao.deflection), _FLOOR)
+                _, b_f = contact_force(ai, m_i, search_dload(ai, prm[c, L.K_INNER], floor))
+                _, a_f = contact_force(ao, m_o, search_dload(ao, prm[c, L.K_OUTER], floor))
+                step, lam, switched = _newton_step(b_f, a_f, accepted_residual), 1.0, 1
         trial = out.v + lam * step
     if ti.static(with_stiffness):
         _, inner_jac = contact_force(out.inner, m_i, out.inner.dload)
