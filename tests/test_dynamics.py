@@ -189,3 +189,14 @@ def test_the_steady_start_leaves_no_transient_worth_the_name(steady):
         assert left < 0.01  # what is left of the start-up transient: under 1 % of the Omega line
     else:
         assert left > 0.1  # a start from rest rings: the flywheel modes are barely damped
+
+
+def test_a_failing_configuration_is_flagged_and_frozen_and_the_others_go_on():
+    # a 1 mg bracket on its 1e9 N/m spring: omega dt ~ 600, far past RK4's stability limit
+    unstable = P.replace(wheel=dataclasses.replace(P.wheel, bracket_mass=1e-6))
+    ds = simulate([P, unstable, P], speed_rpm=[5000.0, 5000.0, 3000.0], t_end=2e-3)
+    assert list(ds.status.values) == [0, 4, 0]
+    assert "non-finite" in str(ds.status_message.values[1])
+    alone = simulate(P, speed_rpm=3000.0, t_end=2e-3)
+    np.testing.assert_array_equal(alone.channels.values[0], ds.channels.values[2])
+    assert np.all(np.isfinite(ds.channels.values[[0, 2]]))
