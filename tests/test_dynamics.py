@@ -50,12 +50,22 @@ def test_axial_sag_under_gravity_matches_the_series_stiffness():
 
 
 def test_batch_independence_and_determinism():
-    speeds = np.array([5000.0, 1200.0, 3300.0, 4100.0])
-    many = simulate(speed_rpm=speeds, t_end=2e-3)
-    alone = simulate(speed_rpm=speeds[2], t_end=2e-3)
-    np.testing.assert_array_equal(alone.channels.values[0], many.channels.values[2])
-    again = simulate(speed_rpm=speeds, t_end=2e-3)
-    np.testing.assert_array_equal(again.channels.values, many.channels.values)
+    # one configuration alone or among 1000 others (their own speeds) gives the same trajectory, bit for bit
+    speeds = np.linspace(500.0, 6000.0, 1001)
+    many = simulate(speed_rpm=speeds, t_end=1e-3, sample_rate=5000.0)
+    for c in (0, 600):
+        alone = simulate(speed_rpm=speeds[c], t_end=1e-3, sample_rate=5000.0)
+        np.testing.assert_array_equal(alone.channels.values[0], many.channels.values[c])
+    again = simulate(speed_rpm=speeds[:4], t_end=1e-3, sample_rate=5000.0)
+    np.testing.assert_array_equal(again.channels.values, many.channels.values[:4])
+
+
+def test_balls_that_lose_contact_are_counted():
+    light = P.replace(wheel=dataclasses.replace(P.wheel, static_imbalance=3e-4),
+                      operation=mk.Operation(speed_rpm=5000.0, preload=10.0, gravity=9.81))
+    ds = simulate([P, light], t_end=5e-3, waviness=False)
+    assert list(ds.status.values) == [0, 0]
+    assert int(ds.balls_lost_contact[0]) == 0 and int(ds.balls_lost_contact[1]) > 0
 
 
 @pytest.mark.parametrize("kwargs, message", [

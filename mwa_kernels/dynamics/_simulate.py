@@ -131,6 +131,7 @@ def simulate(
     balls = _warm_balls(batch, systems, q0, pre_deflection, dtype)
     ball_out = np.zeros((n, 2 * nb, L.N_BALL_OUTPUTS), dtype)
     failures = np.zeros(n, np.int64)
+    lost = np.zeros(n, np.int32)
 
     from ..kernels._integrator import integrator_kernels
 
@@ -145,7 +146,7 @@ def simulate(
         dq = np.zeros((n, m if record_dofs else 1, 26), dtype)
         kernels.advance(batch.table, batch.harmonics, batch.ball_phase, balls, ball_out, arrays["minv"], arrays["k1"],
                         arrays["c1"], arrays["tl"], arrays["tu"], drive, q_state, v_state, float(dt), done * every,
-                        m * every, every, ch, dq, int(record_dofs), status, failures)
+                        m * every, every, ch, dq, int(record_dofs), status, failures, lost)
         channels[:, done:done + m] = ch
         if record_dofs:
             dofs[:, done:done + m] = dq
@@ -159,7 +160,7 @@ def simulate(
         print(file=sys.stderr)
     frozen = status != L.STATUS_CONVERGED
     channels[frozen] = np.where(np.isfinite(channels[frozen]), channels[frozen], np.nan)
-    return _dataset(plist, speeds, channels, dofs if record_dofs else None, every * dt, status, failures,
+    return _dataset(plist, speeds, channels, dofs if record_dofs else None, every * dt, status, failures, lost,
                     q_static, dt, waviness)
 
 
@@ -180,7 +181,7 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
     return balls
 
 
-def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, q_static, dt, waviness) -> xr.Dataset:
+def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q_static, dt, waviness) -> xr.Dataset:
     n, n_samples = channels.shape[:2]
     data = {
         "channels": (("config", "time", "channel"), channels,
@@ -189,6 +190,8 @@ def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, q_stati
         "status": (("config",), status, {"long_name": "0 ok, 4 non-finite (frozen)"}),
         "status_message": (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object)),
         "ball_failures": (("config",), failures, {"long_name": "right-hand sides with a ball equilibrium not converged"}),
+        "balls_lost_contact": (("config",), lost, {"long_name": "most balls (both bearings) with a contact "
+                                                   "below 1e-6 F_s at any right-hand side"}),
         "q_static": (("config", "dof"), q_static, {"units": "m, rad", "long_name": "static equilibrium under gravity"}),
     }
     if dofs is not None:

@@ -34,8 +34,8 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     ``balls[c, first + j, :]`` holds (v_y, v_z, delta_i, delta_o) of ball j, the warm start, read
     when ``warm`` is nonzero and always written back; ``ball_out[c, first + j, :]`` receives the
     per-ball outputs (layout.BALL_OUTPUTS). ``first`` lets one array hold several bearings.
-    ``with_details`` (compile time): also the stiffness, the per-ball outputs and the loss count;
-    the time integrator needs only the force.
+    ``with_details`` (compile time): also the stiffness and the per-ball outputs; the time
+    integrator needs only the force and the count of balls that lost contact.
     """
     out = BearingState(balls_converged=1, unloaded=0, ball_residual=0.0)
     out.force = vec5(0.0)
@@ -72,9 +72,8 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
             ball_out[c, first + j, 7] = ball.outer.film
         if ball.converged == 0:
             out.balls_converged = 0
-        if ti.static(with_details):
-            if ball.inner.load <= loss or ball.outer.load <= loss:
-                out.unloaded += 1
+        if ball.inner.load <= loss or ball.outer.load <= loss:
+            out.unloaded += 1
         out.ball_residual = ti.max(out.ball_residual, ball.residual)
         # Eq. 23: f += T_j^T (Q_y, Q_z, Q_theta); K_b += T'^T k T' over the (zeta, eta) rows of T_j
         a = vec5(cp, sp, 0.0, 0.0, 0.0)

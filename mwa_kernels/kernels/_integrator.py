@@ -34,7 +34,8 @@ def _load_mat5(arr: ti.template(), c):
 def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
          ball_out: ti.template(), minv: ti.template(), k1: ti.template(), c1: ti.template(),
          drive: ti.template(), c, tl, tu, q, v, t):
-    """(q'', total bearing force on the flywheel [f_L + f_U], balls converged) at state (q, q') and
+    """(q'', total bearing force on the flywheel [f_L + f_U], balls converged, balls with a lost
+    contact in both bearings) at state (q, q') and
     time t: M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32); ``c1`` holds C1 + Omega G."""
     rel = vec5(0.0)
     u_o = vec5(0.0)
@@ -43,6 +44,7 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
         u_o[i] = drive[c, PRE_DEFLECTION + i]
     fb = vec5(0.0)
     converged = 1
+    unloaded = 0
     nb = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
     for b in range(2):  # lower, upper bearing (one call site: the ball solver is inlined once)
         t_b = tl
@@ -53,6 +55,7 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
         fb += t_b.transpose() @ state.force  # Eqs. 28-29
         if state.balls_converged == 0:
             converged = 0
+        unloaded += state.unloaded
     omega = drive[c, OMEGA]
     force = vec13(0.0)
     for i in ti.static(range(5)):
@@ -71,7 +74,7 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
         for k in ti.static(range(13)):
             s -= k1[c, i, k] * q[k] + c1[c, i, k] * v[k]
         acc[i] = s * minv[c, i]
-    return acc, fb, converged
+    return acc, fb, converged, unloaded
 
 
 @ti.data_oriented
@@ -103,11 +106,13 @@ class IntegratorKernels:
         record_dofs: ti.i32,
         status: ti.types.ndarray(ndim=1),
         ball_failures: ti.types.ndarray(ndim=1),
+        lost_contact: ti.types.ndarray(ndim=1),
     ):
         """Advance every configuration by ``n_steps`` RK4 steps of ``dt`` [s] from step ``step0``
         (time = step * dt), recording the channels (and q, q') of the state at the start of every
         ``every``-th step into sample ``(step - step0) // every``. A configuration whose state turns
-        non-finite is flagged and frozen."""
+        non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
+        lost contact at any right-hand side."""
         for c in range(prm.shape[0]):
             if status[c] == L.STATUS_CONVERGED:
                 tl = _load_mat5(tl_all, c)
@@ -122,10 +127,11 @@ class IntegratorKernels:
                     qs, vs, ts = q, v, t0
                     dq, dv = vec13(0.0), vec13(0.0)
                     for stage in range(4):
-                        a, fb, ok = _rhs(prm, harm, ball_phase, balls, ball_out, minv, k1, c1, drive, c, tl, tu,
+                        a, fb, ok, lost = _rhs(prm, harm, ball_phase, balls, ball_out, minv, k1, c1, drive, c, tl, tu,
                                          qs, vs, ts)
                         if ok == 0:
                             ball_failures[c] += 1
+                        lost_contact[c] = ti.max(lost_contact[c], lost)
                         if stage == 0 and s % every == 0:
                             m = s // every
                             for i in ti.static(range(5)):
