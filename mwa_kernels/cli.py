@@ -63,7 +63,7 @@ def _build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--speed", default=None, metavar="RPM[,RPM...]",
                           help="wheel speed(s) [rpm]; a list runs as one batch (default: operation.speed_rpm)")
     simulate.add_argument("--t-end", type=float, default=0.5, metavar="S", help="simulated time [s] (default 0.5)")
-    simulate.add_argument("--dt", type=float, default=None, metavar="S", help="RK4 step [s] (default 2e-5)")
+    simulate.add_argument("--dt", type=float, default=None, metavar="S", help="RK4 step [s] (default 5e-5)")
     simulate.add_argument("--sample-rate", type=float, default=10_000.0, metavar="HZ", help="output rate (default 10 kHz)")
     simulate.add_argument("--settle", type=float, default=0.1, metavar="S",
                           help="initial interval left out of the --json summary [s] (default 0.1)")

@@ -22,9 +22,12 @@ from ._start import static_equilibrium, steady_start
 CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My", "ground_Fx", "ground_Fy", "ground_Fz")
 _CHANNEL_UNITS = ("N", "N", "N", "N m", "N m", "N", "N", "N")
 #: Default step [s]. RK4 is stable for omega dt < 2.8; the highest mode is ~4 kHz (omega_max ~ 2.5e4
-#: rad/s, limit 1.1e-4 s). 2e-5 s keeps 12 steps per period of it; the measured error against a
-#: 2.5e-6 s run falls 16-fold per halving from there (RK4's fourth order), 1e-4 relative at 2e-5 s.
-DEFAULT_DT = 2e-5
+#: rad/s, limit 1.1e-4 s): 5e-5 s leaves a margin of 2.2. RK4's amplitude error per step,
+#: (omega dt)^6 / 144, is a numerical damping below the physical one (zeta = varsigma omega / 2) for
+#: every mode (4 kHz: 0.02 against 0.25; 1 kHz: 2e-5 against 0.06). Measured: the paper case's line
+#: amplitudes agree with a 2e-5 s run to 3e-4 up to 350 Hz and 1e-3 at 544 Hz
+#: (studies/paper_case_spectrum.py); the error falls 16-fold per halving (tests/test_dynamics.py).
+DEFAULT_DT = 5e-5
 
 
 def _per_config(name, value, n, default):
