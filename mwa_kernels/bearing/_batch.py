@@ -53,7 +53,7 @@ class BearingBatch:
     """The kernel tables of a batch and the host constants behind them."""
 
     table: np.ndarray  # (config, slot)
-    harmonics: np.ndarray  # (config, surface, harmonic, [order, amplitude, phase])
+    harmonics: np.ndarray  # (config, surface, harmonic, [order, A cos psi, A sin psi]), by ascending order
     ball_phase: np.ndarray  # (config, ball)
     start: np.ndarray  # (config, 5) start displacement [m, rad]
     constants: list[ConfigConstants]
@@ -144,10 +144,10 @@ def pack_batch(
         row[L.LOAD : L.LOAD + 5] = loads[c]
         if not smooth[c]:
             for s, name in enumerate(L.SURFACES):
-                surface = getattr(p.waviness, name)
+                surface = sorted(getattr(p.waviness, name), key=lambda hm: hm.order)
                 row[L.HARMONICS + s] = len(surface)
-                for k, hm in enumerate(surface):
-                    harm[c, s, k] = (hm.order, hm.amplitude, hm.phase)
+                for k, hm in enumerate(surface):  # kernels/_waviness.py: (n, A cos psi, A sin psi)
+                    harm[c, s, k] = (hm.order, hm.amplitude * math.cos(hm.phase), hm.amplitude * math.sin(hm.phase))
             if p.waviness.ball_phase_offsets:
                 ball_phase[c, : g.n_balls] = p.waviness.ball_phase_offsets
         radial = math.hypot(loads[c, 0], loads[c, 1])

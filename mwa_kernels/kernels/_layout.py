@@ -40,7 +40,7 @@ N_SLOTS = LOAD + 5
 FORMULATION_CODES = {"consistent": 0, "paper": 1}
 WAVINESS_PHASE_CODES = {"paper": 0, "geometric": 1}
 
-# Waviness surfaces, the second axis of the harmonic table [config, surface, harmonic, (order, amplitude, phase)].
+# Waviness surfaces, the second axis of the harmonic table [config, surface, harmonic, (order, A cos psi, A sin psi)].
 SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
 
 # Per-ball outputs, the last axis of the ball table.

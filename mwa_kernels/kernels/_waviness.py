@@ -29,10 +29,23 @@ def ball_azimuth(prm: ti.template(), c, j, t):
 
 @ti.func
 def _surface(prm: ti.template(), harm: ti.template(), c, s, angle_rate, angle_offset):
-    # sum_k A_k cos(n_k * angle_rate + angle_offset + psi_k) over the harmonics of surface s
+    # sum_k A_k cos(n_k x + o + psi_k) = Re(sum_k e^{i n_k x} e^{i o} A_k e^{i psi_k}) over the
+    # harmonics of surface s, x = angle_rate, o = angle_offset. The host stores the harmonics by
+    # ascending order as (n, A cos psi, A sin psi), so e^{i n x} follows by multiplication from the
+    # previous order: two trigonometric calls per surface instead of one per harmonic.
     total = 0.0
-    for k in range(ti.cast(prm[c, L.HARMONICS + s] + 0.5, ti.i32)):
-        total += harm[c, s, k, 1] * ti.cos(harm[c, s, k, 0] * angle_rate + angle_offset + harm[c, s, k, 2])
+    count = ti.cast(prm[c, L.HARMONICS + s] + 0.5, ti.i32)
+    if count > 0:
+        step = ti.math.vec2(ti.cos(angle_rate), ti.sin(angle_rate))
+        power = ti.math.vec2(ti.cos(angle_offset), ti.sin(angle_offset))  # e^{i (n x + o)}, n = 0
+        order = 0
+        for k in range(count):
+            target = ti.cast(harm[c, s, k, 0] + 0.5, ti.i32)
+            for _ in range(target - order):
+                power = ti.math.vec2(power[0] * step[0] - power[1] * step[1],
+                                     power[0] * step[1] + power[1] * step[0])
+            order = target
+            total += power[0] * harm[c, s, k, 1] - power[1] * harm[c, s, k, 2]
     return total
 
 
