@@ -54,6 +54,7 @@ def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_gue
             # F(delta_cap) >= 0: start right of the root (or at the warm start), never below delta_min
             if delta_guess > delta_min and delta_guess < delta:
                 delta = delta_guess
+            converged = 0
             for _ in range(_FILM_ITERATIONS):
                 h = hd * ti.pow(delta, -b)
                 d = (ld0 - kappa * h) * e0 + r
@@ -61,11 +62,17 @@ def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_gue
                 residual = delta - (length - ldel0 + h)
                 slope = 1.0 + b * h / delta * (1.0 - kappa * d.dot(e0) / length)
                 new_delta = ti.max(delta - residual / slope, delta_min)
-                converged = ti.abs(new_delta - delta) <= 1e-15 * new_delta
+                change = (new_delta - delta) / delta
                 delta = new_delta
-                if converged:
+                # Newton converges quadratically (F'' / F' ~ b (b + 1) h / delta^2 is tiny): a correction below
+                # 1e-8 leaves ~1e-19 of delta, and
+                # the film follows it to first order, h (1 + c)^-b = h (1 - b c) + O(c^2)
+                if ti.abs(change) <= 1e-8:
+                    h *= 1.0 - b * change
+                    converged = 1
                     break
-            h = hd * ti.pow(delta, -b)
+            if converged == 0:
+                h = hd * ti.pow(delta, -b)
             d = (ld0 - kappa * h) * e0 + r
             length = d.norm()
             mu = b * h / delta
