@@ -16,6 +16,8 @@ _BALL_ITERATIONS = 100
 _RESTART_AT = 40  # iterations from the warm start before a restart from the cold start
 _MIN_STEP = 1.0 / 1024.0
 #: Largest Newton step, of the smaller contact deflection, taken unconfirmed in time integration.
+#: Measured on the paper's 5000 rpm case against always iterating to tolerance: the Y-force spectrum
+#: differs by 3e-5 N at most (the spectral floor is 1.3e-4 N), lines above 0.01 N by 2e-4 at most.
 _ONE_STEP = 1e-2
 _SWITCH_STEP = 1.0 / 16.0  # line-search step below which the alternative direction is tried
 _FLOOR = 1e-12  # [m] smallest closure assumed for the search direction at an open contact
