@@ -121,11 +121,12 @@ def test_halving_the_step_cuts_the_error_sixteen_fold():
     for dt in (2e-5, 1e-5, 5e-6, 2.5e-6):
         ds = simulate(speed_rpm=5000.0, t_end=0.004, dt=dt, sample_rate=2500.0, record_dofs=True)
         finals[dt] = ds.dofs.values[0, -1]
-    error = {dt: np.abs(finals[dt] - finals[2.5e-6]).max() for dt in (2e-5, 1e-5, 5e-6)}
-    # errors against the finest run: e(h) ~ C h^4 (1 + ...), so the ratio tends to 16 from below
-    # (the reference's own error takes ~1/16 off the last ratio)
-    assert 12 < error[2e-5] / error[1e-5] < 20
-    assert 12 < error[1e-5] / error[5e-6] < 20
+    # successive differences q(h) - q(h/2) ~ C h^4 (15/16): their ratio is 2^4 = 16 for a fourth-order
+    # scheme (8 for third, 32 for fifth order); measured 17-18, higher-order terms included
+    steps = (2e-5, 1e-5, 5e-6, 2.5e-6)
+    diffs = [np.abs(finals[a] - finals[b]).max() for a, b in zip(steps[:-1], steps[1:])]
+    for coarse, fine in zip(diffs[:-1], diffs[1:]):
+        assert 14 < coarse / fine < 22
 
 
 def _line_amplitude(signal, time, omega):
