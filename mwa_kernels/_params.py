@@ -422,6 +422,12 @@ class Parameters:
         _check_keys("", changes, [f.name for f in dataclasses.fields(self)])
         return dataclasses.replace(self, **changes)
 
+    def with_values(self, section: str, **values: Any) -> Parameters:
+        """A copy with some fields of one section set, e.g. ``with_values("model", formulation="paper")``;
+        values that are None are left as they are (so optional arguments pass straight through)."""
+        given = {k: v for k, v in values.items() if v is not None}
+        return self.with_overrides({section: given}) if given else self
+
     def with_overrides(self, mapping: Mapping[str, Any]) -> Parameters:
         """A copy with the keys of a nested mapping, e.g. ``{"bearing": {"n_balls": 10}}``,
         overridden and re-validated. A waviness surface given replaces that whole surface."""

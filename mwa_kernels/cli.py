@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._config_io import load_parameters, parameters_to_toml
-from ._params import ModelOptions, Operation, Parameters
+from ._params import Parameters
 
 
 class UsageError(Exception):
@@ -91,17 +91,9 @@ def _speed_grid(text: str) -> list[float]:
 def _parameters(args: argparse.Namespace, speed: float | None = None, preload: float | None = None) -> Parameters:
     """The configured parameters with the command's model options, ``speed`` [rpm] and ``preload`` [N]."""
     params = load_parameters(args.config) if args.config else Parameters.paper()
-    model = params.model
-    changes = {k: getattr(args, k, None) for k in ("formulation", "waviness_phase", "hertz")}
-    if any(v is not None for v in changes.values()):
-        params = params.replace(model=ModelOptions(**{k: v or getattr(model, k) for k, v in changes.items()}))
-    op = params.operation
-    if preload is not None or speed is not None:
-        # validated like any Operation: a bad value is a ValueError naming the option's field
-        params = params.replace(operation=Operation(
-            speed_rpm=op.speed_rpm if speed is None else speed,
-            preload=op.preload if preload is None else preload, gravity=op.gravity))
-    return params
+    options = {k: getattr(args, k, None) for k in ("formulation", "waviness_phase", "hertz")}
+    # validated like any parameter: a bad value is a ValueError naming the option's field
+    return params.with_values("model", **options).with_values("operation", speed_rpm=speed, preload=preload)
 
 
 def _cmd_config(args: argparse.Namespace) -> int:

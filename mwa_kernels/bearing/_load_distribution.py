@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from .._params import ModelOptions, Parameters
+from .._params import Parameters
 from .._runtime import ensure_runtime
 from ..kernels import _layout as L
 from ._batch import DEFAULT_TOLERANCE, pack_batch
@@ -45,15 +45,6 @@ def _per_config(name: str, value, n: int, shape: tuple[int, ...] = ()) -> np.nda
     return np.array(arr)
 
 
-def _with_model(p: Parameters, formulation: str | None, waviness_phase: str | None, hertz: str | None) -> Parameters:
-    if formulation is None and waviness_phase is None and hertz is None:
-        return p
-    m = p.model
-    model = ModelOptions(formulation=formulation or m.formulation, waviness_phase=waviness_phase or m.waviness_phase,
-                         hertz=hertz or m.hertz)
-    return p.replace(model=model)
-
-
 @dataclass
 class _Prepared:
     params: list
@@ -85,7 +76,7 @@ def _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase
         plist = plist * n
     if len(plist) != n or any(s not in (1, n) for s in sizes):
         raise ValueError(f"batch sizes disagree: {sorted(sizes)} (params, load, speed_rpm, waviness_time, n_configs)")
-    plist = [_with_model(p, formulation, waviness_phase, hertz) for p in plist]
+    plist = [p.with_values("model", formulation=formulation, waviness_phase=waviness_phase, hertz=hertz) for p in plist]
     if load is None:
         loads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
     else:

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from .._params import ModelOptions, Operation, Parameters
+from .._params import Parameters
 from .._runtime import ensure_runtime
 from ..bearing import solve_load_distribution
 from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
@@ -65,16 +65,12 @@ def simulate(
     configuration; a configuration that fails is flagged and frozen, the others go on.
     """
     plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
-    if formulation or waviness_phase:
-        plist = [p.replace(model=ModelOptions(formulation=formulation or p.model.formulation,
-                                              waviness_phase=waviness_phase or p.model.waviness_phase,
-                                              hertz=p.model.hertz)) for p in plist]
+    plist = [p.with_values("model", formulation=formulation, waviness_phase=waviness_phase) for p in plist]
     speeds = None if speed_rpm is None else np.atleast_1d(np.asarray(speed_rpm, float))
     n = max(len(plist), 1 if speeds is None else len(speeds))
     plist = plist * n if len(plist) == 1 else plist
     speeds = _per_config("speed_rpm", speeds, n, [p.operation.speed_rpm for p in plist])
-    plist = [p.replace(operation=Operation(speed_rpm=s, preload=p.operation.preload, gravity=p.operation.gravity))
-             for p, s in zip(plist, speeds)]
+    plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     for name, value, lo in (("t_end", t_end, 0.0), ("dt", dt, 0.0), ("sample_rate", sample_rate, 0.0)):
         if not (math.isfinite(value) and value > lo):
             raise ValueError(f"{name} = {value} is out of range: must be finite and > {lo}")
@@ -111,15 +107,18 @@ def simulate(
     batch = pack_batch(plist, preloads, speeds, np.zeros(n), np.full(n, not waviness),
                        DEFAULT_TOLERANCE[runtime.precision], dtype, runtime.precision)
     nb = batch.n_balls_max
-    drive = np.zeros((n, 27))
+    from ..kernels import _integrator as K
+
+    drive = np.zeros((n, K.N_DRIVE))
     for i, (s, p) in enumerate(zip(systems, plist)):
         w = p.wheel
-        drive[i, 0] = 2 * math.pi * speeds[i] / 60
-        drive[i, 2:4] = w.static_imbalance * math.cos(w.static_imbalance_phase), w.static_imbalance * math.sin(w.static_imbalance_phase)
-        drive[i, 4:6] = w.dynamic_imbalance * math.cos(w.dynamic_imbalance_phase), w.dynamic_imbalance * math.sin(w.dynamic_imbalance_phase)
-        drive[i, 6:11] = pre_deflection[i]
-        drive[i, 11:24] = s.gravity_load()
-        drive[i, 24:27] = w.bracket_stiffness_x, w.bracket_stiffness_y, w.bracket_stiffness_z
+        unbalance = s.imbalance_amplitude(1.0)  # U e^{i phi} per unit Omega^2 (Eqs. 2-3)
+        drive[i, K.OMEGA] = 2 * math.pi * speeds[i] / 60
+        drive[i, K.STATIC_C], drive[i, K.STATIC_S] = unbalance[0].real, unbalance[0].imag
+        drive[i, K.DYNAMIC_C], drive[i, K.DYNAMIC_S] = unbalance[3].real, unbalance[3].imag
+        drive[i, K.PRE_DEFLECTION:K.PRE_DEFLECTION + 5] = pre_deflection[i]
+        drive[i, K.GRAVITY:K.GRAVITY + 13] = s.gravity_load()
+        drive[i, K.GROUND:K.GROUND + 3] = w.bracket_stiffness_x, w.bracket_stiffness_y, w.bracket_stiffness_z
     arrays = dict(
         minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
         k1=np.array([s.stiffness for s in systems]),
@@ -136,9 +135,7 @@ def simulate(
     failures = np.zeros(n, np.int64)
     lost = np.zeros(n, np.int32)
 
-    from ..kernels._integrator import integrator_kernels
-
-    kernels = integrator_kernels()
+    kernels = K.integrator_kernels()
     channels = np.full((n, n_samples, len(CHANNELS)), np.nan)
     dofs = np.full((n, n_samples if record_dofs else 1, 26), np.nan)
     started = _time.perf_counter()

@@ -13,11 +13,12 @@ vec13 = ti.types.vector(13, float)
 mat5 = ti.types.matrix(5, 5, float)
 
 # columns of the per-configuration drive table
-OMEGA, STATIC_C, STATIC_S, DYNAMIC_C, DYNAMIC_S = 0, 2, 3, 4, 5  # slot 1 unused
-PRE_DEFLECTION = 6  # 5 slots: u_o
-GRAVITY = 11  # 13 slots: F_g
-GROUND = 24  # 3 slots: k_fx, k_fy, k_fz
-N_DRIVE = 27
+OMEGA = 0  # Omega [rad/s]
+STATIC_C, STATIC_S, DYNAMIC_C, DYNAMIC_S = 1, 2, 3, 4  # U_s cos phi_s, U_s sin phi_s [kg m], U_d ... [kg m^2]
+PRE_DEFLECTION = 5  # 5 slots: u_o [m, rad]
+GRAVITY = 10  # 13 slots: F_g [N]
+GROUND = 23  # 3 slots: k_fx, k_fy, k_fz [N/m]
+N_DRIVE = 26
 N_CHANNELS = 8  # bearing F (5) on the flywheel, ground F (3)
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from .._params import ModelOptions, Operation, Parameters
+from .._params import Parameters
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..system import SystemModel
 
@@ -49,13 +49,7 @@ def linearize(
     into K1 through both bearing transforms. Gravity does not enter: the linearisation is about
     the preload state, as in the paper."""
     params = params or Parameters.paper()
-    if formulation is not None:
-        m = params.model
-        params = params.replace(model=ModelOptions(formulation=formulation, waviness_phase=m.waviness_phase,
-                                                   hertz=m.hertz))
-    if preload is not None:
-        op = params.operation
-        params = params.replace(operation=Operation(speed_rpm=op.speed_rpm, preload=preload, gravity=op.gravity))
+    params = params.with_values("model", formulation=formulation).with_values("operation", preload=preload)
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or speeds.size == 0:
         raise ValueError(f"speeds_rpm has shape {speeds.shape}: must be a non-empty list of speeds")
