@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
@@ -84,3 +85,13 @@ def test_film_coefficient_scaling():
     assert h2 / h1 == pytest.approx(2**0.67, rel=1e-12)  # h ~ U^0.67
     film_at_15N = h1 * 15.0**-0.067
     assert 1e-8 < film_at_15N < 1e-6  # tens of nanometres: a thin, light oil at 5000 rpm
+
+
+def test_the_film_series_is_exact_to_rounding_over_its_range():
+    # kernels/_contact.py follows the film h ~ delta^-b by the series of (1 + c)^-b for |c| <= 1e-2
+    from mwa_kernels.kernels import _contact
+
+    b = _contact.FILM_DELTA_EXPONENT
+    for c in np.linspace(-_contact._SERIES_RANGE, _contact._SERIES_RANGE, 41):
+        series = sum(a * c**k for k, a in enumerate(_contact._FILM_SERIES))
+        assert abs(series / (1.0 + c) ** -b - 1.0) < 4e-16

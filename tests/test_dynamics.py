@@ -211,3 +211,24 @@ def test_a_failing_configuration_is_flagged_and_frozen_and_the_others_go_on():
     alone = simulate(P, speed_rpm=3000.0, t_end=2e-3)
     np.testing.assert_array_equal(alone.channels.values[0], ds.channels.values[2])
     assert np.all(np.isfinite(ds.channels.values[[0, 2]]))
+
+
+def test_unconfirmed_first_steps_of_the_inner_solves_stay_below_a_millinewton():
+    # the default ("one-step") lets each ball and film take a small first Newton step from its warm
+    # start without confirming it; against iterating every solve to tolerance, on the paper's wavy
+    # case at two speeds and in both formulations, the channels differ by < 1e-3 N (N m): measured
+    # 4.6e-4 N at most, against an Omega line of 1.5 N and IF lines of several N at 5000 rpm
+    configs = [P, P.with_values("model", formulation="paper")]
+    kwargs = dict(speed_rpm=[5000.0, 1000.0], t_end=0.02, sample_rate=10_000.0)
+    fast = simulate(configs, **kwargs)
+    exact = simulate(configs, inner_solves="converged", **kwargs)
+    assert fast.attrs["inner_solves"] == "one-step" and exact.attrs["inner_solves"] == "converged"
+    assert list(fast.status.values) == [0, 0] and list(exact.status.values) == [0, 0]
+    difference = np.abs(fast.channels.values - exact.channels.values)
+    assert difference.max() < 1e-3
+    assert 0.0 < difference.max()  # the two paths are really different
+
+
+def test_inner_solves_setting_is_validated():
+    with pytest.raises(ValueError, match="inner_solves = 'fast' is not valid: must be one of one-step, converged"):
+        simulate(inner_solves="fast")

@@ -31,7 +31,7 @@ def ball_tolerance(tolerance: float, precision: str) -> float:
     return max(BALL_TOLERANCE_FACTOR * tolerance, BALL_TOLERANCE_FLOOR[precision])
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=1024)  # a batch repeats a handful of bearings; the parameters are frozen
 def _contacts(geometry: BearingGeometry, material: Material, method: str) -> tuple[HertzContact, HertzContact]:
     return hertz_contact(geometry, material, "inner", method), hertz_contact(geometry, material, "outer", method)
 
@@ -67,6 +67,7 @@ def load_scale(load: np.ndarray, outer_groove_centre_radius: float, n_balls: int
     return float(max(forces, moments, n_balls * centrifugal, 1e-3))
 
 
+@lru_cache(maxsize=4096)
 def axial_start(geometry: BearingGeometry, inner: HertzContact, outer: HertzContact, force: float) -> float:
     """Axial race displacement w [m] at which N_b balls on their nominal lines, equally loaded, carry
     ``force`` [N] (no film, no inertia loads): a start that loads every ball, so that Newton starts

@@ -167,7 +167,7 @@ def bearing_force(
 
 def _outputs(n: int, nb: int, dtype, displacement: np.ndarray) -> dict[str, np.ndarray]:
     return {
-        "balls": np.zeros((n, nb, 4), dtype),
+        "balls": np.zeros((n, nb, L.N_WARM), dtype),
         "ball_out": np.full((n, nb, L.N_BALL_OUTPUTS), np.nan, dtype),
         "displacement": np.ascontiguousarray(displacement, dtype=dtype).copy(),
         "force": np.full((n, 5), np.nan, dtype),

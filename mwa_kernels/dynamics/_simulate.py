@@ -28,6 +28,7 @@ _CHANNEL_UNITS = ("N", "N", "N", "N m", "N m", "N", "N", "N")
 #: amplitudes agree with a 2e-5 s run to 3e-4 up to 350 Hz and 1e-3 at 544 Hz
 #: (studies/paper_case_spectrum.py); the error falls 16-fold per halving (tests/test_dynamics.py).
 DEFAULT_DT = 5e-5
+INNER_SOLVES = ("one-step", "converged")
 
 
 def _per_config(name, value, n, default):
@@ -53,6 +54,7 @@ def simulate(
     initial_state: tuple[np.ndarray, np.ndarray] | None = None,
     chunk_samples: int = 500,
     progress: bool = False,
+    inner_solves: str = "one-step",
 ) -> xr.Dataset:
     """Integrate a batch of wheel configurations from their start state to ``t_end`` [s].
 
@@ -61,7 +63,10 @@ def simulate(
     recorded at ``sample_rate`` [Hz] (a divisor of 1/dt). ``waviness=False`` runs smooth bearings.
     The start is the static equilibrium under gravity plus, with ``steady_start_state``, the linear
     steady imbalance response; ``initial_state`` (q0, q0') [m, rad, m/s, rad/s], each (n, 13) or (13,),
-    replaces it. ``record_dofs`` also records q and q' (variables ``dofs``, ``velocities``). Returns a Dataset with dims (config, time, channel) and a status per
+    replaces it. ``record_dofs`` also records q and q' (variables ``dofs``, ``velocities``).
+    ``inner_solves``: ``"one-step"`` (default) lets each ball and film solve take its first Newton
+    step from the warm start unconfirmed when the step is small (kernels/_ball.py, _contact.py);
+    ``"converged"`` iterates every one to tolerance (slower; the reference for that choice). Returns a Dataset with dims (config, time, channel) and a status per
     configuration; a configuration that fails is flagged and frozen, the others go on.
     """
     plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
@@ -71,6 +76,8 @@ def simulate(
     plist = plist * n if len(plist) == 1 else plist
     speeds = _per_config("speed_rpm", speeds, n, [p.operation.speed_rpm for p in plist])
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
+    if inner_solves not in INNER_SOLVES:
+        raise ValueError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
     for name, value, lo in (("t_end", t_end, 0.0), ("dt", dt, 0.0), ("sample_rate", sample_rate, 0.0)):
         if not (math.isfinite(value) and value > lo):
             raise ValueError(f"{name} = {value} is out of range: must be finite and > {lo}")
@@ -84,6 +91,7 @@ def simulate(
         raise ValueError(f"t_end = {t_end} s is shorter than one sample (1/sample_rate)")
 
     runtime = ensure_runtime()
+    wall_start = _time.perf_counter()
     # 1. quasi-static preload of one bearing at each configuration's speed (MODEL.md section 4)
     pre = solve_load_distribution(plist, speed_rpm=speeds)
     status = np.where(pre.status.values == 0, L.STATUS_CONVERGED, pre.status.values).astype(np.int32)
@@ -146,7 +154,8 @@ def simulate(
         dq = np.zeros((n, m if record_dofs else 1, 26), dtype)
         kernels.advance(batch.table, batch.harmonics, batch.ball_phase, balls, ball_out, arrays["minv"], arrays["k1"],
                         arrays["c1"], arrays["tl"], arrays["tu"], drive, q_state, v_state, float(dt), done * every,
-                        m * every, every, ch, dq, int(record_dofs), status, failures, lost)
+                        m * every, every, ch, dq, int(record_dofs), status, failures, lost,
+                        inner_solves == "one-step")
         channels[:, done:done + m] = ch
         if record_dofs:
             dofs[:, done:done + m] = dq
@@ -158,10 +167,11 @@ def simulate(
                   f"{elapsed:6.1f} s elapsed, ETA {eta:6.1f} s", end="", file=sys.stderr, flush=True)
     if progress:
         print(file=sys.stderr)
+    wall_integration = _time.perf_counter() - started
     frozen = status != L.STATUS_CONVERGED
     channels[frozen] = np.where(np.isfinite(channels[frozen]), channels[frozen], np.nan)
     return _dataset(plist, speeds, channels, dofs if record_dofs else None, every * dt, status, failures, lost,
-                    q_static, dt, waviness)
+                    q_static, dt, waviness, inner_solves, (started - wall_start, wall_integration))
 
 
 def _warm_balls(batch, systems, q0, pre_deflection, dtype):
@@ -170,9 +180,9 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
 
     n, nb = batch.table.shape[0], batch.n_balls_max
     u = np.array([np.concatenate(s.bearing_displacements(q, po)) for s, q, po in zip(systems, q0, pre_deflection)])
-    balls = np.zeros((n, 2 * nb, 4), dtype)
+    balls = np.zeros((n, 2 * nb, L.N_WARM), dtype)
     for b in range(2):
-        part = np.zeros((n, nb, 4), dtype)
+        part = np.zeros((n, nb, L.N_WARM), dtype)
         kernels = load_distribution_kernels()
         kernels.evaluate(batch.table, batch.harmonics, batch.ball_phase, part, np.zeros((n, nb, L.N_BALL_OUTPUTS), dtype),
                          np.ascontiguousarray(u[:, 5 * b:5 * b + 5], dtype), 0, np.zeros((n, 5), dtype),
@@ -181,7 +191,8 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
     return balls
 
 
-def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q_static, dt, waviness) -> xr.Dataset:
+def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q_static, dt, waviness,
+             inner_solves, wall) -> xr.Dataset:
     n, n_samples = channels.shape[:2]
     data = {
         "channels": (("config", "time", "channel"), channels,
@@ -214,4 +225,6 @@ def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q
     }
     return xr.Dataset(data, coords=coords, attrs={"title": "mwa_kernels time response", "dt_s": dt,
                                                    "integrator": "RK4, fixed step", "waviness": int(waviness),
+                                                   "inner_solves": inner_solves,
+                                                   "wall_time_start_s": wall[0], "wall_time_integration_s": wall[1],
                                                    "model": "MODEL.md sections 5 and 7"})

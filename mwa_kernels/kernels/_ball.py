@@ -16,8 +16,9 @@ _BALL_ITERATIONS = 100
 _RESTART_AT = 40  # iterations from the warm start before a restart from the cold start
 _MIN_STEP = 1.0 / 1024.0
 #: Largest Newton step, of the smaller contact deflection, taken unconfirmed in time integration.
-#: Measured on the paper's 5000 rpm case against always iterating to tolerance: the Y-force spectrum
-#: differs by 3e-5 N at most (the spectral floor is 1.3e-4 N), lines above 0.01 N by 2e-4 at most.
+#: Measured on the paper's 5000 rpm case against iterating every ball and film to tolerance
+#: (simulate(inner_solves="converged")): the channels differ by 4.6e-4 N at most over 0.1 s, the
+#: Y-force spectrum by 5e-5 N (tests/test_dynamics.py bounds the difference by 1e-3 N).
 _ONE_STEP = 1e-2
 _SWITCH_STEP = 1.0 / 16.0  # line-search step below which the alternative direction is tried
 _FLOOR = 1e-12  # [m] smallest closure assumed for the search direction at an open contact
@@ -28,12 +29,14 @@ class Ball:
     """Converged state of one ball.
 
     ``v`` ball-centre displacement (v_y, v_z) [m]; ``inner``/``outer`` the two contacts;
+    ``film_pair`` (delta_i, delta_o, h_i, h_o) [m] of the last contact solutions, the next warm start;
     ``race_force`` (Q_y, Q_z) on the outer race [N] (Eq. 22 without Q_theta); ``stiffness`` the 2x2
     matrix -d(Q_y, Q_z)/d(zeta, eta) with the ball kept in equilibrium [N/m]; ``residual`` |R| [N];
     ``converged`` 1 or 0; ``iterations``.
     """
 
     v: ti.math.vec2
+    film_pair: ti.math.vec4
     inner: Contact
     outer: Contact
     race_force: ti.math.vec2
@@ -132,12 +135,15 @@ def _newton_step(inner_jac, outer_jac, residual):
 
 
 @ti.func
-def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, tol, with_stiffness: ti.template()) -> Ball:
+def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, tol, with_stiffness: ti.template(),
+                     one_step: ti.template()) -> Ball:
     """Solve R(v) = 0 (Eqs. 20-21) for one ball with race-relative displacement (zeta, eta) [m].
 
     ``offsets`` from contact_offsets; ``v_start`` the warm start [m]; ``guess`` the previous contact
-    deflections (delta_i, delta_o) [m] for the film iteration (<= 0: none); ``tol`` on |R| [N];
-    ``with_stiffness`` (compile time) also condenses the ball's stiffness (the time integrator does not).
+    deflections and films (delta_i, delta_o, h_i, h_o) [m] for the film iteration (<= 0: none); ``tol`` on |R| [N];
+    ``with_stiffness`` (compile time) also condenses the ball's stiffness (the time integrator does not);
+    ``one_step`` (compile time, time integration) takes a small first Newton step unconfirmed, here
+    and in the film's iteration (kernels/_contact.py).
     """
     e0 = ti.math.vec2(prm[c, L.COS_B0], prm[c, L.SIN_B0])
     kappa = prm[c, L.FORMULATION]
@@ -147,7 +153,7 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
     trial = ti.math.vec2(v_start[0], v_start[1])
     step = ti.math.vec2(0.0, 0.0)
     lam = 1.0
-    film_guess = ti.math.vec2(guess[0], guess[1])
+    film_guess = guess
     accepted_residual = ti.math.vec2(0.0, 0.0)
     switched = 1
     for it in range(_BALL_ITERATIONS):
@@ -156,16 +162,16 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
             # held only by its film or a small centrifugal force): start afresh from the cold start.
             trial = cold_start(prm, c, zeta, eta, offsets)
             out.residual = 1e300
-            film_guess = ti.math.vec2(0.0, 0.0)
+            film_guess = ti.math.vec4(0.0)
             step = ti.math.vec2(0.0, 0.0)
             lam = 1.0
             switched = 1
         ci = contact(ti.math.vec2(-trial[0], trial[1]), e0, offsets[0], offsets[1], kappa,
                      prm[c, L.K_INNER], prm[c, L.FILM_INNER], prm[c, L.FILM_CAP_INNER], prm[c, L.FILM_THIN_INNER],
-                     film_guess[0])
+                     film_guess[0], film_guess[2], one_step)
         co = contact(ti.math.vec2(-zeta + trial[0], eta - trial[1]), e0, offsets[2], offsets[3], kappa,
                      prm[c, L.K_OUTER], prm[c, L.FILM_OUTER], prm[c, L.FILM_CAP_OUTER], prm[c, L.FILM_THIN_OUTER],
-                     film_guess[1])
+                     film_guess[1], film_guess[3], one_step)
         p_i, b_i = contact_force(ci, m_i, ci.dload)
         p_o, a_o = contact_force(co, m_o, co.dload)
         residual = p_i - p_o + ti.math.vec2(fc, 0.0)  # Eqs. 20-21
@@ -173,22 +179,22 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
         out.iterations = it + 1
         if norm < out.residual or lam < _MIN_STEP:
             out.v, out.inner, out.outer, out.race_force, out.residual = trial, ci, co, p_o, norm
-            film_guess = ti.math.vec2(ci.deflection, co.deflection)
+            film_guess = ti.math.vec4(ci.deflection, co.deflection, ci.film, co.film)
+            out.film_pair = film_guess
             if norm <= tol:
                 out.converged = 1
                 break
             step = _newton_step(b_i, a_o, residual)
-            if ti.static(not with_stiffness):
+            if ti.static(one_step):
                 # Time integration: the warm start is a few nanometres off, so one Newton step
                 # lands within O(step^2); take it, with the race force linearised along it
                 # (dP_o/dv = A_o So), instead of evaluating the contacts again to confirm.
-                small = step.norm() <= _ONE_STEP * ti.min(ci.deflection, co.deflection)
+                limit = _ONE_STEP * ti.min(ci.deflection, co.deflection)
+                small = step.norm_sqr() <= limit * limit
                 if it == 0 and ci.load > 0.0 and co.load > 0.0 and small:
                     x = ti.math.mat2([[a_o[0, 0], -a_o[0, 1]], [a_o[1, 0], -a_o[1, 1]]])
                     out.v = trial + step
                     out.race_force = p_o + x @ step
-                    out.inner.deflection += ci.ddelta.dot(ti.math.vec2(-step[0], step[1]))
-                    out.outer.deflection += co.ddelta.dot(ti.math.vec2(step[0], -step[1]))
                     out.converged = 1
                     break
             accepted_residual = residual

@@ -5,7 +5,7 @@ from ._taichi import ti
 
 from . import _layout as L
 from ._ball import ball_equilibrium, cold_start, contact_offsets
-from ._waviness import ball_azimuth, ball_waviness
+from ._waviness import WavinessClock, ball_waviness
 
 vec5 = ti.types.vector(5, float)
 mat5 = ti.types.matrix(5, 5, float)
@@ -27,15 +27,18 @@ class BearingState:
 
 @ti.func
 def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
-                  ball_out: ti.template(), c, first, u, t, warm, with_details: ti.template()) -> BearingState:
+                  ball_out: ti.template(), c, first, u, clock: WavinessClock, warm, with_details: ti.template(),
+                  one_step: ti.template()) -> BearingState:
     """Solve every ball of configuration c at race displacement u = [u, v, w, theta_u, theta_v]
-    (relative to the inner race) at time t [s] (ball azimuths, waviness) and sum them up (Eq. 23).
+    (relative to the inner race) at the time of ``clock`` (waviness_clock: ball azimuths, waviness)
+    and sum them up (Eq. 23).
 
-    ``balls[c, first + j, :]`` holds (v_y, v_z, delta_i, delta_o) of ball j, the warm start, read
+    ``balls[c, first + j, :]`` holds the warm start of ball j (layout.WARM_START), read
     when ``warm`` is nonzero and always written back; ``ball_out[c, first + j, :]`` receives the
     per-ball outputs (layout.BALL_OUTPUTS). ``first`` lets one array hold several bearings.
     ``with_details`` (compile time): also the stiffness and the per-ball outputs; the time
-    integrator needs only the force and the count of balls that lost contact.
+    integrator needs only the force and the count of balls that lost contact. ``one_step`` (compile
+    time): the ball and film solves take a small first Newton step unconfirmed (kernels/_ball.py).
     """
     out = BearingState(balls_converged=1, unloaded=0, ball_residual=0.0)
     out.force = vec5(0.0)
@@ -45,22 +48,28 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     tol = prm[c, L.BALL_TOLERANCE] * prm[c, L.FORCE_SCALE]
     loss = L.CONTACT_LOSS_FRACTION * prm[c, L.FORCE_SCALE]
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
+    slot = ti.math.vec2(1.0, 0.0)  # e^{i 2 pi j / N_b}, by rotation from ball to ball
     for j in range(n_balls):
-        phi = ball_azimuth(prm, c, j, t)
-        cp, sp = ti.cos(phi), ti.sin(phi)
-        wav = ball_waviness(prm, harm, ball_phase, c, j, t)
+        e_phi = ti.math.vec2(clock.cage[0] * slot[0] - clock.cage[1] * slot[1],
+                             clock.cage[0] * slot[1] + clock.cage[1] * slot[0])
+        cp, sp = e_phi[0], e_phi[1]  # phi_j = omega_c t + 2 pi j / N_b (MODEL.md section 3)
+        wav = ball_waviness(prm, harm, clock, c, slot, ball_phase[c, j])
+        slot = ti.math.vec2(slot[0] * clock.slot_step[0] - slot[1] * clock.slot_step[1],
+                            slot[0] * clock.slot_step[1] + slot[1] * clock.slot_step[0])
         # Eqs. 4-5 and 12: race displacement seen by ball j, waviness included
         zeta = u[0] * cp + u[1] * sp + wav.p_outer - wav.p_inner
         eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner
         offsets = contact_offsets(prm, c, wav)
-        v_start = ti.math.vec2(balls[c, first + j, 0], balls[c, first + j, 1])
-        guess = ti.math.vec2(balls[c, first + j, 2], balls[c, first + j, 3])
+        v_start = ti.math.vec2(balls[c, first + j, L.WARM_V], balls[c, first + j, L.WARM_V + 1])
+        guess = ti.math.vec4(balls[c, first + j, L.WARM_DELTA], balls[c, first + j, L.WARM_DELTA + 1],
+                             balls[c, first + j, L.WARM_FILM], balls[c, first + j, L.WARM_FILM + 1])
         if warm == 0:
             v_start = cold_start(prm, c, zeta, eta, offsets)
-            guess = ti.math.vec2(0.0, 0.0)
-        ball = ball_equilibrium(prm, c, zeta, eta, offsets, v_start, guess, tol, with_details)
-        balls[c, first + j, 0], balls[c, first + j, 1] = ball.v[0], ball.v[1]
-        balls[c, first + j, 2], balls[c, first + j, 3] = ball.inner.deflection, ball.outer.deflection
+            guess = ti.math.vec4(0.0)
+        ball = ball_equilibrium(prm, c, zeta, eta, offsets, v_start, guess, tol, with_details, one_step)
+        balls[c, first + j, L.WARM_V], balls[c, first + j, L.WARM_V + 1] = ball.v[0], ball.v[1]
+        for k in ti.static(range(4)):
+            balls[c, first + j, L.WARM_DELTA + k] = ball.film_pair[k]
         if ti.static(with_details):
             ball_out[c, first + j, 0] = ball.inner.load
             ball_out[c, first + j, 1] = ball.outer.load

@@ -16,6 +16,30 @@ from ._taichi import ti
 
 FILM_DELTA_EXPONENT = 1.5 * 0.067  # h ~ delta^-b since Q ~ delta^1.5 and h ~ Q^-0.067 (bearing/_film.py)
 _FILM_ITERATIONS = 50
+#: Relative deflection change up to which the film follows by the series of (1 + c)^-b (degree
+#: 7: the first omitted term, ~0.012 c^8, is below 1e-17 there) instead of a pow.
+_SERIES_RANGE = 1e-2
+_ONE_FILM_STEP = 1e-2
+
+
+def _series_coefficients(order: int) -> list[float]:
+    coefficients, a = [1.0], 1.0
+    for k in range(1, order + 1):
+        a *= -(FILM_DELTA_EXPONENT + k - 1) / k
+        coefficients.append(a)
+    return coefficients
+
+
+_FILM_SERIES = _series_coefficients(7)
+
+
+@ti.func
+def _film_ratio(c):
+    """(1 + c)^-b by its binomial series (Horner), for |c| <= _SERIES_RANGE."""
+    acc = _FILM_SERIES[7]
+    for k in ti.static(range(6, -1, -1)):
+        acc = acc * c + _FILM_SERIES[k]
+    return acc
 
 
 @ti.dataclass
@@ -39,9 +63,16 @@ class Contact:
 
 
 @ti.func
-def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_guess) -> Contact:
+def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_guess, film_guess,
+            one_step: ti.template()) -> Contact:
     """Solve the contact relation (film coupled) at displacement part ``r`` and return its state.
-    ``delta_min`` = (Hd / h_max)^(1/b), the deflection above which the film thins (host-computed)."""
+    ``delta_min`` = (Hd / h_max)^(1/b), the deflection above which the film thins (host-computed);
+    ``delta_guess`` [m] a previous deflection (<= 0: none) and ``film_guess`` [m] the film at it
+    (<= 0: unknown), which saves the first iteration's pow. ``one_step`` (compile time, time
+    integration): from a known pair, one Newton correction below _ONE_FILM_STEP is taken
+    unconfirmed: it leaves ~b (b + 1) h / (2 delta) c^2 < 4e-9 of delta, against the O(step^2) the
+    ball's own unconfirmed step leaves (kernels/_ball.py), and the pair stays consistent (the film
+    follows the deflection exactly), so nothing accumulates from one right-hand side to the next."""
     b = FILM_DELTA_EXPONENT
     h = h_max  # the film where the load is least; 0 at rest
     d = (ld0 - kappa * h) * e0 + r
@@ -52,39 +83,56 @@ def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_gue
         # the film thins below h_max only where Hd delta^-b < h_max, i.e. delta > delta_min
         if delta > delta_min:
             # F(delta_cap) >= 0: start right of the root (or at the warm start), never below delta_min
+            known = 0  # 1 while h is the film at delta
             if delta_guess > delta_min and delta_guess < delta:
                 delta = delta_guess
+                if film_guess > 0.0:
+                    h, known = film_guess, 1
             converged = 0
-            for _ in range(_FILM_ITERATIONS):
-                h = hd * ti.pow(delta, -b)
-                d = (ld0 - kappa * h) * e0 + r
-                length = d.norm()
+            warm_pair = known
+            for it in range(_FILM_ITERATIONS):
+                if known == 0:
+                    h = hd * ti.pow(delta, -b)
+                known = 0
+                if kappa != 0.0:  # only the paper's formulation moves the groove centre with the film
+                    d = (ld0 - kappa * h) * e0 + r
+                    length = d.norm()
                 residual = delta - (length - ldel0 + h)
-                slope = 1.0 + b * h / delta * (1.0 - kappa * d.dot(e0) / length)
+                inv_delta = 1.0 / delta
+                slope = 1.0 + b * h * inv_delta
+                if kappa != 0.0:
+                    slope = 1.0 + b * h * inv_delta * (1.0 - kappa * d.dot(e0) / length)
                 new_delta = ti.max(delta - residual / slope, delta_min)
-                change = (new_delta - delta) / delta
+                change = (new_delta - delta) * inv_delta
                 delta = new_delta
-                # Newton converges quadratically (F'' / F' ~ b (b + 1) h / delta^2 is tiny): a correction below
-                # 1e-8 leaves ~1e-19 of delta, and
-                # the film follows it to first order, h (1 + c)^-b = h (1 - b c) + O(c^2)
+                if ti.abs(change) <= _SERIES_RANGE:
+                    h *= _film_ratio(change)  # the film at the new delta without a pow
+                    known = 1
+                # Newton converges quadratically (F'' / F' ~ b (b + 1) h / delta^2 is tiny): a
+                # correction below 1e-8 leaves ~1e-19 of delta
                 if ti.abs(change) <= 1e-8:
-                    h *= 1.0 - b * change
                     converged = 1
                     break
-            if converged == 0:
+                if ti.static(one_step):
+                    if it == 0 and warm_pair == 1 and ti.abs(change) <= _ONE_FILM_STEP:
+                        converged = 1
+                        break
+            if known == 0:
                 h = hd * ti.pow(delta, -b)
-            d = (ld0 - kappa * h) * e0 + r
-            length = d.norm()
+            if kappa != 0.0:
+                d = (ld0 - kappa * h) * e0 + r
+                length = d.norm()
             mu = b * h / delta
-    unit = d / length
+    inv_length = 1.0 / length
+    unit = d * inv_length
     normal = ti.math.vec2(-unit[1], unit[0])
     out = Contact(deflection=delta, film=h, length=length, cos_beta=unit[0], sin_beta=unit[1])
     # Implicit derivatives through the film (dh = -mu ddelta, mu = b h / delta where the film thins):
     # ddelta/dr = unit / D, D = 1 + mu (1 - kappa unit.e0); dd/dr = I + kappa mu e0 (unit / D)^T.
     denominator = 1.0 + mu * (1.0 - kappa * unit.dot(e0))
-    ddelta = unit / denominator
+    ddelta = unit * (1.0 / denominator)
     out.ddelta = ddelta
-    out.dbeta = (normal + kappa * mu * normal.dot(e0) * ddelta) / length
+    out.dbeta = (normal + kappa * mu * normal.dot(e0) * ddelta) * inv_length
     if delta > 0.0:
         root = ti.sqrt(delta)
         out.load = stiffness * delta * root  # Q = K delta^1.5

@@ -7,6 +7,7 @@ time loop runs inside the kernel; the host calls it in chunks.
 
 from . import _layout as L
 from ._bearing import bearing_state, vec5
+from ._waviness import WavinessClock, waviness_clock
 from ._taichi import ti
 
 vec13 = ti.types.vector(13, float)
@@ -34,10 +35,10 @@ def _load_mat5(arr: ti.template(), c):
 @ti.func
 def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
          ball_out: ti.template(), minv: ti.template(), k1: ti.template(), c1: ti.template(),
-         drive: ti.template(), c, tl, tu, q, v, t):
+         drive: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template()):
     """(q'', total bearing force on the flywheel [f_L + f_U], balls converged, balls with a lost
     contact in both bearings) at state (q, q') and
-    time t: M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32); ``c1`` holds C1 + Omega G."""
+    time t (``clock`` its waviness_clock, shared by both bearings): M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32); ``c1`` holds C1 + Omega G."""
     rel = vec5(0.0)
     u_o = vec5(0.0)
     for i in ti.static(range(5)):
@@ -52,7 +53,7 @@ def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), bal
         if b == 1:
             t_b = tu
         u_b = t_b @ rel + u_o  # Eqs. 25-26
-        state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, b * nb, u_b, t, 1, False)
+        state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, b * nb, u_b, clock, 1, False, one_step)
         fb += t_b.transpose() @ state.force  # Eqs. 28-29
         if state.balls_converged == 0:
             converged = 0
@@ -108,12 +109,14 @@ class IntegratorKernels:
         status: ti.types.ndarray(ndim=1),
         ball_failures: ti.types.ndarray(ndim=1),
         lost_contact: ti.types.ndarray(ndim=1),
+        one_step: ti.template(),
     ):
         """Advance every configuration by ``n_steps`` RK4 steps of ``dt`` [s] from step ``step0``
         (time = step * dt), recording the channels (and q, q') of the state at the start of every
         ``every``-th step into sample ``(step - step0) // every``. A configuration whose state turns
         non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
-        lost contact at any right-hand side."""
+        lost contact at any right-hand side. ``one_step`` (compile time): the ball and film solves
+        take a small first Newton step unconfirmed (kernels/_ball.py); False iterates them to tolerance."""
         for c in range(prm.shape[0]):
             if status[c] == L.STATUS_CONVERGED:
                 tl = _load_mat5(tl_all, c)
@@ -127,9 +130,12 @@ class IntegratorKernels:
                     t0 = (step0 + s) * dt
                     qs, vs, ts = q, v, t0
                     dq, dv = vec13(0.0), vec13(0.0)
+                    clock = WavinessClock()
                     for stage in range(4):
+                        if stage != 2:  # stages 1 and 2 share the time t0 + dt / 2
+                            clock = waviness_clock(prm, harm, c, ts)
                         a, fb, ok, lost = _rhs(prm, harm, ball_phase, balls, ball_out, minv, k1, c1, drive, c, tl, tu,
-                                         qs, vs, ts)
+                                               qs, vs, ts, clock, one_step)
                         if ok == 0:
                             ball_failures[c] += 1
                         lost_contact[c] = ti.max(lost_contact[c], lost)

@@ -50,6 +50,14 @@ BALL_OUTPUTS = (
 )
 N_BALL_OUTPUTS = len(BALL_OUTPUTS)
 
+# Per-ball warm start, the last axis of the warm-start table: the ball-centre displacement
+# (v_y, v_z) [m], and the deflection (inner, outer) [m] with the film at that deflection [m] of
+# the last contact solutions (a consistent pair: the film's Newton restarts from it without a pow).
+WARM_V = 0
+WARM_DELTA = 2
+WARM_FILM = 4
+N_WARM = 6
+
 #: A contact carrying less than this fraction of the load scale F_s counts as lost.
 CONTACT_LOSS_FRACTION = 1e-6
 

@@ -14,6 +14,7 @@ from ._taichi import ti
 
 from . import _layout as L
 from ._bearing import bearing_state, solve5, vec5
+from ._waviness import waviness_clock
 
 _MAX_NEWTON = 100
 _NEWTON, _FINITE_DIFFERENCE, _FINAL = 0, 1, 2
@@ -75,8 +76,9 @@ class LoadDistributionKernels:
             force_plus = vec5(0.0)
             warm_c = warm
             last_merit = 1e300
+            clock = waviness_clock(prm, harm, c, prm[c, L.TIME])
             for it in range(_MAX_NEWTON + 11):
-                state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, trial, prm[c, L.TIME], warm_c, True)
+                state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, trial, clock, warm_c, True, False)
                 warm_c = 1
                 if mode == _NEWTON:
                     r = load + state.force
@@ -176,7 +178,8 @@ class LoadDistributionKernels:
             u = vec5(0.0)
             for i in ti.static(range(5)):
                 u[i] = displacement[c, i]
-            state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, u, prm[c, L.TIME], warm, True)
+            state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, u,
+                                  waviness_clock(prm, harm, c, prm[c, L.TIME]), warm, True, False)
             for i in ti.static(range(5)):
                 force[c, i] = state.force[i]
                 for k in ti.static(range(5)):

@@ -1,4 +1,12 @@
-"""Race and ball waviness read at the contacts of one ball (MODEL.md section 3, paper Eqs. 6-12)."""
+"""Race and ball waviness read at the contacts of one ball (MODEL.md section 3, paper Eqs. 6-12).
+
+A surface's waviness is sum_k A_k cos(n_k x + o + psi_k) = Re(e^{i o} S(x)) with the complex sum
+S(x) = sum_k A_k e^{i psi_k} e^{i n_k x}. In the paper's convention x depends on time only and the
+offset o on the ball, so S is formed once per time for every ball of both bearings
+(``waviness_clock``) and each ball adds one complex product; in the geometric convention the race
+angle n phi_j + psi carries the ball in x, and each ball forms its own sums, by recurrence from
+e^{i phi_j}, without trigonometric calls.
+"""
 
 
 import math
@@ -6,6 +14,8 @@ import math
 from ._taichi import ti
 
 from . import _layout as L
+
+vec2 = ti.math.vec2
 
 
 @ti.dataclass
@@ -21,59 +31,98 @@ class BallWaviness:
     w_outer: float
 
 
-@ti.func
-def ball_azimuth(prm: ti.template(), c, j, t):
-    """phi_j(t) = omega_c t + 2 pi j / N_b [rad] at time t [s], j = 0..N_b-1 (MODEL.md section 3)."""
-    return prm[c, L.CAGE_SPEED] * t + 2.0 * math.pi * j / prm[c, L.N_BALLS]
+@ti.dataclass
+class WavinessClock:
+    """What every ball shares at one time t: e^{i omega_c t} (``cage``), e^{i 2 pi / N_b}
+    (``slot_step``), e^{-i Omega t} (``turn``), the complex sums S [m] of the race surfaces in the
+    paper convention (``inner_p`` .. ``outer_q``) and of the ball surface at the inner and outer
+    contact (``ball_inner``, ``ball_outer``)."""
+
+    cage: vec2
+    slot_step: vec2
+    turn: vec2
+    inner_p: vec2
+    inner_q: vec2
+    outer_p: vec2
+    outer_q: vec2
+    ball_inner: vec2
+    ball_outer: vec2
 
 
 @ti.func
-def _surface(prm: ti.template(), harm: ti.template(), c, s, angle_rate, angle_offset):
-    # sum_k A_k cos(n_k x + o + psi_k) = Re(sum_k e^{i n_k x} e^{i o} A_k e^{i psi_k}) over the
-    # harmonics of surface s, x = angle_rate, o = angle_offset. The host stores the harmonics by
-    # ascending order as (n, A cos psi, A sin psi), so e^{i n x} follows by multiplication from the
-    # previous order: two trigonometric calls per surface instead of one per harmonic.
-    total = 0.0
+def _cmul(a, b):
+    return vec2(a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0])
+
+
+@ti.func
+def _expi(x):
+    return vec2(ti.cos(x), ti.sin(x))
+
+
+@ti.func
+def _harmonic_sum(prm: ti.template(), harm: ti.template(), c, s, step):
+    # S = sum_k (A cos psi + i A sin psi)_k step^{n_k} over the harmonics of surface s, step = e^{i x}.
+    # The host stores them by ascending order as (n, A cos psi, A sin psi), so each power follows
+    # from the previous one by multiplication.
+    total = vec2(0.0, 0.0)
     count = ti.cast(prm[c, L.HARMONICS + s] + 0.5, ti.i32)
-    if count > 0:
-        step = ti.math.vec2(ti.cos(angle_rate), ti.sin(angle_rate))
-        power = ti.math.vec2(ti.cos(angle_offset), ti.sin(angle_offset))  # e^{i (n x + o)}, n = 0
-        order = 0
-        for k in range(count):
-            target = ti.cast(harm[c, s, k, 0] + 0.5, ti.i32)
-            for _ in range(target - order):
-                power = ti.math.vec2(power[0] * step[0] - power[1] * step[1],
-                                     power[0] * step[1] + power[1] * step[0])
-            order = target
-            total += power[0] * harm[c, s, k, 1] - power[1] * harm[c, s, k, 2]
+    power = vec2(1.0, 0.0)
+    order = 0
+    for k in range(count):
+        target = ti.cast(harm[c, s, k, 0] + 0.5, ti.i32)
+        for _ in range(target - order):
+            power = _cmul(power, step)
+        order = target
+        total += _cmul(power, vec2(harm[c, s, k, 1], harm[c, s, k, 2]))
     return total
 
 
 @ti.func
-def ball_waviness(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), c, j, t) -> BallWaviness:
-    """Waviness at ball j of configuration c at time t [s], in the configuration's convention.
+def waviness_clock(prm: ti.template(), harm: ti.template(), c, t) -> WavinessClock:
+    """The shared part of the waviness of configuration c at time t [s] (paper Eqs. 6-11).
 
-    ``paper`` (as printed, Eqs. 6-11): race angle n omega t + 2 pi j/N_b + psi, ball n omega_s t (+ pi) + theta.
-    ``geometric``: race profile read at the contact, n phi_j + psi (inner, fixed) and
-    n (phi_j - Omega t) + psi (outer, turning); ball n omega_s t + theta and n (omega_s t + pi) + theta.
+    ``paper`` (as printed): race angle n omega t + 2 pi j/N_b + psi (omega = omega_c inner,
+    Omega - omega_c outer), ball n omega_s t (+ pi) + theta. ``geometric``: the ball's sums here,
+    the races' per ball (``ball_waviness``): n phi_j + psi inner, n (phi_j - Omega t) + psi outer,
+    ball n omega_s t + theta and n (omega_s t + pi) + theta.
     """
     wc, ws, wo = prm[c, L.CAGE_SPEED], prm[c, L.SPIN_SPEED], prm[c, L.SPEED]
-    slot = 2.0 * math.pi * j / prm[c, L.N_BALLS]
-    phi = ball_azimuth(prm, c, j, t)
-    ball_offset = ball_phase[c, j]
-    out = BallWaviness()
+    out = WavinessClock(cage=_expi(wc * t), slot_step=_expi(2.0 * math.pi / prm[c, L.N_BALLS]), turn=_expi(-wo * t))
+    spin = _expi(ws * t)
+    out.ball_inner = _harmonic_sum(prm, harm, c, 4, spin)
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
-        out.p_inner = _surface(prm, harm, c, 0, wc * t, slot)
-        out.q_inner = _surface(prm, harm, c, 1, wc * t, slot)
-        out.p_outer = _surface(prm, harm, c, 2, (wo - wc) * t, slot)
-        out.q_outer = _surface(prm, harm, c, 3, (wo - wc) * t, slot)
-        out.w_inner = _surface(prm, harm, c, 4, ws * t, ball_offset)
-        out.w_outer = _surface(prm, harm, c, 4, ws * t, ball_offset + math.pi)
-    else:  # geometric
-        out.p_inner = _surface(prm, harm, c, 0, phi, 0.0)
-        out.q_inner = _surface(prm, harm, c, 1, phi, 0.0)
-        out.p_outer = _surface(prm, harm, c, 2, phi - wo * t, 0.0)
-        out.q_outer = _surface(prm, harm, c, 3, phi - wo * t, 0.0)
-        out.w_inner = _surface(prm, harm, c, 4, ws * t, ball_offset)
-        out.w_outer = _surface(prm, harm, c, 4, ws * t + math.pi, ball_offset)
+        out.inner_p = _harmonic_sum(prm, harm, c, 0, out.cage)
+        out.inner_q = _harmonic_sum(prm, harm, c, 1, out.cage)
+        relative = _cmul(out.turn, out.cage)  # e^{-i (Omega - omega_c) t}
+        relative[1] = -relative[1]
+        out.outer_p = _harmonic_sum(prm, harm, c, 2, relative)
+        out.outer_q = _harmonic_sum(prm, harm, c, 3, relative)
+        out.ball_outer = -out.ball_inner  # offset theta + pi, not multiplied by the order
+    else:
+        out.ball_outer = _harmonic_sum(prm, harm, c, 4, -spin)  # e^{i (omega_s t + pi)}
+    return out
+
+
+@ti.func
+def ball_waviness(prm: ti.template(), harm: ti.template(), clock: WavinessClock, c, slot, ball_phase) -> BallWaviness:
+    """Waviness at a ball of configuration c, given its slot e^{i 2 pi j / N_b} and its own phase
+    offset theta_j [rad], in the configuration's convention (see ``waviness_clock``)."""
+    out = BallWaviness()
+    spin_offset = vec2(1.0, 0.0)
+    if prm[c, L.HARMONICS + 4] > 0.5:
+        spin_offset = _expi(ball_phase)
+    out.w_inner = _cmul(spin_offset, clock.ball_inner)[0]
+    out.w_outer = _cmul(spin_offset, clock.ball_outer)[0]
+    if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper: the slot is an offset of the angle
+        out.p_inner = _cmul(slot, clock.inner_p)[0]
+        out.q_inner = _cmul(slot, clock.inner_q)[0]
+        out.p_outer = _cmul(slot, clock.outer_p)[0]
+        out.q_outer = _cmul(slot, clock.outer_q)[0]
+    else:  # geometric: the profile read at the contact angle phi_j (inner) and phi_j - Omega t (outer)
+        phi = _cmul(clock.cage, slot)
+        outer = _cmul(phi, clock.turn)
+        out.p_inner = _harmonic_sum(prm, harm, c, 0, phi)[0]
+        out.q_inner = _harmonic_sum(prm, harm, c, 1, phi)[0]
+        out.p_outer = _harmonic_sum(prm, harm, c, 2, outer)[0]
+        out.q_outer = _harmonic_sum(prm, harm, c, 3, outer)[0]
     return out
