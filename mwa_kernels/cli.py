@@ -12,7 +12,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._config_io import load_parameters, parameters_to_toml
+from ._cli_study import COMMANDS as STUDY_COMMANDS
+from ._cli_study import add_study_commands
 from ._params import Parameters
+from .io import write_dataset
 
 
 class UsageError(Exception):
@@ -72,6 +75,7 @@ def _build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--smooth", action="store_true", help="smooth races and balls (no waviness)")
     simulate.add_argument("-o", "--output", metavar="OUT.nc", help="write the time series dataset as NetCDF")
     simulate.add_argument("--json", action="store_true", help="print a summary: status, settled RMS and Omega-line amplitude per channel")
+    add_study_commands(sub)
     return parser
 
 
@@ -247,7 +251,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=args.dt or DEFAULT_DT, sample_rate=args.sample_rate,
                   waviness=not args.smooth, progress=True)
     if args.output:
-        ds.to_netcdf(args.output)
+        write_dataset(ds, args.output)
     summary = _simulation_summary(ds, args.settle)
     if args.json:
         print(json.dumps(summary))
@@ -283,7 +287,8 @@ def _simulation_summary(ds, settle: float) -> dict:
     return {"t_end": float(time[-1]), "settle": settle, "configs": out}
 
 
-_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell, "simulate": _cmd_simulate}
+_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell, "simulate": _cmd_simulate,
+             **STUDY_COMMANDS}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,76 @@
+"""The study commands of ``mwa``: run a study file, summarise a result, plot it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+PLOT_KINDS = ("campbell", "waterfall", "spectrum", "effect", "map", "mc")
+
+
+def add_study_commands(sub) -> None:
+    run = sub.add_parser("run", help="run a study file (TOML) and write its dataset as NetCDF")
+    run.add_argument("study", metavar="STUDY.toml")
+    run.add_argument("-o", "--output", metavar="OUT.nc", help="output file (default datasets/<study name>.nc)")
+    run.add_argument("--n", type=int, metavar="N", help="sample size of a random, sobol or morris design")
+    run.add_argument("--seed", type=int, metavar="S", help="seed of the random draws (default: the study's)")
+    run.add_argument("--arch", choices=["cpu", "cuda"], help="Taichi backend (default cpu, or MWA_ARCH)")
+    run.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+
+    info = sub.add_parser("info", help="summarise a result dataset")
+    info.add_argument("dataset", metavar="OUT.nc")
+
+    plot = sub.add_parser("plot", help="plot a result dataset")
+    plot.add_argument("dataset", metavar="OUT.nc")
+    plot.add_argument("--kind", required=True, choices=PLOT_KINDS)
+    plot.add_argument("-o", "--output", metavar="FIG.png", help="figure file (default OUT.<kind>.png)")
+    plot.add_argument("--channel", default="bearing_Fy", help="channel (default bearing_Fy)")
+    plot.add_argument("--config", type=int, default=0, help="configuration of a spectrum plot (default 0)")
+    plot.add_argument("--peak", default=None, help="peak of a map or mc plot (e.g. IF_4)")
+    plot.add_argument("--by", default=None, help="input of an effect or waterfall plot (default speed_rpm for waterfalls)")
+    plot.add_argument("--x", default=None, help="input along x of a map")
+    plot.add_argument("--y", default=None, help="input along y of a map")
+    plot.add_argument("--limit", type=float, default=None, help="amplitude limit of an mc plot [N or N m]")
+    plot.add_argument("--max-frequency", type=float, default=None, metavar="HZ")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from ._runtime import ensure_runtime
+    from .io import write_dataset
+    from .study import build_design, load_study, run_study
+
+    spec = load_study(args.study).with_settings(n=args.n, seed=args.seed)
+    design = build_design(spec)  # every configuration validated before anything runs
+    output = Path(args.output) if args.output else Path("datasets") / f"{spec.name}.nc"
+    if output.exists() and output.is_dir():
+        raise IsADirectoryError(f"-o {output}: is a directory")
+    ensure_runtime(args.arch)
+    print(f"{spec.name}: {len(design.params)} configurations ({spec.design} design, {spec.analysis})", file=sys.stderr)
+    ds = run_study(spec, design=design, progress=not args.no_progress)
+    write_dataset(ds, output)
+    failed = int((ds.status.values != 0).sum()) if "status" in ds else 0
+    print(f"wrote {output} ({failed} of {ds.sizes.get('config', 1)} configurations failed)")
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from .io import dataset_summary, read_dataset
+
+    print(dataset_summary(read_dataset(args.dataset)))
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .io import read_dataset
+    from .plotting import study_figure
+
+    ds = read_dataset(args.dataset)
+    output = Path(args.output) if args.output else Path(args.dataset).with_suffix(f".{args.kind}.png")
+    study_figure(ds, args.kind, output, channel=args.channel, config=args.config, peak=args.peak, by=args.by,
+                 x=args.x, y=args.y, limit=args.limit, max_frequency_hz=args.max_frequency)
+    print(f"wrote {output}")
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "info": cmd_info, "plot": cmd_plot}

@@ -1,0 +1,85 @@
+"""NetCDF export of result datasets: compressed, written to a temporary name and renamed, so a
+reader never sees half a file; read back to an identical Dataset."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+_ENGINE = "netcdf4"
+
+
+def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4) -> Path:
+    """Write ``ds`` to ``path`` (NetCDF-4, zlib level ``compression`` on numeric variables) atomically."""
+    if not 0 <= compression <= 9:
+        raise ValueError(f"compression = {compression} is out of range: must be 0-9")
+    path = Path(path)
+    encoding = {}
+    for name, var in {**ds.data_vars, **ds.coords}.items():
+        if var.dtype.kind in "fiub" and var.ndim > 0 and compression > 0:
+            encoding[name] = {"zlib": True, "complevel": compression}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the result is an ordinary file
+    try:
+        ds.to_netcdf(tmp, engine=_ENGINE, encoding=encoding)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_dataset(path: str | os.PathLike) -> xr.Dataset:
+    """The dataset at ``path``, loaded into memory (the file is closed on return)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such dataset")
+    with xr.open_dataset(path, engine=_ENGINE) as ds:
+        out = ds.load()
+    for name, var in out.variables.items():  # netCDF returns vlen strings as object arrays: keep them so
+        if var.dtype.kind == "O" and var.size and isinstance(var.values.flat[0], bytes):
+            out[name] = var.astype(str)
+    return out
+
+
+def dataset_summary(ds: xr.Dataset) -> str:
+    """A few lines on what a result dataset holds (``mwa info``)."""
+    lines = [f"{ds.attrs.get('title', 'dataset')}"]
+    for key in ("analysis", "design", "seed", "formulation", "package_version", "git_commit", "created"):
+        if key in ds.attrs:
+            lines.append(f"  {key}: {ds.attrs[key]}")
+    lines.append("  dims: " + ", ".join(f"{k}={v}" for k, v in ds.sizes.items()))
+    along = [k for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
+    varied = [k for k in along if len(set(ds[k].values.tolist())) > 1]
+    fixed = [f"{k}={ds[k].values[0]}" for k in along if k not in varied]
+    if fixed:
+        lines.append("  fixed: " + ", ".join(fixed))
+    for name in varied:
+        c = ds[name]
+        if c.dtype.kind in "fi":
+            lines.append(f"  input {name} [{c.attrs.get('units', '-')}]: {float(c.min()):.4g} .. {float(c.max()):.4g}")
+        else:
+            lines.append(f"  input {name}: {', '.join(sorted(set(map(str, c.values))))[:80]}")
+    if "status" in ds:
+        status = ds.status.values
+        failed = int((status != 0).sum())
+        lines.append(f"  configurations: {status.size}, failed: {failed}")
+        if failed and "status_message" in ds:
+            for message in sorted(set(np.asarray(ds.status_message.values)[status != 0].astype(str))):
+                lines.append(f"    {int((ds.status_message.values.astype(str) == message).sum())} x {message}")
+    if "peak_amplitude" in ds:
+        channel = "bearing_Fy" if "bearing_Fy" in ds.channel.values else str(ds.channel.values[0])
+        amp = ds.peak_amplitude.sel(channel=channel).median("config")
+        top = amp.fillna(0).argsort().values[::-1][:8]
+        lines.append(f"  largest median peaks ({channel}): " + ", ".join(
+            f"{ds.peak.values[k]} {float(amp[k]):.3g}" for k in top))
+    return "\n".join(lines)

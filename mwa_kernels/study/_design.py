@@ -1,0 +1,151 @@
+"""The configurations of a study: its design turned into one Parameters per wheel and a table of
+the inputs that vary (the dataset's coordinates along ``config``).
+
+Designs: ``single`` (the base), ``grid`` (every combination of the inputs' values), ``zip`` (the
+inputs' values side by side), ``random`` (Monte Carlo: inputs from their distributions, random
+waviness harmonics per surface, random ball phases; numpy's PCG64 seeded by the study's seed),
+``sobol`` and ``morris`` (SALib's samples over the inputs' bounds, in SALib's order, so that its
+analysis applies to the outputs as they come).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._params import Harmonic, Parameters
+from ._spec import Distribution, Input, StudySpec
+
+
+@dataclass(frozen=True)
+class Design:
+    """``params`` one per configuration; ``inputs`` name -> values along config (with ``units``);
+    ``harmonics`` per random surface: (orders, amplitudes [m], phases [rad]) each (config, count);
+    ``ball_phases`` (config, ball) [rad] or None; ``attrs`` for the dataset (design, SALib problem)."""
+
+    params: list[Parameters]
+    inputs: dict[str, np.ndarray]
+    units: dict[str, str]
+    harmonics: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]
+    ball_phases: np.ndarray | None
+    attrs: dict[str, str | int]
+
+
+def _draw(dist: Distribution, rng: np.random.Generator, size) -> np.ndarray:
+    a = dist.arg
+    if dist.kind == "uniform":
+        return rng.uniform(a("low"), a("high"), size)
+    if dist.kind == "normal":
+        values = rng.normal(a("mean"), a("std"), size)
+        low, high = a("low", -np.inf), a("high", np.inf)
+        bad = (values < low) | (values > high)
+        while bad.any():  # truncated normal by rejection: the draws stay a function of the seed alone
+            values[bad] = rng.normal(a("mean"), a("std"), int(bad.sum()))
+            bad = (values < low) | (values > high)
+        return values
+    if dist.kind == "lognormal":
+        return a("median") * np.exp(rng.normal(0.0, a("sigma"), size))
+    if dist.kind == "choice":
+        return rng.choice(np.array(a("values")), size)
+    return rng.integers(a("low"), a("high"), size, endpoint=True).astype(float)
+
+
+def _unit(base: Parameters, path: str) -> str:
+    parts = path.split(".")
+    if parts[0] == "waviness":
+        return {"amplitude": "m", "order": "1", "phase": "rad"}[parts[2]]
+    if path == "wheel.static_eccentricity":
+        return "m"
+    section = getattr(base, parts[0])
+    meta = {f.name: f.metadata for f in dataclasses.fields(section)}[parts[1]]
+    return meta.get("unit", "-")
+
+
+def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple[Input, ...]) -> Parameters:
+    """``base`` with each input set to its value (validated by the Parameters themselves)."""
+    overrides: dict[str, dict] = {}
+    surfaces: dict[str, dict[str, float]] = {}
+    for spec in inputs:
+        value = values[spec.name]
+        parts = spec.path.split(".")
+        if parts[0] == "waviness":
+            surfaces.setdefault(parts[1], {})[parts[2]] = value
+        elif spec.path == "wheel.static_eccentricity":
+            overrides.setdefault("wheel", {})["static_imbalance"] = base.wheel.flywheel_mass * float(value)
+        else:
+            overrides.setdefault(parts[0], {})[parts[1]] = int(value) if parts[1] == "n_balls" else value
+    params = base.with_overrides(overrides) if overrides else base
+    if surfaces:
+        changes = {}
+        for surface, fields in surfaces.items():
+            current = getattr(params.waviness, surface)
+            if "order" in fields:  # one harmonic of that order
+                template = current[0] if current else None
+                amplitude = fields.get("amplitude", template.amplitude if template else None)
+                if amplitude is None:
+                    raise ValueError(f"waviness.{surface}.order is varied but the base surface has no harmonic "
+                                     f"and no waviness.{surface}.amplitude input gives its amplitude")
+                phase = fields.get("phase", template.phase if template else 0.0)
+                changes[surface] = (Harmonic(int(round(fields["order"])), float(amplitude), float(phase)),)
+            else:
+                changes[surface] = tuple(Harmonic(h.order, float(fields.get("amplitude", h.amplitude)),
+                                                  float(fields.get("phase", h.phase))) for h in current)
+        params = params.replace(waviness=dataclasses.replace(params.waviness, **changes))
+    return params
+
+
+def build_design(spec: StudySpec) -> Design:
+    """The configurations of ``spec`` (deterministic for a given study and seed)."""
+    base, inputs = spec.base, spec.inputs
+    attrs: dict[str, str | int] = {"design": spec.design, "seed": spec.seed}
+    rng = np.random.Generator(np.random.PCG64(spec.seed))
+    if spec.design == "single":
+        table = {}
+        n = 1
+    elif spec.design == "grid":
+        combos = list(itertools.product(*(i.values for i in inputs)))
+        table = {i.name: np.array([c[k] for c in combos]) for k, i in enumerate(inputs)}
+    elif spec.design == "zip":
+        table = {i.name: np.array(i.values) for i in inputs}
+    elif spec.design == "random":
+        table = {i.name: _draw(i.distribution, rng, spec.n) for i in inputs}
+    else:
+        from SALib.sample import morris, sobol
+
+        problem = {"num_vars": len(inputs), "names": [i.name for i in inputs], "bounds": [list(i.bounds) for i in inputs]}
+        attrs["salib_problem"] = json.dumps(problem)  # before sampling: SALib's samplers add keys to it
+        if spec.design == "sobol":
+            x = sobol.sample(problem, spec.n, calc_second_order=spec.second_order, seed=spec.seed)
+            attrs["salib_second_order"] = int(spec.second_order)
+        else:
+            x = morris.sample(problem, spec.n, num_levels=spec.levels, seed=spec.seed)
+            attrs["morris_levels"] = spec.levels
+        table = {i.name: x[:, k] for k, i in enumerate(inputs)}
+    for i in inputs:
+        if i.integer and table[i.name].dtype.kind == "f":
+            table[i.name] = np.round(table[i.name])
+    n = len(next(iter(table.values()))) if table else 1
+    params = [apply_inputs(base, {k: (v[c].item() if hasattr(v[c], "item") else v[c]) for k, v in table.items()},
+                           inputs) for c in range(n)]
+    harmonics: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    for wav in spec.waviness:  # random harmonics: `count` distinct orders per wheel
+        span = np.arange(wav.orders[0], wav.orders[1] + 1)
+        orders = np.array([np.sort(rng.choice(span, wav.count, replace=False)) for _ in range(n)])
+        amplitudes = _draw(wav.amplitude, rng, (n, wav.count))
+        phases = _draw(wav.phase, rng, (n, wav.count))
+        harmonics[wav.surface] = (orders, amplitudes, phases)
+        params = [p.replace(waviness=dataclasses.replace(p.waviness, **{wav.surface: tuple(
+            Harmonic(int(o), float(a), float(f)) for o, a, f in zip(orders[c], amplitudes[c], phases[c]))}))
+            for c, p in enumerate(params)]
+    ball_phases = None
+    if spec.ball_phases is not None:
+        n_balls = max(p.bearing.n_balls for p in params)
+        ball_phases = _draw(spec.ball_phases, rng, (n, n_balls))
+        params = [p.replace(waviness=dataclasses.replace(p.waviness, ball_phase_offsets=tuple(
+            float(x) for x in ball_phases[c, :p.bearing.n_balls]))) for c, p in enumerate(params)]
+    units = {i.name: _unit(base, i.path) for i in inputs}
+    return Design(params, table, units, harmonics, ball_phases, attrs)

@@ -1,0 +1,361 @@
+"""A study file (TOML): the base wheel, the analysis and its settings, and what varies and how.
+
+Everything is validated when the file is read, before anything runs: an unknown key, a wrong type or
+an impossible value is a ValueError naming its key path (``design.input[1].distribution``).
+The layout is documented in ``studies/README.md``; ``studies/*.toml`` are examples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from .._params import Parameters, Waviness
+
+ANALYSES = ("response", "campbell")
+DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris")
+DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
+    "uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma"),
+    "choice": ("values",), "integers": ("low", "high"),
+}
+_OPTIONAL = {"normal": ("low", "high")}
+SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+WAVINESS_FIELDS = ("amplitude", "order", "phase")
+CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My", "ground_Fx", "ground_Fy", "ground_Fz")
+
+
+def _fail(path: str, message: str) -> ValueError:
+    return ValueError(f"{path}: {message}")
+
+
+def _keys(path: str, table: Any, allowed: tuple[str, ...], required: tuple[str, ...] = ()) -> Mapping[str, Any]:
+    if not isinstance(table, Mapping):
+        raise _fail(path, f"must be a table, got {type(table).__name__}")
+    for key in table:
+        if key not in allowed:
+            raise _fail(f"{path}.{key}" if path else key, f"unknown key (valid: {', '.join(allowed)})")
+    for key in required:
+        if key not in table:
+            raise _fail(f"{path}.{key}" if path else key, "is required")
+    return table
+
+
+def _number(path: str, value: Any, *, low: float | None = None, high: float | None = None,
+            low_open: bool = False, integer: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _fail(path, f"must be a number, got {value!r}")
+    if integer and not float(value).is_integer():
+        raise _fail(path, f"must be an integer, got {value!r}")
+    if not math.isfinite(value):
+        raise _fail(path, f"must be finite, got {value!r}")
+    if low is not None and (value < low or (low_open and value == low)):
+        raise _fail(path, f"= {value!r} is out of range: must be {'>' if low_open else '>='} {low}")
+    if high is not None and value > high:
+        raise _fail(path, f"= {value!r} is out of range: must be <= {high}")
+    return int(value) if integer else float(value)
+
+
+def _choice(path: str, value: Any, valid: tuple[str, ...]) -> str:
+    if value not in valid:
+        raise _fail(path, f"= {value!r} is not valid (valid: {', '.join(valid)})")
+    return value
+
+
+def _bool(path: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise _fail(path, f"must be true or false, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A random distribution of one input: ``kind`` and its ``args`` (see DISTRIBUTIONS)."""
+
+    kind: str
+    args: tuple[tuple[str, Any], ...]
+
+    def arg(self, name: str, default: Any = None) -> Any:
+        return dict(self.args).get(name, default)
+
+
+def _distribution(path: str, table: Any) -> Distribution:
+    table = _keys(path, table, ("kind", "low", "high", "mean", "std", "median", "sigma", "values"), ("kind",))
+    kind = _choice(f"{path}.kind", table["kind"], tuple(DISTRIBUTIONS))
+    allowed = ("kind",) + DISTRIBUTIONS[kind] + _OPTIONAL.get(kind, ())
+    _keys(path, table, allowed, DISTRIBUTIONS[kind])
+    args: dict[str, Any] = {}
+    for key, value in table.items():
+        if key == "kind":
+            continue
+        if key == "values":
+            if not isinstance(value, list) or not value:
+                raise _fail(f"{path}.values", "must be a non-empty list")
+            args[key] = tuple(_number(f"{path}.values[{i}]", v) for i, v in enumerate(value))
+        else:
+            args[key] = _number(f"{path}.{key}", value, integer=kind == "integers",
+                                low=0.0 if key in ("std", "sigma", "median") else None,
+                                low_open=key in ("std", "sigma", "median"))
+    if "low" in args and "high" in args and not args["low"] < args["high"]:
+        raise _fail(f"{path}.high", f"= {args['high']!r} must be > low = {args['low']!r}")
+    return Distribution(kind, tuple(sorted(args.items())))
+
+
+@dataclass(frozen=True)
+class Input:
+    """One varied input: its coordinate ``name``, parameter ``path`` (``section.key``, or
+    ``waviness.<surface>.amplitude|order|phase``, or ``wheel.static_eccentricity`` [m], the mass
+    centre's offset: U_s = m_fw e), and its ``values`` (grid, zip), ``distribution`` (random) or
+    ``bounds`` (sobol, morris; ``integer`` rounds the sample)."""
+
+    name: str
+    path: str
+    values: tuple[float | str, ...] = ()
+    distribution: Distribution | None = None
+    bounds: tuple[float, float] | None = None
+    integer: bool = False
+
+
+@dataclass(frozen=True)
+class RandomWaviness:
+    """Random harmonics on one ``surface`` per wheel: ``count`` distinct orders drawn from
+    ``orders`` (inclusive [low, high]), amplitudes [m] and phases [rad] from their distributions."""
+
+    surface: str
+    count: int
+    orders: tuple[int, int]
+    amplitude: Distribution
+    phase: Distribution
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A validated study file (see the module docstring)."""
+
+    name: str
+    description: str
+    analysis: str
+    base: Parameters
+    seed: int
+    chunk_size: int
+    design: str
+    n: int
+    inputs: tuple[Input, ...]
+    waviness: tuple[RandomWaviness, ...]
+    ball_phases: Distribution | None
+    levels: int
+    second_order: bool
+    simulation: Mapping[str, Any]
+    spectrum: Mapping[str, Any]
+    campbell: Mapping[str, Any]
+    text: str = field(repr=False, default="")
+
+    def with_settings(self, *, n: int | None = None, seed: int | None = None) -> "StudySpec":
+        """A copy with the command line's ``--n`` and ``--seed`` applied (validated)."""
+        changes: dict[str, Any] = {}
+        if n is not None:
+            if self.design not in ("random", "sobol", "morris"):
+                raise ValueError(f"--n {n}: only random, sobol and morris designs take a sample size "
+                                 f"(this study's design is {self.design!r})")
+            changes["n"] = _number("--n", n, low=1, integer=True)
+        if seed is not None:
+            changes["seed"] = _number("--seed", seed, low=0, integer=True)
+        return dataclasses.replace(self, **changes)
+
+
+_SIMULATION = {"t_end": 1.0, "settle": 0.5, "dt": 5e-5, "sample_rate": 5000.0, "waviness": True,
+               "keep_time_series": False, "inner_solves": "one-step"}
+_SPECTRUM = {"window": "flattop", "max_frequency": 1000.0, "inner_orders": 12, "outer_orders": 12,
+             "spin_orders": 2, "combinations": True, "natural_frequencies": True}
+_CAMPBELL = {"speeds": [0.0, 5000.0, 51], "modes": 8}
+
+
+def _settings(path: str, table: Any, defaults: Mapping[str, Any]) -> dict[str, Any]:
+    table = _keys(path, table if table is not None else {}, tuple(defaults))
+    out = dict(defaults)
+    for key, value in table.items():
+        default = defaults[key]
+        where = f"{path}.{key}"
+        if isinstance(default, bool):
+            out[key] = _bool(where, value)
+        elif isinstance(default, int):
+            out[key] = _number(where, value, low=1, integer=True)
+        elif isinstance(default, float):
+            out[key] = _number(where, value, low=0.0, low_open=key != "settle")
+        elif isinstance(default, str):
+            valid = {"window": ("flattop", "hann"), "inner_solves": ("one-step", "converged")}[key]
+            out[key] = _choice(where, value, valid)
+        else:
+            out[key] = value
+    return out
+
+
+def _input(path: str, table: Any, design: str, base: Parameters) -> Input:
+    keys = ("name", "path", "values", "linspace", "distribution", "bounds", "integer")
+    table = _keys(path, table, keys, ("path",))
+    target = table["path"]
+    if not isinstance(target, str):
+        raise _fail(f"{path}.path", f"must be a string, got {target!r}")
+    _check_target(f"{path}.path", target, base)
+    name = table.get("name", target.split(".")[-1] if not target.startswith("waviness.") else "_".join(target.split(".")[1:]))
+    if not isinstance(name, str) or not name.isidentifier():
+        raise _fail(f"{path}.name", f"= {name!r} must be an identifier (a dataset coordinate name)")
+    values: tuple = ()
+    distribution = bounds = None
+    if design in ("grid", "zip", "single"):
+        if ("values" in table) == ("linspace" in table):
+            raise _fail(path, f"give exactly one of values or linspace for a {design} design")
+        if "values" in table:
+            raw = table["values"]
+            if not isinstance(raw, list) or not raw:
+                raise _fail(f"{path}.values", "must be a non-empty list")
+            values = tuple(v if isinstance(v, str) else _number(f"{path}.values[{i}]", v) for i, v in enumerate(raw))
+        else:
+            raw = table["linspace"]
+            if not (isinstance(raw, list) and len(raw) == 3):
+                raise _fail(f"{path}.linspace", "must be [start, stop, count]")
+            start, stop = _number(f"{path}.linspace[0]", raw[0]), _number(f"{path}.linspace[1]", raw[1])
+            count = _number(f"{path}.linspace[2]", raw[2], low=1, integer=True)
+            values = tuple(start + (stop - start) * k / max(count - 1, 1) for k in range(count))
+    elif design == "random":
+        if "distribution" not in table:
+            raise _fail(f"{path}.distribution", "is required for a random design")
+        distribution = _distribution(f"{path}.distribution", table["distribution"])
+    else:
+        raw = table.get("bounds")
+        if not (isinstance(raw, list) and len(raw) == 2):
+            raise _fail(f"{path}.bounds", f"must be [low, high] for a {design} design")
+        bounds = (_number(f"{path}.bounds[0]", raw[0]), _number(f"{path}.bounds[1]", raw[1]))
+        if not bounds[0] < bounds[1]:
+            raise _fail(f"{path}.bounds", f"= {list(bounds)} must have low < high")
+    integer = _bool(f"{path}.integer", table.get("integer", target.endswith(".order")))
+    for key in ("distribution", "bounds") if design in ("grid", "zip", "single") else ("values", "linspace"):
+        if key in table:
+            raise _fail(f"{path}.{key}", f"does not apply to a {design} design")
+    return Input(name, target, values, distribution, bounds, integer)
+
+
+def _check_target(path: str, target: str, base: Parameters) -> None:
+    parts = target.split(".")
+    if parts[0] == "waviness":
+        if len(parts) != 3 or parts[1] not in SURFACES or parts[2] not in WAVINESS_FIELDS:
+            raise _fail(path, f"= {target!r}: waviness inputs are waviness.<surface>.<field> with surface in "
+                              f"{', '.join(SURFACES)} and field in {', '.join(WAVINESS_FIELDS)}")
+        return
+    if target == "wheel.static_eccentricity":
+        return
+    sections = {f.name: getattr(base, f.name) for f in dataclasses.fields(base)}
+    if len(parts) != 2 or parts[0] not in sections:
+        raise _fail(path, f"= {target!r}: must be section.key with section in {', '.join(sections)}")
+    names = [f.name for f in dataclasses.fields(sections[parts[0]])]
+    if parts[1] not in names:
+        raise _fail(path, f"= {target!r}: unknown key (valid in [{parts[0]}]: {', '.join(names)})")
+
+
+def _random_waviness(path: str, table: Any) -> RandomWaviness:
+    table = _keys(path, table, ("surface", "count", "orders", "amplitude", "phase"),
+                  ("surface", "count", "orders", "amplitude"))
+    surface = _choice(f"{path}.surface", table["surface"], SURFACES)
+    count = _number(f"{path}.count", table["count"], low=1, integer=True)
+    orders = table["orders"]
+    if not (isinstance(orders, list) and len(orders) == 2):
+        raise _fail(f"{path}.orders", "must be [lowest, highest] order")
+    low = _number(f"{path}.orders[0]", orders[0], low=1, integer=True)
+    high = _number(f"{path}.orders[1]", orders[1], low=low, integer=True)
+    if high - low + 1 < count:
+        raise _fail(f"{path}.count", f"= {count} distinct orders do not fit in [{low}, {high}]")
+    phase = table.get("phase", {"kind": "uniform", "low": 0.0, "high": 2 * math.pi})
+    return RandomWaviness(surface, count, (low, high), _distribution(f"{path}.amplitude", table["amplitude"]),
+                          _distribution(f"{path}.phase", phase))
+
+
+def parse_study(text: str, source: str = "study") -> StudySpec:
+    """Validate a study file's text; errors name ``source`` and the key path."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    try:
+        return _parse(data, text)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def load_study(path: str) -> StudySpec:
+    """Read and validate the study file at ``path``."""
+    with open(path, encoding="utf-8") as fh:
+        return parse_study(fh.read(), path)
+
+
+def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
+    _keys("", data, ("study", "base", "simulation", "spectrum", "campbell", "design"), ("study",))
+    study = _keys("study", data["study"], ("name", "description", "analysis", "seed", "chunk_size"), ("name",))
+    name = study["name"]
+    if not isinstance(name, str) or not name:
+        raise _fail("study.name", f"must be a non-empty string, got {name!r}")
+    analysis = _choice("study.analysis", study.get("analysis", "response"), ANALYSES)
+    seed = _number("study.seed", study.get("seed", 0), low=0, integer=True)
+    chunk = _number("study.chunk_size", study.get("chunk_size", 256), low=1, integer=True)
+    try:
+        base = Parameters.paper().with_overrides(data.get("base", {}))
+    except (ValueError, TypeError) as exc:
+        raise _fail("base", str(exc)) from None
+    design_table = _keys("design", data.get("design", {"kind": "single"}),
+                         ("kind", "n", "levels", "second_order", "input", "waviness", "ball_phases"))
+    design = _choice("design.kind", design_table.get("kind", "single"), DESIGNS)
+    n = _number("design.n", design_table.get("n", 1), low=1, integer=True)
+    raw_inputs = design_table.get("input", [])
+    if not isinstance(raw_inputs, list):
+        raise _fail("design.input", "must be an array of tables ([[design.input]])")
+    inputs = tuple(_input(f"design.input[{i}]", t, design, base) for i, t in enumerate(raw_inputs))
+    names = [i.name for i in inputs]
+    if len(set(names)) != len(names):
+        raise _fail("design.input", f"input names must be unique, got {names}")
+    if design == "zip" and len({len(i.values) for i in inputs}) > 1:
+        raise _fail("design.input", "a zip design needs the same number of values for every input")
+    if design == "single" and inputs:
+        raise _fail("design.input", "a single design has no inputs (use grid or zip)")
+    if design in ("sobol", "morris") and len(inputs) < 2:
+        raise _fail("design.input", f"a {design} design needs at least 2 inputs")
+    raw_wav = design_table.get("waviness", [])
+    if raw_wav and design != "random":
+        raise _fail("design.waviness", "random waviness sets need a random design")
+    waviness = tuple(_random_waviness(f"design.waviness[{i}]", t) for i, t in enumerate(raw_wav))
+    ball_phases = None
+    if "ball_phases" in design_table:
+        if design != "random":
+            raise _fail("design.ball_phases", "random ball phases need a random design")
+        ball_phases = _distribution("design.ball_phases", design_table["ball_phases"])
+    levels = _number("design.levels", design_table.get("levels", 4), low=2, integer=True)
+    second = _bool("design.second_order", design_table.get("second_order", False))
+    simulation = _settings("simulation", data.get("simulation"), _SIMULATION)
+    if simulation["dt"] > 1e-4:
+        raise _fail("simulation.dt", f"= {simulation['dt']} s is out of range: must be <= 1e-4 s (RK4 stability "
+                                     "with the ~4 kHz highest mode)")
+    every = simulation["sample_rate"] * simulation["dt"]
+    if every > 1 or abs(round(1 / every) * every - 1) > 1e-9:
+        raise _fail("simulation.sample_rate", f"= {simulation['sample_rate']} Hz must divide 1/dt = "
+                                              f"{1 / simulation['dt']:g} Hz")
+    if simulation["settle"] >= simulation["t_end"]:
+        raise _fail("simulation.settle", f"= {simulation['settle']} s must be < t_end = {simulation['t_end']} s")
+    spectrum = _settings("spectrum", data.get("spectrum"), _SPECTRUM)
+    if spectrum["max_frequency"] > simulation["sample_rate"] / 2:
+        raise _fail("spectrum.max_frequency", f"= {spectrum['max_frequency']} Hz is above the Nyquist frequency "
+                                              f"{simulation['sample_rate'] / 2} Hz of simulation.sample_rate")
+    campbell = _settings("campbell", data.get("campbell"), _CAMPBELL)
+    speeds = campbell["speeds"]
+    if not (isinstance(speeds, list) and len(speeds) == 3):
+        raise _fail("campbell.speeds", "must be [start_rpm, stop_rpm, count]")
+    _number("campbell.speeds[2]", speeds[2], low=2, integer=True)
+    if analysis == "campbell" and design != "single":
+        raise _fail("design.kind", "a campbell analysis sweeps campbell.speeds itself: use design 'single'")
+    return StudySpec(name, str(study.get("description", "")), analysis, base, seed, chunk, design, n, inputs,
+                     waviness, ball_phases, levels, second, simulation, spectrum, campbell, text)
+
+
+def smooth_surface(waviness: Waviness, surface: str) -> bool:
+    """True when ``surface`` of ``waviness`` carries no harmonic."""
+    return not getattr(waviness, surface)
