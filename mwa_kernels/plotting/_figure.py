@@ -62,6 +62,8 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
     if peak not in ds.peak.values:
         raise ValueError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")
     values = ds.peak_amplitude.sel(peak=peak, channel=channel)
+    unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else values.attrs.get("units", "")
+    values.attrs = {"units": unit, "long_name": f"{peak} amplitude, {channel}"}
     stats = tolerance_statistics(values.values, limit=limit)
     percentiles = {float(p): float(v) for p, v in zip(stats["percentiles"], stats["value"])}
     exceed = None
