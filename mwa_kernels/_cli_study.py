@@ -17,6 +17,12 @@ def add_study_commands(sub) -> None:
     run.add_argument("--seed", type=int, metavar="S", help="seed of the random draws (default: the study's)")
     run.add_argument("--arch", choices=["cpu", "cuda"], help="Taichi backend (default cpu, or MWA_ARCH)")
     run.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    run.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
+    run.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the chunks on an existing dask.distributed cluster")
+    run.add_argument("--resume", action="store_true", help="continue an interrupted run from its OUT.nc.parts checkpoints")
+    run.add_argument("--skip-invalid", action="store_true",
+                     help="run the valid configurations and flag the invalid ones (default: an error before anything runs)")
+    run.add_argument("--chunk-size", type=int, metavar="K", help="configurations per batched kernel run (default: the study's)")
 
     info = sub.add_parser("info", help="summarise a result dataset")
     info.add_argument("dataset", metavar="OUT.nc")
@@ -38,19 +44,33 @@ def add_study_commands(sub) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from ._runtime import ensure_runtime
     from .io import write_dataset
-    from .study import build_design, load_study, run_study
+    from .io import read_dataset
+    from .study import invalid_report, load_study, prepare_design, run_study_to_file
 
-    spec = load_study(args.study).with_settings(n=args.n, seed=args.seed)
-    design = build_design(spec)  # every configuration validated before anything runs
+    if args.workers is not None and args.scheduler is not None:
+        raise ValueError("--workers and --scheduler exclude each other: a local cluster or an existing one")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers} is out of range: must be >= 1")
+    spec = load_study(args.study).with_settings(n=args.n, seed=args.seed, chunk_size=args.chunk_size)
     output = Path(args.output) if args.output else Path("datasets") / f"{spec.name}.nc"
     if output.exists() and output.is_dir():
         raise IsADirectoryError(f"-o {output}: is a directory")
     ensure_runtime(args.arch)
+    design = prepare_design(spec, skip_invalid=args.skip_invalid)  # everything validated before any run
     print(f"{spec.name}: {len(design.params)} configurations ({spec.design} design, {spec.analysis})", file=sys.stderr)
-    ds = run_study(spec, design=design, progress=not args.no_progress)
-    write_dataset(ds, output)
-    failed = int((ds.status.values != 0).sum()) if "status" in ds else 0
-    print(f"wrote {output} ({failed} of {ds.sizes.get('config', 1)} configurations failed)")
+    if design.invalid:
+        print(invalid_report(design), file=sys.stderr)
+    run_study_to_file(spec, output, design=design, progress=not args.no_progress, resume=args.resume,
+                      workers=args.workers, scheduler=args.scheduler, arch=args.arch)
+    ds = read_dataset(output)
+    if "status" in ds:
+        status = ds.status.values
+        print(f"wrote {output}: {int((status == 0).sum())} of {status.size} configurations ok")
+        for code in sorted(set(status[status != 0].tolist())):
+            message = str(ds.status_message.values[status == code][0]).split(":")[0]
+            print(f"  {int((status == code).sum())} x status {code}: {message}")
+    else:
+        print(f"wrote {output}")
     return 0
 
 

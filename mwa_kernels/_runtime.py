@@ -78,6 +78,11 @@ def _init_taichi(arch_name: str, precision_name: str) -> None:
         # Spread small batches over all cores: the default gives each thread >= 512 iterations
         # (TAICHI.md "Both cores").
         options.update(make_cpu_multithreading_loop=False, default_cpu_block_dim=1)
+        threads = os.environ.get("MWA_CPU_THREADS")
+        if threads:  # worker processes sharing a machine (study/_execute.py) split its cores
+            if not threads.isdigit() or int(threads) < 1:
+                raise ValueError(f"MWA_CPU_THREADS = {threads!r} is invalid: must be a positive integer")
+            options["cpu_max_num_threads"] = int(threads)
         ti.init(arch=ti.cpu, **options)
     else:
         ti.init(arch=getattr(ti, arch_name), **options)

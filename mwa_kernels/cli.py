@@ -296,8 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = _build_parser().parse_args(argv)
         return _COMMANDS[args.command](args)
-    except (UsageError, ValueError, RuntimeError, FileNotFoundError, IsADirectoryError) as exc:
-        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    except (UsageError, ValueError, RuntimeError, FileNotFoundError, FileExistsError, IsADirectoryError) as exc:
+        message = str(exc) if str(exc) else type(exc).__name__
         print(f"mwa: error: {message}", file=sys.stderr)
         return 2
 

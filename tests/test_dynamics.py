@@ -147,7 +147,8 @@ def test_small_imbalance_matches_the_linear_harmonic_response():
 
     system = SystemModel.from_parameters(tiny)
     u_o = mk.solve_load_distribution(tiny, speed_rpm=speed).displacement.values
-    q_s, k_l, k_u = static_equilibrium([system], u_o, np.array([speed]))
+    q_s, k_l, k_u, ok, _ = static_equilibrium([system], u_o, np.array([speed]))
+    assert ok.all()
     k = system.stiffness + system.bearing_stiffness_blocks(k_l[0], k_u[0])
     dynamic = -omega**2 * system.mass + 1j * omega * (system.damping + omega * system.gyroscopic) + k
     x = np.linalg.solve(dynamic, system.imbalance_amplitude(omega))

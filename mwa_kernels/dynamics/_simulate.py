@@ -98,14 +98,15 @@ def simulate(
     pre_deflection = pre.displacement.values
     systems = [SystemModel.from_parameters(p) for p in plist]
     # 2. static equilibrium under gravity; 3. steady start state
-    q_static, k_l, k_u = static_equilibrium(systems, pre_deflection, speeds)
+    q_static, k_l, k_u, static_ok, _ = static_equilibrium(systems, pre_deflection, speeds)
+    status[(status == L.STATUS_CONVERGED) & ~static_ok] = L.STATUS_STATIC_FAILED
     if initial_state is not None:
         q0 = np.broadcast_to(np.asarray(initial_state[0], float), (n, 13)).copy()
         v0 = np.broadcast_to(np.asarray(initial_state[1], float), (n, 13)).copy()
         if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
             raise ValueError("initial_state must be finite")
     elif steady_start_state:
-        q0, v0 = steady_start(systems, q_static, k_l, k_u, speeds)
+        q0, v0 = steady_start(systems, q_static, k_l, k_u, speeds, status == L.STATUS_CONVERGED)
     else:
         q0, v0 = q_static.copy(), np.zeros_like(q_static)
 
@@ -168,6 +169,11 @@ def simulate(
     if progress:
         print(file=sys.stderr)
     wall_integration = _time.perf_counter() - started
+    # reason codes of the configurations that ran to the end but cannot be trusted
+    ran = status == L.STATUS_CONVERGED
+    status[ran & (failures > 0)] = L.STATUS_BALL_FAILED
+    all_balls = 2 * batch.table[:, L.N_BALLS].astype(int)
+    status[ran & (lost >= all_balls)] = L.STATUS_CONTACT_LOST
     frozen = status != L.STATUS_CONVERGED
     channels[frozen] = np.where(np.isfinite(channels[frozen]), channels[frozen], np.nan)
     return _dataset(plist, speeds, channels, dofs if record_dofs else None, every * dt, status, failures, lost,
@@ -198,7 +204,9 @@ def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q
         "channels": (("config", "time", "channel"), channels,
                      {"long_name": "bearing force on the flywheel (f_L + f_U) and force into the ground",
                       "units": "N, N m (see channel_unit)"}),
-        "status": (("config",), status, {"long_name": "0 ok, 4 non-finite (frozen)"}),
+        "status": (("config",), status, {"long_name": "0 ok; otherwise the reason (status_message): 1-3 preload "
+                                           "solve failed, 2 ball equilibria not converged, 4 non-finite (frozen), "
+                                           "5 static equilibrium failed, 6 every ball lost contact"}),
         "status_message": (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object)),
         "ball_failures": (("config",), failures, {"long_name": "right-hand sides with a ball equilibrium not converged"}),
         "balls_lost_contact": (("config",), lost, {"long_name": "most balls (both bearings) with a contact "

@@ -67,6 +67,9 @@ STATUS_MAX_ITERATIONS = 1
 STATUS_BALL_FAILED = 2
 STATUS_SINGULAR = 3
 STATUS_NON_FINITE = 4
+STATUS_STATIC_FAILED = 5
+STATUS_CONTACT_LOST = 6
+STATUS_INVALID = 7
 STATUS_MESSAGES = {
     STATUS_CONVERGED: "converged",
     STATUS_MAX_ITERATIONS: "load distribution did not converge within the iteration limit: "
@@ -76,4 +79,8 @@ STATUS_MESSAGES = {
     "the contact deflection",
     STATUS_SINGULAR: "bearing stiffness matrix singular: all balls unloaded",
     STATUS_NON_FINITE: "non-finite value in the solution",
+    STATUS_STATIC_FAILED: "static equilibrium under gravity did not converge: the preload may be too low "
+    "for the weight, or the bearing cannot carry it",
+    STATUS_CONTACT_LOST: "every ball lost contact: the bearing let the wheel go (raise the preload)",
+    STATUS_INVALID: "invalid configuration, skipped (see the study's invalid report)",
 }

@@ -2,8 +2,9 @@
 labelled Dataset (inputs as coordinates along ``config``, spectra and peaks as variables, status and
 provenance), which the sensitivity functions reduce to maps, indices and tolerance statistics."""
 
-from ._design import Design, apply_inputs, build_design
-from ._run import run_study
+from ._design import Design, apply_inputs, build_design, invalid_report
+from ._run import prepare_design, run_chunk, run_study, run_study_to_file
 from ._spec import StudySpec, load_study, parse_study
 
-__all__ = ["Design", "StudySpec", "apply_inputs", "build_design", "load_study", "parse_study", "run_study"]
+__all__ = ["Design", "StudySpec", "apply_inputs", "build_design", "invalid_report", "load_study", "parse_study",
+           "prepare_design", "run_chunk", "run_study", "run_study_to_file"]

@@ -25,7 +25,8 @@ from ._spec import Distribution, Input, StudySpec
 class Design:
     """``params`` one per configuration; ``inputs`` name -> values along config (with ``units``);
     ``harmonics`` per random surface: (orders, amplitudes [m], phases [rad]) each (config, count);
-    ``ball_phases`` (config, ball) [rad] or None; ``attrs`` for the dataset (design, SALib problem)."""
+    ``ball_phases`` (config, ball) [rad] or None; ``attrs`` for the dataset (design, SALib problem);
+    ``invalid`` config -> why it cannot run (only with ``skip_invalid``; its ``params`` entry is the base)."""
 
     params: list[Parameters]
     inputs: dict[str, np.ndarray]
@@ -33,6 +34,7 @@ class Design:
     harmonics: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]
     ball_phases: np.ndarray | None
     attrs: dict[str, str | int]
+    invalid: dict[int, str] = dataclasses.field(default_factory=dict)
 
 
 def _draw(dist: Distribution, rng: np.random.Generator, size) -> np.ndarray:
@@ -98,14 +100,15 @@ def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple
     return params
 
 
-def build_design(spec: StudySpec) -> Design:
-    """The configurations of ``spec`` (deterministic for a given study and seed)."""
+def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
+    """The configurations of ``spec`` (deterministic for a given study and seed), each validated.
+    An invalid one is an error listing every invalid configuration, before anything runs; with
+    ``skip_invalid`` they are recorded in ``Design.invalid`` instead."""
     base, inputs = spec.base, spec.inputs
     attrs: dict[str, str | int] = {"design": spec.design, "seed": spec.seed}
     rng = np.random.Generator(np.random.PCG64(spec.seed))
-    if spec.design == "single":
+    if spec.design in ("single", "list"):
         table = {}
-        n = 1
     elif spec.design == "grid":
         combos = list(itertools.product(*(i.values for i in inputs)))
         table = {i.name: np.array([c[k] for c in combos]) for k, i in enumerate(inputs)}
@@ -128,9 +131,18 @@ def build_design(spec: StudySpec) -> Design:
     for i in inputs:
         if i.integer and table[i.name].dtype.kind == "f":
             table[i.name] = np.round(table[i.name])
-    n = len(next(iter(table.values()))) if table else 1
-    params = [apply_inputs(base, {k: (v[c].item() if hasattr(v[c], "item") else v[c]) for k, v in table.items()},
-                           inputs) for c in range(n)]
+    n = len(next(iter(table.values()))) if table else max(1, len(spec.configs))
+    params, invalid = [], {}
+    for c in range(n):
+        try:
+            if spec.design == "list":
+                params.append(base.with_overrides(spec.configs[c]))
+            else:
+                params.append(apply_inputs(base, {k: (v[c].item() if hasattr(v[c], "item") else v[c])
+                                                  for k, v in table.items()}, inputs))
+        except (ValueError, TypeError) as exc:
+            invalid[c] = str(exc)
+            params.append(base)
     harmonics: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for wav in spec.waviness:  # random harmonics: `count` distinct orders per wheel
         span = np.arange(wav.orders[0], wav.orders[1] + 1)
@@ -138,14 +150,28 @@ def build_design(spec: StudySpec) -> Design:
         amplitudes = _draw(wav.amplitude, rng, (n, wav.count))
         phases = _draw(wav.phase, rng, (n, wav.count))
         harmonics[wav.surface] = (orders, amplitudes, phases)
-        params = [p.replace(waviness=dataclasses.replace(p.waviness, **{wav.surface: tuple(
+        params = [p if c in invalid else p.replace(waviness=dataclasses.replace(p.waviness, **{wav.surface: tuple(
             Harmonic(int(o), float(a), float(f)) for o, a, f in zip(orders[c], amplitudes[c], phases[c]))}))
             for c, p in enumerate(params)]
     ball_phases = None
     if spec.ball_phases is not None:
         n_balls = max(p.bearing.n_balls for p in params)
         ball_phases = _draw(spec.ball_phases, rng, (n, n_balls))
-        params = [p.replace(waviness=dataclasses.replace(p.waviness, ball_phase_offsets=tuple(
+        params = [p if c in invalid else p.replace(waviness=dataclasses.replace(p.waviness, ball_phase_offsets=tuple(
             float(x) for x in ball_phases[c, :p.bearing.n_balls]))) for c, p in enumerate(params)]
     units = {i.name: _unit(base, i.path) for i in inputs}
-    return Design(params, table, units, harmonics, ball_phases, attrs)
+    design = Design(params, table, units, harmonics, ball_phases, attrs, invalid)
+    if invalid and not skip_invalid:
+        raise ValueError(invalid_report(design, nothing_ran=True))
+    return design
+
+
+def invalid_report(design: Design, *, nothing_ran: bool = False, most: int = 20) -> str:
+    """One line on how many configurations are invalid, then one line per configuration (up to ``most``)."""
+    n, bad = len(design.params), design.invalid
+    head = (f"{len(bad)} of {n} configurations are invalid"
+            + (" (nothing was run; --skip-invalid runs the others and flags these)" if nothing_ran else ", skipped"))
+    lines = [head] + [f"  config {c}: {reason}" for c, reason in sorted(bad.items())[:most]]
+    if len(bad) > most:
+        lines.append(f"  ... and {len(bad) - most} more")
+    return "\n".join(lines)

@@ -94,33 +94,143 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
     return out
 
 
-def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None = None) -> xr.Dataset:
-    """Run ``spec`` and return its Dataset (``progress``: a progress line with an ETA on stderr)."""
-    design = design or build_design(spec)
-    if spec.analysis == "campbell":
-        return _run_campbell(spec, design)
+def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
+    """The study's configurations, every one validated (parameters, then the physical screen of
+    study/_screen.py) before anything runs: invalid ones are an error listing them all, or with
+    ``skip_invalid`` flagged in ``Design.invalid`` (they are reported and masked in the result)."""
+    from ._design import invalid_report
+    from ._screen import screen
+
+    design = build_design(spec, skip_invalid=True)
+    if spec.analysis == "response":
+        design.invalid.update(screen(design))
+    if design.invalid and not skip_invalid:
+        raise ValueError(invalid_report(design, nothing_ran=True))
+    return design
+
+
+def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arch: str | None = None) -> xr.Dataset:
+    """One chunk: the configurations ``params`` (study indices ``indices``) in one batched kernel run,
+    reduced to spectra and peaks. The unit of work of every executor (its arguments pickle)."""
+    from .._runtime import ensure_runtime
     from ..dynamics import simulate
 
-    n = len(design.params)
+    ensure_runtime(arch)
     sim = spec.simulation
-    parts = []
-    started = time.perf_counter()
-    for first in range(0, n, spec.chunk_size):
-        chunk = list(range(first, min(first + spec.chunk_size, n)))
-        params = [design.params[c] for c in chunk]
-        response = simulate(params, t_end=sim["t_end"], dt=sim["dt"], sample_rate=sim["sample_rate"],
-                            waviness=sim["waviness"], inner_solves=sim["inner_solves"])
-        response = response.assign_coords(config=np.array(chunk))
-        parts.append(_reduce_chunk(response, params, spec))
-        if progress:
-            done = chunk[-1] + 1
-            elapsed = time.perf_counter() - started
-            print(f"\r{spec.name}: {done}/{n} configurations, {elapsed:7.1f} s elapsed, "
-                  f"ETA {elapsed / done * (n - done):7.1f} s", end="", file=sys.stderr, flush=True)
-    if progress:
-        print(file=sys.stderr)
-    ds = xr.concat(parts, "config", data_vars="minimal", coords="minimal", compat="override", join="override")
-    return _label(ds, spec, design)
+    response = simulate(params, t_end=sim["t_end"], dt=sim["dt"], sample_rate=sim["sample_rate"],
+                        waviness=sim["waviness"], inner_solves=sim["inner_solves"])
+    return _reduce_chunk(response.assign_coords(config=np.array(indices)), params, spec)
+
+
+def _tasks(spec: StudySpec, design: Design, arch: str | None, only: set[int] | None = None):
+    """(chunk, arguments) of the valid configurations, ``spec.chunk_size`` at a time."""
+    valid = [c for c in range(len(design.params)) if c not in design.invalid]
+    for chunk, first in enumerate(range(0, len(valid), spec.chunk_size)):
+        if only is not None and chunk not in only:
+            continue
+        indices = valid[first:first + spec.chunk_size]
+        yield chunk, (spec, [design.params[c] for c in indices], indices, arch)
+
+
+def n_chunks(spec: StudySpec, design: Design) -> int:
+    """How many chunks the valid configurations of ``design`` make."""
+    n_valid = len(design.params) - len(design.invalid)
+    return -(-n_valid // spec.chunk_size)
+
+
+def _executor(workers: int | None, scheduler: str | None):
+    from . import _execute
+
+    if workers is None and scheduler is None:
+        return _execute.run_serial
+    return lambda function, tasks: _execute.run_dask(function, tasks, workers=workers, scheduler=scheduler)
+
+
+class _Progress:
+    def __init__(self, name: str, total: int, enabled: bool, done: int = 0):
+        self.name, self.total, self.enabled, self.done, self.fresh = name, total, enabled, done, 0
+        self.started = time.perf_counter()
+
+    def advance(self, count: int) -> None:
+        self.done += count
+        self.fresh += count
+        if self.enabled:
+            elapsed = time.perf_counter() - self.started
+            eta = elapsed / self.fresh * (self.total - self.done)
+            print(f"\r{self.name}: {self.done}/{self.total} configurations, {elapsed:7.1f} s elapsed, "
+                  f"ETA {eta:7.1f} s", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr)
+
+
+def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None = None, workers: int | None = None,
+              scheduler: str | None = None, arch: str | None = None) -> xr.Dataset:
+    """Run ``spec`` and return its Dataset, in memory (``progress``: a progress line with an ETA on
+    stderr; ``workers``/``scheduler``: run the chunks on Dask). For studies too large to hold in
+    memory, and for checkpoints, use ``run_study_to_file``."""
+    design = design or prepare_design(spec)
+    if spec.analysis == "campbell":
+        return _run_campbell(spec, design)
+    bar = _Progress(spec.name, len(design.params), progress)
+    parts = {}
+    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, arch)):
+        parts[chunk] = ds
+        bar.advance(ds.sizes["config"])
+    bar.close()
+    ds = xr.concat([parts[k] for k in sorted(parts)], "config", data_vars="minimal", coords="minimal",
+                   compat="override", join="override")
+    return _label(_with_invalid(ds, design), spec, design)
+
+
+def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design: Design | None = None,
+                      resume: bool = False, workers: int | None = None, scheduler: str | None = None,
+                      arch: str | None = None):
+    """Run ``spec`` into the NetCDF file ``output`` with a checkpoint per chunk (study/_store.py):
+    memory stays bounded by the chunk size, and ``resume`` after an interruption recomputes only
+    the chunks that did not finish. Returns the output path."""
+    from ..io import write_dataset
+    from ._store import PartStore, study_fingerprint
+
+    design = design or prepare_design(spec)
+    if spec.analysis == "campbell":
+        return write_dataset(_run_campbell(spec, design), output)
+    store = PartStore(output, study_fingerprint(spec.text, len(design.params), spec.seed, spec.chunk_size),
+                      n_chunks(spec, design), resume=resume)
+    missing = set(store.missing())
+    done = len(design.params) - len(design.invalid) - sum(
+        len(t[1][2]) for t in _tasks(spec, design, arch, missing))
+    bar = _Progress(spec.name, len(design.params) - len(design.invalid), progress, done)
+    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, arch, missing)):
+        store.write(chunk, ds)
+        bar.advance(ds.sizes["config"])
+    bar.close()
+    with store.open() as parts:
+        path = write_dataset(_label(_with_invalid(parts, design), spec, design), output)
+    store.remove()
+    return path
+
+
+def _with_invalid(ds: xr.Dataset, design: Design) -> xr.Dataset:
+    """All configurations, the invalid ones (skipped) flagged with their reason and masked."""
+    if not design.invalid:
+        return ds
+    full = np.arange(len(design.params))
+    out = ds.reindex(config=full)
+    bad = np.isin(full, list(design.invalid))
+    status = out.status.values.copy()
+    status[bad] = L.STATUS_INVALID
+    message = np.array(out.status_message.values, dtype=object)
+    for c, reason in design.invalid.items():
+        message[c] = f"invalid configuration, skipped: {reason}"
+    out["status"] = ("config", status.astype(np.int32), ds.status.attrs)
+    out["status_message"] = ("config", message)
+    for name in ("ball_failures", "balls_lost_contact"):
+        values = out[name].values.copy()
+        values[bad] = 0
+        out[name] = ("config", values.astype(ds[name].dtype), ds[name].attrs)
+    return out
 
 
 def _label(ds: xr.Dataset, spec: StudySpec, design: Design) -> xr.Dataset:

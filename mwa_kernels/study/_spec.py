@@ -17,7 +17,7 @@ from typing import Any
 from .._params import Parameters, Waviness
 
 ANALYSES = ("response", "campbell")
-DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris")
+DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris", "list")
 DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
     "uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma"),
     "choice": ("values",), "integers": ("low", "high"),
@@ -151,11 +151,15 @@ class StudySpec:
     simulation: Mapping[str, Any]
     spectrum: Mapping[str, Any]
     campbell: Mapping[str, Any]
+    configs: tuple[Mapping[str, Any], ...] = ()
     text: str = field(repr=False, default="")
 
-    def with_settings(self, *, n: int | None = None, seed: int | None = None) -> "StudySpec":
-        """A copy with the command line's ``--n`` and ``--seed`` applied (validated)."""
+    def with_settings(self, *, n: int | None = None, seed: int | None = None,
+                      chunk_size: int | None = None) -> "StudySpec":
+        """A copy with the command line's ``--n``, ``--seed`` and ``--chunk-size`` applied (validated)."""
         changes: dict[str, Any] = {}
+        if chunk_size is not None:
+            changes["chunk_size"] = _number("--chunk-size", chunk_size, low=1, integer=True)
         if n is not None:
             if self.design not in ("random", "sobol", "morris"):
                 raise ValueError(f"--n {n}: only random, sobol and morris designs take a sample size "
@@ -304,7 +308,7 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     except (ValueError, TypeError) as exc:
         raise _fail("base", str(exc)) from None
     design_table = _keys("design", data.get("design", {"kind": "single"}),
-                         ("kind", "n", "levels", "second_order", "input", "waviness", "ball_phases"))
+                         ("kind", "n", "levels", "second_order", "input", "waviness", "ball_phases", "config"))
     design = _choice("design.kind", design_table.get("kind", "single"), DESIGNS)
     n = _number("design.n", design_table.get("n", 1), low=1, integer=True)
     raw_inputs = design_table.get("input", [])
@@ -316,6 +320,14 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
         raise _fail("design.input", f"input names must be unique, got {names}")
     if design == "zip" and len({len(i.values) for i in inputs}) > 1:
         raise _fail("design.input", "a zip design needs the same number of values for every input")
+    configs = design_table.get("config", [])
+    if design == "list":
+        if not isinstance(configs, list) or not configs or not all(isinstance(c, Mapping) for c in configs):
+            raise _fail("design.config", "a list design needs [[design.config]] tables (overrides, like [base])")
+        if inputs:
+            raise _fail("design.input", "a list design states its configurations in [[design.config]]")
+    elif configs:
+        raise _fail("design.config", f"only a list design takes [[design.config]] (this one is {design!r})")
     if design == "single" and inputs:
         raise _fail("design.input", "a single design has no inputs (use grid or zip)")
     if design in ("sobol", "morris") and len(inputs) < 2:
@@ -353,7 +365,7 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     if analysis == "campbell" and design != "single":
         raise _fail("design.kind", "a campbell analysis sweeps campbell.speeds itself: use design 'single'")
     return StudySpec(name, str(study.get("description", "")), analysis, base, seed, chunk, design, n, inputs,
-                     waviness, ball_phases, levels, second, simulation, spectrum, campbell, text)
+                     waviness, ball_phases, levels, second, simulation, spectrum, campbell, tuple(configs), text)
 
 
 def smooth_surface(waviness: Waviness, surface: str) -> bool:

@@ -1,0 +1,73 @@
+"""Physical screening of a study's configurations before the time integration (hostile inputs):
+what valid parameters can still make a run meaningless is found here, from the quasi-static
+preload and the static equilibrium (cheap, batched), and reported like an invalid input."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._params import Parameters
+from ._design import Design
+
+
+#: Instants per cage revolution at which the waviness is frozen for the quasi-static check.
+SCREEN_INSTANTS = 8
+
+
+def _instants(p: Parameters, speed_rpm: float) -> np.ndarray:
+    from ..bearing import ball_kinematics
+
+    cage = ball_kinematics(p.bearing, p.material, speed_rpm).cage_speed
+    if cage <= 0.0:
+        return np.zeros(1)
+    # over one cage revolution, offset so that the instants do not fall on the ball slots
+    return (np.arange(SCREEN_INSTANTS) + 0.37) * (2 * np.pi / cage) / SCREEN_INSTANTS
+
+
+def screen(design: Design, speeds_rpm: np.ndarray | None = None) -> dict[int, str]:
+    """config -> reason, for the configurations (not already invalid) whose preload solve or static
+    equilibrium fails, whose balls lose contact at the static equilibrium under gravity (preload too
+    low for the weight), or whose waviness opens contacts under the preload (the balls solved with the
+    races held at the preload's displacement and the waviness frozen at SCREEN_INSTANTS instants of
+    a cage revolution: a sampled check)."""
+    from ..bearing import bearing_force, solve_load_distribution
+    from ..dynamics import static_equilibrium
+    from ..system import SystemModel
+
+    index = [c for c in range(len(design.params)) if c not in design.invalid]
+    if not index:
+        return {}
+    plist = [design.params[c] for c in index]
+    speeds = np.array([p.operation.speed_rpm for p in plist]) if speeds_rpm is None else speeds_rpm[index]
+    pre = solve_load_distribution(plist, speed_rpm=speeds)
+    found: dict[int, str] = {}
+    for k, c in enumerate(index):
+        if pre.status.values[k] != 0:
+            found[c] = f"the preload solve fails: {pre.status_message.values[k]}"
+    # waviness that opens contacts: every ball solved with the races held at the preload's
+    # displacement (a stiffly held wheel: a free race would just follow a low-order pattern) and the
+    # waviness frozen at instants over a cage revolution, one batched evaluation
+    wavy = [k for k, c in enumerate(index) if c not in found and not plist[k].waviness.is_smooth]
+    if wavy:
+        rows = [(k, t) for k in wavy for t in _instants(plist[k], float(speeds[k]))]
+        held = pre.displacement.values[[k for k, _ in rows]]
+        frozen = bearing_force(held, [plist[k] for k, _ in rows], speed_rpm=speeds[[k for k, _ in rows]],
+                               waviness_time=np.array([t for _, t in rows]))
+        for (k, t), status, lost in zip(rows, frozen.status.values, frozen.balls_unloaded.values):
+            c = index[k]
+            if c not in found and (status != 0 or lost > 0):
+                found[c] = (f"the waviness opens contacts under the preload: {int(lost)} balls unloaded with the "
+                            f"races held at the preload and the waviness frozen at t = {t:.4g} s; lower the waviness or raise "
+                            f"operation.preload (= {plist[k].operation.preload:g} N)")
+    ok = [k for k, c in enumerate(index) if c not in found]
+    if ok:
+        systems = [SystemModel.from_parameters(plist[k]) for k in ok]
+        _, _, _, converged, unloaded = static_equilibrium(systems, pre.displacement.values[ok], speeds[ok])
+        for j, k in enumerate(ok):
+            c = index[k]
+            if not converged[j]:
+                found[c] = "the static equilibrium under gravity fails (the bearings cannot carry the weight)"
+            elif unloaded[j] > 0:
+                found[c] = (f"{int(unloaded[j])} balls lose contact at the static equilibrium under gravity: "
+                            f"operation.preload = {plist[k].operation.preload:g} N is too low for the weight; raise it")
+    return found
