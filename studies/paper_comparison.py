@@ -15,9 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from mwa_kernels.io import read_dataset
+from mwa_kernels.spectra import PAPER_LINES
 
-PAPER_LINES = ("Omega", "2Omega", "IF_1", "IF_2", "IF_3", "IF_4", "IF_5", "IF_6", "IF_7", "OF_3", "OF_8",
-               "Omega+IF_2", "Omega+OF_3")
 
 
 def campbell(folder: Path) -> None:

@@ -1,4 +1,4 @@
-"""Figures of a study result (mwa_kernels.plotting._study) on a synthetic dataset built by hand."""
+"""Figures of a study result (mwa_kernels.plotting._study, _study_maps) on a synthetic dataset built by hand."""
 
 import matplotlib
 
@@ -10,8 +10,9 @@ import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from mwa_kernels.plotting._study import (PAPER_LINES, peak_label, plot_distribution, plot_effect,  # noqa: E402
-                                         plot_map, plot_spectrum, plot_waterfall)
+from mwa_kernels.plotting import (plot_distribution, plot_effect, plot_map, plot_spectrum,  # noqa: E402
+                                  plot_waterfall)
+from mwa_kernels.plotting._study_common import PAPER_LINES, peak_label  # noqa: E402
 
 CHANNELS = ("bearing_Fy", "bearing_Mx", "ground_Fz")
 UNITS = ("N", "N m", "N")

@@ -157,3 +157,31 @@ def test_the_gpu_runs_the_same_kernels(tmp_path, precision, study_text):
     tolerance = 1e-6 if precision == "f64" else 1e-2
     big = cpu.peak_amplitude.values > 1e-2
     np.testing.assert_allclose(gpu.peak_amplitude.values[big], cpu.peak_amplitude.values[big], rtol=tolerance)
+
+
+def _dying_chunk(marker, *args):
+    """A chunk whose worker process dies the first time it is tried (as a killed machine would)."""
+    if not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(1)
+    from mwa_kernels.study import run_chunk
+
+    return run_chunk(*args)
+
+
+@pytest.mark.slow
+def test_a_worker_that_dies_loses_only_its_chunk_which_is_retried(tmp_path, study_text, uninterrupted):
+    import cloudpickle
+
+    from mwa_kernels.study import build_design
+    from mwa_kernels.study._execute import run_dask
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import the tests
+    spec = parse_study(study_text)
+    design = build_design(spec)
+    marker = str(tmp_path / "died-once")
+    tasks = [(k, (marker, spec, [design.params[k]], [k], None)) for k in range(len(design.params))]
+    results = dict(run_dask(_dying_chunk, tasks, workers=1))
+    assert os.path.exists(marker) and sorted(results) == list(range(len(design.params)))
+    for k, ds in results.items():
+        np.testing.assert_array_equal(ds.peak_amplitude.values, uninterrupted.peak_amplitude.values[[k]])

@@ -2,7 +2,8 @@
 
 from ._bearing import plot_load_distribution
 from ._figure import study_figure
-from ._study import plot_distribution, plot_effect, plot_map, plot_spectrum, plot_waterfall
+from ._study import plot_effect, plot_spectrum, plot_waterfall
+from ._study_maps import plot_distribution, plot_map
 
 __all__ = ["plot_distribution", "plot_effect", "plot_load_distribution", "plot_map", "plot_spectrum",
            "plot_waterfall", "study_figure"]

@@ -39,7 +39,7 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
     if (kind == "campbell") != is_campbell:
         raise ValueError(f"--kind {kind} does not fit this dataset ({'a Campbell' if is_campbell else 'a response'} "
                          f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, effect, map or mc'})")
-    from . import _study
+    from . import _study, _study_maps
 
     if kind == "campbell":
         from ..linear import Campbell
@@ -57,7 +57,7 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
 
     if kind == "map":
         _need(kind, x=x, y=y, peak=peak)
-        return _study.plot_map(sensitivity_map(ds, x, y, peak, channel), path=path)
+        return _study_maps.plot_map(sensitivity_map(ds, x, y, peak, channel), path=path)
     _need(kind, peak=peak)
     if peak not in ds.peak.values:
         raise ValueError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")
@@ -70,5 +70,5 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
     if stats["exceedance"] is not None:
         e = stats["exceedance"]
         exceed = (e["probability"], e["lower"], e["upper"])
-    return _study.plot_distribution(values, percentiles=percentiles, limit=limit, exceed_probability=exceed, path=path,
+    return _study_maps.plot_distribution(values, percentiles=percentiles, limit=limit, exceed_probability=exceed, path=path,
                                     title=f"{peak} of {channel}: {stats['n']} wheels ({stats['n_excluded']} failed)")

@@ -58,20 +58,16 @@ def _median_valid(values, valid):
 
 
 def _unresolved(freq_hz, found, names, resolution_hz):
-    """peak_resolved (C, P) and the comma-joined names of the other found lines within resolution_hz."""
-    close = np.abs(freq_hz[:, :, None] - freq_hz[:, None, :]) < resolution_hz
-    close &= found[:, :, None] & found[:, None, :]
+    """peak_resolved (C, P), the name of the nearest other found line within resolution_hz ("" if
+    none) and how many found lines lie within it. Only the nearest is named: a list of every partner
+    grows with the catalogue and the record's shortness, and a study stores one per (config, peak)."""
+    distance = np.abs(freq_hz[:, :, None] - freq_hz[:, None, :])
+    close = (distance < resolution_hz) & found[:, :, None] & found[:, None, :]
     close &= ~np.eye(len(names), dtype=bool)
     resolved = ~close.any(axis=2)
-    text = np.full(found.shape, "", dtype=object)
-    cache: dict[bytes, str] = {}
-    for c, p in zip(*np.nonzero(~resolved)):
-        row = close[c, p]
-        key = row.tobytes()
-        if key not in cache:
-            cache[key] = ",".join(names[row])
-        text[c, p] = cache[key]
-    return resolved, text.astype(str)
+    nearest = np.argmin(np.where(close, distance, np.inf), axis=2)
+    text = np.where(resolved, "", np.asarray(names)[nearest])
+    return resolved, text.astype(str), close.sum(axis=2).astype(np.int16)
 
 
 def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: float | None = None,
@@ -88,8 +84,9 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
     frequency range are ``peak_found`` False with NaN values.
 
     Found lines closer than the spectrum's resolution_hz to another found line share one peak: they are
-    reported (the shared peak) but ``peak_resolved`` is False and ``peak_unresolved_with`` lists the other
-    names (comma-separated, "" if resolved). Lines not found count as resolved (no conflict).
+    reported (the shared peak) but ``peak_resolved`` is False, ``peak_unresolved_with`` names the nearest
+    other line ("" if resolved) and ``peak_unresolved_count`` counts them. Lines not found count as
+    resolved (no conflict).
     """
     spectrum, info, freq, bin_hz = _check_inputs(spectrum, lines)
     resolution_hz = float(spectrum.attrs.get("resolution_hz", info.resolution_bins * bin_hz))
@@ -147,7 +144,7 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
     ratio[(floor == 0) & (amp > 0)] = np.inf
     names = np.asarray(lines.indexes["peak"]).astype(str) if "peak" in lines.indexes else \
         np.array([f"peak_{p}" for p in range(n_peak)])
-    resolved, partners = _unresolved(np.where(found, line_hz, np.nan), found, names, resolution_hz)
+    resolved, partners, n_close = _unresolved(np.where(found, line_hz, np.nan), found, names, resolution_hz)
 
     shape = (n_config, n_peak, *[arr.sizes[d] for d in others])
     dims = ("config", "peak", *others)
@@ -170,7 +167,9 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
         "peak_resolved": xr.Variable(("config", "peak"), resolved,
                                      {"units": "1", "long_name": "no other found line within resolution_hz"}),
         "peak_unresolved_with": xr.Variable(("config", "peak"), partners,
-                                            {"long_name": "other lines within resolution_hz (comma-separated)"}),
+                                            {"long_name": "nearest other line within resolution_hz"}),
+        "peak_unresolved_count": xr.Variable(("config", "peak"), n_close,
+                                             {"units": "1", "long_name": "other lines within resolution_hz"}),
     }
     coords = {k: v for k, v in spectrum.coords.items() if "frequency" not in v.dims}
     coords.update({k: v for k, v in lines.coords.items() if v.dims == ("peak",)

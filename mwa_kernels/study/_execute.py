@@ -41,7 +41,10 @@ def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None =
         futures = {client.submit(function, *args, retries=retries, pure=False, key=f"mwa-chunk-{chunk}-{os.getpid()}"): chunk
                    for chunk, args in tasks}
         for future in as_completed(futures):
-            yield futures[future], future.result()
+            chunk = futures.pop(future)
+            result = future.result()
+            future.release()  # the cluster need not hold a chunk once it is here
+            yield chunk, result
     finally:
         client.close()
         if cluster is not None:

@@ -103,7 +103,7 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
 
     design = build_design(spec, skip_invalid=True)
     if spec.analysis == "response":
-        design.invalid.update(screen(design))
+        design.invalid.update(screen(design, block=max(spec.chunk_size, 256)))
     if design.invalid and not skip_invalid:
         raise ValueError(invalid_report(design, nothing_ran=True))
     return design
@@ -206,7 +206,10 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
         store.write(chunk, ds)
         bar.advance(ds.sizes["config"])
     bar.close()
-    with store.open() as parts:
+    import dask
+
+    # one part at a time through memory: the synchronous scheduler loads no chunk ahead
+    with store.open() as parts, dask.config.set(scheduler="synchronous"):
         path = write_dataset(_label(_with_invalid(parts, design), spec, design), output)
     store.remove()
     return path

@@ -24,7 +24,17 @@ def _instants(p: Parameters, speed_rpm: float) -> np.ndarray:
     return (np.arange(SCREEN_INSTANTS) + 0.37) * (2 * np.pi / cage) / SCREEN_INSTANTS
 
 
-def screen(design: Design, speeds_rpm: np.ndarray | None = None) -> dict[int, str]:
+def screen(design: Design, *, block: int = 512) -> dict[int, str]:
+    """config -> reason for every configuration that fails the screen (see ``_screen_block``), in
+    blocks of ``block`` configurations so that memory stays bounded for any study size."""
+    index = [c for c in range(len(design.params)) if c not in design.invalid]
+    found: dict[int, str] = {}
+    for first in range(0, len(index), block):
+        found.update(_screen_block(design, index[first:first + block]))
+    return found
+
+
+def _screen_block(design: Design, index: list[int]) -> dict[int, str]:
     """config -> reason, for the configurations (not already invalid) whose preload solve or static
     equilibrium fails, whose balls lose contact at the static equilibrium under gravity (preload too
     low for the weight), or whose waviness opens contacts under the preload (the balls solved with the
@@ -34,11 +44,10 @@ def screen(design: Design, speeds_rpm: np.ndarray | None = None) -> dict[int, st
     from ..dynamics import static_equilibrium
     from ..system import SystemModel
 
-    index = [c for c in range(len(design.params)) if c not in design.invalid]
     if not index:
         return {}
     plist = [design.params[c] for c in index]
-    speeds = np.array([p.operation.speed_rpm for p in plist]) if speeds_rpm is None else speeds_rpm[index]
+    speeds = np.array([p.operation.speed_rpm for p in plist])
     pre = solve_load_distribution(plist, speed_rpm=speeds)
     found: dict[int, str] = {}
     for k, c in enumerate(index):
