@@ -63,7 +63,7 @@ def test_hostile_inputs_are_all_reported_before_anything_runs():
         assert line and message in line[0], (k, message, text)
 
 
-def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_others_do_not_change():
+def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_others_do_not_change(tmp_path):
     mixed = VALID[:1] + [h for h, _ in HOSTILE[:2]] + [UNSTABLE] + [h for h, _ in HOSTILE[5:]] + VALID[1:]
     spec = parse_study(_list_study(mixed))
     ds = run_study(spec, design=prepare_design(spec, skip_invalid=True))
@@ -75,6 +75,10 @@ def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_other
     assert np.isnan(ds.peak_amplitude.values[status != 0]).all() and np.isnan(ds.spectrum.values[status != 0]).all()
     for name in ("spectrum", "peak_amplitude", "rms"):  # bit for bit what they are without the others beside them
         np.testing.assert_array_equal(ds[name].values[status == 0], alone[name].values)
+    # the same through checkpoints: parts of 2 valid configurations, invalid ones between and after them
+    path = run_study_to_file(spec.with_settings(chunk_size=2), tmp_path / "mixed.nc",
+                             design=prepare_design(spec, skip_invalid=True))
+    xr.testing.assert_identical(_strip(read_dataset(path)), _strip(ds))
 
 
 def _strip(ds):

@@ -13,8 +13,11 @@ import xarray as xr
 _ENGINE = "netcdf4"
 
 
-def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4) -> Path:
-    """Write ``ds`` to ``path`` (NetCDF-4, zlib level ``compression`` on numeric variables) atomically."""
+def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4, unlimited: str | None = None,
+                  atomic: bool = True) -> Path:
+    """Write ``ds`` to ``path`` (NetCDF-4, zlib level ``compression`` on numeric variables), under a
+    temporary name renamed at the end unless ``atomic`` is False; ``unlimited``: a dimension that
+    ``append_dataset`` can extend later."""
     if not 0 <= compression <= 9:
         raise ValueError(f"compression = {compression} is out of range: must be 0-9")
     path = Path(path)
@@ -23,19 +26,44 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int =
         if var.dtype.kind in "fiub" and var.ndim > 0 and compression > 0:
             encoding[name] = {"zlib": True, "complevel": compression}
     path.parent.mkdir(parents=True, exist_ok=True)
+    unlimited_dims = [unlimited] if unlimited else None
+    if not atomic:
+        ds.to_netcdf(path, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
+        return path
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the result is an ordinary file
     try:
-        ds.to_netcdf(tmp, engine=_ENGINE, encoding=encoding)
+        ds.to_netcdf(tmp, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
     return path
+
+
+def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
+    """Append ``ds`` along the unlimited dimension ``dim`` of the file at ``path`` (written by
+    write_dataset(..., unlimited=dim) from a dataset of the same variables), encoded as xarray
+    encodes (booleans, strings, fill values), so that reading the file gives one dataset."""
+    import netCDF4
+    from xarray import conventions
+
+    variables, _ = conventions.cf_encoder(dict(ds.variables), dict(ds.attrs))
+    with netCDF4.Dataset(path, "a") as nc:
+        start, count = nc.dimensions[dim].size, ds.sizes[dim]
+        for name, var in variables.items():
+            if dim not in var.dims:
+                continue
+            if var.dims[0] != dim or name not in nc.variables:
+                raise ValueError(f"{path}: cannot append variable {name!r} {var.dims} along {dim!r}")
+            data = np.asarray(var.values)
+            if data.dtype.kind in "UO":  # variable-length strings
+                data = data.astype(object)
+            nc.variables[name][start:start + count, ...] = data
 
 
 def read_dataset(path: str | os.PathLike) -> xr.Dataset:

@@ -23,7 +23,11 @@ def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None =
     processes (spawned, not forked: Taichi is not fork-safe, TAICHI.md), the machine's cores split
     between them; ``scheduler``: the address of a running dask.distributed cluster. A chunk whose
     worker dies is run again (``retries`` times), so a lost worker costs only its chunk."""
+    import logging
+
     from distributed import Client, LocalCluster, as_completed
+
+    logging.getLogger("distributed").setLevel(logging.WARNING)  # the run's own progress line says enough
 
     if (workers is None) == (scheduler is None):
         raise ValueError("run_dask needs exactly one of workers or scheduler")

@@ -196,6 +196,11 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
     design = design or prepare_design(spec)
     if spec.analysis == "campbell":
         return write_dataset(_run_campbell(spec, design), output)
+    output = Path(output)
+    if resume and output.is_file() and not output.with_name(output.name + ".parts").exists():
+        return output  # the run it would resume had finished: its file is whole
+    if len(design.invalid) == len(design.params):
+        raise ValueError(f"{spec.name}: every configuration is invalid, nothing to run")
     store = PartStore(output, study_fingerprint(spec.text, len(design.params), spec.seed, spec.chunk_size),
                       n_chunks(spec, design), resume=resume)
     missing = set(store.missing())
@@ -206,27 +211,39 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
         store.write(chunk, ds)
         bar.advance(ds.sizes["config"])
     bar.close()
-    import dask
+    valid = np.array([c for c in range(len(design.params)) if c not in design.invalid])
+    ends = [int(valid[min((k + 1) * spec.chunk_size, valid.size) - 1]) for k in range(store.n_chunks)]
+    ends[-1] = len(design.params) - 1  # trailing invalid configurations go with the last part
+    starts = [0] + [e + 1 for e in ends[:-1]]
 
-    # one part at a time through memory: the synchronous scheduler loads no chunk ahead
-    with store.open() as parts, dask.config.set(scheduler="synchronous"):
-        path = write_dataset(_label(_with_invalid(parts, design), spec, design), output)
+    def labelled(k: int, part: xr.Dataset) -> xr.Dataset:  # the part, its invalid neighbours and labels
+        return _label(_with_invalid(part, design, np.arange(starts[k], ends[k] + 1)), spec, design)
+
+    path = store.assemble(output, labelled)
     store.remove()
     return path
 
 
-def _with_invalid(ds: xr.Dataset, design: Design) -> xr.Dataset:
-    """All configurations, the invalid ones (skipped) flagged with their reason and masked."""
-    if not design.invalid:
+def _with_invalid(ds: xr.Dataset, design: Design, span: np.ndarray | None = None) -> xr.Dataset:
+    """The configurations ``span`` (default all), the invalid ones (skipped, absent from ``ds``)
+    flagged with their reason and masked."""
+    span = np.arange(len(design.params)) if span is None else np.asarray(span)
+    bad = np.isin(span, list(design.invalid))
+    if not bad.any():
         return ds
-    full = np.arange(len(design.params))
-    out = ds.reindex(config=full)
-    bad = np.isin(full, list(design.invalid))
+    # a skipped configuration reads: no value (NaN), not found / not resolved, no partner, no count
+    fill = {name: (False if v.dtype.kind == "b" else 0 if v.dtype.kind in "iu" else "" if v.dtype.kind in "UO"
+                   else np.nan) for name, v in ds.data_vars.items() if "config" in v.dims}
+    out = ds.reindex(config=span, fill_value=fill)
+    for name, coord in ds.coords.items():  # text coordinates (formulation, ...) of a skipped row: ""
+        if coord.dims == ("config",) and name != "config" and coord.dtype.kind in "UO":
+            values = np.where(bad, "", out[name].values.astype(object)).astype(str)
+            out = out.assign_coords({name: ("config", values, coord.attrs)})
     status = out.status.values.copy()
     status[bad] = L.STATUS_INVALID
     message = np.array(out.status_message.values, dtype=object)
-    for c, reason in design.invalid.items():
-        message[c] = f"invalid configuration, skipped: {reason}"
+    for k in np.nonzero(bad)[0]:
+        message[k] = f"invalid configuration, skipped: {design.invalid[int(span[k])]}"
     out["status"] = ("config", status.astype(np.int32), ds.status.attrs)
     out["status_message"] = ("config", message)
     for name in ("ball_failures", "balls_lost_contact"):
@@ -238,15 +255,17 @@ def _with_invalid(ds: xr.Dataset, design: Design) -> xr.Dataset:
 
 def _label(ds: xr.Dataset, spec: StudySpec, design: Design) -> xr.Dataset:
     """Inputs as coordinates along config, random waviness and ball phases as variables, provenance."""
+    rows = np.asarray(ds.config.values)  # the labels of these configurations (a part, or all)
     coords = {}
     for name, values in design.inputs.items():
         spec_input = next(i for i in spec.inputs if i.name == name)
         attrs = {"long_name": spec_input.path}
         if values.dtype.kind in "fiu" and design.units[name] not in ("", "-"):
             attrs["units"] = design.units[name]
-        coords[name] = ("config", values, attrs)
+        coords[name] = ("config", values[rows], attrs)
     ds = ds.assign_coords(coords)
     for surface, (orders, amplitudes, phases) in design.harmonics.items():
+        orders, amplitudes, phases = orders[rows], amplitudes[rows], phases[rows]
         dim = f"{surface}_harmonic"
         ds[f"{surface}_order"] = (("config", dim), orders, {"units": "1", "long_name": f"{surface} waviness orders"})
         ds[f"{surface}_amplitude"] = (("config", dim), amplitudes, {"units": "m", "long_name": f"{surface} waviness amplitudes"})
@@ -254,7 +273,7 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design) -> xr.Dataset:
         ds = ds.assign_coords({f"{surface}_rms_amplitude": ("config", np.sqrt(0.5 * (amplitudes**2).sum(axis=1)),
                                                             {"units": "m", "long_name": f"RMS {surface} waviness"})})
     if design.ball_phases is not None:
-        ds["ball_phase"] = (("config", "ball"), design.ball_phases, {"units": "rad", "long_name": "ball waviness phases"})
+        ds["ball_phase"] = (("config", "ball"), design.ball_phases[rows], {"units": "rad", "long_name": "ball waviness phases"})
     ds.attrs = {k: v for k, v in ds.attrs.items() if isinstance(v, (str, int, float))}
     ds.attrs.update(_provenance(spec, design))
     ds.attrs.update({f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items()})

@@ -65,25 +65,39 @@ class PartStore:
 
     def write(self, chunk: int, ds: xr.Dataset) -> None:
         """Store a finished chunk, then record it in the manifest."""
+        from ..io import write_dataset
+
         name = f"part_{chunk:06d}.nc"
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.folder)
-        os.close(fd)
-        try:
-            ds.to_netcdf(tmp, engine="netcdf4")
-            os.replace(tmp, self.folder / name)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        write_dataset(ds, self.folder / name, compression=1)  # atomic: a part is whole or absent
         self.parts[chunk] = name
         self._write_manifest()
 
-    def open(self) -> xr.Dataset:
-        """All parts, in chunk order, as one lazy Dataset along config."""
+    def assemble(self, output, transform) -> Path:
+        """Write the final file from the parts in chunk order, one part in memory at a time:
+        ``transform(k, part)`` gives what part k contributes (labels added); the first creates the
+        file, the others are appended along config; written under a temporary name and renamed."""
+        from ..io import append_dataset, write_dataset
+
         if self.missing():
             raise RuntimeError(f"chunks {self.missing()[:10]} have no part yet")
-        paths = [self.folder / self.parts[k] for k in range(self.n_chunks)]
-        return xr.open_mfdataset(paths, combine="nested", concat_dim="config", data_vars="minimal",
-                                 coords="minimal", compat="override", join="override", engine="netcdf4")
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.output.name}.", suffix=".tmp", dir=self.output.parent)
+        os.close(fd)
+        try:
+            for k in range(self.n_chunks):
+                with xr.open_dataset(self.folder / self.parts[k], engine="netcdf4") as part:
+                    piece = transform(k, part.load())
+                if k == 0:
+                    write_dataset(piece, tmp, unlimited="config", atomic=False)
+                else:
+                    append_dataset(piece, tmp, "config")
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, self.output)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        return self.output
 
     def remove(self) -> None:
         shutil.rmtree(self.folder)
