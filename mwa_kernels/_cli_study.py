@@ -44,7 +44,6 @@ def add_study_commands(sub) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from ._runtime import ensure_runtime
     from .io import write_dataset
-    from .io import read_dataset
     from .study import invalid_report, load_study, prepare_design, run_study_to_file
 
     if args.workers is not None and args.scheduler is not None:
@@ -62,15 +61,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(invalid_report(design), file=sys.stderr)
     run_study_to_file(spec, output, design=design, progress=not args.no_progress, resume=args.resume,
                       workers=args.workers, scheduler=args.scheduler, arch=args.arch)
-    ds = read_dataset(output)
-    if "status" in ds:
-        status = ds.status.values
-        print(f"wrote {output}: {int((status == 0).sum())} of {status.size} configurations ok")
-        for code in sorted(set(status[status != 0].tolist())):
-            message = str(ds.status_message.values[status == code][0]).split(":")[0]
-            print(f"  {int((status == code).sum())} x status {code}: {message}")
-    else:
-        print(f"wrote {output}")
+    import xarray as xr
+
+    with xr.open_dataset(output) as ds:  # only the status is read back: the file may be large
+        if "status" not in ds:
+            print(f"wrote {output}")
+            return 0
+        status, messages = ds.status.values, ds.status_message.values
+    print(f"wrote {output}: {int((status == 0).sum())} of {status.size} configurations ok")
+    for code in sorted(set(status[status != 0].tolist())):
+        message = str(messages[status == code][0]).split(":")[0]
+        print(f"  {int((status == code).sum())} x status {code}: {message}")
     return 0
 
 
