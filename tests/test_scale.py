@@ -145,6 +145,15 @@ def _cuda_available() -> bool:
     return subprocess.run([sys.executable, str(script)], capture_output=True).returncode == 0
 
 
+@pytest.mark.skipif(_cuda_available(), reason="a CUDA device is present")
+def test_asking_for_a_missing_gpu_is_an_error_not_a_silent_cpu_run(tmp_path, study_text):
+    study = tmp_path / "gpu.toml"
+    study.write_text(study_text)
+    run = subprocess.run([sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(tmp_path / "g.nc"),
+                          "--arch", "cuda"], capture_output=True, text=True)
+    assert run.returncode == 2 and "arch = 'cuda': no cuda device is available here" in run.stderr
+
+
 @pytest.mark.skipif(not _cuda_available(), reason="no CUDA device on this machine")
 @pytest.mark.parametrize("precision", ["f64", "f32"])
 def test_the_gpu_runs_the_same_kernels(tmp_path, precision, study_text):
