@@ -12,6 +12,8 @@ from ._design import Design
 
 #: Instants per cage revolution at which the waviness is frozen for the quasi-static check.
 SCREEN_INSTANTS = 8
+#: A contact load below this fraction of the smooth preload's counts as an opened contact.
+UNLOAD_FRACTION = 0.01
 
 
 def _instants(p: Parameters, speed_rpm: float) -> np.ndarray:
@@ -62,12 +64,18 @@ def _screen_block(design: Design, index: list[int]) -> dict[int, str]:
         held = pre.displacement.values[[k for k, _ in rows]]
         frozen = bearing_force(held, [plist[k] for k, _ in rows], speed_rpm=speeds[[k for k, _ in rows]],
                                waviness_time=np.array([t for _, t in rows]))
-        for (k, t), status, lost in zip(rows, frozen.status.values, frozen.balls_unloaded.values):
+        # the least contact load against the smooth preload's: at speed an opened inner contact
+        # keeps a small load (the raceway-control friction of Eqs. 20-21 acts on it too), so a
+        # contact counts as opened once its load falls below UNLOAD_FRACTION of the smooth one
+        nominal = np.nanmean(np.minimum(pre.Q_inner.values, pre.Q_outer.values), axis=1)
+        least = np.nanmin(np.minimum(frozen.Q_inner.values, frozen.Q_outer.values), axis=1)
+        for (k, t), status, q_min in zip(rows, frozen.status.values, least):
             c = index[k]
-            if c not in found and (status != 0 or lost > 0):
-                found[c] = (f"the waviness opens contacts under the preload: {int(lost)} balls unloaded with the "
-                            f"races held at the preload and the waviness frozen at t = {t:.4g} s; lower the waviness or raise "
-                            f"operation.preload (= {plist[k].operation.preload:g} N)")
+            if c not in found and (status != 0 or not q_min >= UNLOAD_FRACTION * nominal[k]):
+                found[c] = (f"the waviness opens contacts under the preload: with the races held at the preload "
+                            f"and the waviness frozen at t = {t:.4g} s the least contact load is {q_min:.3g} N "
+                            f"(smooth: {nominal[k]:.3g} N); lower the waviness or raise operation.preload "
+                            f"(= {plist[k].operation.preload:g} N)")
     ok = [k for k, c in enumerate(index) if c not in found]
     if ok:
         systems = [SystemModel.from_parameters(plist[k]) for k in ok]
