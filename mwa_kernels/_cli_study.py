@@ -43,7 +43,6 @@ def add_study_commands(sub) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from ._runtime import ensure_runtime
-    from .io import write_dataset
     from .study import invalid_report, load_study, prepare_design, run_study_to_file
 
     if args.workers is not None and args.scheduler is not None:

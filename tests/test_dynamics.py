@@ -142,7 +142,7 @@ def test_small_imbalance_matches_the_linear_harmonic_response():
     ds = simulate(tiny, speed_rpm=speed, t_end=0.1, sample_rate=5000.0, waviness=False)
     omega = speed * 2 * np.pi / 60
     settled = ds.time.values > 0.02
-    from mwa_kernels.dynamics import static_equilibrium, steady_start
+    from mwa_kernels.dynamics import static_equilibrium
     from mwa_kernels.system import SystemModel
 
     system = SystemModel.from_parameters(tiny)

@@ -12,7 +12,8 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from mwa_kernels.plotting import (plot_distribution, plot_effect, plot_map, plot_spectrum,  # noqa: E402
                                   plot_waterfall)
-from mwa_kernels.plotting._study_common import PAPER_LINES, peak_label  # noqa: E402
+from mwa_kernels.plotting._study_common import peak_label  # noqa: E402
+from mwa_kernels.spectra import PAPER_LINES  # noqa: E402
 
 CHANNELS = ("bearing_Fy", "bearing_Mx", "ground_Fz")
 UNITS = ("N", "N m", "N")

@@ -1,8 +1,6 @@
 """A study end to end: design -> batched runs in chunks -> spectra and peaks -> labelled Dataset ->
 NetCDF, through the library and the command line."""
 
-import json
-
 import numpy as np
 import pytest
 import xarray as xr

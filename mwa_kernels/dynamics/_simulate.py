@@ -26,7 +26,8 @@ _CHANNEL_UNITS = ("N", "N", "N", "N m", "N m", "N", "N", "N")
 #: (omega dt)^6 / 144, is a numerical damping below the physical one (zeta = varsigma omega / 2) for
 #: every mode (4 kHz: 0.02 against 0.25; 1 kHz: 2e-5 against 0.06). Measured: the paper case's line
 #: amplitudes agree with a 2e-5 s run to 3e-4 up to 350 Hz and 1e-3 at 544 Hz
-#: (studies/paper_case_spectrum.py); the error falls 16-fold per halving (tests/test_dynamics.py).
+#: (the paper's 5000 rpm case, studies/paper_5000rpm.toml with simulation.dt = 2e-5); the error falls
+#: 16-fold per halving (tests/test_dynamics.py).
 DEFAULT_DT = 5e-5
 INNER_SOLVES = ("one-step", "converged")
 

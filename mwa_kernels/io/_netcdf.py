@@ -3,14 +3,36 @@ reader never sees half a file; read back to an identical Dataset."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 _ENGINE = "netcdf4"
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike) -> Iterator[str]:
+    """A temporary path next to ``path`` to write to; renamed to ``path`` when the block succeeds
+    (an ordinary file, the umask's permissions), removed when it fails: a reader never sees half a
+    file, and a run killed mid-write leaves at most a hidden ``.*.tmp``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4, unlimited: str | None = None,
@@ -25,23 +47,13 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int =
     for name, var in {**ds.data_vars, **ds.coords}.items():
         if var.dtype.kind in "fiub" and var.ndim > 0 and compression > 0:
             encoding[name] = {"zlib": True, "complevel": compression}
-    path.parent.mkdir(parents=True, exist_ok=True)
     unlimited_dims = [unlimited] if unlimited else None
     if not atomic:
+        path.parent.mkdir(parents=True, exist_ok=True)
         ds.to_netcdf(path, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
         return path
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the result is an ordinary file
-    try:
+    with atomic_output(path) as tmp:
         ds.to_netcdf(tmp, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -5,7 +5,7 @@ from ._taichi import ti
 
 from . import _layout as L
 from ._ball import ball_equilibrium, cold_start, contact_offsets
-from ._waviness import WavinessClock, ball_waviness
+from ._waviness import WavinessClock, ball_waviness, complex_product
 
 vec5 = ti.types.vector(5, float)
 mat5 = ti.types.matrix(5, 5, float)
@@ -50,12 +50,10 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
     slot = ti.math.vec2(1.0, 0.0)  # e^{i 2 pi j / N_b}, by rotation from ball to ball
     for j in range(n_balls):
-        e_phi = ti.math.vec2(clock.cage[0] * slot[0] - clock.cage[1] * slot[1],
-                             clock.cage[0] * slot[1] + clock.cage[1] * slot[0])
+        e_phi = complex_product(clock.cage, slot)
         cp, sp = e_phi[0], e_phi[1]  # phi_j = omega_c t + 2 pi j / N_b (MODEL.md section 3)
         wav = ball_waviness(prm, harm, clock, c, slot, ball_phase[c, j])
-        slot = ti.math.vec2(slot[0] * clock.slot_step[0] - slot[1] * clock.slot_step[1],
-                            slot[0] * clock.slot_step[1] + slot[1] * clock.slot_step[0])
+        slot = complex_product(slot, clock.slot_step)
         # Eqs. 4-5 and 12: race displacement seen by ball j, waviness included
         zeta = u[0] * cp + u[1] * sp + wav.p_outer - wav.p_inner
         eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner

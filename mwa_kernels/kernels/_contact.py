@@ -88,7 +88,6 @@ def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_gue
                 delta = delta_guess
                 if film_guess > 0.0:
                     h, known = film_guess, 1
-            converged = 0
             warm_pair = known
             for it in range(_FILM_ITERATIONS):
                 if known == 0:
@@ -111,11 +110,9 @@ def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_gue
                 # Newton converges quadratically (F'' / F' ~ b (b + 1) h / delta^2 is tiny): a
                 # correction below 1e-8 leaves ~1e-19 of delta
                 if ti.abs(change) <= 1e-8:
-                    converged = 1
                     break
                 if ti.static(one_step):
                     if it == 0 and warm_pair == 1 and ti.abs(change) <= _ONE_FILM_STEP:
-                        converged = 1
                         break
             if known == 0:
                 h = hd * ti.pow(delta, -b)

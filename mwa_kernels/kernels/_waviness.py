@@ -50,7 +50,8 @@ class WavinessClock:
 
 
 @ti.func
-def _cmul(a, b):
+def complex_product(a, b):
+    """a b for complex numbers stored as vec2 (re, im)."""
     return vec2(a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0])
 
 
@@ -71,9 +72,9 @@ def _harmonic_sum(prm: ti.template(), harm: ti.template(), c, s, step):
     for k in range(count):
         target = ti.cast(harm[c, s, k, 0] + 0.5, ti.i32)
         for _ in range(target - order):
-            power = _cmul(power, step)
+            power = complex_product(power, step)
         order = target
-        total += _cmul(power, vec2(harm[c, s, k, 1], harm[c, s, k, 2]))
+        total += complex_product(power, vec2(harm[c, s, k, 1], harm[c, s, k, 2]))
     return total
 
 
@@ -93,7 +94,7 @@ def waviness_clock(prm: ti.template(), harm: ti.template(), c, t) -> WavinessClo
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
         out.inner_p = _harmonic_sum(prm, harm, c, 0, out.cage)
         out.inner_q = _harmonic_sum(prm, harm, c, 1, out.cage)
-        relative = _cmul(out.turn, out.cage)  # e^{-i (Omega - omega_c) t}
+        relative = complex_product(out.turn, out.cage)  # e^{-i (Omega - omega_c) t}
         relative[1] = -relative[1]
         out.outer_p = _harmonic_sum(prm, harm, c, 2, relative)
         out.outer_q = _harmonic_sum(prm, harm, c, 3, relative)
@@ -111,16 +112,16 @@ def ball_waviness(prm: ti.template(), harm: ti.template(), clock: WavinessClock,
     spin_offset = vec2(1.0, 0.0)
     if prm[c, L.HARMONICS + 4] > 0.5:
         spin_offset = _expi(ball_phase)
-    out.w_inner = _cmul(spin_offset, clock.ball_inner)[0]
-    out.w_outer = _cmul(spin_offset, clock.ball_outer)[0]
+    out.w_inner = complex_product(spin_offset, clock.ball_inner)[0]
+    out.w_outer = complex_product(spin_offset, clock.ball_outer)[0]
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper: the slot is an offset of the angle
-        out.p_inner = _cmul(slot, clock.inner_p)[0]
-        out.q_inner = _cmul(slot, clock.inner_q)[0]
-        out.p_outer = _cmul(slot, clock.outer_p)[0]
-        out.q_outer = _cmul(slot, clock.outer_q)[0]
+        out.p_inner = complex_product(slot, clock.inner_p)[0]
+        out.q_inner = complex_product(slot, clock.inner_q)[0]
+        out.p_outer = complex_product(slot, clock.outer_p)[0]
+        out.q_outer = complex_product(slot, clock.outer_q)[0]
     else:  # geometric: the profile read at the contact angle phi_j (inner) and phi_j - Omega t (outer)
-        phi = _cmul(clock.cage, slot)
-        outer = _cmul(phi, clock.turn)
+        phi = complex_product(clock.cage, slot)
+        outer = complex_product(phi, clock.turn)
         out.p_inner = _harmonic_sum(prm, harm, c, 0, phi)[0]
         out.q_inner = _harmonic_sum(prm, harm, c, 1, phi)[0]
         out.p_outer = _harmonic_sum(prm, harm, c, 2, outer)[0]

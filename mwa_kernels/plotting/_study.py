@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._study_common import (EFFECT_PEAKS, PAPER_LINES, peak_label, _axis_label, _channel_unit,
+from ..spectra import PAPER_LINES  # the lines the paper's waterfalls and spectra show (Figs. 15-18)
+from ._study_common import (EFFECT_PEAKS, peak_label, _axis_label, _channel_unit,
                             _check_channel, _check_input, _check_peaks, _config_title, _edges, _finish, _fmt,
                             _inputs, _log_range, _ok, _pool_max, _pyplot, _require, _skipped_text, _spread,
                             _stagger, _text_width_frac, _value_text, _varied_inputs)

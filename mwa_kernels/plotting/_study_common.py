@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spectra import PAPER_LINES  # the lines the paper's waterfalls and spectra show (Figs. 15-18)
-
 # the peaks the paper's before/after figures compare (Figs. 20-23)
 EFFECT_PEAKS = ("Omega", "2Omega", "IF_1", "IF_2", "IF_3", "IF_4", "OF_3", "OF_8", "Omega+IF_2")
 

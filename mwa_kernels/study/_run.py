@@ -122,20 +122,17 @@ def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arc
     return _reduce_chunk(response.assign_coords(config=np.array(indices)), params, spec)
 
 
-def _tasks(spec: StudySpec, design: Design, arch: str | None, only: set[int] | None = None):
-    """(chunk, arguments) of the valid configurations, ``spec.chunk_size`` at a time."""
+def chunk_members(spec: StudySpec, design: Design) -> list[list[int]]:
+    """The study indices of the valid configurations in each chunk, ``spec.chunk_size`` at a time."""
     valid = [c for c in range(len(design.params)) if c not in design.invalid]
-    for chunk, first in enumerate(range(0, len(valid), spec.chunk_size)):
-        if only is not None and chunk not in only:
-            continue
-        indices = valid[first:first + spec.chunk_size]
-        yield chunk, (spec, [design.params[c] for c in indices], indices, arch)
+    return [valid[first:first + spec.chunk_size] for first in range(0, len(valid), spec.chunk_size)]
 
 
-def n_chunks(spec: StudySpec, design: Design) -> int:
-    """How many chunks the valid configurations of ``design`` make."""
-    n_valid = len(design.params) - len(design.invalid)
-    return -(-n_valid // spec.chunk_size)
+def _tasks(spec: StudySpec, design: Design, members: list[list[int]], arch: str | None, only=None):
+    """(chunk, arguments of run_chunk) of the chunks ``only`` (default all)."""
+    for chunk, indices in enumerate(members):
+        if only is None or chunk in only:
+            yield chunk, (spec, [design.params[c] for c in indices], indices, arch)
 
 
 def _executor(workers: int | None, scheduler: str | None):
@@ -175,13 +172,13 @@ def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None 
         return _run_campbell(spec, design)
     bar = _Progress(spec.name, len(design.params), progress)
     parts = {}
-    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, arch)):
+    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, chunk_members(spec, design), arch)):
         parts[chunk] = ds
         bar.advance(ds.sizes["config"])
     bar.close()
     ds = xr.concat([parts[k] for k in sorted(parts)], "config", data_vars="minimal", coords="minimal",
                    compat="override", join="override")
-    return _label(_with_invalid(ds, design), spec, design)
+    return _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
 
 
 def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design: Design | None = None,
@@ -201,25 +198,26 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
         return output  # the run it would resume had finished: its file is whole
     if len(design.invalid) == len(design.params):
         raise ValueError(f"{spec.name}: every configuration is invalid, nothing to run")
+    members = chunk_members(spec, design)
     store = PartStore(output, study_fingerprint(spec.text, len(design.params), spec.seed, spec.chunk_size),
-                      n_chunks(spec, design), resume=resume)
+                      len(members), resume=resume)
     missing = set(store.missing())
-    done = len(design.params) - len(design.invalid) - sum(
-        len(t[1][2]) for t in _tasks(spec, design, arch, missing))
-    bar = _Progress(spec.name, len(design.params) - len(design.invalid), progress, done)
-    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, arch, missing)):
+    done = sum(len(m) for k, m in enumerate(members) if k not in missing)
+    bar = _Progress(spec.name, sum(len(m) for m in members), progress, done)
+    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, members, arch, missing)):
         store.write(chunk, ds)
         bar.advance(ds.sizes["config"])
     bar.close()
-    valid = np.array([c for c in range(len(design.params)) if c not in design.invalid])
-    ends = [int(valid[min((k + 1) * spec.chunk_size, valid.size) - 1]) for k in range(store.n_chunks)]
-    ends[-1] = len(design.params) - 1  # trailing invalid configurations go with the last part
+    # part k carries its valid configurations and the invalid ones since the previous part (and, for
+    # the last, those after it), so that the file holds every configuration in order
+    ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]
     starts = [0] + [e + 1 for e in ends[:-1]]
+    provenance = _provenance(spec, design)  # once: a git call and a time stamp, not one per part
 
-    def labelled(k: int, part: xr.Dataset) -> xr.Dataset:  # the part, its invalid neighbours and labels
-        return _label(_with_invalid(part, design, np.arange(starts[k], ends[k] + 1)), spec, design)
+    def labelled(k: int, part: xr.Dataset) -> xr.Dataset:
+        return _label(_with_invalid(part, design, np.arange(starts[k], ends[k] + 1)), spec, design, provenance)
 
-    path = store.assemble(output, labelled)
+    path = store.assemble(labelled)
     store.remove()
     return path
 
@@ -253,8 +251,9 @@ def _with_invalid(ds: xr.Dataset, design: Design, span: np.ndarray | None = None
     return out
 
 
-def _label(ds: xr.Dataset, spec: StudySpec, design: Design) -> xr.Dataset:
-    """Inputs as coordinates along config, random waviness and ball phases as variables, provenance."""
+def _label(ds: xr.Dataset, spec: StudySpec, design: Design, provenance: dict) -> xr.Dataset:
+    """Inputs as coordinates along config, random waviness and ball phases as variables, the
+    ``provenance`` attributes (``_provenance``)."""
     rows = np.asarray(ds.config.values)  # the labels of these configurations (a part, or all)
     coords = {}
     for name, values in design.inputs.items():
@@ -275,7 +274,7 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design) -> xr.Dataset:
     if design.ball_phases is not None:
         ds["ball_phase"] = (("config", "ball"), design.ball_phases[rows], {"units": "rad", "long_name": "ball waviness phases"})
     ds.attrs = {k: v for k, v in ds.attrs.items() if isinstance(v, (str, int, float))}
-    ds.attrs.update(_provenance(spec, design))
+    ds.attrs.update(provenance)
     ds.attrs.update({f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items()})
     ds.attrs.update({f"spectrum_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.spectrum.items()})
     return ds

@@ -1,7 +1,8 @@
 """Checkpoints of a study run: one NetCDF file per finished chunk under ``OUT.nc.parts/`` with a
 manifest, each written to a temporary name and renamed, so a run killed at any instant (SIGKILL
 included) leaves only whole parts; ``--resume`` recomputes the chunks that are missing. The final
-file is assembled from the parts lazily (one part in memory at a time) and written atomically."""
+file is assembled by appending one part after another (one part in memory at a time) and renamed
+into place when whole."""
 
 from __future__ import annotations
 
@@ -9,21 +10,20 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 import xarray as xr
+
+from ..io import append_dataset, atomic_output, write_dataset
 
 _FORMAT = 1
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(text)
         fh.flush()
         os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def study_fingerprint(spec_text: str, n_configs: int, seed: int, chunk_size: int) -> str:
@@ -65,24 +65,18 @@ class PartStore:
 
     def write(self, chunk: int, ds: xr.Dataset) -> None:
         """Store a finished chunk, then record it in the manifest."""
-        from ..io import write_dataset
-
         name = f"part_{chunk:06d}.nc"
         write_dataset(ds, self.folder / name, compression=1)  # atomic: a part is whole or absent
         self.parts[chunk] = name
         self._write_manifest()
 
-    def assemble(self, output, transform) -> Path:
-        """Write the final file from the parts in chunk order, one part in memory at a time:
+    def assemble(self, transform) -> Path:
+        """Write the output file from the parts in chunk order, one part in memory at a time:
         ``transform(k, part)`` gives what part k contributes (labels added); the first creates the
-        file, the others are appended along config; written under a temporary name and renamed."""
-        from ..io import append_dataset, write_dataset
-
+        file, the others are appended along config; renamed into place when whole."""
         if self.missing():
             raise RuntimeError(f"chunks {self.missing()[:10]} have no part yet")
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.output.name}.", suffix=".tmp", dir=self.output.parent)
-        os.close(fd)
-        try:
+        with atomic_output(self.output) as tmp:
             for k in range(self.n_chunks):
                 with xr.open_dataset(self.folder / self.parts[k], engine="netcdf4") as part:
                     piece = transform(k, part.load())
@@ -90,13 +84,6 @@ class PartStore:
                     write_dataset(piece, tmp, unlimited="config", atomic=False)
                 else:
                     append_dataset(piece, tmp, "config")
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
-            os.replace(tmp, self.output)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
         return self.output
 
     def remove(self) -> None:
