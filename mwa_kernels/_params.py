@@ -343,6 +343,9 @@ class Wheel:
     bracket_stiffness_x: float = _p(1e8, "N/m", "bracket stiffness to ground k_fx", **_POS)
     bracket_stiffness_y: float = _p(1e8, "N/m", "bracket stiffness to ground k_fy", **_POS)
     bracket_stiffness_z: float = _p(1e9, "N/m", "bracket axial stiffness to ground k_fz", **_POS)
+    interface_reference_height: float = _p(0.0, "m", "height of the interface-moment reference point on "
+                                           "the axis above the mounting plane z = -l1 (docs/model.md, "
+                                           "Interface loads)", min=-1.0, max=1.0)
 
     def __post_init__(self) -> None:
         _validate_fields(self)

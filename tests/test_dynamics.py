@@ -23,7 +23,7 @@ def test_without_excitation_the_wheel_stays_at_its_static_equilibrium():
     drift = np.abs(ds.dofs.values - ds.q_static.values[:, None, :]).max()
     assert drift < 1e-12  # m, rad: no drift from the equilibrium over 1000 steps
     weight = 9.81 * (5.2 + 1.5 + 1.5)
-    np.testing.assert_allclose(ds.channels.sel(channel="ground_Fz").values, -weight, rtol=1e-9)
+    np.testing.assert_allclose(ds.channels.sel(channel="interface_Fz").values, -weight, rtol=1e-9)
     np.testing.assert_allclose(ds.channels.sel(channel="bearing_Fz").values, 9.81 * 5.2, rtol=1e-9)
 
 
@@ -177,7 +177,8 @@ def test_simulate_command_writes_netcdf_and_a_json_summary(tmp_path, capsys):
     for c in summary["configs"]:
         assert c["status"] == "converged"
         assert set(c["channels"]) == {"bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My",
-                                      "ground_Fx", "ground_Fy", "ground_Fz"}
+                                      "interface_Fx", "interface_Fy", "interface_Fz", "interface_Mx",
+                                      "interface_My"}
         assert c["channels"]["bearing_Fx"]["omega_amplitude"] > 0
     ds = xr.open_dataset(out)
     assert ds.channels.dims == ("config", "time", "channel") and ds.sizes["time"] == 200

@@ -16,11 +16,8 @@ from .._runtime import ensure_runtime
 from ..bearing import solve_load_distribution
 from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
 from ..kernels import _layout as L
-from ..system import DOF_NAMES, SystemModel
+from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, SystemModel
 from ._start import static_equilibrium, steady_start
-
-CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My", "ground_Fx", "ground_Fy", "ground_Fz")
-_CHANNEL_UNITS = ("N", "N", "N", "N m", "N m", "N", "N", "N")
 #: Default step [s]. RK4 is stable for omega dt < 2.8; the highest mode is ~4 kHz (omega_max ~ 2.5e4
 #: rad/s, limit 1.1e-4 s): 5e-5 s leaves a margin of 2.2. RK4's amplitude error per step,
 #: (omega dt)^6 / 144, is a numerical damping below the physical one (zeta = varsigma omega / 2) for
@@ -64,7 +61,9 @@ def simulate(
     recorded at ``sample_rate`` [Hz] (a divisor of 1/dt). ``waviness=False`` runs smooth bearings.
     The start is the static equilibrium under gravity plus, with ``steady_start_state``, the linear
     steady imbalance response; ``initial_state`` (q0, q0') [m, rad, m/s, rad/s], each (n, 13) or (13,),
-    replaces it. ``record_dofs`` also records q and q' (variables ``dofs``, ``velocities``).
+    replaces it. ``record_dofs`` also records q, q' and q'' (variables ``dofs``, ``velocities``,
+    ``accelerations``). The channels are the bearing-pair load on the flywheel (``bearing_*``) and the
+    interface loads the wheel applies to the fixed base (``interface_*``, docs/model.md, Interface loads).
     ``inner_solves``: ``"one-step"`` (default) lets each ball and film solve take its first Newton
     step from the warm start unconfirmed when the step is small (kernels/_ball.py, _contact.py);
     ``"converged"`` iterates every one to tolerance (slower; the reference for that choice). Returns a Dataset with dims (config, time, channel) and a status per
@@ -120,15 +119,13 @@ def simulate(
     from ..kernels import _integrator as K
 
     drive = np.zeros((n, K.N_DRIVE))
-    for i, (s, p) in enumerate(zip(systems, plist)):
-        w = p.wheel
+    for i, s in enumerate(systems):
         unbalance = s.imbalance_amplitude(1.0)  # U e^{i phi} per unit Omega^2 (Eqs. 2-3)
         drive[i, K.OMEGA] = 2 * math.pi * speeds[i] / 60
         drive[i, K.STATIC_C], drive[i, K.STATIC_S] = unbalance[0].real, unbalance[0].imag
         drive[i, K.DYNAMIC_C], drive[i, K.DYNAMIC_S] = unbalance[3].real, unbalance[3].imag
         drive[i, K.PRE_DEFLECTION:K.PRE_DEFLECTION + 5] = pre_deflection[i]
         drive[i, K.GRAVITY:K.GRAVITY + 13] = s.gravity_load()
-        drive[i, K.GROUND:K.GROUND + 3] = w.bracket_stiffness_x, w.bracket_stiffness_y, w.bracket_stiffness_z
     arrays = dict(
         minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
         k1=np.array([s.stiffness for s in systems]),
@@ -136,6 +133,7 @@ def simulate(
         c1=np.array([s.damping + 2 * math.pi * sp / 60 * s.gyroscopic for s, sp in zip(systems, speeds)]),
         tl=np.array([s.lower for s in systems]),
         tu=np.array([s.upper for s in systems]),
+        interface=np.array([np.hstack(s.interface_matrices()) for s in systems]),
     )
     arrays = {k: np.ascontiguousarray(v, dtype) for k, v in arrays.items()}
     drive = np.ascontiguousarray(drive, dtype)
@@ -147,15 +145,15 @@ def simulate(
 
     kernels = K.integrator_kernels()
     channels = np.full((n, n_samples, len(CHANNELS)), np.nan)
-    dofs = np.full((n, n_samples if record_dofs else 1, 26), np.nan)
+    dofs = np.full((n, n_samples if record_dofs else 1, K.N_RECORD), np.nan)
     started = _time.perf_counter()
     done = 0
     while done < n_samples:
         m = min(chunk_samples, n_samples - done)
         ch = np.zeros((n, m, len(CHANNELS)), dtype)
-        dq = np.zeros((n, m if record_dofs else 1, 26), dtype)
+        dq = np.zeros((n, m if record_dofs else 1, K.N_RECORD), dtype)
         kernels.advance(batch.table, batch.harmonics, batch.ball_phase, balls, ball_out, arrays["minv"], arrays["k1"],
-                        arrays["c1"], arrays["tl"], arrays["tu"], drive, q_state, v_state, float(dt), done * every,
+                        arrays["c1"], arrays["tl"], arrays["tu"], drive, arrays["interface"], q_state, v_state, float(dt), done * every,
                         m * every, every, ch, dq, int(record_dofs), status, failures, lost,
                         inner_solves == "one-step")
         channels[:, done:done + m] = ch
@@ -177,7 +175,7 @@ def simulate(
     status[ran & (lost >= all_balls)] = L.STATUS_CONTACT_LOST
     frozen = status != L.STATUS_CONVERGED
     channels[frozen] = np.where(np.isfinite(channels[frozen]), channels[frozen], np.nan)
-    return _dataset(plist, speeds, channels, dofs if record_dofs else None, every * dt, status, failures, lost,
+    return _dataset(plist, systems, speeds, channels, dofs if record_dofs else None, every * dt, status, failures, lost,
                     q_static, dt, waviness, inner_solves, (started - wall_start, wall_integration))
 
 
@@ -198,12 +196,13 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
     return balls
 
 
-def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q_static, dt, waviness,
+def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, failures, lost, q_static, dt, waviness,
              inner_solves, wall) -> xr.Dataset:
     n, n_samples = channels.shape[:2]
     data = {
         "channels": (("config", "time", "channel"), channels,
-                     {"long_name": "bearing force on the flywheel (f_L + f_U) and force into the ground",
+                     {"long_name": "bearing-pair load on the flywheel (f_L + f_U) and interface load on the "
+                                   "fixed base (moments about interface_reference_z)",
                       "units": "N, N m (see channel_unit)"}),
         "status": (("config",), status, {"long_name": "0 ok; otherwise the reason (status_message): 1-3 preload "
                                            "solve failed, 2 ball equilibria not converged, 4 non-finite (frozen), "
@@ -216,19 +215,23 @@ def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q
     }
     if dofs is not None:
         data["dofs"] = (("config", "time", "dof"), dofs[..., :13], {"units": "m, rad"})
-        data["velocities"] = (("config", "time", "dof"), dofs[..., 13:], {"units": "m/s, rad/s"})
+        data["velocities"] = (("config", "time", "dof"), dofs[..., 13:26], {"units": "m/s, rad/s"})
+        data["accelerations"] = (("config", "time", "dof"), dofs[..., 26:], {"units": "m/s^2, rad/s^2"})
     w = [p.wheel for p in plist]
     coords = {
         "config": np.arange(n),
         "time": ("time", np.arange(n_samples) * sample_dt, {"units": "s"}),
         "channel": list(CHANNELS),
-        "channel_unit": ("channel", list(_CHANNEL_UNITS)),
+        "channel_unit": ("channel", list(CHANNEL_UNITS)),
         "dof": list(DOF_NAMES),
         "speed_rpm": ("config", speeds, {"units": "rpm"}),
         "preload": ("config", [p.operation.preload for p in plist], {"units": "N"}),
         "gravity": ("config", [p.operation.gravity for p in plist], {"units": "m/s^2"}),
         "static_imbalance": ("config", [x.static_imbalance for x in w], {"units": "kg m"}),
         "dynamic_imbalance": ("config", [x.dynamic_imbalance for x in w], {"units": "kg m^2"}),
+        "interface_reference_z": ("config", [s.interface_reference_z for s in systems],
+                                  {"units": "m", "long_name": "height of the interface-moment reference point "
+                                                              "above the flywheel centre"}),
         "formulation": ("config", [p.model.formulation for p in plist]),
         "waviness_phase": ("config", [p.model.waviness_phase for p in plist]),
     }
@@ -236,4 +239,4 @@ def _dataset(plist, speeds, channels, dofs, sample_dt, status, failures, lost, q
                                                    "integrator": "RK4, fixed step", "waviness": int(waviness),
                                                    "inner_solves": inner_solves,
                                                    "wall_time_start_s": wall[0], "wall_time_integration_s": wall[1],
-                                                   "model": "MODEL.md sections 5 and 7"})
+                                                   "model": "docs/model.md sections 5 and 7"})

@@ -1,4 +1,4 @@
-"""Batched time integration of the 13-DOF wheel (MODEL.md sections 5 and 7, paper Eq. 32).
+"""Batched time integration of the 13-DOF wheel (docs/model.md sections 5 and 7, paper Eq. 32).
 
 Classical RK4 with a fixed step; the bearing forces are re-solved ball by ball at every
 right-hand-side evaluation (both bearings, each ball warm-started from its last solution). The
@@ -18,9 +18,9 @@ OMEGA = 0  # Omega [rad/s]
 STATIC_C, STATIC_S, DYNAMIC_C, DYNAMIC_S = 1, 2, 3, 4  # U_s cos phi_s, U_s sin phi_s [kg m], U_d ... [kg m^2]
 PRE_DEFLECTION = 5  # 5 slots: u_o [m, rad]
 GRAVITY = 10  # 13 slots: F_g [N]
-GROUND = 23  # 3 slots: k_fx, k_fy, k_fz [N/m]
-N_DRIVE = 26
-N_CHANNELS = 8  # bearing F (5) on the flywheel, ground F (3)
+N_DRIVE = 23
+N_CHANNELS = 10  # bearing loads (5) on the flywheel, interface loads (5) on the base
+N_RECORD = 39  # recorded state: q (13), q' (13), q'' (13)
 
 
 @ti.func
@@ -97,6 +97,7 @@ class IntegratorKernels:
         tl_all: ti.types.ndarray(ndim=3),
         tu_all: ti.types.ndarray(ndim=3),
         drive: ti.types.ndarray(ndim=2),
+        interface: ti.types.ndarray(ndim=3),
         q_state: ti.types.ndarray(ndim=2),
         v_state: ti.types.ndarray(ndim=2),
         dt: float,
@@ -112,9 +113,10 @@ class IntegratorKernels:
         one_step: ti.template(),
     ):
         """Advance every configuration by ``n_steps`` RK4 steps of ``dt`` [s] from step ``step0``
-        (time = step * dt), recording the channels (and q, q') of the state at the start of every
-        ``every``-th step into sample ``(step - step0) // every``. A configuration whose state turns
-        non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
+        (time = step * dt), recording the channels (and q, q', q'') of the state at the start of every
+        ``every``-th step into sample ``(step - step0) // every``. The interface loads are
+        ``interface[c] @ [q, q']`` (``SystemModel.interface_matrices``, (5, 26) per configuration).
+        A configuration whose state turns non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
         lost contact at any right-hand side. ``one_step`` (compile time): the ball and film solves
         take a small first Newton step unconfirmed (kernels/_ball.py); False iterates them to tolerance."""
         for c in range(prm.shape[0]):
@@ -143,12 +145,16 @@ class IntegratorKernels:
                             m = s // every
                             for i in ti.static(range(5)):
                                 channels[c, m, i] = fb[i]
-                            for i in ti.static(range(3)):
-                                channels[c, m, 5 + i] = drive[c, GROUND + i] * q[10 + i]
+                            for i in ti.static(range(5)):
+                                load = 0.0
+                                for k in ti.static(range(13)):
+                                    load += interface[c, i, k] * q[k] + interface[c, i, 13 + k] * v[k]
+                                channels[c, m, 5 + i] = load
                             if record_dofs != 0:
                                 for i in ti.static(range(13)):
                                     dofs[c, m, i] = q[i]
                                     dofs[c, m, 13 + i] = v[i]
+                                    dofs[c, m, 26 + i] = a[i]
                         weight = 1.0 / 3.0
                         if stage == 0 or stage == 3:
                             weight = 1.0 / 6.0

@@ -1,5 +1,8 @@
-"""The 13-DOF flywheel / spindle / bracket model (MODEL.md section 5, paper Eqs. 25-40)."""
+"""The 13-DOF flywheel / spindle / bracket model (docs/model.md sections 5-6, paper Eqs. 25-40) and the
+interface loads it puts into the fixed base."""
 
-from ._model import DOF_NAMES, SystemModel, bearing_transforms
+from ._model import (BEARING_CHANNELS, CHANNEL_UNITS, CHANNELS, DOF_NAMES, INTERFACE_CHANNELS, SystemModel,
+                     bearing_transforms, rigid_body_modes)
 
-__all__ = ["DOF_NAMES", "SystemModel", "bearing_transforms"]
+__all__ = ["BEARING_CHANNELS", "CHANNELS", "CHANNEL_UNITS", "DOF_NAMES", "INTERFACE_CHANNELS", "SystemModel",
+           "bearing_transforms", "rigid_body_modes"]

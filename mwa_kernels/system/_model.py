@@ -20,6 +20,15 @@ DOF_UNITS = ("m", "m", "m", "rad", "rad", "m", "m", "m", "rad", "rad", "m", "m",
 N_DOF = 13
 FLYWHEEL = slice(0, 5)
 SPINDLE = slice(5, 10)
+BRACKET = slice(10, 13)
+#: Bearing-pair load on the flywheel, f_L + f_U (Eqs. 28-29): the paper's Figs. 15-23 show its Y force
+#: and X moment.
+BEARING_CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My")
+#: Interface loads: the force and moment the wheel applies to the fixed base (docs/model.md, Interface loads).
+INTERFACE_CHANNELS = ("interface_Fx", "interface_Fy", "interface_Fz", "interface_Mx", "interface_My")
+#: The recorded channels of a time response, in the integrator's order, and their units.
+CHANNELS = BEARING_CHANNELS + INTERFACE_CHANNELS
+CHANNEL_UNITS = ("N", "N", "N", "N m", "N m") * 2
 
 
 def bearing_transforms(lower_offset: float, upper_offset: float, formulation: str = "consistent"):
@@ -61,6 +70,30 @@ def _structural_stiffness(w) -> np.ndarray:
     return k
 
 
+def rigid_body_modes(lower_offset: float, reference_z: float) -> np.ndarray:
+    """(13, 5) rigid-body motions of the whole assembly (flywheel, spindle, bracket together): unit
+    translations along X, Y, Z and unit rotations about X and Y through the point (0, 0, reference_z)
+    [m] on the axis (docs/model.md, Interface loads).
+
+    Flywheel and spindle have their origins at z = 0, the bracket (translations only) sits where the
+    spindle meets it, z = -l1 (``lower_offset``). A point at height z moves by (u + z theta_v,
+    v - z theta_u): a rotation theta about X through z_ref moves it by v = -(z - z_ref) theta, one about
+    Y by u = (z - z_ref) theta. Every spring and damper between two bodies (bearings, spindle to
+    bracket) is unstrained by these motions; the ones to the base are not.
+    """
+    modes = np.zeros((N_DOF, 5))
+    for body in (0, 5):  # flywheel, spindle
+        for axis in range(3):
+            modes[body + axis, axis] = 1.0
+        modes[body + 1, 3], modes[body + 3, 3] = reference_z, 1.0  # rotation about X
+        modes[body + 0, 4], modes[body + 4, 4] = -reference_z, 1.0  # rotation about Y
+    for axis in range(3):
+        modes[10 + axis, axis] = 1.0
+    modes[11, 3] = lower_offset + reference_z  # bracket at z = -l1: v = -(-l1 - z_ref)
+    modes[10, 4] = -lower_offset - reference_z
+    return modes
+
+
 @dataclass(frozen=True)
 class SystemModel:
     """Matrices of M q'' + (C1 + Omega G) q' + K1 q = F_b + F_e + F_g (Eq. 32), SI units.
@@ -98,6 +131,29 @@ class SystemModel:
         gyro[3, 4], gyro[4, 3] = w.flywheel_polar_inertia, -w.flywheel_polar_inertia  # Eq. 1
         lower, upper = bearing_transforms(w.lower_bearing_offset, w.upper_bearing_offset, formulation)
         return cls(params, g, formulation, mass, k1, w.damping_coefficient * k1, gyro, lower, upper)
+
+    @property
+    def interface_reference_z(self) -> float:
+        """Height [m] of the interface-moment reference point relative to the flywheel centre:
+        the mounting plane z = -l1 plus wheel.interface_reference_height."""
+        w = self.params.wheel
+        return -w.lower_bearing_offset + w.interface_reference_height
+
+    def interface_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A_K, A_C), each (5, 13): the interface loads [Fx, Fy, Fz, Mx, My] [N, N m] that the wheel
+        applies to the fixed base at state (q, q') are A_K q + A_C q' = R^T (K1 q + C1 q'), R the
+        rigid-body modes (``rigid_body_modes``; docs/model.md, Interface loads). The bearing loads are
+        internal (R^T F_b = 0), so this sums every spring and damper that K1 and C1 tie to the base:
+        the bracket springs, the housing springs at z = +l2 and the spindle's coupling terms.
+        Projecting Eq. 32 on R gives the momentum balance R^T M q'' + Omega R^T G q' =
+        R^T (F_e + F_g) - (A_K q + A_C q')."""
+        modes = rigid_body_modes(self.params.wheel.lower_bearing_offset, self.interface_reference_z)
+        return modes.T @ self.stiffness, modes.T @ self.damping
+
+    def interface_load(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Interface loads (..., 5) [N, N m] at states q, q' (..., 13) (``interface_matrices``)."""
+        a_k, a_c = self.interface_matrices()
+        return np.asarray(q) @ a_k.T + np.asarray(v) @ a_c.T
 
     def bearing_stiffness_blocks(self, bearing_stiffness: np.ndarray, upper_stiffness: np.ndarray | None = None) -> np.ndarray:
         """13x13 contribution of the bearing pair for a bearing stiffness K_b (5x5, or (..., 5, 5)):
