@@ -43,23 +43,30 @@ def add_study_commands(sub) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from ._runtime import ensure_runtime
-    from .study import invalid_report, load_study, prepare_design, run_study_to_file
+    from .study import invalid_report, load_study, prepare_design, resolve_window, run_study_to_file
+    from .study._execute import check_executor
 
-    if args.workers is not None and args.scheduler is not None:
-        raise ValueError("--workers and --scheduler exclude each other: a local cluster or an existing one")
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers {args.workers} is out of range: must be >= 1")
+    check_executor(args.workers, args.scheduler)  # before the study is read and the runtime started
     spec = load_study(args.study).with_settings(n=args.n, seed=args.seed, chunk_size=args.chunk_size)
     output = Path(args.output) if args.output else Path("datasets") / f"{spec.name}.nc"
     if output.exists() and output.is_dir():
         raise IsADirectoryError(f"-o {output}: is a directory")
     ensure_runtime(args.arch)
     design = prepare_design(spec, skip_invalid=args.skip_invalid)  # everything validated before any run
+    spec, warnings = resolve_window(spec, design)
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     print(f"{spec.name}: {len(design.params)} configurations ({spec.design} design, {spec.analysis})", file=sys.stderr)
     if design.invalid:
         print(invalid_report(design), file=sys.stderr)
-    run_study_to_file(spec, output, design=design, progress=not args.no_progress, resume=args.resume,
-                      workers=args.workers, scheduler=args.scheduler, arch=args.arch)
+    try:
+        run_study_to_file(spec, output, design=design, progress=not args.no_progress, resume=args.resume,
+                          workers=args.workers, scheduler=args.scheduler, arch=args.arch)
+    except KeyboardInterrupt:  # the lock is released, the finished parts are kept: say how to go on
+        parts = output.with_name(output.name + ".parts")
+        kept = f": the finished chunks are kept in {parts}, add --resume to continue" if parts.is_dir() else ""
+        print(f"\nmwa: interrupted{kept}", file=sys.stderr)
+        return 130
     import xarray as xr
 
     with xr.open_dataset(output) as ds:  # only the status is read back: the file may be large

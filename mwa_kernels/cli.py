@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._config_io import load_parameters, parameters_to_toml
+from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
+from ._cli_disturbance import add_disturbance_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
 from ._cli_study import add_study_commands
 from ._params import Parameters
@@ -74,8 +76,12 @@ def _build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--waviness-phase", choices=["paper", "geometric"])
     simulate.add_argument("--smooth", action="store_true", help="smooth races and balls (no waviness)")
     simulate.add_argument("-o", "--output", metavar="OUT.nc", help="write the time series dataset as NetCDF")
-    simulate.add_argument("--json", action="store_true", help="print a summary: status, settled RMS and Omega-line amplitude per channel")
+    simulate.add_argument("--psd", action="store_true",
+                          help="add the power spectral densities (Welch) and cumulative RMS of the settled window "
+                               "to OUT.nc and the summary")
+    simulate.add_argument("--json", action="store_true", help="print a summary: status, and per channel the settled RMS and the line amplitudes")
     add_study_commands(sub)
+    add_disturbance_command(sub)
     return parser
 
 
@@ -250,45 +256,76 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=args.dt or DEFAULT_DT, sample_rate=args.sample_rate,
                   waviness=not args.smooth, progress=True)
+    params_list = [params.with_values("operation", speed_rpm=float(v)) for v in ds.speed_rpm.values]
+    analysis = _settled_analysis(ds, params_list, args.settle, waviness=not args.smooth, psd=args.psd)
     if args.output:
-        write_dataset(ds, args.output)
-    summary = _simulation_summary(ds, args.settle)
+        write_dataset(ds.assign({k: analysis[k] for k in ("psd", "cumulative_rms") if k in analysis}), args.output)
+    summary = _simulation_summary(ds, analysis, args.settle)
     if args.json:
         print(json.dumps(summary))
     else:
         for c in summary["configs"]:
             print(f"config {c['config']}: {c['speed_rpm']:g} rpm, {c['status']}")
             for name, value in c["channels"].items():
-                print(f"  {name:11s} RMS {value['rms']:.5g}  Omega-line amplitude {value['omega_amplitude']:.5g}")
+                if value["rms"] is None:
+                    continue
+                print(f"  {name:12s} RMS {value['rms']:.5g} {value['unit']}  Omega line {value['omega_amplitude']:.5g} "
+                      f"{value['unit']}  ({len(value['lines'])} lines >= 10 x floor)")
     return 0 if all(c["status"] == "converged" for c in summary["configs"]) else 1
 
 
-def _simulation_summary(ds, settle: float) -> dict:
+def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bool):
+    """The line analysis (spectra.analyse_lines: the catalogue lines fitted at their kinematic
+    frequencies) of the settled window of a time response, and its PSD if asked."""
+    from .spectra import analyse_lines, cumulative_rms, power_spectral_density, wheel_line_catalogue
+
+    import xarray as xr
+
+    ok = xr.DataArray(ds.status.values == 0, dims="config")
+    settled = ds.channels.sel(time=slice(settle - 1e-12, None)).where(ok, 0.0)  # failed: masked below
+    settled.attrs = ds.channels.attrs
+    lines = wheel_line_catalogue(params_list, waviness=waviness).assign_coords(config=ds.config.values)
+    nyquist = 0.5 / float(ds.time.values[1] - ds.time.values[0])
+    out = analyse_lines(settled, lines, max_frequency=0.8 * nyquist)
+    if psd:
+        density = power_spectral_density(settled, dim="time")
+        out["psd"], out["cumulative_rms"] = density.where(ok), cumulative_rms(density).where(ok)
+    return out
+
+def _simulation_summary(ds, analysis, settle: float) -> dict:
+    """Per configuration: status, balls that lost contact, and per channel the settled mean and RMS, the
+    Omega-line amplitude and the lines measured at least 10 x above their floor (fitted amplitudes);
+    a configuration that failed has null values (nothing it computed can be trusted)."""
     time = ds.time.values
     keep = time >= settle
     out = []
     for c in range(ds.sizes["config"]):
-        omega = 2 * math.pi * float(ds.speed_rpm[c]) / 60
         channels = {}
         for name in ds.channel.values:
+            if int(ds.status[c]) != 0:
+                channels[str(name)] = {"rms": None, "mean": None, "omega_amplitude": None, "lines": {},
+                                       "unit": str(ds.channel_unit.sel(channel=name).values)}
+                continue
             x = ds.channels.sel(channel=name).values[c][keep]
-            t = time[keep]
-            centred = x - x.mean()
-            if omega > 0:
-                basis = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
-                coef = np.linalg.lstsq(basis, x, rcond=None)[0]
-                amplitude = float(math.hypot(coef[0], coef[1]))
-            else:
-                amplitude = 0.0
-            channels[str(name)] = {"rms": float(np.sqrt(np.mean(centred**2))), "mean": float(x.mean()),
-                                   "omega_amplitude": amplitude, "unit": str(ds.channel_unit.sel(channel=name).values)}
+            row = analysis.isel(config=c).sel(channel=name)
+            amplitude = row.peak_amplitude.values
+            strong = (row.peak_above_floor.values >= 10) & row.peak_separable.values
+            omega = float(row.peak_amplitude.sel(peak="Omega")) if "Omega" in row.peak.values else math.nan
+            channels[str(name)] = {
+                "rms": float(np.std(x)), "mean": float(x.mean()),
+                "omega_amplitude": omega if math.isfinite(omega) else 0.0,
+                "lines": {str(p): float(a) for p, a, s in zip(row.peak.values, amplitude, strong) if s},
+                "unit": str(ds.channel_unit.sel(channel=name).values)}
+            if "psd" in analysis:
+                channels[str(name)]["rms_from_psd"] = float(row.cumulative_rms.values[-1])
         out.append({"config": c, "speed_rpm": float(ds.speed_rpm[c]), "status": str(ds.status_message.values[c]),
-                    "ball_failures": int(ds.ball_failures[c]), "channels": channels})
+                    "ball_failures": int(ds.ball_failures[c]), "balls_lost_contact": int(ds.balls_lost_contact[c]),
+                    "channels": channels})
     return {"t_end": float(time[-1]), "settle": settle, "configs": out}
 
 
 _COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell, "simulate": _cmd_simulate,
-             **STUDY_COMMANDS}
+             **STUDY_COMMANDS, **DISTURBANCE_COMMANDS}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,5 +1,5 @@
-"""Point-by-point comparison of the reproduced figures with the paper's descriptions (MODEL.md
-section 8), from the datasets of the shipped studies:
+"""Point-by-point comparison of the reproduced figures with the paper's descriptions (docs/validation.md),
+from the datasets of the shipped studies:
 
     for s in fig14_campbell paper_5000rpm fig20_21_imbalance fig22_23_waviness; do mwa run studies/$s.toml; done
     python studies/paper_comparison.py [--datasets datasets]
@@ -47,6 +47,27 @@ def lines(folder: Path) -> None:
         print()
 
 
+def interface(folder: Path, count: int = 10) -> None:
+    """The paper case's strongest lines in the interface loads (what the spacecraft receives) next to the
+    bearing-pair loads on the flywheel that the paper plots, consistent formulation."""
+    ds = read_dataset(folder / "paper_5000rpm.nc").isel(config=0)
+    for bearing, base in (("bearing_Fy", "interface_Fy"), ("bearing_Mx", "interface_Mx")):
+        unit = str(ds.channel_unit.sel(channel=bearing).values)
+        a_b = ds.peak_amplitude.sel(channel=bearing)
+        a_i = ds.peak_amplitude.sel(channel=base)
+        kinematic = ds.peak_kind.values != "natural"
+        order = [k for k in np.argsort(-np.nan_to_num(a_i.values)) if kinematic[k]][:count]
+        print(f"Paper case, 5000 rpm, {ds.formulation.values}: {base} against {bearing} [{unit}], the "
+              f"{count} strongest lines at the interface")
+        print(f"| line | f [Hz] | {bearing} | {base} | ratio |")
+        print("|---|---:|---:|---:|---:|")
+        for k in order:
+            name = str(ds.peak.values[k])
+            print(f"| {name} | {float(ds.line_frequency.values[k]):.2f} | {float(a_b.values[k]):.4g} | "
+                  f"{float(a_i.values[k]):.4g} | {float(a_i.values[k] / a_b.values[k]):.2f} |")
+        print()
+
+
 def effects(folder: Path) -> None:
     for study, inputs in (("fig20_21_imbalance", ("static_imbalance", "dynamic_imbalance")),
                           ("fig22_23_waviness", ("inner_amplitude", "outer_amplitude"))):
@@ -73,6 +94,7 @@ def main() -> None:
     folder = Path(parser.parse_args().datasets)
     campbell(folder)
     lines(folder)
+    interface(folder)
     effects(folder)
 
 

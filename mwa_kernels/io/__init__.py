@@ -3,3 +3,7 @@
 from ._netcdf import append_dataset, atomic_output, dataset_summary, read_dataset, write_dataset
 
 __all__ = ["append_dataset", "atomic_output", "dataset_summary", "read_dataset", "write_dataset"]
+
+from ._tables import read_table, write_table  # noqa: E402
+
+__all__ += ["read_table", "write_table"]

@@ -7,3 +7,7 @@ from ._study_maps import plot_distribution, plot_map
 
 __all__ = ["plot_distribution", "plot_effect", "plot_load_distribution", "plot_map", "plot_spectrum",
            "plot_waterfall", "study_figure"]
+
+from ._disturbance import plot_disturbance_model  # noqa: E402
+
+__all__ += ["plot_disturbance_model"]

@@ -71,7 +71,9 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
     extra: name -> frequency [Hz] (scalar or over configs) of user lines, e.g. {"OF_3-IF_1": ...}.
 
     Returns a Dataset over (config, peak): ``line_frequency`` [Hz], with peak coordinates ``peak_kind``
-    (one of PEAK_KINDS) and ``peak_order`` (n, m, k or mode number; 0 for extra lines). Names: Omega,
+    (one of PEAK_KINDS), ``peak_order`` (n, m, k or mode number; 0 for extra lines) and the line's
+    lattice point (``peak_cage_order``, ``peak_outer_order``, ``peak_spin_order``: the frequency is
+    |p f_c + q f_o + s f_s|; the one definition of every kinematic line, docs/lines.md). Names: Omega,
     2Omega, IF_n = n f_c, OF_m = m (f - f_c) (Eqs. 47-48), BS_k = k f_s, and with ``combinations``
     Omega+IF_n, Omega-IF_n, Omega+OF_m, Omega-OF_m (differences as |.|), mode_p, then the extra names.
     Zero frequencies (0 rpm) are kept as 0; identify_peaks reports them as not found.
@@ -90,38 +92,41 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
     if np.any(fc > f):
         raise ValueError(f"cage_hz = {fc[fc > f][0]} Hz exceeds speed_hz: must be in [0, speed_hz] (Eq. 47)")
     n_config = f.size
-    names, kinds, order_list, values = [], [], [], []
+    names, kinds, order_list, values, lattice = [], [], [], [], []
+    fo = f - fc  # outer race relative to the cage, the ball-pass rate on the turning race (Eq. 48)
 
-    def add(name: str, kind: str, order: int, value) -> None:
+    def add(name: str, kind: str, order: int, point=None, value=None) -> None:
+        """A line at the lattice ``point`` (p, q, s), frequency |p f_c + q f_o + s f_s|, or at ``value``."""
         names.append(name)
         kinds.append(kind)
         order_list.append(order)
-        values.append(np.broadcast_to(value, (n_config,)))
+        lattice.append(point or (0, 0, 0))
+        values.append(np.broadcast_to(np.abs(point[0] * fc + point[1] * fo + point[2] * fs)
+                                      if point else value, (n_config,)))
 
-    add("Omega", "rotation", 1, f)
-    add("2Omega", "rotation", 2, 2 * f)
-    fo = f - fc  # outer race relative to the cage, the ball-pass rate on the turning race (Eq. 48)
+    add("Omega", "rotation", 1, (1, 1, 0))  # Omega = f_c + f_o
+    add("2Omega", "rotation", 2, (2, 2, 0))
     for n in range(1, orders["inner_orders"] + 1):
-        add(f"IF_{n}", "inner", n, n * fc)  # Eq. 47
+        add(f"IF_{n}", "inner", n, (n, 0, 0))  # Eq. 47
     for m in range(1, orders["outer_orders"] + 1):
-        add(f"OF_{m}", "outer", m, m * fo)  # Eq. 48
+        add(f"OF_{m}", "outer", m, (0, m, 0))  # Eq. 48
     for k in range(1, orders["spin_orders"] + 1):
-        add(f"BS_{k}", "spin", k, k * fs)  # ball spin harmonics, MODEL.md section 1
+        add(f"BS_{k}", "spin", k, (0, 0, k))  # ball spin harmonics, docs/lines.md
     if combinations:
         # modulation of the rotation line by the race waviness (Figs. 15-18 show Omega + IF_2, Omega + OF_3)
         for sign, label in ((1, "+"), (-1, "-")):
             for n in range(1, orders["inner_orders"] + 1):
-                add(f"Omega{label}IF_{n}", "combination", n, np.abs(f + sign * n * fc))
+                add(f"Omega{label}IF_{n}", "combination", n, (1 + sign * n, 1, 0))
         for sign, label in ((1, "+"), (-1, "-")):
             for m in range(1, orders["outer_orders"] + 1):
-                add(f"Omega{label}OF_{m}", "combination", m, np.abs(f + sign * m * fo))
+                add(f"Omega{label}OF_{m}", "combination", m, (1, 1 + sign * m, 0))
     if natural_hz is not None:
         nat = _frequency(natural_hz, "natural_hz", allow_nan=True)
         if nat.ndim != 2 or nat.shape[0] not in (1, n_config):
             raise ValueError(f"natural_hz shape = {nat.shape} is not supported: must be (config, mode) with "
                              f"{n_config} configs")
         for p in range(nat.shape[1]):
-            add(f"mode_{p + 1}", "natural", p + 1, nat[:, p])
+            add(f"mode_{p + 1}", "natural", p + 1, value=nat[:, p])
     for name, value in (extra or {}).items():
         if not isinstance(name, str) or not name or name in names:
             raise ValueError(f"extra line name = {name!r} is not allowed: must be a new non-empty string "
@@ -130,7 +135,7 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
         if a.ndim > 1 or a.size not in (1, n_config):
             raise ValueError(f"extra[{name!r}] shape = {a.shape} is not supported: must be a scalar or "
                              f"1-D over {n_config} configs")
-        add(name, "extra", 0, a.reshape(-1))
+        add(name, "extra", 0, value=a.reshape(-1))
     line = xr.DataArray(np.stack(values, axis=1).astype(float), dims=("config", "peak"),
                         attrs={"units": "Hz", "long_name": "expected line frequency"})
     peak_coords = {
@@ -139,6 +144,11 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
         "peak_order": ("peak", np.array(order_list, dtype=np.int64),
                        {"units": "1", "long_name": "harmonic or mode order (0: not applicable)"}),
     }
+    lattice_names = ("cage", "outer", "spin")
+    for axis, (key, label) in enumerate(zip(lattice_names, ("f_c", "f_o = f - f_c", "f_s"))):
+        peak_coords[f"peak_{key}_order"] = ("peak", np.array([x[axis] for x in lattice], dtype=np.int64),
+                                            {"units": "1", "long_name": f"multiple of {label} in the line "
+                                             "frequency |p f_c + q f_o + s f_s| (0 for natural and extra lines)"})
     return xr.Dataset({"line_frequency": line}, coords={**coords, **peak_coords},
                       attrs={"description": "expected spectral lines of a wavy-bearing wheel",
                              "source": "MODEL.md sections 1 and 8; Wang et al. (2017) Eqs. 47-48"})

@@ -92,18 +92,23 @@ def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple
                     raise ValueError(f"waviness.{surface}.order is varied but the base surface has no harmonic "
                                      f"and no waviness.{surface}.amplitude input gives its amplitude")
                 phase = fields.get("phase", template.phase if template else 0.0)
-                changes[surface] = (Harmonic(int(round(fields["order"])), float(amplitude), float(phase)),)
+                harmonics = [(int(round(fields["order"])), amplitude, phase)]
             else:
-                changes[surface] = tuple(Harmonic(h.order, float(fields.get("amplitude", h.amplitude)),
-                                                  float(fields.get("phase", h.phase))) for h in current)
+                harmonics = [(h.order, fields.get("amplitude", h.amplitude), fields.get("phase", h.phase)) for h in current]
+            try:  # a Harmonic's own message names only its field: add the surface
+                changes[surface] = tuple(Harmonic(o, float(a), float(f)) for o, a, f in harmonics)
+            except ValueError as exc:
+                raise ValueError(f"waviness.{surface}.{exc}") from None
         params = params.replace(waviness=dataclasses.replace(params.waviness, **changes))
     return params
 
 
 def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
-    """The configurations of ``spec`` (deterministic for a given study and seed), each validated.
-    An invalid one is an error listing every invalid configuration, before anything runs; with
-    ``skip_invalid`` they are recorded in ``Design.invalid`` instead."""
+    """The configurations of ``spec`` (deterministic for a given study and seed; a random design has
+    ``spec.n`` of them, also when only its waviness sets or ball phases are random), each validated,
+    random draws included (a normal amplitude below zero makes an invalid configuration). An invalid
+    one is an error listing every invalid configuration, before anything runs; with ``skip_invalid``
+    they are recorded in ``Design.invalid`` instead."""
     base, inputs = spec.base, spec.inputs
     attrs: dict[str, str | int] = {"design": spec.design, "seed": spec.seed}
     rng = np.random.Generator(np.random.PCG64(spec.seed))
@@ -131,7 +136,10 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     for i in inputs:
         if i.integer and table[i.name].dtype.kind == "f":
             table[i.name] = np.round(table[i.name])
-    n = len(next(iter(table.values()))) if table else max(1, len(spec.configs))
+    if spec.design == "random":  # the table may be empty: only waviness sets or ball phases drawn
+        n = spec.n
+    else:
+        n = len(next(iter(table.values()))) if table else max(1, len(spec.configs))
     params, invalid = [], {}
     for c in range(n):
         try:
@@ -143,27 +151,50 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
         except (ValueError, TypeError) as exc:
             invalid[c] = str(exc)
             params.append(base)
+    # every draw before any is applied, in a fixed order: the stream is a function of the seed alone
     harmonics: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for wav in spec.waviness:  # random harmonics: `count` distinct orders per wheel
         span = np.arange(wav.orders[0], wav.orders[1] + 1)
         orders = np.array([np.sort(rng.choice(span, wav.count, replace=False)) for _ in range(n)])
-        amplitudes = _draw(wav.amplitude, rng, (n, wav.count))
-        phases = _draw(wav.phase, rng, (n, wav.count))
-        harmonics[wav.surface] = (orders, amplitudes, phases)
-        params = [p if c in invalid else p.replace(waviness=dataclasses.replace(p.waviness, **{wav.surface: tuple(
-            Harmonic(int(o), float(a), float(f)) for o, a, f in zip(orders[c], amplitudes[c], phases[c]))}))
-            for c, p in enumerate(params)]
+        harmonics[wav.surface] = (orders, _draw(wav.amplitude, rng, (n, wav.count)), _draw(wav.phase, rng, (n, wav.count)))
     ball_phases = None
     if spec.ball_phases is not None:
-        n_balls = max(p.bearing.n_balls for p in params)
-        ball_phases = _draw(spec.ball_phases, rng, (n, n_balls))
-        params = [p if c in invalid else p.replace(waviness=dataclasses.replace(p.waviness, ball_phase_offsets=tuple(
-            float(x) for x in ball_phases[c, :p.bearing.n_balls]))) for c, p in enumerate(params)]
+        ball_phases = _draw(spec.ball_phases, rng, (n, max(p.bearing.n_balls for p in params)))
+    if harmonics or ball_phases is not None:
+        for c in range(n):
+            if c not in invalid:
+                try:  # a drawn value can be invalid (a normal amplitude below zero): an invalid configuration
+                    params[c] = _with_drawn(params[c], spec, harmonics, ball_phases, c)
+                except ValueError as exc:
+                    invalid[c] = str(exc)
+                    params[c] = base
     units = {i.name: _unit(base, i.path) for i in inputs}
     design = Design(params, table, units, harmonics, ball_phases, attrs, invalid)
     if invalid and not skip_invalid:
         raise ValueError(invalid_report(design, nothing_ran=True))
     return design
+
+
+def _with_drawn(p: Parameters, spec: StudySpec, harmonics: dict, ball_phases: np.ndarray | None, c: int) -> Parameters:
+    """``p`` with configuration ``c``'s random harmonics and ball phases; an invalid draw is a
+    ValueError naming its study key, surface, order and value (``design.waviness[0] (inner_radial order
+    3): drawn amplitude = -1e-08 m is out of range``)."""
+    changes = {}
+    for k, wav in enumerate(spec.waviness):
+        orders, amplitudes, phases = (a[c] for a in harmonics[wav.surface])
+        surface = []
+        for o, a, f in zip(orders, amplitudes, phases):
+            try:
+                surface.append(Harmonic(int(o), float(a), float(f)))
+            except ValueError as exc:
+                raise ValueError(f"design.waviness[{k}] ({wav.surface} order {int(o)}): drawn {exc}") from None
+        changes[wav.surface] = tuple(surface)
+    if ball_phases is not None:
+        changes["ball_phase_offsets"] = tuple(float(x) for x in ball_phases[c, :p.bearing.n_balls])
+    try:
+        return p.replace(waviness=dataclasses.replace(p.waviness, **changes))
+    except ValueError as exc:
+        raise ValueError(f"design.{'ball_phases' if ball_phases is not None else 'waviness'}: drawn {exc}") from None
 
 
 def invalid_report(design: Design, *, nothing_ran: bool = False, most: int = 20) -> str:

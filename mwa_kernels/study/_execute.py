@@ -5,10 +5,29 @@ is the same pure function of its configurations, so the result does not depend o
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterable, Iterator
 from typing import Any, Callable
 
 Task = tuple[int, tuple[Any, ...]]  # (chunk index, arguments of the chunk function)
+
+# a dask.distributed address: [protocol://]host:port, the host a name, an IPv4 or a bracketed IPv6 address
+_ADDRESS = re.compile(r"(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9_.-]+|\[[0-9A-Fa-f:.]+\]):(\d{1,5})")
+
+
+def check_executor(workers: int | None, scheduler: str | None) -> None:
+    """A ValueError naming the option when ``workers`` and ``scheduler`` are not a valid choice of
+    executor: at most one of them, a worker count >= 1, a scheduler address ``[tcp://]HOST:PORT``.
+    Cheap, and called before anything is created, so a typo leaves nothing behind."""
+    if workers is not None and scheduler is not None:
+        raise ValueError("--workers and --scheduler exclude each other: a local cluster or an existing one")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"--workers {workers!r} is out of range: must be an integer >= 1")
+    if scheduler is not None:
+        match = _ADDRESS.fullmatch(scheduler) if isinstance(scheduler, str) else None
+        if match is None or not 1 <= int(match.group(1)) <= 65535:
+            raise ValueError(f"--scheduler {scheduler!r} is not a scheduler address: use tcp://HOST:PORT "
+                             "(as the dask scheduler prints it)")
 
 
 def run_serial(function: Callable, tasks: Iterable[Task]) -> Iterator[tuple[int, Any]]:
@@ -31,16 +50,18 @@ def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None =
 
     if (workers is None) == (scheduler is None):
         raise ValueError("run_dask needs exactly one of workers or scheduler")
+    check_executor(workers, scheduler)
     cluster = None
     if scheduler is None:
-        if workers < 1:
-            raise ValueError(f"--workers {workers} is out of range: must be >= 1")
         threads = max(1, (os.cpu_count() or 1) // workers)
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                                env={"MWA_CPU_THREADS": str(threads)})
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler)
+        except (OSError, TimeoutError) as exc:  # no scheduler there: one line, not distributed's traceback
+            raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?") from None
     try:
         futures = {client.submit(function, *args, retries=retries, pure=False, key=f"mwa-chunk-{chunk}-{os.getpid()}"): chunk
                    for chunk, args in tasks}

@@ -16,10 +16,10 @@ import xarray as xr
 
 from .. import __version__
 from .._params import Parameters
-from ..bearing import ball_kinematics
 from ..kernels import _layout as L
 from ._design import Design, build_design
 from ._spec import StudySpec
+from ._window import resolve_window
 
 
 def _provenance(spec: StudySpec, design: Design) -> dict:
@@ -59,36 +59,44 @@ def _natural_frequencies(params: list[Parameters], speeds: np.ndarray, modes: in
 
 
 def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpec) -> xr.Dataset:
-    """Spectra of the settled window, the line catalogue at each config's speed and the peaks found."""
-    from ..spectra import amplitude_spectrum, identify_peaks, line_catalogue
+    """The line analysis of the settled window (spectra/_analysis.py: the lines the configuration's
+    sources can make, fitted at their kinematic frequencies; the flat-top spectrum), the RMS and, if
+    asked, the power spectral densities."""
+    from ..spectra import analyse_lines, cumulative_rms, power_spectral_density, wheel_line_catalogue
 
     sim, sp = spec.simulation, spec.spectrum
     ok = response.status.values == L.STATUS_CONVERGED
     settled = response.channels.sel(time=slice(sim["settle"] - 1e-12, None))
-    # failed (frozen) configurations are masked after the transform, not fed to it as NaN
+    # failed (frozen) configurations are masked after the analysis, not fed to it as NaN
     settled = settled.where(xr.DataArray(ok, dims="config"), 0.0)
-    spectrum = amplitude_spectrum(settled, dim="time", window=sp["window"])
-    spectrum = spectrum.sel(frequency=slice(None, sp["max_frequency"]))
+    settled.attrs = response.channels.attrs
     speeds = response.speed_rpm.values
-    kin = [ball_kinematics(p.bearing, p.material, float(s)) for p, s in zip(params, speeds)]
-    two_pi = 2 * np.pi
     natural = _natural_frequencies(params, speeds, int(spec.campbell["modes"])) if sp["natural_frequencies"] else None
-    lines = line_catalogue(np.array([k.speed for k in kin]) / two_pi, np.array([k.cage_speed for k in kin]) / two_pi,
-                           np.array([k.spin_speed for k in kin]) / two_pi, inner_orders=sp["inner_orders"],
-                           outer_orders=sp["outer_orders"], spin_orders=sp["spin_orders"],
-                           combinations=sp["combinations"], natural_hz=natural)
-    lines = lines.assign_coords(config=response.config.values) if "config" in lines.dims else lines
-    peaks = identify_peaks(spectrum, lines)
+    lines = wheel_line_catalogue(params, waviness=sim["waviness"], inner_orders=sp["inner_orders"],
+                                 outer_orders=sp["outer_orders"], spin_orders=sp["spin_orders"],
+                                 combinations=sp["combinations"], natural_hz=natural)
+    lines = lines.assign_coords(config=response.config.values)
+    analysis = analyse_lines(settled, lines, window=sp["window"], fit_window=sp["fit_window"],
+                             separation=sp["separation"], max_frequency=sp["max_frequency"])
     rms = settled.std("time")
-    out = xr.Dataset({"spectrum": spectrum, "rms": rms}).merge(peaks).merge(lines)
+    out = analysis.assign(rms=rms, line_possible=lines["line_possible"])
+    out.attrs = {}
+    masked = ["spectrum", "rms", "peak_amplitude", "peak_phase", "peak_frequency", "peak_floor", "peak_above_floor"]
+    if sp["psd"]:
+        psd = power_spectral_density(settled, dim="time", segment_s=sp["psd_segment"] or None)
+        psd = psd.sel(psd_frequency=slice(None, sp["max_frequency"]))
+        out["psd"], out["cumulative_rms"] = psd, cumulative_rms(psd)
+        masked += ["psd", "cumulative_rms"]
     keep = ["status", "status_message", "ball_failures", "balls_lost_contact"]
     out = out.assign({k: response[k] for k in keep})
     mask = xr.DataArray(ok, dims="config", coords={"config": response.config.values})
-    for name in ("spectrum", "rms", "peak_amplitude", "peak_frequency", "peak_floor", "peak_above_floor"):
-        if name in out:
-            out[name] = out[name].where(mask)
+    for name in masked:
+        attrs = out[name].attrs
+        out[name] = out[name].where(mask)
+        out[name].attrs = attrs
     out["rms"].attrs = {"long_name": "RMS of the settled window (mean removed)",
                         "units": response.channels.attrs.get("units", "N, N m")}
+    out.attrs.update({f"line_fit_{k}": v for k, v in analysis.attrs.items()})
     if sim["keep_time_series"]:
         out["channels"] = response.channels
     return out
@@ -97,15 +105,19 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
 def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     """The study's configurations, every one validated (parameters, then the physical screen of
     study/_screen.py) before anything runs: invalid ones are an error listing them all, or with
-    ``skip_invalid`` flagged in ``Design.invalid`` (they are reported and masked in the result)."""
+    ``skip_invalid`` flagged in ``Design.invalid`` (they are reported and masked in the result).
+    ``Design.attrs`` gets the result's fingerprint (study/_store.py: study, size, seed, software,
+    precision and arch), which a resume checks."""
     from ._design import invalid_report
     from ._screen import screen
+    from ._store import fingerprint_attrs
 
     design = build_design(spec, skip_invalid=True)
     if spec.analysis == "response":
         design.invalid.update(screen(design, block=max(spec.chunk_size, 256)))
     if design.invalid and not skip_invalid:
         raise ValueError(invalid_report(design, nothing_ran=True))
+    design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed))
     return design
 
 
@@ -168,6 +180,8 @@ def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None 
     stderr; ``workers``/``scheduler``: run the chunks on Dask). For studies too large to hold in
     memory, and for checkpoints, use ``run_study_to_file``."""
     design = design or prepare_design(spec)
+    if spec.simulation["window"] == "separate":
+        spec = resolve_window(spec, design)[0]
     if spec.analysis == "campbell":
         return _run_campbell(spec, design)
     bar = _Progress(spec.name, len(design.params), progress)
@@ -185,41 +199,62 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
                       resume: bool = False, workers: int | None = None, scheduler: str | None = None,
                       arch: str | None = None):
     """Run ``spec`` into the NetCDF file ``output`` with a checkpoint per chunk (study/_store.py):
-    memory stays bounded by the chunk size, and ``resume`` after an interruption recomputes only
-    the chunks that did not finish. Returns the output path."""
+    memory stays bounded by the chunk size, and ``resume`` after an interruption verifies the parts
+    and recomputes only the chunks that did not finish (or were damaged); a finished ``output`` is
+    kept when it is this computation's (its fingerprint), else refused. ``OUT.nc.lock`` keeps other
+    runs off ``output`` meanwhile. Everything is validated before anything is created on disk.
+    Returns the output path."""
     from ..io import write_dataset
-    from ._store import PartStore, study_fingerprint
+    from ._execute import check_executor
+    from ._lock import OutputLock
+    from ._store import PartStore, check_finished, fingerprint_attrs
 
+    check_executor(workers, scheduler)
     design = design or prepare_design(spec)
-    if spec.analysis == "campbell":
-        return write_dataset(_run_campbell(spec, design), output)
+    if spec.simulation["window"] == "separate":
+        spec = resolve_window(spec, design)[0]
+    # the fingerprint under this run's arch (a design may have been prepared before it was chosen)
+    design = dataclasses.replace(design, attrs={**design.attrs, **fingerprint_attrs(
+        spec.text, len(design.params), spec.seed, arch)})
     output = Path(output)
-    if resume and output.is_file() and not output.with_name(output.name + ".parts").exists():
-        return output  # the run it would resume had finished: its file is whole
-    if len(design.invalid) == len(design.params):
+    if spec.analysis == "response" and len(design.invalid) == len(design.params):
         raise ValueError(f"{spec.name}: every configuration is invalid, nothing to run")
-    members = chunk_members(spec, design)
-    store = PartStore(output, study_fingerprint(spec.text, len(design.params), spec.seed, spec.chunk_size),
-                      len(members), resume=resume)
-    missing = set(store.missing())
-    done = sum(len(m) for k, m in enumerate(members) if k not in missing)
-    bar = _Progress(spec.name, sum(len(m) for m in members), progress, done)
-    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, members, arch, missing)):
-        store.write(chunk, ds)
-        bar.advance(ds.sizes["config"])
-    bar.close()
-    # part k carries its valid configurations and the invalid ones since the previous part (and, for
-    # the last, those after it), so that the file holds every configuration in order
-    ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]
-    starts = [0] + [e + 1 for e in ends[:-1]]
-    provenance = _provenance(spec, design)  # once: a git call and a time stamp, not one per part
+    members = chunk_members(spec, design) if spec.analysis == "response" else []
+    with OutputLock(output) as lock:
+        for note in lock.notes:
+            print(note, file=sys.stderr)
+        if resume and output.is_file() and not output.with_name(output.name + ".parts").exists():
+            check_finished(output, design.attrs)
+            return output  # the run it would resume had finished: its file is whole
+        if spec.analysis == "campbell":
+            return write_dataset(_run_campbell(spec, design), output)
+        store = PartStore(output, design.attrs, spec.chunk_size, members, resume=resume)
+        for note in store.notes:
+            print(note, file=sys.stderr)
+        missing = set(store.missing())
 
-    def labelled(k: int, part: xr.Dataset) -> xr.Dataset:
-        return _label(_with_invalid(part, design, np.arange(starts[k], ends[k] + 1)), spec, design, provenance)
+        def tasks():
+            store.create()  # the parts folder appears when the first chunk is about to run, not before
+            yield from _tasks(spec, design, members, arch, missing)
 
-    path = store.assemble(labelled)
-    store.remove()
-    return path
+        done = sum(len(m) for k, m in enumerate(members) if k not in missing)
+        bar = _Progress(spec.name, sum(len(m) for m in members), progress, done)
+        for chunk, ds in _executor(workers, scheduler)(run_chunk, tasks()):
+            store.write(chunk, ds)
+            bar.advance(ds.sizes["config"])
+        bar.close()
+        # part k carries its valid configurations and the invalid ones since the previous part (and, for
+        # the last, those after it), so that the file holds every configuration in order
+        ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]
+        starts = [0] + [e + 1 for e in ends[:-1]]
+        provenance = _provenance(spec, design)  # once: a git call and a time stamp, not one per part
+
+        def labelled(k: int, part: xr.Dataset) -> xr.Dataset:
+            return _label(_with_invalid(part, design, np.arange(starts[k], ends[k] + 1)), spec, design, provenance)
+
+        path = store.assemble(labelled)
+        store.remove()
+        return path
 
 
 def _with_invalid(ds: xr.Dataset, design: Design, span: np.ndarray | None = None) -> xr.Dataset:
@@ -275,7 +310,8 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design, provenance: dict) ->
         ds["ball_phase"] = (("config", "ball"), design.ball_phases[rows], {"units": "rad", "long_name": "ball waviness phases"})
     ds.attrs = {k: v for k, v in ds.attrs.items() if isinstance(v, (str, int, float))}
     ds.attrs.update(provenance)
-    ds.attrs.update({f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items()})
+    ds.attrs.update({f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items()
+                     if v is not None})
     ds.attrs.update({f"spectrum_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.spectrum.items()})
     return ds
 

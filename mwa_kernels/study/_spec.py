@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -25,7 +26,6 @@ DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
 _OPTIONAL = {"normal": ("low", "high")}
 SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
 WAVINESS_FIELDS = ("amplitude", "order", "phase")
-CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My", "ground_Fx", "ground_Fy", "ground_Fz")
 
 
 def _fail(path: str, message: str) -> ValueError:
@@ -57,6 +57,23 @@ def _number(path: str, value: Any, *, low: float | None = None, high: float | No
     if high is not None and value > high:
         raise _fail(path, f"= {value!r} is out of range: must be <= {high}")
     return int(value) if integer else float(value)
+
+
+#: Seeds are below 2**63: numpy's PCG64 and SALib take any non-negative integer, but the seed is
+#: stored as a NetCDF integer attribute, which holds 64 bits (int64 is the portable one).
+SEED_LIMIT = 2**63
+_NAME = re.compile(r"[\w.-]+")
+
+
+def _seed(path: str, value: Any) -> int:
+    if isinstance(value, int) and not isinstance(value, bool):  # before _number: float() of a huge int overflows
+        if not 0 <= value < SEED_LIMIT:
+            raise _fail(path, f"= {value!r} is out of range: must be in [0, 2**63 - 1] (stored as a NetCDF int64)")
+        return value
+    seed = _number(path, value, low=0, integer=True)
+    if seed >= SEED_LIMIT:
+        raise _fail(path, f"= {value!r} is out of range: must be in [0, 2**63 - 1] (stored as a NetCDF int64)")
+    return seed
 
 
 def _choice(path: str, value: Any, valid: tuple[str, ...]) -> str:
@@ -166,14 +183,17 @@ class StudySpec:
                                  f"(this study's design is {self.design!r})")
             changes["n"] = _number("--n", n, low=1, integer=True)
         if seed is not None:
-            changes["seed"] = _number("--seed", seed, low=0, integer=True)
+            changes["seed"] = _seed("--seed", seed)
         return dataclasses.replace(self, **changes)
 
 
 _SIMULATION = {"t_end": 1.0, "settle": 0.5, "dt": 5e-5, "sample_rate": 5000.0, "waviness": True,
-               "keep_time_series": False, "inner_solves": "one-step"}
+               "keep_time_series": False, "inner_solves": "one-step", "window": None}
 _SPECTRUM = {"window": "flattop", "max_frequency": 1000.0, "inner_orders": 12, "outer_orders": 12,
-             "spin_orders": 2, "combinations": True, "natural_frequencies": True}
+             "spin_orders": 2, "combinations": True, "natural_frequencies": True, "fit_window": "hann",
+             "separation": 1.0, "psd": False, "psd_segment": 0.0}
+#: simulation.window = "separate": the window that separates the study's lines, at most this long [s]
+MAX_SEPARATING_WINDOW = 20.0
 _CAMPBELL = {"speeds": [0.0, 5000.0, 51], "modes": 8}
 
 
@@ -188,9 +208,10 @@ def _settings(path: str, table: Any, defaults: Mapping[str, Any]) -> dict[str, A
         elif isinstance(default, int):
             out[key] = _number(where, value, low=1, integer=True)
         elif isinstance(default, float):
-            out[key] = _number(where, value, low=0.0, low_open=key != "settle")
+            out[key] = _number(where, value, low=0.0, low_open=key not in ("settle", "psd_segment"))
         elif isinstance(default, str):
-            valid = {"window": ("flattop", "hann"), "inner_solves": ("one-step", "converged")}[key]
+            valid = {"window": ("flattop", "hann"), "inner_solves": ("one-step", "converged"),
+                     "fit_window": ("hann", "boxcar")}[key]
             out[key] = _choice(where, value, valid)
         else:
             out[key] = value
@@ -298,10 +319,11 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     _keys("", data, ("study", "base", "simulation", "spectrum", "campbell", "design"), ("study",))
     study = _keys("study", data["study"], ("name", "description", "analysis", "seed", "chunk_size"), ("name",))
     name = study["name"]
-    if not isinstance(name, str) or not name:
-        raise _fail("study.name", f"must be a non-empty string, got {name!r}")
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or name.startswith("."):
+        raise _fail("study.name", f"= {name!r} must be a name (letters, digits, _ - .; not starting with a dot; "
+                                  "no path separators): it names the default output datasets/<name>.nc")
     analysis = _choice("study.analysis", study.get("analysis", "response"), ANALYSES)
-    seed = _number("study.seed", study.get("seed", 0), low=0, integer=True)
+    seed = _seed("study.seed", study.get("seed", 0))
     chunk = _number("study.chunk_size", study.get("chunk_size", 256), low=1, integer=True)
     try:
         base = Parameters.paper().with_overrides(data.get("base", {}))
@@ -351,7 +373,16 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     if every > 1 or abs(round(1 / every) * every - 1) > 1e-9:
         raise _fail("simulation.sample_rate", f"= {simulation['sample_rate']} Hz must divide 1/dt = "
                                               f"{1 / simulation['dt']:g} Hz")
-    if simulation["settle"] >= simulation["t_end"]:
+    window = simulation["window"]
+    if window is not None:
+        # t_end = settle + window: the record the spectra and the line fit see
+        if "t_end" in (data.get("simulation") or {}):
+            raise _fail("simulation.window", "give t_end or window, not both (t_end = settle + window)")
+        if window != "separate":
+            simulation["window"] = _number("simulation.window", window, low=0.0, low_open=True) \
+                if not isinstance(window, str) else _choice("simulation.window", window, ("separate",))
+            simulation["t_end"] = simulation["settle"] + simulation["window"]
+    if window != "separate" and simulation["settle"] >= simulation["t_end"]:
         raise _fail("simulation.settle", f"= {simulation['settle']} s must be < t_end = {simulation['t_end']} s")
     spectrum = _settings("spectrum", data.get("spectrum"), _SPECTRUM)
     if spectrum["max_frequency"] > simulation["sample_rate"] / 2:

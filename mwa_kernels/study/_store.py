@@ -1,8 +1,12 @@
 """Checkpoints of a study run: one NetCDF file per finished chunk under ``OUT.nc.parts/`` with a
 manifest, each written to a temporary name and renamed, so a run killed at any instant (SIGKILL
-included) leaves only whole parts; ``--resume`` recomputes the chunks that are missing. The final
-file is assembled by appending one part after another (one part in memory at a time) and renamed
-into place when whole."""
+included) leaves only whole parts; ``--resume`` verifies the parts it finds and recomputes the
+chunks that are missing or damaged. The final file is assembled by appending one part after another
+(one part in memory at a time) and renamed into place when whole.
+
+A resume must be the same computation: the study's text, size and seed, the package version, git
+commit, precision and arch (``fingerprint_attrs``, stored in the final file's attributes), and for
+the parts the chunking too. (``OUT.nc.lock``, study/_lock.py, keeps a second run off the output.)"""
 
 from __future__ import annotations
 
@@ -10,13 +14,16 @@ import hashlib
 import json
 import os
 import shutil
+import subprocess
 from pathlib import Path
 
 import xarray as xr
 
 from ..io import append_dataset, atomic_output, write_dataset
 
-_FORMAT = 1
+_FORMAT = 2
+_PART_ATTR = "part_fingerprint"  # each part's own copy of the manifest's fingerprint
+FINGERPRINT, FINGERPRINT_ITEMS = "study_fingerprint", "study_fingerprint_items"  # the result's attributes
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
@@ -26,48 +33,206 @@ def _atomic_write_text(path: Path, text: str) -> None:
         os.fsync(fh.fileno())
 
 
-def study_fingerprint(spec_text: str, n_configs: int, seed: int, chunk_size: int) -> str:
-    """What a resumed run must share with the interrupted one: the study, its size, seed and chunking."""
-    key = json.dumps({"study": spec_text, "n": n_configs, "seed": seed, "chunk": chunk_size}, sort_keys=True)
-    return hashlib.sha256(key.encode()).hexdigest()
+def _digest(items: dict) -> str:
+    return hashlib.sha256(json.dumps(items, sort_keys=True).encode()).hexdigest()
+
+
+def _file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _git_commit() -> str:
+    """The package checkout's commit, as the provenance records it ("unknown" outside a git checkout)."""
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                              text=True, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def runtime_settings(arch: str | None = None) -> tuple[str, str]:
+    """(arch, precision) the chunks run with: the running runtime's, else those ``ensure_runtime``
+    would choose (the argument, MWA_ARCH, MWA_PRECISION), without starting Taichi here (the chunks
+    may run in worker processes)."""
+    from .._runtime import _VALID_ARCHS, _VALID_PRECISIONS, _resolve, runtime_info
+
+    info = runtime_info()
+    if info is not None:
+        return (arch or info.arch).lower(), info.precision
+    return (_resolve(arch, "MWA_ARCH", "cpu", _VALID_ARCHS, "arch"),
+            _resolve(None, "MWA_PRECISION", "f64", _VALID_PRECISIONS, "precision"))
+
+
+def fingerprint_attrs(spec_text: str, n_configs: int, seed: int, arch: str | None = None) -> dict[str, str]:
+    """The result's fingerprint as dataset attributes: ``study_fingerprint`` (a sha256) of
+    ``study_fingerprint_items`` (JSON: the study text's sha256, the size, seed, package version, git
+    commit, precision and arch), so that a refusal can say what differs."""
+    from .. import __version__
+
+    arch_name, precision = runtime_settings(arch)
+    items = {"study_sha256": hashlib.sha256(spec_text.encode()).hexdigest(), "configurations": n_configs,
+             "seed": seed, "package_version": __version__, "git_commit": _git_commit(), "precision": precision,
+             "arch": arch_name}
+    return {FINGERPRINT: _digest(items), FINGERPRINT_ITEMS: json.dumps(items, sort_keys=True)}
+
+
+def _differences(mine: dict, theirs) -> str:
+    """What differs between two fingerprints' items, for a one-line refusal."""
+    if isinstance(theirs, str):
+        try:
+            theirs = json.loads(theirs)
+        except ValueError:
+            theirs = None
+    if not isinstance(theirs, dict):
+        return "its settings are not recorded"
+    found = []
+    for key, value in mine.items():
+        if theirs.get(key) != value:
+            found.append("the study file's text" if key == "study_sha256"
+                         else f"{key} {theirs.get(key)!r} there, {value!r} here")
+    return "differs: " + "; ".join(found) if found else "its fingerprint differs"
+
+
+def check_finished(output: Path, attrs: dict) -> None:
+    """A ValueError unless ``output``, a finished file that ``--resume`` found, is the result of the
+    same computation (its ``study_fingerprint`` attribute equals ``attrs``')."""
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(output) as nc:
+            theirs = {key: nc.getncattr(key) for key in (FINGERPRINT, FINGERPRINT_ITEMS) if key in nc.ncattrs()}
+    except OSError as exc:
+        raise ValueError(f"-o {output}: --resume found a file that cannot be read ({exc}): delete it to run "
+                         "this study") from None
+    if theirs.get(FINGERPRINT) == attrs[FINGERPRINT]:
+        return
+    what = (_differences(json.loads(attrs[FINGERPRINT_ITEMS]), theirs.get(FINGERPRINT_ITEMS))
+            if FINGERPRINT in theirs else "it has no study fingerprint: another program's or an older mwa's")
+    raise ValueError(f"-o {output}: --resume found the finished result of another study or settings ({what}): "
+                     "choose another -o, or delete the file to run this study")
+
+
+def _part_name(chunk: int) -> str:
+    return f"part_{chunk:06d}.nc"
 
 
 class PartStore:
-    """The parts folder of ``output`` (``OUT.nc.parts``) and its manifest."""
+    """The parts folder of ``output`` (``OUT.nc.parts``) and its manifest. ``attrs``: the result's
+    fingerprint (``fingerprint_attrs``), to which the parts add ``chunk_size`` and the number of
+    chunks; ``members``: the study indices of each chunk's configurations.
 
-    def __init__(self, output: str | os.PathLike, fingerprint: str, n_chunks: int, *, resume: bool):
+    Without ``resume`` an existing folder is an error. With it, a manifest of another fingerprint is
+    refused (saying what differs), and every part found is verified (``_verify``): a damaged one is
+    removed, to be recomputed; a missing or unreadable manifest is rebuilt from the parts that verify.
+    ``notes`` says what was repaired. The folder is made by ``create``, when the first chunk is about
+    to run, so that a run that fails before leaves nothing."""
+
+    def __init__(self, output: str | os.PathLike, attrs: dict, chunk_size: int, members: list[list[int]], *,
+                 resume: bool):
         self.output = Path(output)
         self.folder = self.output.with_name(self.output.name + ".parts")
         self.manifest_path = self.folder / "manifest.json"
-        self.fingerprint, self.n_chunks = fingerprint, n_chunks
+        self.members, self.n_chunks = members, len(members)
+        self.items = {**json.loads(attrs[FINGERPRINT_ITEMS]), "chunk_size": chunk_size, "chunks": self.n_chunks}
+        self.fingerprint = _digest(self.items)
+        self.parts: dict[int, dict[str, str]] = {}  # chunk -> {"file": name, "sha256": of the file}
+        self.notes: list[str] = []
         if self.folder.exists():
             if not resume:
                 raise FileExistsError(f"{self.folder} holds the parts of an interrupted run: add --resume to "
                                       "continue it, or delete the folder to start again")
-            manifest = json.loads(self.manifest_path.read_text(encoding="utf-8"))
-            if manifest.get("fingerprint") != fingerprint or manifest.get("n_chunks") != n_chunks:
-                raise ValueError(f"{self.folder} belongs to another study, size, seed or chunk size: "
-                                 "--resume needs the same study file and settings (or delete the folder)")
-            self.parts = {int(k): v for k, v in manifest["parts"].items() if (self.folder / v).is_file()}
-        else:
-            self.folder.mkdir(parents=True)
-            self.parts = {}
-            self._write_manifest()
+            if not self.folder.is_dir():
+                raise ValueError(f"{self.folder} is not a folder: delete it to run this study")
+            self._resume()
+
+    def _read_manifest(self) -> tuple[dict[int, dict[str, str]], str | None]:
+        """(recorded parts, None), or ({}, what is wrong with the manifest); another fingerprint is an error."""
+        try:
+            data = json.loads(self.manifest_path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            return {}, "is missing"
+        except (OSError, ValueError) as exc:  # ValueError: not JSON (a truncated file), not UTF-8
+            return {}, f"cannot be read ({type(exc).__name__})"
+        if not isinstance(data, dict) or not isinstance(data.get("fingerprint"), str):
+            return {}, "is malformed"
+        if data["fingerprint"] != self.fingerprint:
+            raise ValueError(f"{self.folder} belongs to another study or settings ({_differences(self.items, data.get('items'))}): "
+                             f"--resume needs the same study file, settings and software, or delete {self.folder} "
+                             "to start again")
+        try:
+            return {int(k): {"file": str(v["file"]), "sha256": str(v["sha256"])}
+                    for k, v in data["parts"].items()}, None
+        except (KeyError, TypeError, ValueError, AttributeError):
+            return {}, "is malformed"
+
+    def _resume(self) -> None:
+        recorded, problem = self._read_manifest()
+        for tmp in self.folder.glob(".*.tmp"):  # left by a run killed mid-write; this run holds the lock
+            tmp.unlink()
+        for k in range(self.n_chunks):
+            path = self.folder / _part_name(k)
+            if not path.is_file():
+                if k in recorded:
+                    self.notes.append(f"{path} is listed in the manifest but missing: recomputing chunk {k}")
+                continue
+            reason, foreign = self._verify(k, path, recorded.get(k, {}).get("sha256"))
+            if reason is None:
+                self.parts[k] = {"file": path.name, "sha256": recorded.get(k, {}).get("sha256") or _file_sha256(path)}
+            elif foreign and problem:  # no manifest to say whose folder this is, and the parts say another's
+                raise ValueError(f"{self.manifest_path} {problem} and {path} belongs to another study or settings: "
+                                 f"delete {self.folder} to start again")
+            else:
+                self.notes.append(f"{path} is damaged ({reason}): recomputing chunk {k}")
+                path.unlink()
+        if problem:
+            self.notes.append(f"{self.manifest_path} {problem}: rebuilt from the parts that verify ({len(self.parts)} "
+                              f"of {self.n_chunks} chunks)")
+        self._write_manifest()
+
+    def _verify(self, chunk: int, path: Path, sha256: str | None) -> tuple[str | None, bool]:
+        """(None, False) when ``path`` is a whole part of chunk ``chunk``, else (why not, whether it is
+        another study's): its checksum (when the manifest has one), fingerprint and configurations;
+        without a checksum every variable is read."""
+        try:
+            if sha256 is not None and _file_sha256(path) != sha256:
+                return "its checksum differs from the manifest's: truncated or overwritten", False
+            with xr.open_dataset(path, engine="netcdf4") as part:
+                if part.attrs.get(_PART_ATTR) != self.fingerprint:
+                    return "it belongs to another study or settings", True
+                configs = part.config.values.tolist()
+                if configs != self.members[chunk]:
+                    return f"it holds configurations {configs[:5]} instead of {self.members[chunk][:5]}", False
+                if sha256 is None:
+                    part.load()
+        except Exception as exc:  # whatever netCDF or HDF5 raise for a damaged file, it is damaged
+            return f"it cannot be read: {type(exc).__name__}: {' '.join(str(exc).split())}", False
+        return None, False
 
     def _write_manifest(self) -> None:
         _atomic_write_text(self.manifest_path, json.dumps(
-            {"format": _FORMAT, "fingerprint": self.fingerprint, "n_chunks": self.n_chunks,
+            {"format": _FORMAT, "fingerprint": self.fingerprint, "items": self.items, "n_chunks": self.n_chunks,
              "parts": {str(k): v for k, v in sorted(self.parts.items())}}, indent=1))
+
+    def create(self) -> None:
+        """The folder and its manifest, unless they exist."""
+        if not self.manifest_path.is_file():
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self._write_manifest()
 
     def missing(self) -> list[int]:
         """The chunks without a finished part."""
         return [k for k in range(self.n_chunks) if k not in self.parts]
 
     def write(self, chunk: int, ds: xr.Dataset) -> None:
-        """Store a finished chunk, then record it in the manifest."""
-        name = f"part_{chunk:06d}.nc"
-        write_dataset(ds, self.folder / name, compression=1)  # atomic: a part is whole or absent
-        self.parts[chunk] = name
+        """Store a finished chunk (with the fingerprint), then record it and its checksum in the manifest."""
+        self.create()
+        path = self.folder / _part_name(chunk)
+        write_dataset(ds.assign_attrs({_PART_ATTR: self.fingerprint}), path, compression=1)  # whole or absent
+        self.parts[chunk] = {"file": path.name, "sha256": _file_sha256(path)}
         self._write_manifest()
 
     def assemble(self, transform) -> Path:
@@ -78,8 +243,15 @@ class PartStore:
             raise RuntimeError(f"chunks {self.missing()[:10]} have no part yet")
         with atomic_output(self.output) as tmp:
             for k in range(self.n_chunks):
-                with xr.open_dataset(self.folder / self.parts[k], engine="netcdf4") as part:
-                    piece = transform(k, part.load())
+                path = self.folder / self.parts[k]["file"]
+                try:
+                    with xr.open_dataset(path, engine="netcdf4") as part:
+                        piece = part.load()
+                except OSError as exc:  # damaged since it was verified: the next --resume recomputes it
+                    raise ValueError(f"{path} cannot be read ({exc}): run again with --resume to recompute "
+                                     "it") from None
+                piece.attrs.pop(_PART_ATTR, None)
+                piece = transform(k, piece)
                 if k == 0:
                     write_dataset(piece, tmp, unlimited="config", atomic=False)
                 else:

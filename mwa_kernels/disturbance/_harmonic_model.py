@@ -1,0 +1,477 @@
+"""The empirical harmonic disturbance model of a reaction wheel, fitted to a simulated run-up.
+
+Masterson, Miller and Grogan, "Development and validation of reaction wheel disturbance models:
+empirical model", J. Sound Vib. 249(3), 2002: every disturbance line i of a wheel is a fixed multiple
+h_i of the wheel speed f_Omega = speed_rpm / 60 [Hz] whose amplitude grows with the square of the
+speed, A_i = C_i Omega^2 (Omega in rad/s; C_i in kg m for a force, kg m2 for a moment), one set of
+(h_i, C_i) per load family: radial force, axial force, radial moment. docs/model.md section
+"Interface loads and disturbance model" describes the model and how it is read off a run-up here.
+
+The run-up is a study result with one configuration per speed (``config`` dim): the catalogue lines'
+single-sided amplitudes ``peak_amplitude`` (config, peak, channel) and phases ``peak_phase`` (the line
+is A cos(2 pi f t + phi)) in the interface channels, the loads the wheel puts into the spacecraft.
+Pure numpy/xarray; no file I/O (mwa_kernels.io writes the results).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+# family -> (kind, interface channels): a radial family's amplitude is read off its two channels'
+# ellipse, the axial one off its single channel
+FAMILIES = {
+    "radial_force": ("force", ("interface_Fx", "interface_Fy")),
+    "axial_force": ("force", ("interface_Fz",)),
+    "radial_moment": ("moment", ("interface_Mx", "interface_My")),
+}
+COEFFICIENT_UNITS = {"force": "kg m", "moment": "kg m2"}
+AMPLITUDE_UNITS = {"force": "N", "moment": "N m"}
+# line_frequency / f_Omega of a kinematic line is constant up to float round-off (1e-15); 1e-6 still
+# tells a line tied to the speed from one that is not (a natural frequency drifts by percents)
+RATIO_RTOL = 1e-6
+REQUIRED = ("speed_rpm", "line_frequency", "peak_amplitude", "peak_phase", "peak_kind")
+TABLE_COLUMNS = ("family", "line", "h", "C", "unit", "fit_residual", "speed_min_rpm", "speed_max_rpm", "n_speeds",
+                 "amplified_ranges", "attenuated_ranges", "aliases")
+_SOURCE = ("Masterson, Miller and Grogan, J. Sound Vib. 249(3), 2002 (empirical model); docs/model.md section "
+           "'Interface loads and disturbance model'")
+
+
+# ----------------------------------------------------------------------------- checks
+
+def _check_families(families) -> tuple[str, ...]:
+    if isinstance(families, str):
+        families = (families,)
+    try:
+        families = tuple(families)
+    except TypeError:
+        raise ValueError(f"families = {families!r} is not a sequence: must be names among {list(FAMILIES)}") from None
+    bad = [f for f in families if f not in FAMILIES]
+    if not families or bad or len(set(families)) != len(families):
+        raise ValueError(f"families = {list(families)} is not valid: must be distinct names among {list(FAMILIES)}"
+                         + (f" (unknown: {bad})" if bad else ""))
+    return families
+
+
+def _check_settings(amplification_factor, min_speeds, min_above_floor) -> None:
+    if isinstance(min_above_floor, bool) or not isinstance(min_above_floor, (int, float, np.integer, np.floating)) \
+            or not (np.isfinite(min_above_floor) and min_above_floor >= 0):
+        raise ValueError(f"min_above_floor = {min_above_floor!r} is out of range: must be a finite number >= 0")
+    if isinstance(amplification_factor, bool) or not isinstance(amplification_factor, (int, float, np.integer, np.floating)) \
+            or not (np.isfinite(amplification_factor) and amplification_factor > 1):
+        raise ValueError(f"amplification_factor = {amplification_factor!r} is out of range: must be a finite number > 1")
+    if isinstance(min_speeds, bool) or not isinstance(min_speeds, (int, np.integer)) or min_speeds < 2:
+        raise ValueError(f"min_speeds = {min_speeds!r} is out of range: must be an integer >= 2")
+
+
+def _check_runup(runup, families, min_speeds) -> None:
+    if not isinstance(runup, xr.Dataset):
+        raise ValueError(f"runup is a {type(runup).__name__}: must be an xarray.Dataset (a run-up study result)")
+    missing = [n for n in REQUIRED if n not in runup.variables]
+    if missing:
+        raise ValueError(f"runup lacks {missing}: not a run-up study result with a peak catalogue (needs "
+                         f"{list(REQUIRED)})")
+    if "config" not in runup.dims or runup["speed_rpm"].dims != ("config",):
+        raise ValueError(f"runup speed_rpm dims = {runup['speed_rpm'].dims}: not a run-up, must be one speed per "
+                         f"configuration along ('config',)")
+    if not np.issubdtype(runup["speed_rpm"].dtype, np.number):
+        raise ValueError(f"runup speed_rpm dtype = {runup['speed_rpm'].dtype}: must be numeric [rpm]")
+    expected = {"line_frequency": {"config", "peak"}, "peak_amplitude": {"config", "peak", "channel"},
+                "peak_phase": {"config", "peak", "channel"}, "peak_separable": {"config", "peak"},
+                "status": {"config"}}
+    for name, dims in expected.items():
+        if name in runup.variables and set(runup[name].dims) != dims:
+            raise ValueError(f"runup {name} dims = {runup[name].dims}: must be {tuple(sorted(dims))}")
+    if runup["peak_kind"].dims != ("peak",):
+        raise ValueError(f"runup peak_kind dims = {runup['peak_kind'].dims}: must be ('peak',)")
+    speed = np.asarray(runup["speed_rpm"].values, dtype=float)
+    distinct = np.unique(speed[np.isfinite(speed) & (speed > 0)])
+    if distinct.size < min_speeds:
+        raise ValueError(f"runup has {distinct.size} distinct positive speeds in {speed.size} configurations: not a "
+                         f"run-up, must have >= min_speeds = {min_speeds}")
+    channels = [str(c) for c in runup["channel"].values] if "channel" in runup.coords else []
+    for family in families:
+        absent = [c for c in FAMILIES[family][1] if c not in channels]
+        if absent:
+            raise ValueError(f"runup has no interface channel(s) {absent} for family {family!r}: channels are "
+                             f"{channels} (the run-up must record the interface loads)")
+
+
+# ----------------------------------------------------------------------------- fit
+
+def _fmt_ratio(q: float) -> str:
+    return f"{q:.0f}" if q >= 10 else f"{q:.2g}"
+
+
+def _ranges(speed: np.ndarray, ratio: np.ndarray, flag: np.ndarray, largest: bool) -> str:
+    """Contiguous runs of flagged configurations in speed order, "2400-2600 rpm (x3.1)", joined by ", ";
+    the ratio shown is the run's largest (``largest``) or smallest."""
+    order = np.argsort(speed, kind="stable")
+    s, q, f = speed[order], ratio[order], flag[order]
+    runs, i = [], 0
+    while i < s.size:
+        if not f[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < s.size and f[j + 1]:
+            j += 1
+        peak = float(q[i:j + 1].max() if largest else q[i:j + 1].min())
+        span = f"{s[i]:.0f}" if s[i] == s[j] else f"{s[i]:.0f}-{s[j]:.0f}"
+        runs.append(f"{span} rpm (x{_fmt_ratio(peak)})")
+        i = j + 1
+    return ", ".join(runs)
+
+
+def _family_amplitudes(amp, phase):
+    """(A, forward, backward) over (config, line) from the family's channels; forward and backward are
+    None for an axial family. For two channels X = A_x e^{i phi_x}, Y = A_y e^{i phi_y} the line traces
+    an ellipse x + i y = a+ e^{i w t} + conj(a-) e^{-i w t}, a+- = (X +- iY) / 2: a circle |a+| turning
+    from +x to +y (forward) plus one |a-| turning back; the semi-major axis |a+| + |a-| is the largest
+    radial load of the line over a period, the conservative amplitude."""
+    if amp.shape[-1] == 1:
+        return amp[..., 0], None, None
+    x = amp[..., 0] * np.exp(1j * phase[..., 0])
+    y = amp[..., 1] * np.exp(1j * phase[..., 1])
+    forward, backward = 0.5 * np.abs(x + 1j * y), 0.5 * np.abs(x - 1j * y)
+    return forward + backward, forward, backward
+
+
+def _coincident_aliases(runup, names, keep) -> dict[str, str]:
+    """Lines that are one line under several names (``peak_coincident_with``, e.g. IF_1 and Omega-OF_1:
+    the same lattice point): every name but the first in catalogue order is dropped from ``keep`` (in
+    place) and listed as an alias of the first, {first: "other, ..."}."""
+    if "peak_coincident_with" not in runup.variables:
+        return {}
+    index = {str(n): k for k, n in enumerate(names)}
+    text = np.asarray(runup["peak_coincident_with"].transpose("config", "peak").values).astype(str)
+    aliases: dict[str, list[str]] = {}
+    for k, name in enumerate(names):
+        if not keep[k]:
+            continue
+        partners = {p for row in text[:, k] for p in row.split(",") if p and p in index}
+        first = min([index[p] for p in partners] + [k])
+        if first < k and keep[first]:
+            keep[k] = False
+            aliases.setdefault(str(names[first]), []).append(str(name))
+    return {k: ", ".join(v) for k, v in aliases.items()}
+
+
+def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial_force", "radial_moment"),
+                          amplification_factor: float = 2.0, min_speeds: int = 3,
+                          min_above_floor: float = 10.0) -> DisturbanceModel:
+    """Fit the empirical model A_i(Omega) = C_i Omega^2 (Masterson et al. 2002) to every speed-tied line
+    of a run-up, for each family of ``families`` (radial_force: interface_Fx, interface_Fy;
+    axial_force: interface_Fz; radial_moment: interface_Mx, interface_My).
+
+    runup: Dataset with ``speed_rpm`` (config) [rpm], ``line_frequency`` (config, peak) [Hz, NaN where
+    absent], ``peak_amplitude`` and ``peak_phase`` (config, peak, channel) [N or N m; rad], ``peak_kind``
+    (peak); optional ``peak_separable`` (config, peak) bool (default all True) and ``status`` (config)
+    int, 0 = ok (default all 0).
+
+    Lines: every kind but "natural" (a mode does not follow the speed). h_i = line_frequency / f_Omega
+    where the line is present (finite, > 0 Hz); a line whose ratio varies by more than RATIO_RTOL
+    relative, or that is never present, is skipped (``skip_reason``; h NaN).
+    Amplitude per configuration: axial, the channel's amplitude; radial, the semi-major axis
+    |a+| + |a-| of the line's ellipse in the two channels (the largest radial load over a period), with
+    the forward and backward whirl parts |a+|, |a-| kept (forward: turning from +x to +y).
+    Fit: over the usable configurations (status 0, line present, separable, finite amplitude, speed
+    > 0, and at least ``min_above_floor`` times its floor, ``peak_above_floor``, in one of the family's
+    channels where the run-up has it: a line at the floor is no disturbance to model), least squares C = sum(A Omega^2) / sum(Omega^4); a line with fewer than ``min_speeds`` of them
+    is skipped. fit_residual = ||A - C Omega^2|| / ||A|| over them. The usable configurations sorted by
+    speed where A / (C Omega^2) > amplification_factor form the amplified ranges (resonances the model
+    misses), those below 1 / amplification_factor the attenuated ones, each written
+    "2400-2600 rpm (x3.1)" with its extreme ratio; a configuration that is not usable neither joins nor
+    splits a run.
+
+    Returns a DisturbanceModel; ValueError for input that is not a run-up with interface channels.
+    """
+    families = _check_families(families)
+    _check_settings(amplification_factor, min_speeds, min_above_floor)
+    _check_runup(runup, families, min_speeds)
+    speed = np.asarray(runup["speed_rpm"].values, dtype=float)
+    f_omega = speed / 60.0
+    omega = 2.0 * np.pi * f_omega  # rad/s: the unit the empirical coefficients are defined in
+    n_config = speed.size
+    names = np.asarray(runup.indexes["peak"] if "peak" in runup.indexes else
+                       [f"peak_{p}" for p in range(runup.sizes["peak"])]).astype(str)
+    kinds = np.asarray(runup["peak_kind"].values).astype(str)
+    keep = kinds != "natural"
+    ignored = names[~keep].tolist()
+    aliases = _coincident_aliases(runup, names, keep)
+    names, kinds = names[keep], kinds[keep]
+    peaks = np.nonzero(keep)[0]
+    n_line = names.size
+
+    line_hz = np.asarray(runup["line_frequency"].transpose("config", "peak").values, dtype=float)[:, peaks]
+    valid_speed = np.isfinite(f_omega) & (f_omega > 0)
+    present = np.isfinite(line_hz) & (line_hz > 0) & valid_speed[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(present, line_hz / np.where(valid_speed, f_omega, 1.0)[:, None], np.nan)
+    harmonic = np.full(n_line, np.nan)
+    line_reason = np.full(n_line, "", dtype=object)
+    for k in range(n_line):
+        r = ratio[present[:, k], k]
+        if r.size == 0:
+            line_reason[k] = "absent at every speed"
+            continue
+        h = float(np.median(r))
+        spread = float(np.max(np.abs(r - h)) / h)
+        if spread > RATIO_RTOL:
+            line_reason[k] = (f"not a fixed multiple of the speed (line_frequency / f_Omega varies by {spread:.2g} "
+                              f"relative, more than {RATIO_RTOL:g})")
+        else:
+            harmonic[k] = h
+    tied = np.isfinite(harmonic)
+
+    status_ok = (np.asarray(runup["status"].values) == 0) if "status" in runup.variables else np.ones(n_config, bool)
+    if "peak_separable" in runup.variables:
+        separable = np.asarray(runup["peak_separable"].transpose("config", "peak").values, dtype=bool)[:, peaks]
+    else:
+        separable = np.ones((n_config, n_line), bool)
+    base_usable = status_ok[:, None] & present & separable & tied[None, :]
+    w = np.where(valid_speed, omega, 0.0)[:, None] ** 2  # Omega^2, (config, 1)
+
+    n_family = len(families)
+    shape = (n_family, n_line)
+    coefficient = np.full(shape, np.nan)
+    residual, forward_fraction = np.full(shape, np.nan), np.full(shape, np.nan)
+    speed_min, speed_max = np.full(shape, np.nan), np.full(shape, np.nan)
+    n_speeds = np.zeros(shape, np.int64)
+    amplified, attenuated = np.full(shape, "", dtype=object), np.full(shape, "", dtype=object)
+    reason = np.full(shape, "", dtype=object)
+    usable_all = np.zeros((n_family, n_line, n_config), bool)
+    model_ratio = np.full((n_family, n_line, n_config), np.nan)
+    per_family = {}
+    for i, family in enumerate(families):
+        kind, channels = FAMILIES[family]
+        amp = np.asarray(runup["peak_amplitude"].sel(channel=list(channels))
+                         .transpose("config", "peak", "channel").values, dtype=float)[:, peaks]
+        phase = np.asarray(runup["peak_phase"].sel(channel=list(channels))
+                           .transpose("config", "peak", "channel").values, dtype=float)[:, peaks]
+        a, forward, backward = _family_amplitudes(amp, phase)
+        per_family[family] = (a, forward, backward)
+        usable = base_usable & np.isfinite(a)
+        if "peak_above_floor" in runup.variables:
+            above = np.asarray(runup["peak_above_floor"].sel(channel=list(channels))
+                               .transpose("config", "peak", "channel").values, dtype=float)[:, peaks]
+            usable &= np.nanmax(np.where(np.isfinite(above), above, -np.inf), axis=-1) >= min_above_floor
+        if forward is not None:
+            usable &= np.isfinite(forward) & np.isfinite(backward)
+        n = usable.sum(axis=0)
+        fit = n >= min_speeds
+        au = np.where(usable, a, 0.0)
+        wu = np.where(usable, w, 0.0)
+        num, den = (au * wu).sum(axis=0), (wu * wu).sum(axis=0)
+        c = np.full(n_line, np.nan)
+        np.divide(num, den, out=c, where=fit & (den > 0))
+        fit &= np.isfinite(c)
+        dev = np.sqrt((np.where(usable, a - np.nan_to_num(c) * w, 0.0) ** 2).sum(axis=0))
+        norm = np.sqrt((au**2).sum(axis=0))
+        res = np.where(norm > 0, dev / np.where(norm > 0, norm, 1.0), 0.0)  # all-zero amplitudes: C = 0, exact
+        if forward is not None:
+            num_f = (np.where(usable, forward, 0.0) * wu).sum(axis=0)
+            frac = np.full(n_line, np.nan)
+            np.divide(num_f, num, out=frac, where=fit & (num > 0))
+            forward_fraction[i] = frac
+        coefficient[i] = np.where(fit, c, np.nan)
+        residual[i] = np.where(fit, res, np.nan)
+        n_speeds[i] = n
+        usable_all[i] = usable.T
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q_all = a / (np.where(fit & (c > 0), c, np.nan)[None, :] * np.where(valid_speed[:, None], w, np.nan))
+        model_ratio[i] = q_all.T
+        for k in range(n_line):
+            if not tied[k]:
+                reason[i, k] = line_reason[k]
+                continue
+            if not fit[k]:
+                reason[i, k] = (f"too few usable speeds ({int(n[k])} < min_speeds = {min_speeds}; usable: status 0, "
+                                f"line present, separable, finite amplitude, >= {min_above_floor:g} x floor)")
+                continue
+            s = speed[usable[:, k]]
+            speed_min[i, k], speed_max[i, k] = float(s.min()), float(s.max())
+            if c[k] > 0:
+                q = q_all[usable[:, k], k]
+                amplified[i, k] = _ranges(s, q, q > amplification_factor, largest=True)
+                attenuated[i, k] = _ranges(s, q, q < 1.0 / amplification_factor, largest=False)
+
+    fam_kind = [FAMILIES[f][0] for f in families]
+    dims2 = ("family", "line")
+    data = {
+        "harmonic_number": ("line", harmonic, {
+            "units": "1", "long_name": "line frequency over the wheel speed frequency f_Omega = speed_rpm / 60"}),
+    }
+    for kind in ("force", "moment"):
+        if kind in fam_kind:
+            mask = np.array([k == kind for k in fam_kind])[:, None]
+            data[f"{kind}_coefficient"] = (dims2, np.where(mask, coefficient, np.nan), {
+                "units": COEFFICIENT_UNITS[kind],
+                "long_name": f"{kind} coefficient C_i of the empirical model A_i = C_i Omega^2 (Omega in rad/s); "
+                             f"NaN for the {'moment' if kind == 'force' else 'force'} families"})
+    data.update({
+        "fit_residual": (dims2, residual, {"units": "1", "long_name": "relative residual ||A - C Omega^2|| / ||A||"}),
+        "forward_fraction": (dims2, forward_fraction, {
+            "units": "1", "long_name": "forward-whirl share C+ / C of a radial line (1 forward circle, 0 backward, "
+                                       "0.5 straight-line); NaN for the axial family"}),
+        "speed_min_rpm": (dims2, speed_min, {"units": "rpm", "long_name": "lowest speed used in the fit"}),
+        "speed_max_rpm": (dims2, speed_max, {"units": "rpm", "long_name": "highest speed used in the fit"}),
+        "n_speeds": (dims2, n_speeds, {"units": "1", "long_name": "configurations used in the fit"}),
+        "amplified_ranges": (dims2, amplified.astype(str), {
+            "long_name": f"speed ranges where A / (C Omega^2) > {amplification_factor:g}, with the largest ratio"}),
+        "attenuated_ranges": (dims2, attenuated.astype(str), {
+            "long_name": f"speed ranges where A / (C Omega^2) < 1/{amplification_factor:g}, with the smallest ratio"}),
+        "skip_reason": (dims2, reason.astype(str), {"long_name": "why the line was not fitted ('' if fitted)"}),
+        "model_ratio": (("family", "line", "config"), model_ratio, {
+            "units": "1", "long_name": "amplitude over the fitted model, A / (C Omega^2)"}),
+        "usable": (("family", "line", "config"), usable_all, {
+            "long_name": "configuration used in the fit (status 0, line present, separable, finite amplitude)"}),
+    })
+    for family in families:
+        kind = FAMILIES[family][0]
+        a, forward, backward = per_family[family]
+        unit = AMPLITUDE_UNITS[kind]
+        label = family.replace("_", " ")
+        data[f"{family}_amplitude"] = (("line", "config"), a.T, {
+            "units": unit, "long_name": f"{label} amplitude of the line"
+                                        + (" (semi-major axis |a+| + |a-| of its ellipse)" if forward is not None else "")})
+        if forward is not None:
+            data[f"{family}_forward"] = (("line", "config"), forward.T, {
+                "units": unit, "long_name": f"forward whirl {label} amplitude |a+| (turning from +x to +y)"})
+            data[f"{family}_backward"] = (("line", "config"), backward.T, {
+                "units": unit, "long_name": f"backward whirl {label} amplitude |a-|"})
+    coords = {
+        "family": ("family", list(families)),
+        "line": ("line", names.tolist()),
+        "line_kind": ("line", kinds.tolist()),
+        "line_aliases": ("line", [aliases.get(str(n), "") for n in names],
+                         {"long_name": "other catalogue names of the same line (same frequency at every speed)"}),
+        "coefficient_unit": ("family", [COEFFICIENT_UNITS[k] for k in fam_kind]),
+        "amplitude_unit": ("family", [AMPLITUDE_UNITS[k] for k in fam_kind]),
+        "speed_rpm": ("config", speed, {"units": "rpm", "long_name": "wheel speed"}),
+    }
+    if "config" in runup.indexes:
+        coords["config"] = ("config", np.asarray(runup.indexes["config"]))
+    attrs = {
+        "title": "empirical harmonic disturbance model A_i = C_i Omega^2",
+        "source": _SOURCE,
+        "amplification_factor": float(amplification_factor),
+        "min_speeds": int(min_speeds),
+        "min_above_floor": float(min_above_floor),
+        "ratio_rtol": RATIO_RTOL,
+        "ignored_lines": ", ".join(ignored),
+        "ignored_reason": "natural-frequency lines: their frequency does not follow the speed",
+        "radial_amplitude": "semi-major axis |a+| + |a-| of the line's ellipse, a+- = (X +- iY) / 2 with "
+                            "X = A_x e^(i phi_x), Y = A_y e^(i phi_y): the largest radial load over a period",
+    }
+    return DisturbanceModel(xr.Dataset(data, coords=coords, attrs=attrs))
+
+
+# ----------------------------------------------------------------------------- result
+
+@dataclass(frozen=True, eq=False)
+class DisturbanceModel:
+    """The fitted empirical model (fit_disturbance_model). ``dataset`` (dims family, line; config for
+    the per-configuration amplitudes) holds everything and round-trips through NetCDF:
+    DisturbanceModel(read_dataset(path)) is the same model."""
+
+    dataset: xr.Dataset
+
+    def __post_init__(self):
+        ds = self.dataset
+        if not isinstance(ds, xr.Dataset) or not {"family", "line"} <= set(ds.dims) \
+                or "harmonic_number" not in ds or "fit_residual" not in ds:
+            raise ValueError("dataset is not a disturbance model: must have dims family, line and harmonic_number, "
+                             "fit_residual (from fit_disturbance_model)")
+
+    @property
+    def families(self) -> tuple[str, ...]:
+        return tuple(str(f) for f in self.dataset["family"].values)
+
+    def _family(self, family) -> str:
+        if family not in self.families:
+            raise ValueError(f"family = {family!r} is not in this model: must be one of {list(self.families)}")
+        return family
+
+    @property
+    def coefficient(self) -> xr.DataArray:
+        """C_i (family, line), force families in kg m and moment families in kg m2 (coordinate
+        ``coefficient_unit``; no units attribute, the array mixes two)."""
+        ds = self.dataset
+        c = xr.full_like(ds["fit_residual"], np.nan)
+        for kind in ("force", "moment"):
+            if f"{kind}_coefficient" in ds:
+                c = c.fillna(ds[f"{kind}_coefficient"])
+        c.attrs = {"long_name": "coefficient C_i of A_i = C_i Omega^2 (unit: coefficient_unit)"}
+        return c.assign_coords(coefficient_unit=ds["coefficient_unit"]).rename("coefficient")
+
+    def _stack(self, variables, families, long_name) -> xr.DataArray:
+        ds = self.dataset
+        values = np.stack([np.asarray(ds[v].transpose("line", "config").values, dtype=float) for v in variables])
+        coords = {"family": list(families), "line": ds["line"], "config": ds["config"], "speed_rpm": ds["speed_rpm"],
+                  "amplitude_unit": ("family", [str(ds["amplitude_unit"].sel(family=f).values) for f in families])}
+        return xr.DataArray(values, dims=("family", "line", "config"), coords=coords,
+                            attrs={"long_name": f"{long_name} (unit: amplitude_unit)"})
+
+    @property
+    def amplitudes(self) -> xr.DataArray:
+        """The amplitudes A (family, line, config) the fit saw, N or N m by family (coordinate
+        ``amplitude_unit``; no units attribute, the array may mix two), with coordinates speed_rpm
+        (config) and usable (family, line, config: used in the fit)."""
+        a = self._stack([f"{f}_amplitude" for f in self.families], self.families,
+                        "line amplitude (radial: semi-major axis of the ellipse)")
+        return a.assign_coords(usable=self.dataset["usable"].transpose("family", "line", "config")).rename("amplitude")
+
+    @property
+    def whirl(self) -> xr.Dataset:
+        """Forward and backward whirl amplitudes |a+|, |a-| (family, line, config) of the radial families
+        (their sum is the amplitude; forward turns from +x to +y), coordinate ``amplitude_unit``."""
+        radial = [f for f in self.families if f"{f}_forward" in self.dataset]
+        if not radial:
+            raise ValueError(f"the model has no radial family (families: {list(self.families)}): no whirl split")
+        return xr.Dataset({part: self._stack([f"{f}_{part}" for f in radial], radial, f"{part} whirl amplitude")
+                           for part in ("forward", "backward")})
+
+    def table(self, family: str | None = None) -> pd.DataFrame:
+        """The fitted lines as a DataFrame (TABLE_COLUMNS): family, line, h, C, unit, fit_residual,
+        speed_min_rpm, speed_max_rpm, n_speeds, amplified_ranges, attenuated_ranges; the families in
+        the model's order, then C descending. ``family``: only that one."""
+        families = self.families if family is None else (self._family(family),)
+        ds, coefficient = self.dataset, self.coefficient
+        rows = []
+        for f in families:
+            c = np.asarray(coefficient.sel(family=f).values, dtype=float)
+            one = ds.sel(family=f)
+            for k in np.argsort(-np.where(np.isfinite(c), c, -np.inf), kind="stable"):
+                if not np.isfinite(c[k]):
+                    continue
+                rows.append({
+                    "family": f, "line": str(ds["line"].values[k]), "h": float(ds["harmonic_number"].values[k]),
+                    "C": float(c[k]), "unit": str(one["coefficient_unit"].values),
+                    "fit_residual": float(one["fit_residual"].values[k]),
+                    "speed_min_rpm": float(one["speed_min_rpm"].values[k]),
+                    "speed_max_rpm": float(one["speed_max_rpm"].values[k]),
+                    "n_speeds": int(one["n_speeds"].values[k]),
+                    "amplified_ranges": str(one["amplified_ranges"].values[k]),
+                    "attenuated_ranges": str(one["attenuated_ranges"].values[k]),
+                    "aliases": str(ds["line_aliases"].values[k]) if "line_aliases" in ds else "",
+                })
+        return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
+
+    def skipped(self, family: str | None = None) -> pd.DataFrame:
+        """The lines not fitted: columns family, line, reason (natural lines are listed in
+        dataset.attrs['ignored_lines'] instead)."""
+        families = self.families if family is None else (self._family(family),)
+        reason = self.dataset["skip_reason"]
+        rows = [{"family": f, "line": str(line), "reason": str(r)} for f in families
+                for line, r in zip(self.dataset["line"].values, reason.sel(family=f).values) if str(r)]
+        return pd.DataFrame(rows, columns=["family", "line", "reason"])
+
+    def plot(self, *, family: str = "radial_force", top: int = 6, axes=None):
+        """plot_disturbance_model(self, ...): C_i against h_i and the ``top`` largest lines over speed."""
+        from ..plotting import plot_disturbance_model
+
+        return plot_disturbance_model(self, family=family, top=top, axes=axes)

@@ -1,0 +1,35 @@
+"""CSV export of result tables (pandas DataFrames): written to a temporary name and renamed, like the
+NetCDF files; read back to an equal DataFrame."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pandas as pd
+
+from ._netcdf import atomic_output
+
+_NAN = "NaN"  # written for a missing number, so that an empty text field stays an empty string
+
+
+def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
+    """Write ``table`` to ``path`` as CSV (a header row, no index column; floats in full precision,
+    missing numbers as NaN, empty strings as empty fields); returns the path."""
+    if not isinstance(table, pd.DataFrame):
+        raise ValueError(f"table is a {type(table).__name__}: must be a pandas.DataFrame")
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"{path}: is a directory")
+    with atomic_output(path) as tmp:
+        table.to_csv(tmp, index=False, na_rep=_NAN)
+    return path
+
+
+def read_table(path: str | os.PathLike) -> pd.DataFrame:
+    """The CSV table at ``path`` (as write_table writes it): only NaN is read as missing, so empty
+    text fields come back as empty strings."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such table")
+    return pd.read_csv(path, keep_default_na=False, na_values=[_NAN])

@@ -1,0 +1,142 @@
+"""Which catalogue lines a configuration's excitation sources can make (docs/model.md, Line frequencies;
+docs/lines.md).
+
+Every line of the wheel lies on the lattice p f_c + q f_o + s f_s of the cage frequency f_c, the outer
+race's frequency relative to the cage f_o = f - f_c, and the ball spin f_s (Omega = f_c + f_o; paper
+Eqs. 47-48). Each source perturbs ball j like exp(i (a phi_j + nu t)), phi_j = omega_c t + 2 pi j / N_b
+its azimuth, with a per-ball order a and a lattice frequency nu (docs/model.md, Waviness):
+
+- imbalance: the whirl of the outer race, forward and backward, a = 1, nu = -+Omega;
+- inner-race harmonic of order k (radial or axial): geometric a = k, nu = 0; paper a = 1, nu = (k - 1) omega_c
+  (the printed phase lacks the order multiplier);
+- outer-race harmonic of order k: geometric a = k, nu = -k Omega (the race turns); paper a = 1,
+  nu = k omega_o - omega_c;
+- ball harmonic of order n: a = 0, nu = n omega_s.
+
+The bearing sums the balls: the radial force and the tilt moments (sum of Q_j e^{+-i phi_j}) keep a
+pattern where a +- 1 is a multiple of N_b, at frequency nu + (a +- 1) omega_c; the axial force
+(sum of Q_j) where a is, at nu + a omega_c. The linear response carries the sources' own lines; the
+bearing's nonlinearity adds the products of two patterns (a1 + a2, nu1 + nu2). A catalogue line is
+possible when one of these lands on its lattice point; ball-to-ball differences (per-ball phases of a
+ball waviness) break the N_b-fold symmetry, and then every a counts. Lines beyond second order in the
+sources are left out: they lie far below the floor at waviness and imbalance amplitudes of practice.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+
+from .._params import Parameters
+
+_INNER = ("inner_radial", "inner_axial")
+_OUTER = ("outer_radial", "outer_axial")
+
+
+def _canonical(lattice: np.ndarray) -> np.ndarray:
+    """Lattice points (..., 3) with the sign that makes the first nonzero entry positive (|frequency|)."""
+    first = np.take_along_axis(lattice, np.argmax(lattice != 0, axis=-1)[..., None], axis=-1)
+    return lattice * np.where(first < 0, -1, 1)
+
+
+def _patterns(params: Parameters, waviness: bool) -> tuple[np.ndarray, int]:
+    """(rows of (a, p, q, s), symmetry order): the first-order per-ball patterns of the sources, their
+    conjugates included, and N_b (1 when ball-to-ball differences break the symmetry)."""
+    w, geometric = params.waviness, params.model.waviness_phase == "geometric"
+    rows = []
+    if params.wheel.static_imbalance > 0 or params.wheel.dynamic_imbalance > 0:
+        rows += [(1, -1, -1, 0), (1, 1, 1, 0)]
+    symmetry = params.bearing.n_balls
+    if waviness:
+        for k in sorted({h.order for s in _INNER for h in getattr(w, s)}):
+            rows.append((k, 0, 0, 0) if geometric else (1, k - 1, 0, 0))
+        for k in sorted({h.order for s in _OUTER for h in getattr(w, s)}):
+            rows.append((k, -k, -k, 0) if geometric else (1, -1, k, 0))
+        for n in sorted({h.order for h in w.ball}):
+            rows.append((0, 0, 0, n))
+        if w.ball and len(set(w.ball_phase_offsets)) > 1:
+            symmetry = 1
+    patterns = np.array(rows, dtype=np.int64).reshape(-1, 4)
+    return np.concatenate([patterns, -patterns]), symmetry
+
+
+def _lines_of(patterns: np.ndarray, symmetry: int) -> np.ndarray:
+    """Canonical lattice points (m, 3) of the bearing-force lines of ``patterns`` (radial: a +- 1,
+    axial: a, each a multiple of ``symmetry``)."""
+    a, nu = patterns[:, 0], patterns[:, 1:]
+    out = []
+    for shift in (-1, 0, 1):
+        ball_sum = a + shift  # the per-ball order that the sum over the balls keeps
+        keep = ball_sum % symmetry == 0
+        point = nu[keep].copy()
+        point[:, 0] += ball_sum[keep]
+        out.append(point)
+    points = _canonical(np.concatenate(out))
+    return points[np.any(points != 0, axis=1)]
+
+
+@functools.lru_cache(maxsize=4096)
+def _reachable(patterns_key: bytes, n_rows: int, symmetry: int) -> frozenset:
+    patterns = np.frombuffer(patterns_key, dtype=np.int64).reshape(n_rows, 4)
+    pairs = (patterns[:, None, :] + patterns[None, :, :]).reshape(-1, 4)
+    points = np.concatenate([_lines_of(patterns, symmetry), _lines_of(np.unique(pairs, axis=0), symmetry)])
+    return frozenset(map(tuple, np.unique(points, axis=0).tolist()))
+
+
+def reachable_lines(params: Parameters, *, waviness: bool = True) -> frozenset:
+    """Canonical lattice points (p, q, s) of every line that the sources of ``params`` make, up to
+    second order (module docstring); ``waviness=False``: smooth bearings, the imbalance alone."""
+    patterns, symmetry = _patterns(params, waviness)
+    return _reachable(patterns.tobytes(), patterns.shape[0], symmetry)
+
+
+def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness: bool = True) -> xr.DataArray:
+    """(config, peak) True where the configuration's sources can make the catalogue line (lattice
+    coordinates ``peak_cage_order``, ``peak_outer_order``, ``peak_spin_order`` of line_catalogue);
+    natural-frequency and extra lines are always possible (they have no lattice point)."""
+    if len(params) != lines.sizes.get("config", 1):
+        raise ValueError(f"params has {len(params)} configurations, lines has {lines.sizes.get('config', 1)}: "
+                         f"must be one Parameters per configuration")
+    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
+    lattice = _canonical(lattice.astype(np.int64))
+    on_lattice = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)
+    out = np.ones((len(params), lattice.shape[0]), bool)
+    for c, p in enumerate(params):
+        reach = reachable_lines(p, waviness=waviness)
+        out[c] = ~on_lattice | np.array([tuple(x) in reach for x in lattice.tolist()])
+    return xr.DataArray(out, dims=("config", "peak"), coords={"peak": lines["peak"].values},
+                        attrs={"long_name": "the configuration's sources can make the line (docs/lines.md)"})
+
+
+def restrict_to_sources(lines: xr.Dataset, params: Sequence[Parameters], *, waviness: bool = True) -> xr.Dataset:
+    """``lines`` with the frequency of every line that the configuration's sources cannot make set to
+    NaN (absent: never fitted, never found, never makes a real line "unresolved"); ``line_possible``
+    (config, peak) records which."""
+    possible = possible_lines(lines, params, waviness=waviness)
+    frequency = lines["line_frequency"].transpose("config", "peak")
+    out = lines.assign(line_frequency=frequency.where(possible.values))
+    out["line_frequency"].attrs = lines["line_frequency"].attrs
+    out["line_possible"] = (("config", "peak"), possible.values, possible.attrs)
+    return out
+
+
+def wheel_line_catalogue(params: Sequence[Parameters], *, waviness: bool = True, inner_orders: int = 12,
+                         outer_orders: int = 12, spin_orders: int = 2, combinations: bool = True,
+                         natural_hz=None) -> xr.Dataset:
+    """The line catalogue of each configuration of ``params`` (one Parameters each, at its
+    operation.speed_rpm): frequencies from the ball kinematics at the nominal contact angle
+    (docs/model.md section 1: omega_c = (1 + gamma) Omega / 2, omega_s = (d_e / 2 d_b)(1 - gamma^2) Omega),
+    restricted to the lines the configuration's sources can make (``restrict_to_sources``)."""
+    from ..bearing import ball_kinematics
+    from ._lines import line_catalogue
+
+    kin = [ball_kinematics(p.bearing, p.material, p.operation.speed_rpm) for p in params]
+    hz = 1 / (2 * np.pi)
+    lines = line_catalogue(np.array([k.speed for k in kin]) * hz, np.array([k.cage_speed for k in kin]) * hz,
+                           np.array([k.spin_speed for k in kin]) * hz, inner_orders=inner_orders,
+                           outer_orders=outer_orders, spin_orders=spin_orders, combinations=combinations,
+                           natural_hz=natural_hz)
+    return restrict_to_sources(lines, params, waviness=waviness)
