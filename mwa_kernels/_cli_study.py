@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-PLOT_KINDS = ("campbell", "waterfall", "spectrum", "effect", "map", "mc")
+PLOT_KINDS = ("campbell", "waterfall", "spectrum", "psd", "effect", "map", "mc")
 
 
 def add_study_commands(sub) -> None:

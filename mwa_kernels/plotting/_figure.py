@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-KINDS = ("campbell", "waterfall", "spectrum", "effect", "map", "mc")
+KINDS = ("campbell", "waterfall", "spectrum", "psd", "effect", "map", "mc")
 
 
 def _need(kind: str, **given) -> None:
@@ -38,7 +38,7 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
     is_campbell = "frequency_hz" in ds and "mode" in ds.dims
     if (kind == "campbell") != is_campbell:
         raise ValueError(f"--kind {kind} does not fit this dataset ({'a Campbell' if is_campbell else 'a response'} "
-                         f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, effect, map or mc'})")
+                         f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, psd, effect, map or mc'})")
     from . import _study, _study_maps
 
     if kind == "campbell":
@@ -50,6 +50,10 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
         return _study.plot_waterfall(_one_per_value(ds, by), channel, by=by, max_frequency_hz=max_frequency_hz, path=path)
     if kind == "spectrum":
         return _study.plot_spectrum(ds, config, channel, max_frequency_hz=max_frequency_hz, path=path)
+    if kind == "psd":
+        from ._psd import plot_psd
+
+        return plot_psd(ds, config, channel, max_frequency_hz=max_frequency_hz, path=path)
     if kind == "effect":
         _need(kind, by=by)
         return _study.plot_effect(_one_per_value(ds, by), by, channel=channel, path=path)

@@ -1,0 +1,46 @@
+"""The power spectral density of a channel with its cumulative RMS (docs/disturbance.md, Spectral
+densities). matplotlib is imported only when a figure is drawn."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._study_common import _finish, _pyplot
+
+
+def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequency_hz: float | None = None,
+             ax=None, path=None):
+    """One-sided PSD (log scale, left axis) and cumulative RMS over frequency (right axis) of ``channel``
+    for configuration ``config`` of a dataset with ``psd`` and ``cumulative_rms`` (a study with
+    spectrum.psd = true, or ``mwa simulate --psd -o``). ``ax``: the axes to draw on (default a new
+    figure); ``path``: save the figure there. Returns the figure."""
+    for name in ("psd", "cumulative_rms"):
+        if name not in ds:
+            raise ValueError(f"the dataset has no {name!r}: run the study with spectrum.psd = true "
+                             f"(or mwa simulate --psd -o OUT.nc)")
+    if channel not in ds.channel.values:
+        raise ValueError(f"channel = {channel!r} is not in the dataset (channels: {', '.join(ds.channel.values)})")
+    if not 0 <= config < ds.sizes["config"]:
+        raise ValueError(f"config = {config} is out of range: must be in [0, {ds.sizes['config'] - 1}]")
+    one = ds.isel(config=config).sel(channel=channel)
+    unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else ""
+    frequency = one.psd_frequency.values
+    keep = frequency > 0 if max_frequency_hz is None else (frequency > 0) & (frequency <= max_frequency_hz)
+    if ax is None:
+        fig, ax = _pyplot(path).subplots(figsize=(9.0, 4.5), layout="constrained")
+    else:
+        fig = ax.figure
+    density = np.asarray(one.psd.values, float)[keep]
+    ax.semilogy(frequency[keep], np.where(density > 0, density, np.nan), color="C0", lw=0.9)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"power spectral density [{unit}²/Hz]", color="C0")
+    ax.grid(True, which="both", alpha=0.3)
+    right = ax.twinx()
+    right.plot(frequency[keep], np.asarray(one.cumulative_rms.values, float)[keep], color="C3", lw=1.4)
+    right.set_ylabel(f"cumulative RMS from 0 Hz [{unit}]", color="C3")
+    right.set_ylim(bottom=0)
+    speed = float(one.speed_rpm) if "speed_rpm" in one.coords else float("nan")
+    attrs = ds.psd.attrs
+    ax.set_title(f"{channel} at {speed:g} rpm: Welch PSD ({attrs.get('window', '')} window, "
+                 f"{attrs.get('bin_hz', float('nan')):.3g} Hz bins) and cumulative RMS")
+    return _finish(fig, path)
