@@ -2,7 +2,9 @@
 per wall-clock second for batches of configurations of the full model (both bearings, every ball
 re-solved at every right-hand side, f64, the paper's waviness, default step).
 
-    python benchmarks/throughput.py [--sizes 1,64,256,1024,4096] [--t-end 0.05]
+    python benchmarks/throughput.py [--sizes 1,64,256,1024,4096] [--t-end 0.05] [--no-ball-share]
+
+The backend and precision are the runtime's (MWA_ARCH=cpu|cuda, MWA_PRECISION=f64|f32); the table says which.
 
 Prints the compile time, a table with the throughput and the cost of one right-hand side, and the
 share of the ball solves in it, from the cost's growth with the number of balls (runs with 6 and 12
@@ -25,13 +27,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="1,64,256,1024,4096")
     parser.add_argument("--t-end", type=float, default=0.05, help="simulated time per configuration [s]")
+    parser.add_argument("--no-ball-share", action="store_true", help="skip the ball-solve share (two 256-batch runs)")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
 
     start = time.perf_counter()
     simulate(t_end=2 * DEFAULT_DT * 5, sample_rate=1 / (2 * DEFAULT_DT))
     print(f"first call (Taichi init, compile or cache load of both kernels, a 10-step run): {time.perf_counter() - start:.2f} s")
-    print(f"step {DEFAULT_DT:g} s, RK4 (4 right-hand sides a step), 2 bearings x 12 balls")
+    info = mk.runtime_info()
+    print(f"step {DEFAULT_DT:g} s, RK4 (4 right-hand sides a step), 2 bearings x 12 balls; "
+          f"arch {info.arch}, precision {info.precision}")
     print()
     print("| configurations | wall [s] | start-up [s] | integration [s] | config-s / s, end to end "
           "| config-s / s, integration | right-hand side [us, per configuration] |")
@@ -47,6 +52,8 @@ def main() -> None:
         print(f"| {n} | {wall:.2f} | {wall - integration:.2f} | {integration:.2f} | {n * args.t_end / wall:.2f} "
               f"| {n * args.t_end / integration:.2f} | {1e6 * integration / rhs:.2f} |")
     print()
+    if args.no_ball_share:
+        return
     costs = {}
     for n_balls in (6, 12):
         params = mk.Parameters.paper().replace(bearing=dataclasses.replace(mk.Parameters.paper().bearing, n_balls=n_balls),

@@ -1,8 +1,18 @@
 """mwa_kernels: nonlinear vibration analysis of moment wheel assemblies on ball bearings.
 
-The model is that of Wang, Han, Luo and Qing (J. Sound Vib. 406, 2017), restated in MODEL.md.
+The model is that of Wang, Han, Luo and Qing (J. Sound Vib. 406, 2017), restated in docs/model.md.
 Importing the package does not start Taichi; the first solve does (see ``ensure_runtime``).
+
+The subpackages are attributes of the package, imported at first use: ``mk.bearing`` (per-ball
+bearing physics), ``mk.system`` (the 13-DOF matrices, interface loads), ``mk.linear`` (Campbell
+diagram, harmonic response), ``mk.dynamics`` (time integration), ``mk.spectra`` (spectra, line
+catalogue, line fit, PSD), ``mk.study`` (study files, runs, sensitivity and tolerance statistics),
+``mk.io`` (NetCDF and tables), ``mk.disturbance`` (the harmonic disturbance model), ``mk.plotting``
+(figures), ``mk.steady`` (steady-state line amplitudes by harmonic balance) and ``mk.tolerance``
+(tolerance design). None of them starts Taichi when imported.
 """
+
+import importlib as _importlib
 
 from ._config_io import dump_parameters, load_parameters, parameters_from_toml, parameters_to_toml
 from ._params import (BearingGeometry, Harmonic, Lubricant, Material, ModelOptions, Operation, Parameters,
@@ -12,9 +22,29 @@ from .bearing import (ball_kinematics, bearing_force, film_coefficient, hertz_co
 
 __version__ = "0.1.0"
 
+#: The public subpackages, imported lazily on first attribute access (``mk.linear``).
+SUBPACKAGES = ("bearing", "system", "linear", "dynamics", "spectra", "study", "io", "disturbance", "plotting",
+               "steady", "tolerance")
+
 __all__ = [
     "BearingGeometry", "Harmonic", "Lubricant", "Material", "ModelOptions", "Operation", "Parameters",
     "Waviness", "Wheel", "dump_parameters", "load_parameters", "parameters_from_toml", "parameters_to_toml",
     "ensure_runtime", "runtime_info", "ball_kinematics", "film_coefficient", "hertz_contact",
     "solve_load_distribution", "bearing_force", "__version__",
+    # the subpackages (SUBPACKAGES), imported at first use
+    "bearing", "system", "linear", "dynamics", "spectra", "study", "io", "disturbance", "plotting", "steady",
+    "tolerance",
 ]
+
+
+def __getattr__(name: str):
+    """``mk.linear`` and the other subpackages, imported on first use (none of them starts Taichi)."""
+    if name in SUBPACKAGES:
+        module = _importlib.import_module(f".{name}", __name__)
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(SUBPACKAGES))

@@ -29,12 +29,7 @@ def add_disturbance_command(sub) -> None:
 def _read_runup(path: str):
     from .io import read_dataset
 
-    try:
-        return read_dataset(path)
-    except FileNotFoundError:
-        raise
-    except OSError as exc:  # not a NetCDF file: bad input, not a crash
-        raise ValueError(f"{path}: cannot be read as a NetCDF dataset ({exc})") from None
+    return read_dataset(path)  # a missing or unreadable file is a one-line error of the I/O layer
 
 
 def _text(value: float, spec: str) -> str:

@@ -33,18 +33,22 @@ def add_study_commands(sub) -> None:
     plot.add_argument("-o", "--output", metavar="FIG.png", help="figure file (default OUT.<kind>.png)")
     plot.add_argument("--channel", default="bearing_Fy", help="channel (default bearing_Fy)")
     plot.add_argument("--config", type=int, default=0, help="configuration of a spectrum plot (default 0)")
-    plot.add_argument("--peak", default=None, help="peak of a map or mc plot (e.g. IF_4)")
+    plot.add_argument("--peak", default=None,
+                      help="line of an effect, map or mc plot (e.g. IF_4; effect: a comma-separated list); "
+                           "refused by the other kinds")
     plot.add_argument("--by", default=None, help="input of an effect or waterfall plot (default speed_rpm for waterfalls)")
     plot.add_argument("--x", default=None, help="input along x of a map")
     plot.add_argument("--y", default=None, help="input along y of a map")
     plot.add_argument("--limit", type=float, default=None, help="amplitude limit of an mc plot [N or N m]")
-    plot.add_argument("--max-frequency", type=float, default=None, metavar="HZ")
+    plot.add_argument("--max-frequency", type=float, default=None, metavar="HZ",
+                      help="upper end of the frequency axis (spectrum, waterfall, psd, effect) or of a Campbell plot")
+    plot.add_argument("--cdf", action="store_true", help="mc plot: the empirical CDF instead of the histogram")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from ._runtime import ensure_runtime
     from .study import invalid_report, load_study, prepare_design, resolve_window, run_study_to_file
-    from .study._execute import check_executor
+    from .study._execute import ExecutorLost, check_executor
 
     check_executor(args.workers, args.scheduler)  # before the study is read and the runtime started
     spec = load_study(args.study).with_settings(n=args.n, seed=args.seed, chunk_size=args.chunk_size)
@@ -67,6 +71,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         kept = f": the finished chunks are kept in {parts}, add --resume to continue" if parts.is_dir() else ""
         print(f"\nmwa: interrupted{kept}", file=sys.stderr)
         return 130
+    except ExecutorLost as exc:  # the Dask cluster went away: one line, the finished parts kept as above
+        parts = output.with_name(output.name + ".parts")
+        kept = f"; the finished chunks are kept in {parts}, add --resume to continue" if parts.is_dir() else ""
+        print(f"\nmwa: error: {exc}{kept}", file=sys.stderr)
+        return 2
+    import numpy as np
     import xarray as xr
 
     with xr.open_dataset(output) as ds:  # only the status is read back: the file may be large
@@ -74,10 +84,14 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"wrote {output}")
             return 0
         status, messages = ds.status.values, ds.status_message.values
+        lost = ds.balls_lost_contact.values if "balls_lost_contact" in ds else np.zeros(status.size)
     print(f"wrote {output}: {int((status == 0).sum())} of {status.size} configurations ok")
     for code in sorted(set(status[status != 0].tolist())):
         message = str(messages[status == code][0]).split(":")[0]
         print(f"  {int((status == code).sum())} x status {code}: {message}")
+    if ((status == 0) & (lost > 0)).any():  # ran and can be trusted, but say so (balls_lost_contact)
+        print(f"  {int(((status == 0) & (lost > 0)).sum())} of the ok configurations lost ball contacts during "
+              "the run (balls_lost_contact)")
     return 0
 
 
@@ -95,7 +109,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     ds = read_dataset(args.dataset)
     output = Path(args.output) if args.output else Path(args.dataset).with_suffix(f".{args.kind}.png")
     study_figure(ds, args.kind, output, channel=args.channel, config=args.config, peak=args.peak, by=args.by,
-                 x=args.x, y=args.y, limit=args.limit, max_frequency_hz=args.max_frequency)
+                 x=args.x, y=args.y, limit=args.limit, max_frequency_hz=args.max_frequency, cdf=args.cdf)
     print(f"wrote {output}")
     return 0
 

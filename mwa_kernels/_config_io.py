@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ._params import Harmonic, Parameters, Waviness
+from .io._profiles import profile_directory
 
 __all__ = [
     "parameters_to_dict",
@@ -50,6 +51,8 @@ def parameters_to_dict(params: Parameters) -> dict[str, dict[str, Any]]:
             value = getattr(obj, f.name)
             if f.metadata.get("kind") == "harmonics":
                 value = [_harmonic_dict(h) for h in value]
+            elif f.metadata.get("kind") == "ball_harmonics":  # one surface per ball
+                value = [[_harmonic_dict(h) for h in surface] for surface in value]
             elif isinstance(value, tuple):
                 value = list(value)
             table[f.name] = value
@@ -90,7 +93,18 @@ def _comment(meta: Mapping[str, Any]) -> str:
 
 
 def parameters_to_toml(params: Parameters) -> str:
-    """A complete TOML document for ``params``, every key commented with its doc and unit."""
+    """A complete TOML document for ``params``, every key commented with its doc and unit.
+
+    Parameters
+    ----------
+    params : Parameters
+        the parameters to write.
+
+    Returns
+    -------
+    str
+        the TOML text; parameters_from_toml reads it back to equal parameters.
+    """
     lines = [_HEADER]
     data = parameters_to_dict(params)
     for sec in dataclasses.fields(params):
@@ -101,7 +115,13 @@ def parameters_to_toml(params: Parameters) -> str:
                          "[model].waviness_phase")
         for f in dataclasses.fields(obj):
             value = data[sec.name][f.name]
-            if f.metadata.get("kind") == "harmonics" and value:
+            if value is None:  # an optional key not set (TOML has no null): shown, commented out
+                lines.append(f"# {f.name} = (not set){_comment(f.metadata)}")
+            elif f.metadata.get("kind") == "ball_harmonics" and value:
+                lines.append(f"{f.name} = [{_comment(f.metadata)}")
+                lines.extend(f"    {_toml_value(surface)}," for surface in value)
+                lines.append("]")
+            elif f.metadata.get("kind") == "harmonics" and value:
                 # One harmonic per line: a multi-line array, commented after its '['.
                 lines.append(f"{f.name} = [{_comment(f.metadata)}")
                 lines.extend(f"    {_toml_value(h)}," for h in value)
@@ -116,21 +136,85 @@ def parameters_from_toml(text: str, base: Parameters | None = None) -> Parameter
     """Parse TOML ``text`` and override ``base`` (default :meth:`Parameters.paper`) with it.
 
     A TOML syntax error raises ValueError carrying tomllib's message.
+
+    Parameters
+    ----------
+    text : str
+        TOML text with any subset of the parameter tables.
+    base : Parameters, optional
+        the parameters the text overrides (default: the paper's).
+
+    Returns
+    -------
+    Parameters
+        ``base`` with the text's values, validated.
+
+    Raises
+    ------
+    ValueError
+        a TOML syntax error, an unknown key (named by its full path) or an invalid value.
     """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"invalid TOML: {exc}") from exc
+    except RecursionError:  # tomllib recurses once per nesting level of arrays and inline tables
+        raise ValueError("invalid TOML: nested too deeply (arrays or inline tables)") from None
     return parameters_from_dict(data, base)
 
 
+def read_toml_text(path: str | os.PathLike[str]) -> str:
+    """The text of a TOML file: UTF-8, a byte-order mark (as some editors write) accepted; a file that
+    is not UTF-8 text is a ValueError naming it."""
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{os.fspath(path)}: not a UTF-8 text file (byte {exc.start}: {exc.reason})") from None
+
+
 def load_parameters(path: str | os.PathLike[str], *, base: Parameters | None = None) -> Parameters:
-    """Read a TOML parameter file (UTF-8); missing keys keep ``base``'s (the paper's) values."""
-    with open(path, encoding="utf-8") as fh:
-        return parameters_from_toml(fh.read(), base)
+    """Read a TOML parameter file (UTF-8, a byte-order mark accepted); missing keys keep ``base``'s
+    (the paper's) values. An error in the file is a ValueError naming it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        a TOML file with any subset of the tables of `mwa config --dump`.
+    base : Parameters, optional
+        the parameters the file overrides (default: the paper's).
+
+    Returns
+    -------
+    Parameters
+        ``base`` with the file's values, validated.
+
+    Raises
+    ------
+    ValueError
+        a syntax error, an unknown key or an invalid value, naming the file and the key path.
+    FileNotFoundError
+        no file at ``path``.
+    """
+    text = read_toml_text(path)
+    # measured waviness profiles named in the file are found relative to the file itself
+    with profile_directory(os.path.dirname(os.path.abspath(path))):
+        try:
+            return parameters_from_toml(text, base)
+        except ValueError as exc:
+            raise ValueError(f"{os.fspath(path)}: {exc}") from None
 
 
 def dump_parameters(params: Parameters, path: str | os.PathLike[str]) -> None:
-    """Write ``params`` as a complete, commented TOML file (UTF-8)."""
+    """Write ``params`` as a complete, commented TOML file (UTF-8).
+
+    Parameters
+    ----------
+    params : Parameters
+        the parameters to write.
+    path : str or os.PathLike
+        the file to write.
+    """
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(parameters_to_toml(params))

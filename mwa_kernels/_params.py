@@ -92,7 +92,9 @@ def _validate_fields(obj: Any) -> None:
     for f in dataclasses.fields(obj):
         meta, value, kind = f.metadata, getattr(obj, f.name), f.metadata.get("kind")
         label, unit = f"{section}.{f.name}" if section else f.name, meta.get("unit", "-")
-        if kind in ("float", "int"):
+        if kind == "optional" and value is None:
+            continue  # not given: the class decides what stands in for it
+        if kind in ("float", "int", "optional"):
             value = _as_number(label, value, unit, integer=kind == "int")
             _check_range(label, value, unit, meta, integer=kind == "int")
         elif kind == "choice":
@@ -118,26 +120,51 @@ def _check_keys(path: str, given: Any, allowed: list[str]) -> None:
 
 _POS = {"min_exclusive": 0.0}
 _NONNEG = {"min": 0.0}
+#: Highest waviness order. At 500 the inner race's wavelength (78.5 mm / 500 = 0.16 mm) is about twice
+#: the Hertz contact's width along the rolling direction at the paper's preload (~0.07 mm): shorter waves
+#: are roughness, averaged over by the contact, which the point-contact waviness model cannot do.
+MAX_WAVINESS_ORDER = 500
+#: The paper's nominal contact angle (Table 2) [deg], used when neither it nor a clearance is given.
+DEFAULT_CONTACT_ANGLE_DEG = 15.0
+#: Largest |ball diameter deviation| as a fraction of d_b (the interference model keeps K and m_b at d_b).
+MAX_DIAMETER_DEVIATION = 0.01
+#: Default traction coefficient mu of a lubricated contact, the friction it can carry per unit normal load:
+#: the order of the limiting traction of bearing oils in EHL contacts, 0.05-0.1 (docs/model.md, Friction).
+DEFAULT_TRACTION_COEFFICIENT = 0.1
 
 
 @dataclass(frozen=True, slots=True)
 class BearingGeometry:
-    """B7004C angular contact ball bearing geometry (paper Table 2). Lengths in m."""
+    """Ball bearing geometry; defaults the B7004C angular contact ball bearing (paper Table 2). Lengths
+    in m. The free contact angle is given (``contact_angle_deg``) or follows from a diametral clearance
+    (``diametral_clearance``, a deep-groove bearing's catalogue figure); ``ball_diameter_deviations``
+    gives each ball's size (the ball set's variation)."""
 
     _SECTION: ClassVar[str] = "bearing"
 
     n_balls: int = _p(12, "-", "number of balls N_b", kind="int", min=3)
     ball_diameter: float = _p(6e-3, "m", "ball diameter d_b", **_POS)
     pitch_diameter: float = _p(31e-3, "m", "pitch diameter d_e", **_POS)
-    contact_angle_deg: float = _p(15.0, "deg", "nominal contact angle beta0",
-                                  min=0.0, max_exclusive=45.0)
+    contact_angle_deg: float | None = _p(None, "deg", "nominal (free) contact angle beta0; 15 deg (Table 2) "
+                                         "unless diametral_clearance is given", kind="optional",
+                                         min=0.0, max_exclusive=45.0)
+    diametral_clearance: float | None = _p(None, "m", "diametral clearance P_d, instead of contact_angle_deg: "
+                                           "cos beta_f = 1 - P_d / (2 A_0), A_0 = r_gi + r_go - d_b "
+                                           "(docs/model.md, Clearance)", kind="optional", min=0.0)
     inner_groove_radius: float = _p(3.1e-3, "m", "inner groove curvature radius r_gi", **_POS)
     outer_groove_radius: float = _p(3.1e-3, "m", "outer groove curvature radius r_go", **_POS)
     raceway_control_inner: float = _p(1.0, "-", "raceway-control coefficient lambda_i", **_NONNEG)
     raceway_control_outer: float = _p(1.0, "-", "raceway-control coefficient lambda_o", **_NONNEG)
+    ball_diameter_deviations: tuple[float, ...] = field(default=(), metadata={
+        "unit": "m", "kind": "floats", "doc": "per-ball diameter deviation from ball_diameter (the ball set's "
+        "size variation, ISO 3290-1 ball grades); empty: every ball d_b (docs/model.md, Ball-size variation)"})
 
     def __post_init__(self) -> None:
         _validate_fields(self)
+        label = "bearing.ball_diameter_deviations"
+        deviations = _as_list(label, self.ball_diameter_deviations, "a list of real numbers [m]")
+        object.__setattr__(self, "ball_diameter_deviations", tuple(
+            _as_number(f"{label}[{j}]", v, "m") for j, v in enumerate(deviations)))
         d_b = self.ball_diameter
         _check_range("bearing.pitch_diameter", self.pitch_diameter, "m",
                      {"min_exclusive": d_b}, bound_name="ball_diameter")
@@ -145,6 +172,40 @@ class BearingGeometry:
             # r_g <= r_b would give a conformal or negative groove offset L0 = r_g - r_b.
             _check_range(f"bearing.{name}", getattr(self, name), "m",
                          {"min_exclusive": d_b / 2}, bound_name="ball_diameter/2")
+        self._check_clearance()
+        n_dev = len(self.ball_diameter_deviations)
+        if n_dev not in (0, self.n_balls):
+            raise ValueError(f"bearing.ball_diameter_deviations has {n_dev} entries: must be empty or one "
+                             f"per ball (bearing.n_balls = {self.n_balls})")
+        for j, dev in enumerate(self.ball_diameter_deviations):
+            # the deviation acts as an interference at both contacts, with the Hertz constants and the
+            # ball's mass kept at d_b: an error of |dev| / d_b relative, so the deviation stays small
+            if abs(dev) > MAX_DIAMETER_DEVIATION * d_b:
+                raise ValueError(f"bearing.ball_diameter_deviations[{j}] = {_fmt(dev)} m is out of range: "
+                                 f"must be in [-{_fmt(MAX_DIAMETER_DEVIATION * d_b)}, "
+                                 f"{_fmt(MAX_DIAMETER_DEVIATION * d_b)}] m (ball_diameter / 100)")
+
+    def _check_clearance(self) -> None:
+        """The contact angle, or the free contact angle from the clearance (docs/model.md, Clearance)."""
+        if self.diametral_clearance is None:
+            if self.contact_angle_deg is None:
+                object.__setattr__(self, "contact_angle_deg", DEFAULT_CONTACT_ANGLE_DEG)
+            return
+        if self.contact_angle_deg is not None:
+            raise ValueError(f"bearing.contact_angle_deg = {_fmt(self.contact_angle_deg)} deg and "
+                             f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m are both given: "
+                             "give one of them (the free contact angle follows from the clearance and the "
+                             "groove radii)")
+        a0 = self.groove_centre_distance
+        cos_f = 1.0 - self.diametral_clearance / (2.0 * a0)
+        limit = 2.0 * a0 * (1.0 - math.cos(math.radians(45.0)))
+        if not self.diametral_clearance < limit:
+            angle = math.degrees(math.acos(max(cos_f, -1.0)))
+            raise ValueError(f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m does not fit the "
+                             f"geometry: with A_0 = inner_groove_radius + outer_groove_radius - ball_diameter = "
+                             f"{a0:.6g} m it gives a free contact angle (bearing.contact_angle_deg) of "
+                             f"{angle:.4g} deg, which must be in [0, 45) deg: diametral_clearance must be "
+                             f"< {limit:.6g} m")
 
     # Derived quantities, MODEL.md section 1 ("Derived") and section 4 (L_i0, L_o0).
     @property
@@ -154,8 +215,51 @@ class BearingGeometry:
 
     @property
     def contact_angle(self) -> float:
-        """beta0 [rad]."""
-        return math.radians(self.contact_angle_deg)
+        """beta0 [rad]: the contact angle given, or the free contact angle beta_f of the clearance,
+        cos beta_f = 1 - P_d / (2 A_0) (docs/model.md, Clearance; the free contact angle of Harris and
+        Kotzalas, Rolling Bearing Analysis, and of ISO/TS 16281:2008)."""
+        if self.contact_angle_deg is not None:
+            return math.radians(self.contact_angle_deg)
+        return math.acos(1.0 - self.diametral_clearance / (2.0 * self.groove_centre_distance))
+
+    @property
+    def free_contact_angle_deg(self) -> float:
+        """beta0 [deg], given or from the clearance."""
+        return math.degrees(self.contact_angle)
+
+    @property
+    def groove_centre_distance(self) -> float:
+        """A_0 = r_gi + r_go - d_b [m]: distance of the groove-curvature centres when the ball touches
+        both grooves unloaded (= L_i0 + L_o0)."""
+        return self.inner_groove_radius + self.outer_groove_radius - self.ball_diameter
+
+    @property
+    def clearance(self) -> float:
+        """P_d [m]: the diametral clearance given, or the one of the contact angle given,
+        P_d = 2 A_0 (1 - cos beta0) (the same relation; docs/model.md, Clearance)."""
+        if self.diametral_clearance is not None:
+            return self.diametral_clearance
+        return 2.0 * self.groove_centre_distance * (1.0 - math.cos(self.contact_angle))
+
+    @property
+    def axial_play(self) -> float:
+        """Total axial play P_e = 2 A_0 sin beta0 [m]: the axial travel of the outer ring between the
+        free-contact positions on either flank of the grooves (docs/model.md, Clearance)."""
+        return 2.0 * self.groove_centre_distance * math.sin(self.contact_angle)
+
+    @property
+    def centred_offset(self) -> float:
+        """A_0 sin beta0 [m]: the axial displacement w of the free-contact position (u = 0 of the load
+        distribution) from the centred position, the groove-curvature centres in one radial plane (rings
+        concentric and coplanar for grooves centred in their rings: ISO/TS 16281, catalogues)."""
+        return 0.5 * self.axial_play
+
+    @property
+    def ball_radius_deviations(self) -> tuple[float, ...]:
+        """Per-ball radius deviations Delta d_j / 2 [m] (all zero when none are given)."""
+        if not self.ball_diameter_deviations:
+            return (0.0,) * self.n_balls
+        return tuple(0.5 * d for d in self.ball_diameter_deviations)
 
     @property
     def gamma(self) -> float:
@@ -217,6 +321,9 @@ class Lubricant:
     viscosity: float = _p(1.2e-3, "Pa s", "viscosity at ambient pressure eta0", **_POS)
     pressure_viscosity: float = _p(2.2e-8, "1/Pa", "pressure-viscosity coefficient alpha_p",
                                    **_NONNEG)
+    traction_coefficient: float = _p(DEFAULT_TRACTION_COEFFICIENT, "-", "traction coefficient mu: the "
+                                     "raceway-control friction of a contact is limited to mu Q, smoothly "
+                                     "(docs/model.md, Friction)", **_POS)
 
     def __post_init__(self) -> None:
         _validate_fields(self)
@@ -232,6 +339,9 @@ class Harmonic:
 
     def __post_init__(self) -> None:
         _validate_fields(self)
+        if self.order > MAX_WAVINESS_ORDER:
+            raise ValueError(f"order = {self.order} is out of range: must be <= {MAX_WAVINESS_ORDER} "
+                             "(MAX_WAVINESS_ORDER: higher orders are roughness, not waviness)")
 
 
 _SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
@@ -249,7 +359,15 @@ class Waviness:
 
     Each surface is a tuple of :class:`Harmonic` (amplitudes in m, phases in rad); lists and
     ``{order, amplitude, phase}`` dicts are accepted and converted. ``ball_phase_offsets``
-    [rad] is empty or one extra phase per ball (ball-to-ball variation).
+    [rad] is empty or one extra phase per ball (ball-to-ball variation). ``balls`` is empty or one
+    surface per ball, that ball's own waviness on top of ``ball``.
+
+    A surface (or a ball's) may instead be a measured profile, ``{profile = "file.csv", orders =
+    [2, 60], threshold = 1e-9, ...}`` (bearing/_profile.py: a least-squares Fourier fit; a relative
+    path is taken from the TOML file's directory): its harmonics are fitted here, in the surface's own
+    angle, and the surface is listed in ``profile_surfaces``, so that the phases are turned into the
+    configuration's convention where they are used (``surface_harmonics``; docs/model.md, Measured
+    waviness).
     """
 
     _SECTION: ClassVar[str] = "waviness"
@@ -262,14 +380,34 @@ class Waviness:
     ball: tuple[Harmonic, ...] = _surface("ball waviness w")
     ball_phase_offsets: tuple[float, ...] = field(default=(), metadata={
         "unit": "rad", "kind": "floats", "doc": "per-ball phase offset of the ball waviness"})
+    balls: tuple[tuple[Harmonic, ...], ...] = field(default=(), metadata={
+        "unit": "m", "kind": "ball_harmonics", "doc": "each ball's own waviness, added to `ball` (empty, or one "
+        "list of harmonics {order, amplitude, phase} or one {profile = ...} per ball)"})
+    profile_surfaces: tuple[str, ...] = field(default=(), metadata={
+        "unit": "-", "kind": "names", "doc": "surfaces fitted to a measured profile: their phases are the "
+        "surface's own angle, turned into the configuration's phase convention when used (docs/model.md, "
+        "Measured waviness)"})
 
     def __post_init__(self) -> None:
+        label = "waviness.profile_surfaces"
+        measured = set(_as_list(label, self.profile_surfaces, "a list of surface names"))
         for name in _SURFACES:
-            object.__setattr__(self, name, _to_harmonics(f"waviness.{name}", getattr(self, name)))
+            value = getattr(self, name)
+            if isinstance(value, Mapping):  # a measured profile, fitted here (surface sense)
+                measured.add(name)
+            object.__setattr__(self, name, _to_harmonics(f"waviness.{name}", value))
+        for name in measured:
+            if name not in _SURFACES:
+                raise ValueError(f"{label} names {name!r}: must be one of {', '.join(_SURFACES)}")
+        object.__setattr__(self, "profile_surfaces", tuple(n for n in _SURFACES if n in measured))
         label = "waviness.ball_phase_offsets"
         offsets = _as_list(label, self.ball_phase_offsets, "a list of real numbers [rad]")
         object.__setattr__(self, "ball_phase_offsets", tuple(
             _as_number(f"{label}[{j}]", v, "rad") for j, v in enumerate(offsets)))
+        label = "waviness.balls"
+        balls = _as_list(label, self.balls, "a list with one surface per ball")
+        object.__setattr__(self, "balls", tuple(
+            _to_harmonics(f"{label}[{j}]", v) for j, v in enumerate(balls)))
 
     @classmethod
     def smooth(cls) -> Waviness:
@@ -285,15 +423,38 @@ class Waviness:
 
     def max_harmonics(self) -> int:
         """The largest number of harmonics on any one surface (sizes the kernel arrays)."""
-        return max(len(getattr(self, name)) for name in _SURFACES)
+        return max([len(getattr(self, name)) for name in _SURFACES] + [len(b) for b in self.balls])
 
     @property
     def is_smooth(self) -> bool:
         """True when no surface carries a harmonic."""
         return self.max_harmonics() == 0
 
+    def surface_harmonics(self, name: str, convention: str) -> tuple[Harmonic, ...]:
+        """Surface ``name``'s harmonics as the kernels read them in the phase ``convention``
+        (MODEL.md section 3): as given, except for a surface fitted to a measured profile. Its phases
+        are the surface's own, the profile read at the contact, which the geometric convention takes as
+        they are; the paper's printed outer-race phase n (Omega - omega_c) t runs against the race angle
+        phi_j - Omega t of the contact, so there the phases change sign (then the reference ball, j = 0,
+        reads the profile at its contact in both; docs/model.md, Measured waviness)."""
+        harmonics = getattr(self, name)
+        if convention == "paper" and name in self.profile_surfaces and name.startswith("outer"):
+            return tuple(Harmonic(h.order, h.amplitude, -h.phase) for h in harmonics)
+        return harmonics
+
+    def with_surfaces(self, **surfaces: Any) -> Waviness:
+        """A copy with the given surfaces replaced (harmonic lists, or profile tables); a surface
+        given as harmonics is no longer a measured one."""
+        _check_keys("waviness", surfaces, list(_SURFACES) + ["balls", "ball_phase_offsets"])
+        kept = tuple(n for n in self.profile_surfaces if n not in surfaces)
+        return dataclasses.replace(self, profile_surfaces=kept, **surfaces)
+
 
 def _to_harmonics(label: str, value: Any) -> tuple[Harmonic, ...]:
+    if isinstance(value, Mapping):  # {profile = "file.csv", orders = [2, 60], ...}: a measured profile
+        from .bearing._profile import harmonics_from_profile_table
+
+        return harmonics_from_profile_table(label, value)
     out = []
     for i, item in enumerate(_as_list(label, value, "a list of {order, amplitude, phase}")):
         where = f"{label}[{i}]"
@@ -410,10 +571,12 @@ class Parameters:
             value, cls = getattr(self, f.name), f.metadata["type"]
             if not isinstance(value, cls):
                 raise _wrong_type(f.name, value, cls.__name__)
-        n_off, n_balls = len(self.waviness.ball_phase_offsets), self.bearing.n_balls
-        if n_off not in (0, n_balls):
-            raise ValueError(f"waviness.ball_phase_offsets has {n_off} entries: must be empty "
-                             f"or one per ball (bearing.n_balls = {n_balls})")
+        n_balls = self.bearing.n_balls
+        for name in ("ball_phase_offsets", "balls"):
+            count = len(getattr(self.waviness, name))
+            if count not in (0, n_balls):
+                raise ValueError(f"waviness.{name} has {count} entries: must be empty "
+                                 f"or one per ball (bearing.n_balls = {n_balls})")
 
     @classmethod
     def paper(cls) -> Parameters:
@@ -449,5 +612,15 @@ class Parameters:
             if not isinstance(sub, Mapping):
                 raise _wrong_type(name, sub, "a table of keys")
             _check_keys(name, sub, [f.name for f in dataclasses.fields(current)])
+            sub = dict(sub)
+            if name == "bearing":
+                # the contact angle and the clearance are alternatives: the one given replaces the other
+                given = [k for k in ("contact_angle_deg", "diametral_clearance") if sub.get(k) is not None]
+                if len(given) == 1:
+                    sub.setdefault("diametral_clearance" if given[0] == "contact_angle_deg" else "contact_angle_deg",
+                                   None)
+            if name == "waviness" and "profile_surfaces" not in sub:
+                # a surface given as harmonics is no longer a measured one
+                sub["profile_surfaces"] = tuple(n for n in current.profile_surfaces if n not in sub)
             changes[name] = dataclasses.replace(current, **sub)
         return dataclasses.replace(self, **changes)

@@ -48,6 +48,25 @@ def ensure_runtime(arch: str | None = None, precision: str | None = None) -> Run
 
     Without arguments an already running runtime is returned as it is; with arguments that differ
     from the running one a RuntimeError says so.
+
+    Parameters
+    ----------
+    arch : str, optional
+        'cpu', 'cuda' or 'vulkan' (default: the MWA_ARCH environment variable, else 'cpu').
+    precision : str, optional
+        'f64' or 'f32' (default: MWA_PRECISION, else 'f64').
+
+    Returns
+    -------
+    RuntimeInfo
+        the running runtime's arch, precision and numpy dtype.
+
+    Raises
+    ------
+    ValueError
+        an arch or precision that is not one of the above.
+    RuntimeError
+        settings that differ from those of the runtime already running in this process.
     """
     global _state
     with _lock:
@@ -93,5 +112,11 @@ def _init_taichi(arch_name: str, precision_name: str) -> None:
 
 
 def runtime_info() -> RuntimeInfo | None:
-    """The running runtime's settings, or None before the first kernel call."""
+    """The running runtime's settings, or None before the first kernel call.
+
+    Returns
+    -------
+    RuntimeInfo or None
+        the running runtime's settings; None before the first solve.
+    """
     return _state

@@ -1,5 +1,7 @@
-"""The ``mwa`` command line: ``mwa config`` and ``mwa bearing`` (more commands come with the
-system model and the studies). Bad arguments give one line on stderr and exit code 2."""
+"""The ``mwa`` command line: ``mwa config``, ``bearing``, ``campbell``, ``simulate``, the study and
+disturbance commands. Bad arguments give one line on stderr and exit code 2; a result with a failed
+configuration, one that fails the physical screen or balls that lost contact exits with 1 unless
+``--allow-contact-loss`` expects the lost contacts (_cli_checks.py)."""
 
 from __future__ import annotations
 
@@ -16,6 +18,11 @@ from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
 from ._cli_study import add_study_commands
+from ._cli_tolerance import COMMANDS as TOLERANCE_COMMANDS
+from ._cli_tolerance import add_tolerance_command
+from ._cli_waviness import COMMANDS as WAVINESS_COMMANDS
+from ._cli_waviness import add_waviness_command
+from ._cli_checks import check_output, error_message, speed_list
 from ._params import Parameters
 from .io import write_dataset
 
@@ -40,10 +47,15 @@ def _build_parser() -> argparse.ArgumentParser:
 
     bearing = sub.add_parser("bearing", help="solve one bearing's load distribution and stiffness")
     bearing.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
-    bearing.add_argument("--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)")
+    bearing.add_argument("--preload", "--axial", type=float, metavar="N",
+                         help="axial load F_w [N], any sign, 0 included (default: operation.preload, the wheel's preload)")
     bearing.add_argument("--radial", type=float, default=0.0, metavar="N", help="radial load F_u along u [N]")
     bearing.add_argument("--moment", type=float, default=0.0, metavar="NM",
                          help="moment M_v about v, in the plane of the radial load [N m]")
+    bearing.add_argument("--load", metavar="FU,FV,FW,MU,MV",
+                         help="the whole external load [N, N, N, N m, N m] (instead of --preload, --radial, --moment)")
+    bearing.add_argument("--clearance", type=float, metavar="M",
+                         help="diametral clearance P_d [m] instead of the contact angle (bearing.diametral_clearance)")
     bearing.add_argument("--speed", type=float, metavar="RPM", help="wheel speed [rpm] (default: operation.speed_rpm)")
     bearing.add_argument("--formulation", choices=["consistent", "paper"], help="MODEL.md section 4")
     bearing.add_argument("--waviness-phase", choices=["paper", "geometric"], help="MODEL.md section 3")
@@ -52,6 +64,8 @@ def _build_parser() -> argparse.ArgumentParser:
                          help="use the configured waviness frozen at time T [s] (default: smooth races and balls)")
     bearing.add_argument("--json", action="store_true", help="print one JSON object in SI units (angles in rad)")
     bearing.add_argument("--plot", metavar="FILE.png", help="save a figure of the contact loads and angles")
+    bearing.add_argument("--allow-contact-loss", action="store_true",
+                         help="balls that lose contact are expected: exit code 0 (default 1; the outputs say so)")
 
     campbell = sub.add_parser("campbell", help="Campbell diagram of the linearised wheel")
     campbell.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
@@ -62,6 +76,11 @@ def _build_parser() -> argparse.ArgumentParser:
     campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
     campbell.add_argument("--json", action="store_true", help="print one JSON object")
     campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")
+    campbell.add_argument("--max-frequency", type=float, metavar="HZ",
+                          help="upper end of the Campbell diagram's frequency axis (default: 1.15 x the highest mode at the first speed)")
+    campbell.add_argument("--allow-contact-loss", action="store_true",
+                          help="balls that lose contact at the static equilibrium are expected: exit code 0 "
+                               "(default 1; the outputs say so)")
 
     simulate = sub.add_parser("simulate", help="nonlinear time response of the wheel (batched RK4 in Taichi)")
     simulate.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
@@ -80,22 +99,14 @@ def _build_parser() -> argparse.ArgumentParser:
                           help="add the power spectral densities (Welch) and cumulative RMS of the settled window "
                                "to OUT.nc and the summary")
     simulate.add_argument("--json", action="store_true", help="print a summary: status, and per channel the settled RMS and the line amplitudes")
+    simulate.add_argument("--allow-contact-loss", action="store_true",
+                          help="balls that lose contact are expected: run the configurations whose only fault at the "
+                               "physical screen is a lost contact, exit code 0 (default: not run, exit code 1)")
     add_study_commands(sub)
     add_disturbance_command(sub)
+    add_waviness_command(sub)
+    add_tolerance_command(sub)
     return parser
-
-
-def _speed_grid(text: str) -> list[float]:
-    try:
-        if ":" in text:
-            start, stop, count = text.split(":")
-            count = int(count)
-            if count < 1:
-                raise ValueError
-            return list(np.linspace(float(start), float(stop), count))
-        return [float(x) for x in text.split(",")]
-    except ValueError:
-        raise UsageError(f"--speeds {text!r} is invalid: use A:B:N (N >= 1 points) or a list S1,S2,...") from None
 
 
 def _parameters(args: argparse.Namespace, speed: float | None = None, preload: float | None = None) -> Parameters:
@@ -124,16 +135,34 @@ def _finite(name: str, value: float) -> float:
 
 
 def _cmd_bearing(args: argparse.Namespace) -> int:
-    for name in ("radial", "moment", "waviness_at"):
+    for name in ("preload", "radial", "moment", "waviness_at", "clearance"):
         value = getattr(args, name)
         if value is not None:
             _finite(name.replace("_", "-"), value)
-    params = _parameters(args, speed=args.speed, preload=args.preload)
+    check_output("--plot", args.plot)
+    # the bearing's own load case: any load, no axial load included (the wheel's preload rule,
+    # operation.preload > 0, is not for it)
+    params = _parameters(args, speed=args.speed)
+    if args.clearance is not None:
+        params = params.with_overrides({"bearing": {"diametral_clearance": args.clearance}})
+    from .bearing import bearing_load
     from .bearing import solve_load_distribution
+    from .dynamics import physical_screen
+    from .kernels import _layout as L
 
-    load = [args.radial, 0.0, params.operation.preload, 0.0, args.moment]
+    load = bearing_load(args.load, preload=args.preload, radial=args.radial, moment=args.moment,
+                        default_preload=params.operation.preload)
     ds = solve_load_distribution(params, load=load, waviness_time=args.waviness_at).isel(config=0)
     report = _bearing_report(ds, params)
+    # the screen of the configuration's bearing (the preload, its waviness): no wheel, no gravity here
+    screened = physical_screen(params, gravity=False)
+    reason = screened.reasons.get(0)
+    failed = screened.failures(args.allow_contact_loss)
+    report["screen"] = reason
+    report["allow_contact_loss"] = bool(args.allow_contact_loss)
+    report["contact_lost"] = report["balls_unloaded"] > 0 or 0 in screened.contact_lost
+    if 0 in failed and report["status"] == "converged":
+        report["status"], report["status_code"] = f"fails the physical screen: {reason}", L.STATUS_SCREENED
     if args.plot:
         from .plotting import plot_load_distribution
 
@@ -143,6 +172,13 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
         print(json.dumps(report))
     else:
         print(_bearing_table(report))
+        if report["balls_unloaded"]:
+            print(f"  {report['balls_unloaded']} of {params.bearing.n_balls} balls carry no load")
+        if reason and 0 not in failed:
+            print(f"  physical screen (allowed: --allow-contact-loss): {reason}")
+    # balls that carry no load under the given load are the answer of a bearing load case (a radial load
+    # on a deep-groove bearing unloads half of them), not a failure: they are reported, the exit is 0;
+    # the screen's contact loss (the configuration's own preload or waviness opens contacts) is not
     return 0 if report["status"] == "converged" else 1
 
 
@@ -153,6 +189,7 @@ def _bearing_report(ds, params: Parameters) -> dict:
             "Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer", "film_inner", "film_outer")}
         ball["azimuth"] = 2 * math.pi * j / params.bearing.n_balls
         ball["contact_lost"] = bool(ds.contact_lost_inner.values[j] or ds.contact_lost_outer.values[j])
+        ball["loaded"] = bool(ds.ball_loaded.values[j])
         balls.append(ball)
     stiffness = ds.linear_stiffness.values
     return {
@@ -167,6 +204,11 @@ def _bearing_report(ds, params: Parameters) -> dict:
         "K_inner": float(ds.K_inner),
         "K_outer": float(ds.K_outer),
         "displacement": [float(x) for x in ds.displacement.values],
+        "displacement_centred": [float(x) for x in ds.displacement_centred.values],
+        "contact_angle_deg": float(ds.contact_angle_deg),
+        "diametral_clearance": float(ds.diametral_clearance),
+        "axial_play": float(ds.axial_play),
+        "balls_loaded": int(ds.balls_loaded),
         "dofs": ["u", "v", "w", "theta_u", "theta_v"],
         "restoring_force": [float(x) for x in ds.restoring_force.values],
         "stiffness": [[float(x) for x in row] for row in stiffness],
@@ -180,17 +222,23 @@ def _bearing_report(ds, params: Parameters) -> dict:
 
 
 def _bearing_table(r: dict) -> str:
-    u = r["displacement"]
+    u, uc = r["displacement"], r["displacement_centred"]
     lines = [
         f"Bearing load distribution: {r['status']}",
         f"  formulation {r['formulation']}, Hertz {r['hertz']}, speed {r['speed_rpm']:g} rpm, "
         + ("smooth races and balls" if r["waviness_time"] is None
            else f"waviness ({r['waviness_phase']} phase) frozen at t = {r['waviness_time']:g} s"),
-        f"  load F_u {r['load'][0]:g} N, F_w (preload) {r['load'][2]:g} N, M_v {r['load'][4]:g} N m",
+        f"  load F_u {r['load'][0]:g} N, F_v {r['load'][1]:g} N, F_w (axial) {r['load'][2]:g} N, "
+        f"M_u {r['load'][3]:g} N m, M_v {r['load'][4]:g} N m",
+        f"  free contact angle {r['contact_angle_deg']:.4f} deg, diametral clearance {r['diametral_clearance'] * 1e6:.4f} um, "
+        f"axial play {r['axial_play'] * 1e6:.4f} um",
         f"  K_inner {r['K_inner']:.5e} N/m^1.5   K_outer {r['K_outer']:.5e} N/m^1.5",
         f"  F_c {r['centrifugal_force']:.4g} N   M_g {r['gyroscopic_moment']:.4g} N m",
-        f"  pre-deflection u {u[0] * 1e6:.4f} um, v {u[1] * 1e6:.4f} um, w {u[2] * 1e6:.4f} um, "
-        f"theta_u {u[3] * 1e3:.4f} mrad, theta_v {u[4] * 1e3:.4f} mrad",
+        f"  pre-deflection (from the free-contact position): u {u[0] * 1e6:.4f} um, v {u[1] * 1e6:.4f} um, "
+        f"w {u[2] * 1e6:.4f} um, theta_u {u[3] * 1e3:.4f} mrad, theta_v {u[4] * 1e3:.4f} mrad",
+        f"  displacement from the centred position:          u {uc[0] * 1e6:.4f} um, v {uc[1] * 1e6:.4f} um, "
+        f"w {uc[2] * 1e6:.4f} um, theta_u {uc[3] * 1e3:.4f} mrad, theta_v {uc[4] * 1e3:.4f} mrad",
+        f"  balls carrying load: {r['balls_loaded']} of {len(r['balls'])}",
         "",
         "  ball  azimuth   Q_i [N]   Q_o [N]  beta_i  beta_o  delta_i [um] delta_o [um]  h_i [nm]  h_o [nm]",
     ]
@@ -199,7 +247,9 @@ def _bearing_table(r: dict) -> str:
             f"  {j:4d} {math.degrees(b['azimuth']):7.1f}  {b['Q_inner']:8.3f}  {b['Q_outer']:8.3f}"
             f"  {math.degrees(b['beta_inner']):6.2f}  {math.degrees(b['beta_outer']):6.2f}"
             f"  {b['delta_inner'] * 1e6:11.4f}  {b['delta_outer'] * 1e6:11.4f}"
-            f"  {b['film_inner'] * 1e9:8.2f}  {b['film_outer'] * 1e9:8.2f}" + ("  lost contact" if b["contact_lost"] else ""))
+            f"  {b['film_inner'] * 1e9:8.2f}  {b['film_outer'] * 1e9:8.2f}"
+            + ("" if b["loaded"] else "  no load" if b["Q_inner"] <= 0 and b["Q_outer"] <= 0 else
+               "  lost contact"))
     lines += ["", "  stiffness -df/du (rows f_u f_v f_w m_u m_v; columns u v w theta_u theta_v; N/m, N/rad, N m/m, N m/rad)"
               + (" [paper: diagonal by finite differences]" if r["formulation"] == "paper" else "")]
     for row in r["stiffness"]:
@@ -210,27 +260,42 @@ def _bearing_table(r: dict) -> str:
 
 
 def _cmd_campbell(args: argparse.Namespace) -> int:
-    speeds = _speed_grid(args.speeds)
-    if any(not math.isfinite(x) or x < 0 or x > 1e5 for x in speeds):
-        raise ValueError(f"--speeds {args.speeds!r}: every speed must be in [0, 100000] rpm")
+    speeds = speed_list("--speeds", args.speeds)
     if args.modes < 1:
         raise ValueError(f"--modes = {args.modes} is out of range: must be >= 1")
+    if args.max_frequency is not None:  # a plot setting: refused, not ignored, without --plot
+        if not args.plot:
+            raise ValueError("--max-frequency sets the plot's frequency axis: it needs --plot FILE.png")
+        if not (math.isfinite(args.max_frequency) and args.max_frequency > 0):
+            raise ValueError(f"--max-frequency = {args.max_frequency:g} is out of range: must be a positive frequency [Hz]")
+    check_output("--plot", args.plot)
     params = _parameters(args, preload=args.preload)
+    from .dynamics import physical_screen
     from .linear import linearize, modal_analysis
 
     campbell = modal_analysis(linearize(params, speeds))
+    # the wheel as configured at each speed (its preload under its weight; the waviness does not enter)
+    screened = physical_screen([params.with_values("operation", speed_rpm=float(v)) for v in speeds], waviness=False)
+    failed = screened.failures(args.allow_contact_loss)
     n = min(args.modes, campbell.dataset.sizes["mode"])
     if args.plot:
-        campbell.plot(args.plot, n_modes=n)
+        campbell.plot(args.plot, n_modes=n, max_frequency_hz=args.max_frequency)
     report = campbell.to_json()
     for key in ("frequency_hz", "damping_ratio", "whirl"):
         report[key] = [row[:n] for row in report[key]]
     report["crossings"] = [c for c in report["crossings"] if c["mode"] < n]
+    report["screen"] = [{"speed_rpm": float(speeds[k]), "reason": r, "contact_lost": k in screened.contact_lost}
+                        for k, r in sorted(screened.reasons.items())]
+    report["allow_contact_loss"] = bool(args.allow_contact_loss)
     if args.json:
         print(json.dumps(report))
     else:
         print(_campbell_table(report))
-    return 0
+        for item in report["screen"][:5]:
+            print(f"  physical screen at {item['speed_rpm']:g} rpm: {item['reason']}")
+        if len(report["screen"]) > 5:
+            print(f"  ... and at {len(report['screen']) - 5} more speeds")
+    return 1 if failed else 0
 
 
 def _campbell_table(r: dict) -> str:
@@ -246,32 +311,46 @@ def _campbell_table(r: dict) -> str:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    speeds = None if args.speed is None else _speed_grid(args.speed)
-    if speeds is not None and any(not math.isfinite(x) or x < 0 or x > 1e5 for x in speeds):
-        raise ValueError(f"--speed {args.speed!r}: every speed must be in [0, 100000] rpm")
-    if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
-        raise ValueError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end)")
-    params = _parameters(args)
-    from .dynamics import DEFAULT_DT, simulate
+    from .dynamics import DEFAULT_DT, check_time_settings, simulate
 
-    ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=args.dt or DEFAULT_DT, sample_rate=args.sample_rate,
-                  waviness=not args.smooth, progress=True)
+    speeds = None if args.speed is None else speed_list("--speed", args.speed)
+    dt = DEFAULT_DT if args.dt is None else args.dt
+    # the settings under their option names, before --settle (which is checked against --t-end) and any work
+    check_time_settings(args.t_end, dt, args.sample_rate, n_configs=1 if speeds is None else len(speeds),
+                        names={"t_end": "--t-end", "dt": "--dt", "sample_rate": "--sample-rate"})
+    if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
+        raise ValueError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end = {args.t_end:g} s)")
+    check_output("-o", args.output)
+    params = _parameters(args)
+    ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=dt, sample_rate=args.sample_rate,
+                  waviness=not args.smooth, progress=True, allow_contact_loss=args.allow_contact_loss)
     params_list = [params.with_values("operation", speed_rpm=float(v)) for v in ds.speed_rpm.values]
     analysis = _settled_analysis(ds, params_list, args.settle, waviness=not args.smooth, psd=args.psd)
     if args.output:
         write_dataset(ds.assign({k: analysis[k] for k in ("psd", "cumulative_rms") if k in analysis}), args.output)
     summary = _simulation_summary(ds, analysis, args.settle)
+    summary["allow_contact_loss"] = bool(args.allow_contact_loss)
+    for c, row in enumerate(summary["configs"]):
+        row["contact_lost"] = bool(ds.contact_lost[c])
+        row["screen"] = str(ds.screen.values[c]) or None
     if args.json:
         print(json.dumps(summary))
     else:
         for c in summary["configs"]:
             print(f"config {c['config']}: {c['speed_rpm']:g} rpm, {c['status']}")
+            if c["balls_lost_contact"]:
+                print(f"  {c['balls_lost_contact']} balls lost contact during the run"
+                      + ("" if args.allow_contact_loss else " (--allow-contact-loss if expected)"))
+            if c["screen"] and c["status"] == "converged":
+                print(f"  physical screen (allowed: --allow-contact-loss): {c['screen']}")
             for name, value in c["channels"].items():
                 if value["rms"] is None:
                     continue
                 print(f"  {name:12s} RMS {value['rms']:.5g} {value['unit']}  Omega line {value['omega_amplitude']:.5g} "
                       f"{value['unit']}  ({len(value['lines'])} lines >= 10 x floor)")
-    return 0 if all(c["status"] == "converged" for c in summary["configs"]) else 1
+    ok = all(c["status"] == "converged" and (args.allow_contact_loss or not c["contact_lost"])
+             for c in summary["configs"])
+    return 0 if ok else 1
 
 
 def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bool):
@@ -325,17 +404,17 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
 
 
 _COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell, "simulate": _cmd_simulate,
-             **STUDY_COMMANDS, **DISTURBANCE_COMMANDS}
+             **STUDY_COMMANDS, **DISTURBANCE_COMMANDS, **WAVINESS_COMMANDS, **TOLERANCE_COMMANDS}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mwa`` console script; returns the exit code."""
+    """Entry point of the ``mwa`` console script; returns the exit code (see _cli_checks.py)."""
     try:
         args = _build_parser().parse_args(argv)
         return _COMMANDS[args.command](args)
-    except (UsageError, ValueError, RuntimeError, FileNotFoundError, FileExistsError, IsADirectoryError) as exc:
-        message = str(exc) if str(exc) else type(exc).__name__
-        print(f"mwa: error: {message}", file=sys.stderr)
+    except (UsageError, ValueError, RuntimeError, OSError, MemoryError) as exc:
+        # OSError: a missing, unreadable or unwritable file (a read-only folder); one line, no traceback
+        print(f"mwa: error: {error_message(exc)}", file=sys.stderr)
         return 2
 
 

@@ -24,7 +24,15 @@ monotone root solve (safeguarded Newton in ln(delta), then polished in delta):
 * Omega = 0: no film; delta is explicit and Q = K max(delta, 0)^1.5.
 
 Residuals: outer-race equilibrium load + f(u) = 0 (Eqs 23-24), and per ball
-R1 = R2 = 0 (Eqs 20-21). At Omega = 0 (F_c = M_g = 0) the ball equations are
+R1 = R2 = 0 (Eqs 20-21), their friction terms lambda M_g / d_b limited by the
+traction each contact can carry, m tanh(mu Q / m) (MODEL.md section 4,
+correction; ``traction_coefficient`` mu, absent: the literal equations).
+
+Beyond MODEL.md's paper case (issue 13): a diametral clearance P_d instead of
+the contact angle (cos beta0 = 1 - P_d / (2 A_0), A_0 = r_gi + r_go - d_b);
+per-ball diameter deviations, an interference of half the deviation at both
+contacts in either formulation; each ball's own waviness, read like the
+shared ball waviness without the per-ball phase offset. At Omega = 0 (F_c = M_g = 0) the ball equations are
 R1 = R2 = 0 <=> Q_i = Q_o and beta_i = beta_o, so the solve uses the
 equivalent smooth conditions beta_i - beta_o = 0 and
 delta_i - kappa delta_o = 0 (kappa = (K_o/K_i)^(2/3)); they coincide with
@@ -109,10 +117,16 @@ def derived_quantities(p: dict) -> dict:
     (MODEL.md sections 1 and 2)."""
     d_b = float(p["ball_diameter"])
     d_e = float(p["pitch_diameter"])
-    beta0 = math.radians(float(p["contact_angle_deg"]))
-    c0, s0 = math.cos(beta0), math.sin(beta0)
     r_gi = float(p["inner_groove_radius"])
     r_go = float(p["outer_groove_radius"])
+    if p.get("diametral_clearance") is not None:
+        # free contact angle of a clearance P_d: the groove centres, A_0 = r_gi + r_go - d_b apart
+        # when the ball touches both, are A_0 - P_d / 2 apart radially in the centred position
+        A_0 = r_gi + r_go - d_b
+        beta0 = math.acos(1.0 - float(p["diametral_clearance"]) / (2.0 * A_0))
+    else:
+        beta0 = math.radians(float(p["contact_angle_deg"]))
+    c0, s0 = math.cos(beta0), math.sin(beta0)
     E = float(p["elastic_modulus"])
     nu = float(p["poisson_ratio"])
     rho = float(p["density"])
@@ -163,7 +177,21 @@ def derived_quantities(p: dict) -> dict:
         A_i=film_prefactor(R_x_i, k_i), A_o=film_prefactor(R_x_o, k_o),
         lam_i=float(p["raceway_control_inner"]),
         lam_o=float(p["raceway_control_outer"]),
+        # traction coefficient mu: friction limited to m tanh(mu Q / m); None: the literal Eqs. 20-21
+        mu=None if p.get("traction_coefficient") is None else float(p["traction_coefficient"]),
     )
+
+
+def limited_friction(m: float, mu, Q):
+    """Raceway-control friction m = lambda M_g / d_b [N] limited by the traction mu Q of the contact
+    (MODEL.md section 4, correction): m tanh(mu Q / m), 0 for an open contact; m whatever Q if mu is
+    None (the equations as written)."""
+    Q = np.asarray(Q, dtype=float)
+    if mu is None:
+        return np.full_like(Q, m)
+    if m <= 0.0:
+        return np.zeros_like(Q)
+    return m * np.tanh(mu * Q / m)
 
 
 # --------------------------------------------------------------------------
@@ -226,6 +254,15 @@ def waviness_terms(p: dict, g: dict) -> dict:
     q_o = _harmonic_sum(wav.get("outer_axial"), race_outer, N)
     w_i = _harmonic_sum(wav.get("ball"), ball_inner, N)
     w_o = _harmonic_sum(wav.get("ball"), ball_outer, N)
+    # each ball's own waviness (no per-ball offset: its phases are its own), read like the shared one
+    for jj, own in enumerate(p.get("ball_own_waviness") or []):
+        for order, amplitude, phase in own:
+            n, A, th = float(order), float(amplitude), float(phase)
+            w_i[jj] += A * math.cos(n * omega_s * t + th)
+            if convention == "paper":
+                w_o[jj] += A * math.cos(n * omega_s * t + math.pi + th)
+            else:
+                w_o[jj] += A * math.cos(n * (omega_s * t + math.pi) + th)
     return dict(phi=phi, p_i=p_i, p_o=p_o, q_i=q_i, q_o=q_o, w_i=w_i, w_o=w_o,
                 d_zeta=p_o - p_i, d_eta=q_o - q_i)  # Eq 12
 
@@ -254,11 +291,14 @@ class _Contact:
     for the outer one.
     """
 
-    def __init__(self, formulation, L0, p_race, w_ball, K, A, E_prime, R_x, c0, s0):
+    def __init__(self, formulation, L0, p_race, w_ball, K, A, E_prime, R_x, c0, s0, size=0.0):
         self.formulation = formulation
         self.L0 = L0
         self.p_race = p_race
         self.w_ball = w_ball
+        # radius deviation of each ball (its size variation): an interference in both formulations,
+        # the ball being larger where the races put the groove centres
+        self.size = size
         self.K = K
         self.A = A
         self.E_prime = E_prime
@@ -297,12 +337,12 @@ class _Contact:
         st, dx, dy, norm = _stretch(L, a, b, self.c0, self.s0)
         dh_dx = np.where(self.film_is_capped(delta), 0.0, -_FILM_DELTA_EXP * h)  # dh/d(ln delta)
         if self.formulation == "paper":
-            S = st
+            S = st + self.size
             # d(|d| - L)/dL = cos(beta - beta0) - 1 and dL = -dh
             cos_rel = (dx * self.c0 + dy * self.s0) / norm
             dS_dx = -(cos_rel - 1.0) * dh_dx
         else:
-            S = st + h + self.w_ball
+            S = st + h + self.w_ball + self.size
             dS_dx = dh_dx
         return S, dS_dx, h, L, dx, dy
 
@@ -409,10 +449,12 @@ class _Bearing:
         self.formulation = p.get("formulation", "consistent")
         if self.formulation not in ("consistent", "paper"):
             raise ValueError(f"unknown formulation {self.formulation!r}")
+        sizes = np.asarray(p.get("ball_diameter_deviations") or np.zeros(self.N), dtype=float) / 2.0
+        self.size = sizes
         self.inner = _Contact(self.formulation, g["L_i0"], wav["p_i"], wav["w_i"],
-                              g["K_i"], g["A_i"], g["E_prime"], g["R_x_i"], g["c0"], g["s0"])
+                              g["K_i"], g["A_i"], g["E_prime"], g["R_x_i"], g["c0"], g["s0"], sizes)
         self.outer = _Contact(self.formulation, g["L_o0"], wav["p_o"], wav["w_o"],
-                              g["K_o"], g["A_o"], g["E_prime"], g["R_x_o"], g["c0"], g["s0"])
+                              g["K_o"], g["A_o"], g["E_prime"], g["R_x_o"], g["c0"], g["s0"], sizes)
         self.load = np.asarray(p["load"], dtype=float).reshape(5)
         R_o = g["R_o"]
         self.F_s = max(abs(self.load[0]), abs(self.load[1]), abs(self.load[2]),
@@ -441,9 +483,9 @@ class _Bearing:
         d_i, Q_i, b_i, h_i, L_i = self.inner.solve(-vy, vz)
         d_o, Q_o, b_o, h_o, L_o = self.outer.solve(-zeta + vy, eta - vz)
 
-        # Ball equilibrium, Eqs 20-21 (friction terms always present)
-        fi = g["lam_i"] * g["M_g"] / g["d_b"]
-        fo = g["lam_o"] * g["M_g"] / g["d_b"]
+        # Ball equilibrium, Eqs 20-21, the friction limited by the traction each contact can carry
+        fi = limited_friction(g["lam_i"] * g["M_g"] / g["d_b"], g["mu"], Q_i)
+        fo = limited_friction(g["lam_o"] * g["M_g"] / g["d_b"], g["mu"], Q_o)
         R1 = (Q_i * np.cos(b_i) - Q_o * np.cos(b_o)
               + fi * np.sin(b_i) - fo * np.sin(b_o) + g["F_c"])
         R2 = (-Q_i * np.sin(b_i) + Q_o * np.sin(b_o)
@@ -464,7 +506,7 @@ class _Bearing:
         ])
         return dict(delta_i=d_i, delta_o=d_o, Q_i=Q_i, Q_o=Q_o, beta_i=b_i,
                     beta_o=b_o, h_i=h_i, h_o=h_o, L_i=L_i, L_o=L_o, R1=R1, R2=R2,
-                    f=f, zeta=zeta, eta=eta)
+                    f=f, zeta=zeta, eta=eta, F_i=fi, F_o=fo)
 
     # ---- scaled unknowns / residuals
     def unpack(self, z):
@@ -504,9 +546,9 @@ class _Bearing:
         Li = self.inner.reference_length(zero)  # L_i0, or L_i0 + p_i - w_i (paper)
         Lo = self.outer.reference_length(zero)
         if self.formulation == "paper":
-            e_i, e_o = zero, zero
+            e_i, e_o = zero + self.size, zero + self.size
         else:
-            e_i, e_o = self.wav["w_i"], self.wav["w_o"]
+            e_i, e_o = self.wav["w_i"] + self.size, self.wav["w_o"] + self.size
         Dx = (Li + Lo) * g["c0"] - zeta
         Dy = (Li + Lo) * g["s0"] + eta
         Dn = np.hypot(Dx, Dy)
@@ -597,7 +639,7 @@ def _ball_starts(b, disp):
     zeta, eta = b.race_offsets(disp)
     zero = np.zeros(b.N)
     Lo = b.outer.reference_length(zero)
-    e_o = zero if b.formulation == "paper" else b.wav["w_o"]
+    e_o = (zero if b.formulation == "paper" else b.wav["w_o"]) + b.size
     length = Lo + (g["F_c"] / g["K_o"]) ** (2.0 / 3.0) - e_o
     for angle in (g["beta0"], 0.0):
         dx, dy = length * math.cos(angle), length * math.sin(angle)
@@ -774,7 +816,8 @@ def reference_load_distribution(p: dict, x0: dict | None = None) -> dict:
         beta_inner=s["beta_i"], beta_outer=s["beta_o"],
         delta_inner=s["delta_i"], delta_outer=s["delta_o"],
         film_inner=s["h_i"], film_outer=s["h_o"],
-        force=s["f"], residual_max=residual_max, load_scale=b.F_s,
+        friction_inner=s["F_i"], friction_outer=s["F_o"],
+        force=s["f"], residual_max=residual_max, load_scale=b.F_s, contact_angle=g["beta0"],
         success=bool(residual_max < SUCCESS_RESIDUAL),
         omega_cage=g["omega_c"], omega_spin=g["omega_s"], F_c=g["F_c"], M_g=g["M_g"],
         p_i=wav["p_i"], p_o=wav["p_o"], q_i=wav["q_i"], q_o=wav["q_o"],

@@ -75,7 +75,8 @@ def test_config_file_overrides_and_unknown_keys(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["bearing", "--preload", "-5"], "operation.preload = -5 N"),
+    (["bearing", "--clearance=-1e-6"], "bearing.diametral_clearance = -1e-06 m is out of range"),
+    (["bearing", "--load", "1,2,3"], "--load '1,2,3' has 3 values"),
     (["bearing", "--speed", "abc"], "invalid float value"),
     (["bearing", "--formulation", "literal"], "invalid choice"),
     (["bearing", "--radial", "nan"], "--radial = nan is not finite"),
@@ -94,5 +95,6 @@ def test_console_script_prints_pure_json(tmp_path):
     done = subprocess.run([exe, "bearing", "--speed", "1000", "--json"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["status"] == "converged"
-    bad = subprocess.run([exe, "bearing", "--preload", "0"], capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 2 and bad.stderr.strip().startswith("mwa: error: operation.preload = 0 N")
+    # a bearing takes any load, none axial included (issue 13); the wheel's preload rule is the wheel's
+    bad = subprocess.run([exe, "bearing", "--preload", "0", "--radial", "nan"], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.strip().startswith("mwa: error: --radial = nan is not finite")

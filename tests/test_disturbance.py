@@ -305,7 +305,7 @@ def test_cli_prints_the_table_and_writes_csv_netcdf_and_figure(data, tmp_path, c
     (lambda p, ds: write_dataset(ds.isel(config=[0, 1]), p / "short.nc"), [], "not a run-up"),
     (lambda p, ds: write_dataset(ds.drop_sel(channel=list(CHANNELS[:5])), p / "bearing.nc"), [],
      "no interface channel"),
-    (lambda p, ds: (p / "text.nc").write_text("not netcdf") and p / "text.nc", [], "cannot be read as a NetCDF"),
+    (lambda p, ds: (p / "text.nc").write_text("not netcdf") and p / "text.nc", [], "not a readable NetCDF"),
     (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["-o", "table.nc"], "must name the CSV table"),
     (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["--top", "0"], "--top = 0 is out of range"),
 ])

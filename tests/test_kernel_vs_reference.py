@@ -41,14 +41,18 @@ def reference_input(params: mk.Parameters, load, speed, time) -> dict:
     g, m, lub, w = params.bearing, params.material, params.lubricant, params.waviness
     return dict(
         n_balls=g.n_balls, ball_diameter=g.ball_diameter, pitch_diameter=g.pitch_diameter,
-        contact_angle_deg=g.contact_angle_deg, inner_groove_radius=g.inner_groove_radius,
+        contact_angle_deg=g.contact_angle_deg, diametral_clearance=g.diametral_clearance,
+        ball_diameter_deviations=list(g.ball_diameter_deviations),
+        traction_coefficient=lub.traction_coefficient, inner_groove_radius=g.inner_groove_radius,
         outer_groove_radius=g.outer_groove_radius, raceway_control_inner=g.raceway_control_inner,
         raceway_control_outer=g.raceway_control_outer, elastic_modulus=m.elastic_modulus,
         poisson_ratio=m.poisson_ratio, density=m.density, viscosity=lub.viscosity,
         pressure_viscosity=lub.pressure_viscosity, hertz=params.model.hertz, speed_rpm=speed, time=time,
         load=list(load), formulation=params.model.formulation, waviness_phase=params.model.waviness_phase,
-        waviness={s: [(h.order, h.amplitude, h.phase) for h in getattr(w, s)] for s in SURFACES},
+        waviness={s: [(h.order, h.amplitude, h.phase) for h in w.surface_harmonics(s, params.model.waviness_phase)]
+                  for s in SURFACES},
         ball_phase_offsets=list(w.ball_phase_offsets),
+        ball_own_waviness=[[(h.order, h.amplitude, h.phase) for h in own] for own in w.balls],
     )
 
 
@@ -78,7 +82,9 @@ def compare(kernel, ref, scale, label):
     loaded = (ref["Q_inner"] > 1e-6 * scale) & (ref["Q_outer"] > 1e-6 * scale)
     for name in ("beta_inner", "beta_outer", "delta_inner", "delta_outer", "film_inner", "film_outer"):
         k, r = kernel[name].values[:n][loaded], np.asarray(ref[name])[loaded]
-        np.testing.assert_allclose(k, r, rtol=1e-8, atol=1e-9 * np.abs(r).max() + 1e-300,
+        # an angle floor of 1e-12 rad: a deep-groove bearing's angles can all be zero
+        floor = 1e-12 if name.startswith("beta") else 1e-300
+        np.testing.assert_allclose(k, r, rtol=1e-8, atol=1e-9 * np.abs(r).max() + floor,
                                    err_msg=f"{label}: {name}")
 
 

@@ -182,11 +182,26 @@ def test_film_changes_the_pre_deflection_only_in_the_consistent_formulation():
 
 
 def test_failure_is_flagged_not_silent():
-    # An axial pull cannot be carried by a single angular contact bearing.
-    ds = solve_load_distribution(load=[[0, 0, 50, 0, 0], [0, 0, -50, 0, 0]], speed_rpm=0.0)
-    assert int(ds.status[0]) == 0 and int(ds.status[1]) != 0
+    # A tolerance below what double precision resolves cannot be met: the iteration limit is reported.
+    # (Every load has a solution in the model, an axial pull included: see the next test.)
+    ds = solve_load_distribution(load=[[0, 0, 50, 0, 0], [0, 0, 60, 0, 0]], speed_rpm=0.0, tolerance=1e-30)
+    assert (ds.status != 0).all()
     assert "preload" in str(ds.status_message.values[1]) or "stiffness" in str(ds.status_message.values[1])
-    assert ds.attrs["failed"] == 1
+    assert ds.attrs["failed"] == 2
+
+
+def test_an_axial_pull_is_carried_on_the_other_flank_as_the_mirror_image():
+    # The model's grooves are whole circular arcs (MODEL.md section 4: beta follows d_i, d_o wherever they
+    # point), so a pull puts the balls on the other flank: the mirror image of the push about the centred
+    # plane, w -> -w - 2 A_0 sin beta0 (issue 13: any load is solved; an angular-contact bearing's low
+    # shoulder, which would let the balls ride off instead, is not modelled).
+    ds = solve_load_distribution(load=[[0, 0, 50, 0, 0], [0, 0, -50, 0, 0]], speed_rpm=0.0)
+    assert (ds.status == 0).all()
+    push, pull = ds.isel(config=0), ds.isel(config=1)
+    np.testing.assert_allclose(pull.Q_outer.values, push.Q_outer.values, rtol=1e-9)
+    np.testing.assert_allclose(pull.beta_outer.values, -push.beta_outer.values, rtol=1e-9)
+    assert float(pull.displacement_centred[2]) == pytest.approx(-float(push.displacement_centred[2]), rel=1e-9)
+    assert float(pull.displacement[2]) == pytest.approx(-float(push.displacement[2]) - P.bearing.axial_play, rel=1e-9)
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -112,8 +112,13 @@ def test_waterfall_draws_and_labels_the_papers_lines(runup, tmp_path):
     present = [n for n in PAPER_LINES if n in runup.peak.values]
     assert present == ["Omega", "2Omega", "IF_1", "IF_2", "OF_3", "Omega+IF_2"]
     assert sorted(labels(fig, "line-label")) == sorted(peak_label(n) for n in present)
-    assert len(ax.lines) == len(present)
+    # the natural frequency (mode_1, a catalogue line of kind natural) is drawn dashed over it, labelled
+    assert labels(fig, "mode-label") == [peak_label("mode_1")]
+    assert len(ax.lines) == len(present) + 1
+    assert [ln.get_linestyle() for ln in ax.lines if ln.get_gid() == "mode-curve"] == ["--"]
     assert "1 failed config skipped" in ax.get_title()
+    assert "single-sided peak amplitude" in fig.axes[1].get_ylabel()
+    assert ax.get_title().startswith("lateral force Y of the bearings on the flywheel (bearing_Fy)")
     assert ax.get_ylim()[1] > 5000.0 and ax.get_ylim()[0] < 250.0
 
 
@@ -142,13 +147,15 @@ def test_spectrum_marks_the_identified_peaks(runup, tmp_path):
     saved(fig, path)
     ax = fig.axes[0]
     assert ax.get_yscale() == "log"
-    assert ax.get_xlabel() == "frequency [Hz]" and ax.get_ylabel() == "bearing_Fy amplitude [N]"
-    # every catalogue line is far above the floor here: all are labelled
+    assert ax.get_xlabel() == "frequency [Hz]"
+    assert ax.get_ylabel() == "lateral force Y: single-sided peak amplitude [N]"
+    # every catalogue line is far above the floor here: all are labelled (there is room for all)
     assert sorted(labels(fig, "peak-label")) == sorted(peak_label(p[0]) for p in PEAKS)
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "5000 rpm" in legend and "identified peak" in legend
     assert any(t.startswith("unresolved") for t in legend)
     assert "5000 rpm" in ax.get_title()
+    assert ax.get_title().startswith("lateral force Y of the bearings on the flywheel (bearing_Fy): 5000 rpm")
 
 
 def test_spectrum_threshold_and_band_select_the_peaks(runup):
@@ -191,7 +198,8 @@ def test_effect_compares_one_config_per_value(tmp_path):
     legend = [t.get_text() for t in bars.get_legend().get_texts()]
     assert legend == ["static_imbalance = 5e-06 kg m", "static_imbalance = 1e-05 kg m"]
     assert len(spectra.get_legend().get_texts()) == 2
-    assert bars.get_ylabel() == "bearing_Fy amplitude [N]" and spectra.get_xlabel() == "frequency [Hz]"
+    assert bars.get_ylabel() == "lateral force Y: single-sided peak amplitude [N]"
+    assert spectra.get_xlabel() == "frequency [Hz]"
     title = fig.get_suptitle()
     assert "3000 rpm" in title and "1 failed config skipped" in title
     # the Omega bar grows 4x with the doubled imbalance (bars stand on the axis floor)
@@ -279,7 +287,7 @@ def test_distribution_marks_percentiles_limit_and_exceedance(tmp_path):
     assert f"P95 = {p95:.3g} N" in legend and any(t.startswith("P50 = ") for t in legend)
     assert "limit = 0.02 N" in legend
     assert "P(> 0.02 N) = 0.05 [0.03, 0.08]" in legend
-    assert ax.get_xlabel() == "Omega peak of bearing_Fy [N]" and ax.get_ylabel() == "count"
+    assert ax.get_xlabel() == "Omega peak of bearing_Fy [N]" and ax.get_ylabel() == "count of wheels"
     assert "3 skipped" in ax.get_title()
     assert sum(p.get_height() for p in ax.patches) == 197
 

@@ -17,6 +17,7 @@ from ..kernels import _layout as L
 from ._film import FILM_DELTA_EXPONENT, FILM_LOAD_EXPONENT, film_cap, film_coefficient
 from ._hertz import HertzContact, hertz_contact
 from ._kinematics import BallKinematics, ball_kinematics
+from ._start import rigid_start
 
 #: Default relative tolerance of the race residual (of the load scale F_s), by precision.
 DEFAULT_TOLERANCE = {"f64": 1e-10, "f32": 1e-4}
@@ -53,11 +54,14 @@ class BearingBatch:
     """The kernel tables of a batch and the host constants behind them."""
 
     table: np.ndarray  # (config, slot)
-    harmonics: np.ndarray  # (config, surface, harmonic, [order, A cos psi, A sin psi]), by ascending order
-    ball_phase: np.ndarray  # (config, ball)
+    # (config, surface, harmonic, [order, A cos psi, A sin psi]), by ascending order; surfaces layout.SURFACES,
+    # then, where any ball has its own waviness, one per ball from layout.BALL_OWN
+    harmonics: np.ndarray
+    ball_phase: np.ndarray  # the per-ball table (config, ball * N_PER_BALL): waviness phase offset, radius deviation
     start: np.ndarray  # (config, 5) start displacement [m, rad]
     constants: list[ConfigConstants]
     n_balls_max: int
+    fallback_start: np.ndarray | None = None  # (config, 5) a second start for configurations that fail
 
 
 def load_scale(load: np.ndarray, outer_groove_centre_radius: float, n_balls: int, centrifugal: float) -> float:
@@ -104,10 +108,12 @@ def pack_batch(
     n = len(params)
     n_balls_max = max(p.bearing.n_balls for p in params)
     n_harm = max(1, max(0 if s else p.waviness.max_harmonics() for p, s in zip(params, smooth)))
+    own = any(p.waviness.balls for p, s in zip(params, smooth) if not s)  # any ball with its own waviness
     table = np.zeros((n, L.N_SLOTS))
-    harm = np.zeros((n, len(L.SURFACES), n_harm, 3))
-    ball_phase = np.zeros((n, n_balls_max))
+    harm = np.zeros((n, L.BALL_OWN + (n_balls_max if own else 0), n_harm, 3))
+    ball_phase = np.zeros((n, n_balls_max * L.N_PER_BALL))
     start = np.zeros((n, 5))
+    fallback = np.zeros((n, 5))
     constants = []
     for c, p in enumerate(params):
         g, mat = p.bearing, p.material
@@ -135,6 +141,10 @@ def pack_batch(
         row[L.FRICTION_INNER] = g.raceway_control_inner * gyro  # lambda_i M_g / d_b (Eqs. 20-21)
         row[L.FRICTION_OUTER] = g.raceway_control_outer * gyro
         row[L.TILT_MOMENT] = g.raceway_control_outer * gyro * g.outer_groove_radius  # Q_theta (Eq. 22)
+        row[L.GROOVE_OUTER] = g.outer_groove_radius
+        row[L.TRACTION] = p.lubricant.traction_coefficient  # friction <= mu Q (docs/model.md, Friction)
+        row[L.SATURATION_INNER] = saturation_load(row[L.FRICTION_INNER], row[L.TRACTION])
+        row[L.SATURATION_OUTER] = saturation_load(row[L.FRICTION_OUTER], row[L.TRACTION])
         row[L.CAGE_SPEED], row[L.SPIN_SPEED], row[L.SPEED] = kin.cage_speed, kin.spin_speed, kin.speed
         row[L.TIME] = times[c]
         row[L.FORMULATION] = L.FORMULATION_CODES[p.model.formulation]
@@ -143,17 +153,57 @@ def pack_batch(
         row[L.TOLERANCE] = tolerance
         row[L.BALL_TOLERANCE] = ball_tolerance(tolerance, precision)
         row[L.LOAD : L.LOAD + 5] = loads[c]
+        per_ball = ball_phase[c].reshape(n_balls_max, L.N_PER_BALL)
+        # the ball-size variation is the bearing's geometry, not waviness: it acts on smooth runs too
+        per_ball[: g.n_balls, L.PER_BALL_RADIUS] = g.ball_radius_deviations
         if not smooth[c]:
+            convention = p.model.waviness_phase
             for s, name in enumerate(L.SURFACES):
-                surface = sorted(getattr(p.waviness, name), key=lambda hm: hm.order)
+                surface = sorted(p.waviness.surface_harmonics(name, convention), key=lambda hm: hm.order)
                 row[L.HARMONICS + s] = len(surface)
-                for k, hm in enumerate(surface):  # kernels/_waviness.py: (n, A cos psi, A sin psi)
-                    harm[c, s, k] = (hm.order, hm.amplitude * math.cos(hm.phase), hm.amplitude * math.sin(hm.phase))
+                _pack_surface(harm[c, s], surface)
             if p.waviness.ball_phase_offsets:
-                ball_phase[c, : g.n_balls] = p.waviness.ball_phase_offsets
-        radial = math.hypot(loads[c, 0], loads[c, 1])
-        moment = math.hypot(loads[c, 3], loads[c, 4]) / r_o
-        start[c, 2] = axial_start(g, inner, outer, max(loads[c, 2], radial, moment, 1e-3 * scale))
+                per_ball[: g.n_balls, L.PER_BALL_PHASE] = p.waviness.ball_phase_offsets
+            if p.waviness.balls:
+                row[L.BALL_OWN_HARMONICS] = max(len(b) for b in p.waviness.balls)
+                for j, surface in enumerate(p.waviness.balls):
+                    _pack_surface(harm[c, L.BALL_OWN + j], sorted(surface, key=lambda hm: hm.order))
+        start[c], fallback[c] = load_starts(g, inner, outer, loads[c], scale, kin.cage_speed * times[c])
         constants.append(ConfigConstants(inner, outer, kin, h_i, h_o, scale))
     return BearingBatch(table.astype(dtype), harm.astype(dtype), ball_phase.astype(dtype), start.astype(dtype),
-                        constants, n_balls_max)
+                        constants, n_balls_max, fallback.astype(dtype))
+
+
+def saturation_load(friction: float, traction: float) -> float:
+    """Q [N] from which the friction ``friction`` [N] limited by the traction ``traction`` Q is ``friction``
+    exactly: tanh(mu Q / m) = 1 in double precision (kernels/_contact.py, limited_friction)."""
+    return L.FRICTION_SATURATION * friction / traction
+
+
+def _pack_surface(out: np.ndarray, surface) -> None:
+    """Harmonics (ascending order) into rows (n, A cos psi, A sin psi) of ``out`` (kernels/_waviness.py);
+    the rows after them repeat the last order with zero amplitude (a no-op for the kernel's sum)."""
+    for k, hm in enumerate(surface):
+        out[k] = (hm.order, hm.amplitude * math.cos(hm.phase), hm.amplitude * math.sin(hm.phase))
+    if surface:
+        out[len(surface):, 0] = surface[-1].order
+
+
+def load_starts(geometry: BearingGeometry, inner: HertzContact, outer: HertzContact, load: np.ndarray,
+                scale: float, cage_angle: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Two starts [m, rad] for the load distribution of ``load`` (5,) [N, N m] (docs/model.md, Load
+    distribution): the first the one that suits the load, the second tried where the first fails.
+
+    A load that presses the races together axially (F_w > 0) starts where every ball, equally loaded,
+    carries the largest of its parts (axial_start: the preloaded bearing, radial load and moment on top
+    included, converges fastest from there); a load without an axial part, or one pulling the races
+    apart, from the rigid rings closing the gap in the load's direction (rigid_start; a clearance
+    bearing under a radial load or a moment: the free-contact position would leave it unloaded). Each
+    is the other's fallback."""
+    radial = math.hypot(load[0], load[1])
+    moment = math.hypot(load[3], load[4]) / geometry.outer_groove_centre_radius
+    axial = np.zeros(5)
+    axial[2] = axial_start(geometry, inner, outer, max(load[2], radial, moment, 1e-3 * scale))
+    if load[2] <= 0.0:
+        return rigid_start(geometry, inner, outer, load, cage_angle), axial
+    return axial, rigid_start(geometry, inner, outer, load, cage_angle)

@@ -26,7 +26,24 @@ FILM_DELTA_EXPONENT = 1.5 * FILM_LOAD_EXPONENT
 def film_coefficient(
     contact: HertzContact, material: Material, lubricant: Lubricant, rolling_speed: float
 ) -> float:
-    """H [m N^0.067] such that h_c = H Q^-0.067 at this contact; 0 at rest (``rolling_speed`` [m/s] = 0)."""
+    """H [m N^0.067] such that h_c = H Q^-0.067 at this contact; 0 at rest (``rolling_speed`` [m/s] = 0).
+
+    Parameters
+    ----------
+    contact : HertzContact
+        the contact (its R_x and ellipticity).
+    material : Material
+        E' of balls and races.
+    lubricant : Lubricant
+        viscosity and pressure-viscosity coefficient.
+    rolling_speed : float
+        entrainment speed u [m/s] (BallKinematics.rolling_speed).
+
+    Returns
+    -------
+    float
+        H [m N^0.067]; 0 at rest.
+    """
     if rolling_speed <= 0.0:
         return 0.0
     e_eff, rx = material.effective_modulus, contact.rx

@@ -44,6 +44,23 @@ def contact_radii(geometry: BearingGeometry, race: Race) -> tuple[float, float]:
 
     R_x = r_b (1 -/+ gamma) (- inner, + outer), R_y = r_g r_b / (r_g - r_b): the groove is concave
     transversally, so R_y is the conformal radius of ball and groove.
+
+    Parameters
+    ----------
+    geometry : BearingGeometry
+        the bearing.
+    race : str
+        'inner' or 'outer'.
+
+    Returns
+    -------
+    tuple of float
+        (R_x, R_y) [m].
+
+    Raises
+    ------
+    ValueError
+        a race that is not 'inner' or 'outer'.
     """
     rb = geometry.ball_radius
     if race == "inner":
@@ -69,6 +86,27 @@ def hertz_stiffness(rx: float, ry: float, effective_modulus: float, method: Hert
     ``method="exact"`` solves the ellipticity equation with the complete elliptic integrals;
     ``"hamrock-brewe"`` uses k = (R_y/R_x)^(2/pi), E = 1 + (pi/2 - 1) R_x/R_y,
     F = pi/2 + (pi/2 - 1) ln(R_y/R_x).
+
+    Parameters
+    ----------
+    rx : float
+        principal relative radius R_x in the rolling direction [m].
+    ry : float
+        principal relative radius R_y across it [m], R_y >= R_x.
+    effective_modulus : float
+        E' = E / (1 - nu^2) [Pa].
+    method : str
+        'exact' or 'hamrock-brewe'.
+
+    Returns
+    -------
+    HertzContact
+        the contact's Hertz properties.
+
+    Raises
+    ------
+    ValueError
+        R_y < R_x, or an unknown method.
     """
     if ry < rx:
         raise ValueError(
@@ -101,6 +139,29 @@ def hertz_stiffness(rx: float, ry: float, effective_modulus: float, method: Hert
 def hertz_contact(
     geometry: BearingGeometry, material: Material, race: Race, method: HertzMethod = "exact"
 ) -> HertzContact:
-    """Hertz properties of the contact at the ``race`` ("inner" or "outer") raceway."""
+    """Hertz properties of the contact at the ``race`` ("inner" or "outer") raceway.
+
+    Parameters
+    ----------
+    geometry : BearingGeometry
+        the bearing.
+    material : Material
+        E and nu of balls and races.
+    race : str
+        'inner' or 'outer'.
+    method : str
+        'exact' (the ellipticity from the complete elliptic integrals) or 'hamrock-brewe' (the
+        approximations).
+
+    Returns
+    -------
+    HertzContact
+        stiffness K [N/m^1.5], principal radii, ellipticity and elliptic integrals.
+
+    Raises
+    ------
+    ValueError
+        an unknown race or method, or a groove so open that R_y < R_x.
+    """
     rx, ry = contact_radii(geometry, race)
     return hertz_stiffness(rx, ry, material.effective_modulus, method)

@@ -15,7 +15,18 @@ from .._params import BearingGeometry, Material
 
 
 def rpm_to_rad_s(speed_rpm: float) -> float:
-    """Wheel speed [rpm] -> Omega [rad/s]."""
+    """Wheel speed [rpm] -> Omega [rad/s].
+
+    Parameters
+    ----------
+    speed_rpm : float
+        speed [rpm].
+
+    Returns
+    -------
+    float
+        the same speed [rad/s].
+    """
     return float(speed_rpm) * 2.0 * math.pi / 60.0
 
 
@@ -49,7 +60,23 @@ class BallKinematics:
 
 
 def ball_kinematics(geometry: BearingGeometry, material: Material, speed_rpm: float) -> BallKinematics:
-    """Kinematics of MODEL.md section 1 at ``speed_rpm`` [rpm]."""
+    """Kinematics of MODEL.md section 1 at ``speed_rpm`` [rpm].
+
+    Parameters
+    ----------
+    geometry : BearingGeometry
+        the bearing (its kinematics are taken at the nominal contact angle).
+    material : Material
+        the ball material (the ball's mass and inertia).
+    speed_rpm : float
+        wheel speed [rpm] (the outer race's; the inner race is fixed).
+
+    Returns
+    -------
+    BallKinematics
+        cage and spin speeds, spin-axis angle, ball mass and inertia, centrifugal force, gyroscopic
+        moment and the film's entrainment speed, SI units.
+    """
     omega = rpm_to_rad_s(speed_rpm)
     db, de, b0 = geometry.ball_diameter, geometry.pitch_diameter, geometry.contact_angle
     gamma = geometry.gamma

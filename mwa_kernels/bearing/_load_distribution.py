@@ -1,5 +1,11 @@
 """Batched quasi-static load distribution and bearing stiffness (MODEL.md sections 4 and 6), as a
-labelled xarray Dataset. The solve itself is the Taichi kernel of kernels/_load_distribution.py."""
+labelled xarray Dataset. The solve itself is the Taichi kernel of kernels/_load_distribution.py.
+
+Any external load is solved, none axial included, for bearings with or without clearance: each
+configuration starts from the start that suits its load and, where that fails, from the other one
+(bearing/_batch.py, load_starts; docs/model.md, Load distribution). Displacements are reported from the
+free-contact position (u = 0, every ball just touching at beta0) and from the centred position (rings
+concentric and coplanar, as ISO/TS 16281 and the catalogues report them; docs/model.md, Clearance)."""
 
 from __future__ import annotations
 
@@ -28,6 +34,8 @@ _BALL_ATTRS = {
     "delta_outer": ("m", "outer contact deflection delta_o"),
     "film_inner": ("m", "inner central film thickness h_ci"),
     "film_outer": ("m", "outer central film thickness h_co"),
+    "friction_inner": ("N", "inner raceway-control friction, lambda_i M_g / d_b limited by the traction mu Q_i"),
+    "friction_outer": ("N", "outer raceway-control friction, lambda_o M_g / d_b limited by the traction mu Q_o"),
 }
 
 
@@ -122,13 +130,72 @@ def solve_load_distribution(
     start. ``tolerance``: race residual relative to the load scale F_s (default 1e-10 in f64; balls 1/100 of it).
     Returns a Dataset with dims (config, ball), (config, dof) and (config, force_component, dof)
     and a per-configuration ``status`` (0 = converged; see ``status_message``).
+
+    Parameters
+    ----------
+    params : Parameters or sequence of Parameters, optional
+        one configuration for all, or one per configuration (default: the paper's).
+    load : array_like, optional
+        external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m], (5,) or (n, 5); default
+        the preload [0, 0, F_a, 0, 0].
+    speed_rpm : float or array_like, optional
+        wheel speed [rpm], scalar or (n,); default each configuration's operation.speed_rpm.
+    waviness_time : float or array_like, optional
+        time [s] at which the waviness and the ball azimuths are frozen; None: smooth races and
+        balls.
+    formulation : str, optional
+        'consistent' or 'paper', overriding the configurations' model option.
+    waviness_phase : str, optional
+        'paper' or 'geometric', likewise.
+    hertz : str, optional
+        'exact' or 'hamrock-brewe', likewise.
+    n_configs : int, optional
+        the batch size when everything else is scalar.
+    initial_displacement : ndarray, optional
+        (n, 5) start of the race displacement [m, rad].
+    tolerance : float, optional
+        race residual relative to the load scale F_s, in (0, 0.01).
+
+    Returns
+    -------
+    xarray.Dataset
+        per-ball loads, angles, deflections and films (config, ball), the pre-deflection
+        `displacement` (config, dof), `restoring_force`, `stiffness`, `stiffness_fd_diagonal`,
+        `linear_stiffness`, `status` and `status_message` per configuration, units in attrs.
+
+    Raises
+    ------
+    ValueError
+        inputs of disagreeing batch sizes, non-finite values, speeds outside [0, 100000] rpm, an
+        invalid option or tolerance. A configuration that does not converge is not an error: its
+        status says why.
     """
     prep = _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs, tolerance)
     n = len(prep.params)
     start = (prep.batch.start if initial_displacement is None
              else _per_config("initial_displacement", initial_displacement, n, (5,)))
     result = _run_kernel(prep.batch, np.ascontiguousarray(start, dtype=prep.dtype), prep.dtype)
+    failed = np.flatnonzero(result["status"] != L.STATUS_CONVERGED)
+    if initial_displacement is None and failed.size:
+        # the other start (bearing/_batch.py, load_starts) for those that failed: a preloaded bearing's
+        # start can miss a clearance bearing's solution and the other way round
+        retry = _run_kernel(_rows(prep.batch, failed), np.ascontiguousarray(prep.batch.fallback_start[failed]),
+                            prep.dtype)
+        better = retry["status"] == L.STATUS_CONVERGED
+        for name, values in retry.items():
+            result[name][failed[better]] = values[better]
     return _to_dataset(prep, result)
+
+
+def _rows(batch, rows: np.ndarray):
+    """The batch restricted to ``rows`` (the kernel tables only)."""
+    from dataclasses import replace
+
+    return replace(batch, table=np.ascontiguousarray(batch.table[rows]),
+                   harmonics=np.ascontiguousarray(batch.harmonics[rows]),
+                   ball_phase=np.ascontiguousarray(batch.ball_phase[rows]),
+                   start=batch.start[rows], constants=[batch.constants[r] for r in rows],
+                   fallback_start=None if batch.fallback_start is None else batch.fallback_start[rows])
 
 
 def bearing_force(
@@ -144,7 +211,39 @@ def bearing_force(
 ) -> xr.Dataset:
     """Restoring force f(u) (Eq. 23) and stiffness -df/du at prescribed race displacements
     ``displacement`` (5,) or (n, 5) [m, rad], every ball in equilibrium (Eqs. 20-21), the race not.
-    Same per-ball outputs and labels as solve_load_distribution."""
+    Same per-ball outputs and labels as solve_load_distribution.
+
+    Parameters
+    ----------
+    displacement : array_like
+        outer-race displacement [u, v, w, theta_u, theta_v] relative to the inner race [m, rad],
+        (5,) or (n, 5).
+    params : Parameters or sequence of Parameters, optional
+        default the paper's.
+    speed_rpm : float or array_like, optional
+        wheel speed [rpm]; default operation.speed_rpm.
+    waviness_time : float or array_like, optional
+        time [s] the waviness is frozen at; None: smooth.
+    formulation : str, optional
+        overrides model.formulation.
+    waviness_phase : str, optional
+        overrides model.waviness_phase.
+    hertz : str, optional
+        overrides model.hertz.
+    tolerance : float, optional
+        ball residual scale, as in solve_load_distribution.
+
+    Returns
+    -------
+    xarray.Dataset
+        `restoring_force` f(u), `stiffness` -df/du and the per-ball outputs, labelled as by
+        solve_load_distribution.
+
+    Raises
+    ------
+    ValueError
+        inputs of disagreeing batch sizes or non-finite values.
+    """
     disp = np.asarray(displacement, dtype=float)
     extra = (len(disp),) if disp.ndim == 2 else ()
     prep = _prepare(params, None, speed_rpm, waviness_time, formulation, waviness_phase, hertz, None, tolerance, extra)
@@ -214,7 +313,19 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
                                         {"long_name": f"{side} contact carries less than {L.CONTACT_LOSS_FRACTION:g} F_s"})
     data["displacement"] = (("config", "dof"), r["displacement"].astype(float),
                             {"units": "m (u, v, w), rad (theta_u, theta_v)",
-                             "long_name": "outer-race displacement relative to the inner race (pre-deflection)"})
+                             "long_name": "outer-race displacement relative to the inner race from the free-contact "
+                                          "position (pre-deflection)"})
+    # the same from the centred position, rings concentric and coplanar (ISO/TS 16281, catalogues)
+    centred = r["displacement"].astype(float).copy()
+    centred[:, 2] += np.array([p.bearing.centred_offset for p in plist])
+    data["displacement_centred"] = (("config", "dof"), centred,
+                                    {"units": "m (u, v, w), rad (theta_u, theta_v)",
+                                     "long_name": "outer-race displacement from the centred position (groove-curvature "
+                                                  "centres in one radial plane; docs/model.md, Clearance)"})
+    carrying = ball_valid & (r["ball_out"][:, :, 0] > threshold[:, :1]) & (r["ball_out"][:, :, 1] > threshold[:, :1])
+    data["ball_loaded"] = (("config", "ball"), carrying,
+                           {"long_name": f"both contacts carry at least {L.CONTACT_LOSS_FRACTION:g} F_s"})
+    data["balls_loaded"] = (("config",), carrying.sum(axis=1), {"long_name": "balls that carry load"})
     data["restoring_force"] = (("config", "force_component"), r["force"].astype(float),
                                {"units": "N (f_u, f_v, f_w), N m (m_u, m_v)",
                                 "long_name": "bearing restoring force on the outer race f(u) (Eq. 23)"})
@@ -248,7 +359,12 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         "formulation": ("config", [p.model.formulation for p in plist]),
         "waviness_phase": ("config", [p.model.waviness_phase for p in plist]),
         "n_balls": ("config", n_balls),
-        "contact_angle_deg": ("config", [p.bearing.contact_angle_deg for p in plist], {"units": "deg"}),
+        "contact_angle_deg": ("config", [p.bearing.free_contact_angle_deg for p in plist],
+                              {"units": "deg", "long_name": "nominal (free) contact angle beta0, given or from the clearance"}),
+        "diametral_clearance": ("config", [p.bearing.clearance for p in plist],
+                                {"units": "m", "long_name": "diametral clearance P_d (given, or 2 A_0 (1 - cos beta0))"}),
+        "axial_play": ("config", [p.bearing.axial_play for p in plist],
+                       {"units": "m", "long_name": "total axial play 2 A_0 sin beta0 (docs/model.md, Clearance)"}),
         "K_inner": ("config", [c.inner.stiffness for c in consts], {"units": "N/m^1.5", "long_name": "Hertz stiffness K_i"}),
         "K_outer": ("config", [c.outer.stiffness for c in consts], {"units": "N/m^1.5", "long_name": "Hertz stiffness K_o"}),
         "centrifugal_force": ("config", [c.kinematics.centrifugal_force for c in consts], {"units": "N"}),

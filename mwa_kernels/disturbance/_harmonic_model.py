@@ -5,7 +5,7 @@ empirical model", J. Sound Vib. 249(3), 2002: every disturbance line i of a whee
 h_i of the wheel speed f_Omega = speed_rpm / 60 [Hz] whose amplitude grows with the square of the
 speed, A_i = C_i Omega^2 (Omega in rad/s; C_i in kg m for a force, kg m2 for a moment), one set of
 (h_i, C_i) per load family: radial force, axial force, radial moment. docs/model.md section
-"Interface loads and disturbance model" describes the model and how it is read off a run-up here.
+"Disturbance model" (and docs/disturbance.md) describes the model and how it is read off a run-up here.
 
 The run-up is a study result with one configuration per speed (``config`` dim): the catalogue lines'
 single-sided amplitudes ``peak_amplitude`` (config, peak, channel) and phases ``peak_phase`` (the line
@@ -37,7 +37,7 @@ REQUIRED = ("speed_rpm", "line_frequency", "peak_amplitude", "peak_phase", "peak
 TABLE_COLUMNS = ("family", "line", "h", "C", "unit", "fit_residual", "speed_min_rpm", "speed_max_rpm", "n_speeds",
                  "amplified_ranges", "attenuated_ranges", "aliases")
 _SOURCE = ("Masterson, Miller and Grogan, J. Sound Vib. 249(3), 2002 (empirical model); docs/model.md section "
-           "'Interface loads and disturbance model'")
+           "'Disturbance model'")
 
 
 # ----------------------------------------------------------------------------- checks
@@ -188,6 +188,29 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
     splits a run.
 
     Returns a DisturbanceModel; ValueError for input that is not a run-up with interface channels.
+
+    Parameters
+    ----------
+    runup : xarray.Dataset
+        a run-up study result (one configuration per speed) with the interface channels.
+    families : sequence of str
+        among radial_force, axial_force, radial_moment.
+    amplification_factor : float
+        departure from C Omega^2 that makes an amplified or attenuated range, > 1.
+    min_speeds : int
+        usable speeds a line needs, >= 2.
+    min_above_floor : float
+        the amplitude over floor a usable configuration needs, >= 0.
+
+    Returns
+    -------
+    DisturbanceModel
+        the fitted model (``.dataset``, ``.table()``, ``.plot()``).
+
+    Raises
+    ------
+    ValueError
+        input that is not a run-up with interface channels, or bad settings.
     """
     families = _check_families(families)
     _check_settings(amplification_factor, min_speeds, min_above_floor)

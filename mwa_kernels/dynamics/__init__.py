@@ -1,6 +1,10 @@
-"""Nonlinear time response of the wheel (MODEL.md section 7)."""
+"""Nonlinear time response of the wheel (MODEL.md section 7), its settings' validation and the
+physical screen every entry point uses."""
 
+from ._screen import ScreenResult, physical_screen
+from ._settings import MAX_DT, MAX_STEPS, MEMORY_BUDGET, MIN_DT, check_time_settings
 from ._simulate import CHANNELS, DEFAULT_DT, simulate
-from ._start import static_equilibrium, steady_start
+from ._start import STATIC_TOLERANCE, solve_static, static_equilibrium, steady_start
 
-__all__ = ["CHANNELS", "DEFAULT_DT", "simulate", "static_equilibrium", "steady_start"]
+__all__ = ["CHANNELS", "DEFAULT_DT", "MAX_DT", "MAX_STEPS", "MEMORY_BUDGET", "MIN_DT", "STATIC_TOLERANCE", "ScreenResult",
+           "check_time_settings", "physical_screen", "simulate", "solve_static", "static_equilibrium", "steady_start"]

@@ -13,11 +13,13 @@ import xarray as xr
 
 from .._params import Parameters
 from .._runtime import ensure_runtime
-from ..bearing import solve_load_distribution
 from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
 from ..kernels import _layout as L
 from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, SystemModel
-from ._start import static_equilibrium, steady_start
+from ._screen import physical_screen
+from ._settings import check_time_settings
+from ._start import steady_start
+
 #: Default step [s]. RK4 is stable for omega dt < 2.8; the highest mode is ~4 kHz (omega_max ~ 2.5e4
 #: rad/s, limit 1.1e-4 s): 5e-5 s leaves a margin of 2.2. RK4's amplitude error per step,
 #: (omega dt)^6 / 144, is a numerical damping below the physical one (zeta = varsigma omega / 2) for
@@ -37,6 +39,17 @@ def _per_config(name, value, n, default):
     return np.array(arr)
 
 
+def _initial_state(initial_state, n: int):
+    """(q0, q0') (n, 13) each from ``initial_state``, checked."""
+    try:
+        q0, v0 = (np.broadcast_to(np.asarray(x, float), (n, 13)).copy() for x in initial_state)
+    except (TypeError, ValueError):
+        raise ValueError(f"initial_state must be (q0, q0'), each of shape (13,) or ({n}, 13) [m, rad, m/s, rad/s]") from None
+    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
+        raise ValueError("initial_state must be finite")
+    return q0, v0
+
+
 def simulate(
     params: Parameters | Sequence[Parameters] | None = None,
     *,
@@ -53,12 +66,19 @@ def simulate(
     chunk_samples: int = 500,
     progress: bool = False,
     inner_solves: str = "one-step",
+    allow_contact_loss: bool = False,
 ) -> xr.Dataset:
     """Integrate a batch of wheel configurations from their start state to ``t_end`` [s].
 
     Each configuration has its own speed (``speed_rpm``, default operation.speed_rpm), imbalance,
     preload, waviness and formulation (its Parameters). ``dt`` [s] is the RK4 step; the channels are
-    recorded at ``sample_rate`` [Hz] (a divisor of 1/dt). ``waviness=False`` runs smooth bearings.
+    recorded at ``sample_rate`` [Hz] (a divisor of 1/dt), ``chunk_samples`` samples per kernel call.
+    The settings are checked first (dynamics/_settings.py: step range, step count and memory limits).
+    ``waviness=False`` runs smooth bearings.
+    Every configuration first goes through the physical screen (dynamics/_screen.py, the one a study
+    uses): one that fails it is flagged (status 10, the reason in ``status_message`` and ``screen``)
+    and not run; with ``allow_contact_loss`` one whose only fault is a lost contact (balls unloaded at
+    the static equilibrium, contacts opened by the waviness) runs, and says so (``contact_lost``).
     The start is the static equilibrium under gravity plus, with ``steady_start_state``, the linear
     steady imbalance response; ``initial_state`` (q0, q0') [m, rad, m/s, rad/s], each (n, 13) or (13,),
     replaces it. ``record_dofs`` also records q, q' and q'' (variables ``dofs``, ``velocities``,
@@ -66,10 +86,65 @@ def simulate(
     interface loads the wheel applies to the fixed base (``interface_*``, docs/model.md, Interface loads).
     ``inner_solves``: ``"one-step"`` (default) lets each ball and film solve take its first Newton
     step from the warm start unconfirmed when the step is small (kernels/_ball.py, _contact.py);
-    ``"converged"`` iterates every one to tolerance (slower; the reference for that choice). Returns a Dataset with dims (config, time, channel) and a status per
-    configuration; a configuration that fails is flagged and frozen, the others go on.
+    ``"converged"`` iterates every one to tolerance (slower; the reference for that choice).
+    Returns a Dataset with dims (config, time, channel) and a status per configuration; a
+    configuration that fails is flagged and frozen, its channels NaN, and the others go on.
+    ``balls_lost_contact`` counts the balls that lost a contact during the run (the run can be
+    trusted: status 0) and ``contact_lost`` marks every configuration that lost one (run or screen).
+
+    Parameters
+    ----------
+    params : Parameters or sequence of Parameters, optional
+        one wheel for all, or one per configuration (default: the paper's).
+    speed_rpm : float or sequence of float, optional
+        wheel speed(s) [rpm]; a list runs as one batch; default each configuration's
+        operation.speed_rpm.
+    t_end : float
+        simulated time [s] from the start state.
+    dt : float
+        RK4 step [s] (default 5e-5).
+    sample_rate : float
+        rate the channels are recorded at [Hz], a divisor of 1/dt.
+    waviness : bool
+        False: smooth races and balls.
+    formulation : str, optional
+        overrides model.formulation.
+    waviness_phase : str, optional
+        overrides model.waviness_phase.
+    record_dofs : bool
+        also record q, q' and q''.
+    steady_start_state : bool
+        start from the static equilibrium plus the steady imbalance response (False: the static
+        equilibrium at rest).
+    initial_state : tuple of ndarray, optional
+        (q0, q0'), each (n, 13) or (13,), instead.
+    chunk_samples : int
+        samples per kernel call.
+    progress : bool
+        a progress line with an ETA on stderr.
+    inner_solves : str
+        'one-step' (default) or 'converged'.
+    allow_contact_loss : bool
+        run a configuration whose only fault in the screen is a lost contact.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``channels`` (config, time, channel) with ``channel_unit``, ``status`` and
+        ``status_message`` per configuration, the counters of failed ball solves and lost contacts,
+        ``q_static``, the configuration's parameters as coordinates.
+
+    Raises
+    ------
+    ValueError
+        invalid settings (a step above 1e-4 s, a sample rate that does not divide 1/dt, a run
+        shorter than one sample, an unknown inner_solves, ...); a configuration that fails is not an
+        error: it is flagged and the others go on.
     """
     plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
+    for i, p in enumerate(plist):
+        if not isinstance(p, Parameters):
+            raise ValueError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
     plist = [p.with_values("model", formulation=formulation, waviness_phase=waviness_phase) for p in plist]
     speeds = None if speed_rpm is None else np.atleast_1d(np.asarray(speed_rpm, float))
     n = max(len(plist), 1 if speeds is None else len(speeds))
@@ -78,33 +153,32 @@ def simulate(
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     if inner_solves not in INNER_SOLVES:
         raise ValueError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
-    for name, value, lo in (("t_end", t_end, 0.0), ("dt", dt, 0.0), ("sample_rate", sample_rate, 0.0)):
-        if not (math.isfinite(value) and value > lo):
-            raise ValueError(f"{name} = {value} is out of range: must be finite and > {lo}")
-    if dt > 1e-4:
-        raise ValueError(f"dt = {dt} s is out of range: must be <= 1e-4 s (RK4 stability with ~4 kHz modes)")
-    every = int(round(1.0 / (sample_rate * dt)))
-    if every < 1 or abs(every * dt * sample_rate - 1.0) > 1e-9:
-        raise ValueError(f"sample_rate = {sample_rate} Hz must divide 1/dt = {1 / dt:g} Hz")
-    n_samples = int(math.floor(t_end / (every * dt) + 1e-9))
-    if n_samples < 1:
-        raise ValueError(f"t_end = {t_end} s is shorter than one sample (1/sample_rate)")
+    every, n_samples = check_time_settings(t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs,
+                                           chunk_samples=chunk_samples)
+    start_state = None if initial_state is None else _initial_state(initial_state, n)
 
     runtime = ensure_runtime()
     wall_start = _time.perf_counter()
-    # 1. quasi-static preload of one bearing at each configuration's speed (MODEL.md section 4)
-    pre = solve_load_distribution(plist, speed_rpm=speeds)
+    # 1. quasi-static preload of one bearing at each configuration's speed (MODEL.md section 4), the
+    # waviness check and 2. the static equilibrium under gravity: the physical screen computes them
+    screened = physical_screen(plist, speeds, waviness=waviness)
+    pre, static = screened.preload, screened.static
     status = np.where(pre.status.values == 0, L.STATUS_CONVERGED, pre.status.values).astype(np.int32)
+    messages = [L.STATUS_MESSAGES[int(c)] for c in status]
     pre_deflection = pre.displacement.values
     systems = [SystemModel.from_parameters(p) for p in plist]
-    # 2. static equilibrium under gravity; 3. steady start state
-    q_static, k_l, k_u, static_ok, _ = static_equilibrium(systems, pre_deflection, speeds)
-    status[(status == L.STATUS_CONVERGED) & ~static_ok] = L.STATUS_STATIC_FAILED
-    if initial_state is not None:
-        q0 = np.broadcast_to(np.asarray(initial_state[0], float), (n, 13)).copy()
-        v0 = np.broadcast_to(np.asarray(initial_state[1], float), (n, 13)).copy()
-        if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
-            raise ValueError("initial_state must be finite")
+    q_static, k_l, k_u = static.q, static.k_lower, static.k_upper
+    for i in np.nonzero((status == L.STATUS_CONVERGED) & ~static.converged)[0]:
+        status[i] = L.STATUS_STATIC_FAILED
+        messages[i] = f"static equilibrium under gravity did not converge: {static.reason[i]}"
+    for i, reason in screened.failures(allow_contact_loss).items():
+        if status[i] == L.STATUS_CONVERGED:
+            status[i] = L.STATUS_SCREENED
+            messages[i] = (f"fails the physical screen: {reason}"
+                           + (" (allow_contact_loss runs it)" if i in screened.contact_lost else ""))
+    # 3. the start state
+    if start_state is not None:
+        q0, v0 = start_state
     elif steady_start_state:
         q0, v0 = steady_start(systems, q_static, k_l, k_u, speeds, status == L.STATUS_CONVERGED)
     else:
@@ -173,10 +247,19 @@ def simulate(
     status[ran & (failures > 0)] = L.STATUS_BALL_FAILED
     all_balls = 2 * batch.table[:, L.N_BALLS].astype(int)
     status[ran & (lost >= all_balls)] = L.STATUS_CONTACT_LOST
+    # the reasons found while running (ball failures, non-finite, every contact lost)
+    messages = [L.STATUS_MESSAGES[int(c)] if c != L.STATUS_CONVERGED and m == L.STATUS_MESSAGES[L.STATUS_CONVERGED]
+                else m for c, m in zip(status, messages)]
+    # nothing a failed configuration computed can be trusted (one frozen mid-way, or never run, left
+    # zeros behind): NaN, as in every result of it
     frozen = status != L.STATUS_CONVERGED
-    channels[frozen] = np.where(np.isfinite(channels[frozen]), channels[frozen], np.nan)
-    return _dataset(plist, systems, speeds, channels, dofs if record_dofs else None, every * dt, status, failures, lost,
-                    q_static, dt, waviness, inner_solves, (started - wall_start, wall_integration))
+    channels[frozen] = np.nan
+    dofs[frozen] = np.nan
+    contact = (lost > 0) | np.isin(np.arange(n), list(screened.contact_lost))
+    screen_text = np.array([screened.reasons.get(i, "") for i in range(n)], dtype=object)
+    return _dataset(plist, systems, speeds, channels, dofs if record_dofs else None, every * dt, status, messages,
+                    failures, lost, contact, screen_text, q_static, dt, waviness, inner_solves, allow_contact_loss,
+                    (started - wall_start, wall_integration))
 
 
 def _warm_balls(batch, systems, q0, pre_deflection, dtype):
@@ -196,8 +279,8 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
     return balls
 
 
-def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, failures, lost, q_static, dt, waviness,
-             inner_solves, wall) -> xr.Dataset:
+def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, messages, failures, lost, contact, screen,
+             q_static, dt, waviness, inner_solves, allow_contact_loss, wall) -> xr.Dataset:
     n, n_samples = channels.shape[:2]
     data = {
         "channels": (("config", "time", "channel"), channels,
@@ -206,11 +289,16 @@ def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, failures
                       "units": "N, N m (see channel_unit)"}),
         "status": (("config",), status, {"long_name": "0 ok; otherwise the reason (status_message): 1-3 preload "
                                            "solve failed, 2 ball equilibria not converged, 4 non-finite (frozen), "
-                                           "5 static equilibrium failed, 6 every ball lost contact"}),
-        "status_message": (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object)),
+                                           "5 static equilibrium failed, 6 every ball lost contact, 10 fails the "
+                                           "physical screen (not run)"}),
+        "status_message": (("config",), np.array(messages, dtype=object)),
         "ball_failures": (("config",), failures, {"long_name": "right-hand sides with a ball equilibrium not converged"}),
         "balls_lost_contact": (("config",), lost, {"long_name": "most balls (both bearings) with a contact "
                                                    "below 1e-6 F_s at any right-hand side"}),
+        "contact_lost": (("config",), contact, {"long_name": "balls lost contact: during the run, or at the screen "
+                                                             "(allow_contact_loss)"}),
+        "screen": (("config",), screen, {"long_name": "what the physical screen found before the run (empty: "
+                                                      "nothing)"}),
         "q_static": (("config", "dof"), q_static, {"units": "m, rad", "long_name": "static equilibrium under gravity"}),
     }
     if dofs is not None:
@@ -238,5 +326,7 @@ def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, failures
     return xr.Dataset(data, coords=coords, attrs={"title": "mwa_kernels time response", "dt_s": dt,
                                                    "integrator": "RK4, fixed step", "waviness": int(waviness),
                                                    "inner_solves": inner_solves,
+                                                   "allow_contact_loss": int(allow_contact_loss),
+                                                   "configs_with_contact_loss": int(np.sum(contact)),
                                                    "wall_time_start_s": wall[0], "wall_time_integration_s": wall[1],
                                                    "model": "docs/model.md sections 5 and 7"})

@@ -7,3 +7,7 @@ __all__ = ["append_dataset", "atomic_output", "dataset_summary", "read_dataset",
 from ._tables import read_table, write_table  # noqa: E402
 
 __all__ += ["read_table", "write_table"]
+
+from ._profiles import Profile, profile_directory, read_profile  # noqa: E402
+
+__all__ += ["Profile", "profile_directory", "read_profile"]

@@ -19,10 +19,24 @@ _ENGINE = "netcdf4"
 def atomic_output(path: str | os.PathLike) -> Iterator[str]:
     """A temporary path next to ``path`` to write to; renamed to ``path`` when the block succeeds
     (an ordinary file, the umask's permissions), removed when it fails: a reader never sees half a
-    file, and a run killed mid-write leaves at most a hidden ``.*.tmp``."""
+    file, and a run killed mid-write leaves at most a hidden ``.*.tmp``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        the final path.
+
+    Returns
+    -------
+    str
+        the temporary path to write to (yielded).
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:  # a read-only or unwritable folder: name the file meant, not the temporary one
+        raise type(exc)(exc.errno, f"cannot write {path} ({exc.strerror})") from None
     os.close(fd)
     try:
         yield tmp
@@ -39,7 +53,26 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int =
                   atomic: bool = True) -> Path:
     """Write ``ds`` to ``path`` (NetCDF-4, zlib level ``compression`` on numeric variables), under a
     temporary name renamed at the end unless ``atomic`` is False; ``unlimited``: a dimension that
-    ``append_dataset`` can extend later."""
+    ``append_dataset`` can extend later.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        the dataset.
+    path : str or os.PathLike
+        the file.
+    compression : int
+        zlib level of the numeric variables.
+    unlimited : str, optional
+        a dimension append_dataset can extend.
+    atomic : bool
+        write under a temporary name and rename.
+
+    Returns
+    -------
+    pathlib.Path
+        the path written.
+    """
     if not 0 <= compression <= 9:
         raise ValueError(f"compression = {compression} is out of range: must be 0-9")
     path = Path(path)
@@ -60,7 +93,17 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int =
 def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
     """Append ``ds`` along the unlimited dimension ``dim`` of the file at ``path`` (written by
     write_dataset(..., unlimited=dim) from a dataset of the same variables), encoded as xarray
-    encodes (booleans, strings, fill values), so that reading the file gives one dataset."""
+    encodes (booleans, strings, fill values), so that reading the file gives one dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        variables matching the file's.
+    path : str or os.PathLike
+        the file.
+    dim : str
+        its unlimited dimension.
+    """
     import netCDF4
     from xarray import conventions
 
@@ -79,12 +122,37 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
 
 
 def read_dataset(path: str | os.PathLike) -> xr.Dataset:
-    """The dataset at ``path``, loaded into memory (the file is closed on return)."""
+    """The dataset at ``path``, loaded into memory (the file is closed on return).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        a NetCDF file.
+
+    Returns
+    -------
+    xarray.Dataset
+        the dataset, identical to the one written.
+
+    Raises
+    ------
+    ValueError
+        a file that is not a readable NetCDF dataset (truncated, damaged, another format).
+    FileNotFoundError
+        no file at ``path``.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such dataset")
-    with xr.open_dataset(path, engine=_ENGINE) as ds:
-        out = ds.load()
+    try:
+        with xr.open_dataset(path, engine=_ENGINE) as ds:
+            out = ds.load()
+    except MemoryError:
+        raise
+    except Exception as exc:  # netCDF4 and HDF5 fail in many ways on a damaged file: say which file, one line
+        detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ValueError(f"{path}: not a readable NetCDF dataset (truncated, damaged or another format): "
+                         f"{detail}") from None
     for name, var in out.variables.items():  # netCDF returns vlen strings as object arrays: keep them so
         if var.dtype.kind == "O" and var.size and isinstance(var.values.flat[0], bytes):
             out[name] = var.astype(str)
@@ -92,7 +160,18 @@ def read_dataset(path: str | os.PathLike) -> xr.Dataset:
 
 
 def dataset_summary(ds: xr.Dataset) -> str:
-    """A few lines on what a result dataset holds (``mwa info``)."""
+    """A few lines on what a result dataset holds (``mwa info``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a result dataset.
+
+    Returns
+    -------
+    str
+        the summary.
+    """
     lines = [f"{ds.attrs.get('title', 'dataset')}"]
     for key in ("analysis", "design", "seed", "formulation", "package_version", "git_commit", "created"):
         if key in ds.attrs:

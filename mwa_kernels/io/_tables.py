@@ -15,7 +15,20 @@ _NAN = "NaN"  # written for a missing number, so that an empty text field stays 
 
 def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
     """Write ``table`` to ``path`` as CSV (a header row, no index column; floats in full precision,
-    missing numbers as NaN, empty strings as empty fields); returns the path."""
+    missing numbers as NaN, empty strings as empty fields); returns the path.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        the table.
+    path : str or os.PathLike
+        the CSV file.
+
+    Returns
+    -------
+    pathlib.Path
+        the path written.
+    """
     if not isinstance(table, pd.DataFrame):
         raise ValueError(f"table is a {type(table).__name__}: must be a pandas.DataFrame")
     path = Path(path)
@@ -28,7 +41,18 @@ def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
 
 def read_table(path: str | os.PathLike) -> pd.DataFrame:
     """The CSV table at ``path`` (as write_table writes it): only NaN is read as missing, so empty
-    text fields come back as empty strings."""
+    text fields come back as empty strings.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        a CSV file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        the table.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such table")

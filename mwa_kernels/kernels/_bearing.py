@@ -33,7 +33,8 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     (relative to the inner race) at the time of ``clock`` (waviness_clock: ball azimuths, waviness)
     and sum them up (Eq. 23).
 
-    ``balls[c, first + j, :]`` holds the warm start of ball j (layout.WARM_START), read
+    ``ball_phase[c, j * N_PER_BALL + k]`` is ball j's row of the per-ball table (layout: its waviness
+    phase offset and its radius deviation). ``balls[c, first + j, :]`` holds the warm start of ball j (layout.WARM_START), read
     when ``warm`` is nonzero and always written back; ``ball_out[c, first + j, :]`` receives the
     per-ball outputs (layout.BALL_OUTPUTS). ``first`` lets one array hold several bearings.
     ``with_details`` (compile time): also the stiffness and the per-ball outputs; the time
@@ -44,7 +45,6 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     out.force = vec5(0.0)
     out.stiffness = mat5(0.0)
     r_o = prm[c, L.R_OUTER]
-    tilt_moment = prm[c, L.TILT_MOMENT]
     tol = prm[c, L.BALL_TOLERANCE] * prm[c, L.FORCE_SCALE]
     loss = L.CONTACT_LOSS_FRACTION * prm[c, L.FORCE_SCALE]
     n_balls = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
@@ -52,12 +52,13 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     for j in range(n_balls):
         e_phi = complex_product(clock.cage, slot)
         cp, sp = e_phi[0], e_phi[1]  # phi_j = omega_c t + 2 pi j / N_b (MODEL.md section 3)
-        wav = ball_waviness(prm, harm, clock, c, slot, ball_phase[c, j])
+        per_ball = j * L.N_PER_BALL
+        wav = ball_waviness(prm, harm, clock, c, slot, ball_phase[c, per_ball + L.PER_BALL_PHASE], j)
         slot = complex_product(slot, clock.slot_step)
         # Eqs. 4-5 and 12: race displacement seen by ball j, waviness included
         zeta = u[0] * cp + u[1] * sp + wav.p_outer - wav.p_inner
         eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner
-        offsets = contact_offsets(prm, c, wav)
+        offsets = contact_offsets(prm, c, wav, ball_phase[c, per_ball + L.PER_BALL_RADIUS])
         v_start = ti.math.vec2(balls[c, first + j, L.WARM_V], balls[c, first + j, L.WARM_V + 1])
         guess = ti.math.vec4(balls[c, first + j, L.WARM_DELTA], balls[c, first + j, L.WARM_DELTA + 1],
                              balls[c, first + j, L.WARM_FILM], balls[c, first + j, L.WARM_FILM + 1])
@@ -77,6 +78,8 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
             ball_out[c, first + j, 5] = ball.outer.deflection
             ball_out[c, first + j, 6] = ball.inner.film
             ball_out[c, first + j, 7] = ball.outer.film
+            ball_out[c, first + j, 8] = ball.friction[0]
+            ball_out[c, first + j, 9] = ball.friction[1]
         if ball.converged == 0:
             out.balls_converged = 0
         if ball.inner.load <= loss or ball.outer.load <= loss:
@@ -86,12 +89,16 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
         a = vec5(cp, sp, 0.0, 0.0, 0.0)
         b = vec5(0.0, 0.0, 1.0, r_o * sp, -r_o * cp)
         out.force += a * ball.race_force[0] + b * ball.race_force[1]
-        out.force[3] += tilt_moment * sp
-        out.force[4] -= tilt_moment * cp
+        out.force[3] += ball.tilt * sp
+        out.force[4] -= ball.tilt * cp
         if ti.static(with_details):
             k = ball.stiffness
             out.stiffness += (k[0, 0] * a.outer_product(a) + k[0, 1] * a.outer_product(b)
                               + k[1, 0] * b.outer_product(a) + k[1, 1] * b.outer_product(b))
+            # Q_theta enters the tilt rows (0, 0, 0, sin phi, -cos phi) once its friction is not saturated
+            kt = ball.tilt_stiffness
+            tilt_row = vec5(0.0, 0.0, 0.0, sp, -cp)
+            out.stiffness += tilt_row.outer_product(kt[0] * a + kt[1] * b)
     return out
 
 

@@ -153,13 +153,33 @@ def search_dload(ct: Contact, stiffness, floor):
 
 
 @ti.func
-def contact_force(ct: Contact, friction, dload):
+def limited_friction(friction, traction, saturation, load):
+    """(F [N], dF/dQ [-]): the raceway-control friction m = lambda M_g / d_b [N] of Eqs. 20-21 limited by
+    the traction mu Q that the contact can carry (``traction`` mu [-], ``load`` Q [N]; docs/model.md,
+    Friction): F = m tanh(mu Q / m). Friction needs a normal load: F <= min(m, mu Q), F -> mu Q -> 0 as
+    the contact unloads and 0 once it is open, while a loaded contact (mu Q >> m) keeps m exactly: tanh is
+    1 to double precision from mu Q / m = layout.FRICTION_SATURATION, i.e. from Q = ``saturation`` [N]
+    (host-computed, bearing/_batch.py, so that a loaded contact costs one comparison). Smooth in Q, so the ball's Newton
+    iteration stays smooth."""
+    f = friction
+    slope = 0.0
+    if load < saturation:
+        t = ti.tanh(traction * load / friction)
+        f = friction * t
+        slope = traction * (1.0 - t * t)
+    return f, slope
+
+
+@ti.func
+def contact_force(ct: Contact, friction, traction, saturation, dload):
     """Force (y, z) that the contact exerts on the ball's inner side of Eqs. 20-21, i.e.
-    (Q cos b + m sin b, -Q sin b + m cos b) with m = lambda M_g / d_b [N], and its 2x2 derivative
-    with respect to the displacement part r, given dQ/dr = ``dload``."""
+    (Q cos b + F sin b, -Q sin b + F cos b) with F the friction m = lambda M_g / d_b [N] limited by the
+    traction mu Q (``limited_friction``), and its 2x2 derivative with respect to the displacement part r,
+    given dQ/dr = ``dload``."""
     c, s, q = ct.cos_beta, ct.sin_beta, ct.load
-    force = ti.math.vec2(q * c + friction * s, -q * s + friction * c)
-    d_dq = ti.math.vec2(c, -s)
-    d_dbeta = ti.math.vec2(-q * s + friction * c, -q * c - friction * s)
+    f, slope = limited_friction(friction, traction, saturation, q)
+    force = ti.math.vec2(q * c + f * s, -q * s + f * c)
+    d_dq = ti.math.vec2(c + slope * s, -s + slope * c)  # through Q, the friction's share included
+    d_dbeta = ti.math.vec2(-q * s + f * c, -q * c - f * s)
     jac = d_dq.outer_product(dload) + d_dbeta.outer_product(ct.dbeta)
     return force, jac

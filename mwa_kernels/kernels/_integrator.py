@@ -102,8 +102,8 @@ class IntegratorKernels:
         v_state: ti.types.ndarray(ndim=2),
         dt: float,
         step0: ti.i64,
-        n_steps: ti.i32,
-        every: ti.i32,
+        n_steps: ti.i64,
+        every: ti.i64,
         channels: ti.types.ndarray(ndim=3),
         dofs: ti.types.ndarray(ndim=3),
         record_dofs: ti.i32,
@@ -114,7 +114,8 @@ class IntegratorKernels:
     ):
         """Advance every configuration by ``n_steps`` RK4 steps of ``dt`` [s] from step ``step0``
         (time = step * dt), recording the channels (and q, q', q'') of the state at the start of every
-        ``every``-th step into sample ``(step - step0) // every``. The interface loads are
+        ``every``-th step into sample ``(step - step0) // every`` (step counts are 64-bit: a long run
+        at a fine step passes 2**31 steps, and the host bounds them, dynamics/_settings.py). The interface loads are
         ``interface[c] @ [q, q']`` (``SystemModel.interface_matrices``, (5, 26) per configuration).
         A configuration whose state turns non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
         lost contact at any right-hand side. ``one_step`` (compile time): the ball and film solves
@@ -128,7 +129,10 @@ class IntegratorKernels:
                 for i in ti.static(range(13)):
                     q[i] = q_state[c, i]
                     v[i] = v_state[c, i]
-                for s in range(n_steps):
+                # a while loop: Taichi's range-for casts its bounds to i32, and a long run at a fine step
+                # passes 2**31 steps
+                s = ti.cast(0, ti.i64)
+                while s < n_steps:
                     t0 = (step0 + s) * dt
                     qs, vs, ts = q, v, t0
                     dq, dv = vec13(0.0), vec13(0.0)
@@ -175,6 +179,7 @@ class IntegratorKernels:
                     if finite == 0:
                         status[c] = L.STATUS_NON_FINITE
                         break
+                    s += 1
                 for i in ti.static(range(13)):
                     q_state[c, i] = q[i]
                     v_state[c, i] = v[i]

@@ -19,7 +19,7 @@ FILM_OUTER = 9
 CENTRIFUGAL = 10  # F_c [N]
 FRICTION_INNER = 11  # lambda_i M_g / d_b [N]
 FRICTION_OUTER = 12  # lambda_o M_g / d_b [N]
-TILT_MOMENT = 13  # Q_theta = lambda_o M_g r_go / d_b [N m]
+TILT_MOMENT = 13  # lambda_o M_g r_go / d_b [N m]: Q_theta of a loaded outer contact (Eq. 22)
 CAGE_SPEED = 14  # omega_c [rad/s]
 SPIN_SPEED = 15  # omega_s [rad/s]
 SPEED = 16  # Omega [rad/s]
@@ -35,18 +35,34 @@ FILM_THIN_INNER = 25  # delta above which the film thins below h_max: (Hd / h_ma
 FILM_THIN_OUTER = 26
 HARMONICS = 27  # 5 slots: number of harmonics on each surface (layout.SURFACES order)
 LOAD = 32  # 5 slots: external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m]
-N_SLOTS = LOAD + 5
+TRACTION = 37  # traction coefficient mu [-]: a contact's friction is limited to mu Q (kernels/_contact.py)
+GROOVE_OUTER = 38  # r_go [m], the arm of the outer contact's friction in Q_theta (Eq. 22)
+BALL_OWN_HARMONICS = 39  # harmonics of each ball's own waviness (harmonic-table surface BALL_OWN + j); 0: none
+SATURATION_INNER = 40  # Q [N] from which the inner friction is lambda_i M_g / d_b exactly (kernels/_contact.py)
+SATURATION_OUTER = 41
+N_SLOTS = 42
+
+#: mu Q / m from which tanh(mu Q / m) rounds to 1 in double precision (1 - tanh 20 = 8.5e-18, below half
+#: an ulp): a contact's friction is then m = lambda M_g / d_b exactly (kernels/_contact.py, limited_friction).
+FRICTION_SATURATION = 20.0
 
 FORMULATION_CODES = {"consistent": 0, "paper": 1}
 WAVINESS_PHASE_CODES = {"paper": 0, "geometric": 1}
 
 # Waviness surfaces, the second axis of the harmonic table [config, surface, harmonic, (order, A cos psi, A sin psi)].
 SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+#: Surface index of ball 0's own waviness (Waviness.balls); ball j's is BALL_OWN + j.
+BALL_OWN = len(SURFACES)
+
+# Per-ball table [config, ball * N_PER_BALL + slot] (ndim 2, the kernels' ``ball_phase`` argument).
+PER_BALL_PHASE = 0  # phase offset of the ball waviness [rad]
+PER_BALL_RADIUS = 1  # radius deviation Delta d_j / 2 of the ball [m] (ball-size variation)
+N_PER_BALL = 2
 
 # Per-ball outputs, the last axis of the ball table.
 BALL_OUTPUTS = (
     "Q_inner", "Q_outer", "beta_inner", "beta_outer",
-    "delta_inner", "delta_outer", "film_inner", "film_outer",
+    "delta_inner", "delta_outer", "film_inner", "film_outer", "friction_inner", "friction_outer",
 )
 N_BALL_OUTPUTS = len(BALL_OUTPUTS)
 
@@ -70,6 +86,9 @@ STATUS_NON_FINITE = 4
 STATUS_STATIC_FAILED = 5
 STATUS_CONTACT_LOST = 6
 STATUS_INVALID = 7
+STATUS_HB_NOT_CONVERGED = 8  # mwa_kernels/steady: the harmonic balance's Newton iteration
+STATUS_HB_UNSUPPORTED = 9  # mwa_kernels/steady: a configuration the harmonic balance does not model
+STATUS_SCREENED = 10  # dynamics/_screen.py: fails the physical screen, not run
 STATUS_MESSAGES = {
     STATUS_CONVERGED: "converged",
     STATUS_MAX_ITERATIONS: "load distribution did not converge within the iteration limit: "
@@ -83,4 +102,10 @@ STATUS_MESSAGES = {
     "for the weight, or the bearing cannot carry it",
     STATUS_CONTACT_LOST: "every ball lost contact: the bearing let the wheel go (raise the preload)",
     STATUS_INVALID: "invalid configuration, skipped (see the study's invalid report)",
+    STATUS_SCREENED: "fails the physical screen (dynamics/_screen.py), not run",
+    STATUS_HB_NOT_CONVERGED: "harmonic balance did not converge (contacts opening or a response that is not "
+    "quasi-periodic): raise [harmonic_balance] max_iterations or grid/harmonics, lower the waviness, or use "
+    "analysis = \"response\" for this configuration",
+    STATUS_HB_UNSUPPORTED: "harmonic balance does not model ball waviness yet (it needs a third torus angle, the "
+    "ball spin): use analysis = \"response\"",
 }

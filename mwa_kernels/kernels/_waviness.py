@@ -34,13 +34,14 @@ class BallWaviness:
 @ti.dataclass
 class WavinessClock:
     """What every ball shares at one time t: e^{i omega_c t} (``cage``), e^{i 2 pi / N_b}
-    (``slot_step``), e^{-i Omega t} (``turn``), the complex sums S [m] of the race surfaces in the
-    paper convention (``inner_p`` .. ``outer_q``) and of the ball surface at the inner and outer
-    contact (``ball_inner``, ``ball_outer``)."""
+    (``slot_step``), e^{-i Omega t} (``turn``), e^{i omega_s t} (``spin``), the complex sums S [m] of the
+    race surfaces in the paper convention (``inner_p`` .. ``outer_q``) and of the ball surface at the
+    inner and outer contact (``ball_inner``, ``ball_outer``)."""
 
     cage: vec2
     slot_step: vec2
     turn: vec2
+    spin: vec2
     inner_p: vec2
     inner_q: vec2
     outer_p: vec2
@@ -62,11 +63,16 @@ def _expi(x):
 
 @ti.func
 def _harmonic_sum(prm: ti.template(), harm: ti.template(), c, s, step):
-    # S = sum_k (A cos psi + i A sin psi)_k step^{n_k} over the harmonics of surface s, step = e^{i x}.
-    # The host stores them by ascending order as (n, A cos psi, A sin psi), so each power follows
-    # from the previous one by multiplication.
+    # S over the harmonics of race or shared ball surface s, counted in the table's HARMONICS slots
+    return _surface_sum(harm, c, s, step, ti.cast(prm[c, L.HARMONICS + s] + 0.5, ti.i32))
+
+
+@ti.func
+def _surface_sum(harm: ti.template(), c, s, step, count):
+    # S = sum_k (A cos psi + i A sin psi)_k step^{n_k} over the first ``count`` harmonics of surface s,
+    # step = e^{i x}. The host stores them by ascending order as (n, A cos psi, A sin psi), so each power
+    # follows from the previous one by multiplication (zero-amplitude padding repeats the last order).
     total = vec2(0.0, 0.0)
-    count = ti.cast(prm[c, L.HARMONICS + s] + 0.5, ti.i32)
     power = vec2(1.0, 0.0)
     order = 0
     for k in range(count):
@@ -88,8 +94,9 @@ def waviness_clock(prm: ti.template(), harm: ti.template(), c, t) -> WavinessClo
     ball n omega_s t + theta and n (omega_s t + pi) + theta.
     """
     wc, ws, wo = prm[c, L.CAGE_SPEED], prm[c, L.SPIN_SPEED], prm[c, L.SPEED]
-    out = WavinessClock(cage=_expi(wc * t), slot_step=_expi(2.0 * math.pi / prm[c, L.N_BALLS]), turn=_expi(-wo * t))
     spin = _expi(ws * t)
+    out = WavinessClock(cage=_expi(wc * t), slot_step=_expi(2.0 * math.pi / prm[c, L.N_BALLS]), turn=_expi(-wo * t),
+                        spin=spin)
     out.ball_inner = _harmonic_sum(prm, harm, c, 4, spin)
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
         out.inner_p = _harmonic_sum(prm, harm, c, 0, out.cage)
@@ -105,15 +112,27 @@ def waviness_clock(prm: ti.template(), harm: ti.template(), c, t) -> WavinessClo
 
 
 @ti.func
-def ball_waviness(prm: ti.template(), harm: ti.template(), clock: WavinessClock, c, slot, ball_phase) -> BallWaviness:
-    """Waviness at a ball of configuration c, given its slot e^{i 2 pi j / N_b} and its own phase
-    offset theta_j [rad], in the configuration's convention (see ``waviness_clock``)."""
+def ball_waviness(prm: ti.template(), harm: ti.template(), clock: WavinessClock, c, slot, ball_phase,
+                  j) -> BallWaviness:
+    """Waviness at ball ``j`` of configuration c, given its slot e^{i 2 pi j / N_b} and its own phase
+    offset theta_j [rad], in the configuration's convention (see ``waviness_clock``). The ball's own
+    waviness (surface BALL_OWN + j, no phase offset: its phases are its own) adds to the shared one, read
+    like it: n omega_s t + theta at the inner contact and, in the paper convention, the offset pi not
+    multiplied by the order at the outer one, in the geometric convention n (omega_s t + pi) + theta."""
     out = BallWaviness()
     spin_offset = vec2(1.0, 0.0)
     if prm[c, L.HARMONICS + 4] > 0.5:
         spin_offset = _expi(ball_phase)
     out.w_inner = complex_product(spin_offset, clock.ball_inner)[0]
     out.w_outer = complex_product(spin_offset, clock.ball_outer)[0]
+    own = ti.cast(prm[c, L.BALL_OWN_HARMONICS] + 0.5, ti.i32)
+    if own > 0:
+        s_inner = _surface_sum(harm, c, L.BALL_OWN + j, clock.spin, own)
+        out.w_inner += s_inner[0]
+        if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
+            out.w_outer -= s_inner[0]
+        else:
+            out.w_outer += _surface_sum(harm, c, L.BALL_OWN + j, -clock.spin, own)[0]
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper: the slot is an offset of the angle
         out.p_inner = complex_product(slot, clock.inner_p)[0]
         out.q_inner = complex_product(slot, clock.inner_q)[0]

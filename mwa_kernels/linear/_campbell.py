@@ -16,7 +16,22 @@ from ._modal import circular_pairs, circularity, quadratic_eigen, track_modes, w
 
 def excitation_lines(gamma: float, inner_orders=range(1, 8), outer_orders=(3, 8)) -> dict[str, float]:
     """Excitation lines as multiples of the wheel frequency Omega/2pi: 1X, 2X, IF_n = n (1 + gamma)/2,
-    OF_m = m (1 - gamma)/2 (Eqs. 47-48; omega_c = (1 + gamma) Omega / 2)."""
+    OF_m = m (1 - gamma)/2 (Eqs. 47-48; omega_c = (1 + gamma) Omega / 2).
+
+    Parameters
+    ----------
+    gamma : float
+        d_b cos(beta0) / d_e of the bearing.
+    inner_orders : iterable of int
+        the IF_n orders (default 1..7).
+    outer_orders : iterable of int
+        the OF_m orders (default 3 and 8, the paper's).
+
+    Returns
+    -------
+    dict
+        line name -> multiple of the wheel frequency.
+    """
     lines = {"1X": 1.0, "2X": 2.0}
     lines.update({f"IF_{n}": n * (1 + gamma) / 2 for n in inner_orders})
     lines.update({f"OF_{m}": m * (1 - gamma) / 2 for m in outer_orders})
@@ -66,49 +81,90 @@ class Campbell:
         }
 
     def plot(self, path=None, max_frequency_hz: float | None = None, lines: dict[str, float] | None = None,
-             n_modes: int | None = None):
-        """Frequencies against rpm, forward (^) / backward (v) markers, excitation lines labelled,
-        crossings marked. Returns the Figure; saves it to ``path`` if given."""
-        import matplotlib
+             n_modes: int | None = None, ax=None):
+        """Frequencies against rpm up to ``max_frequency_hz`` (default 1.15 x the highest of the first
+        ``n_modes`` modes at the first speed), forward (^) / backward (v) markers, excitation lines
+        labelled where they leave the axes (named as in the spectra: Ω, 2Ω, IF₁ ...; of two labels
+        that would meet the higher order goes), crossings in view marked. The legend lists only the
+        modes that reach into the frequency range shown. ``ax``: the axes to draw on (default a new
+        figure). Returns the Figure; saves it to ``path`` if given."""
+        from ..plotting._study_common import _axes_or_new, _drop_colliding, _finish, _layout, _spread, peak_label
 
-        if path is not None:
-            matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
+        if max_frequency_hz is not None and not max_frequency_hz > 0:
+            raise ValueError(f"max_frequency_hz = {max_frequency_hz!r} is out of range: must be positive")
         ds = self.dataset
-        rpm = ds.speed_rpm.values
+        rpm = np.asarray(ds.speed_rpm.values, float)
         n_modes = n_modes or ds.sizes["mode"]
         f = ds.frequency_hz.values[:, :n_modes]
-        top = max_frequency_hz or 1.15 * float(np.nanmax(f[0]))
-        fig, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)
+        top = float(max_frequency_hz or 1.15 * float(np.nanmax(f[0])))
+        fig, ax = _axes_or_new(ax, (9.0, 6.5))
         markers = {"forward": "^", "backward": "v", "none": "o"}
+        step = max(1, len(rpm) // 12)
         for m in range(n_modes):
-            line, = ax.plot(rpm, f[:, m], "-", lw=1.5, label=f"mode {m + 1}")
-            step = max(1, len(rpm) // 12)
+            if not (f[:, m] <= top).any():
+                continue  # above the range shown: neither drawn nor in the legend
+            line, = ax.plot(rpm, f[:, m], "-", lw=1.5, label=peak_label(f"mode_{m + 1}"), color=f"C{m % 10}")
             for k in range(0, len(rpm), step):
-                ax.plot(rpm[k], f[k, m], markers[str(ds.whirl.values[k, m])], color=line.get_color(), ms=5)
+                if f[k, m] <= top:
+                    ax.plot(rpm[k], f[k, m], markers[str(ds.whirl.values[k, m])], color=line.get_color(), ms=5)
         lines = lines or excitation_lines(float(ds.attrs["gamma"]))
+        # the spectra's names: the catalogue calls 1X, 2X Omega, 2Omega (plotting peak_label)
+        catalogue = {"1X": "Omega", "2X": "2Omega"}
+        x_lo, x_hi = float(rpm[0]), float(rpm[-1])
+        top_labels, side_labels = [], []  # (position, text, priority)
         for name, multiple in lines.items():
             y = multiple * rpm / 60.0
             ax.plot(rpm, y, "k--" if name in ("1X", "2X") else "k:", lw=0.8)
-            k = int(np.searchsorted(y, top * 0.95)) - 1 if y[-1] > top else len(rpm) - 1
-            ax.annotate(name, (rpm[k], y[k]), fontsize=7, xytext=(2, 2), textcoords="offset points")
+            text = peak_label(catalogue.get(name, name))
+            priority = (10.0 if name in ("1X", "2X") else 0.0) - multiple  # low orders first
+            if y[-1] > top:  # leaves through the top, at the speed where it reaches top
+                top_labels.append((top * 60.0 / multiple, text, priority))
+            elif y[-1] > 0:
+                side_labels.append((y[-1], text, priority))
         for c in self.crossings(lines):
             if c["mode"] < n_modes and c["frequency_hz"] <= top:
                 ax.plot(c["speed_rpm"], c["frequency_hz"], "o", mfc="none", mec="r", ms=7)
         ax.plot([], [], "^", color="gray", label="forward whirl")
         ax.plot([], [], "v", color="gray", label="backward whirl")
         ax.plot([], [], "o", mfc="none", mec="r", label="crossing")
-        ax.set_xlim(rpm[0], rpm[-1])
+        ax.set_xlim(x_lo, x_hi)
         ax.set_ylim(0, top)
         ax.set_xlabel("wheel speed [rpm]")
-        ax.set_ylabel("natural frequency [Hz]")
-        ax.set_title(f"Campbell diagram ({ds.attrs['formulation']} formulation, preload {ds.attrs['preload']:g} N)")
-        ax.legend(fontsize=7, ncol=2, loc="upper left")
+        ax.set_ylabel("damped natural frequency [Hz]")
+        ax.set_title(f"Campbell diagram ({ds.attrs['formulation']} formulation, preload {ds.attrs['preload']:g} N); "
+                     f"dotted: excitation lines", fontsize=10, pad=30 if top_labels else 6)
+        # below the axes: inside it would hide curves, at the right the line labels
+        ax.legend(fontsize=7, ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.11), frameon=False)
         ax.grid(alpha=0.3)
-        if path is not None:
-            fig.savefig(path, dpi=120)
-        return fig
+        # the labels last: their spacing is set from the axes' final size
+        texts, power = [], []
+        # the side labels first: they widen the right margin, which sets the top labels' spacing
+        if side_labels:
+            yf = np.array([s[0] for s in side_labels]) / top
+            ys = _spread(yf, 9.5 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height, 0.0, 1.0)
+            for (y_line, text, p), y_text in zip(side_labels, ys):
+                t = ax.annotate(text, xy=(1.0, y_line / top), xycoords="axes fraction", xytext=(1.025, y_text),
+                                textcoords="axes fraction", ha="left", va="center", fontsize=7,
+                                annotation_clip=False, gid="line-label",
+                                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0,
+                                                relpos=(0.0, 0.5)))  # from the text's middle: clear of its neighbours
+                texts.append(t)
+                power.append(p)
+        if top_labels:
+            xf = (np.array([t[0] for t in top_labels]) - x_lo) / (x_hi - x_lo)
+            xs = _spread(xf, 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).width, 0.0, 1.0)
+            for (x_line, text, p), x_text in zip(top_labels, xs):
+                t = ax.annotate(text, xy=((x_line - x_lo) / (x_hi - x_lo), 1.0), xycoords="axes fraction",
+                                xytext=(x_text, 1.015), textcoords="axes fraction", rotation=90, ha="center",
+                                va="bottom", fontsize=7, annotation_clip=False, gid="line-label",
+                                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0,
+                                                relpos=(0.5, 0.0)))
+                t.set_in_layout(False)  # the title's pad keeps their room
+                texts.append(t)
+                power.append(p)
+        if texts:
+            _drop_colliding(texts, power, _layout(fig))
+        return _finish(fig, path)
 
 
 def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undamped: bool = False) -> Campbell:
@@ -116,6 +172,25 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
 
     ``rigid_spindle`` clamps spindle and bracket (flywheel DOFs only); ``undamped`` drops C1.
     Frequencies are the damped ones, Im(lambda)/2pi [Hz]; damping ratio -Re(lambda)/|lambda|.
+
+    Parameters
+    ----------
+    linear : LinearSystem
+        the linearised wheel (linearize).
+    rigid_spindle : bool
+        clamp spindle and bracket (flywheel DOFs only).
+    undamped : bool
+        drop C1 (the paper's Eq. 46).
+
+    Returns
+    -------
+    Campbell
+        the modes over speed (``.dataset``), with ``.crossings()``, ``.plot()`` and ``.to_json()``.
+
+    Raises
+    ------
+    RuntimeError
+        a speed at which the system does not have 13 oscillating modes (overdamped or unstable).
     """
     system = linear.system
     keep = np.arange(FLYWHEEL.stop) if rigid_spindle else np.arange(len(DOF_NAMES))

@@ -10,7 +10,24 @@ from ._linearize import LinearSystem
 
 def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequency: float) -> np.ndarray:
     """Complex amplitude X (13,) of the response to F(t) = Re(force e^{i w t}) at speed ``index``
-    of ``linear``, w = ``frequency`` [rad/s]; ``force`` (13,) complex [N, N m]."""
+    of ``linear``, w = ``frequency`` [rad/s]; ``force`` (13,) complex [N, N m].
+
+    Parameters
+    ----------
+    linear : LinearSystem
+        the linearised wheel (linearize).
+    index : int
+        the speed of ``linear`` to use.
+    force : ndarray
+        (13,) complex load amplitude [N, N m].
+    frequency : float
+        excitation frequency w [rad/s].
+
+    Returns
+    -------
+    ndarray
+        (13,) complex response amplitude X [m, rad].
+    """
     system = linear.system
     w = float(frequency)
     dynamic = -w * w * system.mass + 1j * w * linear.damping(index) + linear.stiffness[index]
@@ -22,6 +39,16 @@ def imbalance_response(linear: LinearSystem) -> dict[str, np.ndarray]:
 
     Returns ``q`` (n, 13) complex amplitudes [m, rad] and ``bearing_force`` (n, 5) complex amplitudes
     of the linearised total bearing force on the flywheel, -K_fw (q_fw - q_s) [N, N m].
+
+    Parameters
+    ----------
+    linear : LinearSystem
+        the linearised wheel over its speeds.
+
+    Returns
+    -------
+    dict
+        ``q`` (n, 13) and ``bearing_force`` (n, 5), complex amplitudes.
     """
     system = linear.system
     q = np.array([harmonic_response(linear, i, system.imbalance_amplitude(w), w) for i, w in enumerate(linear.speeds)])

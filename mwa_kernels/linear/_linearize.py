@@ -12,6 +12,11 @@ from .._params import Parameters
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..system import SystemModel
 
+#: Most speeds of one linearisation (a Campbell grid): a diagram resolves its crossings with a few hundred;
+#: each speed costs a load distribution, a quadratic eigenproblem (~1 ms) and the mode tracking, and
+#: keeps its mode shapes (26 modes x 13 DOFs, complex): 1e4 speeds is ~10 s and ~100 MB.
+MAX_SPEEDS = 10_000
+
 
 @dataclass(frozen=True)
 class LinearSystem:
@@ -47,12 +52,39 @@ def linearize(
     (centrifugal and gyroscopic ball loads and film at that speed), the full 5x5 matrix under
     ``consistent`` and its finite-difference diagonal under ``paper`` (MODEL.md section 6), put
     into K1 through both bearing transforms. Gravity does not enter: the linearisation is about
-    the preload state, as in the paper."""
+    the preload state, as in the paper.
+
+    Parameters
+    ----------
+    params : Parameters, optional
+        the wheel (default: the paper's).
+    speeds_rpm : sequence of float
+        the speeds [rpm] to linearise at.
+    preload : float, optional
+        overrides operation.preload [N].
+    formulation : str, optional
+        overrides model.formulation.
+
+    Returns
+    -------
+    LinearSystem
+        M, C1, G and the speed-dependent stiffness K (n, 13, 13), with the bearing solutions behind
+        it.
+
+    Raises
+    ------
+    ValueError
+        an empty or multi-dimensional speed list.
+    RuntimeError
+        a bearing load distribution that does not converge at some speed.
+    """
     params = params or Parameters.paper()
     params = params.with_values("model", formulation=formulation).with_values("operation", preload=preload)
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or speeds.size == 0:
         raise ValueError(f"speeds_rpm has shape {speeds.shape}: must be a non-empty list of speeds")
+    if speeds.size > MAX_SPEEDS:
+        raise ValueError(f"speeds_rpm has {speeds.size} speeds: more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
     bearing = solve_load_distribution(params, speed_rpm=speeds)
     failed = np.nonzero(bearing.status.values != 0)[0]
     if failed.size:

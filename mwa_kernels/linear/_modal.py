@@ -18,6 +18,20 @@ def quadratic_eigen(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray
 
     Companion form z' = A z, z = [x, x'], A = [[0, I], [-M^-1 K, -M^-1 C]]. Returns (lambda (..., 2n),
     x (..., n, 2n)) with each x column normalised to unit length and its largest component real.
+
+    Parameters
+    ----------
+    mass : ndarray
+        (n, n) M.
+    damping : ndarray
+        (..., n, n) C (C1 + Omega G).
+    stiffness : ndarray
+        (..., n, n) K.
+
+    Returns
+    -------
+    tuple of ndarray
+        (lambda (..., 2n), x (..., n, 2n)).
     """
     n = mass.shape[-1]
     m_inv = np.linalg.inv(mass)
@@ -34,7 +48,20 @@ def quadratic_eigen(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray
 
 
 def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion |a_i^H b_j|^2 / (|a_i|^2 |b_j|^2) between the columns of a and b."""
+    """Modal assurance criterion |a_i^H b_j|^2 / (|a_i|^2 |b_j|^2) between the columns of a and b.
+
+    Parameters
+    ----------
+    a : ndarray
+        (n, k) mode shapes, one per column.
+    b : ndarray
+        (n, l) mode shapes.
+
+    Returns
+    -------
+    ndarray
+        (k, l) MAC values in [0, 1].
+    """
     num = np.abs(a.conj().T @ b) ** 2
     return num / np.outer(np.sum(np.abs(a) ** 2, axis=0), np.sum(np.abs(b) ** 2, axis=0))
 

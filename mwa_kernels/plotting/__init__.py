@@ -1,4 +1,5 @@
-"""Figures. matplotlib is imported only when a plot is drawn."""
+"""Figures. matplotlib is imported only when a plot is drawn, and no backend is ever chosen: a function
+draws on the axes it is given (``ax=`` / ``axes=``) or on a new ``matplotlib.figure.Figure``."""
 
 from ._bearing import plot_load_distribution
 from ._disturbance import plot_disturbance_model
@@ -6,6 +7,11 @@ from ._figure import study_figure
 from ._psd import plot_psd
 from ._study import plot_effect, plot_spectrum, plot_waterfall
 from ._study_maps import plot_distribution, plot_map
+from ._tolerance import plot_tolerance
 
 __all__ = ["plot_distribution", "plot_disturbance_model", "plot_effect", "plot_load_distribution", "plot_map",
-           "plot_psd", "plot_spectrum", "plot_waterfall", "study_figure"]
+           "plot_psd", "plot_spectrum", "plot_tolerance", "plot_waterfall", "study_figure"]
+
+from ._profile import plot_profile  # noqa: E402
+
+__all__ += ["plot_profile"]

@@ -5,17 +5,33 @@ from __future__ import annotations
 import numpy as np
 
 
-def plot_load_distribution(ds, labels=None, path=None, title=None):
+def plot_load_distribution(ds, labels=None, path=None, title=None, *, axes=None):
     """Contact loads Q_i, Q_o [N] and angles beta_i, beta_o [deg] against ball azimuth for every
     configuration of a solve_load_distribution dataset (one line style per configuration).
-    Returns the matplotlib Figure; saves it to ``path`` if given."""
-    import matplotlib
+    ``axes``: two Axes (loads, angles) to draw on (default a new figure). Returns the matplotlib
+    Figure; saves it to ``path`` if given.
 
-    if path is not None:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a solve_load_distribution result.
+    labels : list of str, optional
+        one legend label per configuration.
+    path : str, optional
+        save the figure there.
+    title : str, optional
+        the title.
+    axes : sequence of matplotlib.axes.Axes, optional
+        two axes (loads, angles).
 
-    fig, (ax_q, ax_b) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, constrained_layout=True)
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+    """
+    from ._study_common import _axes_or_new, _finish
+
+    fig, (ax_q, ax_b) = _axes_or_new(axes, (7.5, 6.5), n=2, name="axes", sharex=True)
     for c in range(ds.sizes["config"]):
         one = ds.isel(config=c)
         n = int(one.n_balls)
@@ -37,6 +53,4 @@ def plot_load_distribution(ds, labels=None, path=None, title=None):
     ax_b.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
-    if path is not None:
-        fig.savefig(path, dpi=120)
-    return fig
+    return _finish(fig, path)

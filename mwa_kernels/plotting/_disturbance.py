@@ -50,7 +50,29 @@ def plot_disturbance_model(model, *, family: str = "radial_force", top: int = 6,
     used in the fit; hollow: not used, i.e. failed, not separable) and the fitted C_i Omega^2 curve,
     the amplified speed ranges (A / (C Omega^2) > the model's amplification_factor) as bars in the
     line's colour along the top, each with its largest ratio. ``axes``: two Axes to draw into (default a new figure).
-    Returns the Figure."""
+    Returns the Figure.
+
+    Parameters
+    ----------
+    model : DisturbanceModel
+        a fitted model (mk.disturbance.fit_disturbance_model).
+    family : str
+        the load family.
+    top : int
+        the largest lines drawn over speed.
+    axes : sequence of matplotlib.axes.Axes, optional
+        two axes to draw into.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+
+    Raises
+    ------
+    ValueError
+        a family the model lacks, or a bad ``top``.
+    """
     _check(model, family, top, axes)
     table = model.table(family)
     if table.empty:
@@ -63,10 +85,9 @@ def plot_disturbance_model(model, *, family: str = "radial_force", top: int = 6,
     shown = table.head(int(top))
 
     if axes is None:
-        import matplotlib.pyplot as plt
+        from ._study_common import _new_figure
 
-        fig, axes = plt.subplots(1, 2, figsize=(12.0, 4.8), constrained_layout=True,
-                                 gridspec_kw={"width_ratios": [1.0, 1.25]})
+        fig, axes = _new_figure((12.0, 4.8), 1, 2, gridspec_kw={"width_ratios": [1.0, 1.25]})
     ax_c, ax_s = axes
     fig = ax_c.figure
     colours = {line: f"C{k % 10}" for k, line in enumerate(shown.line)}

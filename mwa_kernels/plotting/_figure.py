@@ -13,66 +13,138 @@ def _need(kind: str, **given) -> None:
             raise ValueError(f"--kind {kind} needs --{name.replace('_', '-')}")
 
 
+# the kinds that draw one peak (--peak) and those that draw many or none
+PEAK_KINDS = ("effect", "map", "mc")
+
+
+def _follows(by_values, values) -> bool:
+    """True when ``values`` is a function of ``by_values`` (one value for each value of by): a
+    coordinate derived from the input, e.g. static_imbalance = m_fw e of a static_eccentricity sweep."""
+    seen = {}
+    for b, v in zip(by_values.tolist(), values.tolist()):
+        if seen.setdefault(str(b), str(v)) != str(v):
+            return False
+    return True
+
+
 def _one_per_value(ds, by: str):
     """The configurations where every other varied input keeps its value at config 0 (the base of a
-    one-at-a-time comparison), so that each value of ``by`` picks one configuration."""
+    one-at-a-time comparison), so that each value of ``by`` picks one configuration. Coordinates that
+    follow ``by`` (derived from it) are not other inputs: they change with it."""
     if by not in ds.coords or ds[by].dims != ("config",):
         inputs = [k for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
         raise ValueError(f"--by {by!r} is not an input of this dataset (inputs: {', '.join(inputs)})")
+    by_values = ds[by].values
     keep = np.ones(ds.sizes["config"], bool)
     for name, coord in ds.coords.items():
         if name in (by, "config") or coord.dims != ("config",):
             continue
         values = coord.values
-        if len(set(values.tolist())) > 1:
+        if len(set(values.tolist())) > 1 and not _follows(by_values, values):
             keep &= values == values[0]
     return ds.isel(config=np.nonzero(keep)[0])
 
 
 def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: int = 0, peak: str | None = None,
                  by: str | None = None, x: str | None = None, y: str | None = None, limit: float | None = None,
-                 max_frequency_hz: float | None = None):
-    """Draw figure ``kind`` (KINDS) of dataset ``ds`` to ``path``; returns the Figure."""
+                 max_frequency_hz: float | None = None, cdf: bool = False, ax=None):
+    """Draw figure ``kind`` (KINDS) of dataset ``ds`` to ``path`` (None: not saved); returns the Figure.
+    ``peak`` is the line an effect (comma-separated names: several), map or mc figure shows; the other
+    kinds refuse it rather than ignore it, and every kind but mc refuses ``cdf``. ``ax``: the axes to
+    draw on (an effect figure takes two: bars, spectra).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a result dataset.
+    kind : str
+        one of KINDS.
+    path : str or None
+        where to save the figure.
+    channel : str
+        the channel.
+    config : int
+        configuration of a spectrum or psd figure.
+    peak : str, optional
+        the line(s) of an effect, map or mc figure.
+    by : str, optional
+        input of an effect or waterfall figure.
+    x : str, optional
+        input along x of a map.
+    y : str, optional
+        input along y of a map.
+    limit : float, optional
+        amplitude limit of an mc figure.
+    max_frequency_hz : float, optional
+        top of the frequency axis [Hz].
+    cdf : bool
+        an mc figure as the empirical CDF.
+    ax : matplotlib.axes.Axes, optional
+        the axes to draw on.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+
+    Raises
+    ------
+    ValueError
+        an unknown kind, or options the kind does not take.
+    """
     if kind not in KINDS:
         raise ValueError(f"--kind {kind!r} is not valid (valid: {', '.join(KINDS)})")
+    if peak is not None and kind not in PEAK_KINDS:
+        raise ValueError(f"--kind {kind} does not use --peak (only {', '.join(PEAK_KINDS)} do): drop --peak {peak}")
+    if cdf and kind != "mc":
+        raise ValueError(f"--kind {kind} does not use --cdf (only mc does)")
     is_campbell = "frequency_hz" in ds and "mode" in ds.dims
     if (kind == "campbell") != is_campbell:
         raise ValueError(f"--kind {kind} does not fit this dataset ({'a Campbell' if is_campbell else 'a response'} "
                          f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, psd, effect, map or mc'})")
     from . import _study, _study_maps
+    from ._study_common import channel_quantity, channel_words, peak_label
 
     if kind == "campbell":
         from ..linear import Campbell
 
-        return Campbell(ds).plot(path, max_frequency_hz=max_frequency_hz)
+        return Campbell(ds).plot(path, max_frequency_hz=max_frequency_hz, ax=ax)
     if kind == "waterfall":
         by = by or "speed_rpm"
-        return _study.plot_waterfall(_one_per_value(ds, by), channel, by=by, max_frequency_hz=max_frequency_hz, path=path)
+        return _study.plot_waterfall(_one_per_value(ds, by), channel, by=by, max_frequency_hz=max_frequency_hz,
+                                     ax=ax, path=path)
     if kind == "spectrum":
-        return _study.plot_spectrum(ds, config, channel, max_frequency_hz=max_frequency_hz, path=path)
+        return _study.plot_spectrum(ds, config, channel, max_frequency_hz=max_frequency_hz, ax=ax, path=path)
     if kind == "psd":
         from ._psd import plot_psd
 
-        return plot_psd(ds, config, channel, max_frequency_hz=max_frequency_hz, path=path)
+        return plot_psd(ds, config, channel, max_frequency_hz=max_frequency_hz, ax=ax, path=path)
     if kind == "effect":
         _need(kind, by=by)
-        return _study.plot_effect(_one_per_value(ds, by), by, channel=channel, path=path)
+        peaks = None if peak is None else [p.strip() for p in str(peak).split(",") if p.strip()]
+        return _study.plot_effect(_one_per_value(ds, by), by, channel=channel, peaks=peaks, axes=ax, path=path)
     from ..study._sensitivity import sensitivity_map, tolerance_statistics
 
     if kind == "map":
         _need(kind, x=x, y=y, peak=peak)
-        return _study_maps.plot_map(sensitivity_map(ds, x, y, peak, channel), path=path)
+        return _study_maps.plot_map(sensitivity_map(ds, x, y, peak, channel), ax=ax, path=path)
     _need(kind, peak=peak)
     if peak not in ds.peak.values:
         raise ValueError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")
     values = ds.peak_amplitude.sel(peak=peak, channel=channel)
     unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else values.attrs.get("units", "")
-    values.attrs = {"units": unit, "long_name": f"{peak} amplitude, {channel}"}
+    values.attrs = {"units": unit, "long_name": f"{peak_label(peak)} line, {channel_quantity(channel)}: "
+                                                f"single-sided peak amplitude"}
     stats = tolerance_statistics(values.values, limit=limit)
     percentiles = {float(p): float(v) for p, v in zip(stats["percentiles"], stats["value"])}
+    intervals = {float(p): (float(lo), float(hi)) for p, lo, hi in zip(stats["percentiles"], stats["lower"],
+                                                                      stats["upper"])}
     exceed = None
     if stats["exceedance"] is not None:
         e = stats["exceedance"]
         exceed = (e["probability"], e["lower"], e["upper"])
-    return _study_maps.plot_distribution(values, percentiles=percentiles, limit=limit, exceed_probability=exceed, path=path,
-                                    title=f"{peak} of {channel}: {stats['n']} wheels ({stats['n_excluded']} failed)")
+    return _study_maps.plot_distribution(
+        values, percentiles=percentiles, intervals=intervals, confidence=stats["confidence"], limit=limit,
+        exceed_probability=exceed, cdf=cdf, ax=ax, path=path,
+        title=f"{peak_label(peak)} line of the {channel_words(channel)}: {stats['n']} wheels "
+              f"({stats['n_excluded']} failed)")

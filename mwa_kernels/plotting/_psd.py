@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._study_common import _finish, _pyplot
+from ._study_common import _axes_or_new, _finish
 
 
 def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequency_hz: float | None = None,
@@ -13,7 +13,33 @@ def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequenc
     """One-sided PSD (log scale, left axis) and cumulative RMS over frequency (right axis) of ``channel``
     for configuration ``config`` of a dataset with ``psd`` and ``cumulative_rms`` (a study with
     spectrum.psd = true, or ``mwa simulate --psd -o``). ``ax``: the axes to draw on (default a new
-    figure); ``path``: save the figure there. Returns the figure."""
+    figure); ``path``: save the figure there. Returns the figure.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a dataset with ``psd`` and ``cumulative_rms``.
+    config : int
+        position along ``config``.
+    channel : str
+        the channel.
+    max_frequency_hz : float, optional
+        top of the frequency axis [Hz].
+    ax : matplotlib.axes.Axes, optional
+        the axes to draw on.
+    path : str, optional
+        save the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+
+    Raises
+    ------
+    ValueError
+        a dataset without a PSD, or unknown names.
+    """
     for name in ("psd", "cumulative_rms"):
         if name not in ds:
             raise ValueError(f"the dataset has no {name!r}: run the study with spectrum.psd = true "
@@ -26,10 +52,7 @@ def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequenc
     unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else ""
     frequency = one.psd_frequency.values
     keep = frequency > 0 if max_frequency_hz is None else (frequency > 0) & (frequency <= max_frequency_hz)
-    if ax is None:
-        fig, ax = _pyplot(path).subplots(figsize=(9.0, 4.5), layout="constrained")
-    else:
-        fig = ax.figure
+    fig, ax = _axes_or_new(ax, (9.0, 4.5))
     density = np.asarray(one.psd.values, float)[keep]
     ax.semilogy(frequency[keep], np.where(density > 0, density, np.nan), color="C0", lw=0.9)
     ax.set_xlabel("frequency [Hz]")

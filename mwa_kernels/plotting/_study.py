@@ -6,8 +6,11 @@ and a catalogue of spectral lines along ``peak`` (``line_frequency``, ``peak_amp
 ``peak_frequency``, ``peak_resolved``, ``peak_above_floor``). Configurations whose ``status`` is
 not 0 (NaN outputs) are skipped, and every figure says how many were.
 
-Every function returns the matplotlib Figure and saves it to ``path`` if given. matplotlib is
-imported only when a figure is drawn.
+Every function draws on the axes it is given (``ax=``, or ``axes=`` for two panels) or on a new
+``matplotlib.figure.Figure`` (no pyplot, no backend chosen), returns the Figure and saves it to
+``path`` if given. Axis labels and titles are in words (plotting._study_common.channel_words) and
+line names are written one way everywhere (peak_label). matplotlib is imported only when a figure is
+drawn.
 """
 
 from __future__ import annotations
@@ -15,20 +18,54 @@ from __future__ import annotations
 import numpy as np
 
 from ..spectra import PAPER_LINES  # the lines the paper's waterfalls and spectra show (Figs. 15-18)
-from ._study_common import (EFFECT_PEAKS, peak_label, _axis_label, _channel_unit,
-                            _check_channel, _check_input, _check_peaks, _config_title, _edges, _finish, _fmt,
-                            _inputs, _log_range, _ok, _pool_max, _pyplot, _require, _skipped_text, _spread,
-                            _stagger, _text_width_frac, _value_text, _varied_inputs)
+from ._study_common import (EFFECT_PEAKS, channel_words, peak_label, _amplitude_label, _axes_or_new,
+                            _check_channel, _check_input, _check_peaks, _drop_colliding, _edges, _finish, _fmt,
+                            _input_label, _inputs, _layout, _log_range, _note_below, _ok, _place_above, _pool_max,
+                            _require, _skipped_text, _spread, _value_text, _varied_inputs, _words)
 
 
 # ----------------------------------------------------------------------------- waterfall
 
-def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_frequency_hz=None, path=None):
-    """Waterfall of a sweep: frequency [Hz] (x) against input ``by`` (y), colour the amplitude of
-    ``channel`` on a log scale, with the catalogue lines (``line_frequency`` against ``by``) drawn
-    as thin curves labelled at their end. ``lines`` defaults to the paper's set (PAPER_LINES, those
-    the dataset has). ``max_frequency_hz`` crops the frequency axis. Each configuration must have its
-    own value of ``by`` (select a sub-sweep first otherwise)."""
+def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_frequency_hz=None, modes=True,
+                   ax=None, path=None):
+    """Waterfall of a sweep: frequency [Hz] (x) against input ``by`` (y), colour the single-sided peak
+    amplitude of ``channel`` on a log scale, with the catalogue lines (``line_frequency`` against
+    ``by``) drawn as thin white curves and, with ``modes``, the natural frequencies (the catalogue's
+    ``mode_p`` lines, when present) as dashed orange curves, each labelled where it leaves the axes
+    (top or right edge). Labels that would meet are dropped, the weaker line's first (modes are kept
+    first), and listed under the axes. ``lines`` defaults to the paper's set (PAPER_LINES, those the
+    dataset has). ``max_frequency_hz`` crops the frequency axis. Each configuration must have its own
+    value of ``by`` (select a sub-sweep first otherwise). ``ax`` draws on given axes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a sweep's study result with ``spectrum``.
+    channel : str
+        the channel.
+    by : str
+        the input along y (default speed_rpm).
+    lines : list of str, optional
+        catalogue lines drawn (default the paper's).
+    max_frequency_hz : float, optional
+        top of the frequency axis [Hz].
+    modes : bool
+        draw the natural frequencies.
+    ax : matplotlib.axes.Axes, optional
+        the axes to draw on.
+    path : str, optional
+        save the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+
+    Raises
+    ------
+    ValueError
+        unknown names, or a value of ``by`` shared by configurations.
+    """
     _require(ds, ("spectrum", "frequency"))
     _check_channel(ds, channel)
     _check_input(ds, by, numeric=True)
@@ -38,6 +75,12 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
         raise ValueError(f"the dataset has no peak catalogue: cannot draw lines {list(lines)}")
     else:
         names = []
+    mode_names = []
+    if modes and "peak" in ds.dims and "line_frequency" in ds.variables:
+        kinds = (np.asarray(ds.peak_kind.values).astype(str) if "peak_kind" in ds.coords
+                 else np.array([""] * ds.sizes["peak"]))
+        mode_names = [str(p) for p, k in zip(ds.peak.values, kinds)
+                      if (k == "natural" or str(p).startswith("mode_")) and str(p) not in names]
     if names:
         _require(ds, ("line_frequency",))
     if max_frequency_hz is not None and not max_frequency_hz > 0:
@@ -64,16 +107,14 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
     low, high = _log_range(z, decades=6.0)
     z = np.clip(z, low, None)  # NaN stays NaN (drawn blank)
 
-    plt = _pyplot(path)
     from matplotlib.colors import LogNorm
     import matplotlib.patheffects as pe
 
-    fig, ax = plt.subplots(figsize=(8.0, 5.5), constrained_layout=True)
+    fig, ax = _axes_or_new(ax, (9.0, 6.0))
     mesh = ax.pcolormesh(_edges(freq), _edges(y), np.ma.masked_invalid(z), norm=LogNorm(vmin=low, vmax=high),
                          cmap="viridis", shading="flat", rasterized=True)
-    unit = _channel_unit(ds, channel)
     cbar = fig.colorbar(mesh, ax=ax, pad=0.01)
-    cbar.set_label(f"{channel} amplitude" + (f" [{unit}]" if unit else ""))
+    cbar.set_label(_amplitude_label(ds, channel))
     x_lo, x_hi = float(_edges(freq)[0]), float(_edges(freq)[-1])
     if freq[0] >= 0:
         x_lo = max(x_lo, 0.0)
@@ -81,53 +122,125 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
     ax.set_xlim(x_lo, x_hi)
     ax.set_ylim(y_lo, y_hi)
 
-    top, side = [], []  # (position, text, anchor) of the labels above the axes and at its right edge
-    for name in names:
+    # the weaker of two colliding labels goes: a line's strength is its mean amplitude in the channel
+    def strength(name):
+        if name in mode_names:
+            return np.inf
+        if "peak_amplitude" not in sub.variables:
+            return 0.0
+        a = np.asarray(sub.peak_amplitude.sel(peak=name, channel=channel).values, float)
+        return float(np.nanmean(a)) if np.isfinite(a).any() else 0.0
+
+    top, side = [], []  # (position, text, strength, colour) of the labels above the axes and at its right edge
+    for name in names + mode_names:
         lf = np.asarray(sub.line_frequency.sel(peak=name).values, float)
         inside = np.isfinite(lf) & (lf >= x_lo) & (lf <= x_hi)
         if not inside.any():
             continue
-        ax.plot(np.where(inside, lf, np.nan), y, color="w", lw=0.7, alpha=0.6)
+        is_mode = name in mode_names
+        colour = "tab:orange" if is_mode else "w"
+        ax.plot(np.where(inside, lf, np.nan), y, color=colour, lw=1.0 if is_mode else 0.7,
+                ls="--" if is_mode else "-", alpha=0.9 if is_mode else 0.6, gid="mode-curve" if is_mode else None)
         last = int(np.nonzero(inside)[0][-1])
-        if last == y.size - 1:
-            top.append((lf[last], peak_label(name)))
-        else:
-            side.append((y[last], peak_label(name)))
+        entry = (lf[last], peak_label(name), strength(name), "tab:orange" if is_mode else "k", is_mode)
+        (top if last == y.size - 1 else side).append(entry if last == y.size - 1 else (y[last],) + entry[1:])
     stroke = [pe.withStroke(linewidth=2.0, foreground="k")]
+    texts, power = [], []
     if top:
         xf = (np.array([t[0] for t in top]) - x_lo) / (x_hi - x_lo)
-        gap = 9.0 / (fig.get_figwidth() * 72.0 * 0.8)  # one rotated line of 7-pt text
+        ax.set_title(" ", fontsize=10, pad=42)  # the layout of the finished figure sets the axes' size
+        frame = ax.get_window_extent(_layout(fig))
+        gap = 9.5 * fig.dpi / 72.0 / frame.width  # one rotated line of 7-pt text, in axes fractions
         xs = _spread(xf, gap, 0.0, 1.0)
-        for (x_line, text), x_text in zip(top, xs):
-            ax.annotate(text, xy=((x_line - x_lo) / (x_hi - x_lo), 1.0), xycoords="axes fraction",
-                        xytext=(x_text, 1.02), textcoords="axes fraction", rotation=90, ha="center", va="bottom",
-                        fontsize=7, annotation_clip=False, gid="line-label",
-                        arrowprops=dict(arrowstyle="-", lw=0.5, color="0.4", shrinkA=0, shrinkB=0))
+        for (x_line, text, p, colour, is_mode), x_text in zip(top, xs):
+            t = ax.annotate(text, xy=((x_line - x_lo) / (x_hi - x_lo), 1.0), xycoords="axes fraction",
+                            xytext=(x_text, 1.02), textcoords="axes fraction", rotation=90, ha="center", va="bottom",
+                            fontsize=7, color=colour, annotation_clip=False, gid="mode-label" if is_mode else "line-label",
+                            arrowprops=dict(arrowstyle="-", lw=0.5, color="0.4", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)))
+            t.set_in_layout(False)  # the title's pad keeps their room
+            texts.append(t)
+            power.append(p)
     if side:
         yf = (np.array([s[0] for s in side]) - y_lo) / (y_hi - y_lo)
-        gap = 10.0 / (fig.get_figheight() * 72.0 * 0.8)
+        gap = 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height
         ys = _spread(yf, gap, 0.0, 0.97)
-        for (_, text), y_text in zip(side, ys):
-            ax.text(0.995, y_text, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="w",
-                    path_effects=stroke, gid="line-label")
+        for (_, text, p, colour, is_mode), y_text in zip(side, ys):
+            t = ax.text(0.995, y_text, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                        color="tab:orange" if is_mode else "w", path_effects=stroke,
+                        gid="mode-label" if is_mode else "line-label")
+            t.set_in_layout(False)
+            texts.append(t)
+            power.append(p)
 
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(_axis_label(ds[by], by))
-    title = f"{channel} spectrum against {ds[by].attrs.get('long_name') or by}"
+    ax.set_ylabel(_input_label(ds, by))
+    title = f"{channel_words(channel)}: spectrum against {_words(by, ds[by].attrs.get('long_name'))}"
+    if mode_names:
+        title += "; dashed: natural frequencies"
     if n_skipped:
         title += f" ({_skipped_text(n_skipped)})"
     ax.set_title(title, fontsize=10, pad=42 if top else 6)
+    if texts:
+        removed = _drop_colliding(texts, power, _layout(fig))
+        _note_below(ax, [texts[i].get_text() for i in sorted(removed, key=lambda k: -power[k])],
+                    "lines drawn, not labelled for room")
     return _finish(fig, path)
 
 
 # ----------------------------------------------------------------------------- one spectrum
 
+def _spectrum_title(ds, config, channel) -> str:
+    """The channel in words, then the configuration: speed, formulation, the other varied inputs."""
+    one = ds.isel(config=config)
+    parts = []
+    if "speed_rpm" in ds.coords:
+        parts.append(f"{float(one.speed_rpm):.0f} rpm")
+    if "formulation" in ds.coords:
+        parts.append(f"{one.formulation.values.item()} formulation")
+    elif "," not in str(ds.attrs.get("formulation", ",")):
+        parts.append(f"{ds.attrs['formulation']} formulation")
+    parts += [_value_text(ds, name, one[name].values.item()) for name in _varied_inputs(ds) if name != "formulation"]
+    return f"{channel_words(channel)}: " + ", ".join(parts + [f"config {config}"])
+
+
 def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_floor=10.0, max_frequency_hz=None,
-                  path=None):
+                  ax=None, path=None):
     """Log-amplitude spectrum of configuration ``config`` (position along ``config``) in ``channel``, with
-    its identified peaks marked and labelled: the paper's lines (PAPER_LINES) and every catalogue line
-    at least ``min_above_floor`` times its local floor. Lines the analysis could not resolve
-    (``peak_resolved`` False) get a hollow marker. ``label`` names the curve in the legend."""
+    its identified peaks marked: the paper's lines (PAPER_LINES) and every catalogue line at least
+    ``min_above_floor`` times its local floor. Labels are placed strongest first where they meet no
+    other label (nor the legend); a line left without room is listed under the axes instead, so every
+    marked line is either labelled or listed. Lines the analysis could not resolve (``peak_resolved``
+    False) get a hollow marker. ``label`` names the curve in the legend; ``ax`` draws on given axes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a study result with ``spectrum`` and the line catalogue.
+    config : int
+        position along ``config``.
+    channel : str
+        the channel.
+    label : str, optional
+        the curve's legend label.
+    min_above_floor : float
+        catalogue lines at least this far above their floor are marked.
+    max_frequency_hz : float, optional
+        top of the frequency axis [Hz].
+    ax : matplotlib.axes.Axes, optional
+        the axes to draw on.
+    path : str, optional
+        save the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+
+    Raises
+    ------
+    ValueError
+        unknown names or a configuration out of range.
+    """
     _require(ds, ("spectrum", "frequency"))
     _check_channel(ds, channel)
     n_config = ds.sizes["config"]
@@ -175,12 +288,10 @@ def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_f
                 continue
             marks.append((f, max(a, low), name, bool(resolved[i])))
 
-    plt = _pyplot(path)
-    fig, ax = plt.subplots(figsize=(8.0, 4.8), constrained_layout=True)
-    ax.semilogy(freq, np.clip(amp, low, None), lw=0.8, color="C0", label=label or channel)
+    fig, ax = _axes_or_new(ax, (9.0, 5.4))
+    ax.semilogy(freq, np.clip(amp, low, None), lw=0.8, color="C0", label=label or "amplitude spectrum")
     ax.set_xlim(freq[0], freq[-1])
-    ax.set_ylim(low / 2, high * 40)
-    fontsize = 7
+    ax.set_ylim(low / 2, high * 60)
     if marks:
         f = np.array([m[0] for m in marks])
         a = np.array([m[1] for m in marks])
@@ -190,32 +301,85 @@ def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_f
         if (~res).any():
             ax.plot(f[~res], a[~res] * 1.25, "v", ms=5, mfc="none", color="0.3",
                     label="unresolved (too close to another line)")
-        texts = [peak_label(m[2]) for m in marks]
-        xfrac = (f - freq[0]) / max(freq[-1] - freq[0], 1e-300)
-        widths = np.array([_text_width_frac(ax, t, fontsize) for t in texts])
-        levels = _stagger(xfrac, widths)
-        for (fx, ay, name, r), text, level in zip(marks, texts, levels):
-            ax.annotate(text, xy=(fx, ay * 1.5), xytext=(0, 4 + 10 * level), textcoords="offset points",
-                        ha="center", va="bottom", fontsize=fontsize, color="k" if r else "0.35", gid="peak-label",
-                        arrowprops=(dict(arrowstyle="-", lw=0.4, color="0.5", shrinkA=0, shrinkB=0)
-                                    if level else None))
-    unit = _channel_unit(ds, channel)
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(f"{channel} amplitude" + (f" [{unit}]" if unit else ""))
+    ax.set_ylabel(_amplitude_label(ds, channel))
     ax.grid(alpha=0.3, which="major")
-    ax.legend(fontsize=8, loc="upper right")
-    ax.set_title(f"config {config}: {_config_title(ds, config)}", fontsize=10)
+    legend = ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(_spectrum_title(ds, config, channel), fontsize=10)
+    if marks:
+        _label_peaks(ax, marks, legend)
     return _finish(fig, path)
+
+
+def _label_peaks(ax, marks, legend):
+    """Labels the marked peaks (f, a, name, resolved) without collisions; lists those left without room
+    under the axes, strongest first, with their frequencies."""
+    items = [(f, a * 1.45, peak_label(name), a, "k" if r else "0.35") for f, a, name, r in marks]
+
+    def listed(missing):
+        names = [f"{items[i][2]} ({marks[i][0]:.4g} Hz)" for i in sorted(missing, key=lambda k: -marks[k][1])]
+        return _note_below(ax, names, f"{len(names)} more identified lines, not labelled for room (strongest first)")
+
+    note, missing_before = None, None
+    for attempt in range(4):  # the note under the axes shrinks them: place again until the unlabelled set holds
+        renderer = _layout(ax.figure)
+        texts, renderer = _place_above(ax, items, gid="peak-label", obstacles=[legend.get_window_extent(renderer)])
+        missing = [i for i, t in enumerate(texts) if t is None]
+        if missing == missing_before or attempt == 3:
+            break
+        missing_before = missing
+        if note is not None:
+            note.remove()
+        note = listed(missing)
+        for t in texts:
+            if t is not None:
+                t.remove()
+    # the last note may differ in height from the one the labels were placed with: drop what now meets
+    renderer = _layout(ax.figure)
+    shown = [i for i, t in enumerate(texts) if t is not None]
+    removed = _drop_colliding([texts[i] for i in shown], [items[i][3] for i in shown], renderer,
+                              obstacles=[legend.get_window_extent(renderer)])
+    if removed or missing != missing_before:
+        if note is not None:
+            note.remove()
+        listed(missing + [shown[k] for k in removed])
 
 
 # ----------------------------------------------------------------------------- before / after
 
-def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, path=None):
+def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, path=None):
     """Effect of input ``by`` (the paper's Figs. 20-23): for each of its values, grouped bars of the
     chosen peaks' amplitudes in ``channel`` (log scale, top panel) and the spectra of those
-    configurations overlaid (bottom panel). ``peaks`` defaults to EFFECT_PEAKS (those the dataset has).
-    Each value of ``by`` must pick exactly one (non-failed) configuration: select one speed and one value
-    of the other inputs first."""
+    configurations overlaid (bottom panel). ``peaks`` (a name or a list) defaults to EFFECT_PEAKS
+    (those the dataset has). Each value of ``by`` must pick exactly one (non-failed) configuration:
+    select one speed and one value of the other inputs first. ``axes``: two Axes (bars, spectra) to
+    draw on.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a study result.
+    by : str
+        the input whose effect is shown.
+    channel : str
+        the channel.
+    peaks : str or list of str, optional
+        the lines.
+    axes : sequence of matplotlib.axes.Axes, optional
+        two axes (bars, spectra).
+    path : str, optional
+        save the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        the figure.
+
+    Raises
+    ------
+    ValueError
+        unknown names, or a value of ``by`` that does not pick one configuration.
+    """
     _require(ds, ("spectrum", "frequency", "peak_amplitude"))
     _check_channel(ds, channel)
     _check_input(ds, by)
@@ -258,41 +422,47 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, path=None):
     f_top = min(max(f_top, freq[1] if freq.size > 1 else 1.0), float(freq.max()))
     band = freq <= f_top
 
-    plt = _pyplot(path)
-    fig, (ax_b, ax_s) = plt.subplots(2, 1, figsize=(8.0, 7.0), constrained_layout=True,
-                                      gridspec_kw={"height_ratios": [1.0, 1.1]})
+    fig, (ax_b, ax_s) = _axes_or_new(axes, (9.0, 7.5), n=2, name="axes", gridspec_kw={"height_ratios": [1.0, 1.1]})
     n = len(picks)
     width = 0.8 / n
     x = np.arange(len(names))
+    if n > 4:  # many ordered values read best along a sequential colour map
+        from matplotlib import colormaps
+
+        colours = [colormaps["viridis"](v) for v in np.linspace(0.0, 0.92, n)]
+    else:
+        colours = [f"C{k}" for k in range(n)]
     for k, c in enumerate(picks):
         a = amp[k]
         shown = np.isfinite(a) & (a > 0)
         heights = np.where(shown, np.maximum(a, bar_low) - bar_low, 0.0)
-        text = _value_text(ds, by, ds[by].values[c])
-        ax_b.bar(x + (k - (n - 1) / 2) * width, heights, width * 0.95, bottom=bar_low, color=f"C{k}", label=text)
-        ax_s.semilogy(freq[band], np.clip(spectra[k][band], low, None), lw=0.8, color=f"C{k}", alpha=0.85,
+        # many values: the legend's title names the input once, each entry gives the value
+        text = _value_text(ds, by, ds[by].values[c]) if n <= 4 else _fmt(ds[by].values[c])
+        ax_b.bar(x + (k - (n - 1) / 2) * width, heights, width * 0.95, bottom=bar_low, color=colours[k], label=text)
+        ax_s.semilogy(freq[band], np.clip(spectra[k][band], low, None), lw=0.8, color=colours[k], alpha=0.85,
                       label=text)
         ok_peaks = np.isfinite(a) & (a > 0)
         pf = np.asarray(ds.peak_frequency.sel(channel=channel, peak=names).values, float)[c]
         ok_peaks &= np.isfinite(pf) & (pf <= f_top)
         if ok_peaks.any():
-            ax_s.plot(pf[ok_peaks], a[ok_peaks] * 1.3, "v", ms=4, color=f"C{k}")
+            ax_s.plot(pf[ok_peaks], a[ok_peaks] * 1.3, "v", ms=4, color=colours[k])
     ax_b.set_yscale("log")
     ax_b.set_ylim(bar_low, high * 3)
     ax_b.set_xticks(x, [peak_label(p) for p in names])
     ax_b.set_xlim(-0.6, len(names) - 0.4)
-    unit = _channel_unit(ds, channel)
-    ylab = f"{channel} amplitude" + (f" [{unit}]" if unit else "")
+    ylab = _amplitude_label(ds, channel)
     ax_b.set_ylabel(ylab)
     ax_b.set_xlabel("spectral line")
     ax_b.grid(alpha=0.3, axis="y")
-    ax_b.legend(fontsize=8)
+    ax_b.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                title=None if n <= 4 else _input_label(ds, by), title_fontsize=7)
     ax_s.set_xlim(0.0 if freq[0] >= 0 else freq[0], f_top)
     ax_s.set_ylim(low / 2, high * 5)
     ax_s.set_xlabel("frequency [Hz]")
     ax_s.set_ylabel(ylab)
     ax_s.grid(alpha=0.3)
-    ax_s.legend(fontsize=8, loc="upper right")
+    if n <= 4:  # more: the colours of the bars' legend above
+        ax_s.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     # the other inputs the compared configurations share (speed first)
     shared = []
     for name in _inputs(ds):
@@ -301,7 +471,7 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, path=None):
         vals = ds[name].values[picks]
         if len({str(v) for v in vals}) == 1 and (name == "speed_rpm" or name in _varied_inputs(ds)):
             shared.append(f"{float(vals[0]):.0f} rpm" if name == "speed_rpm" else _value_text(ds, name, vals[0]))
-    title = f"effect of {ds[by].attrs.get('long_name') or by} on {channel}"
+    title = f"effect of the {_words(by, ds[by].attrs.get('long_name'))} on the {channel_words(channel)}"
     if shared:
         title += " at " + ", ".join(shared)
     if n_skipped:

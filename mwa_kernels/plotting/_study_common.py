@@ -1,5 +1,7 @@
-"""Shared helpers of the study figures (plotting/_study.py, _study_maps.py): labels, units, checks,
-log ranges and label placement. matplotlib is imported only when a figure is drawn."""
+"""Shared helpers of the study figures (plotting/_study.py, _study_maps.py, linear Campbell.plot):
+labels, units, names in words, checks, log ranges, new figures and label placement. matplotlib is
+imported only when a figure is drawn, and the library never chooses a backend: a figure it owns is a
+``matplotlib.figure.Figure`` with its own Agg canvas, not a pyplot figure."""
 
 from __future__ import annotations
 
@@ -15,19 +17,44 @@ _TINY = 1e-300  # below any physical amplitude: only guards the logarithm agains
 
 # ----------------------------------------------------------------------------- helpers
 
-def _pyplot(path):
-    import matplotlib
+def _new_figure(figsize, nrows=1, ncols=1, **subplots_kw):
+    """(figure, axes) of a new Figure with an Agg canvas of its own and constrained layout: neither
+    pyplot nor a backend choice, so a caller's pyplot state and backend are left alone."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    if path is not None:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)  # attaches itself: savefig and the renderer need no pyplot
+    return fig, fig.subplots(nrows, ncols, **subplots_kw)
 
-    return plt
+
+def _axes_or_new(ax, figsize, n=1, name="ax", **subplots_kw):
+    """(figure, axes): the given ``ax`` (one Axes, or a sequence of ``n``) and its figure, or a new
+    figure (_new_figure) with ``n`` axes in a column."""
+    if ax is None:
+        return _new_figure(figsize, n, 1, **subplots_kw)
+    axes = [ax] if n == 1 and hasattr(ax, "plot") else list(ax) if np.iterable(ax) else [ax]
+    if len(axes) != n or not all(hasattr(a, "plot") and hasattr(a, "figure") for a in axes):
+        raise ValueError(f"{name} = {ax!r} is not valid: must be {'one matplotlib Axes' if n == 1 else f'{n} matplotlib Axes'}")
+    return axes[0].figure, (axes[0] if n == 1 else axes)
+
+
+def _renderer(fig):
+    """The renderer that measures text in ``fig`` (its canvas's, or a temporary one)."""
+    get = getattr(fig.canvas, "get_renderer", None)
+    return get() if get is not None else fig._get_renderer()
+
+
+def _layout(fig):
+    """Runs the layout (constrained layout moves the axes at draw time) so that the artists' window
+    extents are final; returns the renderer."""
+    fig.draw_without_rendering()
+    return _renderer(fig)
 
 
 def _finish(fig, path):
     if path is not None:
-        fig.savefig(path, dpi=_DPI)
+        getattr(fig, "figure", fig).savefig(path, dpi=_DPI)  # a SubFigure saves through its parent
     return fig
 
 
@@ -36,6 +63,57 @@ def peak_label(name: str) -> str:
     out = str(name).replace("Omega", "Ω")
     parts = out.split("_")
     return parts[0] + "".join(p.translate(_SUBSCRIPTS) if p.isdigit() else "_" + p for p in parts[1:])
+
+
+# channel names in words: the quantity (by the name's last part) and where it acts (by its first part)
+_QUANTITIES = {"Fx": "lateral force X", "Fy": "lateral force Y", "Fz": "axial force Z", "Mx": "moment about X",
+               "My": "moment about Y", "Mz": "moment about Z"}
+_WHERE = {"bearing": "of the bearings on the flywheel", "interface": "on the base"}
+# inputs in words where the dataset's long_name is missing or a parameter path (wheel.static_eccentricity)
+_INPUT_WORDS = {"speed_rpm": "wheel speed", "static_eccentricity": "static mass eccentricity",
+                "static_imbalance": "static imbalance", "dynamic_imbalance": "dynamic imbalance",
+                "preload": "axial preload", "gravity": "gravity", "formulation": "formulation",
+                "inner_amplitude": "inner waviness amplitude", "inner_order": "inner waviness order",
+                "outer_amplitude": "outer waviness amplitude", "outer_order": "outer waviness order",
+                "interface_reference_z": "interface-moment reference height"}
+
+
+def channel_quantity(channel: str) -> str:
+    """The quantity a channel measures in words: ``interface_Fy`` -> ``lateral force Y`` (the name itself
+    when it is not a known load channel)."""
+    head, _, tail = str(channel).partition("_")
+    return _QUANTITIES.get(tail, str(channel)) if head in _WHERE else str(channel)
+
+
+def channel_words(channel: str) -> str:
+    """A channel in words with its name: ``interface_Fy`` -> ``lateral force Y on the base (interface_Fy)``."""
+    head, _, tail = str(channel).partition("_")
+    if head not in _WHERE or tail not in _QUANTITIES:
+        return str(channel)
+    return f"{_QUANTITIES[tail]} {_WHERE[head]} ({channel})"
+
+
+def _words(name, long_name=None) -> str:
+    """An input or coordinate in words: its long_name when that is a phrase, else the known words of
+    the name (or of a path's last part), else the name with spaces."""
+    long_name = str(long_name) if long_name else ""
+    if long_name and not long_name.replace("_", "").replace(".", "").isalnum():
+        return long_name  # a phrase (it has spaces or symbols), not a bare name or parameter path
+    key = (long_name or str(name)).rsplit(".", 1)[-1]
+    return _INPUT_WORDS.get(key, _INPUT_WORDS.get(str(name), key.replace("_", " ")))
+
+
+def _input_label(ds, name) -> str:
+    """Axis label of input ``name``: its words and units, e.g. ``wheel speed [rpm]``."""
+    u = _units(ds[name])
+    words = _words(name, ds[name].attrs.get("long_name"))
+    return f"{words} [{u}]" if u else words
+
+
+def _amplitude_label(ds, channel) -> str:
+    """Axis label of a line or spectrum amplitude of ``channel``: the quantity, single-sided peak, unit."""
+    unit = _channel_unit(ds, channel)
+    return f"{channel_quantity(channel)}: single-sided peak amplitude" + (f" [{unit}]" if unit else "")
 
 
 def _fmt(value) -> str:
@@ -52,7 +130,8 @@ def _units(obj) -> str:
 
 
 def _axis_label(obj, name=None) -> str:
-    name = obj.attrs.get("long_name") or name or obj.name
+    long_name = obj.attrs.get("long_name")
+    name = _words(name or obj.name, long_name) if (long_name is None or "." in str(long_name)) else long_name
     u = _units(obj)
     return f"{name} [{u}]" if u else str(name)
 
@@ -213,10 +292,100 @@ def _varied_inputs(ds):
     return out
 
 
-def _config_title(ds, c) -> str:
-    one = ds.isel(config=c)
-    parts = []
-    if "speed_rpm" in ds.coords:
-        parts.append(f"{float(one.speed_rpm):.0f} rpm")
-    parts += [_value_text(ds, name, one[name].values.item()) for name in _varied_inputs(ds)]
-    return ", ".join(parts)
+# ----------------------------------------------------------------------------- label collisions
+
+def _boxes_meet(a, b, pad=1.0) -> bool:
+    return a.x0 < b.x1 + pad and b.x0 < a.x1 + pad and a.y0 < b.y1 + pad and b.y0 < a.y1 + pad
+
+
+def _label_boxes(t, renderer):
+    """(text box, [leader line as sampled display points]) of a label: the line apart and as points, as
+    a box around a slanted line (or around text and line together) would claim space it leaves free."""
+    from matplotlib.text import Annotation, Text
+
+    if isinstance(t, Annotation):
+        t.update_positions(renderer)
+    arrow = getattr(t, "arrow_patch", None)
+    box = Text.get_window_extent(t, renderer)
+    if arrow is None:
+        return box, []
+    coords = {"data": t.axes.transData, "axes fraction": t.axes.transAxes} if t.axes is not None else {}
+    trans = coords.get(t.xycoords) if isinstance(t.xycoords, str) else None
+    if trans is not None:  # a straight leader: from its point on the text to the annotated point
+        rx, ry = t.arrowprops.get("relpos", (0.5, 0.5))
+        vertices = np.array([[box.x0 + rx * box.width, box.y0 + ry * box.height], trans.transform(t.xy)])
+    else:  # the arrow's own path (slower: matplotlib clips it against the text box)
+        arrow.get_window_extent(renderer)
+        vertices = arrow.get_transform().transform_path(arrow.get_path()).vertices
+    steps = np.linspace(0.0, 1.0, 24)[:, None]
+    points = np.concatenate([v0 + steps * (v1 - v0) for v0, v1 in zip(vertices[:-1], vertices[1:])] or [vertices])
+    return box, [points]
+
+
+def _points_in(points, box, pad=1.0) -> bool:
+    return bool(((points[:, 0] > box.x0 - pad) & (points[:, 0] < box.x1 + pad)
+                 & (points[:, 1] > box.y0 - pad) & (points[:, 1] < box.y1 + pad)).any())
+
+
+def _label_meets(label, taken) -> bool:
+    """Whether a label (text box, leader lines) meets any of ``taken``: a text meets a text or a
+    leader line; two leader lines may touch (near their points, when two lines are that close)."""
+    text, leaders = label
+    return any(_boxes_meet(text, t) or any(_points_in(l, text) for l in ls) or any(_points_in(l, t) for l in leaders)
+               for t, ls in taken)
+
+
+def _drop_colliding(texts, priority, renderer, obstacles=()):
+    """Removes from the figure, of every two of ``texts`` whose drawn boxes meet (or that meet an
+    obstacle box), the one of lower ``priority``; returns the indices removed (strongest kept first)."""
+    taken, removed = [(o, []) for o in obstacles], []
+    for i in sorted(range(len(texts)), key=lambda k: -priority[k]):
+        label = _label_boxes(texts[i], renderer)
+        if _label_meets(label, taken):
+            texts[i].remove()
+            removed.append(i)
+        else:
+            taken.append(label)
+    return removed
+
+
+def _place_above(ax, items, *, gid, fontsize=7, offsets=(3, 13, 23, 33, 43), obstacles=()):
+    """Labels above points, strongest first: ``items`` are (x, y, text, priority, colour) in data
+    coordinates; each goes at the first offset [pt] above its point where it (and its leader line)
+    meets no label placed before, no ``obstacles`` box and stays inside the axes. Returns (the Text
+    artists drawn, in the order of ``items`` with None for a label that found no room, renderer)."""
+    renderer = _layout(ax.figure)
+    frame = ax.get_window_extent(renderer)
+    taken = [(o, []) for o in obstacles]
+    out = [None] * len(items)
+    for i in sorted(range(len(items)), key=lambda k: -items[k][3]):
+        x, y, text, _, colour = items[i]
+        for k, off in enumerate(offsets):
+            arrow = dict(arrowstyle="-", lw=0.4, color="0.55", shrinkA=0, shrinkB=1) if k else None
+            t = ax.annotate(text, xy=(x, y), xytext=(0, off), textcoords="offset points", ha="center",
+                            va="bottom", fontsize=fontsize, color=colour, gid=gid, arrowprops=arrow,
+                            annotation_clip=False)
+            t.set_in_layout(False)  # placed after the layout: must not move the axes
+            label = _label_boxes(t, renderer)
+            box = label[0]
+            inside = box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1
+            if inside and not _label_meets(label, taken):
+                taken.append(label)
+                out[i] = t
+                break
+            t.remove()
+    return out, renderer
+
+
+def _note_below(ax, names, lead, width=120):
+    """A wrapped note under the axes listing ``names`` after ``lead`` (e.g. lines identified but not
+    labelled); returns the Text (None if no names)."""
+    if not names:
+        return None
+    import textwrap
+
+    body = textwrap.fill(f"{lead}: " + ", ".join(names), width=width)
+    # under the x label (whatever the tick labels' height): x in axes fraction, y from the label's box
+    return ax.annotate(body, xy=(0.0, 0.0), xycoords=("axes fraction", ax.xaxis.label), xytext=(0, -3),
+                       textcoords="offset points",
+                       ha="left", va="top", fontsize=7, color="0.25", gid="unlabelled-lines")

@@ -30,6 +30,26 @@ def analyse_lines(settled: xr.DataArray, lines: xr.Dataset, *, window: str = "fl
     ``peak_unresolved_with`` (the nearest line it cannot be separated from), ``peak_coincident_with``,
     ``peak_window_needed`` [s] (the record that separates it from its nearest neighbour),
     ``peak_variance_inflation`` [1]; ``fit_condition_number`` (config).
+
+    Parameters
+    ----------
+    settled : xarray.DataArray
+        (config, time, channel) the settled record, finite.
+    lines : xarray.Dataset
+        the catalogue (config, peak) with ``line_frequency`` (wheel_line_catalogue).
+    window : str
+        window of the amplitude spectrum ('flattop' or 'hann').
+    fit_window : str
+        weight of the line fit ('hann' or 'boxcar').
+    separation : float
+        lines closer than separation / T are not separable.
+    max_frequency : float, optional
+        top of the fit and of the stored spectrum [Hz].
+
+    Returns
+    -------
+    xarray.Dataset
+        the spectrum, the fitted line amplitudes, phases, floors and flags (above).
     """
     spectrum = amplitude_spectrum(settled, dim="time", window=window)
     frequency = lines["line_frequency"].transpose("config", "peak")

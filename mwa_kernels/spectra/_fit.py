@@ -146,6 +146,31 @@ def fit_lines(signal: xr.DataArray, line_frequency: xr.DataArray, *, dim: str = 
     [1] (of sqrt(W) X with unit columns), fit_residual_rms (config, *others) (weighted RMS of the
     residual) and, with return_residual, ``residual`` (signal minus the fitted model, the signal's dims).
     A configuration with a non-finite sample gets NaN / False / "" everywhere except line_frequency.
+
+    Parameters
+    ----------
+    signal : xarray.DataArray
+        the record (dims ``dim`` and usually ``config``, ``channel``).
+    line_frequency : xarray.DataArray
+        (config, peak) or (peak,) line frequencies [Hz]; NaN: absent.
+    dim : str
+        the time dimension (uniform, >= 16 samples).
+    window : str
+        the weight: 'hann' or 'boxcar'.
+    separation : float
+        lines closer than separation / T are fitted as one, > 0.
+    return_residual : bool
+        also return the residual signal.
+
+    Returns
+    -------
+    xarray.Dataset
+        amplitudes, phases and flags of the lines (above).
+
+    Raises
+    ------
+    ValueError
+        inputs of the wrong type, dims or values (named in the message).
     """
     if not isinstance(signal, xr.DataArray):
         raise ValueError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
@@ -257,7 +282,27 @@ def separating_window(line_frequency: xr.DataArray, *, separation: float = 1.0,
     lines) that fit_lines needs to fit every line on its own: use a record at least this long (round N up).
     Lines agreeing to 1e-9 relative are one line; pairs closer than min_hz [Hz] are ignored, like coincident
     ones (no practical record separates them; fit_lines then fits them as one inseparable group). Present
-    means finite and > 0 Hz. NaN where fewer than two such lines are present (any record will do)."""
+    means finite and > 0 Hz. NaN where fewer than two such lines are present (any record will do).
+
+    Parameters
+    ----------
+    line_frequency : xarray.DataArray
+        (config, peak) or (peak,) line frequencies [Hz].
+    separation : float
+        as in fit_lines.
+    min_hz : float
+        pairs closer than this [Hz] are ignored.
+
+    Returns
+    -------
+    xarray.DataArray
+        (config,) the record length [s] that separates every pair of lines.
+
+    Raises
+    ------
+    ValueError
+        a separation <= 0 or a negative min_hz.
+    """
     separation = _positive(separation, "separation")
     if isinstance(min_hz, bool) or not isinstance(min_hz, (int, float, np.integer, np.floating)) \
             or not (np.isfinite(min_hz) and min_hz >= 0):

@@ -23,7 +23,23 @@ PAPER_LINES = ("Omega", "2Omega", *(f"IF_{n}" for n in range(1, 8)), "OF_3", "OF
 
 def paper_lines(catalogue: xr.Dataset | None = None):
     """Names of the lines the paper shows (PAPER_LINES); with ``catalogue``, that catalogue restricted
-    to them (ValueError if it lacks any, e.g. built with too few orders or combinations=False)."""
+    to them (ValueError if it lacks any, e.g. built with too few orders or combinations=False).
+
+    Parameters
+    ----------
+    catalogue : xarray.Dataset, optional
+        a catalogue to restrict.
+
+    Returns
+    -------
+    list of str or xarray.Dataset
+        the names, or the restricted catalogue.
+
+    Raises
+    ------
+    ValueError
+        a catalogue that lacks one of the paper's lines.
+    """
     if catalogue is None:
         return list(PAPER_LINES)
     missing = [n for n in PAPER_LINES if n not in catalogue.indexes["peak"]]
@@ -77,6 +93,38 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
     2Omega, IF_n = n f_c, OF_m = m (f - f_c) (Eqs. 47-48), BS_k = k f_s, and with ``combinations``
     Omega+IF_n, Omega-IF_n, Omega+OF_m, Omega-OF_m (differences as |.|), mode_p, then the extra names.
     Zero frequencies (0 rpm) are kept as 0; identify_peaks reports them as not found.
+
+    Parameters
+    ----------
+    speed_hz : float or array_like
+        wheel frequency f [Hz].
+    cage_hz : float or array_like
+        cage frequency f_c [Hz], <= speed_hz.
+    spin_hz : float or array_like
+        ball spin frequency f_s [Hz].
+    inner_orders : int
+        IF_1 .. IF_n.
+    outer_orders : int
+        OF_1 .. OF_m.
+    spin_orders : int
+        BS_1 .. BS_k.
+    combinations : bool
+        also Omega +- IF_n and Omega +- OF_m.
+    natural_hz : array_like, optional
+        (config, mode) natural frequencies [Hz].
+    extra : mapping, optional
+        name -> frequency [Hz] of user lines.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``line_frequency`` (config, peak) with the peak coordinates (above).
+
+    Raises
+    ------
+    ValueError
+        negative or non-finite frequencies, shapes that do not broadcast, orders out of [0, 1000], a
+        cage faster than the wheel, a duplicate extra name.
     """
     orders = {n: _order(v, n) for n, v in
               (("inner_orders", inner_orders), ("outer_orders", outer_orders), ("spin_orders", spin_orders))}

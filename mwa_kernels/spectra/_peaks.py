@@ -87,6 +87,27 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
     reported (the shared peak) but ``peak_resolved`` is False, ``peak_unresolved_with`` names the nearest
     other line ("" if resolved) and ``peak_unresolved_count`` counts them. Lines not found count as
     resolved (no conflict).
+
+    Parameters
+    ----------
+    spectrum : xarray.DataArray
+        an amplitude_spectrum output (dims config, frequency, ...).
+    lines : xarray.Dataset
+        the catalogue with ``line_frequency`` (config, peak).
+    search_bins : float, optional
+        half-width of the search band [bins].
+    floor_bins : int
+        half-width of the floor band [bins], >= 3.
+
+    Returns
+    -------
+    xarray.Dataset
+        peak amplitudes, frequencies, floors and flags over (config, peak, ...).
+
+    Raises
+    ------
+    ValueError
+        inputs of the wrong type, dims or configurations, or bands out of range.
     """
     spectrum, info, freq, bin_hz = _check_inputs(spectrum, lines)
     resolution_hz = float(spectrum.attrs.get("resolution_hz", info.resolution_bins * bin_hz))

@@ -85,6 +85,30 @@ def power_spectral_density(x: xr.DataArray, *, dim: str = "time", segment_s: flo
     attrs: units, long_name, method, window, nperseg, noverlap, n_segments, segment_s, overlap,
     detrend, scaling, sample_rate_hz, bin_hz (the frequency resolution fs / nperseg), enbw_hz (the
     window's equivalent noise bandwidth fs sum(w^2) / sum(w)^2), duration_s, signal_units.
+
+    Parameters
+    ----------
+    x : xarray.DataArray
+        the record, with a uniform time coordinate [s] along ``dim``.
+    dim : str
+        the time dimension.
+    segment_s : float, optional
+        Welch segment length [s].
+    window : str
+        one of PSD_WINDOWS.
+    overlap : float
+        fraction of a segment shared with the next, in [0, 1).
+
+    Returns
+    -------
+    xarray.DataArray
+        the density, ``dim`` replaced by ``psd_frequency`` [Hz].
+
+    Raises
+    ------
+    ValueError
+        not a DataArray, a bad time coordinate, a segment out of range, an unknown window or an
+        overlap out of range.
     """
     if not isinstance(x, xr.DataArray):
         raise ValueError(f"x is a {type(x).__name__}: must be an xarray.DataArray")
@@ -161,6 +185,21 @@ def cumulative_rms(psd: xr.DataArray) -> xr.DataArray:
 
     units: the signal's (attrs signal_units); with a ``channel_unit`` coordinate, "see channel_unit"
     (psd_unit is dropped). Welch attrs are carried.
+
+    Parameters
+    ----------
+    psd : xarray.DataArray
+        a power_spectral_density output.
+
+    Returns
+    -------
+    xarray.DataArray
+        the cumulative RMS along ``psd_frequency``, in the signal's unit.
+
+    Raises
+    ------
+    ValueError
+        not a power_spectral_density output (no uniform ``psd_frequency``).
     """
     if not isinstance(psd, xr.DataArray):
         raise ValueError(f"psd is a {type(psd).__name__}: must be an xarray.DataArray")

@@ -57,8 +57,15 @@ def _patterns(params: Parameters, waviness: bool) -> tuple[np.ndarray, int]:
             rows.append((k, -k, -k, 0) if geometric else (1, -1, k, 0))
         for n in sorted({h.order for h in w.ball}):
             rows.append((0, 0, 0, n))
-        if w.ball and len(set(w.ball_phase_offsets)) > 1:
+        for n in sorted({h.order for own in w.balls for h in own}):  # each ball's own waviness
+            rows.append((0, 0, 0, n))
+        if (w.ball and len(set(w.ball_phase_offsets)) > 1) or any(w.balls):
             symmetry = 1
+    if len(set(params.bearing.ball_diameter_deviations)) > 1:
+        # balls of different sizes: a per-ball pattern fixed in the cage (a = 0, nu = 0) that breaks the
+        # N_b-fold symmetry, so its lines lie at multiples of the cage frequency
+        rows.append((0, 0, 0, 0))
+        symmetry = 1
     patterns = np.array(rows, dtype=np.int64).reshape(-1, 4)
     return np.concatenate([patterns, -patterns]), symmetry
 
@@ -88,7 +95,20 @@ def _reachable(patterns_key: bytes, n_rows: int, symmetry: int) -> frozenset:
 
 def reachable_lines(params: Parameters, *, waviness: bool = True) -> frozenset:
     """Canonical lattice points (p, q, s) of every line that the sources of ``params`` make, up to
-    second order (module docstring); ``waviness=False``: smooth bearings, the imbalance alone."""
+    second order (module docstring); ``waviness=False``: smooth bearings, the imbalance alone.
+
+    Parameters
+    ----------
+    params : Parameters
+        the wheel (its waviness, imbalance and phase convention).
+    waviness : bool
+        False: the imbalance alone.
+
+    Returns
+    -------
+    frozenset
+        the lattice points (p, q, s), first non-zero entry positive.
+    """
     patterns, symmetry = _patterns(params, waviness)
     return _reachable(patterns.tobytes(), patterns.shape[0], symmetry)
 
@@ -96,7 +116,27 @@ def reachable_lines(params: Parameters, *, waviness: bool = True) -> frozenset:
 def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness: bool = True) -> xr.DataArray:
     """(config, peak) True where the configuration's sources can make the catalogue line (lattice
     coordinates ``peak_cage_order``, ``peak_outer_order``, ``peak_spin_order`` of line_catalogue);
-    natural-frequency and extra lines are always possible (they have no lattice point)."""
+    natural-frequency and extra lines are always possible (they have no lattice point).
+
+    Parameters
+    ----------
+    lines : xarray.Dataset
+        a catalogue (line_catalogue) over the configurations.
+    params : sequence of Parameters
+        one per configuration.
+    waviness : bool
+        False: smooth bearings, the imbalance alone.
+
+    Returns
+    -------
+    xarray.DataArray
+        (config, peak) bool.
+
+    Raises
+    ------
+    ValueError
+        a number of Parameters other than the catalogue's configurations.
+    """
     if len(params) != lines.sizes.get("config", 1):
         raise ValueError(f"params has {len(params)} configurations, lines has {lines.sizes.get('config', 1)}: "
                          f"must be one Parameters per configuration")
@@ -114,7 +154,22 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
 def restrict_to_sources(lines: xr.Dataset, params: Sequence[Parameters], *, waviness: bool = True) -> xr.Dataset:
     """``lines`` with the frequency of every line that the configuration's sources cannot make set to
     NaN (absent: never fitted, never found, never makes a real line "unresolved"); ``line_possible``
-    (config, peak) records which."""
+    (config, peak) records which.
+
+    Parameters
+    ----------
+    lines : xarray.Dataset
+        a catalogue (line_catalogue).
+    params : sequence of Parameters
+        one per configuration.
+    waviness : bool
+        False: smooth bearings.
+
+    Returns
+    -------
+    xarray.Dataset
+        the catalogue, impossible lines at NaN, with ``line_possible``.
+    """
     possible = possible_lines(lines, params, waviness=waviness)
     frequency = lines["line_frequency"].transpose("config", "peak")
     out = lines.assign(line_frequency=frequency.where(possible.values))
@@ -129,7 +184,30 @@ def wheel_line_catalogue(params: Sequence[Parameters], *, waviness: bool = True,
     """The line catalogue of each configuration of ``params`` (one Parameters each, at its
     operation.speed_rpm): frequencies from the ball kinematics at the nominal contact angle
     (docs/model.md section 1: omega_c = (1 + gamma) Omega / 2, omega_s = (d_e / 2 d_b)(1 - gamma^2) Omega),
-    restricted to the lines the configuration's sources can make (``restrict_to_sources``)."""
+    restricted to the lines the configuration's sources can make (``restrict_to_sources``).
+
+    Parameters
+    ----------
+    params : sequence of Parameters
+        one per configuration, each at its operation.speed_rpm.
+    waviness : bool
+        False: smooth bearings.
+    inner_orders : int
+        IF_1 .. IF_n.
+    outer_orders : int
+        OF_1 .. OF_m.
+    spin_orders : int
+        BS_1 .. BS_k.
+    combinations : bool
+        also Omega +- IF_n and Omega +- OF_m.
+    natural_hz : array_like, optional
+        (config, mode) natural frequencies [Hz] for mode_p lines.
+
+    Returns
+    -------
+    xarray.Dataset
+        the catalogue over (config, peak) with ``line_frequency`` and ``line_possible``.
+    """
     from ..bearing import ball_kinematics
     from ._lines import line_catalogue
 

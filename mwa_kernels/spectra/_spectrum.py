@@ -41,7 +41,23 @@ WINDOWS = {
 
 
 def window_info(window: str) -> WindowInfo:
-    """The WindowInfo of ``window``; ValueError for an unknown name."""
+    """The WindowInfo of ``window``; ValueError for an unknown name.
+
+    Parameters
+    ----------
+    window : str
+        'flattop' or 'hann'.
+
+    Returns
+    -------
+    WindowInfo
+        its resolution [bins] and scalloping.
+
+    Raises
+    ------
+    ValueError
+        an unknown window.
+    """
     if window not in WINDOWS:
         raise ValueError(f"window = {window!r} is not supported: must be one of {sorted(WINDOWS)}")
     return WINDOWS[window]
@@ -103,6 +119,26 @@ def amplitude_spectrum(signal: xr.DataArray, *, dim: str = "time", window: str =
     window: "flattop" (default; a tone anywhere between bins reads within 0.12 % of its amplitude, at the
     price of a 4.6-bin resolution) or "hann" (2.25-bin resolution, but up to 15 % low between bins).
     attrs: units (copied), long_name, window, bin_hz, resolution_hz, duration_s.
+
+    Parameters
+    ----------
+    signal : xarray.DataArray
+        the record, with a uniform time coordinate [s] along ``dim``.
+    dim : str
+        the time dimension.
+    window : str
+        'flattop' or 'hann'.
+
+    Returns
+    -------
+    xarray.DataArray
+        the single-sided peak-amplitude spectrum, ``dim`` replaced by ``frequency`` [Hz].
+
+    Raises
+    ------
+    ValueError
+        not a DataArray, fewer than 16 samples, a non-uniform or missing time coordinate, non-finite
+        or complex values, an unknown window.
     """
     if not isinstance(signal, xr.DataArray):
         raise ValueError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
@@ -138,7 +174,25 @@ def amplitude_spectrum(signal: xr.DataArray, *, dim: str = "time", window: str =
 
 def waterfall(spectrum: xr.DataArray, by: str = "speed_rpm") -> xr.DataArray:
     """``spectrum`` with dim ``config`` replaced by its 1-D coordinate ``by`` (e.g. speed_rpm, rpm) and
-    sorted ascending by it: a frequency x speed map. Works for a Dataset of peaks as well."""
+    sorted ascending by it: a frequency x speed map. Works for a Dataset of peaks as well.
+
+    Parameters
+    ----------
+    spectrum : xarray.DataArray or xarray.Dataset
+        with a ``config`` dimension.
+    by : str
+        a 1-D coordinate along ``config`` (default speed_rpm).
+
+    Returns
+    -------
+    xarray.DataArray or xarray.Dataset
+        the same, indexed and sorted by ``by``.
+
+    Raises
+    ------
+    ValueError
+        no ``config`` dimension, or ``by`` not a 1-D coordinate along it.
+    """
     if "config" not in spectrum.dims:
         raise ValueError(f"spectrum dims = {list(spectrum.dims)} lack 'config': nothing to order by {by!r}")
     if by not in spectrum.coords:

@@ -9,3 +9,16 @@ from ._window import needed_window, resolve_window
 
 __all__ = ["Design", "StudySpec", "apply_inputs", "build_design", "invalid_report", "load_study", "needed_window",
            "parse_study", "prepare_design", "resolve_window", "run_chunk", "run_study", "run_study_to_file"]
+
+# The post-processing of a result: sensitivity maps and indices, tolerance statistics.
+from ._sensitivity import (rank_correlations, sensitivity_map, sobol_indices, tolerance_statistics,  # noqa: E402
+                           tolerance_summary)
+
+__all__ += ["rank_correlations", "sensitivity_map", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
+
+# The study-file reference (docs/studies.md) and its JSON Schema (docs/study.schema.json).
+from ._keys import KEYS as STUDY_KEYS  # noqa: E402
+from ._keys import StudyKey  # noqa: E402
+from ._reference import study_json_schema, study_reference_markdown  # noqa: E402
+
+__all__ += ["STUDY_KEYS", "StudyKey", "study_json_schema", "study_reference_markdown"]

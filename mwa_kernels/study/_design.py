@@ -35,6 +35,7 @@ class Design:
     ball_phases: np.ndarray | None
     attrs: dict[str, str | int]
     invalid: dict[int, str] = dataclasses.field(default_factory=dict)
+    ball_sizes: np.ndarray | None = None  # (config, ball) drawn ball diameter deviations [m] (design.ball_size)
 
 
 def _draw(dist: Distribution, rng: np.random.Generator, size) -> np.ndarray:
@@ -68,7 +69,27 @@ def _unit(base: Parameters, path: str) -> str:
 
 
 def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple[Input, ...]) -> Parameters:
-    """``base`` with each input set to its value (validated by the Parameters themselves)."""
+    """``base`` with each input set to its value (validated by the Parameters themselves).
+
+    Parameters
+    ----------
+    base : Parameters
+        the base wheel.
+    values : dict
+        input name -> value.
+    inputs : tuple of Input
+        the study's inputs (StudySpec.inputs).
+
+    Returns
+    -------
+    Parameters
+        the configuration.
+
+    Raises
+    ------
+    ValueError
+        a value the parameters refuse (naming the key path).
+    """
     overrides: dict[str, dict] = {}
     surfaces: dict[str, dict[str, float]] = {}
     for spec in inputs:
@@ -108,7 +129,25 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     ``spec.n`` of them, also when only its waviness sets or ball phases are random), each validated,
     random draws included (a normal amplitude below zero makes an invalid configuration). An invalid
     one is an error listing every invalid configuration, before anything runs; with ``skip_invalid``
-    they are recorded in ``Design.invalid`` instead."""
+    they are recorded in ``Design.invalid`` instead.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        a validated study (parse_study, load_study).
+    skip_invalid : bool
+        record invalid configurations instead of raising.
+
+    Returns
+    -------
+    Design
+        one Parameters per configuration and the table of the varied inputs.
+
+    Raises
+    ------
+    ValueError
+        invalid configurations (all of them listed), unless ``skip_invalid``.
+    """
     base, inputs = spec.base, spec.inputs
     attrs: dict[str, str | int] = {"design": spec.design, "seed": spec.seed}
     rng = np.random.Generator(np.random.PCG64(spec.seed))
@@ -160,45 +199,85 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     ball_phases = None
     if spec.ball_phases is not None:
         ball_phases = _draw(spec.ball_phases, rng, (n, max(p.bearing.n_balls for p in params)))
-    if harmonics or ball_phases is not None:
+    # after the draws above, so that adding these to a study leaves the others' streams as they were
+    for sp in spec.waviness_spectra:  # every order of the range, amplitude by the law times a random factor
+        from ..bearing._variation import spectrum_law
+
+        orders = np.broadcast_to(np.arange(sp.orders[0], sp.orders[1] + 1), (n, sp.orders[1] - sp.orders[0] + 1))
+        law = spectrum_law(orders, sp.reference_amplitude, sp.reference_order, sp.exponent)
+        factor = _draw(sp.factor, rng, orders.shape)
+        harmonics[sp.surface] = (orders.copy(), law * factor, _draw(sp.phase, rng, orders.shape))
+    ball_sizes = None
+    if spec.ball_size is not None:
+        from ..bearing._variation import draw_ball_diameter_deviations
+
+        ball_sizes = draw_ball_diameter_deviations(rng, (n, max(p.bearing.n_balls for p in params)),
+                                                   spec.ball_size.spread, spec.ball_size.distribution)
+    if harmonics or ball_phases is not None or ball_sizes is not None:
         for c in range(n):
             if c not in invalid:
                 try:  # a drawn value can be invalid (a normal amplitude below zero): an invalid configuration
-                    params[c] = _with_drawn(params[c], spec, harmonics, ball_phases, c)
+                    params[c] = _with_drawn(params[c], spec, harmonics, ball_phases, c, ball_sizes)
                 except ValueError as exc:
                     invalid[c] = str(exc)
                     params[c] = base
     units = {i.name: _unit(base, i.path) for i in inputs}
-    design = Design(params, table, units, harmonics, ball_phases, attrs, invalid)
+    design = Design(params, table, units, harmonics, ball_phases, attrs, invalid, ball_sizes)
     if invalid and not skip_invalid:
         raise ValueError(invalid_report(design, nothing_ran=True))
     return design
 
 
-def _with_drawn(p: Parameters, spec: StudySpec, harmonics: dict, ball_phases: np.ndarray | None, c: int) -> Parameters:
-    """``p`` with configuration ``c``'s random harmonics and ball phases; an invalid draw is a
-    ValueError naming its study key, surface, order and value (``design.waviness[0] (inner_radial order
-    3): drawn amplitude = -1e-08 m is out of range``)."""
+def _with_drawn(p: Parameters, spec: StudySpec, harmonics: dict, ball_phases: np.ndarray | None, c: int,
+                ball_sizes: np.ndarray | None = None) -> Parameters:
+    """``p`` with configuration ``c``'s random harmonics, waviness spectra, ball phases and ball-size
+    variation; an invalid draw is a ValueError naming its study key, surface, order and value
+    (``design.waviness[0] (inner_radial order 3): drawn amplitude = -1e-08 m is out of range``)."""
     changes = {}
-    for k, wav in enumerate(spec.waviness):
-        orders, amplitudes, phases = (a[c] for a in harmonics[wav.surface])
+    drawn = [(f"design.waviness[{k}]", wav.surface) for k, wav in enumerate(spec.waviness)]
+    drawn += [(f"design.waviness_spectrum[{k}]", sp.surface) for k, sp in enumerate(spec.waviness_spectra)]
+    for key, name in drawn:
+        orders, amplitudes, phases = (a[c] for a in harmonics[name])
         surface = []
         for o, a, f in zip(orders, amplitudes, phases):
             try:
                 surface.append(Harmonic(int(o), float(a), float(f)))
             except ValueError as exc:
-                raise ValueError(f"design.waviness[{k}] ({wav.surface} order {int(o)}): drawn {exc}") from None
-        changes[wav.surface] = tuple(surface)
+                raise ValueError(f"{key} ({name} order {int(o)}): drawn {exc}") from None
+        changes[name] = tuple(surface)
     if ball_phases is not None:
         changes["ball_phase_offsets"] = tuple(float(x) for x in ball_phases[c, :p.bearing.n_balls])
-    try:
-        return p.replace(waviness=dataclasses.replace(p.waviness, **changes))
+    if ball_sizes is not None:
+        try:
+            p = p.with_overrides({"bearing": {"ball_diameter_deviations": tuple(
+                float(x) for x in ball_sizes[c, :p.bearing.n_balls])}})
+        except ValueError as exc:
+            raise ValueError(f"design.ball_size: drawn {exc}") from None
+    if not changes:
+        return p
+    try:  # drawn surfaces replace the base's, measured ones included
+        return p.replace(waviness=p.waviness.with_surfaces(**changes))
     except ValueError as exc:
         raise ValueError(f"design.{'ball_phases' if ball_phases is not None else 'waviness'}: drawn {exc}") from None
 
 
 def invalid_report(design: Design, *, nothing_ran: bool = False, most: int = 20) -> str:
-    """One line on how many configurations are invalid, then one line per configuration (up to ``most``)."""
+    """One line on how many configurations are invalid, then one line per configuration (up to ``most``).
+
+    Parameters
+    ----------
+    design : Design
+        a design with ``invalid`` configurations.
+    nothing_ran : bool
+        say that nothing was run.
+    most : int
+        configurations listed at most.
+
+    Returns
+    -------
+    str
+        the report.
+    """
     n, bad = len(design.params), design.invalid
     head = (f"{len(bad)} of {n} configurations are invalid"
             + (" (nothing was run; --skip-invalid runs the others and flags these)" if nothing_ran else ", skipped"))

@@ -36,41 +36,112 @@ def run_serial(function: Callable, tasks: Iterable[Task]) -> Iterator[tuple[int,
         yield chunk, function(*args)
 
 
+#: How long [s] a Dask run waits with no worker connected (every worker died, or none joined) before it
+#: gives up: long enough for a nanny to restart a worker or a batch system to start one (a worker's
+#: Taichi start takes ~10 s), short enough that a run left without workers says so.
+NO_WORKER_TIMEOUT = 120.0
+#: How long [s] a Dask run waits for the scheduler to answer (a connection, a status query) before it
+#: gives up; a scheduler that goes away mid-run is noticed at once (its futures are cancelled).
+SCHEDULER_TIMEOUT = 30.0
+#: How often [s] a Dask run looks at the cluster while no chunk finishes.
+_POLL = 1.0
+
+
+class ExecutorLost(RuntimeError):
+    """The Dask cluster went away mid-run (no worker for too long, the scheduler lost, a chunk whose
+    workers keep dying): the chunks finished before are kept."""
+
+
 def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None = None,
-             scheduler: str | None = None, retries: int = 2) -> Iterator[tuple[int, Any]]:
+             scheduler: str | None = None, retries: int = 2, no_worker_timeout: float | None = None,
+             scheduler_timeout: float | None = None) -> Iterator[tuple[int, Any]]:
     """Chunks on Dask, yielded as they finish. ``workers``: a local cluster of that many worker
     processes (spawned, not forked: Taichi is not fork-safe, TAICHI.md), the machine's cores split
     between them; ``scheduler``: the address of a running dask.distributed cluster. A chunk whose
-    worker dies is run again (``retries`` times), so a lost worker costs only its chunk."""
+    worker dies is run again (``retries`` times), so a lost worker costs only its chunk. With no
+    worker for ``no_worker_timeout`` s (default NO_WORKER_TIMEOUT), a scheduler lost or not answering
+    within ``scheduler_timeout`` s (default SCHEDULER_TIMEOUT),
+    or a chunk whose workers died ``retries + 1`` times, an ExecutorLost says so in one line (the
+    chunks yielded before are the caller's to keep)."""
     import logging
+    import time
+    from concurrent.futures import CancelledError
 
-    from distributed import Client, LocalCluster, as_completed
-
-    logging.getLogger("distributed").setLevel(logging.WARNING)  # the run's own progress line says enough
+    from distributed import Client, LocalCluster, wait
+    from distributed.scheduler import KilledWorker
 
     if (workers is None) == (scheduler is None):
         raise ValueError("run_dask needs exactly one of workers or scheduler")
     check_executor(workers, scheduler)
+    no_worker_timeout = NO_WORKER_TIMEOUT if no_worker_timeout is None else no_worker_timeout
+    scheduler_timeout = SCHEDULER_TIMEOUT if scheduler_timeout is None else scheduler_timeout
+    for name, value in (("no_worker_timeout", no_worker_timeout), ("scheduler_timeout", scheduler_timeout)):
+        if not (isinstance(value, (int, float)) and value > 0):
+            raise ValueError(f"{name} = {value!r} is out of range: must be > 0 s")
+    where = f"--scheduler {scheduler}" if scheduler else f"--workers {workers}"
+    # the run's own progress line and messages say enough; distributed's reconnect errors (logged by its
+    # client's thread, also after the run) are ours to word
+    for name in [n for n in logging.root.manager.loggerDict if n.split(".")[0] == "distributed"]:
+        logging.getLogger(name).setLevel(logging.CRITICAL)  # dask's config sets some children's levels itself
     cluster = None
-    if scheduler is None:
-        threads = max(1, (os.cpu_count() or 1) // workers)
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               env={"MWA_CPU_THREADS": str(threads)})
-        client = Client(cluster)
-    else:
-        try:
-            client = Client(scheduler)
-        except (OSError, TimeoutError) as exc:  # no scheduler there: one line, not distributed's traceback
-            raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?") from None
+    try:
+        if scheduler is None:
+            threads = max(1, (os.cpu_count() or 1) // workers)
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   env={"MWA_CPU_THREADS": str(threads)})
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout=scheduler_timeout)
+            except (OSError, TimeoutError) as exc:  # no scheduler there: one line, not distributed's traceback
+                raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?") from None
+    except BaseException:
+        if cluster is not None:
+            cluster.close()
+        raise
     try:
         futures = {client.submit(function, *args, retries=retries, pure=False, key=f"mwa-chunk-{chunk}-{os.getpid()}"): chunk
                    for chunk, args in tasks}
-        for future in as_completed(futures):
-            chunk = futures.pop(future)
-            result = future.result()
-            future.release()  # the cluster need not hold a chunk once it is here
-            yield chunk, result
+        total, pending, idle_since = len(futures), set(futures), None
+
+        def lost(what: str) -> ExecutorLost:
+            return ExecutorLost(f"{where}: {what}: {len(pending)} of {total} chunks not run")
+
+        while pending:
+            try:
+                done, pending = wait(pending, timeout=_POLL, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            except CancelledError:
+                raise lost("lost the connection to the scheduler (killed, or the network)") from None
+            for future in done:
+                chunk = futures.pop(future)
+                try:
+                    result = future.result()
+                except CancelledError:
+                    raise lost("lost the connection to the scheduler (killed, or the network)") from None
+                except KilledWorker:
+                    raise lost(f"chunk {chunk} killed its worker {retries + 1} times (out of memory?)") from None
+                future.release()  # the cluster need not hold a chunk once it is here
+                yield chunk, result
+            if done:
+                idle_since = None
+                continue
+            try:
+                count = len(client.scheduler_info()["workers"])
+            except (OSError, TimeoutError, KeyError, ValueError):
+                raise lost(f"the scheduler does not answer (killed, or the network); waited up to "
+                           f"{scheduler_timeout:g} s") from None
+            if count:
+                idle_since = None
+            elif idle_since is None:
+                idle_since = time.monotonic()
+            elif time.monotonic() - idle_since > no_worker_timeout:
+                raise lost(f"no worker for {no_worker_timeout:g} s (every worker died, or none joined)")
     finally:
-        client.close()
+        try:
+            client.close(timeout=scheduler_timeout)
+        except (OSError, TimeoutError):
+            pass  # a scheduler that went away takes its client with it
         if cluster is not None:
             cluster.close()

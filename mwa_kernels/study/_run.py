@@ -107,14 +107,32 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     study/_screen.py) before anything runs: invalid ones are an error listing them all, or with
     ``skip_invalid`` flagged in ``Design.invalid`` (they are reported and masked in the result).
     ``Design.attrs`` gets the result's fingerprint (study/_store.py: study, size, seed, software,
-    precision and arch), which a resume checks."""
+    precision and arch), which a resume checks.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    skip_invalid : bool
+        flag invalid configurations instead of raising.
+
+    Returns
+    -------
+    Design
+        the validated configurations with the result's fingerprint.
+
+    Raises
+    ------
+    ValueError
+        invalid configurations (all of them listed), unless ``skip_invalid``.
+    """
     from ._design import invalid_report
     from ._screen import screen
     from ._store import fingerprint_attrs
 
     design = build_design(spec, skip_invalid=True)
-    if spec.analysis == "response":
-        design.invalid.update(screen(design, block=max(spec.chunk_size, 256)))
+    if spec.analysis in ("response", "lines"):
+        design.invalid.update(screen(design, block=max(spec.chunk_size, 256), waviness=spec.simulation["waviness"]))
     if design.invalid and not skip_invalid:
         raise ValueError(invalid_report(design, nothing_ran=True))
     design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed))
@@ -123,11 +141,32 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
 
 def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arch: str | None = None) -> xr.Dataset:
     """One chunk: the configurations ``params`` (study indices ``indices``) in one batched kernel run,
-    reduced to spectra and peaks. The unit of work of every executor (its arguments pickle)."""
+    reduced to spectra and peaks. The unit of work of every executor (its arguments pickle).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    params : list of Parameters
+        the chunk's wheels.
+    indices : list of int
+        their indices in the study.
+    arch : str, optional
+        the Taichi backend.
+
+    Returns
+    -------
+    xarray.Dataset
+        the chunk's reduced result along ``config``.
+    """
     from .._runtime import ensure_runtime
     from ..dynamics import simulate
 
     ensure_runtime(arch)
+    if spec.analysis == "lines":  # steady-state lines without time integration (mwa_kernels/steady)
+        from ..steady._study import run_lines_chunk
+
+        return run_lines_chunk(spec, params, indices)
     sim = spec.simulation
     response = simulate(params, t_end=sim["t_end"], dt=sim["dt"], sample_rate=sim["sample_rate"],
                         waviness=sim["waviness"], inner_solves=sim["inner_solves"])
@@ -178,7 +217,33 @@ def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None 
               scheduler: str | None = None, arch: str | None = None) -> xr.Dataset:
     """Run ``spec`` and return its Dataset, in memory (``progress``: a progress line with an ETA on
     stderr; ``workers``/``scheduler``: run the chunks on Dask). For studies too large to hold in
-    memory, and for checkpoints, use ``run_study_to_file``."""
+    memory, and for checkpoints, use ``run_study_to_file``.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    progress : bool
+        a progress line with an ETA on stderr.
+    design : Design, optional
+        prepared configurations (default: prepare_design(spec)).
+    workers : int, optional
+        run the chunks on a local Dask cluster of this many workers.
+    scheduler : str, optional
+        or on an existing dask.distributed scheduler (tcp://HOST:PORT).
+    arch : str, optional
+        the Taichi backend ('cpu' or 'cuda').
+
+    Returns
+    -------
+    xarray.Dataset
+        the labelled result (docs/studies.md, The result dataset).
+
+    Raises
+    ------
+    ValueError
+        invalid configurations or settings, before anything runs.
+    """
     design = design or prepare_design(spec)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
@@ -192,7 +257,12 @@ def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None 
     bar.close()
     ds = xr.concat([parts[k] for k in sorted(parts)], "config", data_vars="minimal", coords="minimal",
                    compat="override", join="override")
-    return _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
+    ds = _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
+    if spec.analysis == "lines":  # [harmonic_balance] verify: a few configurations by the integrator
+        from ..steady._study import verify_lines
+
+        ds = verify_lines(ds, spec, design)
+    return ds
 
 
 def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design: Design | None = None,
@@ -203,7 +273,40 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
     and recomputes only the chunks that did not finish (or were damaged); a finished ``output`` is
     kept when it is this computation's (its fingerprint), else refused. ``OUT.nc.lock`` keeps other
     runs off ``output`` meanwhile. Everything is validated before anything is created on disk.
-    Returns the output path."""
+    Returns the output path.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    output : str or os.PathLike
+        the NetCDF file to write.
+    progress : bool
+        a progress line with an ETA on stderr.
+    design : Design, optional
+        prepared configurations.
+    resume : bool
+        continue an interrupted run from its checkpoints.
+    workers : int, optional
+        local Dask workers.
+    scheduler : str, optional
+        an existing dask.distributed scheduler.
+    arch : str, optional
+        the Taichi backend.
+
+    Returns
+    -------
+    pathlib.Path
+        the output path.
+
+    Raises
+    ------
+    ValueError
+        invalid configurations or settings, checkpoints of another computation, a finished file of
+        another computation.
+    FileExistsError
+        an existing checkpoint without ``resume``, or an output another run holds.
+    """
     from ..io import write_dataset
     from ._execute import check_executor
     from ._lock import OutputLock
@@ -217,9 +320,9 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
     design = dataclasses.replace(design, attrs={**design.attrs, **fingerprint_attrs(
         spec.text, len(design.params), spec.seed, arch)})
     output = Path(output)
-    if spec.analysis == "response" and len(design.invalid) == len(design.params):
+    if spec.analysis in ("response", "lines") and len(design.invalid) == len(design.params):
         raise ValueError(f"{spec.name}: every configuration is invalid, nothing to run")
-    members = chunk_members(spec, design) if spec.analysis == "response" else []
+    members = chunk_members(spec, design) if spec.analysis in ("response", "lines") else []
     with OutputLock(output) as lock:
         for note in lock.notes:
             print(note, file=sys.stderr)
@@ -254,6 +357,12 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
 
         path = store.assemble(labelled)
         store.remove()
+        if spec.analysis == "lines" and spec.harmonic_balance["verify"]:
+            from ..io import read_dataset
+            from ..steady._study import verify_lines
+
+            checked = verify_lines(read_dataset(path).load(), spec, design)
+            write_dataset(checked, path)
         return path
 
 
@@ -308,6 +417,9 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design, provenance: dict) ->
                                                             {"units": "m", "long_name": f"RMS {surface} waviness"})})
     if design.ball_phases is not None:
         ds["ball_phase"] = (("config", "ball"), design.ball_phases[rows], {"units": "rad", "long_name": "ball waviness phases"})
+    if getattr(design, "ball_sizes", None) is not None:  # design.ball_size (study/_design.py)
+        ds["ball_diameter_deviation"] = (("config", "ball"), design.ball_sizes[rows],
+                                         {"units": "m", "long_name": "ball diameter deviations (ball-size variation)"})
     ds.attrs = {k: v for k, v in ds.attrs.items() if isinstance(v, (str, int, float))}
     ds.attrs.update(provenance)
     ds.attrs.update({f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items()

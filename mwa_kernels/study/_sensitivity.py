@@ -96,6 +96,31 @@ def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str 
     Coordinates are the sorted unique input values; failed configs and absent pairs are NaN. Inputs
     varying within an (x, y) cell are an error unless ``reduce`` ("mean" or "max" over the usable
     configs of the cell) is given.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a grid-design study result.
+    x : str
+        input along x.
+    y : str
+        input along y.
+    peak : str
+        the line.
+    channel : str
+        the channel.
+    reduce : str, optional
+        'mean' or 'max' over the configurations of a cell.
+
+    Returns
+    -------
+    xarray.DataArray
+        the peak amplitude over (y, x).
+
+    Raises
+    ------
+    ValueError
+        not a grid design, unknown names, or repeated cells without ``reduce``.
     """
     _check_study(ds, ("grid",))
     inputs = _inputs(ds)
@@ -136,6 +161,29 @@ def rank_correlations(ds, inputs: list[str] | None = None, *, peaks=None, channe
     ``rho_low``/``rho_high``: Fisher-z interval with the Spearman variance 1.06/(n-3) (Fieller,
     Hartley & Pearson 1957, Biometrika 44:470); ``p_value``: two-sided, t approximation with n-2
     dof (as scipy.stats.spearmanr). Ties get average ranks; constant input/output gives NaN.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a study result.
+    inputs : list of str, optional
+        the inputs (default all).
+    peaks : list of str, optional
+        the lines (default all).
+    channels : list of str, optional
+        the channels (default all).
+    confidence : float
+        level of the intervals, in (0, 1).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``rho``, ``rho_low``, ``rho_high``, ``p_value`` and ``n`` over (input, peak, channel).
+
+    Raises
+    ------
+    ValueError
+        unknown names, a bad confidence or too few usable configurations.
     """
     _check_study(ds, confidence=confidence)
     numeric = _inputs(ds, numeric=True)
@@ -238,6 +286,34 @@ def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, see
     ``fill="mean"``: then they take the mean of the usable outputs, which shrinks the output
     variance and biases every index (toward no effect for the inputs that caused failures).
     ``seed`` (positive: SALib's sobol.analyze ignores 0) makes the bootstrap reproducible.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a sobol or morris study result, in SALib's order.
+    peaks : list of str, optional
+        the lines (default all).
+    channels : list of str, optional
+        the channels (default all).
+    fill : str, optional
+        'mean': fill failed configurations (biased indices).
+    seed : int
+        seed of the bootstrap, > 0.
+    num_resamples : int
+        bootstrap resamples.
+    conf_level : float
+        level of the confidence intervals.
+
+    Returns
+    -------
+    xarray.Dataset
+        the indices over (input, peak, channel) (above).
+
+    Raises
+    ------
+    ValueError
+        not a sobol or morris design, a size or order SALib's analysis cannot use, failed
+        configurations without ``fill``.
     """
     from SALib.analyze import morris as salib_morris, sobol as salib_sobol  # pulls in pandas: load lazily
 
@@ -310,6 +386,27 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None,
     says the n needed. P(exceed): Wilson score interval (Wilson 1927, JASA 22:209).
     Returns a dict: n, n_excluded (non-finite), confidence, percentiles, value, lower, upper,
     coverage (achieved, NaN if open), exceedance (None or dict) and notes (list of str).
+
+    Parameters
+    ----------
+    values : array_like
+        a Monte Carlo sample (non-finite values are excluded).
+    percentiles : sequence of float
+        in (0, 100).
+    limit : float, optional
+        the limit whose exceedance probability is wanted.
+    confidence : float
+        level of the intervals.
+
+    Returns
+    -------
+    dict
+        the statistics (above).
+
+    Raises
+    ------
+    ValueError
+        no finite value, percentiles out of (0, 100), a bad confidence or limit.
     """
     v = np.asarray(values, dtype=float).ravel()
     x = np.sort(v[np.isfinite(v)])
@@ -356,7 +453,33 @@ def tolerance_summary(ds, peak: str, channel: str, *, limit=None, percentiles=(5
                       confidence: float = 0.95) -> xr.Dataset:
     """tolerance_statistics of one peak amplitude over a random (Monte Carlo) design, as a Dataset
     with dim ``percentile`` (value, lower, upper, coverage) and, with ``limit``, scalar
-    exceed_probability / exceed_low / exceed_high; attrs n, n_excluded, notes."""
+    exceed_probability / exceed_low / exceed_high; attrs n, n_excluded, notes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a random-design (Monte Carlo) study result.
+    peak : str
+        the line.
+    channel : str
+        the channel.
+    limit : float, optional
+        an amplitude limit [the channel's unit].
+    percentiles : sequence of float
+        in (0, 100).
+    confidence : float
+        level of the intervals.
+
+    Returns
+    -------
+    xarray.Dataset
+        value, lower, upper, coverage over ``percentile``; exceed_* with a limit.
+
+    Raises
+    ------
+    ValueError
+        not a random design, unknown names, or every configuration failed.
+    """
     # Percentiles of a grid/Sobol/Morris design are not draws from the input distribution.
     _check_study(ds, ("random",), confidence=confidence)
     v, bad = _output(ds, peak, channel)

@@ -2,30 +2,33 @@
 
 Everything is validated when the file is read, before anything runs: an unknown key, a wrong type or
 an impossible value is a ValueError naming its key path (``design.input[1].distribution``).
-The layout is documented in ``studies/README.md``; ``studies/*.toml`` are examples.
+Which keys each table takes, their types, units, defaults and ranges are the table of ``_keys.py``;
+the reference docs/studies.md and the JSON Schema docs/study.schema.json are generated from it;
+``studies/*.toml`` are examples.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .._params import Parameters, Waviness
+from .._params import MAX_WAVINESS_ORDER, Parameters, Waviness
+from ..dynamics._settings import check_time_settings
+from ..linear._linearize import MAX_SPEEDS
+from . import _keys as K
+from ._keys import ANALYSES, DESIGNS, MAX_SEPARATING_WINDOW, SEED_LIMIT, SURFACES, WAVINESS_FIELDS
 
-ANALYSES = ("response", "campbell")
-DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris", "list")
 DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
     "uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma"),
     "choice": ("values",), "integers": ("low", "high"),
 }
 _OPTIONAL = {"normal": ("low", "high")}
-SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
-WAVINESS_FIELDS = ("amplitude", "order", "phase")
 
 
 def _fail(path: str, message: str) -> ValueError:
@@ -59,9 +62,8 @@ def _number(path: str, value: Any, *, low: float | None = None, high: float | No
     return int(value) if integer else float(value)
 
 
-#: Seeds are below 2**63: numpy's PCG64 and SALib take any non-negative integer, but the seed is
-#: stored as a NetCDF integer attribute, which holds 64 bits (int64 is the portable one).
-SEED_LIMIT = 2**63
+# Seeds are below SEED_LIMIT = 2**63: numpy's PCG64 and SALib take any non-negative integer, but the
+# seed is stored as a NetCDF integer attribute, which holds 64 bits (int64 is the portable one).
 _NAME = re.compile(r"[\w.-]+")
 
 
@@ -100,7 +102,7 @@ class Distribution:
 
 
 def _distribution(path: str, table: Any) -> Distribution:
-    table = _keys(path, table, ("kind", "low", "high", "mean", "std", "median", "sigma", "values"), ("kind",))
+    table = _keys(path, table, K.allowed("distribution"), K.required("distribution"))
     kind = _choice(f"{path}.kind", table["kind"], tuple(DISTRIBUTIONS))
     allowed = ("kind",) + DISTRIBUTIONS[kind] + _OPTIONAL.get(kind, ())
     _keys(path, table, allowed, DISTRIBUTIONS[kind])
@@ -149,6 +151,32 @@ class RandomWaviness:
 
 
 @dataclass(frozen=True)
+class BallSize:
+    """A random design's ball-set size variation (bearing/_variation.py): per wheel, one diameter deviation
+    per ball, ``distribution`` "uniform" or "normal" within +-``spread``/2 [m]; ``grade`` the ball grade
+    the spread comes from (None if given directly)."""
+
+    grade: str | None
+    spread: float
+    distribution: str
+
+
+@dataclass(frozen=True)
+class WavinessSpectrum:
+    """A random design's waviness spectrum on ``surface``: every order k of ``orders`` (inclusive) with
+    amplitude A_ref (k / k_ref)^(-s) F_k [m] (``reference_amplitude``, ``reference_order``, ``exponent``),
+    F_k drawn from ``factor``, the phase from ``phase`` [rad]."""
+
+    surface: str
+    orders: tuple[int, int]
+    reference_amplitude: float
+    reference_order: int
+    exponent: float
+    factor: Distribution
+    phase: Distribution
+
+
+@dataclass(frozen=True)
 class StudySpec:
     """A validated study file (see the module docstring)."""
 
@@ -170,6 +198,9 @@ class StudySpec:
     campbell: Mapping[str, Any]
     configs: tuple[Mapping[str, Any], ...] = ()
     text: str = field(repr=False, default="")
+    harmonic_balance: Mapping[str, Any] = field(default_factory=lambda: dict(_HARMONIC_BALANCE))
+    ball_size: BallSize | None = None
+    waviness_spectra: tuple[WavinessSpectrum, ...] = ()
 
     def with_settings(self, *, n: int | None = None, seed: int | None = None,
                       chunk_size: int | None = None) -> "StudySpec":
@@ -182,45 +213,70 @@ class StudySpec:
                 raise ValueError(f"--n {n}: only random, sobol and morris designs take a sample size "
                                  f"(this study's design is {self.design!r})")
             changes["n"] = _number("--n", n, low=1, integer=True)
+            size = design_size(self.design, self.inputs, changes["n"], self.second_order, self.configs)
+            if size > MAX_CONFIGS:
+                raise ValueError(f"--n {n}: the {self.design} design would have {size} configurations, more than "
+                                 f"the limit of {MAX_CONFIGS} (MAX_CONFIGS); split the study")
         if seed is not None:
             changes["seed"] = _seed("--seed", seed)
         return dataclasses.replace(self, **changes)
 
 
-_SIMULATION = {"t_end": 1.0, "settle": 0.5, "dt": 5e-5, "sample_rate": 5000.0, "waviness": True,
-               "keep_time_series": False, "inner_solves": "one-step", "window": None}
-_SPECTRUM = {"window": "flattop", "max_frequency": 1000.0, "inner_orders": 12, "outer_orders": 12,
-             "spin_orders": 2, "combinations": True, "natural_frequencies": True, "fit_window": "hann",
-             "separation": 1.0, "psd": False, "psd_segment": 0.0}
-#: simulation.window = "separate": the window that separates the study's lines, at most this long [s]
-MAX_SEPARATING_WINDOW = 20.0
-_CAMPBELL = {"speeds": [0.0, 5000.0, 51], "modes": 8}
+#: Most configurations of a study: each one's Parameters (~1 kB) and its row of the design table are
+#: held in memory, and all are built and screened before anything runs (~2 ms each, measured): 1e6
+#: configurations is ~1 GB and ~40 min before the first run, then ~1e6 config-s per simulated second
+#: at ~11 config-s/s on 2 cores. Larger designs are several studies.
+MAX_CONFIGS = 1_000_000
+
+
+def design_size(design: str, inputs: tuple[Input, ...], n: int, second_order: bool = False,
+                configs: tuple = ()) -> int:
+    """How many configurations a design makes, counted without building them."""
+    if design == "single":
+        return 1
+    if design == "list":
+        return len(configs)
+    if design == "grid":
+        return math.prod(len(i.values) for i in inputs)
+    if design == "zip":
+        return len(inputs[0].values) if inputs else 1
+    if design == "random":
+        return n
+    if design == "sobol":  # Saltelli's scheme: n (2 D + 2) samples, or n (D + 2) without second order
+        return n * (2 * len(inputs) + 2 if second_order else len(inputs) + 2)
+    return n * (len(inputs) + 1)  # morris: n trajectories of D + 1 points
+
+
+# The settings tables' defaults, types and ranges: the key table (_keys.py)
+_SIMULATION = K.defaults("simulation")
+_SPECTRUM = K.defaults("spectrum")
+_CAMPBELL = K.defaults("campbell")
+_HARMONIC_BALANCE = K.defaults("harmonic_balance")
 
 
 def _settings(path: str, table: Any, defaults: Mapping[str, Any]) -> dict[str, Any]:
+    """A settings table ([simulation], [spectrum], [campbell]) checked against its keys' types and
+    ranges in the key table, with the defaults filled in; composite values pass through (checked by
+    the caller)."""
     table = _keys(path, table if table is not None else {}, tuple(defaults))
     out = dict(defaults)
-    for key, value in table.items():
-        default = defaults[key]
-        where = f"{path}.{key}"
-        if isinstance(default, bool):
-            out[key] = _bool(where, value)
-        elif isinstance(default, int):
-            out[key] = _number(where, value, low=1, integer=True)
-        elif isinstance(default, float):
-            out[key] = _number(where, value, low=0.0, low_open=key not in ("settle", "psd_segment"))
-        elif isinstance(default, str):
-            valid = {"window": ("flattop", "hann"), "inner_solves": ("one-step", "converged"),
-                     "fit_window": ("hann", "boxcar")}[key]
-            out[key] = _choice(where, value, valid)
+    for name, value in table.items():
+        spec, where = K.key(path, name), f"{path}.{name}"
+        if spec.type == "boolean":
+            out[name] = _bool(where, value)
+        elif spec.type == "integer":
+            out[name] = _number(where, value, low=spec.minimum, integer=True)
+        elif spec.type == "number":
+            out[name] = _number(where, value, low=spec.minimum, low_open=spec.exclusive_minimum)
+        elif spec.type == "string" and spec.choices:
+            out[name] = _choice(where, value, spec.choices)
         else:
-            out[key] = value
+            out[name] = value
     return out
 
 
 def _input(path: str, table: Any, design: str, base: Parameters) -> Input:
-    keys = ("name", "path", "values", "linspace", "distribution", "bounds", "integer")
-    table = _keys(path, table, keys, ("path",))
+    table = _keys(path, table, K.allowed("design.input[]"), K.required("design.input[]"))
     target = table["path"]
     if not isinstance(target, str):
         raise _fail(f"{path}.path", f"must be a string, got {target!r}")
@@ -243,7 +299,7 @@ def _input(path: str, table: Any, design: str, base: Parameters) -> Input:
             if not (isinstance(raw, list) and len(raw) == 3):
                 raise _fail(f"{path}.linspace", "must be [start, stop, count]")
             start, stop = _number(f"{path}.linspace[0]", raw[0]), _number(f"{path}.linspace[1]", raw[1])
-            count = _number(f"{path}.linspace[2]", raw[2], low=1, integer=True)
+            count = _number(f"{path}.linspace[2]", raw[2], low=1, high=MAX_CONFIGS, integer=True)
             values = tuple(start + (stop - start) * k / max(count - 1, 1) for k in range(count))
     elif design == "random":
         if "distribution" not in table:
@@ -281,58 +337,100 @@ def _check_target(path: str, target: str, base: Parameters) -> None:
 
 
 def _random_waviness(path: str, table: Any) -> RandomWaviness:
-    table = _keys(path, table, ("surface", "count", "orders", "amplitude", "phase"),
-                  ("surface", "count", "orders", "amplitude"))
+    table = _keys(path, table, K.allowed("design.waviness[]"), K.required("design.waviness[]"))
     surface = _choice(f"{path}.surface", table["surface"], SURFACES)
     count = _number(f"{path}.count", table["count"], low=1, integer=True)
     orders = table["orders"]
     if not (isinstance(orders, list) and len(orders) == 2):
         raise _fail(f"{path}.orders", "must be [lowest, highest] order")
     low = _number(f"{path}.orders[0]", orders[0], low=1, integer=True)
-    high = _number(f"{path}.orders[1]", orders[1], low=low, integer=True)
+    high = _number(f"{path}.orders[1]", orders[1], low=low, high=MAX_WAVINESS_ORDER, integer=True)
     if high - low + 1 < count:
         raise _fail(f"{path}.count", f"= {count} distinct orders do not fit in [{low}, {high}]")
-    phase = table.get("phase", {"kind": "uniform", "low": 0.0, "high": 2 * math.pi})
+    phase = table.get("phase", K.key("design.waviness[]", "phase").default)
     return RandomWaviness(surface, count, (low, high), _distribution(f"{path}.amplitude", table["amplitude"]),
                           _distribution(f"{path}.phase", phase))
 
 
 def parse_study(text: str, source: str = "study") -> StudySpec:
-    """Validate a study file's text; errors name ``source`` and the key path."""
+    """Validate a study file's text; errors name ``source`` and the key path.
+
+    Parameters
+    ----------
+    text : str
+        the study file's TOML text (docs/studies.md).
+    source : str
+        the name errors give for it.
+
+    Returns
+    -------
+    StudySpec
+        the validated study.
+
+    Raises
+    ------
+    ValueError
+        invalid TOML, an unknown key, a wrong type or an impossible value, naming ``source`` and the
+        key path.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per nesting level of arrays and inline tables
+        raise ValueError(f"{source}: not valid TOML: nested too deeply (arrays or inline tables)") from None
     try:
-        return _parse(data, text)
+        return _with_variation(_parse(data, text), data)
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
 
 
 def load_study(path: str) -> StudySpec:
-    """Read and validate the study file at ``path``."""
-    with open(path, encoding="utf-8") as fh:
-        return parse_study(fh.read(), path)
+    """Read and validate the study file at ``path`` (UTF-8, a byte-order mark accepted).
+
+    Parameters
+    ----------
+    path : str
+        the study file.
+
+    Returns
+    -------
+    StudySpec
+        the validated study.
+
+    Raises
+    ------
+    ValueError
+        an invalid file, naming it and the key path.
+    FileNotFoundError
+        no file at ``path``.
+    """
+    from .._config_io import read_toml_text
+    from ..io._profiles import profile_directory
+
+    text = read_toml_text(path)
+    with profile_directory(os.path.dirname(os.path.abspath(path))):  # measured profiles: next to the file
+        return parse_study(text, path)
 
 
 def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
-    _keys("", data, ("study", "base", "simulation", "spectrum", "campbell", "design"), ("study",))
-    study = _keys("study", data["study"], ("name", "description", "analysis", "seed", "chunk_size"), ("name",))
+    _keys("", data, K.allowed(""), K.required(""))
+    study = _keys("study", data["study"], K.allowed("study"), K.required("study"))
     name = study["name"]
     if not isinstance(name, str) or not _NAME.fullmatch(name) or name.startswith("."):
         raise _fail("study.name", f"= {name!r} must be a name (letters, digits, _ - .; not starting with a dot; "
                                   "no path separators): it names the default output datasets/<name>.nc")
-    analysis = _choice("study.analysis", study.get("analysis", "response"), ANALYSES)
-    seed = _seed("study.seed", study.get("seed", 0))
-    chunk = _number("study.chunk_size", study.get("chunk_size", 256), low=1, integer=True)
+    study = {**{k.name: k.default for k in K.keys_of("study") if not k.required}, **study}  # the table's defaults
+    analysis = _choice("study.analysis", study["analysis"], ANALYSES)
+    seed = _seed("study.seed", study["seed"])
+    chunk = _number("study.chunk_size", study["chunk_size"], low=1, integer=True)
     try:
         base = Parameters.paper().with_overrides(data.get("base", {}))
     except (ValueError, TypeError) as exc:
         raise _fail("base", str(exc)) from None
-    design_table = _keys("design", data.get("design", {"kind": "single"}),
-                         ("kind", "n", "levels", "second_order", "input", "waviness", "ball_phases", "config"))
-    design = _choice("design.kind", design_table.get("kind", "single"), DESIGNS)
-    n = _number("design.n", design_table.get("n", 1), low=1, integer=True)
+    design_table = _keys("design", data.get("design", K.key("", "design").default), K.allowed("design"))
+    design = _choice("design.kind", design_table.get("kind", K.key("design", "kind").default), DESIGNS)
+    n = _number("design.n", design_table.get("n", K.key("design", "n").default), low=1, integer=True)
     raw_inputs = design_table.get("input", [])
     if not isinstance(raw_inputs, list):
         raise _fail("design.input", "must be an array of tables ([[design.input]])")
@@ -363,16 +461,13 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
         if design != "random":
             raise _fail("design.ball_phases", "random ball phases need a random design")
         ball_phases = _distribution("design.ball_phases", design_table["ball_phases"])
-    levels = _number("design.levels", design_table.get("levels", 4), low=2, integer=True)
-    second = _bool("design.second_order", design_table.get("second_order", False))
+    levels = _number("design.levels", design_table.get("levels", K.key("design", "levels").default), low=2, integer=True)
+    second = _bool("design.second_order", design_table.get("second_order", K.key("design", "second_order").default))
+    size = design_size(design, inputs, n, second, tuple(configs))
+    if size > MAX_CONFIGS:
+        raise _fail("design", f"makes {size} configurations: more than the limit of {MAX_CONFIGS} (MAX_CONFIGS); "
+                              "split the study")
     simulation = _settings("simulation", data.get("simulation"), _SIMULATION)
-    if simulation["dt"] > 1e-4:
-        raise _fail("simulation.dt", f"= {simulation['dt']} s is out of range: must be <= 1e-4 s (RK4 stability "
-                                     "with the ~4 kHz highest mode)")
-    every = simulation["sample_rate"] * simulation["dt"]
-    if every > 1 or abs(round(1 / every) * every - 1) > 1e-9:
-        raise _fail("simulation.sample_rate", f"= {simulation['sample_rate']} Hz must divide 1/dt = "
-                                              f"{1 / simulation['dt']:g} Hz")
     window = simulation["window"]
     if window is not None:
         # t_end = settle + window: the record the spectra and the line fit see
@@ -382,6 +477,15 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
             simulation["window"] = _number("simulation.window", window, low=0.0, low_open=True) \
                 if not isinstance(window, str) else _choice("simulation.window", window, ("separate",))
             simulation["t_end"] = simulation["settle"] + simulation["window"]
+    # the one validation of a run's settings (dynamics/_settings.py: step range, sample rate, step count,
+    # a chunk's memory); a separating window is known only later, so its length is checked when it runs
+    t_end = simulation["t_end"] if window != "separate" else simulation["settle"] + 1.0 / simulation["sample_rate"]
+    names = {k: f"simulation.{k}" for k in ("t_end", "dt", "sample_rate")}
+    try:
+        check_time_settings(t_end, simulation["dt"], simulation["sample_rate"], n_configs=chunk, names=names)
+    except ValueError as exc:  # "simulation.dt = ..." as every key path here: "simulation.dt: = ..."
+        key = next(k for k in names.values() if str(exc).startswith(f"{k} = "))
+        raise _fail(key, str(exc)[len(key) + 1:]) from None
     if window != "separate" and simulation["settle"] >= simulation["t_end"]:
         raise _fail("simulation.settle", f"= {simulation['settle']} s must be < t_end = {simulation['t_end']} s")
     spectrum = _settings("spectrum", data.get("spectrum"), _SPECTRUM)
@@ -392,11 +496,80 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     speeds = campbell["speeds"]
     if not (isinstance(speeds, list) and len(speeds) == 3):
         raise _fail("campbell.speeds", "must be [start_rpm, stop_rpm, count]")
-    _number("campbell.speeds[2]", speeds[2], low=2, integer=True)
+    _number("campbell.speeds[2]", speeds[2], low=2, high=MAX_SPEEDS, integer=True)
     if analysis == "campbell" and design != "single":
         raise _fail("design.kind", "a campbell analysis sweeps campbell.speeds itself: use design 'single'")
+    harmonic_balance = _settings("harmonic_balance", data.get("harmonic_balance"), _HARMONIC_BALANCE)
+    if data.get("harmonic_balance") and analysis != "lines":
+        raise _fail("harmonic_balance", f"only a lines analysis takes [harmonic_balance] (this one is {analysis!r})")
+    if harmonic_balance["grid"] and harmonic_balance["harmonics"] and \
+            harmonic_balance["grid"] <= 2 * harmonic_balance["harmonics"]:
+        raise _fail("harmonic_balance.grid", f"= {harmonic_balance['grid']} is out of range: must be > 2 harmonics "
+                                             f"= {2 * harmonic_balance['harmonics']}")
     return StudySpec(name, str(study.get("description", "")), analysis, base, seed, chunk, design, n, inputs,
-                     waviness, ball_phases, levels, second, simulation, spectrum, campbell, tuple(configs), text)
+                     waviness, ball_phases, levels, second, simulation, spectrum, campbell, tuple(configs), text,
+                     harmonic_balance)
+
+
+def _ball_size(path: str, table: Any) -> BallSize:
+    from ..bearing._variation import BALL_GRADES
+
+    table = _keys(path, table, K.allowed("design.ball_size"), K.required("design.ball_size"))
+    grade = table.get("grade")
+    if grade is not None:
+        grade = _choice(f"{path}.grade", grade, tuple(BALL_GRADES))
+    if "spread" in table:
+        spread = _number(f"{path}.spread", table["spread"], low=0.0, low_open=True)
+    elif grade is not None:
+        spread = BALL_GRADES[grade]  # the grade's lot diameter variation (ISO 3290-1)
+    else:
+        raise _fail(path, "give grade (its lot diameter variation is the spread) or spread [m]")
+    distribution = _choice(f"{path}.distribution", table.get("distribution", K.key("design.ball_size", "distribution").default),
+                           K.key("design.ball_size", "distribution").choices)
+    return BallSize(grade, spread, distribution)
+
+
+def _waviness_spectrum(path: str, table: Any) -> WavinessSpectrum:
+    where = "design.waviness_spectrum[]"
+    table = _keys(path, table, K.allowed(where), K.required(where))
+    surface = _choice(f"{path}.surface", table["surface"], SURFACES)
+    orders = table["orders"]
+    if not (isinstance(orders, list) and len(orders) == 2):
+        raise _fail(f"{path}.orders", "must be [lowest, highest] order")
+    low = _number(f"{path}.orders[0]", orders[0], low=1, integer=True)
+    high = _number(f"{path}.orders[1]", orders[1], low=low, high=MAX_WAVINESS_ORDER, integer=True)
+    amplitude = _number(f"{path}.reference_amplitude", table["reference_amplitude"], low=0.0, low_open=True)
+    reference = _number(f"{path}.reference_order", table.get("reference_order", low), low=1, integer=True)
+    exponent = _number(f"{path}.exponent", table["exponent"])
+    factor = _distribution(f"{path}.factor", table.get("factor", K.key(where, "factor").default))
+    phase = _distribution(f"{path}.phase", table.get("phase", K.key(where, "phase").default))
+    return WavinessSpectrum(surface, (low, high), amplitude, reference, exponent, factor, phase)
+
+
+def _with_variation(spec: StudySpec, data: Mapping[str, Any]) -> StudySpec:
+    """``spec`` with the random design's ball-size variation and waviness spectra of ``data``'s [design]
+    (validated like the rest: a random design only; a surface gets one random set)."""
+    design_table = data.get("design") or {}
+    changes: dict[str, Any] = {}
+    if "ball_size" in design_table:
+        if spec.design != "random":
+            raise _fail("design.ball_size", "a random ball-size variation needs a random design")
+        changes["ball_size"] = _ball_size("design.ball_size", design_table["ball_size"])
+    raw = design_table.get("waviness_spectrum", [])
+    if raw:
+        if spec.design != "random":
+            raise _fail("design.waviness_spectrum", "random waviness spectra need a random design")
+        if not isinstance(raw, list):
+            raise _fail("design.waviness_spectrum", "must be an array of tables ([[design.waviness_spectrum]])")
+        spectra = tuple(_waviness_spectrum(f"design.waviness_spectrum[{i}]", t) for i, t in enumerate(raw))
+        taken = [w.surface for w in spec.waviness]
+        for i, sp in enumerate(spectra):
+            if sp.surface in taken:
+                raise _fail(f"design.waviness_spectrum[{i}].surface", f"= {sp.surface!r} already gets random "
+                                                                       "harmonics (design.waviness or another spectrum)")
+            taken.append(sp.surface)
+        changes["waviness_spectra"] = spectra
+    return dataclasses.replace(spec, **changes) if changes else spec
 
 
 def smooth_surface(waviness: Waviness, surface: str) -> bool:

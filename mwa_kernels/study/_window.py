@@ -16,7 +16,20 @@ from ._spec import MAX_SEPARATING_WINDOW, StudySpec
 def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
     """(window [s], configuration) : the longest record that any valid configuration of ``design`` needs
     so that ``fit_lines`` separates every pair of its possible lines below spectrum.max_frequency
-    (separation / smallest distance between two distinct lines); (nan, None) if no configuration has two."""
+    (separation / smallest distance between two distinct lines); (nan, None) if no configuration has two.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    design : Design
+        its configurations.
+
+    Returns
+    -------
+    tuple
+        (window [s], configuration index), or (nan, None).
+    """
     from ..spectra import separating_window, wheel_line_catalogue
 
     sp = spec.spectrum
@@ -40,7 +53,25 @@ def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
 def resolve_window(spec: StudySpec, design: Design) -> tuple[StudySpec, list[str]]:
     """``spec`` with simulation.window = "separate" replaced by the window the design needs (t_end =
     settle + window), and warnings for a window that cannot separate every configuration's lines.
-    ValueError when the separating window would exceed MAX_SEPARATING_WINDOW."""
+    ValueError when the separating window would exceed MAX_SEPARATING_WINDOW.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    design : Design
+        its configurations.
+
+    Returns
+    -------
+    tuple
+        (the study with its window resolved, warnings).
+
+    Raises
+    ------
+    ValueError
+        a separating window longer than MAX_SEPARATING_WINDOW.
+    """
     sim = spec.simulation
     if spec.analysis != "response":
         return spec, []

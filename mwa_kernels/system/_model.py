@@ -38,6 +38,25 @@ def bearing_transforms(lower_offset: float, upper_offset: float, formulation: st
     Rigid-body transforms by default; the upper bearing frame is turned half a turn about X (the
     face-to-face pair). ``formulation="paper"`` adds the paper's Eq. 27 entries T_L[3,1] = -1/l1,
     T_L[4,0] = 1/l1, T_U[3,1] = 1/l2, T_U[4,0] = 1/l2, which tilt a bearing under a pure translation.
+
+    Parameters
+    ----------
+    lower_offset : float
+        l1 [m], the lower bearing below the flywheel centre.
+    upper_offset : float
+        l2 [m], the upper bearing above it.
+    formulation : str
+        'consistent' (rigid-body transforms) or 'paper' (with Eq. 27's entries).
+
+    Returns
+    -------
+    tuple of ndarray
+        (T_L, T_U), each 5 x 5.
+
+    Raises
+    ------
+    ValueError
+        an unknown formulation.
     """
     l1, l2 = lower_offset, upper_offset
     lower = np.array([[1, 0, 0, 0, -l1], [0, 1, 0, l1, 0], [0, 0, 1, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, 1]], float)
@@ -80,6 +99,18 @@ def rigid_body_modes(lower_offset: float, reference_z: float) -> np.ndarray:
     v - z theta_u): a rotation theta about X through z_ref moves it by v = -(z - z_ref) theta, one about
     Y by u = (z - z_ref) theta. Every spring and damper between two bodies (bearings, spindle to
     bracket) is unstrained by these motions; the ones to the base are not.
+
+    Parameters
+    ----------
+    lower_offset : float
+        l1 [m]: the bracket sits at z = -l1.
+    reference_z : float
+        height [m] of the rotations' reference point above the flywheel centre.
+
+    Returns
+    -------
+    ndarray
+        (13, 5): translations X, Y, Z and rotations about X, Y, one per column.
     """
     modes = np.zeros((N_DOF, 5))
     for body in (0, 5):  # flywheel, spindle

@@ -1,0 +1,69 @@
+site_name: mwa_kernels
+site_description: Nonlinear vibration analysis of moment wheel assemblies on ball bearings (Wang et al., J. Sound Vib. 2017), batched in Taichi
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+
+# docs/hooks.py makes the home page out of the README (one text, not two)
+hooks:
+  - docs/hooks.py
+exclude_docs: |
+  hooks.py
+
+nav:
+  - Home: index.md
+  - User guide: guide.md
+  - The model: model.md
+  - Line catalogue: lines.md
+  - Study files: studies.md
+  - What the wheel puts into the spacecraft: disturbance.md
+  - Validation: validation.md
+  - Performance: performance.md
+  - API reference:
+      - Overview: api.md
+      - mwa_kernels: api/mwa_kernels.md
+      - mwa_kernels.bearing: api/bearing.md
+      - mwa_kernels.system: api/system.md
+      - mwa_kernels.linear: api/linear.md
+      - mwa_kernels.dynamics: api/dynamics.md
+      - mwa_kernels.spectra: api/spectra.md
+      - mwa_kernels.study: api/study.md
+      - mwa_kernels.disturbance: api/disturbance.md
+      - mwa_kernels.io: api/io.md
+      - mwa_kernels.plotting: api/plotting.md
+      - mwa_kernels.steady: api/steady.md
+      - mwa_kernels.tolerance: api/tolerance.md
+
+markdown_extensions:
+  - tables
+  - admonition
+  - attr_list
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            show_submodules: false
+            show_signature_annotations: true
+            separate_signature: true
+            filters: ["!^_"]
+            heading_level: 2

@@ -1,0 +1,162 @@
+"""``mwa tolerance``: the tolerance design of a study file's ``[tolerance]`` table (the largest waviness
+tolerances that meet a line requirement with probability p at confidence c), or with ``--gains`` the
+first-order gain table (line amplitude per micrometre of waviness). Bad input gives one line on stderr
+and exit code 2; a requirement no tolerance within the bounds meets gives exit code 1."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+_DPI = 120
+_SURFACES = ("inner_radial", "outer_radial")
+
+
+def add_tolerance_command(sub) -> None:
+    """Add the ``tolerance`` subcommand to the subparsers ``sub`` (run it with run_tolerance)."""
+    p = sub.add_parser("tolerance", help="largest waviness tolerances meeting a line requirement (first order, "
+                                         "verified by the harmonic balance), or the gain table (--gains)")
+    p.add_argument("study", metavar="STUDY.toml", nargs="?", help="study file with a [tolerance] table")
+    p.add_argument("-o", "--output", metavar="OUT.nc | GAINS.csv",
+                   help="write the result dataset (NetCDF); with --gains the gain table as CSV and the gains "
+                        "dataset next to it as GAINS.nc")
+    p.add_argument("--plot", metavar="FIG.png", help="save P(exceed) against the tolerance (two tolerances: and the Pareto set)")
+    p.add_argument("--gains", action="store_true", help="print (and with -o write) the first-order gain table")
+    p.add_argument("--gains-from", metavar="GAINS.nc", help="use this gains dataset instead of computing it")
+    p.add_argument("--config", metavar="FILE.toml", help="--gains without a study: parameter overrides")
+    p.add_argument("--speeds", metavar="S1,S2,...", help="--gains without a study: speeds [rpm]")
+    p.add_argument("--surfaces", metavar="A,B", help=f"--gains without a study: surfaces (default {','.join(_SURFACES)})")
+    p.add_argument("--orders", metavar="A:B", default="1:30", help="--gains without a study: orders (default 1:30)")
+    p.add_argument("--wheels", type=int, metavar="N", help="override tolerance.wheels")
+    p.add_argument("--seed", type=int, metavar="S", help="override tolerance.seed")
+    p.add_argument("--no-verify", action="store_true", help="skip the harmonic-balance verification")
+
+
+def _list(option: str, text: str, kind=float) -> list:
+    try:
+        out = [kind(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"{option} {text!r} is invalid: must be a comma-separated list") from None
+    if not out:
+        raise ValueError(f"{option} {text!r} is empty")
+    return out
+
+
+def _orders(text: str) -> range:
+    try:
+        low, high = (int(x) for x in text.split(":"))
+    except ValueError:
+        raise ValueError(f"--orders {text!r} is invalid: must be A:B (integers, 1 <= A <= B)") from None
+    if not 1 <= low <= high:
+        raise ValueError(f"--orders {text!r} is out of range: must have 1 <= A <= B")
+    return range(low, high + 1)
+
+
+def _read_gains(path: str):
+    from .io import read_dataset
+
+    try:
+        return read_dataset(path)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise ValueError(f"--gains-from {path}: cannot be read as a NetCDF dataset ({exc})") from None
+
+
+def _spec(args):
+    from .tolerance import load_tolerance_study
+
+    return load_tolerance_study(args.study).with_settings(wheels=args.wheels, seed=args.seed)
+
+
+def _verifier(args):
+    """The harmonic-balance hook (None: no verification), or None with a note when steady is absent."""
+    if args.no_verify:
+        return None
+    from .tolerance import steady_verifier
+
+    try:
+        return steady_verifier()
+    except RuntimeError as exc:
+        print(f"mwa: note: {exc}", file=sys.stderr)
+        return None
+
+
+def _run_gains(args) -> int:
+    from .io import write_dataset, write_table
+    from .tolerance import compute_gains, gains_table, gains_text, spec_gains
+
+    csv = Path(args.output) if args.output else None
+    if csv is not None and csv.suffix.lower() == ".nc":
+        raise ValueError(f"-o {csv}: must name the CSV table (the gains dataset is written next to it as .nc)")
+    if args.gains_from:
+        gains = _read_gains(args.gains_from)
+    elif args.study:
+        gains = spec_gains(_spec(args))
+    else:
+        from ._config_io import load_parameters
+        from ._params import Parameters
+
+        if not args.speeds:
+            raise ValueError("--gains needs STUDY.toml, --gains-from GAINS.nc or --speeds S1,S2,...")
+        params = load_parameters(args.config) if args.config else Parameters.paper()
+        surfaces = _list("--surfaces", args.surfaces, str) if args.surfaces else list(_SURFACES)
+        gains = compute_gains(params, _list("--speeds", args.speeds), surfaces=surfaces, orders=_orders(args.orders))
+    print(gains_text(gains))
+    if csv is not None:
+        write_table(gains_table(gains), csv)
+        write_dataset(gains, csv.with_suffix(".nc"))
+        print(f"wrote {csv}", file=sys.stderr)
+        print(f"wrote {csv.with_suffix('.nc')}", file=sys.stderr)
+    return 0
+
+
+def _save_figure(result, path: Path) -> None:
+    # a Figure without pyplot: no backend is chosen and no global figure is left open
+    from matplotlib.figure import Figure
+
+    two = result.dataset.sizes["variable"] >= 2
+    fig = Figure(figsize=(12.0 if two else 7.0, 4.5), layout="constrained")
+    axes = fig.subplots(1, 2 if two else 1)
+    result.plot(ax=axes[0] if two else axes)
+    if two:
+        result.plot(ax=axes[1], kind="pareto")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=_DPI)
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.gains:
+        return _run_gains(args)
+    from .io import write_dataset
+    from .tolerance import design_tolerance, spec_gains
+
+    if not args.study:
+        raise ValueError("mwa tolerance needs STUDY.toml (or --gains for the gain table)")
+    if args.output and Path(args.output).is_dir():
+        raise IsADirectoryError(f"-o {args.output}: is a directory")
+    spec = _spec(args)
+    gains = _read_gains(args.gains_from) if args.gains_from else spec_gains(spec)
+    result = design_tolerance(spec, gains, verify=_verifier(args) if spec.verify_wheels else None)
+    print(result.summary())
+    if args.output:
+        write_dataset(result.dataset, args.output)
+        print(f"wrote {args.output}", file=sys.stderr)
+    if args.plot:
+        _save_figure(result, Path(args.plot))
+        print(f"wrote {args.plot}", file=sys.stderr)
+    return 1 if str(result.dataset.status.values[result.best]) == "infeasible" else 0
+
+
+def run_tolerance(args: argparse.Namespace) -> int:
+    """Run ``mwa tolerance`` with parsed ``args``; returns the exit code (2 for bad input, reported as
+    one line on stderr)."""
+    try:
+        return _run(args)
+    except (ValueError, RuntimeError, FileNotFoundError, IsADirectoryError) as exc:
+        print(f"mwa: error: {exc or type(exc).__name__}", file=sys.stderr)
+        return 2
+
+
+COMMANDS = {"tolerance": run_tolerance}

@@ -1,0 +1,49 @@
+"""External loads of a bearing-only load case, and when a contact counts as opened (docs/model.md,
+Load distribution and Friction)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..kernels import _layout as L
+
+__all__ = ["bearing_load", "contact_opened", "OPENED_CONTACT_FRACTION"]
+
+#: A contact whose load is at most this fraction of the load scale F_s counts as opened: the kernel's
+#: own criterion for a lost contact (kernels/_layout.py). An open contact's load is exactly 0 (delta <= 0)
+#: and, its friction limited by the traction it can carry, so is its friction; the fraction only keeps a
+#: contact that just touches, to the solver's tolerance (1e-12 F_s), from counting as loaded.
+OPENED_CONTACT_FRACTION = L.CONTACT_LOSS_FRACTION
+
+
+def contact_opened(load, load_scale) -> np.ndarray:
+    """True where the contact load ``load`` [N] (any shape) is that of an opened contact: at most
+    OPENED_CONTACT_FRACTION of the load scale ``load_scale`` [N] (broadcast against ``load``; the
+    ``load_scale`` variable of a load-distribution dataset). NaN (no ball there) is not opened."""
+    load = np.asarray(load, float)
+    with np.errstate(invalid="ignore"):
+        return load <= OPENED_CONTACT_FRACTION * np.asarray(load_scale, float)
+
+
+def bearing_load(text: str | None = None, *, preload: float | None = None, radial: float = 0.0,
+                 moment: float = 0.0, default_preload: float = 0.0) -> list[float]:
+    """The external load [F_u, F_v, F_w, M_u, M_v] [N, N m] of ``mwa bearing``: ``text`` "FU,FV,FW,MU,MV"
+    (--load), or else [radial, 0, preload, 0, moment] with ``default_preload`` for a preload not given.
+    Any value is accepted, zero axial load included (the wheel's own rule, preload > 0, is not a
+    bearing's)."""
+    if text is not None:
+        if preload is not None or radial or moment:
+            raise ValueError("--load gives the whole load: not together with --preload/--axial, --radial, --moment")
+        try:
+            values = [float(x) for x in text.split(",")]
+        except ValueError:
+            raise ValueError(f"--load {text!r} is invalid: must be five numbers FU,FV,FW,MU,MV [N, N m]") from None
+        if len(values) != 5:
+            raise ValueError(f"--load {text!r} has {len(values)} values: must be five, FU,FV,FW,MU,MV [N, N m]")
+        for name, value in zip(("FU", "FV", "FW", "MU", "MV"), values):
+            if not math.isfinite(value):
+                raise ValueError(f"--load {name} = {value} is not finite")
+        return values
+    return [float(radial), 0.0, float(default_preload if preload is None else preload), 0.0, float(moment)]

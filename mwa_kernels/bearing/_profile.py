@@ -1,0 +1,198 @@
+"""Measured waviness profiles turned into harmonics (docs/model.md, Measured waviness; MODEL.md section 3).
+
+A surface's deviation at the angle theta around it is fitted by least squares with the Fourier series
+r(theta) = c_0 + sum_{n=1}^{N} (a_n cos n theta + b_n sin n theta) over every order up to the highest
+one asked for, N, whatever the lowest, n_0: the orders below n_0 (the mean radius, order 0, and, when
+the user starts at 2, the eccentricity, order 1, which on a roundness instrument is the centring of the
+part) are estimated with the others, so that on unequally spaced points they do not leak into them, and
+reported as removed. Each kept order is one harmonic A cos(n theta + psi), A = hypot(a, b),
+psi = atan2(-b, a) (as MODEL.md writes them), in the surface's own angle; below an amplitude threshold it
+is dropped. Equally and unequally spaced points alike: the least-squares problem is solved as it stands
+(for equally spaced points it is the discrete Fourier transform).
+
+Angle: for a race, the angle around the race from its own reference mark in the sense of the ball
+azimuth phi (the wheel's rotation); for a ball, along the great circle through its contacts in the sense
+of its spin, from the inner contact at t = 0. In the kernels the geometric convention reads exactly this
+profile at each contact; the paper convention at the reference ball (j = 0), the outer race with its
+phases turned (``Waviness.surface_harmonics``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._params import Harmonic
+from ..io._profiles import Profile, read_profile
+
+__all__ = ["ProfileFit", "fit_profile", "harmonics_from_profile_table", "DEFAULT_HIGHEST_ORDER", "PROFILE_KEYS"]
+
+#: Highest order fitted when none is asked for (or the most the points determine, if fewer).
+DEFAULT_HIGHEST_ORDER = 60
+#: Keys of a profile table in a parameter file (``waviness.inner_radial = {profile = "file.csv", ...}``).
+PROFILE_KEYS = ("profile", "orders", "threshold", "angle_unit", "deviation_unit", "angle_column",
+                "deviation_column")
+#: Largest condition number of the scaled least-squares matrix: beyond it the points (too few, or a
+#: gap too wide) do not determine the orders asked for.
+MAX_CONDITION = 1e8
+
+
+@dataclass(frozen=True)
+class ProfileFit:
+    """The harmonics of a measured profile (module docstring).
+
+    ``orders``, ``amplitudes`` [m], ``phases`` [rad]: the kept harmonics, A cos(n theta + psi) in the
+    surface's angle; ``order_range`` (n_0, N) fitted; ``threshold`` [m] the amplitude below which an
+    order in range is dropped (``dropped`` of them); ``mean`` [m] the order-0 term removed and
+    ``removed`` the orders 1 .. n_0 - 1 removed, each (order, amplitude [m], phase [rad]);
+    ``residual_rms`` [m] what the full fit up to N leaves of the profile; ``profile_rms`` [m] the
+    profile's own RMS about its mean; ``n_points``, ``equally_spaced``, ``condition`` (of the scaled
+    least-squares matrix), ``source``.
+    """
+
+    orders: np.ndarray
+    amplitudes: np.ndarray
+    phases: np.ndarray
+    order_range: tuple[int, int]
+    threshold: float
+    dropped: int
+    mean: float
+    removed: tuple[tuple[int, float, float], ...]
+    residual_rms: float
+    profile_rms: float
+    n_points: int
+    equally_spaced: bool
+    condition: float
+    source: str
+
+    def harmonics(self, convention: str = "geometric", surface: str = "inner_radial") -> tuple[Harmonic, ...]:
+        """The kept harmonics as the kernels read them on ``surface`` in the phase ``convention``
+        (see Waviness.surface_harmonics: the paper convention turns an outer race's phases)."""
+        if convention not in ("paper", "geometric"):
+            raise ValueError(f"convention = {convention!r} is not valid: must be 'paper' or 'geometric'")
+        sign = -1.0 if convention == "paper" and surface.startswith("outer") else 1.0
+        return tuple(Harmonic(int(n), float(a), float(sign * p))
+                     for n, a, p in zip(self.orders, self.amplitudes, self.phases))
+
+    def evaluate(self, angle: np.ndarray | float, *, with_removed: bool = False) -> np.ndarray:
+        """The kept harmonics' sum [m] at ``angle`` [rad] (surface angle); ``with_removed`` adds the mean
+        and the removed low orders back (the whole fit)."""
+        angle = np.asarray(angle, float)
+        total = np.zeros_like(angle)
+        for n, a, p in zip(self.orders, self.amplitudes, self.phases):
+            total = total + a * np.cos(n * angle + p)
+        if with_removed:
+            total = total + self.mean
+            for n, a, p in self.removed:
+                total = total + a * np.cos(n * angle + p)
+        return total
+
+    def summary(self) -> dict[str, Any]:
+        """Plain-JSON description (SI units)."""
+        return {
+            "source": self.source, "n_points": self.n_points, "equally_spaced": self.equally_spaced,
+            "order_range": list(self.order_range), "threshold": self.threshold, "dropped_below_threshold": self.dropped,
+            "mean_removed": self.mean,
+            "removed": [{"order": n, "amplitude": a, "phase": p} for n, a, p in self.removed],
+            "harmonics": [{"order": int(n), "amplitude": float(a), "phase": float(p)}
+                          for n, a, p in zip(self.orders, self.amplitudes, self.phases)],
+            "residual_rms": self.residual_rms, "profile_rms": self.profile_rms, "condition_number": self.condition,
+        }
+
+
+def _design_matrix(angle: np.ndarray, highest: int) -> np.ndarray:
+    # [1, cos theta, sin theta, ..., cos N theta, sin N theta]
+    n = np.arange(1, highest + 1)
+    arg = np.outer(angle, n)
+    out = np.empty((angle.size, 2 * highest + 1))
+    out[:, 0] = 1.0
+    out[:, 1::2] = np.cos(arg)
+    out[:, 2::2] = np.sin(arg)
+    return out
+
+
+def default_orders(n_points: int) -> tuple[int, int]:
+    """(1, min(DEFAULT_HIGHEST_ORDER, (n_points - 1) // 2)): every order the points determine, up to 60."""
+    return 1, max(1, min(DEFAULT_HIGHEST_ORDER, (n_points - 1) // 2))
+
+
+def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, threshold: float = 0.0) -> ProfileFit:
+    """Least-squares Fourier fit of ``profile`` over ``orders`` = (n_0, N) (default ``default_orders``),
+    keeping the harmonics of amplitude >= ``threshold`` [m] (module docstring)."""
+    n_points = profile.angle.size
+    lo, hi = default_orders(n_points) if orders is None else orders
+    for name, value in (("lowest", lo), ("highest", hi)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{profile.source}: orders: the {name} order = {value!r} must be an integer >= 1")
+    if hi < lo:
+        raise ValueError(f"{profile.source}: orders = [{lo}, {hi}]: the highest order must be >= the lowest")
+    if not (math.isfinite(threshold) and threshold >= 0.0):
+        raise ValueError(f"{profile.source}: threshold = {threshold!r} m is out of range: must be >= 0 m")
+    if n_points < 2 * hi + 1:
+        raise ValueError(f"{profile.source}: {n_points} points cannot determine orders up to {hi}: that takes at least "
+                         f"{2 * hi + 1} (2 n + 1); lower the highest order to {(n_points - 1) // 2}")
+    matrix = _design_matrix(profile.angle, hi)
+    # columns scaled to unit norm, so that the condition number measures the geometry of the points
+    norms = np.linalg.norm(matrix, axis=0)
+    coefficients, _, _, singular = np.linalg.lstsq(matrix / norms, profile.deviation, rcond=None)
+    condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+    if not condition <= MAX_CONDITION:
+        raise ValueError(f"{profile.source}: the angles of the {n_points} points do not determine the orders up to {hi} "
+                         f"(condition number {condition:.3g}): a gap in the profile is too wide for that order; "
+                         "lower the highest order")
+    coefficients = coefficients / norms
+    a, b = coefficients[1::2], coefficients[2::2]
+    amplitude = np.hypot(a, b)
+    phase = np.arctan2(-b, a)  # a cos n theta + b sin n theta = A cos(n theta + psi)
+    n = np.arange(1, hi + 1)
+    in_range = n >= lo
+    keep = in_range & (amplitude >= threshold)
+    residual = profile.deviation - matrix @ coefficients
+    removed = tuple((int(k), float(amplitude[k - 1]), float(phase[k - 1])) for k in range(1, lo))
+    return ProfileFit(
+        orders=n[keep], amplitudes=amplitude[keep], phases=phase[keep], order_range=(int(lo), int(hi)),
+        threshold=float(threshold), dropped=int((in_range & ~keep).sum()), mean=float(coefficients[0]),
+        removed=removed, residual_rms=float(np.sqrt(np.mean(residual**2))),
+        profile_rms=float(np.std(profile.deviation)), n_points=int(n_points), equally_spaced=profile.equally_spaced,
+        condition=condition, source=profile.source)
+
+
+def _orders_of(label: str, value: Any) -> tuple[int, int]:
+    if not (isinstance(value, (list, tuple)) and len(value) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        raise ValueError(f"{label}.orders = {value!r} must be [lowest, highest], two integers")
+    return int(value[0]), int(value[1])
+
+
+def harmonics_from_profile_table(label: str, table: Mapping[str, Any]) -> tuple[Harmonic, ...]:
+    """The harmonics (surface sense) of a profile table of a parameter file, e.g.
+    ``{profile = "inner_race.csv", orders = [2, 60], threshold = 1e-9, deviation_unit = "um"}``; a
+    relative path is taken from the parameter file's directory (io.profile_directory). Errors name
+    ``label`` (the key path) and, for the file, its name and line."""
+    for key in table:
+        if key not in PROFILE_KEYS:
+            raise ValueError(f"unknown key '{label}.{key}' (valid in a profile table: {', '.join(PROFILE_KEYS)})")
+    if "profile" not in table:
+        raise ValueError(f"{label} is a table without 'profile': give profile = \"file.csv\" (or a list of harmonics)")
+    path = table["profile"]
+    if not isinstance(path, str) or not path:
+        raise ValueError(f"{label}.profile = {path!r} must be a file name")
+    options = {}
+    for key in ("angle_unit", "deviation_unit", "angle_column", "deviation_column"):
+        if key in table:
+            if not isinstance(table[key], str):
+                raise ValueError(f"{label}.{key} = {table[key]!r} must be a string")
+            options[key] = table[key]
+    orders = _orders_of(label, table["orders"]) if "orders" in table else None
+    threshold = table.get("threshold", 0.0)
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
+        raise ValueError(f"{label}.threshold = {threshold!r} must be a number [m]")
+    try:
+        fit = fit_profile(read_profile(path, **options), orders, float(threshold))
+    except (ValueError, FileNotFoundError) as exc:
+        raise type(exc)(f"{label}: {exc}") from None
+    return fit.harmonics("geometric")

@@ -1,0 +1,89 @@
+"""The one validation of a time integration's settings, shared by ``simulate()``, ``mwa simulate``
+and a study's ``[simulation]`` table: a bad value is a ValueError naming the setting (under the
+caller's name for it: ``dt``, ``--dt`` or ``simulation.dt``), its value and the valid range, before
+any work; and the size limits that refuse a request which cannot run (too many steps, too much memory)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from ..system import CHANNELS, DOF_NAMES
+
+# what simulate() records per sample (kernels/_integrator.py N_CHANNELS, N_RECORD), known here without
+# importing the kernels, which would start Taichi: a study file is validated before the runtime starts
+N_CHANNELS, N_RECORD = len(CHANNELS), 3 * len(DOF_NAMES)
+
+#: Largest RK4 step [s]: RK4 is stable for omega dt < 2.8 and the highest mode is ~4 kHz
+#: (omega_max ~ 2.5e4 rad/s), which puts the limit at 1.1e-4 s.
+MAX_DT = 1e-4
+#: Smallest RK4 step [s]. At 1e-7 s the highest mode has omega dt = 2.5e-3 and RK4's error per step,
+#: ~(omega dt)^5 / 120 = 8e-16, is at f64's round-off already: a finer step adds round-off and run
+#: time, nothing else (a step of 1e-12 s once overflowed the kernel's 32-bit step counter).
+MIN_DT = 1e-7
+#: Most RK4 steps per configuration: 1e9 steps is ~4 h of one CPU core per configuration at the
+#: measured ~7e4 steps/s (5e4 s simulated at the default step). A request beyond it is a mistake
+#: (a t_end meant in ms, a dt meant in ms), not a run.
+MAX_STEPS = 10**9
+#: Most memory [bytes] the recorded time series of one simulate() call may take: the channels (and,
+#: with record_dofs, q, q', q'') of every configuration and sample are held as float64 until they are
+#: returned, and a caller (the line analysis, a NetCDF write) makes a copy or two more: 4 GiB keeps
+#: the whole within a 16 GB machine. A study holds one chunk at a time: this bounds its chunk.
+MEMORY_BUDGET = 4 * 2**30
+
+_NAMES = ("t_end", "dt", "sample_rate", "chunk_samples")
+
+
+def time_series_bytes(n_configs: int, n_samples: int, record_dofs: bool = False) -> int:
+    """Bytes of the recorded time series: n_configs x n_samples x channels x 8 (float64)."""
+    return int(n_configs) * int(n_samples) * (N_CHANNELS + (N_RECORD if record_dofs else 0)) * 8
+
+
+def _positive(name: str, value, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} = {value!r} {unit} is out of range: must be finite and > 0")
+    return float(value)
+
+
+def check_time_settings(t_end: float, dt: float, sample_rate: float, *, n_configs: int = 1,
+                        record_dofs: bool = False, chunk_samples: int | None = None,
+                        names: dict[str, str] | None = None) -> tuple[int, int]:
+    """(steps per sample, number of samples) of a run of ``t_end`` [s] at the RK4 step ``dt`` [s],
+    recorded at ``sample_rate`` [Hz], after checking them: each finite and > 0; MIN_DT <= dt <= MAX_DT;
+    the sample rate a divisor of 1/dt; at least one sample; at most MAX_STEPS steps per configuration;
+    the time series of ``n_configs`` configurations (``record_dofs``: with q, q', q'') within
+    MEMORY_BUDGET; ``chunk_samples`` (if given) an integer >= 1. ``names`` maps these settings to the
+    caller's names for them in the messages (``{"dt": "--dt"}``)."""
+    name = {k: k for k in _NAMES} | (names or {})
+    t_end = _positive(name["t_end"], t_end, "s")
+    dt = _positive(name["dt"], dt, "s")
+    sample_rate = _positive(name["sample_rate"], sample_rate, "Hz")
+    if dt > MAX_DT:
+        raise ValueError(f"{name['dt']} = {dt!r} s is out of range: must be <= {MAX_DT:g} s "
+                         "(RK4 stability with the ~4 kHz highest mode)")
+    if dt < MIN_DT:
+        raise ValueError(f"{name['dt']} = {dt!r} s is out of range: must be >= {MIN_DT:g} s (a finer step "
+                         "only adds round-off and run time: RK4's error per step is at f64's round-off there)")
+    every = int(round(1.0 / (sample_rate * dt)))
+    if every < 1 or abs(every * dt * sample_rate - 1.0) > 1e-9:
+        raise ValueError(f"{name['sample_rate']} = {sample_rate!r} Hz must divide 1/dt = {1 / dt:g} Hz")
+    n_samples = int(math.floor(t_end / (every * dt) + 1e-9))
+    if n_samples < 1:
+        raise ValueError(f"{name['t_end']} = {t_end!r} s is out of range: shorter than one sample "
+                         f"(1/{name['sample_rate']} = {1 / sample_rate:g} s)")
+    steps = n_samples * every
+    if steps > MAX_STEPS:
+        raise ValueError(f"{name['t_end']} = {t_end!r} s at {name['dt']} = {dt!r} s is {steps:.3g} RK4 steps per "
+                         f"configuration: more than the limit of {MAX_STEPS:.0e} (MAX_STEPS, ~4 h of a CPU core); "
+                         f"shorten {name['t_end']} or use a coarser {name['dt']}")
+    size = time_series_bytes(n_configs, n_samples, record_dofs)
+    if size > MEMORY_BUDGET:
+        what = "q, q', q'' and the channels" if record_dofs else "channels"
+        raise ValueError(f"{name['t_end']} = {t_end!r} s at {name['sample_rate']} = {sample_rate!r} Hz is "
+                         f"{n_samples} samples x {n_configs} configurations of the {what}: {size / 2**30:.3g} GiB, "
+                         f"more than the memory budget of {MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); shorten "
+                         f"{name['t_end']}, lower {name['sample_rate']} or run fewer configurations at a time")
+    if chunk_samples is not None and (isinstance(chunk_samples, bool) or not isinstance(chunk_samples, numbers.Integral)
+                                      or chunk_samples < 1):
+        raise ValueError(f"{name['chunk_samples']} = {chunk_samples!r} is out of range: must be an integer >= 1")
+    return every, n_samples

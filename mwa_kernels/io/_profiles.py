@@ -1,0 +1,247 @@
+"""Reading measured waviness profiles: the radial (or axial) deviation of a surface against the angle
+around it, from a CSV or NetCDF file (docs/model.md, Measured waviness). File formats only: the
+Fourier fit that turns a profile into harmonics is bearing/_profile.py.
+
+CSV: ``#`` comment lines and blank lines anywhere; the first other line is the header, then one point per
+line. Delimiter: comma, else semicolon, else whitespace. The angle column is the one named ``angle``
+(or ``theta``), the deviation column the one named ``deviation`` (or ``radius``), unless named by
+option; each carries its unit in the header (``angle [deg]``, ``angle (rad)``, ``deviation_um``) or as
+an option. NetCDF: a variable ``deviation`` (or the only data variable) along one dimension, the angle
+its coordinate (or a variable ``angle``), each with a ``units`` attribute or the option.
+
+Angles may be equally or unequally spaced, in any order and any number of turns (they are taken modulo
+one turn); a closing point at 360 deg repeating the first is dropped. Angle units: rad, deg; length
+units: m, mm, um (µm, micron), nm. Every error names the file and the line (CSV) or the variable and
+index (NetCDF).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import csv
+import math
+import os
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Profile", "read_profile", "resolve_profile_path", "profile_directory", "ANGLE_UNITS", "LENGTH_UNITS"]
+
+#: Angle units [rad per unit].
+ANGLE_UNITS = {"rad": 1.0, "radian": 1.0, "radians": 1.0, "deg": math.pi / 180.0, "degree": math.pi / 180.0,
+               "degrees": math.pi / 180.0, "°": math.pi / 180.0}
+#: Length units [m per unit].
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "micron": 1e-6, "microns": 1e-6,
+                "nm": 1e-9}
+_ANGLE_NAMES = ("angle", "theta")
+_DEVIATION_NAMES = ("deviation", "radius")
+_UNIT_IN_NAME = re.compile(r"^\s*(?P<name>[^\[\(]*?)\s*(?:[\[\(]\s*(?P<unit>[^\]\)]*?)\s*[\]\)])\s*$")
+_TURN = 2.0 * math.pi
+
+# Directory that relative profile paths are resolved against (a TOML or study file's own directory).
+_DIRECTORY: contextvars.ContextVar[str | None] = contextvars.ContextVar("mwa_profile_directory", default=None)
+
+
+@contextlib.contextmanager
+def profile_directory(directory: str | os.PathLike) -> Iterator[None]:
+    """Within this context relative profile paths are taken relative to ``directory`` (the directory of
+    the TOML file that names them)."""
+    token = _DIRECTORY.set(os.fspath(directory))
+    try:
+        yield
+    finally:
+        _DIRECTORY.reset(token)
+
+
+def resolve_profile_path(path: str | os.PathLike) -> Path:
+    """``path`` as given if absolute, else relative to the current profile_directory (or the working
+    directory outside one)."""
+    path = Path(path)
+    base = _DIRECTORY.get()
+    return path if path.is_absolute() or base is None else Path(base) / path
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A measured profile: ``angle`` [rad] in [0, 2 pi), ``deviation`` [m] at each, in the file's order;
+    ``source`` the file; ``where`` the line (CSV) or index (NetCDF) of each point, for messages."""
+
+    angle: np.ndarray
+    deviation: np.ndarray
+    source: str
+    where: tuple[str, ...]
+
+    @property
+    def equally_spaced(self) -> bool:
+        """True when the sorted angles step by one turn / (number of points), to 1e-9 rad."""
+        a = np.sort(self.angle)
+        step = np.diff(np.concatenate([a, [a[0] + _TURN]]))
+        return bool(np.all(np.abs(step - _TURN / a.size) <= 1e-9))
+
+
+def _split_unit(cell: str) -> tuple[str, str | None]:
+    """('angle', 'deg') from 'angle [deg]', 'angle (deg)' or 'angle_deg'; (name, None) without a unit."""
+    cell = cell.strip()
+    m = _UNIT_IN_NAME.match(cell)
+    if m:
+        return m.group("name").strip().lower(), m.group("unit").strip()
+    if "_" in cell:
+        head, tail = cell.rsplit("_", 1)
+        if tail in ANGLE_UNITS or tail in LENGTH_UNITS:
+            return head.strip().lower(), tail
+    return cell.lower(), None
+
+
+def _unit_factor(source: str, where: str, column: str, header_unit: str | None, option_unit: str | None,
+                 units: dict[str, float], kind: str, option: str) -> float:
+    """The unit factor of ``column`` from its header and the option (they must agree if both are given)."""
+    if header_unit is not None and option_unit is not None and header_unit != option_unit:
+        raise ValueError(f"{source}: {where}: column {column!r} is in {header_unit!r} by its header but "
+                         f"{option} = {option_unit!r}: give one or make them agree")
+    unit = header_unit if header_unit is not None else option_unit
+    if unit is None:
+        raise ValueError(f"{source}: {where}: column {column!r} has no unit: give it in the header "
+                         f"(e.g. '{column} [{'deg' if kind == 'angle' else 'um'}]') or as {option}")
+    if unit not in units:
+        raise ValueError(f"{source}: {where}: column {column!r} has the unit {unit!r}, which is not a {kind} unit "
+                         f"(valid: {', '.join(units)})")
+    return units[unit]
+
+
+def _find_column(source: str, where: str, names: list[str], wanted: str | None, defaults: tuple[str, ...],
+                 what: str, option: str) -> int:
+    candidates = [wanted.lower()] if wanted is not None else list(defaults)
+    for cand in candidates:
+        if cand in names:
+            return names.index(cand)
+    hint = f"a column named {' or '.join(repr(c) for c in candidates)}"
+    raise ValueError(f"{source}: {where}: no {what} column: the header has {', '.join(repr(n) for n in names)}; "
+                     f"expected {hint} (or name it with {option})")
+
+
+def _delimiter(header: str) -> str | None:
+    return "," if "," in header else ";" if ";" in header else "\t" if "\t" in header else None
+
+
+def _read_csv(path: Path, angle_unit, deviation_unit, angle_column, deviation_column):
+    source = str(path)
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = fh.read().splitlines()
+    rows: list[tuple[int, list[str]]] = []
+    for number, text in enumerate(lines, start=1):
+        if not text.strip() or text.lstrip().startswith("#"):
+            continue
+        rows.append((number, text))
+    if not rows:
+        raise ValueError(f"{source}: no header and no data (expected a header line such as 'angle [deg], deviation [um]')")
+    header_line, header = rows[0]
+    delimiter = _delimiter(header)
+
+    def split(text: str) -> list[str]:
+        if delimiter is None:
+            return text.split()
+        return next(csv.reader([text], delimiter=delimiter, skipinitialspace=True))
+
+    cells = [_split_unit(c) for c in split(header)]
+    names = [c[0] for c in cells]
+    where = f"line {header_line}"
+    ia = _find_column(source, where, names, angle_column, _ANGLE_NAMES, "angle", "angle_column")
+    idev = _find_column(source, where, names, deviation_column, _DEVIATION_NAMES, "deviation", "deviation_column")
+    fa = _unit_factor(source, where, names[ia], cells[ia][1], angle_unit, ANGLE_UNITS, "angle", "angle_unit")
+    fd = _unit_factor(source, where, names[idev], cells[idev][1], deviation_unit, LENGTH_UNITS, "length",
+                      "deviation_unit")
+    angle, deviation, at = [], [], []
+    for number, text in rows[1:]:
+        fields = split(text)
+        values = []
+        for index, column in ((ia, names[ia]), (idev, names[idev])):
+            if index >= len(fields) or not fields[index].strip():
+                raise ValueError(f"{source}: line {number}: missing the {column!r} value "
+                                 f"(the header at line {header_line} has {len(names)} columns, this line {len(fields)})")
+            try:
+                value = float(fields[index])
+            except ValueError:
+                raise ValueError(f"{source}: line {number}: {column} = {fields[index].strip()!r} is not a number") from None
+            if not math.isfinite(value):
+                raise ValueError(f"{source}: line {number}: {column} = {fields[index].strip()} is not finite")
+            values.append(value)
+        angle.append(values[0] * fa)
+        deviation.append(values[1] * fd)
+        at.append(f"line {number}")
+    return np.array(angle), np.array(deviation), tuple(at)
+
+
+def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation_column):
+    import xarray as xr
+
+    source = str(path)
+    try:
+        ds = xr.open_dataset(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{source}: cannot be read as a NetCDF profile ({exc})") from None
+    with ds:
+        name = deviation_column or ("deviation" if "deviation" in ds.data_vars else None)
+        if name is None:
+            if len(ds.data_vars) != 1:
+                raise ValueError(f"{source}: no variable 'deviation' (it has {', '.join(map(str, ds.data_vars)) or 'none'}); "
+                                 "name it with deviation_column")
+            name = str(next(iter(ds.data_vars)))
+        if name not in ds.variables:
+            raise ValueError(f"{source}: no variable {name!r}")
+        dev = ds[name]
+        if dev.ndim != 1:
+            raise ValueError(f"{source}: variable {name!r} has dimensions {dev.dims}: must be one-dimensional")
+        angle_name = angle_column or ("angle" if "angle" in ds.variables else str(dev.dims[0]))
+        if angle_name not in ds.variables:
+            raise ValueError(f"{source}: no angle variable {angle_name!r} (name it with angle_column)")
+        ang = ds[angle_name]
+        if ang.shape != dev.shape:
+            raise ValueError(f"{source}: variable {angle_name!r} has shape {ang.shape}, {name!r} {dev.shape}: must match")
+        fa = _unit_factor(source, f"variable {angle_name!r}", angle_name, ang.attrs.get("units"), angle_unit,
+                          ANGLE_UNITS, "angle", "angle_unit")
+        fd = _unit_factor(source, f"variable {name!r}", name, dev.attrs.get("units"), deviation_unit,
+                          LENGTH_UNITS, "length", "deviation_unit")
+        a, d = np.asarray(ang.values, float), np.asarray(dev.values, float)
+    for values, label in ((a, angle_name), (d, name)):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(f"{source}: variable {label!r}[{i}] = {values[i]} is not finite")
+    return a * fa, d * fd, tuple(f"{name}[{i}]" for i in range(a.size))
+
+
+def read_profile(path: str | os.PathLike, *, angle_unit: str | None = None, deviation_unit: str | None = None,
+                 angle_column: str | None = None, deviation_column: str | None = None) -> Profile:
+    """The profile in the CSV or NetCDF (``.nc``) file at ``path`` (relative paths: see
+    ``profile_directory``). ``angle_unit``, ``deviation_unit`` give units the file does not (or must
+    match those it does); ``angle_column``, ``deviation_column`` name the columns (CSV) or variables
+    (NetCDF) when they are not called angle and deviation. Errors name the file and line."""
+    path = resolve_profile_path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such profile file")
+    reader = _read_netcdf if path.suffix.lower() in (".nc", ".nc4", ".netcdf") else _read_csv
+    angle, deviation, where = reader(path, angle_unit, deviation_unit, angle_column, deviation_column)
+    source = str(path)
+    if angle.size < 3:
+        raise ValueError(f"{source}: {angle.size} point{'s' if angle.size != 1 else ''}: a profile needs at least 3 "
+                         "(and 2 n + 1 to fit order n)")
+    wrapped = np.mod(angle, _TURN)
+    wrapped[wrapped >= _TURN] = 0.0  # mod can round up to one full turn
+    keep = np.ones(wrapped.size, bool)
+    # a closing point one turn after the first (0 ... 360 deg) repeats it: drop it if it agrees
+    last_same = math.isclose(wrapped[-1], wrapped[0], abs_tol=1e-12) or math.isclose(abs(wrapped[-1] - wrapped[0]), _TURN, abs_tol=1e-12)
+    if last_same and math.isclose(deviation[-1], deviation[0], rel_tol=1e-9, abs_tol=1e-15):
+        keep[-1] = False
+    order = np.argsort(wrapped[keep], kind="stable")
+    kept = np.flatnonzero(keep)[order]
+    diffs = np.diff(wrapped[kept])
+    if np.any(diffs <= 1e-12):
+        k = int(np.argmax(diffs <= 1e-12))
+        first, second = sorted((int(kept[k]), int(kept[k + 1])))
+        raise ValueError(f"{source}: {where[second]}: the angle {angle[second]:.9g} rad repeats that of {where[first]} "
+                         "(modulo one turn): each angle once")
+    return Profile(wrapped[keep], deviation[keep], source, tuple(w for w, k in zip(where, keep) if k))

@@ -1,0 +1,89 @@
+"""Figures of a tolerance design (mwa_kernels.tolerance): the exceedance probability with its
+confidence band against the tolerance, the requirement marked; the Pareto set of two tolerances.
+matplotlib is imported only when a figure is drawn, and no backend is chosen."""
+
+from __future__ import annotations
+
+import numpy as np
+
+KINDS = ("exceedance", "pareto")
+
+
+def _axes(ax):
+    if ax is not None:
+        if not hasattr(ax, "plot"):
+            raise ValueError(f"ax = {ax!r} is not valid: must be a matplotlib Axes")
+        return ax
+    from matplotlib.figure import Figure  # a Figure without pyplot: no backend, no global state
+
+    return Figure(figsize=(7.0, 4.5), layout="constrained").subplots()
+
+
+def _scale(unit: str) -> tuple[float, str]:
+    return (1e6, "um") if unit == "m" else (1.0, unit)
+
+
+def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int = 0, variable: int = 0):
+    """Draw a ToleranceResult (see ToleranceResult.plot for ``kind``, ``direction``, ``variable``).
+
+    Parameters
+    ----------
+    result : ToleranceResult.
+    ax : matplotlib Axes to draw into (default: a new Figure's).
+    kind : "exceedance" or "pareto".
+    direction : index of the tolerance direction drawn (exceedance).
+    variable : index of the tolerance on the x axis (exceedance).
+
+    Returns
+    -------
+    The Axes.
+    """
+    ds = getattr(result, "dataset", None)
+    if ds is None or "curve_probability" not in ds:
+        raise ValueError(f"result is a {type(result).__name__}: must be a ToleranceResult (design_tolerance)")
+    if kind not in KINDS:
+        raise ValueError(f"kind = {kind!r} is not valid (valid: {', '.join(KINDS)})")
+    if not 0 <= direction < ds.sizes["direction"]:
+        raise ValueError(f"direction = {direction} is out of range: must be in [0, {ds.sizes['direction'] - 1}]")
+    if not 0 <= variable < ds.sizes["variable"]:
+        raise ValueError(f"variable = {variable} is out of range: must be in [0, {ds.sizes['variable'] - 1}]")
+    ax = _axes(ax)
+    names, units = [str(v) for v in ds.variable.values], [str(u) for u in ds.variable_unit.values]
+    if kind == "pareto":
+        if ds.sizes["variable"] < 2:
+            raise ValueError("kind = 'pareto' needs a design of at least two tolerances")
+        (fx, ux), (fy, uy) = _scale(units[0]), _scale(units[1])
+        tol = ds.tolerance.values
+        ok = np.isfinite(tol).all(axis=1)
+        front = ds.pareto.values.astype(bool)
+        ax.plot(tol[ok, 0] * fx, tol[ok, 1] * fy, "o", mfc="none", color="0.6", label="answer per ratio")
+        order = np.argsort(tol[front, 0])
+        ax.plot(tol[front, 0][order] * fx, tol[front, 1][order] * fy, "o-", color="C0", label="Pareto set")
+        ax.set(xscale="log", yscale="log", xlabel=f"{names[0]} tolerance [{ux}]", ylabel=f"{names[1]} tolerance [{uy}]")
+        ax.legend(loc="best")
+        return ax
+    f, unit = _scale(units[variable])
+    x = ds.curve_tolerance.values[direction, :, variable] * f
+    allowed = float(ds.attrs["allowed_exceedance"])
+    floor = 0.1 / ds.attrs["wheels"]  # a log axis cannot show 0
+    p = np.maximum(ds.curve_probability.values[direction], floor)
+    ax.fill_between(x, np.maximum(ds.curve_low.values[direction], floor), np.maximum(ds.curve_high.values[direction], floor),
+                    color="C0", alpha=0.25, lw=0, label=f"{ds.attrs['confidence']:.0%} {ds.attrs['interval']} interval")
+    ax.plot(x, p, color="C0", label="P(exceed), first order")
+    ax.axhline(allowed, color="C3", ls="--", label=f"requirement 1 - p = {allowed:.3g}")
+    answer = float(ds.tolerance.values[direction, variable]) * f
+    fail = float(ds.tolerance_fail.values[direction, variable]) * f
+    if np.isfinite(answer):
+        ax.axvline(answer, color="k", lw=1.2, label=f"answer {answer:.4g} {unit}")
+        lo, hi = (float(ds[k].values[direction, variable]) * f for k in ("tolerance_low", "tolerance_high"))
+        if np.isfinite(lo) and np.isfinite(hi):
+            ax.axvspan(lo, hi, color="0.5", alpha=0.15, lw=0, label="estimate CI (P = 1 - p)")
+    if np.isfinite(fail):
+        ax.axvline(fail, color="k", lw=0.8, ls=":")
+    title = f"{names[variable]}" + (f", direction {direction}" if ds.sizes["direction"] > 1 else "")
+    if str(ds.binding_line.values[direction]):
+        title += f"; binding {ds.binding_line.values[direction]} @ {float(ds.binding_speed_rpm[direction]):g} rpm"
+    ax.set(xscale="log", yscale="log", xlabel=f"{names[variable]} tolerance [{unit}]", ylabel="P(exceed)",
+           ylim=(floor, 1.05), title=title)
+    ax.legend(loc="lower right", fontsize="small")
+    return ax

@@ -1,0 +1,141 @@
+"""The study's ``analysis = "lines"``: each chunk's catalogue lines from the steady-state solvers, in the
+output layout of the ``response`` analysis (study/_run.py ``_reduce_chunk``), and the check of a few
+configurations against the time integrator (``[harmonic_balance] verify``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .._params import Parameters
+from ..kernels import _layout as L
+from ..system import CHANNELS
+
+
+def study_catalogue(spec, params: list[Parameters]) -> xr.Dataset:
+    """The chunk's line catalogue, built as the response analysis builds it (spectrum settings)."""
+    from ..spectra import wheel_line_catalogue
+    from ..study._run import _natural_frequencies
+
+    sim, sp = spec.simulation, spec.spectrum
+    speeds = np.array([p.operation.speed_rpm for p in params])
+    natural = _natural_frequencies(params, speeds, int(spec.campbell["modes"])) if sp["natural_frequencies"] else None
+    return wheel_line_catalogue(params, waviness=sim["waviness"], inner_orders=sp["inner_orders"],
+                                outer_orders=sp["outer_orders"], spin_orders=sp["spin_orders"],
+                                combinations=sp["combinations"], natural_hz=natural)
+
+
+def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> xr.DataArray:
+    """A line spectrum (config, frequency, channel) for plots: each line's amplitude in the bin nearest its
+    frequency (the largest where lines share a bin), zero elsewhere."""
+    bins = np.arange(0.0, max_frequency + resolution / 2, resolution)
+    amp = np.nan_to_num(out.peak_amplitude.transpose("config", "peak", "channel").values)
+    hz = out.line_frequency.transpose("config", "peak").values
+    spectrum = np.zeros((amp.shape[0], bins.size, amp.shape[2]))
+    for c in range(amp.shape[0]):
+        ok = np.isfinite(hz[c]) & (hz[c] <= bins[-1] + resolution / 2)
+        index = np.clip(np.round(hz[c][ok] / resolution).astype(int), 0, bins.size - 1)
+        np.maximum.at(spectrum[c], index, amp[c][ok])
+    return xr.DataArray(spectrum, dims=("config", "frequency", "channel"),
+                        coords={"frequency": ("frequency", bins, {"units": "Hz"})},
+                        attrs={"long_name": "line spectrum: each line's amplitude in the bin nearest its frequency "
+                                            "(steady-state lines, no floor)", "resolution_hz": resolution})
+
+
+def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Dataset:
+    """One chunk of a lines study: the catalogue lines of every configuration from the harmonic balance
+    (or, with ``method = "first_order"``, the first-order gains), as study/_run.py's ``_reduce_chunk``
+    lays out a response chunk."""
+    from ._balance import harmonic_balance
+    from ._lines import steady_lines
+
+    hb, sp = spec.harmonic_balance, spec.spectrum
+    lines = study_catalogue(spec, params)
+    if not spec.simulation["waviness"]:
+        params = [p.replace(waviness=type(p.waviness)()) for p in params]
+    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1)
+    on = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (lines["peak_spin_order"].values == 0)
+    present = np.isfinite(lines["line_frequency"].values).any(axis=0) & on
+    if hb["method"] == "first_order":
+        from ._gains import first_order_study_lines
+
+        out, status, extra = first_order_study_lines(params, lines, max_frequency=sp["max_frequency"])
+    else:
+        state = harmonic_balance(params, harmonics=hb["harmonics"] or None, grid=hb["grid"] or None,
+                                 lattice=lattice[present], tolerance=hb["tolerance"],
+                                 max_iterations=hb["max_iterations"])
+        out = steady_lines(state, lines, max_frequency=sp["max_frequency"])
+        status, extra = state.status, {"balls_lost_contact": state.balls_lost_contact}
+    out = out.assign_coords(config=np.array(indices))
+    ok = status == L.STATUS_CONVERGED
+    window = spec.simulation["t_end"] - spec.simulation["settle"] if spec.simulation["t_end"] else 1.0
+    out["spectrum"] = _line_spectrum(out, sp["max_frequency"], 1.0 / window).assign_coords(config=out.config)
+    two_sided = out.peak_amplitude.fillna(0.0) ** 2 / 2  # a line A cos(...) has mean square A^2 / 2
+    out["rms"] = np.sqrt(two_sided.sum("peak")).where(xr.DataArray(ok, dims="config", coords={"config": out.config}))
+    out["rms"].attrs = {"long_name": "RMS of the catalogue lines (steady state, mean removed)", "units": "N, N m"}
+    out["line_possible"] = lines["line_possible"].assign_coords(config=out.config)
+    out["status"] = ("config", status.astype(np.int32), {"long_name": "0 ok; otherwise the reason (status_message)"})
+    out["status_message"] = ("config", np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object))
+    out["ball_failures"] = ("config", (status == L.STATUS_BALL_FAILED).astype(np.int64))
+    out["balls_lost_contact"] = ("config", np.asarray(extra.get("balls_lost_contact", np.zeros(len(params))), np.int64))
+    speeds = np.array([p.operation.speed_rpm for p in params])
+    out = out.assign_coords(speed_rpm=("config", speeds, {"units": "rpm"}),
+                            preload=("config", [p.operation.preload for p in params], {"units": "N"}),
+                            formulation=("config", [p.model.formulation for p in params]),
+                            waviness_phase=("config", [p.model.waviness_phase for p in params]))
+    out.attrs = {"analysis_method": hb["method"], **{k: v for k, v in out.attrs.items() if isinstance(v, (int, float, str))}}
+    return out
+
+
+def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
+    """``ds`` (a finished lines study) with ``verify`` configurations re-run by the time integrator and
+    reduced by the response analysis (study/_run.py): random ones drawn with the study's seed plus the
+    converged one with the most Newton iterations. Adds ``verify_config`` (verify), ``verify_deviation``
+    (verify, peak, channel) = lines / integrator - 1 for the lines at least 20 dB above the integrator's
+    floor and separable in its window (NaN otherwise), ``verify_max_deviation`` (peak) [1] over those, and
+    the attributes ``verify_max_deviation`` (all of them) and ``verify_max_deviation_60dB`` (the lines 60 dB
+    above the floor)."""
+    from ..dynamics import simulate
+    from ..study._run import _reduce_chunk
+
+    count = int(spec.harmonic_balance["verify"])
+    ok = np.flatnonzero(ds.status.values == L.STATUS_CONVERGED)
+    if count == 0 or ok.size == 0:
+        return ds
+    rng = np.random.default_rng(spec.seed)
+    worst = ok[np.argmax(ds.hb_iterations.values[ok])] if "hb_iterations" in ds else ok[0]
+    others = rng.choice(np.setdiff1d(ok, [worst]), min(count - 1, ok.size - 1), replace=False) if count > 1 else []
+    picks = np.sort(np.concatenate([[worst], others]).astype(int))
+    labels = ds.config.values[picks]
+    params = [design.params[int(c)] for c in labels]
+    sim = spec.simulation
+    response = simulate(params, t_end=sim["t_end"], dt=sim["dt"], sample_rate=sim["sample_rate"],
+                        waviness=sim["waviness"], inner_solves=sim["inner_solves"])
+    ref = _reduce_chunk(response.assign_coords(config=labels), params, spec)
+    mine = ds.isel(config=picks)
+    common = [p for p in mine.peak.values if p in ref.peak.values]
+    order = ("config", "peak", "channel")
+    r_amp = ref.peak_amplitude.sel(peak=common).transpose(*order).values
+    r_floor = ref.peak_above_floor.sel(peak=common).transpose(*order).values
+    r_sep = ref.peak_separable.sel(peak=common).transpose("config", "peak").values
+    m_amp = mine.peak_amplitude.sel(peak=common).transpose(*order).values
+    strong = (r_floor >= 10) & r_sep[..., None]
+    with np.errstate(all="ignore"):
+        deviation = np.where(strong, m_amp / r_amp - 1, np.nan)
+    full = np.full((len(picks), ds.sizes["peak"], len(CHANNELS)), np.nan)
+    where = [list(ds.peak.values).index(p) for p in common]
+    full[:, where] = deviation
+    out = ds.assign(verify_config=("verify", labels.astype(np.int64), {"long_name": "configurations re-run by "
+                                                                       "the time integrator"}),
+                    verify_deviation=(("verify", "peak", "channel"), full,
+                                      {"units": "1", "long_name": "steady line amplitude / integrator's - 1 (lines "
+                                                                  ">= 20 dB above the integrator's floor, separable)"}))
+    finite = np.isfinite(full)
+    per_line = np.where(finite.any(axis=(0, 2)), np.where(finite, np.abs(full), -1.0).max(axis=(0, 2)), np.nan)
+    out["verify_max_deviation"] = (("peak",), per_line, {"units": "1", "long_name": "largest |verify_deviation| "
+                                                                                  "per line"})
+    out.attrs["verify_max_deviation"] = float(np.abs(full[finite]).max()) if finite.any() else float("nan")
+    # 60 dB above the integrator's floor its own error (leakage, the floor) no longer blurs the comparison
+    clear = np.abs(np.where((r_floor >= 1000) & r_sep[..., None], deviation, np.nan))
+    out.attrs["verify_max_deviation_60dB"] = float(np.nanmax(clear)) if np.isfinite(clear).any() else float("nan")
+    return out

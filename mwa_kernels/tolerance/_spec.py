@@ -1,0 +1,277 @@
+"""The ``[tolerance]`` table of a study file: a requirement on spectral lines, a probability and a
+confidence, and the tolerances to design (see ``studies/tolerance_paper_wheel.toml``).
+
+Validated like the rest of a study file (``mwa_kernels.study._spec``): an unknown key, a wrong type or
+an impossible value is a ValueError naming its key path (``tolerance.requirement[0].limit``).
+
+Layout::
+
+    [tolerance]
+    speeds_rpm = [3000.0, 5000.0]     # where the requirement applies [rpm]
+    probability = 0.99                # p: a wheel meets the requirement with probability >= p ...
+    confidence = 0.95                 # c: ... shown at confidence c (upper bound on P(exceed) <= 1 - p)
+    interval = "wilson"               # or "clopper-pearson": the binomial interval on P(exceed)
+    wheels = 2000                     # Monte Carlo wheels per evaluation (common random numbers)
+    seed = 2017                       # default: study.seed
+    ratio_points = 9                  # several tolerances: ratio grid points per tolerance (Pareto set)
+    rtol = 1e-3                       # bisection stops when the bracket's relative width is below this
+    verify_wheels = 8                 # wheels checked with the harmonic balance (0: none)
+    requirement = [{lines = ["IF_*", "OF_*"], channel = "interface_radial", limit = 0.05}]
+
+    [[tolerance.surface]]             # one decision variable: the amplitude tolerance T of a surface
+    surface = "inner_radial"          # (or a band of its orders; "static_imbalance" [kg m] too)
+    orders = [1, 30]                  # inclusive order range of the harmonics a wheel gets
+    count = 3                         # optional: that many distinct random orders per wheel (default all)
+    draw = "uniform"                  # amplitude ~ U(0, T) ("fixed": = T); phases uniform on [0, 2 pi)
+    tolerance_bounds = [1e-9, 1e-6]   # the search range of T [m]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from ..study import _keys as K
+from ..study._spec import SURFACES, StudySpec, _choice, _fail, _keys, _number, _seed, parse_study
+
+#: Radial (and tilt) channels: the semi-major axis of the ellipse the two components trace,
+#: |a+| + |a-| with a± = (X ± iY) / 2 (X, Y the complex line amplitudes).
+COMBINED_CHANNELS = {
+    "interface_radial": ("interface_Fx", "interface_Fy"),
+    "interface_tilt": ("interface_Mx", "interface_My"),
+    "bearing_radial": ("bearing_Fx", "bearing_Fy"),
+    "bearing_tilt": ("bearing_Mx", "bearing_My"),
+}
+BASE_CHANNELS = tuple(f"{where}_{c}" for where in ("bearing", "interface") for c in ("Fx", "Fy", "Fz", "Mx", "My"))
+CHANNEL_NAMES = BASE_CHANNELS + tuple(COMBINED_CHANNELS)
+#: Decision variables besides the waviness surfaces: the static imbalance U_s [kg m] (its line is Omega).
+OTHER_VARIABLES = {"static_imbalance": "kg m"}
+VARIABLES = SURFACES + tuple(OTHER_VARIABLES)
+DRAWS = ("uniform", "fixed")
+INTERVALS = ("wilson", "clopper-pearson")
+_LINE = re.compile(r"[\w+\-*?\[\]]+")
+
+
+def channel_unit(channel: str) -> str:
+    """Unit of a (base or combined) channel's line amplitude: N for forces, N m for moments."""
+    return "N m" if channel.endswith(("_Mx", "_My", "_tilt")) else "N"
+
+
+def variable_unit(surface: str) -> str:
+    """Unit of a decision variable's tolerance: m for waviness amplitudes, kg m for the imbalance."""
+    return OTHER_VARIABLES.get(surface, "m")
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """One limit: every line matching a pattern of ``lines`` (shell-style, ``IF_*``) on ``channel``
+    stays at or below ``limit`` [N or N m] at each of ``speeds_rpm`` [rpm]."""
+
+    lines: tuple[str, ...]
+    channel: str
+    limit: float
+    speeds_rpm: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ToleranceVariable:
+    """One decision variable: the amplitude tolerance of ``surface`` on the orders ``orders``
+    (inclusive), ``count`` random distinct orders per wheel (None: all of them), amplitudes drawn as
+    ``draw`` says up to the tolerance, searched within ``bounds`` [m or kg m]."""
+
+    name: str
+    surface: str
+    orders: tuple[int, int]
+    count: int | None
+    draw: str
+    bounds: tuple[float, float]
+
+    @property
+    def unit(self) -> str:
+        return variable_unit(self.surface)
+
+
+@dataclass(frozen=True)
+class ToleranceSpec:
+    """A validated ``[tolerance]`` table (see the module docstring) and the study it belongs to."""
+
+    requirements: tuple[Requirement, ...]
+    variables: tuple[ToleranceVariable, ...]
+    speeds_rpm: tuple[float, ...]
+    probability: float
+    confidence: float
+    interval: str
+    wheels: int
+    seed: int
+    ratio_points: int
+    rtol: float
+    verify_wheels: int
+    study: StudySpec | None = None
+
+    def with_settings(self, *, wheels: int | None = None, seed: int | None = None) -> "ToleranceSpec":
+        """A copy with the command line's ``--wheels`` and ``--seed`` applied (validated as the keys are)."""
+        changes: dict[str, Any] = {}
+        if wheels is not None:
+            changes["wheels"] = _wheels("--wheels", wheels, self.probability, self.confidence, self.interval)
+        if seed is not None:
+            changes["seed"] = _seed("--seed", seed)
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def all_speeds(self) -> tuple[float, ...]:
+        """Every speed [rpm] some requirement applies at, sorted."""
+        return tuple(sorted({s for r in self.requirements for s in r.speeds_rpm}))
+
+
+# the keys each table takes are those of the study key table (study/_keys.py): the reference and the
+# JSON Schema are generated from it
+_TOP = K.allowed("tolerance")
+
+
+def _speeds(path: str, value: Any) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise _fail(path, "must be a non-empty list of speeds [rpm]")
+    return tuple(_number(f"{path}[{i}]", v, low=0.0, low_open=True, high=1e5) for i, v in enumerate(value))
+
+
+def _requirement(path: str, table: Any, speeds: tuple[float, ...] | None) -> Requirement:
+    table = _keys(path, table, K.allowed("tolerance.requirement[]"), K.required("tolerance.requirement[]"))
+    lines = table["lines"]
+    if isinstance(lines, str):
+        lines = [lines]
+    if not isinstance(lines, list) or not lines:
+        raise _fail(f"{path}.lines", "must be a non-empty list of line names or patterns (IF_*, OF_3, Omega)")
+    for i, name in enumerate(lines):
+        if not isinstance(name, str) or not _LINE.fullmatch(name):
+            raise _fail(f"{path}.lines[{i}]", f"= {name!r} is not a line name or shell-style pattern")
+    channel = _choice(f"{path}.channel", table["channel"], CHANNEL_NAMES)
+    limit = _number(f"{path}.limit", table["limit"], low=0.0, low_open=True)
+    if "speeds_rpm" in table:
+        speeds = _speeds(f"{path}.speeds_rpm", table["speeds_rpm"])
+    elif speeds is None:
+        raise _fail(f"{path}.speeds_rpm", "is required when tolerance.speeds_rpm is not given")
+    return Requirement(tuple(lines), channel, limit, speeds)
+
+
+def _variable(path: str, table: Any) -> ToleranceVariable:
+    table = _keys(path, table, K.allowed("tolerance.surface[]"), K.required("tolerance.surface[]"))
+    surface = _choice(f"{path}.surface", table["surface"], VARIABLES)
+    if surface in OTHER_VARIABLES:
+        orders = table.get("orders", [1, 1])
+        if orders != [1, 1]:
+            raise _fail(f"{path}.orders", f"= {orders!r}: {surface} has the one order [1, 1]")
+    elif "orders" not in table:
+        raise _fail(f"{path}.orders", "is required for a waviness surface ([lowest, highest] order)")
+    orders = table.get("orders", [1, 1])
+    if not (isinstance(orders, list) and len(orders) == 2):
+        raise _fail(f"{path}.orders", "must be [lowest, highest] order")
+    low = _number(f"{path}.orders[0]", orders[0], low=1, high=1000, integer=True)
+    high = _number(f"{path}.orders[1]", orders[1], low=low, high=1000, integer=True)
+    count = None
+    if "count" in table:
+        count = _number(f"{path}.count", table["count"], low=1, integer=True)
+        if count > high - low + 1:
+            raise _fail(f"{path}.count", f"= {count} distinct orders do not fit in [{low}, {high}]")
+    draw = _choice(f"{path}.draw", table.get("draw", "uniform"), DRAWS)
+    bounds = table["tolerance_bounds"]
+    unit = variable_unit(surface)
+    if not (isinstance(bounds, list) and len(bounds) == 2):
+        raise _fail(f"{path}.tolerance_bounds", f"must be [lowest, highest] tolerance [{unit}]")
+    lo = _number(f"{path}.tolerance_bounds[0]", bounds[0], low=0.0, low_open=True)
+    hi = _number(f"{path}.tolerance_bounds[1]", bounds[1], low=0.0, low_open=True)
+    if not lo < hi:
+        raise _fail(f"{path}.tolerance_bounds", f"= {bounds!r} {unit} must have lowest < highest")
+    default = surface if (low, high) == (1, 1) and surface in OTHER_VARIABLES else f"{surface}_{low}_{high}"
+    name = table.get("name", default)
+    if not isinstance(name, str) or not name.isidentifier():
+        raise _fail(f"{path}.name", f"= {name!r} must be an identifier (a dataset coordinate value)")
+    return ToleranceVariable(name, surface, (low, high), count, draw, (lo, hi))
+
+
+def _wheels(path: str, value: Any, probability: float, confidence: float, interval: str) -> int:
+    wheels = _number(path, value, low=10, high=10_000_000, integer=True)
+    # with no wheel exceeding, the upper bound is about z^2 / (n + z^2): it must fit under 1 - p
+    from ._search import upper_bound
+
+    if upper_bound(0, wheels, confidence, interval) > 1 - probability:
+        need = next(n for n in (2 ** k for k in range(4, 40)) if upper_bound(0, n, confidence, interval) <= 1 - probability)
+        raise _fail(path, f"= {wheels} is too few: even with no wheel exceeding, the {interval} upper "
+                          f"{confidence:g} bound on P(exceed) is above 1 - p = {1 - probability:g} "
+                          f"(needs about {need} or more)")
+    return wheels
+
+
+def parse_tolerance(table: Any, *, seed: int = 0, study: StudySpec | None = None,
+                    path: str = "tolerance") -> ToleranceSpec:
+    """Validate a ``[tolerance]`` table (a mapping, as TOML gives it).
+
+    Parameters
+    ----------
+    table : the table's contents.
+    seed : the default of ``tolerance.seed`` (the study's seed).
+    study : the study it belongs to (kept on the result: its base wheel is the one verified).
+    path : the key path errors name.
+
+    Returns
+    -------
+    ToleranceSpec
+    """
+    table = _keys(path, table, _TOP, K.required("tolerance"))
+    speeds = _speeds(f"{path}.speeds_rpm", table["speeds_rpm"]) if "speeds_rpm" in table else None
+    raw = table["requirement"]
+    if not isinstance(raw, list) or not raw:
+        raise _fail(f"{path}.requirement", "must be a non-empty array of tables {lines, channel, limit}")
+    requirements = tuple(_requirement(f"{path}.requirement[{i}]", t, speeds) for i, t in enumerate(raw))
+    raw = table["surface"]
+    if not isinstance(raw, list) or not raw:
+        raise _fail(f"{path}.surface", "must be a non-empty array of tables ([[tolerance.surface]])")
+    variables = tuple(_variable(f"{path}.surface[{i}]", t) for i, t in enumerate(raw))
+    names = [v.name for v in variables]
+    if len(set(names)) != len(names):
+        raise _fail(f"{path}.surface", f"names must be unique, got {names} (give each band a name)")
+    for i, a in enumerate(variables):  # two bands of one surface must not share an order
+        for b in variables[:i]:
+            if a.surface == b.surface and a.orders[0] <= b.orders[1] and b.orders[0] <= a.orders[1]:
+                raise _fail(f"{path}.surface[{i}].orders", f"= {list(a.orders)} overlaps {b.name}'s "
+                                                          f"{list(b.orders)} on {a.surface}")
+    probability = _number(f"{path}.probability", table.get("probability", 0.99), low=0.0, low_open=True)
+    confidence = _number(f"{path}.confidence", table.get("confidence", 0.95), low=0.0, low_open=True)
+    for key, value in (("probability", probability), ("confidence", confidence)):
+        if value >= 1:
+            raise _fail(f"{path}.{key}", f"= {value!r} is out of range: must be in (0, 1)")
+    interval = _choice(f"{path}.interval", table.get("interval", "wilson"), INTERVALS)
+    wheels = _wheels(f"{path}.wheels", table.get("wheels", 2000), probability, confidence, interval)
+    return ToleranceSpec(
+        requirements, variables, speeds or tuple(sorted({s for r in requirements for s in r.speeds_rpm})),
+        probability, confidence, interval, wheels,
+        _seed(f"{path}.seed", table.get("seed", seed)),
+        _number(f"{path}.ratio_points", table.get("ratio_points", 9), low=2, high=101, integer=True),
+        _number(f"{path}.rtol", table.get("rtol", 1e-3), low=1e-9, high=0.5),
+        _number(f"{path}.verify_wheels", table.get("verify_wheels", 8), low=0, integer=True),
+        study)
+
+
+def parse_tolerance_study(text: str, source: str = "study") -> ToleranceSpec:
+    """Validate a study file's text with its ``[tolerance]`` table; errors name ``source`` and the key path."""
+    import tomllib
+
+    study = parse_study(text, source)
+    data = tomllib.loads(text)
+    if "tolerance" not in data:
+        raise ValueError(f"{source}: tolerance: is required (a tolerance study states its requirement in [tolerance])")
+    try:
+        return parse_tolerance(data["tolerance"], seed=study.seed, study=study)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def load_tolerance_study(path: str) -> ToleranceSpec:
+    """Read and validate the tolerance study file at ``path``."""
+    with open(path, encoding="utf-8") as fh:
+        return parse_tolerance_study(fh.read(), path)
+
+
+__all__ = ["COMBINED_CHANNELS", "CHANNEL_NAMES", "Requirement", "ToleranceSpec", "ToleranceVariable",
+           "load_tolerance_study", "parse_tolerance", "parse_tolerance_study"]

@@ -1,0 +1,105 @@
+"""The harmonic-balance check of a first-order tolerance answer: a hook that solves sample wheels
+(``steady_verifier``: mwa_kernels.steady), and the comparison of its margins with the first order."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import xarray as xr
+
+from ._model import LineModel, semi_major, wheel_harmonics
+
+#: verify(params) -> Dataset with peak_amplitude (config, peak, channel) [N or N m] (and optionally
+#: peak_phase [rad]) of the harmonic balance, one config per Parameters given, in their order.
+Verifier = Callable[[Sequence], xr.Dataset]
+
+
+def steady_verifier(*, inner_orders: int = 30, outer_orders: int = 30) -> Verifier:
+    """A Verifier from mwa_kernels.steady: harmonic_balance of the wheels, steady_lines on their line
+    catalogue (spectra.wheel_line_catalogue with ``inner_orders``, ``outer_orders``).
+
+    Returns
+    -------
+    Verifier (RuntimeError if mwa_kernels.steady is not available)
+    """
+    try:
+        from ..steady import harmonic_balance, steady_lines
+    except ImportError:
+        raise RuntimeError("mwa_kernels.steady (harmonic_balance) is not available: no verification") from None
+    from ..spectra import wheel_line_catalogue
+
+    def verify(params: Sequence) -> xr.Dataset:
+        lines = wheel_line_catalogue(list(params), inner_orders=inner_orders, outer_orders=outer_orders,
+                                     natural_hz=None)
+        lattice = np.stack([lines[f"peak_{k}_order"].values for k in ("cage", "outer", "spin")], axis=1)
+        state = harmonic_balance(list(params), lattice=lattice)
+        out = steady_lines(state, lines)
+        return out.assign(status=("config", np.asarray(state.status), {"long_name": "harmonic balance status (0: converged)"}))
+
+    return verify
+
+
+def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
+    """Harmonic balance on the wheels whose first-order margin at the answer is nearest 1 (those decide
+    the exceedance): the ratio of their HB margin to the first-order one, its median (the correction
+    factor of the tolerance), largest value and largest |ratio - 1| (the deviation), and how many of
+    them exceed under the HB."""
+    from .._params import Harmonic
+
+    base = base if base is not None else (spec.study.base if spec.study is not None else None)
+    if base is None:
+        raise ValueError("verify needs the wheel's Parameters: pass base= or a spec read from a study file")
+    m = min(spec.verify_wheels, spec.wheels)
+    wheels = np.argsort(np.abs(t_pass * margins - 1.0), kind="stable")[:m]
+    params, speeds = [], list(model.speeds)
+    for w in wheels:
+        harmonics = wheel_harmonics(spec, draws, t_pass * u, int(w))
+        wheel = base
+        changes = {s: tuple(Harmonic(*h) for h in hs) for s, hs in harmonics.items() if s != "static_imbalance"}
+        if changes:
+            wheel = wheel.replace(waviness=dataclasses.replace(wheel.waviness, **changes))
+        if "static_imbalance" in harmonics:
+            (_, amount, phase), = harmonics["static_imbalance"]
+            wheel = wheel.with_values("wheel", static_imbalance=amount, static_imbalance_phase=phase)
+        params += [wheel.with_values("operation", speed_rpm=s) for s in speeds]
+    result = verify(params)
+    first = model.margins(t_pass * u, wheels)
+    hb = hb_margins(result, model, len(wheels))
+    ok = np.isfinite(hb) & (first > 0)  # a wheel with no first-order line has no ratio to compare
+    ratio = hb[ok] / first[ok]
+    if not ok.any():  # every wheel failed in the harmonic balance: nothing to compare
+        return {"wheels": len(wheels), "failed": len(wheels), "median": np.nan, "max": np.nan,
+                "deviation": np.nan, "exceed": -1}
+    return {"wheels": len(wheels), "failed": int(np.count_nonzero(~ok)), "median": float(np.median(ratio)),
+            "max": float(np.max(ratio)), "deviation": float(np.max(np.abs(ratio - 1.0))),
+            "exceed": int(np.count_nonzero(hb[ok] > 1.0))}
+
+
+def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarray:
+    """Per wheel, the largest line amplitude / limit of a harmonic-balance result whose configs are
+    (wheel, speed) in the order _verify built them; a combined channel is the ellipse semi-major axis
+    when peak_phase is given, else the larger component. NaN for a wheel with a config whose
+    ``status`` (if given) is not 0: a harmonic balance that did not converge says nothing."""
+    if "peak_amplitude" not in result or set(result.peak_amplitude.dims) != {"config", "peak", "channel"}:
+        raise ValueError("the verifier must return a Dataset with peak_amplitude (config, peak, channel)")
+    n_speed = len(model.speeds)
+    if result.sizes["config"] != n_wheels * n_speed:
+        raise ValueError(f"the verifier returned {result.sizes['config']} configs for {n_wheels * n_speed} asked")
+    out = np.zeros(n_wheels)
+    failed = np.zeros(n_wheels, bool)
+    if "status" in result and result.status.dims == ("config",):
+        failed = (result.status.values != 0).reshape(n_wheels, n_speed).any(axis=1)
+    for item in model.items:
+        amp = result.peak_amplitude.reindex(peak=list(item.peaks)).sel(channel=list(item.channels))
+        a = amp.transpose("config", "peak", "channel").values.reshape(n_wheels, n_speed, len(item.peaks), -1)
+        if len(item.channels) == 2 and "peak_phase" in result:
+            ph = result.peak_phase.reindex(peak=list(item.peaks)).sel(channel=list(item.channels))
+            z = a * np.exp(1j * ph.transpose("config", "peak", "channel").values.reshape(a.shape))
+            a = semi_major(z[..., 0], z[..., 1])
+        else:
+            a = a.max(axis=-1)
+        s = [model.speeds.index(x) for x in item.speeds]
+        out = np.maximum(out, np.nan_to_num(a[:, s], nan=0.0).reshape(n_wheels, -1).max(axis=1) / item.limit)
+    return np.where(failed, np.nan, out)
