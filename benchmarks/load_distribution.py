@@ -1,4 +1,4 @@
-"""Benchmark of the batched load distribution (MODEL.md section 4): compile time and wall time of
+"""Benchmark of the batched load distribution (docs/model.md section 4): compile time and wall time of
 one kernel launch for batches of configurations, each with its own speed, load, formulation and
 waviness (the paper's 0.1 um, orders 1-12, frozen at its own time).
 

@@ -1,4 +1,4 @@
-"""Throughput of the batched nonlinear integrator (MODEL.md section 7): simulated configuration-seconds
+"""Throughput of the batched nonlinear integrator (docs/model.md section 7): simulated configuration-seconds
 per wall-clock second for batches of configurations of the full model (both bearings, every ball
 re-solved at every right-hand side, f64, the paper's waviness, default step).
 

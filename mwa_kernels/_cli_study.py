@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-PLOT_KINDS = ("campbell", "waterfall", "spectrum", "psd", "effect", "map", "mc")
+from .plotting import FIGURE_KINDS as PLOT_KINDS  # the kinds study_figure draws (matplotlib not imported)
 
 
 def add_study_commands(sub) -> None:

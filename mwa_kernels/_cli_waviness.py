@@ -57,7 +57,7 @@ def waviness_table_text(fit, harmonics, surface: str, convention: str) -> str:
                        for n, a, p in fit.removed)]
     if fit.dropped:
         lines.append(f"  {fit.dropped} orders below the threshold {fit.threshold:g} m dropped")
-    lines += [f"  harmonics of {surface} in the {convention} convention: A cos(n x + phase), x as MODEL.md section 3",
+    lines += [f"  harmonics of {surface} in the {convention} convention: A cos(n x + phase), x as docs/model.md section 3",
               "", f"  {'order':>5}  {'amplitude [um]':>14}  {'phase [rad]':>11}"]
     lines += [f"  {h.order:5d}  {h.amplitude * 1e6:14.6g}  {h.phase:11.6f}" for h in harmonics]
     if not harmonics:

@@ -31,7 +31,7 @@ __all__ = [
 _HEADER = """\
 # mwa_kernels parameters: moment wheel on nonlinear ball bearings
 # (Wang, Han, Luo, Qing, J. Sound Vib. 406 (2017) 124-145; defaults = Tables 1-2,
-# restated in MODEL.md section 1). SI units unless a comment says otherwise.
+# restated in docs/model.md section 1). SI units unless a comment says otherwise.
 # Any subset of these keys may be given: the rest keep their defaults. A waviness
 # surface given replaces that surface's whole list of harmonics.
 """

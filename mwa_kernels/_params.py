@@ -1,4 +1,4 @@
-"""Typed, immutable, validated model parameters (MODEL.md section 1, paper Tables 1-2).
+"""Typed, immutable, validated model parameters (docs/model.md section 1, paper Tables 1-2).
 
 Every field is SI except where its metadata says otherwise (``deg``, ``rpm``); each field
 carries ``metadata={"unit": ..., "doc": ...}`` and, where it has one, its valid range as
@@ -207,7 +207,7 @@ class BearingGeometry:
                              f"{angle:.4g} deg, which must be in [0, 45) deg: diametral_clearance must be "
                              f"< {limit:.6g} m")
 
-    # Derived quantities, MODEL.md section 1 ("Derived") and section 4 (L_i0, L_o0).
+    # Derived quantities, docs/model.md section 1 ("Derived") and section 4 (L_i0, L_o0).
     @property
     def ball_radius(self) -> float:
         """r_b = d_b/2 [m]."""
@@ -268,7 +268,7 @@ class BearingGeometry:
 
     @property
     def inner_raceway_diameter(self) -> float:
-        """d_ri = d_e - d_b cos(beta0) [m] (not Table 2's 20 mm bore, MODEL.md section 1)."""
+        """d_ri = d_e - d_b cos(beta0) [m] (not Table 2's 20 mm bore, docs/model.md section 1)."""
         return self.pitch_diameter - self.ball_diameter * math.cos(self.contact_angle)
 
     @property
@@ -308,7 +308,7 @@ class Material:
 
     @property
     def effective_modulus(self) -> float:
-        """E' = E / (1 - nu^2) [Pa] (MODEL.md section 2)."""
+        """E' = E / (1 - nu^2) [Pa] (docs/model.md section 2)."""
         return self.elastic_modulus / (1.0 - self.poisson_ratio**2)
 
 
@@ -331,7 +331,7 @@ class Lubricant:
 
 @dataclass(frozen=True, slots=True)
 class Harmonic:
-    """One waviness harmonic: amplitude [m] * cos(order * ... + phase [rad]) (MODEL.md sec. 3)."""
+    """One waviness harmonic: amplitude [m] * cos(order * ... + phase [rad]) (docs/model.md section 3)."""
 
     order: int = _p(unit="-", doc="harmonic order n", kind="int", min=1)
     amplitude: float = _p(unit="m", doc="amplitude", **_NONNEG)
@@ -355,7 +355,7 @@ def _surface(default_doc: str) -> Any:
 
 @dataclass(frozen=True, slots=True)
 class Waviness:
-    """Waviness of the race and ball surfaces (MODEL.md section 3, Eqs. 6-12).
+    """Waviness of the race and ball surfaces (docs/model.md section 3, Eqs. 6-12).
 
     Each surface is a tuple of :class:`Harmonic` (amplitudes in m, phases in rad); lists and
     ``{order, amplitude, phase}`` dicts are accepted and converted. ``ball_phase_offsets``
@@ -417,7 +417,7 @@ class Waviness:
     @classmethod
     def paper_case(cls, n_balls: int = 12, amplitude: float = 1e-7) -> Waviness:
         """The paper's case (section 4.1): radial waviness of orders 1..n_balls, ``amplitude``
-        [m] (0.1 um), phase 0, on both races; axial and ball waviness zero (MODEL.md sec. 1)."""
+        [m] (0.1 um), phase 0, on both races; axial and ball waviness zero (docs/model.md section 1)."""
         harmonics = tuple(Harmonic(n, amplitude, 0.0) for n in range(1, n_balls + 1))
         return cls(inner_radial=harmonics, outer_radial=harmonics)
 
@@ -432,7 +432,7 @@ class Waviness:
 
     def surface_harmonics(self, name: str, convention: str) -> tuple[Harmonic, ...]:
         """Surface ``name``'s harmonics as the kernels read them in the phase ``convention``
-        (MODEL.md section 3): as given, except for a surface fitted to a measured profile. Its phases
+        (docs/model.md section 3): as given, except for a surface fitted to a measured profile. Its phases
         are the surface's own, the profile read at the contact, which the geometric convention takes as
         they are; the paper's printed outer-race phase n (Omega - omega_c) t runs against the race angle
         phi_j - Omega t of the contact, so there the phases change sign (then the reference ball, j = 0,
@@ -476,7 +476,7 @@ def _to_harmonics(label: str, value: Any) -> tuple[Harmonic, ...]:
 
 @dataclass(frozen=True, slots=True)
 class Wheel:
-    """The 13-DOF moment wheel: flywheel, spindle and bracket (paper Table 1, MODEL.md 1, 5)."""
+    """The 13-DOF moment wheel: flywheel, spindle and bracket (paper Table 1, docs/model.md sections 1, 5)."""
 
     _SECTION: ClassVar[str] = "wheel"
 
@@ -516,7 +516,7 @@ class Wheel:
 class Operation:
     """Operating point: wheel speed [rpm], axial preload [N], gravity [m/s^2].
 
-    ``preload``: the paper gives none (MODEL.md sections 1 and 8). 82.8 N is the value for which
+    ``preload``: the paper gives none (docs/model.md sections 1 and 8). 82.8 N is the value for which
     the linear model best reproduces the paper's Fig. 14 (consistent formulation;
     ``studies/calibrate_preload.py``, README "Calibration").
     """
@@ -534,11 +534,11 @@ class Operation:
 
 @dataclass(frozen=True, slots=True)
 class ModelOptions:
-    """Modelling choices that MODEL.md leaves open (sections 2-6)."""
+    """Modelling choices that docs/model.md leaves open (sections 2-6)."""
 
     _SECTION: ClassVar[str] = "model"
 
-    formulation: str = _p("consistent", "-", "'consistent' (MODEL.md) or 'paper' (literal "
+    formulation: str = _p("consistent", "-", "'consistent' (docs/model.md) or 'paper' (literal "
                           "Eqs. 13-14, 27, 41)", kind="choice", choices=("consistent", "paper"))
     waviness_phase: str = _p("paper", "-", "waviness phase convention 'paper' or 'geometric'",
                              kind="choice", choices=("paper", "geometric"))
@@ -556,7 +556,7 @@ def _section(cls: type, doc: str, factory: Any = None) -> Any:
 
 @dataclass(frozen=True, slots=True)
 class Parameters:
-    """All parameters of one run; defaults are the paper's (Tables 1-2, MODEL.md section 1)."""
+    """All parameters of one run; defaults are the paper's (Tables 1-2, docs/model.md section 1)."""
 
     bearing: BearingGeometry = _section(BearingGeometry, "bearing geometry")
     material: Material = _section(Material, "ball and race material")

@@ -3,7 +3,7 @@
 Arch from the argument or the ``MWA_ARCH`` environment variable (``cpu`` default, ``cuda``, ``vulkan``),
 precision from the argument or ``MWA_PRECISION`` (``f64`` default, ``f32``). A second call with other
 settings is an error: re-initialising Taichi invalidates every kernel and field built before it
-(see TAICHI.md), so a process keeps the runtime it started with.
+(docs/performance.md, Taichi on the CPU), so a process keeps the runtime it started with.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def _init_taichi(arch_name: str, precision_name: str) -> None:
     options = dict(default_fp=fp, offline_cache=True, log_level=ti.WARN)
     if arch_name == "cpu":
         # Spread small batches over all cores: the default gives each thread >= 512 iterations
-        # (TAICHI.md "Both cores").
+        # (docs/performance.md, Taichi on the CPU).
         options.update(make_cpu_multithreading_loop=False, default_cpu_block_dim=1)
         threads = os.environ.get("MWA_CPU_THREADS")
         if threads:  # worker processes sharing a machine (study/_execute.py) split its cores

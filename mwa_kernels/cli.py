@@ -57,9 +57,9 @@ def _build_parser() -> argparse.ArgumentParser:
     bearing.add_argument("--clearance", type=float, metavar="M",
                          help="diametral clearance P_d [m] instead of the contact angle (bearing.diametral_clearance)")
     bearing.add_argument("--speed", type=float, metavar="RPM", help="wheel speed [rpm] (default: operation.speed_rpm)")
-    bearing.add_argument("--formulation", choices=["consistent", "paper"], help="MODEL.md section 4")
-    bearing.add_argument("--waviness-phase", choices=["paper", "geometric"], help="MODEL.md section 3")
-    bearing.add_argument("--hertz", choices=["exact", "hamrock-brewe"], help="contact stiffness (MODEL.md section 2)")
+    bearing.add_argument("--formulation", choices=["consistent", "paper"], help="docs/model.md section 4")
+    bearing.add_argument("--waviness-phase", choices=["paper", "geometric"], help="docs/model.md section 3")
+    bearing.add_argument("--hertz", choices=["exact", "hamrock-brewe"], help="contact stiffness (docs/model.md section 2)")
     bearing.add_argument("--waviness-at", type=float, metavar="T",
                          help="use the configured waviness frozen at time T [s] (default: smooth races and balls)")
     bearing.add_argument("--json", action="store_true", help="print one JSON object in SI units (angles in rad)")
@@ -72,7 +72,7 @@ def _build_parser() -> argparse.ArgumentParser:
     campbell.add_argument("--speeds", default="0:5000:51", metavar="A:B:N | S1,S2,...",
                           help="speed grid [rpm]: N points from A to B, or a list (default 0:5000:51)")
     campbell.add_argument("--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)")
-    campbell.add_argument("--formulation", choices=["consistent", "paper"], help="MODEL.md sections 4-6")
+    campbell.add_argument("--formulation", choices=["consistent", "paper"], help="docs/model.md sections 4-6")
     campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
     campbell.add_argument("--json", action="store_true", help="print one JSON object")
     campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")

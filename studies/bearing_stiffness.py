@@ -1,4 +1,4 @@
-"""B7004C under axial preload: Hertz constants, pre-deflection and stiffness (MODEL.md sections 2-4, 6).
+"""B7004C under axial preload: Hertz constants, pre-deflection and stiffness (docs/model.md sections 2-4, 6).
 
     python studies/bearing_stiffness.py [--preloads 20,50,100,200] [--speeds 0,5000] [--formulation consistent]
 

@@ -1,4 +1,4 @@
-"""Calibrate the unknown bearing preload against the paper's Fig. 14 (MODEL.md section 8).
+"""Calibrate the unknown bearing preload against the paper's Fig. 14 (docs/model.md section 8).
 
     python studies/calibrate_preload.py [--formulation consistent|paper|both] [--markdown]
 

@@ -1,22 +1,22 @@
 """Independent reference for the quasi-static load distribution of one
-angular-contact ball bearing (the spec is /work/shared/MODEL.md, sections 1-4).
+angular-contact ball bearing (the spec is docs/model.md, sections 1-4).
 
 This is used ONLY by tests to check the fast Taichi implementation. It is
 deliberately plain and slow (numpy + scipy, no Taichi) and imports nothing
-from ``mwa_kernels``. It is written from MODEL.md alone.
+from ``mwa_kernels``. It is written from docs/model.md alone.
 
 Public entry point: :func:`reference_load_distribution`.
 
 Method
 ------
 Unknowns: the five outer-race DOFs u = [u, v, w, theta_u, theta_v] and, per
-ball j, the ball-centre displacement (v_y, v_z) (MODEL.md section 4).
+ball j, the ball-centre displacement (v_y, v_z) (docs/model.md section 4).
 
 The contact deflections are eliminated exactly, per contact, by a scalar
 monotone root solve (safeguarded Newton in ln(delta), then polished in delta):
 
 * Omega > 0: the film h(Q) with Q = K delta^1.5 makes the contact relation
-  implicit (MODEL.md section 2). The film is held at h_max = h(W = 1e-9)
+  implicit (docs/model.md section 2). The film is held at h_max = h(W = 1e-9)
   below that load (FILM_MIN_LOAD, the package's README "Film at vanishing
   load"); the relation then has exactly one root delta > 0 unless the
   contact stays open even with the thickest film, where Q = 0 and the
@@ -25,10 +25,10 @@ monotone root solve (safeguarded Newton in ln(delta), then polished in delta):
 
 Residuals: outer-race equilibrium load + f(u) = 0 (Eqs 23-24), and per ball
 R1 = R2 = 0 (Eqs 20-21), their friction terms lambda M_g / d_b limited by the
-traction each contact can carry, m tanh(mu Q / m) (MODEL.md section 4,
+traction each contact can carry, m tanh(mu Q / m) (docs/model.md section 4,
 correction; ``traction_coefficient`` mu, absent: the literal equations).
 
-Beyond MODEL.md's paper case (issue 13): a diametral clearance P_d instead of
+Beyond docs/model.md's paper case (issue 13): a diametral clearance P_d instead of
 the contact angle (cos beta0 = 1 - P_d / (2 A_0), A_0 = r_gi + r_go - d_b);
 per-ball diameter deviations, an interference of half the deviation at both
 contacts in either formulation; each ball's own waviness, read like the
@@ -61,7 +61,7 @@ LENGTH_SCALE = 1e-6  # m: scale of displacements and deflections
 TARGET_RESIDUAL = 1e-13  # scaled residual aimed at
 SUCCESS_RESIDUAL = 1e-12  # scaled residual below which success = True
 
-# Film exponent on delta: h ~ W^-0.067 and W ~ Q ~ delta^1.5 (MODEL.md sec 2)
+# Film exponent on delta: h ~ W^-0.067 and W ~ Q ~ delta^1.5 (docs/model.md section 2)
 _FILM_W_EXP = -0.067
 FILM_MIN_LOAD = 1e-9  # dimensionless load W below which the film stops thickening
 _FILM_DELTA_EXP = 1.5 * 0.067  # h ~ delta^-0.1005
@@ -74,7 +74,7 @@ def ellipticity_exact(R_x: float, R_y: float) -> float:
     """Ellipticity k = a/b, root of
     (1/R_x - 1/R_y)/(1/R_x + 1/R_y) = [(k^2+1) E - 2 F] / [(k^2-1) E]
     with F, E the complete elliptic integrals of parameter m = 1 - 1/k^2
-    (MODEL.md section 2). Solved by brentq."""
+    (docs/model.md section 2). Solved by brentq."""
     lhs = (1.0 / R_x - 1.0 / R_y) / (1.0 / R_x + 1.0 / R_y)
     if lhs == 0.0:
         return 1.0
@@ -92,7 +92,7 @@ def ellipticity_exact(R_x: float, R_y: float) -> float:
 
 def hertz_constants(R_x: float, R_y: float, E_prime: float, method: str = "exact"):
     """Return (K, k, F, E) for one contact: Q = K delta^1.5 with
-    K = pi k E' sqrt(2 E R / (9 F^3)), 1/R = 1/R_x + 1/R_y (MODEL.md sec 2)."""
+    K = pi k E' sqrt(2 E R / (9 F^3)), 1/R = 1/R_x + 1/R_y (docs/model.md section 2)."""
     if method == "exact":
         k = ellipticity_exact(R_x, R_y)
         m = 1.0 - 1.0 / (k * k)
@@ -114,7 +114,7 @@ def hertz_constants(R_x: float, R_y: float, E_prime: float, method: str = "exact
 # --------------------------------------------------------------------------
 def derived_quantities(p: dict) -> dict:
     """Derived geometry, kinematics, Hertz constants and film prefactors
-    (MODEL.md sections 1 and 2)."""
+    (docs/model.md sections 1 and 2)."""
     d_b = float(p["ball_diameter"])
     d_e = float(p["pitch_diameter"])
     r_gi = float(p["inner_groove_radius"])
@@ -158,7 +158,7 @@ def derived_quantities(p: dict) -> dict:
 
     # Film (section 2, Hamrock-Dowson): h = A * W^-0.067, W = Q/(E' R_x^2),
     # A = 2.69 R_x U^0.67 G^0.53 (1 - 0.61 exp(-0.73 k)); h = 0 at Omega = 0.
-    # The entrainment speed uses |Omega| (MODEL.md is silent on negative speeds).
+    # The entrainment speed uses |Omega| (docs/model.md is silent on negative speeds).
     u_ent = abs(Omega) * (d_e**2 - d_b**2 * c0**2) / (4.0 * d_e)
     G = float(p["pressure_viscosity"]) * E_prime
 
@@ -184,7 +184,7 @@ def derived_quantities(p: dict) -> dict:
 
 def limited_friction(m: float, mu, Q):
     """Raceway-control friction m = lambda M_g / d_b [N] limited by the traction mu Q of the contact
-    (MODEL.md section 4, correction): m tanh(mu Q / m), 0 for an open contact; m whatever Q if mu is
+    (docs/model.md section 4, correction): m tanh(mu Q / m), 0 for an open contact; m whatever Q if mu is
     None (the equations as written)."""
     Q = np.asarray(Q, dtype=float)
     if mu is None:
@@ -207,7 +207,7 @@ def _harmonic_sum(harmonics, argument_fn, n_balls):
 
 def waviness_terms(p: dict, g: dict) -> dict:
     """p_i, p_o (radial), q_i, q_o (axial), w_i, w_o (ball) per ball and the
-    ball azimuths phi_j = omega_c t + 2 pi j / N_b (MODEL.md section 3)."""
+    ball azimuths phi_j = omega_c t + 2 pi j / N_b (docs/model.md section 3)."""
     N = int(p["n_balls"])
     t = float(p.get("time", 0.0))
     Omega, omega_c, omega_s = g["Omega"], g["omega_c"], g["omega_s"]
@@ -769,9 +769,9 @@ def _solve_by_continuation(b, n_stages=12):
 
 
 def reference_load_distribution(p: dict, x0: dict | None = None) -> dict:
-    """Quasi-static load distribution of one bearing (MODEL.md sections 1-4).
+    """Quasi-static load distribution of one bearing (docs/model.md sections 1-4).
 
-    p: parameter dict (see module docs / MODEL.md); x0: optional start with
+    p: parameter dict (see module docs / docs/model.md); x0: optional start with
     keys "displacement" (5,), "v" (N_b, 2) (deltas, if given, are not needed:
     they are eliminated exactly). Returns a dict of results (SI units).
     """

@@ -1,4 +1,4 @@
-"""Hertz stiffness, film coefficient and ball kinematics (host side, MODEL.md sections 1-2)."""
+"""Hertz stiffness, film coefficient and ball kinematics (host side, docs/model.md sections 1-2)."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""The batched time integrator (groundwork of the nonlinear response, MODEL.md sections 5 and 7)."""
+"""The batched time integrator (groundwork of the nonlinear response, docs/model.md sections 5 and 7)."""
 
 import dataclasses
 

@@ -163,7 +163,7 @@ def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys):
     assert not list(tmp_path.glob("s.nc*"))
 
 
-@pytest.mark.parametrize("name", ["../ESCAPED", "/tmp/absolute", "a/b", "a\\b", ".hidden", "", "two words", 3])
+@pytest.mark.parametrize("name", ["../ESCAPED", "/srv/absolute", "a/b", "a\\b", ".hidden", "", "two words", 3])
 def test_a_study_name_is_a_name_not_a_path(name):
     text = _text().replace('name = "faults"', f"name = {json.dumps(name)}")
     with pytest.raises(ValueError, match=r"^s\.toml: study\.name: = .* must be a name \(letters, digits"):

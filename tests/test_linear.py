@@ -1,5 +1,5 @@
 """Linearised wheel: eigenproblem, whirl, closed-form rocking, MAC tracking, harmonic response
-(MODEL.md sections 5-6), the Campbell command and the preload calibration."""
+(docs/model.md sections 5-6), the Campbell command and the preload calibration."""
 
 import dataclasses
 import json

@@ -1,4 +1,4 @@
-"""The batched load distribution (Taichi kernel) against the laws it must obey (MODEL.md sections 4 and 6)."""
+"""The batched load distribution (Taichi kernel) against the laws it must obey (docs/model.md sections 4 and 6)."""
 
 import math
 
@@ -42,14 +42,16 @@ def test_pure_axial_preload_loads_all_balls_alike(speed, formulation):
         assert np.all(ds.film_inner > 0) and np.all(ds.film_outer > 0)
 
 
+@pytest.mark.parametrize("wavy", [False, True])
 @pytest.mark.parametrize("angle", [0.0, 5.0, 15.0, 25.0, 40.0])
-def test_converges_from_deep_groove_to_40_degrees_under_combined_loads(angle):
+def test_converges_from_deep_groove_to_40_degrees_under_combined_loads(angle, wavy):
     loads = np.array([[0, 0, 50, 0, 0], [0, 0, 1, 0, 0], [100, 0, 50, 0, 0], [0, 300, 50, 0, 0],
                       [30, -20, 50, 0.5, -0.3], [0, 0, 200, 2, 0]], float)
     n = len(loads)
+    # smooth races and balls, or the paper's waviness frozen at two instants of a cage turn
+    times = np.repeat([0.0, 0.0123], n) if wavy else None
     ds = solve_load_distribution(with_angle(angle), load=np.tile(loads, (2, 1)),
-                                 speed_rpm=np.repeat([0.0, 5000.0], n), waviness_time=np.repeat([None, 0.0], n)
-                                 if False else None)
+                                 speed_rpm=np.repeat([0.0, 5000.0], n), waviness_time=times)
     assert (ds.status == 0).all(), ds.status_message.values
     balance = ds.external_load.values + ds.restoring_force.values
     scale = np.array([1, 1, 1, 1 / R_O, 1 / R_O])
@@ -172,7 +174,7 @@ def test_film_changes_the_pre_deflection_only_in_the_consistent_formulation():
     films = float(ds.film_inner + ds.film_outer)
     beta = 0.5 * float(ds.beta_inner + ds.beta_outer)
     # consistent: the films are interference along the contact line, so the races part axially by
-    # about (h_i + h_o) / sin(beta); paper: the film cancels to first order (MODEL.md section 4)
+    # about (h_i + h_o) / sin(beta); paper: the film cancels to first order (docs/model.md section 4)
     assert shift["consistent"] == pytest.approx(-films / math.sin(beta), rel=0.1)  # a first-order estimate
     # paper: the film enters only through eps = 1 - cos(beta - beta0) (kernels/_contact.py), so what
     # is left of it is eps times the consistent shift, a few parts in 1e4 here
@@ -191,7 +193,7 @@ def test_failure_is_flagged_not_silent():
 
 
 def test_an_axial_pull_is_carried_on_the_other_flank_as_the_mirror_image():
-    # The model's grooves are whole circular arcs (MODEL.md section 4: beta follows d_i, d_o wherever they
+    # The model's grooves are whole circular arcs (docs/model.md section 4: beta follows d_i, d_o wherever they
     # point), so a pull puts the balls on the other flank: the mirror image of the push about the centred
     # plane, w -> -w - 2 A_0 sin beta0 (issue 13: any load is solved; an angular-contact bearing's low
     # shoulder, which would let the balls ride off instead, is not modelled).

@@ -1,4 +1,4 @@
-"""Parameter objects and their TOML form (MODEL.md section 1, paper Tables 1-2)."""
+"""Parameter objects and their TOML form (docs/model.md section 1, paper Tables 1-2)."""
 
 from __future__ import annotations
 

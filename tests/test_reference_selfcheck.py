@@ -1,5 +1,5 @@
 """Sanity checks of the plain-Python reference bearing model alone
-(tests/reference_bearing.py, spec: /work/shared/MODEL.md sections 1-4).
+(tests/reference_bearing.py, spec: docs/model.md sections 1-4).
 Fast: well under 20 s in total."""
 
 import math
@@ -16,7 +16,7 @@ N_B = 12
 
 
 def default_params(**overrides):
-    """MODEL.md section 1 defaults (B7004C), 50 N axial preload, at rest."""
+    """docs/model.md section 1 defaults (B7004C), 50 N axial preload, at rest."""
     p = dict(
         n_balls=N_B, ball_diameter=6e-3, pitch_diameter=31e-3, contact_angle_deg=15.0,
         inner_groove_radius=3.1e-3, outer_groove_radius=3.1e-3,
@@ -34,7 +34,7 @@ def default_params(**overrides):
 
 
 def paper_waviness(amplitude=1e-7):
-    """MODEL.md section 1: radial waviness on both races, orders 1..N_b."""
+    """docs/model.md section 1: radial waviness on both races, orders 1..N_b."""
     return dict(inner_radial=[(n, amplitude, 0.0) for n in range(1, N_B + 1)],
                 outer_radial=[(n, amplitude, 0.0) for n in range(1, N_B + 1)],
                 inner_axial=[], outer_axial=[], ball=[])
@@ -105,7 +105,7 @@ def test_speed_5000(axial_5000):
 
 
 def test_film_reduces_predeflection_only_in_consistent_form(axial_rest, axial_5000):
-    """MODEL.md sec 4: the film compresses the contacts in the consistent
+    """docs/model.md section 4: the film compresses the contacts in the consistent
     formulation; in the paper's literal reading it cancels to first order."""
     paper = reference_load_distribution(
         default_params(speed_rpm=5000.0, formulation="paper"))

@@ -1,4 +1,4 @@
-"""Amplitude spectra, the line catalogue and peak identification (mwa_kernels.spectra; MODEL.md
+"""Amplitude spectra, the line catalogue and peak identification (mwa_kernels.spectra; docs/model.md
 sections 1 and 8). Synthetic signals only: nothing here runs the model or Taichi."""
 
 import math
@@ -110,7 +110,7 @@ def test_two_equal_tones_are_two_peaks_just_beyond_the_resolution_and_one_clearl
 
 def test_catalogue_at_5000_rpm_matches_model_md_and_combinations_hold_by_construction():
     f, fc, fs = kinematics_hz(5000.0)
-    gamma = 6e-3 * math.cos(math.radians(15)) / 31e-3  # MODEL.md section 1
+    gamma = 6e-3 * math.cos(math.radians(15)) / 31e-3  # docs/model.md section 1
     omega_hz = 5000 / 60
     np.testing.assert_allclose(fc, (1 + gamma) / 2 * omega_hz, rtol=1e-12)
     np.testing.assert_allclose(fs, 31 / 12 * (1 - gamma**2) * omega_hz, rtol=1e-12)
@@ -119,7 +119,7 @@ def test_catalogue_at_5000_rpm_matches_model_md_and_combinations_hold_by_constru
     assert hz["Omega"] == pytest.approx(83.33, abs=0.01)
     assert hz["IF_1"] == pytest.approx(49.46, abs=0.01)
     assert hz["OF_1"] == pytest.approx(33.88, abs=0.01)
-    assert hz["BS_1"] == pytest.approx(207.8, abs=0.05)  # MODEL.md quotes it to 0.1 Hz: 207.75
+    assert hz["BS_1"] == pytest.approx(207.8, abs=0.05)  # docs/model.md quotes it to 0.1 Hz: 207.75
     assert hz["2Omega"] == pytest.approx(2 * hz["Omega"])
     for n in range(1, 13):
         assert hz[f"IF_{n}"] == pytest.approx(n * hz["IF_1"])

@@ -1,4 +1,4 @@
-"""Waviness in the load distribution: the selection rules of the two phase conventions (MODEL.md section 3)."""
+"""Waviness in the load distribution: the selection rules of the two phase conventions (docs/model.md section 3)."""
 
 import numpy as np
 import pytest

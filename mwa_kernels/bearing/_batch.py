@@ -1,6 +1,6 @@
 """Pack a batch of bearing configurations into the tables the kernels read (kernels/_layout.py).
 
-Host-side constants per configuration (MODEL.md sections 1-2): Hertz stiffness, film coefficients,
+Host-side constants per configuration (docs/model.md sections 1-2): Hertz stiffness, film coefficients,
 ball kinematics and inertia loads, the load scale, and a start for the race displacement.
 """
 

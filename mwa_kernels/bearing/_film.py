@@ -1,4 +1,4 @@
-"""Elastohydrodynamic film thickness, Hamrock-Dowson central film (MODEL.md section 2, paper Eq. 15).
+"""Elastohydrodynamic film thickness, Hamrock-Dowson central film (docs/model.md section 2, paper Eq. 15).
 
 h_c = 2.69 R_x U^0.67 G^0.53 W^-0.067 (1 - 0.61 exp(-0.73 k)), W = Q / (E' R_x^2). Everything but the
 load is fixed by geometry, material, lubricant and speed, so the host folds it into one coefficient:

@@ -1,4 +1,4 @@
-"""Hertz point contact of a ball on a grooved raceway (MODEL.md section 2, paper section 2.2.1).
+"""Hertz point contact of a ball on a grooved raceway (docs/model.md section 2, paper section 2.2.1).
 
 Host side only: the stiffness coefficient K of Q = K delta^1.5 depends on the geometry alone, so it is
 computed once per configuration with scipy and handed to the kernels as a number.
@@ -40,7 +40,7 @@ class HertzContact:
 
 
 def contact_radii(geometry: BearingGeometry, race: Race) -> tuple[float, float]:
-    """Principal radii (R_x, R_y) [m] of the contact at ``race`` (MODEL.md section 2).
+    """Principal radii (R_x, R_y) [m] of the contact at ``race`` (docs/model.md section 2).
 
     R_x = r_b (1 -/+ gamma) (- inner, + outer), R_y = r_g r_b / (r_g - r_b): the groove is concave
     transversally, so R_y is the conformal radius of ball and groove.
@@ -73,7 +73,7 @@ def contact_radii(geometry: BearingGeometry, race: Race) -> tuple[float, float]:
 
 
 def _ellipticity_residual(k: float, curvature_difference: float) -> float:
-    # (1/Rx - 1/Ry)/(1/Rx + 1/Ry) = [(k^2+1) E - 2F] / [(k^2-1) E], e^2 = 1 - 1/k^2 (MODEL.md section 2)
+    # (1/Rx - 1/Ry)/(1/Rx + 1/Ry) = [(k^2+1) E - 2F] / [(k^2-1) E], e^2 = 1 - 1/k^2 (docs/model.md section 2)
     m = 1.0 - 1.0 / (k * k)
     e_int, f_int = ellipe(m), ellipk(m)
     return ((k * k + 1.0) * e_int - 2.0 * f_int) / ((k * k - 1.0) * e_int) - curvature_difference
@@ -82,7 +82,7 @@ def _ellipticity_residual(k: float, curvature_difference: float) -> float:
 def hertz_stiffness(rx: float, ry: float, effective_modulus: float, method: HertzMethod = "exact") -> HertzContact:
     """Hertz stiffness K [N/m^1.5] of a point contact with principal relative radii R_y >= R_x [m].
 
-    K = pi k E' sqrt(2 E R / (9 F^3)) (MODEL.md section 2; the paper's K = (pi k E'/3F) sqrt(2 E R / F)).
+    K = pi k E' sqrt(2 E R / (9 F^3)) (docs/model.md section 2; the paper's K = (pi k E'/3F) sqrt(2 E R / F)).
     ``method="exact"`` solves the ellipticity equation with the complete elliptic integrals;
     ``"hamrock-brewe"`` uses k = (R_y/R_x)^(2/pi), E = 1 + (pi/2 - 1) R_x/R_y,
     F = pi/2 + (pi/2 - 1) ln(R_y/R_x).

@@ -1,4 +1,4 @@
-"""Ball kinematics and ball inertia loads (MODEL.md section 1; paper section 2.2.1, Eqs. 47-48).
+"""Ball kinematics and ball inertia loads (docs/model.md section 1; paper section 2.2.1, Eqs. 47-48).
 
 Inner race fixed on the spindle, outer race turning with the flywheel at Omega, pure rolling at the
 nominal contact angle.
@@ -60,7 +60,7 @@ class BallKinematics:
 
 
 def ball_kinematics(geometry: BearingGeometry, material: Material, speed_rpm: float) -> BallKinematics:
-    """Kinematics of MODEL.md section 1 at ``speed_rpm`` [rpm].
+    """Kinematics of docs/model.md section 1 at ``speed_rpm`` [rpm].
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Batched quasi-static load distribution and bearing stiffness (MODEL.md sections 4 and 6), as a
+"""Batched quasi-static load distribution and bearing stiffness (docs/model.md sections 4 and 6), as a
 labelled xarray Dataset. The solve itself is the Taichi kernel of kernels/_load_distribution.py.
 
 Any external load is solved, none axial included, for bearings with or without clearance: each
@@ -304,7 +304,7 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         data[name] = (("config", "ball"), values, {"units": unit, "long_name": long_name})
     for k, name in enumerate(("ball_v_y", "ball_v_z")):
         data[name] = (("config", "ball"), np.where(ball_valid, r["balls"][:, :, k], np.nan).astype(float),
-                      {"units": "m", "long_name": f"ball-centre displacement {name[-3:]} (MODEL.md section 4)"})
+                      {"units": "m", "long_name": f"ball-centre displacement {name[-3:]} (docs/model.md section 4)"})
     scale = np.array([c.load_scale for c in batch.constants])
     threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
     for side in ("inner", "outer"):
@@ -373,6 +373,6 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         "load_scale": ("config", scale, {"units": "N", "long_name": "load scale F_s of the tolerances"}),
     }
     ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update(title="mwa_kernels bearing load distribution", model="MODEL.md sections 2-4, 6",
+    ds.attrs.update(title="mwa_kernels bearing load distribution", model="docs/model.md sections 2-4, 6",
                     converged=int(ok.sum()), failed=int((~ok).sum()))
     return ds

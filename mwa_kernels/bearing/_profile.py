@@ -1,4 +1,4 @@
-"""Measured waviness profiles turned into harmonics (docs/model.md, Measured waviness; MODEL.md section 3).
+"""Measured waviness profiles turned into harmonics (docs/model.md, Measured waviness; docs/model.md section 3).
 
 A surface's deviation at the angle theta around it is fitted by least squares with the Fourier series
 r(theta) = c_0 + sum_{n=1}^{N} (a_n cos n theta + b_n sin n theta) over every order up to the highest
@@ -6,7 +6,7 @@ one asked for, N, whatever the lowest, n_0: the orders below n_0 (the mean radiu
 the user starts at 2, the eccentricity, order 1, which on a roundness instrument is the centring of the
 part) are estimated with the others, so that on unequally spaced points they do not leak into them, and
 reported as removed. Each kept order is one harmonic A cos(n theta + psi), A = hypot(a, b),
-psi = atan2(-b, a) (as MODEL.md writes them), in the surface's own angle; below an amplitude threshold it
+psi = atan2(-b, a) (as docs/model.md writes them), in the surface's own angle; below an amplitude threshold it
 is dropped. Equally and unequally spaced points alike: the least-squares problem is solved as it stands
 (for equally spaced points it is the discrete Fourier transform).
 

@@ -1,4 +1,4 @@
-"""A start for the load distribution of any load (docs/model.md, Load distribution; MODEL.md section 4).
+"""A start for the load distribution of any load (docs/model.md, Load distribution; docs/model.md section 4).
 
 Newton on the race displacement needs a start where the balls that will carry the load already touch:
 at the free-contact position u = 0 of a bearing with clearance, or of any bearing under a load without

@@ -1,4 +1,4 @@
-"""Nonlinear time response of the wheel (MODEL.md section 7), its settings' validation and the
+"""Nonlinear time response of the wheel (docs/model.md section 7), its settings' validation and the
 physical screen every entry point uses."""
 
 from ._screen import ScreenResult, physical_screen

@@ -1,4 +1,4 @@
-"""Batched nonlinear time response of the wheel (MODEL.md section 7): host side of the Taichi
+"""Batched nonlinear time response of the wheel (docs/model.md section 7): host side of the Taichi
 integrator (kernels/_integrator.py), returning a labelled Dataset (config, time, channel)."""
 
 from __future__ import annotations
@@ -159,7 +159,7 @@ def simulate(
 
     runtime = ensure_runtime()
     wall_start = _time.perf_counter()
-    # 1. quasi-static preload of one bearing at each configuration's speed (MODEL.md section 4), the
+    # 1. quasi-static preload of one bearing at each configuration's speed (docs/model.md section 4), the
     # waviness check and 2. the static equilibrium under gravity: the physical screen computes them
     screened = physical_screen(plist, speeds, waviness=waviness)
     pre, static = screened.preload, screened.static

@@ -1,4 +1,4 @@
-"""Start-up of a time integration (MODEL.md section 7): the quasi-static preload, the static
+"""Start-up of a time integration (docs/model.md section 7): the quasi-static preload, the static
 equilibrium under gravity (Newton on the 13 DOFs), and a start state that suppresses the start-up
 transient (static equilibrium plus the steady linear imbalance response)."""
 

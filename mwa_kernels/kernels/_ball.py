@@ -1,4 +1,4 @@
-"""Equilibrium of one ball between its races (MODEL.md section 4, paper Eqs. 16-22).
+"""Equilibrium of one ball between its races (docs/model.md section 4, paper Eqs. 16-22).
 
 Unknowns: the ball-centre displacement v = (v_y, v_z). Newton iteration with the analytic 2x2
 Jacobian (film coupling included through the contact derivatives), backtracking on |R|, started
@@ -53,7 +53,7 @@ class Ball:
 
 @ti.func
 def contact_offsets(prm: ti.template(), c, wav: BallWaviness, radius_deviation):
-    """(Ld0, Ldel0) of the inner and outer contact for the configuration's formulation (MODEL.md section 4).
+    """(Ld0, Ldel0) of the inner and outer contact for the configuration's formulation (docs/model.md section 4).
 
     consistent: the film and ball waviness compress the contact (Ldel0 = L0 - w);
     paper: Eqs. 13-14 literally, L = L0 + p - w (- h, added in the contact law) in d and delta alike.

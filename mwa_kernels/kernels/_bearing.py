@@ -1,4 +1,4 @@
-"""The bearing's restoring force and stiffness from its balls (MODEL.md section 4, paper Eqs. 4-5, 22-23)."""
+"""The bearing's restoring force and stiffness from its balls (docs/model.md section 4, paper Eqs. 4-5, 22-23)."""
 
 
 from ._taichi import ti
@@ -51,7 +51,7 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
     slot = ti.math.vec2(1.0, 0.0)  # e^{i 2 pi j / N_b}, by rotation from ball to ball
     for j in range(n_balls):
         e_phi = complex_product(clock.cage, slot)
-        cp, sp = e_phi[0], e_phi[1]  # phi_j = omega_c t + 2 pi j / N_b (MODEL.md section 3)
+        cp, sp = e_phi[0], e_phi[1]  # phi_j = omega_c t + 2 pi j / N_b (docs/model.md section 3)
         per_ball = j * L.N_PER_BALL
         wav = ball_waviness(prm, harm, clock, c, slot, ball_phase[c, per_ball + L.PER_BALL_PHASE], j)
         slot = complex_product(slot, clock.slot_step)

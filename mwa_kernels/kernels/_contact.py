@@ -1,4 +1,4 @@
-"""One ball-raceway contact: Hertz law with the load-dependent film (MODEL.md sections 2 and 4).
+"""One ball-raceway contact: Hertz law with the load-dependent film (docs/model.md sections 2 and 4).
 
 Geometry of a contact (Eqs. 16-19): the vector from the groove-curvature centre to the ball centre is
 d = (Ld0 - kappa h) e0 + r, with e0 = (cos b0, sin b0) and r the displacement part (ball and race);
@@ -9,7 +9,7 @@ The film is h = H Q^-0.067 = Hd delta^-0.1005 with Hd = H K^-0.067 (Eq. 15), hel
 the load of W = 1e-9 (bearing/_film.py): h(delta) = min(Hd delta^-b, h_max), and h_max where Q = 0.
 F(delta) = delta - (|d(h)| - Ldel0 + h) is then strictly increasing, so each geometry has one
 deflection: open (Q = 0) where even the thickest film leaves a gap, loaded otherwise, with a load
-that is continuous in the geometry. The reported film of an open contact is 0 (MODEL.md section 2).
+that is continuous in the geometry. The reported film of an open contact is 0 (docs/model.md section 2).
 """
 
 from ._taichi import ti

@@ -24,8 +24,8 @@ CAGE_SPEED = 14  # omega_c [rad/s]
 SPIN_SPEED = 15  # omega_s [rad/s]
 SPEED = 16  # Omega [rad/s]
 TIME = 17  # time at which the load distribution reads the waviness and ball azimuths [s]
-FORMULATION = 18  # 0 consistent, 1 paper (MODEL.md section 4)
-WAVINESS_PHASE = 19  # 0 paper, 1 geometric (MODEL.md section 3)
+FORMULATION = 18  # 0 consistent, 1 paper (docs/model.md section 4)
+WAVINESS_PHASE = 19  # 0 paper, 1 geometric (docs/model.md section 3)
 FORCE_SCALE = 20  # load scale F_s [N] for the convergence tests
 TOLERANCE = 21  # relative race residual tolerance (of F_s)
 FILM_CAP_INNER = 22  # largest film thickness h_max [m], Hamrock-Dowson at the load of W = FILM_MIN_LOAD

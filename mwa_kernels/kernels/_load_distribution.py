@@ -1,5 +1,5 @@
-"""Quasi-static load distribution of a batch of bearings in one kernel launch (MODEL.md section 4,
-paper Eq. 24; the stiffness of MODEL.md section 6).
+"""Quasi-static load distribution of a batch of bearings in one kernel launch (docs/model.md section 4,
+paper Eq. 24; the stiffness of docs/model.md section 6).
 
 The 2 N_b + 5 equations (ball equilibria and the outer race's F_ext + f(u) = 0) are solved by Newton
 on the five race DOFs with the balls eliminated: each ball is brought to equilibrium at every trial

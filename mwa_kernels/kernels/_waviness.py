@@ -1,4 +1,4 @@
-"""Race and ball waviness read at the contacts of one ball (MODEL.md section 3, paper Eqs. 6-12).
+"""Race and ball waviness read at the contacts of one ball (docs/model.md section 3, paper Eqs. 6-12).
 
 A surface's waviness is sum_k A_k cos(n_k x + o + psi_k) = Re(e^{i o} S(x)) with the complex sum
 S(x) = sum_k A_k e^{i psi_k} e^{i n_k x}. In the paper's convention x depends on time only and the

@@ -1,4 +1,4 @@
-"""Linearised wheel: Campbell diagram, whirl, critical speeds, harmonic response (MODEL.md section 6)."""
+"""Linearised wheel: Campbell diagram, whirl, critical speeds, harmonic response (docs/model.md section 6)."""
 
 from ._campbell import Campbell, excitation_lines, modal_analysis
 from ._harmonic import harmonic_response, imbalance_response

@@ -1,5 +1,5 @@
 """Campbell diagram: modes of the linearised wheel against speed, whirl directions, excitation lines
-and their crossings (MODEL.md sections 1 and 6; the paper's Fig. 14)."""
+and their crossings (docs/model.md sections 1 and 6; the paper's Fig. 14)."""
 
 from __future__ import annotations
 
@@ -238,6 +238,6 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
                 "dof": list(DOF_NAMES)},
         attrs={"formulation": system.formulation, "preload": float(system.params.operation.preload),
                "gamma": gamma, "rigid_spindle": int(rigid_spindle),
-               "title": "mwa_kernels Campbell diagram", "model": "MODEL.md section 6"},
+               "title": "mwa_kernels Campbell diagram", "model": "docs/model.md section 6"},
     )
     return Campbell(ds)

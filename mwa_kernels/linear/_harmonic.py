@@ -1,4 +1,4 @@
-"""Steady harmonic response of the linearised wheel (MODEL.md section 6; the start state of MODEL.md
+"""Steady harmonic response of the linearised wheel (docs/model.md section 6; the start state of docs/model.md
 section 7): X = (-w^2 M + i w (C1 + Omega G) + K)^-1 F for q(t) = Re(X e^{i w t})."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The wheel linearised about the preloaded bearings at each speed (MODEL.md section 6, Eqs. 41-45)."""
+"""The wheel linearised about the preloaded bearings at each speed (docs/model.md section 6, Eqs. 41-45)."""
 
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def linearize(
 ) -> LinearSystem:
     """Linearise the wheel at each speed: K_b = -df/du of one bearing at its preloaded state u_o
     (centrifugal and gyroscopic ball loads and film at that speed), the full 5x5 matrix under
-    ``consistent`` and its finite-difference diagonal under ``paper`` (MODEL.md section 6), put
+    ``consistent`` and its finite-difference diagonal under ``paper`` (docs/model.md section 6), put
     into K1 through both bearing transforms. Gravity does not enter: the linearisation is about
     the preload state, as in the paper.
 

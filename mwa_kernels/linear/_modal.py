@@ -1,5 +1,5 @@
 """Modes of the linearised wheel: the quadratic eigenproblem (lambda^2 M + lambda (C + Omega G) + K) x = 0
-by companion linearisation, whirl directions, and mode tracking by MAC (MODEL.md section 6, Eq. 46)."""
+by companion linearisation, whirl directions, and mode tracking by MAC (docs/model.md section 6, Eq. 46)."""
 
 from __future__ import annotations
 

@@ -3,15 +3,13 @@ draws on the axes it is given (``ax=`` / ``axes=``) or on a new ``matplotlib.fig
 
 from ._bearing import plot_load_distribution
 from ._disturbance import plot_disturbance_model
+from ._figure import KINDS as FIGURE_KINDS
 from ._figure import study_figure
+from ._profile import plot_profile
 from ._psd import plot_psd
 from ._study import plot_effect, plot_spectrum, plot_waterfall
 from ._study_maps import plot_distribution, plot_map
 from ._tolerance import plot_tolerance
 
-__all__ = ["plot_distribution", "plot_disturbance_model", "plot_effect", "plot_load_distribution", "plot_map",
-           "plot_psd", "plot_spectrum", "plot_tolerance", "plot_waterfall", "study_figure"]
-
-from ._profile import plot_profile  # noqa: E402
-
-__all__ += ["plot_profile"]
+__all__ = ["FIGURE_KINDS", "plot_distribution", "plot_disturbance_model", "plot_effect", "plot_load_distribution",
+           "plot_map", "plot_profile", "plot_psd", "plot_spectrum", "plot_tolerance", "plot_waterfall", "study_figure"]

@@ -1,4 +1,4 @@
-"""Figures of a study result (the paper's Figs. 15-23 kind, MODEL.md section 8).
+"""Figures of a study result (the paper's Figs. 15-23 kind, docs/model.md section 8).
 
 A study dataset has a ``config`` dimension (one wheel configuration each, its inputs as 1-D
 coordinates along ``config``), a single-sided amplitude ``spectrum`` (config, frequency, channel)

@@ -1,4 +1,4 @@
-"""Spectra of simulated wheel forces and moments, the catalogue of expected lines (MODEL.md sections 1
+"""Spectra of simulated wheel forces and moments, the catalogue of expected lines (docs/model.md sections 1
 and 8; paper Eqs. 47-48) and their identification in the spectra. Pure numpy/xarray: no Taichi."""
 
 from ._analysis import analyse_lines

@@ -1,7 +1,7 @@
 """Line amplitudes and phases by a joint weighted least-squares fit at the known line frequencies.
 
 Every catalogued line's frequency is known exactly from the kinematics (paper Eqs. 47-48; docs/model.md,
-section "Line frequencies"; MODEL.md section 1), so instead of reading each amplitude off a windowed FFT,
+section "Line frequencies"; docs/model.md section 1), so instead of reading each amplitude off a windowed FFT,
 where a line 1.9 Hz from a strong one is read inside the strong one's main lobe, all present lines of a
 configuration are fitted together as cos/sin pairs at those frequencies, plus a constant, over the record.
 The fit resolves lines down to about 1/T apart (T the record length), where a flat-top spectrum needs 4.6/T.

@@ -1,9 +1,9 @@
-"""Catalogue of the spectral lines a wavy-bearing wheel is expected to show (MODEL.md sections 1 and 8;
+"""Catalogue of the spectral lines a wavy-bearing wheel is expected to show (docs/model.md sections 1 and 8;
 paper Eqs. 47-48 and Figs. 15-23).
 
 Inputs are plain frequencies in Hz so the catalogue does not depend on how they were obtained; from the
 model they are speed / 2 pi, cage_speed / 2 pi and spin_speed / 2 pi of
-``mwa_kernels.bearing.ball_kinematics`` (MODEL.md section 1: omega_c = (1 + gamma) Omega / 2,
+``mwa_kernels.bearing.ball_kinematics`` (docs/model.md section 1: omega_c = (1 + gamma) Omega / 2,
 omega_s = (d_e / 2 d_b)(1 - gamma^2) Omega).
 """
 
@@ -16,7 +16,7 @@ import xarray as xr
 
 PEAK_KINDS = ("rotation", "inner", "outer", "spin", "combination", "natural", "extra")
 
-# Lines visible in the paper's nonlinear spectra (MODEL.md section 8, Figs. 15-18); the natural
+# Lines visible in the paper's nonlinear spectra (docs/model.md section 8, Figs. 15-18); the natural
 # frequencies shown there come on top, as "mode_p" lines when natural_hz is given.
 PAPER_LINES = ("Omega", "2Omega", *(f"IF_{n}" for n in range(1, 8)), "OF_3", "OF_8", "Omega+IF_2", "Omega+OF_3")
 
@@ -199,4 +199,4 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
                                              "frequency |p f_c + q f_o + s f_s| (0 for natural and extra lines)"})
     return xr.Dataset({"line_frequency": line}, coords={**coords, **peak_coords},
                       attrs={"description": "expected spectral lines of a wavy-bearing wheel",
-                             "source": "MODEL.md sections 1 and 8; Wang et al. (2017) Eqs. 47-48"})
+                             "source": "docs/model.md sections 1 and 8; Wang et al. (2017) Eqs. 47-48"})

@@ -1,5 +1,5 @@
 """Reading the catalogued lines off amplitude spectra: amplitude, refined frequency, local floor and
-whether the line is resolved from its neighbours in the catalogue (MODEL.md section 8: the paper's
+whether the line is resolved from its neighbours in the catalogue (docs/model.md section 8: the paper's
 Figs. 15-23 compare these line amplitudes across speeds, imbalance and waviness)."""
 
 from __future__ import annotations

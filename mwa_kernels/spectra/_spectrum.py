@@ -1,6 +1,6 @@
 """Single-sided amplitude spectra of simulated force/moment records, and speed waterfalls.
 
-The paper reads line amplitudes off spectra of the bearing-pair force and moment (MODEL.md section 8,
+The paper reads line amplitudes off spectra of the bearing-pair force and moment (docs/model.md section 8,
 Figs. 15-23), so the spectrum here is a peak-AMPLITUDE spectrum (a tone A cos(2 pi f t) reads A, in the
 signal's own unit) rather than a power density.
 """

@@ -56,7 +56,7 @@ def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None =
              scheduler: str | None = None, retries: int = 2, no_worker_timeout: float | None = None,
              scheduler_timeout: float | None = None) -> Iterator[tuple[int, Any]]:
     """Chunks on Dask, yielded as they finish. ``workers``: a local cluster of that many worker
-    processes (spawned, not forked: Taichi is not fork-safe, TAICHI.md), the machine's cores split
+    processes (spawned, not forked: Taichi is not fork-safe), the machine's cores split
     between them; ``scheduler``: the address of a running dask.distributed cluster. A chunk whose
     worker dies is run again (``retries`` times), so a lost worker costs only its chunk. With no
     worker for ``no_worker_timeout`` s (default NO_WORKER_TIMEOUT), a scheduler lost or not answering

@@ -1,4 +1,4 @@
-"""System matrices and load vectors of the wheel (MODEL.md section 5, paper Eqs. 25-40).
+"""System matrices and load vectors of the wheel (docs/model.md section 5, paper Eqs. 25-40).
 
 One place for them: the linear analysis and the time integrator both build on ``SystemModel``.
 Generalised coordinates q = [u_fw, v_fw, w_fw, theta_u_fw, theta_v_fw, u_s, v_s, w_s,
@@ -70,7 +70,7 @@ def bearing_transforms(lower_offset: float, upper_offset: float, formulation: st
 
 
 def _structural_stiffness(w) -> np.ndarray:
-    """K1 of Eqs. 34, 37-39 (MODEL.md section 5): spindle and bracket; the bearings couple the flywheel."""
+    """K1 of Eqs. 34, 37-39 (docs/model.md section 5): spindle and bracket; the bearings couple the flywheel."""
     k = np.zeros((N_DOF, N_DOF))
     l1, l2 = w.lower_bearing_offset, w.upper_bearing_offset
     kx1, ky1, kx2, ky2 = w.spindle_stiffness_x1, w.spindle_stiffness_y1, w.spindle_stiffness_x2, w.spindle_stiffness_y2
