@@ -1,7 +1,7 @@
 """First-order line gains of the race waviness: the linearised wheel driven by the blocked waviness force.
 
 About the static equilibrium under gravity q_s (dynamics.static_equilibrium), one race harmonic
-A cos(n x + psi) (MODEL.md section 3, paper Eqs. 6-11; x the surface's angle in the configuration's
+A cos(n x + psi) (docs/model.md section 3, paper Eqs. 6-11; x the surface's angle in the configuration's
 phase convention) perturbs the bearing force, at first order in A, by the blocked force F_blk: the
 force with the races held at q_s and the waviness running, minus the smooth force. It lives on the
 torus (theta_c, theta_o) (_torus.py) and is found there by a central difference in A, sampled on an

@@ -2,7 +2,7 @@
 
 With race waviness the bearing force depends on time only through two angles: the cage angle
 theta_c = omega_c t (the ball azimuths phi_j = theta_c + 2 pi j / N_b and the paper convention's inner
-race phase) and the outer race's angle relative to the cage theta_o = (Omega - omega_c) t (MODEL.md
+race phase) and the outer race's angle relative to the cage theta_o = (Omega - omega_c) t (docs/model.md
 section 3, paper Eqs. 6-12). The kernels read time and speeds only through ``waviness_clock``
 (kernels/_waviness.py), as the products omega_c t, Omega t and omega_s t. So a torus point
 (theta_c, theta_o) is the configuration's table row with TIME = 1 s, CAGE_SPEED = theta_c,
