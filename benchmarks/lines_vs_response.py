@@ -26,7 +26,7 @@ def _spec(analysis: str, n: int, method: str = "harmonic_balance", harmonics: in
 
     text = (ROOT / "studies" / "waviness_monte_carlo.toml").read_text()
     if analysis == "lines":
-        text = text.replace('seed = 2017', 'seed = 2017\nanalysis = "lines"')
+        text = text.replace("seed = 2017", 'seed = 2017\nanalysis = "lines"')
         text += f'\n[harmonic_balance]\nmethod = "{method}"\nharmonics = {harmonics}\n'
     return parse_study(text).with_settings(n=n, chunk_size=max(1, min(n, 64)))
 
@@ -55,32 +55,42 @@ def main(argv=None):
     record = {}
     response, t_resp = timed("response", args.response_n)
     record["response"] = {"wheels": args.response_n, "wall_s": t_resp, "per_wheel_s": t_resp / args.response_n}
-    print(f"response: {args.response_n} wheels in {t_resp:.1f} s, {t_resp / args.response_n:.3f} s per wheel "
-          f"(1000 wheels: {1000 * t_resp / args.response_n:.0f} s extrapolated)")
+    print(
+        f"response: {args.response_n} wheels in {t_resp:.1f} s, {t_resp / args.response_n:.3f} s per wheel "
+        f"(1000 wheels: {1000 * t_resp / args.response_n:.0f} s extrapolated)"
+    )
     for method, n in (("harmonic_balance", args.lines_n), ("first_order", args.first_order_n)):
         if n <= 0:
             continue
         ds, t = timed("lines", n, method=method, harmonics=args.harmonics)
         per = t / n
         # the agreement on the response's own wheels: a random design of another size draws other wheels
-        same = ds if n == args.response_n else timed("lines", args.response_n, method=method,
-                                                     harmonics=args.harmonics)[0]
+        same = (
+            ds if n == args.response_n else timed("lines", args.response_n, method=method, harmonics=args.harmonics)[0]
+        )
         a = same.peak_amplitude
         r = response.peak_amplitude.sel(peak=a.peak)
         strong = (response.peak_above_floor.sel(peak=a.peak) >= 1000) & response.peak_separable.sel(peak=a.peak)
         dev = np.abs(a / r - 1).where(strong).values
         dev = dev[np.isfinite(dev)]
-        record[method] = {"wheels": n, "wall_s": t, "per_wheel_s": per, "speedup": record["response"]["per_wheel_s"] / per,
-                          "converged": int((ds.status.values == 0).sum()),
-                          "lines_60dB_compared": int(dev.size),
-                          "median_deviation": float(np.median(dev)) if dev.size else None,
-                          "p95_deviation": float(np.quantile(dev, 0.95)) if dev.size else None,
-                          "max_deviation": float(dev.max()) if dev.size else None}
-        print(f"lines ({method}): {n} wheels in {t:.1f} s, {per:.4f} s per wheel, {record[method]['speedup']:.2f}x "
-              f"less than the response; {record[method]['converged']} converged; against the response on its "
-              f"{args.response_n} wheels, {dev.size} line-channels >= 60 dB above its floor: median |dev| "
-              f"{record[method]['median_deviation']:.2e}, 95 % {record[method]['p95_deviation']:.2e}, max "
-              f"{record[method]['max_deviation']:.2e} (first order: 0 on the second-order lines)")
+        record[method] = {
+            "wheels": n,
+            "wall_s": t,
+            "per_wheel_s": per,
+            "speedup": record["response"]["per_wheel_s"] / per,
+            "converged": int((ds.status.values == 0).sum()),
+            "lines_60dB_compared": int(dev.size),
+            "median_deviation": float(np.median(dev)) if dev.size else None,
+            "p95_deviation": float(np.quantile(dev, 0.95)) if dev.size else None,
+            "max_deviation": float(dev.max()) if dev.size else None,
+        }
+        print(
+            f"lines ({method}): {n} wheels in {t:.1f} s, {per:.4f} s per wheel, {record[method]['speedup']:.2f}x "
+            f"less than the response; {record[method]['converged']} converged; against the response on its "
+            f"{args.response_n} wheels, {dev.size} line-channels >= 60 dB above its floor: median |dev| "
+            f"{record[method]['median_deviation']:.2e}, 95 % {record[method]['p95_deviation']:.2e}, max "
+            f"{record[method]['max_deviation']:.2e} (first order: 0 on the second-order lines)"
+        )
     if args.output:
         Path(args.output).write_text(json.dumps(record, indent=1))
 

@@ -20,10 +20,19 @@ import mwa_kernels as mk
 
 def batch(n: int, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
-    params = [mk.Parameters.paper().replace(model=mk.ModelOptions(formulation=f))
-              for f in rng.choice(["consistent", "paper"], n)]
-    loads = np.column_stack([rng.uniform(-20, 20, n), rng.uniform(-20, 20, n), rng.uniform(20, 200, n),
-                             rng.uniform(-0.1, 0.1, n), rng.uniform(-0.1, 0.1, n)])
+    params = [
+        mk.Parameters.paper().replace(model=mk.ModelOptions(formulation=f))
+        for f in rng.choice(["consistent", "paper"], n)
+    ]
+    loads = np.column_stack(
+        [
+            rng.uniform(-20, 20, n),
+            rng.uniform(-20, 20, n),
+            rng.uniform(20, 200, n),
+            rng.uniform(-0.1, 0.1, n),
+            rng.uniform(-0.1, 0.1, n),
+        ]
+    )
     return dict(params=params, load=loads, speed_rpm=rng.uniform(0, 5000, n), waviness_time=rng.uniform(0, 0.1, n))
 
 
@@ -52,8 +61,10 @@ def main() -> None:
             ds = mk.solve_load_distribution(params, **inputs)
             best = min(best, time.perf_counter() - t0)
         # host-side packing and labelling are part of the call; time the bare kernel too
-        print(f"| {n} | {best:.4f} | {1e3 * best / n:.3f} | {int((ds.status == 0).sum())}/{n} | "
-              f"{int(ds.iterations.max())} |")
+        print(
+            f"| {n} | {best:.4f} | {1e3 * best / n:.3f} | {int((ds.status == 0).sum())}/{n} | "
+            f"{int(ds.iterations.max())} |"
+        )
     print()
     print("The paper reports 0.577 s for one load-distribution solve (MATLAB, 1.8 GHz laptop).")
 

@@ -32,12 +32,16 @@ def random_wheels(count: int, seed: int):
         for surface in ("inner_radial", "outer_radial"):
             k = int(rng.integers(12, 25))
             orders = np.sort(rng.choice(np.arange(1, 31), k, replace=False))
-            surfaces[surface] = tuple(Harmonic(int(n), float(rng.uniform(0, 3e-7)), float(rng.uniform(0, 2 * np.pi)))
-                                      for n in orders)
+            surfaces[surface] = tuple(
+                Harmonic(int(n), float(rng.uniform(0, 3e-7)), float(rng.uniform(0, 2 * np.pi))) for n in orders
+            )
         p = Parameters.paper().replace(waviness=Waviness(**surfaces))
         p = p.with_values("operation", speed_rpm=float(rng.uniform(1000, 5000)))
-        p = p.with_values("model", formulation=str(rng.choice(["consistent", "paper"])),
-                          waviness_phase=str(rng.choice(["paper", "geometric"])))
+        p = p.with_values(
+            "model",
+            formulation=str(rng.choice(["consistent", "paper"])),
+            waviness_phase=str(rng.choice(["paper", "geometric"])),
+        )
         out.append(p)
     return out
 
@@ -46,8 +50,11 @@ def paper_cases():
     from mwa_kernels import Parameters
 
     p = Parameters.paper().with_values("operation", speed_rpm=5000.0)
-    return [p.with_values("model", formulation=f, waviness_phase=w) for f in ("consistent", "paper")
-            for w in ("paper", "geometric")]
+    return [
+        p.with_values("model", formulation=f, waviness_phase=w)
+        for f in ("consistent", "paper")
+        for w in ("paper", "geometric")
+    ]
 
 
 #: Catalogue orders of the comparison: every waviness order's first-order line is catalogued, so that
@@ -83,20 +90,35 @@ def compare(params, settle: float, window: float, dt: float = 5e-5, inner_solves
     lines = catalogue(params)
     started = time.perf_counter()
     lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1)
-    asked = np.isin(lines.peak_kind.values, ("natural", "extra"), invert=True) & (lines.peak_spin_order.values == 0) \
+    asked = (
+        np.isin(lines.peak_kind.values, ("natural", "extra"), invert=True)
+        & (lines.peak_spin_order.values == 0)
         & np.isfinite(lines.line_frequency.values).any(axis=0)
+    )
     state = harmonic_balance(params, lattice=lattice[asked], **hb)
     wall_hb = time.perf_counter() - started
     mine = steady_lines(state, lines, max_frequency=1000.0)
     names = [str(x) for x in ref.peak.values]
     kinematic = np.isin(ref.peak.values, mine.peak.values)
     ref_k = ref.sel(peak=ref.peak.values[kinematic])
-    strong = (ref_k.peak_above_floor.values >= 10) & ref_k.peak_separable.values[..., None] \
+    strong = (
+        (ref_k.peak_above_floor.values >= 10)
+        & ref_k.peak_separable.values[..., None]
         & np.isfinite(mine.peak_amplitude.values)
+    )
     ratio = mine.peak_amplitude.values / ref_k.peak_amplitude.values
     phase = np.angle(np.exp(1j * (mine.peak_phase.values - ref_k.peak_phase.values)))
-    return dict(ref=ref_k, mine=mine, strong=strong, ratio=ratio, phase=phase, state=state, wall_hb=wall_hb,
-                sim_status=sim_status, names=[n for n, k in zip(names, kinematic) if k])
+    return dict(
+        ref=ref_k,
+        mine=mine,
+        strong=strong,
+        ratio=ratio,
+        phase=phase,
+        state=state,
+        wall_hb=wall_hb,
+        sim_status=sim_status,
+        names=[n for n, k in zip(names, kinematic) if k],
+    )
 
 
 def main(argv=None):
@@ -114,33 +136,57 @@ def main(argv=None):
 
     params = ([] if args.no_paper else paper_cases()) + random_wheels(args.random, args.seed)
     r = compare(params, args.settle, args.window, args.dt, args.inner_solves)
-    record = {"settle_s": args.settle, "window_s": args.window, "seed": args.seed, "dt_s": args.dt,
-              "inner_solves": args.inner_solves, "cases": []}
-    print(f"harmonic balance: {r['wall_hb']:.1f} s for {len(params)} wheels; H = {r['state'].harmonics}, "
-          f"N = {r['state'].grid}")
+    record = {
+        "settle_s": args.settle,
+        "window_s": args.window,
+        "seed": args.seed,
+        "dt_s": args.dt,
+        "inner_solves": args.inner_solves,
+        "cases": [],
+    }
+    print(
+        f"harmonic balance: {r['wall_hb']:.1f} s for {len(params)} wheels; H = {r['state'].harmonics}, "
+        f"N = {r['state'].grid}"
+    )
     for c, p in enumerate(params):
         s = r["strong"][c]
         dev = np.abs(r["ratio"][c][s] - 1)
-        label = (f"{'paper case' if c < 4 and not args.no_paper else 'random'} {p.model.formulation}/"
-                 f"{p.model.waviness_phase} {p.operation.speed_rpm:.0f} rpm")
+        label = (
+            f"{'paper case' if c < 4 and not args.no_paper else 'random'} {p.model.formulation}/"
+            f"{p.model.waviness_phase} {p.operation.speed_rpm:.0f} rpm"
+        )
         worst = np.unravel_index(np.argmax(np.where(s, np.abs(r["ratio"][c] - 1), -1)), s.shape) if s.any() else None
-        print(f"{label}: status sim {r['sim_status'][c]} hb {r['state'].status[c]} it {r['state'].iterations[c]}, "
-              f"{s.sum()} line-channels >= 20 dB, max |HB/sim - 1| = {dev.max() if dev.size else np.nan:.2e}"
-              + (f" ({r['names'][worst[0]]} {CHANNELS[worst[1]]})" if worst else "")
-              + f", max |phase diff| = {np.abs(r['phase'][c][s]).max() if s.any() else np.nan:.2e} rad")
-        case = {"label": label, "formulation": p.model.formulation, "waviness_phase": p.model.waviness_phase,
-                "speed_rpm": p.operation.speed_rpm, "max_deviation": float(dev.max()) if dev.size else None,
-                "lines": []}
+        print(
+            f"{label}: status sim {r['sim_status'][c]} hb {r['state'].status[c]} it {r['state'].iterations[c]}, "
+            f"{s.sum()} line-channels >= 20 dB, max |HB/sim - 1| = {dev.max() if dev.size else np.nan:.2e}"
+            + (f" ({r['names'][worst[0]]} {CHANNELS[worst[1]]})" if worst else "")
+            + f", max |phase diff| = {np.abs(r['phase'][c][s]).max() if s.any() else np.nan:.2e} rad"
+        )
+        case = {
+            "label": label,
+            "formulation": p.model.formulation,
+            "waviness_phase": p.model.waviness_phase,
+            "speed_rpm": p.operation.speed_rpm,
+            "max_deviation": float(dev.max()) if dev.size else None,
+            "lines": [],
+        }
         if c >= (0 if args.no_paper else 4):
-            case["waviness"] = {sf: [[h.order, h.amplitude, h.phase] for h in getattr(p.waviness, sf)]
-                                for sf in ("inner_radial", "outer_radial")}
+            case["waviness"] = {
+                sf: [[h.order, h.amplitude, h.phase] for h in getattr(p.waviness, sf)]
+                for sf in ("inner_radial", "outer_radial")
+            }
         for k, ch in zip(*np.nonzero(s)):
-            case["lines"].append({"peak": r["names"][k], "channel": CHANNELS[ch],
-                                  "integrator": float(r["ref"].peak_amplitude.values[c, k, ch]),
-                                  "integrator_phase": float(r["ref"].peak_phase.values[c, k, ch]),
-                                  "above_floor": float(r["ref"].peak_above_floor.values[c, k, ch]),
-                                  "hb": float(r["mine"].peak_amplitude.values[c, k, ch]),
-                                  "deviation": float(r["ratio"][c, k, ch] - 1)})
+            case["lines"].append(
+                {
+                    "peak": r["names"][k],
+                    "channel": CHANNELS[ch],
+                    "integrator": float(r["ref"].peak_amplitude.values[c, k, ch]),
+                    "integrator_phase": float(r["ref"].peak_phase.values[c, k, ch]),
+                    "above_floor": float(r["ref"].peak_above_floor.values[c, k, ch]),
+                    "hb": float(r["mine"].peak_amplitude.values[c, k, ch]),
+                    "deviation": float(r["ratio"][c, k, ch] - 1),
+                }
+            )
         record["cases"].append(case)
     if args.output:
         with open(args.output, "w") as fh:

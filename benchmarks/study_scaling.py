@@ -53,8 +53,11 @@ def _run(folder: Path, n: int, t_end: float, extra: list[str]) -> tuple[float, f
         out.unlink()
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(out), "--no-progress", *extra],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(out), "--no-progress", *extra],
+        check=True,
+        capture_output=True,
+    )
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # the largest child so far [KiB]
     return wall, max(peak, before) / 1024
@@ -62,10 +65,16 @@ def _run(folder: Path, n: int, t_end: float, extra: list[str]) -> tuple[float, f
 
 def workers(folder: Path, n: int) -> None:
     t_end = 0.2
-    print(f"{n} wheels, {t_end} s simulated each (0.18 s settled window), 5000 rpm, end to end incl. NetCDF parts and final file")
+    print(
+        f"{n} wheels, {t_end} s simulated each (0.18 s settled window), 5000 rpm, end to end incl. NetCDF parts and final file"
+    )
     print("| executor | chunk size | wall [s] | configurations / min | config-s / s |")
     print("|---|---:|---:|---:|---:|")
-    for label, extra in (("in process", []), ("Dask, 1 worker", ["--workers", "1"]), ("Dask, 2 workers", ["--workers", "2"])):
+    for label, extra in (
+        ("in process", []),
+        ("Dask, 1 worker", ["--workers", "1"]),
+        ("Dask, 2 workers", ["--workers", "2"]),
+    ):
         for chunk in (64, 256):
             wall, _ = _run(folder, n, t_end, extra + ["--chunk-size", str(chunk)])
             print(f"| {label} | {chunk} | {wall:.1f} | {60 * n / wall:.0f} | {n * t_end / wall:.2f} |", flush=True)

@@ -33,13 +33,19 @@ def main() -> None:
 
     start = time.perf_counter()
     simulate(t_end=2 * DEFAULT_DT * 5, sample_rate=1 / (2 * DEFAULT_DT))
-    print(f"first call (Taichi init, compile or cache load of both kernels, a 10-step run): {time.perf_counter() - start:.2f} s")
+    print(
+        f"first call (Taichi init, compile or cache load of both kernels, a 10-step run): {time.perf_counter() - start:.2f} s"
+    )
     info = mk.runtime_info()
-    print(f"step {DEFAULT_DT:g} s, RK4 (4 right-hand sides a step), 2 bearings x 12 balls; "
-          f"arch {info.arch}, precision {info.precision}")
+    print(
+        f"step {DEFAULT_DT:g} s, RK4 (4 right-hand sides a step), 2 bearings x 12 balls; "
+        f"arch {info.arch}, precision {info.precision}"
+    )
     print()
-    print("| configurations | wall [s] | start-up [s] | integration [s] | config-s / s, end to end "
-          "| config-s / s, integration | right-hand side [us, per configuration] |")
+    print(
+        "| configurations | wall [s] | start-up [s] | integration [s] | config-s / s, end to end "
+        "| config-s / s, integration | right-hand side [us, per configuration] |"
+    )
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for n in sizes:
         speeds = np.linspace(1000.0, 5000.0, n)
@@ -49,22 +55,28 @@ def main() -> None:
         integration = ds.attrs["wall_time_integration_s"]
         rhs = 4 * round(args.t_end / DEFAULT_DT) * n
         assert int(ds.status.max()) == 0
-        print(f"| {n} | {wall:.2f} | {wall - integration:.2f} | {integration:.2f} | {n * args.t_end / wall:.2f} "
-              f"| {n * args.t_end / integration:.2f} | {1e6 * integration / rhs:.2f} |")
+        print(
+            f"| {n} | {wall:.2f} | {wall - integration:.2f} | {integration:.2f} | {n * args.t_end / wall:.2f} "
+            f"| {n * args.t_end / integration:.2f} | {1e6 * integration / rhs:.2f} |"
+        )
     print()
     if args.no_ball_share:
         return
     costs = {}
     for n_balls in (6, 12):
-        params = mk.Parameters.paper().replace(bearing=dataclasses.replace(mk.Parameters.paper().bearing, n_balls=n_balls),
-                                               waviness=mk.Waviness.paper_case(n_balls=n_balls))
+        params = mk.Parameters.paper().replace(
+            bearing=dataclasses.replace(mk.Parameters.paper().bearing, n_balls=n_balls),
+            waviness=mk.Waviness.paper_case(n_balls=n_balls),
+        )
         ds = simulate([params] * 256, t_end=args.t_end, sample_rate=1000.0)
         costs[n_balls] = ds.attrs["wall_time_integration_s"] / (4 * round(args.t_end / DEFAULT_DT) * 256)
     per_ball = (costs[12] - costs[6]) / (2 * 6)  # per ball of the pair, per right-hand side
     share = per_ball * 24 / costs[12]
     share_text = f"{100 * share:.0f} %" if share < 0.95 else "all but the noise (>= 95 %)"
-    print(f"ball solves: {1e9 * per_ball:.0f} ns per ball per right-hand side (both cores), "
-          f"{share_text} of the right-hand side (256 configurations, 12 balls)")
+    print(
+        f"ball solves: {1e9 * per_ball:.0f} ns per ball per right-hand side (both cores), "
+        f"{share_text} of the right-hand side (256 configurations, 12 balls)"
+    )
     print()
     print("The paper: 18,760 s of computing for 1 s of one wheel (MATLAB ODE45), i.e. 5.3e-5 config-s / s.")
 

@@ -15,24 +15,70 @@ catalogue, line fit, PSD), ``mk.study`` (study files, runs, sensitivity and tole
 import importlib as _importlib
 
 from ._config_io import dump_parameters, load_parameters, parameters_from_toml, parameters_to_toml
-from ._params import (BearingGeometry, Harmonic, Lubricant, Material, ModelOptions, Operation, Parameters,
-                      Waviness, Wheel)
+from ._params import (
+    BearingGeometry,
+    Harmonic,
+    Lubricant,
+    Material,
+    ModelOptions,
+    Operation,
+    Parameters,
+    Waviness,
+    Wheel,
+)
 from ._runtime import ensure_runtime, runtime_info
-from .bearing import (ball_kinematics, bearing_force, film_coefficient, hertz_contact, solve_load_distribution)
+from .bearing import ball_kinematics, bearing_force, film_coefficient, hertz_contact, solve_load_distribution
 
 __version__ = "0.1.0"
 
 #: The public subpackages, imported lazily on first attribute access (``mk.linear``).
-SUBPACKAGES = ("bearing", "system", "linear", "dynamics", "spectra", "study", "io", "disturbance", "plotting",
-               "steady", "tolerance")
+SUBPACKAGES = (
+    "bearing",
+    "system",
+    "linear",
+    "dynamics",
+    "spectra",
+    "study",
+    "io",
+    "disturbance",
+    "plotting",
+    "steady",
+    "tolerance",
+)
 
 __all__ = [
-    "BearingGeometry", "Harmonic", "Lubricant", "Material", "ModelOptions", "Operation", "Parameters",
-    "Waviness", "Wheel", "dump_parameters", "load_parameters", "parameters_from_toml", "parameters_to_toml",
-    "ensure_runtime", "runtime_info", "ball_kinematics", "film_coefficient", "hertz_contact",
-    "solve_load_distribution", "bearing_force", "__version__",
+    "BearingGeometry",
+    "Harmonic",
+    "Lubricant",
+    "Material",
+    "ModelOptions",
+    "Operation",
+    "Parameters",
+    "Waviness",
+    "Wheel",
+    "dump_parameters",
+    "load_parameters",
+    "parameters_from_toml",
+    "parameters_to_toml",
+    "ensure_runtime",
+    "runtime_info",
+    "ball_kinematics",
+    "film_coefficient",
+    "hertz_contact",
+    "solve_load_distribution",
+    "bearing_force",
+    "__version__",
     # the subpackages (SUBPACKAGES), imported at first use
-    "bearing", "system", "linear", "dynamics", "spectra", "study", "io", "disturbance", "plotting", "steady",
+    "bearing",
+    "system",
+    "linear",
+    "dynamics",
+    "spectra",
+    "study",
+    "io",
+    "disturbance",
+    "plotting",
+    "steady",
     "tolerance",
 ]
 

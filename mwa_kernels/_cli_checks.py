@@ -68,8 +68,12 @@ def error_message(exc: BaseException) -> str:
     with what to do."""
     if isinstance(exc, MemoryError):
         detail = f" ({exc})" if str(exc) else ""
-        return (f"out of memory{detail}: ask for less (fewer configurations or speeds, a shorter --t-end, a "
-                "lower --sample-rate)")
-    if isinstance(exc, OSError) and exc.strerror:  # "[Errno 30] Read-only file system: 'x'" -> "x: Read-only file system"
+        return (
+            f"out of memory{detail}: ask for less (fewer configurations or speeds, a shorter --t-end, a "
+            "lower --sample-rate)"
+        )
+    if (
+        isinstance(exc, OSError) and exc.strerror
+    ):  # "[Errno 30] Read-only file system: 'x'" -> "x: Read-only file system"
         return f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
     return str(exc) if str(exc) else type(exc).__name__

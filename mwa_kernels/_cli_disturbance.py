@@ -18,10 +18,15 @@ def add_disturbance_command(sub) -> None:
     """Add the ``disturbance`` subcommand to the subparsers ``sub`` (run it with run_disturbance)."""
     p = sub.add_parser("disturbance", help="fit the empirical disturbance model A_i = C_i Omega^2 to a run-up result")
     p.add_argument("runup", metavar="RUNUP.nc", help="run-up study result (one configuration per speed)")
-    p.add_argument("-o", "--output", metavar="TABLE.csv",
-                   help="write the table as CSV and the model dataset next to it as TABLE.nc")
-    p.add_argument("--family", choices=list(FAMILIES),
-                   help="fit, print and plot this load family only (default: all three)")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="TABLE.csv",
+        help="write the table as CSV and the model dataset next to it as TABLE.nc",
+    )
+    p.add_argument(
+        "--family", choices=list(FAMILIES), help="fit, print and plot this load family only (default: all three)"
+    )
     p.add_argument("--plot", metavar="FIG.png", help="save the figure of the model (the --family, or radial_force)")
     p.add_argument("--top", type=int, default=6, metavar="K", help="lines drawn over speed in the figure (default 6)")
 
@@ -42,19 +47,35 @@ def disturbance_table_text(model, family: str | None = None) -> str:
     table = model.table(family)
     attrs = model.dataset.attrs
     factor = float(attrs.get("amplification_factor", 2.0))
-    lines = [f"Empirical disturbance model A_i = C_i Omega^2 (Omega in rad/s; Masterson et al. 2002)",
-             f"  amplified: A / (C Omega^2) > {factor:g}, attenuated: < 1/{factor:g} (the model misses these)", ""]
+    lines = [
+        "Empirical disturbance model A_i = C_i Omega^2 (Omega in rad/s; Masterson et al. 2002)",
+        f"  amplified: A / (C Omega^2) > {factor:g}, attenuated: < 1/{factor:g} (the model misses these)",
+        "",
+    ]
     table = table.assign(line=[f"{x} = {a}" if a else x for x, a in zip(table.line, table.aliases)])
     width = max([4, *(len(str(x)) for x in table.line)])
-    head = (f"{'family':<14} {'line':<{width}} {'h':>9} {'C':>10} {'unit':<5} {'residual':>8} "
-            f"{'speeds [rpm]':>13} {'n':>3}  amplified / attenuated")
+    head = (
+        f"{'family':<14} {'line':<{width}} {'h':>9} {'C':>10} {'unit':<5} {'residual':>8} "
+        f"{'speeds [rpm]':>13} {'n':>3}  amplified / attenuated"
+    )
     lines += [head, "-" * len(head)]
     for row in table.itertuples(index=False):
         speeds = f"{row.speed_min_rpm:.0f}-{row.speed_max_rpm:.0f}"
-        ranges = "; ".join(x for x in (row.amplified_ranges and f"up {row.amplified_ranges}",
-                                       row.attenuated_ranges and f"down {row.attenuated_ranges}") if x) or "-"
-        lines.append(f"{row.family:<14} {row.line:<{width}} {_text(row.h, '9.5f')} {_text(row.C, '10.4g')} "
-                     f"{row.unit:<5} {_text(row.fit_residual, '8.3f')} {speeds:>13} {row.n_speeds:>3}  {ranges}")
+        ranges = (
+            "; ".join(
+                x
+                for x in (
+                    row.amplified_ranges and f"up {row.amplified_ranges}",
+                    row.attenuated_ranges and f"down {row.attenuated_ranges}",
+                )
+                if x
+            )
+            or "-"
+        )
+        lines.append(
+            f"{row.family:<14} {row.line:<{width}} {_text(row.h, '9.5f')} {_text(row.C, '10.4g')} "
+            f"{row.unit:<5} {_text(row.fit_residual, '8.3f')} {speeds:>13} {row.n_speeds:>3}  {ranges}"
+        )
     if table.empty:
         lines.append("(no line could be fitted)")
     skipped = model.skipped(family)

@@ -17,12 +17,23 @@ def add_study_commands(sub) -> None:
     run.add_argument("--seed", type=int, metavar="S", help="seed of the random draws (default: the study's)")
     run.add_argument("--arch", choices=["cpu", "cuda"], help="Taichi backend (default cpu, or MWA_ARCH)")
     run.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
-    run.add_argument("--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes")
-    run.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the chunks on an existing dask.distributed cluster")
-    run.add_argument("--resume", action="store_true", help="continue an interrupted run from its OUT.nc.parts checkpoints")
-    run.add_argument("--skip-invalid", action="store_true",
-                     help="run the valid configurations and flag the invalid ones (default: an error before anything runs)")
-    run.add_argument("--chunk-size", type=int, metavar="K", help="configurations per batched kernel run (default: the study's)")
+    run.add_argument(
+        "--workers", type=int, metavar="N", help="run the chunks on a local Dask cluster of N worker processes"
+    )
+    run.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="run the chunks on an existing dask.distributed cluster"
+    )
+    run.add_argument(
+        "--resume", action="store_true", help="continue an interrupted run from its OUT.nc.parts checkpoints"
+    )
+    run.add_argument(
+        "--skip-invalid",
+        action="store_true",
+        help="run the valid configurations and flag the invalid ones (default: an error before anything runs)",
+    )
+    run.add_argument(
+        "--chunk-size", type=int, metavar="K", help="configurations per batched kernel run (default: the study's)"
+    )
 
     info = sub.add_parser("info", help="summarise a result dataset")
     info.add_argument("dataset", metavar="OUT.nc")
@@ -33,15 +44,25 @@ def add_study_commands(sub) -> None:
     plot.add_argument("-o", "--output", metavar="FIG.png", help="figure file (default OUT.<kind>.png)")
     plot.add_argument("--channel", default="bearing_Fy", help="channel (default bearing_Fy)")
     plot.add_argument("--config", type=int, default=0, help="configuration of a spectrum plot (default 0)")
-    plot.add_argument("--peak", default=None,
-                      help="line of an effect, map or mc plot (e.g. IF_4; effect: a comma-separated list); "
-                           "refused by the other kinds")
-    plot.add_argument("--by", default=None, help="input of an effect or waterfall plot (default speed_rpm for waterfalls)")
+    plot.add_argument(
+        "--peak",
+        default=None,
+        help="line of an effect, map or mc plot (e.g. IF_4; effect: a comma-separated list); "
+        "refused by the other kinds",
+    )
+    plot.add_argument(
+        "--by", default=None, help="input of an effect or waterfall plot (default speed_rpm for waterfalls)"
+    )
     plot.add_argument("--x", default=None, help="input along x of a map")
     plot.add_argument("--y", default=None, help="input along y of a map")
     plot.add_argument("--limit", type=float, default=None, help="amplitude limit of an mc plot [N or N m]")
-    plot.add_argument("--max-frequency", type=float, default=None, metavar="HZ",
-                      help="upper end of the frequency axis (spectrum, waterfall, psd, effect) or of a Campbell plot")
+    plot.add_argument(
+        "--max-frequency",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="upper end of the frequency axis (spectrum, waterfall, psd, effect) or of a Campbell plot",
+    )
     plot.add_argument("--cdf", action="store_true", help="mc plot: the empirical CDF instead of the histogram")
 
 
@@ -64,8 +85,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     if design.invalid:
         print(invalid_report(design), file=sys.stderr)
     try:
-        run_study_to_file(spec, output, design=design, progress=not args.no_progress, resume=args.resume,
-                          workers=args.workers, scheduler=args.scheduler, arch=args.arch)
+        run_study_to_file(
+            spec,
+            output,
+            design=design,
+            progress=not args.no_progress,
+            resume=args.resume,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            arch=args.arch,
+        )
     except KeyboardInterrupt:  # the lock is released, the finished parts are kept: say how to go on
         parts = output.with_name(output.name + ".parts")
         kept = f": the finished chunks are kept in {parts}, add --resume to continue" if parts.is_dir() else ""
@@ -90,8 +119,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         message = str(messages[status == code][0]).split(":")[0]
         print(f"  {int((status == code).sum())} x status {code}: {message}")
     if ((status == 0) & (lost > 0)).any():  # ran and can be trusted, but say so (balls_lost_contact)
-        print(f"  {int(((status == 0) & (lost > 0)).sum())} of the ok configurations lost ball contacts during "
-              "the run (balls_lost_contact)")
+        print(
+            f"  {int(((status == 0) & (lost > 0)).sum())} of the ok configurations lost ball contacts during "
+            "the run (balls_lost_contact)"
+        )
     return 0
 
 
@@ -108,8 +139,20 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     ds = read_dataset(args.dataset)
     output = Path(args.output) if args.output else Path(args.dataset).with_suffix(f".{args.kind}.png")
-    study_figure(ds, args.kind, output, channel=args.channel, config=args.config, peak=args.peak, by=args.by,
-                 x=args.x, y=args.y, limit=args.limit, max_frequency_hz=args.max_frequency, cdf=args.cdf)
+    study_figure(
+        ds,
+        args.kind,
+        output,
+        channel=args.channel,
+        config=args.config,
+        peak=args.peak,
+        by=args.by,
+        x=args.x,
+        y=args.y,
+        limit=args.limit,
+        max_frequency_hz=args.max_frequency,
+        cdf=args.cdf,
+    )
     print(f"wrote {output}")
     return 0
 

@@ -15,18 +15,29 @@ _SURFACES = ("inner_radial", "outer_radial")
 
 def add_tolerance_command(sub) -> None:
     """Add the ``tolerance`` subcommand to the subparsers ``sub`` (run it with run_tolerance)."""
-    p = sub.add_parser("tolerance", help="largest waviness tolerances meeting a line requirement (first order, "
-                                         "verified by the harmonic balance), or the gain table (--gains)")
+    p = sub.add_parser(
+        "tolerance",
+        help="largest waviness tolerances meeting a line requirement (first order, "
+        "verified by the harmonic balance), or the gain table (--gains)",
+    )
     p.add_argument("study", metavar="STUDY.toml", nargs="?", help="study file with a [tolerance] table")
-    p.add_argument("-o", "--output", metavar="OUT.nc | GAINS.csv",
-                   help="write the result dataset (NetCDF); with --gains the gain table as CSV and the gains "
-                        "dataset next to it as GAINS.nc")
-    p.add_argument("--plot", metavar="FIG.png", help="save P(exceed) against the tolerance (two tolerances: and the Pareto set)")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="OUT.nc | GAINS.csv",
+        help="write the result dataset (NetCDF); with --gains the gain table as CSV and the gains "
+        "dataset next to it as GAINS.nc",
+    )
+    p.add_argument(
+        "--plot", metavar="FIG.png", help="save P(exceed) against the tolerance (two tolerances: and the Pareto set)"
+    )
     p.add_argument("--gains", action="store_true", help="print (and with -o write) the first-order gain table")
     p.add_argument("--gains-from", metavar="GAINS.nc", help="use this gains dataset instead of computing it")
     p.add_argument("--config", metavar="FILE.toml", help="--gains without a study: parameter overrides")
     p.add_argument("--speeds", metavar="S1,S2,...", help="--gains without a study: speeds [rpm]")
-    p.add_argument("--surfaces", metavar="A,B", help=f"--gains without a study: surfaces (default {','.join(_SURFACES)})")
+    p.add_argument(
+        "--surfaces", metavar="A,B", help=f"--gains without a study: surfaces (default {','.join(_SURFACES)})"
+    )
     p.add_argument("--orders", metavar="A:B", default="1:30", help="--gains without a study: orders (default 1:30)")
     p.add_argument("--wheels", type=int, metavar="N", help="override tolerance.wheels")
     p.add_argument("--seed", type=int, metavar="S", help="override tolerance.seed")

@@ -17,21 +17,42 @@ _SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball
 def add_waviness_command(sub) -> None:
     """Add the ``waviness`` subcommand to the subparsers ``sub``."""
     p = sub.add_parser("waviness", help="fit a measured waviness profile with harmonics (order, amplitude, phase)")
-    p.add_argument("profile", metavar="PROFILE", help="the profile: CSV (angle, deviation, units in the header) or NetCDF")
-    p.add_argument("--orders", default=None, metavar="LOW:HIGH",
-                   help="order range kept (lower orders are fitted too and reported as removed; default 1:60, "
-                        "or as many as the points determine)")
-    p.add_argument("--threshold", type=float, default=0.0, metavar="M",
-                   help="drop harmonics of amplitude below this [m] (default 0)")
+    p.add_argument(
+        "profile", metavar="PROFILE", help="the profile: CSV (angle, deviation, units in the header) or NetCDF"
+    )
+    p.add_argument(
+        "--orders",
+        default=None,
+        metavar="LOW:HIGH",
+        help="order range kept (lower orders are fitted too and reported as removed; default 1:60, "
+        "or as many as the points determine)",
+    )
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="drop harmonics of amplitude below this [m] (default 0)",
+    )
     p.add_argument("--angle-unit", metavar="UNIT", help="angle unit if the file does not give it (rad, deg)")
-    p.add_argument("--deviation-unit", metavar="UNIT", help="deviation unit if the file does not give it (m, mm, um, nm)")
+    p.add_argument(
+        "--deviation-unit", metavar="UNIT", help="deviation unit if the file does not give it (m, mm, um, nm)"
+    )
     p.add_argument("--angle-column", metavar="NAME", help="the angle column or variable (default: angle)")
     p.add_argument("--deviation-column", metavar="NAME", help="the deviation column or variable (default: deviation)")
-    p.add_argument("--surface", choices=_SURFACES, default="inner_radial",
-                   help="the surface the profile is of: sets the phases in the --convention (default inner_radial)")
-    p.add_argument("--convention", choices=("paper", "geometric"), default="geometric",
-                   help="phase convention of the printed harmonics (model.waviness_phase; default geometric, "
-                        "the surface's own angle)")
+    p.add_argument(
+        "--surface",
+        choices=_SURFACES,
+        default="inner_radial",
+        help="the surface the profile is of: sets the phases in the --convention (default inner_radial)",
+    )
+    p.add_argument(
+        "--convention",
+        choices=("paper", "geometric"),
+        default="geometric",
+        help="phase convention of the printed harmonics (model.waviness_phase; default geometric, "
+        "the surface's own angle)",
+    )
     p.add_argument("--plot", metavar="FIG.png", help="save the profile (polar and unrolled) with its reconstruction")
     p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 
@@ -48,17 +69,24 @@ def _orders(text: str | None) -> tuple[int, int] | None:
 
 def waviness_table_text(fit, harmonics, surface: str, convention: str) -> str:
     """The fit as fixed-width text: what was fitted and removed, then one harmonic per line."""
-    lines = [f"Waviness profile {fit.source}: {fit.n_points} points "
-             f"({'equally' if fit.equally_spaced else 'unequally'} spaced), orders {fit.order_range[0]}-{fit.order_range[1]}",
-             f"  profile RMS {fit.profile_rms * 1e6:.5g} um, residual RMS {fit.residual_rms * 1e6:.5g} um, "
-             f"condition number {fit.condition:.3g}",
-             f"  removed: mean {fit.mean * 1e6:.5g} um"
-             + "".join(f", order {n} ({'eccentricity' if n == 1 else 'low order'}) {a * 1e6:.5g} um at {p:.4f} rad"
-                       for n, a, p in fit.removed)]
+    lines = [
+        f"Waviness profile {fit.source}: {fit.n_points} points "
+        f"({'equally' if fit.equally_spaced else 'unequally'} spaced), orders {fit.order_range[0]}-{fit.order_range[1]}",
+        f"  profile RMS {fit.profile_rms * 1e6:.5g} um, residual RMS {fit.residual_rms * 1e6:.5g} um, "
+        f"condition number {fit.condition:.3g}",
+        f"  removed: mean {fit.mean * 1e6:.5g} um"
+        + "".join(
+            f", order {n} ({'eccentricity' if n == 1 else 'low order'}) {a * 1e6:.5g} um at {p:.4f} rad"
+            for n, a, p in fit.removed
+        ),
+    ]
     if fit.dropped:
         lines.append(f"  {fit.dropped} orders below the threshold {fit.threshold:g} m dropped")
-    lines += [f"  harmonics of {surface} in the {convention} convention: A cos(n x + phase), x as docs/model.md section 3",
-              "", f"  {'order':>5}  {'amplitude [um]':>14}  {'phase [rad]':>11}"]
+    lines += [
+        f"  harmonics of {surface} in the {convention} convention: A cos(n x + phase), x as docs/model.md section 3",
+        "",
+        f"  {'order':>5}  {'amplitude [um]':>14}  {'phase [rad]':>11}",
+    ]
     lines += [f"  {h.order:5d}  {h.amplitude * 1e6:14.6g}  {h.phase:11.6f}" for h in harmonics]
     if not harmonics:
         lines.append("  (none above the threshold)")
@@ -73,14 +101,22 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(f"--threshold = {args.threshold} m is out of range: must be >= 0 m")
     if args.plot and Path(args.plot).is_dir():
         raise IsADirectoryError(f"--plot {args.plot}: is a directory")
-    profile = read_profile(args.profile, angle_unit=args.angle_unit, deviation_unit=args.deviation_unit,
-                           angle_column=args.angle_column, deviation_column=args.deviation_column)
+    profile = read_profile(
+        args.profile,
+        angle_unit=args.angle_unit,
+        deviation_unit=args.deviation_unit,
+        angle_column=args.angle_column,
+        deviation_column=args.deviation_column,
+    )
     fit = fit_profile(profile, _orders(args.orders), args.threshold)
     harmonics = fit.harmonics(args.convention, args.surface)
     if args.json:
         report = fit.summary()
-        report.update(surface=args.surface, convention=args.convention,
-                      harmonics=[{"order": h.order, "amplitude": h.amplitude, "phase": h.phase} for h in harmonics])
+        report.update(
+            surface=args.surface,
+            convention=args.convention,
+            harmonics=[{"order": h.order, "amplitude": h.amplitude, "phase": h.phase} for h in harmonics],
+        )
         print(json.dumps(report))
     else:
         print(waviness_table_text(fit, harmonics, args.surface, args.convention))

@@ -111,8 +111,7 @@ def parameters_to_toml(params: Parameters) -> str:
         obj = getattr(params, sec.name)
         lines.append(f"[{sec.name}]  # {sec.metadata['doc']}")
         if isinstance(obj, Waviness):
-            lines.append("# order [-], amplitude [m], phase [rad]; phase convention: "
-                         "[model].waviness_phase")
+            lines.append("# order [-], amplitude [m], phase [rad]; phase convention: [model].waviness_phase")
         for f in dataclasses.fields(obj):
             value = data[sec.name][f.name]
             if value is None:  # an optional key not set (TOML has no null): shown, commented out
@@ -215,6 +214,11 @@ def dump_parameters(params: Parameters, path: str | os.PathLike[str]) -> None:
         the parameters to write.
     path : str or os.PathLike
         the file to write.
+
+    Returns
+    -------
+    None
+        the file is written (replaced where it exists).
     """
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(parameters_to_toml(params))

@@ -17,15 +17,23 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-__all__ = ["BearingGeometry", "Material", "Lubricant", "Harmonic", "Waviness", "Wheel",
-           "Operation", "ModelOptions", "Parameters"]
+__all__ = [
+    "BearingGeometry",
+    "Material",
+    "Lubricant",
+    "Harmonic",
+    "Waviness",
+    "Wheel",
+    "Operation",
+    "ModelOptions",
+    "Parameters",
+]
 
 
 # --------------------------------------------------------------------------- helpers
 
 
-def _p(default: Any = dataclasses.MISSING, unit: str = "-", doc: str = "", *,
-       kind: str = "float", **rules: Any) -> Any:
+def _p(default: Any = dataclasses.MISSING, unit: str = "-", doc: str = "", *, kind: str = "float", **rules: Any) -> Any:
     """A dataclass field whose metadata holds unit, doc, kind and range rules."""
     return field(default=default, metadata={"unit": unit, "doc": doc, "kind": kind, **rules})
 
@@ -42,8 +50,7 @@ def _u(unit: str) -> str:
 
 
 def _wrong_type(label: str, value: Any, expected: str) -> ValueError:
-    return ValueError(f"{label} = {value!r} has the wrong type {type(value).__name__}: "
-                      f"expected {expected}")
+    return ValueError(f"{label} = {value!r} has the wrong type {type(value).__name__}: expected {expected}")
 
 
 def _as_number(label: str, value: Any, unit: str, integer: bool = False) -> Any:
@@ -65,12 +72,17 @@ def _as_list(label: str, value: Any, expected: str) -> list[Any]:
     return list(value)
 
 
-_RULES = {"min": (">=", operator.ge, "["), "min_exclusive": (">", operator.gt, "("),
-          "max": ("<=", operator.le, "]"), "max_exclusive": ("<", operator.lt, ")")}
+_RULES = {
+    "min": (">=", operator.ge, "["),
+    "min_exclusive": (">", operator.gt, "("),
+    "max": ("<=", operator.le, "]"),
+    "max_exclusive": ("<", operator.lt, ")"),
+}
 
 
-def _check_range(label: str, value: float, unit: str, rules: Mapping[str, Any],
-                 integer: bool = False, bound_name: str | None = None) -> None:
+def _check_range(
+    label: str, value: float, unit: str, rules: Mapping[str, Any], integer: bool = False, bound_name: str | None = None
+) -> None:
     """Raise unless ``value`` meets the min/max ``rules``; ``bound_name`` names a bound that
     comes from another field (e.g. 'ball_diameter/2')."""
     bounds = [(_RULES[k], rules[k]) for k in _RULES if k in rules]
@@ -82,8 +94,9 @@ def _check_range(label: str, value: float, unit: str, rules: Mapping[str, Any],
     else:
         (op, _, _), b = bounds[0]
         text = f"{op} {bound_name + ' = ' if bound_name else ''}{_fmt(b)}{_u(unit)}"
-    raise ValueError(f"{label} = {_fmt(value)}{_u(unit)} is out of range: must be "
-                     f"{'an integer ' if integer else ''}{text}")
+    raise ValueError(
+        f"{label} = {_fmt(value)}{_u(unit)} is out of range: must be {'an integer ' if integer else ''}{text}"
+    )
 
 
 def _validate_fields(obj: Any) -> None:
@@ -145,45 +158,71 @@ class BearingGeometry:
     n_balls: int = _p(12, "-", "number of balls N_b", kind="int", min=3)
     ball_diameter: float = _p(6e-3, "m", "ball diameter d_b", **_POS)
     pitch_diameter: float = _p(31e-3, "m", "pitch diameter d_e", **_POS)
-    contact_angle_deg: float | None = _p(None, "deg", "nominal (free) contact angle beta0; 15 deg (Table 2) "
-                                         "unless diametral_clearance is given", kind="optional",
-                                         min=0.0, max_exclusive=45.0)
-    diametral_clearance: float | None = _p(None, "m", "diametral clearance P_d, instead of contact_angle_deg: "
-                                           "cos beta_f = 1 - P_d / (2 A_0), A_0 = r_gi + r_go - d_b "
-                                           "(docs/model.md, Clearance)", kind="optional", min=0.0)
+    contact_angle_deg: float | None = _p(
+        None,
+        "deg",
+        "nominal (free) contact angle beta0; 15 deg (Table 2) unless diametral_clearance is given",
+        kind="optional",
+        min=0.0,
+        max_exclusive=45.0,
+    )
+    diametral_clearance: float | None = _p(
+        None,
+        "m",
+        "diametral clearance P_d, instead of contact_angle_deg: "
+        "cos beta_f = 1 - P_d / (2 A_0), A_0 = r_gi + r_go - d_b "
+        "(docs/model.md, Clearance)",
+        kind="optional",
+        min=0.0,
+    )
     inner_groove_radius: float = _p(3.1e-3, "m", "inner groove curvature radius r_gi", **_POS)
     outer_groove_radius: float = _p(3.1e-3, "m", "outer groove curvature radius r_go", **_POS)
     raceway_control_inner: float = _p(1.0, "-", "raceway-control coefficient lambda_i", **_NONNEG)
     raceway_control_outer: float = _p(1.0, "-", "raceway-control coefficient lambda_o", **_NONNEG)
-    ball_diameter_deviations: tuple[float, ...] = field(default=(), metadata={
-        "unit": "m", "kind": "floats", "doc": "per-ball diameter deviation from ball_diameter (the ball set's "
-        "size variation, ISO 3290-1 ball grades); empty: every ball d_b (docs/model.md, Ball-size variation)"})
+    ball_diameter_deviations: tuple[float, ...] = field(
+        default=(),
+        metadata={
+            "unit": "m",
+            "kind": "floats",
+            "doc": "per-ball diameter deviation from ball_diameter (the ball set's "
+            "size variation, ISO 3290-1 ball grades); empty: every ball d_b (docs/model.md, Ball-size variation)",
+        },
+    )
 
     def __post_init__(self) -> None:
         _validate_fields(self)
         label = "bearing.ball_diameter_deviations"
         deviations = _as_list(label, self.ball_diameter_deviations, "a list of real numbers [m]")
-        object.__setattr__(self, "ball_diameter_deviations", tuple(
-            _as_number(f"{label}[{j}]", v, "m") for j, v in enumerate(deviations)))
+        object.__setattr__(
+            self,
+            "ball_diameter_deviations",
+            tuple(_as_number(f"{label}[{j}]", v, "m") for j, v in enumerate(deviations)),
+        )
         d_b = self.ball_diameter
-        _check_range("bearing.pitch_diameter", self.pitch_diameter, "m",
-                     {"min_exclusive": d_b}, bound_name="ball_diameter")
+        _check_range(
+            "bearing.pitch_diameter", self.pitch_diameter, "m", {"min_exclusive": d_b}, bound_name="ball_diameter"
+        )
         for name in ("inner_groove_radius", "outer_groove_radius"):
             # r_g <= r_b would give a conformal or negative groove offset L0 = r_g - r_b.
-            _check_range(f"bearing.{name}", getattr(self, name), "m",
-                         {"min_exclusive": d_b / 2}, bound_name="ball_diameter/2")
+            _check_range(
+                f"bearing.{name}", getattr(self, name), "m", {"min_exclusive": d_b / 2}, bound_name="ball_diameter/2"
+            )
         self._check_clearance()
         n_dev = len(self.ball_diameter_deviations)
         if n_dev not in (0, self.n_balls):
-            raise ValueError(f"bearing.ball_diameter_deviations has {n_dev} entries: must be empty or one "
-                             f"per ball (bearing.n_balls = {self.n_balls})")
+            raise ValueError(
+                f"bearing.ball_diameter_deviations has {n_dev} entries: must be empty or one "
+                f"per ball (bearing.n_balls = {self.n_balls})"
+            )
         for j, dev in enumerate(self.ball_diameter_deviations):
             # the deviation acts as an interference at both contacts, with the Hertz constants and the
             # ball's mass kept at d_b: an error of |dev| / d_b relative, so the deviation stays small
             if abs(dev) > MAX_DIAMETER_DEVIATION * d_b:
-                raise ValueError(f"bearing.ball_diameter_deviations[{j}] = {_fmt(dev)} m is out of range: "
-                                 f"must be in [-{_fmt(MAX_DIAMETER_DEVIATION * d_b)}, "
-                                 f"{_fmt(MAX_DIAMETER_DEVIATION * d_b)}] m (ball_diameter / 100)")
+                raise ValueError(
+                    f"bearing.ball_diameter_deviations[{j}] = {_fmt(dev)} m is out of range: "
+                    f"must be in [-{_fmt(MAX_DIAMETER_DEVIATION * d_b)}, "
+                    f"{_fmt(MAX_DIAMETER_DEVIATION * d_b)}] m (ball_diameter / 100)"
+                )
 
     def _check_clearance(self) -> None:
         """The contact angle, or the free contact angle from the clearance (docs/model.md, Clearance)."""
@@ -192,20 +231,24 @@ class BearingGeometry:
                 object.__setattr__(self, "contact_angle_deg", DEFAULT_CONTACT_ANGLE_DEG)
             return
         if self.contact_angle_deg is not None:
-            raise ValueError(f"bearing.contact_angle_deg = {_fmt(self.contact_angle_deg)} deg and "
-                             f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m are both given: "
-                             "give one of them (the free contact angle follows from the clearance and the "
-                             "groove radii)")
+            raise ValueError(
+                f"bearing.contact_angle_deg = {_fmt(self.contact_angle_deg)} deg and "
+                f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m are both given: "
+                "give one of them (the free contact angle follows from the clearance and the "
+                "groove radii)"
+            )
         a0 = self.groove_centre_distance
         cos_f = 1.0 - self.diametral_clearance / (2.0 * a0)
         limit = 2.0 * a0 * (1.0 - math.cos(math.radians(45.0)))
         if not self.diametral_clearance < limit:
             angle = math.degrees(math.acos(max(cos_f, -1.0)))
-            raise ValueError(f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m does not fit the "
-                             f"geometry: with A_0 = inner_groove_radius + outer_groove_radius - ball_diameter = "
-                             f"{a0:.6g} m it gives a free contact angle (bearing.contact_angle_deg) of "
-                             f"{angle:.4g} deg, which must be in [0, 45) deg: diametral_clearance must be "
-                             f"< {limit:.6g} m")
+            raise ValueError(
+                f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m does not fit the "
+                f"geometry: with A_0 = inner_groove_radius + outer_groove_radius - ball_diameter = "
+                f"{a0:.6g} m it gives a free contact angle (bearing.contact_angle_deg) of "
+                f"{angle:.4g} deg, which must be in [0, 45) deg: diametral_clearance must be "
+                f"< {limit:.6g} m"
+            )
 
     # Derived quantities, docs/model.md section 1 ("Derived") and section 4 (L_i0, L_o0).
     @property
@@ -299,8 +342,7 @@ class Material:
     _SECTION: ClassVar[str] = "material"
 
     elastic_modulus: float = _p(2.075e11, "Pa", "elastic modulus E", **_POS)
-    poisson_ratio: float = _p(0.3, "-", "Poisson's ratio nu", min_exclusive=-1.0,
-                              max_exclusive=0.5)
+    poisson_ratio: float = _p(0.3, "-", "Poisson's ratio nu", min_exclusive=-1.0, max_exclusive=0.5)
     density: float = _p(7800.0, "kg/m^3", "density rho", **_POS)
 
     def __post_init__(self) -> None:
@@ -319,11 +361,15 @@ class Lubricant:
     _SECTION: ClassVar[str] = "lubricant"
 
     viscosity: float = _p(1.2e-3, "Pa s", "viscosity at ambient pressure eta0", **_POS)
-    pressure_viscosity: float = _p(2.2e-8, "1/Pa", "pressure-viscosity coefficient alpha_p",
-                                   **_NONNEG)
-    traction_coefficient: float = _p(DEFAULT_TRACTION_COEFFICIENT, "-", "traction coefficient mu: the "
-                                     "raceway-control friction of a contact is limited to mu Q, smoothly "
-                                     "(docs/model.md, Friction)", **_POS)
+    pressure_viscosity: float = _p(2.2e-8, "1/Pa", "pressure-viscosity coefficient alpha_p", **_NONNEG)
+    traction_coefficient: float = _p(
+        DEFAULT_TRACTION_COEFFICIENT,
+        "-",
+        "traction coefficient mu: the "
+        "raceway-control friction of a contact is limited to mu Q, smoothly "
+        "(docs/model.md, Friction)",
+        **_POS,
+    )
 
     def __post_init__(self) -> None:
         _validate_fields(self)
@@ -340,8 +386,10 @@ class Harmonic:
     def __post_init__(self) -> None:
         _validate_fields(self)
         if self.order > MAX_WAVINESS_ORDER:
-            raise ValueError(f"order = {self.order} is out of range: must be <= {MAX_WAVINESS_ORDER} "
-                             "(MAX_WAVINESS_ORDER: higher orders are roughness, not waviness)")
+            raise ValueError(
+                f"order = {self.order} is out of range: must be <= {MAX_WAVINESS_ORDER} "
+                "(MAX_WAVINESS_ORDER: higher orders are roughness, not waviness)"
+            )
 
 
 _SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
@@ -378,15 +426,28 @@ class Waviness:
     outer_radial: tuple[Harmonic, ...] = _surface("outer-race radial waviness p_o")
     outer_axial: tuple[Harmonic, ...] = _surface("outer-race axial waviness q_o")
     ball: tuple[Harmonic, ...] = _surface("ball waviness w")
-    ball_phase_offsets: tuple[float, ...] = field(default=(), metadata={
-        "unit": "rad", "kind": "floats", "doc": "per-ball phase offset of the ball waviness"})
-    balls: tuple[tuple[Harmonic, ...], ...] = field(default=(), metadata={
-        "unit": "m", "kind": "ball_harmonics", "doc": "each ball's own waviness, added to `ball` (empty, or one "
-        "list of harmonics {order, amplitude, phase} or one {profile = ...} per ball)"})
-    profile_surfaces: tuple[str, ...] = field(default=(), metadata={
-        "unit": "-", "kind": "names", "doc": "surfaces fitted to a measured profile: their phases are the "
-        "surface's own angle, turned into the configuration's phase convention when used (docs/model.md, "
-        "Measured waviness)"})
+    ball_phase_offsets: tuple[float, ...] = field(
+        default=(), metadata={"unit": "rad", "kind": "floats", "doc": "per-ball phase offset of the ball waviness"}
+    )
+    balls: tuple[tuple[Harmonic, ...], ...] = field(
+        default=(),
+        metadata={
+            "unit": "m",
+            "kind": "ball_harmonics",
+            "doc": "each ball's own waviness, added to `ball` (empty, or one "
+            "list of harmonics {order, amplitude, phase} or one {profile = ...} per ball)",
+        },
+    )
+    profile_surfaces: tuple[str, ...] = field(
+        default=(),
+        metadata={
+            "unit": "-",
+            "kind": "names",
+            "doc": "surfaces fitted to a measured profile: their phases are the "
+            "surface's own angle, turned into the configuration's phase convention when used (docs/model.md, "
+            "Measured waviness)",
+        },
+    )
 
     def __post_init__(self) -> None:
         label = "waviness.profile_surfaces"
@@ -402,12 +463,12 @@ class Waviness:
         object.__setattr__(self, "profile_surfaces", tuple(n for n in _SURFACES if n in measured))
         label = "waviness.ball_phase_offsets"
         offsets = _as_list(label, self.ball_phase_offsets, "a list of real numbers [rad]")
-        object.__setattr__(self, "ball_phase_offsets", tuple(
-            _as_number(f"{label}[{j}]", v, "rad") for j, v in enumerate(offsets)))
+        object.__setattr__(
+            self, "ball_phase_offsets", tuple(_as_number(f"{label}[{j}]", v, "rad") for j, v in enumerate(offsets))
+        )
         label = "waviness.balls"
         balls = _as_list(label, self.balls, "a list with one surface per ball")
-        object.__setattr__(self, "balls", tuple(
-            _to_harmonics(f"{label}[{j}]", v) for j, v in enumerate(balls)))
+        object.__setattr__(self, "balls", tuple(_to_harmonics(f"{label}[{j}]", v) for j, v in enumerate(balls)))
 
     @classmethod
     def smooth(cls) -> Waviness:
@@ -481,8 +542,7 @@ class Wheel:
     _SECTION: ClassVar[str] = "wheel"
 
     flywheel_mass: float = _p(5.2, "kg", "flywheel mass m_fw", **_POS)
-    flywheel_diametral_inertia: float = _p(3.5e-2, "kg m^2", "flywheel diametral inertia I_d",
-                                           **_POS)
+    flywheel_diametral_inertia: float = _p(3.5e-2, "kg m^2", "flywheel diametral inertia I_d", **_POS)
     flywheel_polar_inertia: float = _p(7e-2, "kg m^2", "flywheel polar inertia I_p", **_POS)
     static_imbalance: float = _p(5e-6, "kg m", "static imbalance U_s", **_NONNEG)
     dynamic_imbalance: float = _p(4e-6, "kg m^2", "dynamic imbalance U_d", **_NONNEG)
@@ -504,9 +564,15 @@ class Wheel:
     bracket_stiffness_x: float = _p(1e8, "N/m", "bracket stiffness to ground k_fx", **_POS)
     bracket_stiffness_y: float = _p(1e8, "N/m", "bracket stiffness to ground k_fy", **_POS)
     bracket_stiffness_z: float = _p(1e9, "N/m", "bracket axial stiffness to ground k_fz", **_POS)
-    interface_reference_height: float = _p(0.0, "m", "height of the interface-moment reference point on "
-                                           "the axis above the mounting plane z = -l1 (docs/model.md, "
-                                           "Interface loads)", min=-1.0, max=1.0)
+    interface_reference_height: float = _p(
+        0.0,
+        "m",
+        "height of the interface-moment reference point on "
+        "the axis above the mounting plane z = -l1 (docs/model.md, "
+        "Interface loads)",
+        min=-1.0,
+        max=1.0,
+    )
 
     def __post_init__(self) -> None:
         _validate_fields(self)
@@ -524,8 +590,9 @@ class Operation:
     _SECTION: ClassVar[str] = "operation"
 
     speed_rpm: float = _p(5000.0, "rpm", "wheel speed Omega", min=0.0, max=100000.0)
-    preload: float = _p(82.8, "N", "axial preload F_a of each bearing (not in the paper: "
-                        "calibrated against Fig. 14)", **_POS)
+    preload: float = _p(
+        82.8, "N", "axial preload F_a of each bearing (not in the paper: calibrated against Fig. 14)", **_POS
+    )
     gravity: float = _p(9.81, "m/s^2", "gravity along -Z (0 in orbit)", **_NONNEG)
 
     def __post_init__(self) -> None:
@@ -538,20 +605,30 @@ class ModelOptions:
 
     _SECTION: ClassVar[str] = "model"
 
-    formulation: str = _p("consistent", "-", "'consistent' (docs/model.md) or 'paper' (literal "
-                          "Eqs. 13-14, 27, 41)", kind="choice", choices=("consistent", "paper"))
-    waviness_phase: str = _p("paper", "-", "waviness phase convention 'paper' or 'geometric'",
-                             kind="choice", choices=("paper", "geometric"))
-    hertz: str = _p("exact", "-", "Hertz ellipticity 'exact' or 'hamrock-brewe' approximation",
-                    kind="choice", choices=("exact", "hamrock-brewe"))
+    formulation: str = _p(
+        "consistent",
+        "-",
+        "'consistent' (docs/model.md) or 'paper' (literal Eqs. 13-14, 27, 41)",
+        kind="choice",
+        choices=("consistent", "paper"),
+    )
+    waviness_phase: str = _p(
+        "paper", "-", "waviness phase convention 'paper' or 'geometric'", kind="choice", choices=("paper", "geometric")
+    )
+    hertz: str = _p(
+        "exact",
+        "-",
+        "Hertz ellipticity 'exact' or 'hamrock-brewe' approximation",
+        kind="choice",
+        choices=("exact", "hamrock-brewe"),
+    )
 
     def __post_init__(self) -> None:
         _validate_fields(self)
 
 
 def _section(cls: type, doc: str, factory: Any = None) -> Any:
-    return field(default_factory=factory or cls,
-                 metadata={"unit": "-", "doc": doc, "kind": "section", "type": cls})
+    return field(default_factory=factory or cls, metadata={"unit": "-", "doc": doc, "kind": "section", "type": cls})
 
 
 @dataclass(frozen=True, slots=True)
@@ -575,8 +652,9 @@ class Parameters:
         for name in ("ball_phase_offsets", "balls"):
             count = len(getattr(self.waviness, name))
             if count not in (0, n_balls):
-                raise ValueError(f"waviness.{name} has {count} entries: must be empty "
-                                 f"or one per ball (bearing.n_balls = {n_balls})")
+                raise ValueError(
+                    f"waviness.{name} has {count} entries: must be empty or one per ball (bearing.n_balls = {n_balls})"
+                )
 
     @classmethod
     def paper(cls) -> Parameters:
@@ -600,8 +678,7 @@ class Parameters:
         sections = {f.name: f.metadata["type"] for f in dataclasses.fields(self)}
         changes: dict[str, Any] = {}
         for name, sub in mapping.items():
-            owner = [f"{s}.{name}" for s, c in sections.items()
-                     if name in [g.name for g in dataclasses.fields(c)]]
+            owner = [f"{s}.{name}" for s, c in sections.items() if name in [g.name for g in dataclasses.fields(c)]]
             if name not in sections and owner:  # a key given outside its table
                 raise ValueError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
             _check_keys("", [name], list(sections))
@@ -617,8 +694,9 @@ class Parameters:
                 # the contact angle and the clearance are alternatives: the one given replaces the other
                 given = [k for k in ("contact_angle_deg", "diametral_clearance") if sub.get(k) is not None]
                 if len(given) == 1:
-                    sub.setdefault("diametral_clearance" if given[0] == "contact_angle_deg" else "contact_angle_deg",
-                                   None)
+                    sub.setdefault(
+                        "diametral_clearance" if given[0] == "contact_angle_deg" else "contact_angle_deg", None
+                    )
             if name == "waviness" and "profile_surfaces" not in sub:
                 # a surface given as harmonics is no longer a measured one
                 sub["profile_surfaces"] = tuple(n for n in current.profile_surfaces if n not in sub)

@@ -107,8 +107,10 @@ def _init_taichi(arch_name: str, precision_name: str) -> None:
         ti.init(arch=getattr(ti, arch_name), **options)
         running = ti.lang.impl.current_cfg().arch
         if running != getattr(ti, arch_name):  # Taichi falls back to the CPU with only a log line
-            raise RuntimeError(f"arch = {arch_name!r}: no {arch_name} device is available here (Taichi "
-                               f"would run on {running}); use arch cpu")
+            raise RuntimeError(
+                f"arch = {arch_name!r}: no {arch_name} device is available here (Taichi "
+                f"would run on {running}); use arch cpu"
+            )
 
 
 def runtime_info() -> RuntimeInfo | None:

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._config_io import load_parameters, parameters_to_toml
+from ._cli_checks import check_output, error_message, speed_list
 from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
@@ -22,7 +22,7 @@ from ._cli_tolerance import COMMANDS as TOLERANCE_COMMANDS
 from ._cli_tolerance import add_tolerance_command
 from ._cli_waviness import COMMANDS as WAVINESS_COMMANDS
 from ._cli_waviness import add_waviness_command
-from ._cli_checks import check_output, error_message, speed_list
+from ._config_io import load_parameters, parameters_to_toml
 from ._params import Parameters
 from .io import write_dataset
 
@@ -41,67 +41,128 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     config = sub.add_parser("config", help="write the default parameter set (paper Tables 1-2) as commented TOML")
-    config.add_argument("--dump", nargs="?", const="-", metavar="FILE", required=True,
-                        help="write to FILE (stdout without FILE)")
+    config.add_argument(
+        "--dump", nargs="?", const="-", metavar="FILE", required=True, help="write to FILE (stdout without FILE)"
+    )
     config.add_argument("--config", metavar="FILE.toml", help="start from this file instead of the defaults")
 
     bearing = sub.add_parser("bearing", help="solve one bearing's load distribution and stiffness")
     bearing.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
-    bearing.add_argument("--preload", "--axial", type=float, metavar="N",
-                         help="axial load F_w [N], any sign, 0 included (default: operation.preload, the wheel's preload)")
+    bearing.add_argument(
+        "--preload",
+        "--axial",
+        type=float,
+        metavar="N",
+        help="axial load F_w [N], any sign, 0 included (default: operation.preload, the wheel's preload)",
+    )
     bearing.add_argument("--radial", type=float, default=0.0, metavar="N", help="radial load F_u along u [N]")
-    bearing.add_argument("--moment", type=float, default=0.0, metavar="NM",
-                         help="moment M_v about v, in the plane of the radial load [N m]")
-    bearing.add_argument("--load", metavar="FU,FV,FW,MU,MV",
-                         help="the whole external load [N, N, N, N m, N m] (instead of --preload, --radial, --moment)")
-    bearing.add_argument("--clearance", type=float, metavar="M",
-                         help="diametral clearance P_d [m] instead of the contact angle (bearing.diametral_clearance)")
+    bearing.add_argument(
+        "--moment",
+        type=float,
+        default=0.0,
+        metavar="NM",
+        help="moment M_v about v, in the plane of the radial load [N m]",
+    )
+    bearing.add_argument(
+        "--load",
+        metavar="FU,FV,FW,MU,MV",
+        help="the whole external load [N, N, N, N m, N m] (instead of --preload, --radial, --moment)",
+    )
+    bearing.add_argument(
+        "--clearance",
+        type=float,
+        metavar="M",
+        help="diametral clearance P_d [m] instead of the contact angle (bearing.diametral_clearance)",
+    )
     bearing.add_argument("--speed", type=float, metavar="RPM", help="wheel speed [rpm] (default: operation.speed_rpm)")
     bearing.add_argument("--formulation", choices=["consistent", "paper"], help="docs/model.md section 4")
     bearing.add_argument("--waviness-phase", choices=["paper", "geometric"], help="docs/model.md section 3")
-    bearing.add_argument("--hertz", choices=["exact", "hamrock-brewe"], help="contact stiffness (docs/model.md section 2)")
-    bearing.add_argument("--waviness-at", type=float, metavar="T",
-                         help="use the configured waviness frozen at time T [s] (default: smooth races and balls)")
+    bearing.add_argument(
+        "--hertz", choices=["exact", "hamrock-brewe"], help="contact stiffness (docs/model.md section 2)"
+    )
+    bearing.add_argument(
+        "--waviness-at",
+        type=float,
+        metavar="T",
+        help="use the configured waviness frozen at time T [s] (default: smooth races and balls)",
+    )
     bearing.add_argument("--json", action="store_true", help="print one JSON object in SI units (angles in rad)")
     bearing.add_argument("--plot", metavar="FILE.png", help="save a figure of the contact loads and angles")
-    bearing.add_argument("--allow-contact-loss", action="store_true",
-                         help="balls that lose contact are expected: exit code 0 (default 1; the outputs say so)")
+    bearing.add_argument(
+        "--allow-contact-loss",
+        action="store_true",
+        help="balls that lose contact are expected: exit code 0 (default 1; the outputs say so)",
+    )
 
     campbell = sub.add_parser("campbell", help="Campbell diagram of the linearised wheel")
     campbell.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
-    campbell.add_argument("--speeds", default="0:5000:51", metavar="A:B:N | S1,S2,...",
-                          help="speed grid [rpm]: N points from A to B, or a list (default 0:5000:51)")
-    campbell.add_argument("--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)")
+    campbell.add_argument(
+        "--speeds",
+        default="0:5000:51",
+        metavar="A:B:N | S1,S2,...",
+        help="speed grid [rpm]: N points from A to B, or a list (default 0:5000:51)",
+    )
+    campbell.add_argument(
+        "--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)"
+    )
     campbell.add_argument("--formulation", choices=["consistent", "paper"], help="docs/model.md sections 4-6")
     campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
     campbell.add_argument("--json", action="store_true", help="print one JSON object")
     campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")
-    campbell.add_argument("--max-frequency", type=float, metavar="HZ",
-                          help="upper end of the Campbell diagram's frequency axis (default: 1.15 x the highest mode at the first speed)")
-    campbell.add_argument("--allow-contact-loss", action="store_true",
-                          help="balls that lose contact at the static equilibrium are expected: exit code 0 "
-                               "(default 1; the outputs say so)")
+    campbell.add_argument(
+        "--max-frequency",
+        type=float,
+        metavar="HZ",
+        help="upper end of the Campbell diagram's frequency axis (default: 1.15 x the highest mode at the first speed)",
+    )
+    campbell.add_argument(
+        "--allow-contact-loss",
+        action="store_true",
+        help="balls that lose contact at the static equilibrium are expected: exit code 0 "
+        "(default 1; the outputs say so)",
+    )
 
     simulate = sub.add_parser("simulate", help="nonlinear time response of the wheel (batched RK4 in Taichi)")
     simulate.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
-    simulate.add_argument("--speed", default=None, metavar="RPM[,RPM...]",
-                          help="wheel speed(s) [rpm]; a list runs as one batch (default: operation.speed_rpm)")
+    simulate.add_argument(
+        "--speed",
+        default=None,
+        metavar="RPM[,RPM...]",
+        help="wheel speed(s) [rpm]; a list runs as one batch (default: operation.speed_rpm)",
+    )
     simulate.add_argument("--t-end", type=float, default=0.5, metavar="S", help="simulated time [s] (default 0.5)")
     simulate.add_argument("--dt", type=float, default=None, metavar="S", help="RK4 step [s] (default 5e-5)")
-    simulate.add_argument("--sample-rate", type=float, default=10_000.0, metavar="HZ", help="output rate (default 10 kHz)")
-    simulate.add_argument("--settle", type=float, default=0.1, metavar="S",
-                          help="initial interval left out of the --json summary [s] (default 0.1)")
+    simulate.add_argument(
+        "--sample-rate", type=float, default=10_000.0, metavar="HZ", help="output rate (default 10 kHz)"
+    )
+    simulate.add_argument(
+        "--settle",
+        type=float,
+        default=0.1,
+        metavar="S",
+        help="initial interval left out of the --json summary [s] (default 0.1)",
+    )
     simulate.add_argument("--formulation", choices=["consistent", "paper"])
     simulate.add_argument("--waviness-phase", choices=["paper", "geometric"])
     simulate.add_argument("--smooth", action="store_true", help="smooth races and balls (no waviness)")
     simulate.add_argument("-o", "--output", metavar="OUT.nc", help="write the time series dataset as NetCDF")
-    simulate.add_argument("--psd", action="store_true",
-                          help="add the power spectral densities (Welch) and cumulative RMS of the settled window "
-                               "to OUT.nc and the summary")
-    simulate.add_argument("--json", action="store_true", help="print a summary: status, and per channel the settled RMS and the line amplitudes")
-    simulate.add_argument("--allow-contact-loss", action="store_true",
-                          help="balls that lose contact are expected: run the configurations whose only fault at the "
-                               "physical screen is a lost contact, exit code 0 (default: not run, exit code 1)")
+    simulate.add_argument(
+        "--psd",
+        action="store_true",
+        help="add the power spectral densities (Welch) and cumulative RMS of the settled window "
+        "to OUT.nc and the summary",
+    )
+    simulate.add_argument(
+        "--json",
+        action="store_true",
+        help="print a summary: status, and per channel the settled RMS and the line amplitudes",
+    )
+    simulate.add_argument(
+        "--allow-contact-loss",
+        action="store_true",
+        help="balls that lose contact are expected: run the configurations whose only fault at the "
+        "physical screen is a lost contact, exit code 0 (default: not run, exit code 1)",
+    )
     add_study_commands(sub)
     add_disturbance_command(sub)
     add_waviness_command(sub)
@@ -145,13 +206,17 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
     params = _parameters(args, speed=args.speed)
     if args.clearance is not None:
         params = params.with_overrides({"bearing": {"diametral_clearance": args.clearance}})
-    from .bearing import bearing_load
-    from .bearing import solve_load_distribution
+    from .bearing import bearing_load, solve_load_distribution
     from .dynamics import physical_screen
     from .kernels import _layout as L
 
-    load = bearing_load(args.load, preload=args.preload, radial=args.radial, moment=args.moment,
-                        default_preload=params.operation.preload)
+    load = bearing_load(
+        args.load,
+        preload=args.preload,
+        radial=args.radial,
+        moment=args.moment,
+        default_preload=params.operation.preload,
+    )
     ds = solve_load_distribution(params, load=load, waviness_time=args.waviness_at).isel(config=0)
     report = _bearing_report(ds, params)
     # the screen of the configuration's bearing (the preload, its waviness): no wheel, no gravity here
@@ -166,8 +231,12 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
     if args.plot:
         from .plotting import plot_load_distribution
 
-        plot_load_distribution(ds.expand_dims("config"), labels=[f"{params.operation.speed_rpm:g} rpm"], path=args.plot,
-                               title=f"F_a {load[2]:g} N, F_u {load[0]:g} N, M_v {load[4]:g} N m")
+        plot_load_distribution(
+            ds.expand_dims("config"),
+            labels=[f"{params.operation.speed_rpm:g} rpm"],
+            path=args.plot,
+            title=f"F_a {load[2]:g} N, F_u {load[0]:g} N, M_v {load[4]:g} N m",
+        )
     if args.json:
         print(json.dumps(report))
     else:
@@ -185,8 +254,19 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
 def _bearing_report(ds, params: Parameters) -> dict:
     balls = []
     for j in range(params.bearing.n_balls):
-        ball = {name: float(ds[name].values[j]) for name in (
-            "Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer", "film_inner", "film_outer")}
+        ball = {
+            name: float(ds[name].values[j])
+            for name in (
+                "Q_inner",
+                "Q_outer",
+                "beta_inner",
+                "beta_outer",
+                "delta_inner",
+                "delta_outer",
+                "film_inner",
+                "film_outer",
+            )
+        }
         ball["azimuth"] = 2 * math.pi * j / params.bearing.n_balls
         ball["contact_lost"] = bool(ds.contact_lost_inner.values[j] or ds.contact_lost_outer.values[j])
         ball["loaded"] = bool(ds.ball_loaded.values[j])
@@ -226,8 +306,11 @@ def _bearing_table(r: dict) -> str:
     lines = [
         f"Bearing load distribution: {r['status']}",
         f"  formulation {r['formulation']}, Hertz {r['hertz']}, speed {r['speed_rpm']:g} rpm, "
-        + ("smooth races and balls" if r["waviness_time"] is None
-           else f"waviness ({r['waviness_phase']} phase) frozen at t = {r['waviness_time']:g} s"),
+        + (
+            "smooth races and balls"
+            if r["waviness_time"] is None
+            else f"waviness ({r['waviness_phase']} phase) frozen at t = {r['waviness_time']:g} s"
+        ),
         f"  load F_u {r['load'][0]:g} N, F_v {r['load'][1]:g} N, F_w (axial) {r['load'][2]:g} N, "
         f"M_u {r['load'][3]:g} N m, M_v {r['load'][4]:g} N m",
         f"  free contact angle {r['contact_angle_deg']:.4f} deg, diametral clearance {r['diametral_clearance'] * 1e6:.4f} um, "
@@ -248,10 +331,13 @@ def _bearing_table(r: dict) -> str:
             f"  {math.degrees(b['beta_inner']):6.2f}  {math.degrees(b['beta_outer']):6.2f}"
             f"  {b['delta_inner'] * 1e6:11.4f}  {b['delta_outer'] * 1e6:11.4f}"
             f"  {b['film_inner'] * 1e9:8.2f}  {b['film_outer'] * 1e9:8.2f}"
-            + ("" if b["loaded"] else "  no load" if b["Q_inner"] <= 0 and b["Q_outer"] <= 0 else
-               "  lost contact"))
-    lines += ["", "  stiffness -df/du (rows f_u f_v f_w m_u m_v; columns u v w theta_u theta_v; N/m, N/rad, N m/m, N m/rad)"
-              + (" [paper: diagonal by finite differences]" if r["formulation"] == "paper" else "")]
+            + ("" if b["loaded"] else "  no load" if b["Q_inner"] <= 0 and b["Q_outer"] <= 0 else "  lost contact")
+        )
+    lines += [
+        "",
+        "  stiffness -df/du (rows f_u f_v f_w m_u m_v; columns u v w theta_u theta_v; N/m, N/rad, N m/m, N m/rad)"
+        + (" [paper: diagonal by finite differences]" if r["formulation"] == "paper" else ""),
+    ]
     for row in r["stiffness"]:
         lines.append("  " + " ".join(f"{x:12.4e}" for x in row))
     k = np.array(r["stiffness"])
@@ -267,7 +353,9 @@ def _cmd_campbell(args: argparse.Namespace) -> int:
         if not args.plot:
             raise ValueError("--max-frequency sets the plot's frequency axis: it needs --plot FILE.png")
         if not (math.isfinite(args.max_frequency) and args.max_frequency > 0):
-            raise ValueError(f"--max-frequency = {args.max_frequency:g} is out of range: must be a positive frequency [Hz]")
+            raise ValueError(
+                f"--max-frequency = {args.max_frequency:g} is out of range: must be a positive frequency [Hz]"
+            )
     check_output("--plot", args.plot)
     params = _parameters(args, preload=args.preload)
     from .dynamics import physical_screen
@@ -284,8 +372,10 @@ def _cmd_campbell(args: argparse.Namespace) -> int:
     for key in ("frequency_hz", "damping_ratio", "whirl"):
         report[key] = [row[:n] for row in report[key]]
     report["crossings"] = [c for c in report["crossings"] if c["mode"] < n]
-    report["screen"] = [{"speed_rpm": float(speeds[k]), "reason": r, "contact_lost": k in screened.contact_lost}
-                        for k, r in sorted(screened.reasons.items())]
+    report["screen"] = [
+        {"speed_rpm": float(speeds[k]), "reason": r, "contact_lost": k in screened.contact_lost}
+        for k, r in sorted(screened.reasons.items())
+    ]
     report["allow_contact_loss"] = bool(args.allow_contact_loss)
     if args.json:
         print(json.dumps(report))
@@ -299,14 +389,19 @@ def _cmd_campbell(args: argparse.Namespace) -> int:
 
 
 def _campbell_table(r: dict) -> str:
-    lines = [f"Campbell diagram: {r['formulation']} formulation, preload {r['preload']:g} N", "",
-             "  speed [rpm]  " + "  ".join(f"mode {m + 1:>2}  " for m in range(len(r["frequency_hz"][0])))]
+    lines = [
+        f"Campbell diagram: {r['formulation']} formulation, preload {r['preload']:g} N",
+        "",
+        "  speed [rpm]  " + "  ".join(f"mode {m + 1:>2}  " for m in range(len(r["frequency_hz"][0]))),
+    ]
     short = {"forward": "F", "backward": "B", "none": "-"}
     for speed, freqs, whirls in zip(r["speed_rpm"], r["frequency_hz"], r["whirl"]):
         lines.append(f"  {speed:11.1f}  " + "  ".join(f"{f:8.2f} {short[w]}" for f, w in zip(freqs, whirls)))
     lines += ["", "  frequencies in Hz; F forward, B backward whirl, - none (axial or planar)", "", "  crossings:"]
     for c in r["crossings"]:
-        lines.append(f"    mode {c['mode'] + 1} x {c['line']:>5} at {c['speed_rpm']:8.1f} rpm, {c['frequency_hz']:7.2f} Hz ({c['whirl']})")
+        lines.append(
+            f"    mode {c['mode'] + 1} x {c['line']:>5} at {c['speed_rpm']:8.1f} rpm, {c['frequency_hz']:7.2f} Hz ({c['whirl']})"
+        )
     return "\n".join(lines)
 
 
@@ -316,14 +411,27 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     speeds = None if args.speed is None else speed_list("--speed", args.speed)
     dt = DEFAULT_DT if args.dt is None else args.dt
     # the settings under their option names, before --settle (which is checked against --t-end) and any work
-    check_time_settings(args.t_end, dt, args.sample_rate, n_configs=1 if speeds is None else len(speeds),
-                        names={"t_end": "--t-end", "dt": "--dt", "sample_rate": "--sample-rate"})
+    check_time_settings(
+        args.t_end,
+        dt,
+        args.sample_rate,
+        n_configs=1 if speeds is None else len(speeds),
+        names={"t_end": "--t-end", "dt": "--dt", "sample_rate": "--sample-rate"},
+    )
     if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
         raise ValueError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end = {args.t_end:g} s)")
     check_output("-o", args.output)
     params = _parameters(args)
-    ds = simulate(params, speed_rpm=speeds, t_end=args.t_end, dt=dt, sample_rate=args.sample_rate,
-                  waviness=not args.smooth, progress=True, allow_contact_loss=args.allow_contact_loss)
+    ds = simulate(
+        params,
+        speed_rpm=speeds,
+        t_end=args.t_end,
+        dt=dt,
+        sample_rate=args.sample_rate,
+        waviness=not args.smooth,
+        progress=True,
+        allow_contact_loss=args.allow_contact_loss,
+    )
     params_list = [params.with_values("operation", speed_rpm=float(v)) for v in ds.speed_rpm.values]
     analysis = _settled_analysis(ds, params_list, args.settle, waviness=not args.smooth, psd=args.psd)
     if args.output:
@@ -339,26 +447,31 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         for c in summary["configs"]:
             print(f"config {c['config']}: {c['speed_rpm']:g} rpm, {c['status']}")
             if c["balls_lost_contact"]:
-                print(f"  {c['balls_lost_contact']} balls lost contact during the run"
-                      + ("" if args.allow_contact_loss else " (--allow-contact-loss if expected)"))
+                print(
+                    f"  {c['balls_lost_contact']} balls lost contact during the run"
+                    + ("" if args.allow_contact_loss else " (--allow-contact-loss if expected)")
+                )
             if c["screen"] and c["status"] == "converged":
                 print(f"  physical screen (allowed: --allow-contact-loss): {c['screen']}")
             for name, value in c["channels"].items():
                 if value["rms"] is None:
                     continue
-                print(f"  {name:12s} RMS {value['rms']:.5g} {value['unit']}  Omega line {value['omega_amplitude']:.5g} "
-                      f"{value['unit']}  ({len(value['lines'])} lines >= 10 x floor)")
-    ok = all(c["status"] == "converged" and (args.allow_contact_loss or not c["contact_lost"])
-             for c in summary["configs"])
+                print(
+                    f"  {name:12s} RMS {value['rms']:.5g} {value['unit']}  Omega line {value['omega_amplitude']:.5g} "
+                    f"{value['unit']}  ({len(value['lines'])} lines >= 10 x floor)"
+                )
+    ok = all(
+        c["status"] == "converged" and (args.allow_contact_loss or not c["contact_lost"]) for c in summary["configs"]
+    )
     return 0 if ok else 1
 
 
 def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bool):
     """The line analysis (spectra.analyse_lines: the catalogue lines fitted at their kinematic
     frequencies) of the settled window of a time response, and its PSD if asked."""
-    from .spectra import analyse_lines, cumulative_rms, power_spectral_density, wheel_line_catalogue
-
     import xarray as xr
+
+    from .spectra import analyse_lines, cumulative_rms, power_spectral_density, wheel_line_catalogue
 
     ok = xr.DataArray(ds.status.values == 0, dims="config")
     settled = ds.channels.sel(time=slice(settle - 1e-12, None)).where(ok, 0.0)  # failed: masked below
@@ -371,6 +484,7 @@ def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bo
         out["psd"], out["cumulative_rms"] = density.where(ok), cumulative_rms(density).where(ok)
     return out
 
+
 def _simulation_summary(ds, analysis, settle: float) -> dict:
     """Per configuration: status, balls that lost contact, and per channel the settled mean and RMS, the
     Omega-line amplitude and the lines measured at least 10 x above their floor (fitted amplitudes);
@@ -382,8 +496,13 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
         channels = {}
         for name in ds.channel.values:
             if int(ds.status[c]) != 0:
-                channels[str(name)] = {"rms": None, "mean": None, "omega_amplitude": None, "lines": {},
-                                       "unit": str(ds.channel_unit.sel(channel=name).values)}
+                channels[str(name)] = {
+                    "rms": None,
+                    "mean": None,
+                    "omega_amplitude": None,
+                    "lines": {},
+                    "unit": str(ds.channel_unit.sel(channel=name).values),
+                }
                 continue
             x = ds.channels.sel(channel=name).values[c][keep]
             row = analysis.isel(config=c).sel(channel=name)
@@ -391,20 +510,37 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
             strong = (row.peak_above_floor.values >= 10) & row.peak_separable.values
             omega = float(row.peak_amplitude.sel(peak="Omega")) if "Omega" in row.peak.values else math.nan
             channels[str(name)] = {
-                "rms": float(np.std(x)), "mean": float(x.mean()),
+                "rms": float(np.std(x)),
+                "mean": float(x.mean()),
                 "omega_amplitude": omega if math.isfinite(omega) else 0.0,
                 "lines": {str(p): float(a) for p, a, s in zip(row.peak.values, amplitude, strong) if s},
-                "unit": str(ds.channel_unit.sel(channel=name).values)}
+                "unit": str(ds.channel_unit.sel(channel=name).values),
+            }
             if "psd" in analysis:
                 channels[str(name)]["rms_from_psd"] = float(row.cumulative_rms.values[-1])
-        out.append({"config": c, "speed_rpm": float(ds.speed_rpm[c]), "status": str(ds.status_message.values[c]),
-                    "ball_failures": int(ds.ball_failures[c]), "balls_lost_contact": int(ds.balls_lost_contact[c]),
-                    "channels": channels})
+        out.append(
+            {
+                "config": c,
+                "speed_rpm": float(ds.speed_rpm[c]),
+                "status": str(ds.status_message.values[c]),
+                "ball_failures": int(ds.ball_failures[c]),
+                "balls_lost_contact": int(ds.balls_lost_contact[c]),
+                "channels": channels,
+            }
+        )
     return {"t_end": float(time[-1]), "settle": settle, "configs": out}
 
 
-_COMMANDS = {"config": _cmd_config, "bearing": _cmd_bearing, "campbell": _cmd_campbell, "simulate": _cmd_simulate,
-             **STUDY_COMMANDS, **DISTURBANCE_COMMANDS, **WAVINESS_COMMANDS, **TOLERANCE_COMMANDS}
+_COMMANDS = {
+    "config": _cmd_config,
+    "bearing": _cmd_bearing,
+    "campbell": _cmd_campbell,
+    "simulate": _cmd_simulate,
+    **STUDY_COMMANDS,
+    **DISTURBANCE_COMMANDS,
+    **WAVINESS_COMMANDS,
+    **TOLERANCE_COMMANDS,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -28,20 +28,26 @@ def main() -> None:
     ds = mk.solve_load_distribution(load=loads, speed_rpm=[s for s, _ in cases], formulation=args.formulation)
     if int(ds.status.max()) != 0:
         raise SystemExit(f"not converged: {ds.status_message.values}")
-    print(f"B7004C, formulation {args.formulation}, smooth races and balls. K_i = {float(ds.K_inner[0]):.4e}, "
-          f"K_o = {float(ds.K_outer[0]):.4e} N/m^1.5 (exact Hertz).")
+    print(
+        f"B7004C, formulation {args.formulation}, smooth races and balls. K_i = {float(ds.K_inner[0]):.4e}, "
+        f"K_o = {float(ds.K_outer[0]):.4e} N/m^1.5 (exact Hertz)."
+    )
     print()
-    print("| speed [rpm] | preload [N] | w0 [um] | Q_i / Q_o [N] | beta_i / beta_o [deg] | film h_i / h_o [nm] "
-          "| axial k_w [N/um] | radial k_u [N/um] | tilt k_theta [N m/mrad] |")
+    print(
+        "| speed [rpm] | preload [N] | w0 [um] | Q_i / Q_o [N] | beta_i / beta_o [deg] | film h_i / h_o [nm] "
+        "| axial k_w [N/um] | radial k_u [N/um] | tilt k_theta [N m/mrad] |"
+    )
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for c, (speed, preload) in enumerate(cases):
         k = ds.linear_stiffness.values[c]
         b = ds.isel(config=c, ball=0)
-        print(f"| {speed:g} | {preload:g} | {1e6 * float(ds.displacement[c, 2]):.3f} "
-              f"| {float(b.Q_inner):.2f} / {float(b.Q_outer):.2f} "
-              f"| {np.degrees(float(b.beta_inner)):.2f} / {np.degrees(float(b.beta_outer)):.2f} "
-              f"| {1e9 * float(b.film_inner):.1f} / {1e9 * float(b.film_outer):.1f} "
-              f"| {k[2, 2] * 1e-6:.2f} | {k[0, 0] * 1e-6:.2f} | {k[3, 3] * 1e-3:.3f} |")
+        print(
+            f"| {speed:g} | {preload:g} | {1e6 * float(ds.displacement[c, 2]):.3f} "
+            f"| {float(b.Q_inner):.2f} / {float(b.Q_outer):.2f} "
+            f"| {np.degrees(float(b.beta_inner)):.2f} / {np.degrees(float(b.beta_outer)):.2f} "
+            f"| {1e9 * float(b.film_inner):.1f} / {1e9 * float(b.film_outer):.1f} "
+            f"| {k[2, 2] * 1e-6:.2f} | {k[0, 0] * 1e-6:.2f} | {k[3, 3] * 1e-3:.3f} |"
+        )
 
 
 if __name__ == "__main__":

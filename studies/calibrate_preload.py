@@ -41,8 +41,12 @@ def calibrate(formulation: str) -> tuple[float, float]:
     errors = [misfit(p, formulation) for p in grid]
     k = int(np.argmin(errors))
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
-    best = minimize_scalar(lambda x: misfit(math.exp(x), formulation), bounds=(math.log(lo), math.log(hi)),
-                           method="bounded", options={"xatol": 1e-4})
+    best = minimize_scalar(
+        lambda x: misfit(math.exp(x), formulation),
+        bounds=(math.log(lo), math.log(hi)),
+        method="bounded",
+        options={"xatol": 1e-4},
+    )
     return float(math.exp(best.x)), float(best.fun)
 
 
@@ -54,8 +58,10 @@ def main() -> None:
     for formulation in formulations:
         preload, error = calibrate(formulation)
         f = model_hz(preload, formulation)
-        print(f"formulation {formulation}: best preload F_a = {preload:.1f} N, RMS log error {error:.3f} "
-              f"({100 * (math.exp(error) - 1):.1f} %)")
+        print(
+            f"formulation {formulation}: best preload F_a = {preload:.1f} N, RMS log error {error:.3f} "
+            f"({100 * (math.exp(error) - 1):.1f} %)"
+        )
         print()
         print("| mode | speed [rpm] | paper [Hz] | model [Hz] | error |")
         print("|---:|---:|---:|---:|---:|")

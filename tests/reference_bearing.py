@@ -169,12 +169,38 @@ def derived_quantities(p: dict) -> dict:
         return 2.69 * R_x * U**0.67 * G**0.53 * (1.0 - 0.61 * math.exp(-0.73 * k))
 
     return dict(
-        d_b=d_b, d_e=d_e, beta0=beta0, c0=c0, s0=s0, r_gi=r_gi, r_go=r_go,
-        r_b=r_b, gamma=gamma, m_b=m_b, I_b=I_b, R_o=R_o, L_i0=L_i0, L_o0=L_o0,
-        Omega=Omega, omega_c=omega_c, omega_s=omega_s, alpha=alpha, F_c=F_c,
-        M_g=M_g, E_prime=E_prime, R_x_i=R_x_i, R_x_o=R_x_o, R_y_i=R_y_i,
-        R_y_o=R_y_o, K_i=K_i, K_o=K_o, k_i=k_i, k_o=k_o, u_ent=u_ent,
-        A_i=film_prefactor(R_x_i, k_i), A_o=film_prefactor(R_x_o, k_o),
+        d_b=d_b,
+        d_e=d_e,
+        beta0=beta0,
+        c0=c0,
+        s0=s0,
+        r_gi=r_gi,
+        r_go=r_go,
+        r_b=r_b,
+        gamma=gamma,
+        m_b=m_b,
+        I_b=I_b,
+        R_o=R_o,
+        L_i0=L_i0,
+        L_o0=L_o0,
+        Omega=Omega,
+        omega_c=omega_c,
+        omega_s=omega_s,
+        alpha=alpha,
+        F_c=F_c,
+        M_g=M_g,
+        E_prime=E_prime,
+        R_x_i=R_x_i,
+        R_x_o=R_x_o,
+        R_y_i=R_y_i,
+        R_y_o=R_y_o,
+        K_i=K_i,
+        K_o=K_o,
+        k_i=k_i,
+        k_o=k_o,
+        u_ent=u_ent,
+        A_i=film_prefactor(R_x_i, k_i),
+        A_o=film_prefactor(R_x_o, k_o),
         lam_i=float(p["raceway_control_inner"]),
         lam_o=float(p["raceway_control_outer"]),
         # traction coefficient mu: friction limited to m tanh(mu Q / m); None: the literal Eqs. 20-21
@@ -263,8 +289,9 @@ def waviness_terms(p: dict, g: dict) -> dict:
                 w_o[jj] += A * math.cos(n * omega_s * t + math.pi + th)
             else:
                 w_o[jj] += A * math.cos(n * (omega_s * t + math.pi) + th)
-    return dict(phi=phi, p_i=p_i, p_o=p_o, q_i=q_i, q_o=q_o, w_i=w_i, w_o=w_o,
-                d_zeta=p_o - p_i, d_eta=q_o - q_i)  # Eq 12
+    return dict(
+        phi=phi, p_i=p_i, p_o=p_o, q_i=q_i, q_o=q_o, w_i=w_i, w_o=w_o, d_zeta=p_o - p_i, d_eta=q_o - q_i
+    )  # Eq 12
 
 
 # --------------------------------------------------------------------------
@@ -399,8 +426,7 @@ class _Contact:
         with np.errstate(divide="ignore", over="ignore"):
             g_pos = np.maximum(g0, 1e-300)
             start_pos = g_pos + c * g_pos ** (-a_exp)
-            start_neg = np.minimum((c / np.maximum(-g0, 1e-300)) ** (1.0 / a_exp),
-                                   c ** (1.0 / (1.0 + a_exp)))
+            start_neg = np.minimum((c / np.maximum(-g0, 1e-300)) ** (1.0 / a_exp), c ** (1.0 / (1.0 + a_exp)))
             x = np.log(np.where(g0 > 0.0, start_pos, start_neg))
         x = np.clip(x, lo + 1e-3, hi - 1e-3)
         self.last_iterations = 0
@@ -451,20 +477,46 @@ class _Bearing:
             raise ValueError(f"unknown formulation {self.formulation!r}")
         sizes = np.asarray(p.get("ball_diameter_deviations") or np.zeros(self.N), dtype=float) / 2.0
         self.size = sizes
-        self.inner = _Contact(self.formulation, g["L_i0"], wav["p_i"], wav["w_i"],
-                              g["K_i"], g["A_i"], g["E_prime"], g["R_x_i"], g["c0"], g["s0"], sizes)
-        self.outer = _Contact(self.formulation, g["L_o0"], wav["p_o"], wav["w_o"],
-                              g["K_o"], g["A_o"], g["E_prime"], g["R_x_o"], g["c0"], g["s0"], sizes)
+        self.inner = _Contact(
+            self.formulation,
+            g["L_i0"],
+            wav["p_i"],
+            wav["w_i"],
+            g["K_i"],
+            g["A_i"],
+            g["E_prime"],
+            g["R_x_i"],
+            g["c0"],
+            g["s0"],
+            sizes,
+        )
+        self.outer = _Contact(
+            self.formulation,
+            g["L_o0"],
+            wav["p_o"],
+            wav["w_o"],
+            g["K_o"],
+            g["A_o"],
+            g["E_prime"],
+            g["R_x_o"],
+            g["c0"],
+            g["s0"],
+            sizes,
+        )
         self.load = np.asarray(p["load"], dtype=float).reshape(5)
         R_o = g["R_o"]
-        self.F_s = max(abs(self.load[0]), abs(self.load[1]), abs(self.load[2]),
-                       abs(self.load[3]) / R_o, abs(self.load[4]) / R_o,
-                       self.N * g["F_c"])
+        self.F_s = max(
+            abs(self.load[0]),
+            abs(self.load[1]),
+            abs(self.load[2]),
+            abs(self.load[3]) / R_o,
+            abs(self.load[4]) / R_o,
+            self.N * g["F_c"],
+        )
         if self.F_s == 0.0:
             self.F_s = 1.0  # degenerate (no load at rest): any scale will do
         # unknown scaling: lengths by LENGTH_SCALE, tilts by LENGTH_SCALE / R_o
-        self.x_scale = np.concatenate([
-            [LENGTH_SCALE] * 3, [LENGTH_SCALE / R_o] * 2, [LENGTH_SCALE] * (2 * self.N)])
+        self.x_scale = np.concatenate([[LENGTH_SCALE] * 3, [LENGTH_SCALE / R_o] * 2, [LENGTH_SCALE] * (2 * self.N)])
         self.kappa = (g["K_o"] / g["K_i"]) ** (2.0 / 3.0)
         self.at_rest = g["A_i"] == 0.0 and g["F_c"] == 0.0 and g["M_g"] == 0.0
 
@@ -486,10 +538,8 @@ class _Bearing:
         # Ball equilibrium, Eqs 20-21, the friction limited by the traction each contact can carry
         fi = limited_friction(g["lam_i"] * g["M_g"] / g["d_b"], g["mu"], Q_i)
         fo = limited_friction(g["lam_o"] * g["M_g"] / g["d_b"], g["mu"], Q_o)
-        R1 = (Q_i * np.cos(b_i) - Q_o * np.cos(b_o)
-              + fi * np.sin(b_i) - fo * np.sin(b_o) + g["F_c"])
-        R2 = (-Q_i * np.sin(b_i) + Q_o * np.sin(b_o)
-              + fi * np.cos(b_i) - fo * np.cos(b_o))
+        R1 = Q_i * np.cos(b_i) - Q_o * np.cos(b_o) + fi * np.sin(b_i) - fo * np.sin(b_o) + g["F_c"]
+        R2 = -Q_i * np.sin(b_i) + Q_o * np.sin(b_o) + fi * np.cos(b_i) - fo * np.cos(b_o)
 
         # Force on the outer race per ball, Eq 22, and restoring force, Eq 23
         Q_y = Q_o * np.cos(b_o) + fo * np.sin(b_o)
@@ -497,21 +547,39 @@ class _Bearing:
         Q_t = fo * g["r_go"]
         phi = self.wav["phi"]
         arm = g["R_o"] * Q_z + Q_t
-        f = np.array([
-            np.sum(Q_y * np.cos(phi)),
-            np.sum(Q_y * np.sin(phi)),
-            np.sum(Q_z),
-            np.sum(arm * np.sin(phi)),
-            -np.sum(arm * np.cos(phi)),
-        ])
-        return dict(delta_i=d_i, delta_o=d_o, Q_i=Q_i, Q_o=Q_o, beta_i=b_i,
-                    beta_o=b_o, h_i=h_i, h_o=h_o, L_i=L_i, L_o=L_o, R1=R1, R2=R2,
-                    f=f, zeta=zeta, eta=eta, F_i=fi, F_o=fo)
+        f = np.array(
+            [
+                np.sum(Q_y * np.cos(phi)),
+                np.sum(Q_y * np.sin(phi)),
+                np.sum(Q_z),
+                np.sum(arm * np.sin(phi)),
+                -np.sum(arm * np.cos(phi)),
+            ]
+        )
+        return dict(
+            delta_i=d_i,
+            delta_o=d_o,
+            Q_i=Q_i,
+            Q_o=Q_o,
+            beta_i=b_i,
+            beta_o=b_o,
+            h_i=h_i,
+            h_o=h_o,
+            L_i=L_i,
+            L_o=L_o,
+            R1=R1,
+            R2=R2,
+            f=f,
+            zeta=zeta,
+            eta=eta,
+            F_i=fi,
+            F_o=fo,
+        )
 
     # ---- scaled unknowns / residuals
     def unpack(self, z):
         x = z * self.x_scale
-        return x[:5], x[5:5 + self.N], x[5 + self.N:]
+        return x[:5], x[5 : 5 + self.N], x[5 + self.N :]
 
     def pack(self, disp, vy, vz):
         return np.concatenate([disp, vy, vz]) / self.x_scale
@@ -523,8 +591,7 @@ class _Bearing:
 
     def exact_residual(self, z):
         s = self.evaluate(*self.unpack(z))
-        return np.concatenate([self.outer_residual(s["f"]), s["R1"] / self.F_s,
-                               s["R2"] / self.F_s])
+        return np.concatenate([self.outer_residual(s["f"]), s["R1"] / self.F_s, s["R2"] / self.F_s])
 
     def solve_residual(self, z):
         """Residual driven to zero. At rest the ball equations are replaced by
@@ -608,10 +675,12 @@ def _ball_newton(b, disp, vy, vz, max_iter=40, tol=2e-15):
             if not np.any(active):
                 break
             J = np.empty((b.N, 2, 2))
-            J[:, :, 0] = (_ball_residuals(b, disp, vy + eps, vz)
-                          - _ball_residuals(b, disp, vy - eps, vz)) * (ell / (2 * eps))
-            J[:, :, 1] = (_ball_residuals(b, disp, vy, vz + eps)
-                          - _ball_residuals(b, disp, vy, vz - eps)) * (ell / (2 * eps))
+            J[:, :, 0] = (_ball_residuals(b, disp, vy + eps, vz) - _ball_residuals(b, disp, vy - eps, vz)) * (
+                ell / (2 * eps)
+            )
+            J[:, :, 1] = (_ball_residuals(b, disp, vy, vz + eps) - _ball_residuals(b, disp, vy, vz - eps)) * (
+                ell / (2 * eps)
+            )
             step = -np.einsum("nij,nj->ni", np.linalg.pinv(J), r) * ell
             t = np.ones(b.N)
             todo = active.copy()
@@ -666,8 +735,7 @@ class _NestedSolver:
                 best = [vy, vz, nr]
             else:
                 better = nr < best[2]
-                best = [np.where(better, vy, best[0]), np.where(better, vz, best[1]),
-                        np.where(better, nr, best[2])]
+                best = [np.where(better, vy, best[0]), np.where(better, vz, best[1]), np.where(better, nr, best[2])]
             if np.all(best[2] < 1e-14):
                 break
         self.vy, self.vz = best[0], best[1]
@@ -682,8 +750,7 @@ class _NestedSolver:
         b = self.b
         zu0 = z0[:5].copy()
         with np.errstate(all="ignore"):
-            sol = optimize.root(self.residual, zu0, method="hybr",
-                                options=dict(xtol=1e-15, maxfev=150))
+            sol = optimize.root(self.residual, zu0, method="hybr", options=dict(xtol=1e-15, maxfev=150))
         disp = sol.x * b.x_scale[:5]
         vy, vz = self.balls(disp)
         return b.pack(disp, vy, vz)
@@ -737,16 +804,14 @@ def _solve(b, z0, allow_lm=True):
     candidates = [z0]
     with np.errstate(all="ignore"):
         try:
-            sol = optimize.root(fun, z0, method="hybr",
-                                options=dict(xtol=1e-15, maxfev=100 * (z0.size + 1)))
+            sol = optimize.root(fun, z0, method="hybr", options=dict(xtol=1e-15, maxfev=100 * (z0.size + 1)))
             candidates.append(sol.x)
         except RuntimeError:
             pass
         best = min(candidates, key=lambda z: _size(b, z))
         if allow_lm and _size(b, best) > 1e-10:
             try:
-                sol = optimize.root(fun, best, method="lm",
-                                    options=dict(xtol=1e-15, ftol=1e-15, maxiter=2000))
+                sol = optimize.root(fun, best, method="lm", options=dict(xtol=1e-15, ftol=1e-15, maxiter=2000))
                 candidates.append(sol.x)
             except RuntimeError:
                 pass
@@ -809,18 +874,39 @@ def reference_load_distribution(p: dict, x0: dict | None = None) -> dict:
     residual_max = float(np.max(np.abs(r_exact)))
     g, wav = b.g, b.wav
     return dict(
-        K_inner=g["K_i"], K_outer=g["K_o"],
-        ellipticity_inner=g["k_i"], ellipticity_outer=g["k_o"],
-        displacement=disp.copy(), v=np.column_stack([vy, vz]),
-        Q_inner=s["Q_i"], Q_outer=s["Q_o"],
-        beta_inner=s["beta_i"], beta_outer=s["beta_o"],
-        delta_inner=s["delta_i"], delta_outer=s["delta_o"],
-        film_inner=s["h_i"], film_outer=s["h_o"],
-        friction_inner=s["F_i"], friction_outer=s["F_o"],
-        force=s["f"], residual_max=residual_max, load_scale=b.F_s, contact_angle=g["beta0"],
+        K_inner=g["K_i"],
+        K_outer=g["K_o"],
+        ellipticity_inner=g["k_i"],
+        ellipticity_outer=g["k_o"],
+        displacement=disp.copy(),
+        v=np.column_stack([vy, vz]),
+        Q_inner=s["Q_i"],
+        Q_outer=s["Q_o"],
+        beta_inner=s["beta_i"],
+        beta_outer=s["beta_o"],
+        delta_inner=s["delta_i"],
+        delta_outer=s["delta_o"],
+        film_inner=s["h_i"],
+        film_outer=s["h_o"],
+        friction_inner=s["F_i"],
+        friction_outer=s["F_o"],
+        force=s["f"],
+        residual_max=residual_max,
+        load_scale=b.F_s,
+        contact_angle=g["beta0"],
         success=bool(residual_max < SUCCESS_RESIDUAL),
-        omega_cage=g["omega_c"], omega_spin=g["omega_s"], F_c=g["F_c"], M_g=g["M_g"],
-        p_i=wav["p_i"], p_o=wav["p_o"], q_i=wav["q_i"], q_o=wav["q_o"],
-        w_i=wav["w_i"], w_o=wav["w_o"], phi=wav["phi"],
-        zeta=s["zeta"], eta=s["eta"], R_o=g["R_o"],
+        omega_cage=g["omega_c"],
+        omega_spin=g["omega_s"],
+        F_c=g["F_c"],
+        M_g=g["M_g"],
+        p_i=wav["p_i"],
+        p_o=wav["p_o"],
+        q_i=wav["q_i"],
+        q_o=wav["q_o"],
+        w_i=wav["w_i"],
+        w_o=wav["w_o"],
+        phi=wav["phi"],
+        zeta=s["zeta"],
+        eta=s["eta"],
+        R_o=g["R_o"],
     )

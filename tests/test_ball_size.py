@@ -1,10 +1,10 @@
 """Ball-size variation and waviness spectra for Monte Carlo designs (issue 13, part 3; docs/model.md,
 Ball-size variation and Waviness spectra)."""
 
-import math
-
 import numpy as np
 import pytest
+from reference_bearing import reference_load_distribution
+from test_kernel_vs_reference import compare, random_case, reference_input
 
 import mwa_kernels as mk
 from mwa_kernels import bearing_force, solve_load_distribution
@@ -12,8 +12,6 @@ from mwa_kernels.bearing._variation import BALL_GRADES
 from mwa_kernels.spectra._sources import reachable_lines
 from mwa_kernels.study._design import build_design
 from mwa_kernels.study._spec import parse_study
-from reference_bearing import reference_load_distribution
-from test_kernel_vs_reference import compare, random_case, reference_input
 
 P = mk.Parameters.paper().replace(waviness=mk.Waviness())
 N_B = P.bearing.n_balls
@@ -101,13 +99,20 @@ def test_size_variation_and_own_ball_waviness_match_the_reference():
     for _ in range(24):
         params, load, speed, time = random_case(rng)
         n = params.bearing.n_balls
-        own = [[mk.Harmonic(int(k), float(rng.uniform(0, 3e-8)), float(rng.uniform(0, 2 * np.pi)))
-                for k in rng.choice(np.arange(1, 8), size=int(rng.integers(0, 3)), replace=False)] for _ in range(n)]
+        own = [
+            [
+                mk.Harmonic(int(k), float(rng.uniform(0, 3e-8)), float(rng.uniform(0, 2 * np.pi)))
+                for k in rng.choice(np.arange(1, 8), size=int(rng.integers(0, 3)), replace=False)
+            ]
+            for _ in range(n)
+        ]
         params = with_deviations(params, rng.uniform(-0.3e-6, 0.3e-6, n))
         params = params.replace(waviness=params.waviness.with_surfaces(balls=own))
         cases.append((params, load, speed, time))
     ps, loads, speeds, times = zip(*cases)
-    ds = solve_load_distribution(list(ps), load=np.array(loads), speed_rpm=np.array(speeds), waviness_time=np.array(times))
+    ds = solve_load_distribution(
+        list(ps), load=np.array(loads), speed_rpm=np.array(speeds), waviness_time=np.array(times)
+    )
     assert (ds.status == 0).all(), ds.status_message.values
     for c, (params, load, speed, time) in enumerate(cases):
         kernel = ds.isel(config=c)
@@ -137,8 +142,14 @@ def test_ball_grades_are_iso_3290_1():
     assert BALL_GRADES["G3"] == 0.13e-6 and BALL_GRADES["G5"] == 0.25e-6 and BALL_GRADES["G10"] == 0.5e-6
 
 
-@pytest.mark.parametrize("table, spread", [('{grade = "G5"}', 0.25e-6), ('{grade = "G10", spread = 1e-7}', 1e-7),
-                                           ('{spread = 3e-7, distribution = "normal"}', 3e-7)])
+@pytest.mark.parametrize(
+    "table, spread",
+    [
+        ('{grade = "G5"}', 0.25e-6),
+        ('{grade = "G10", spread = 1e-7}', 1e-7),
+        ('{spread = 3e-7, distribution = "normal"}', 3e-7),
+    ],
+)
 def test_ball_size_draws_stay_within_the_spread(table, spread):
     spec = parse_study(STUDY.format(n=300, extra=f"ball_size = {table}"))
     design = build_design(spec)
@@ -176,16 +187,23 @@ exponent = 1.5
     assert p.waviness.inner_radial[5].amplitude == amplitudes[7, 5]
 
 
-@pytest.mark.parametrize("extra, message", [
-    ('ball_size = {grade = "G7"}', "design.ball_size.grade: = 'G7' is not valid"),
-    ("ball_size = {}", "design.ball_size: give grade"),
-    ("ball_size = {spread = -1e-7}", "design.ball_size.spread"),
-    ('[[design.waviness_spectrum]]\nsurface = "ball"\norders = [2, 9]\nexponent = 1.0',
-     "design.waviness_spectrum[0].reference_amplitude: is required"),
-    ('[[design.waviness]]\nsurface = "ball"\ncount = 1\norders = [1, 3]\namplitude = {kind = "uniform", low = 0, high = 1e-8}\n'
-     '[[design.waviness_spectrum]]\nsurface = "ball"\norders = [2, 9]\nreference_amplitude = 1e-8\nexponent = 1.0',
-     "design.waviness_spectrum[0].surface: = 'ball' already gets random harmonics"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        ('ball_size = {grade = "G7"}', "design.ball_size.grade: = 'G7' is not valid"),
+        ("ball_size = {}", "design.ball_size: give grade"),
+        ("ball_size = {spread = -1e-7}", "design.ball_size.spread"),
+        (
+            '[[design.waviness_spectrum]]\nsurface = "ball"\norders = [2, 9]\nexponent = 1.0',
+            "design.waviness_spectrum[0].reference_amplitude: is required",
+        ),
+        (
+            '[[design.waviness]]\nsurface = "ball"\ncount = 1\norders = [1, 3]\namplitude = {kind = "uniform", low = 0, high = 1e-8}\n'
+            '[[design.waviness_spectrum]]\nsurface = "ball"\norders = [2, 9]\nreference_amplitude = 1e-8\nexponent = 1.0',
+            "design.waviness_spectrum[0].surface: = 'ball' already gets random harmonics",
+        ),
+    ],
+)
 def test_bad_variation_tables_are_rejected(extra, message):
     with pytest.raises(ValueError) as info:
         parse_study(STUDY.format(n=4, extra=extra))

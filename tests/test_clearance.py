@@ -7,22 +7,28 @@ import math
 
 import numpy as np
 import pytest
+from reference_bearing import reference_load_distribution
+from test_kernel_vs_reference import compare, reference_input
 
 import mwa_kernels as mk
 from mwa_kernels import bearing_force, solve_load_distribution
 from mwa_kernels.bearing import contact_opened
 from mwa_kernels.cli import main
-from reference_bearing import reference_load_distribution
-from test_kernel_vs_reference import compare, reference_input
 
 D_W = 11.5e-3  # the deep-groove bearing of the issue: 7 balls, groove radii 0.52 and 0.53 D_w
 STEEL = mk.Material(elastic_modulus=210e9, poisson_ratio=0.3)
 
 
 def deep_groove(clearance=10e-6, n_balls=7, **extra) -> mk.Parameters:
-    geometry = mk.BearingGeometry(n_balls=n_balls, ball_diameter=D_W, pitch_diameter=43.5e-3,
-                                  inner_groove_radius=0.52 * D_W, outer_groove_radius=0.53 * D_W,
-                                  diametral_clearance=clearance, **extra)
+    geometry = mk.BearingGeometry(
+        n_balls=n_balls,
+        ball_diameter=D_W,
+        pitch_diameter=43.5e-3,
+        inner_groove_radius=0.52 * D_W,
+        outer_groove_radius=0.53 * D_W,
+        diametral_clearance=clearance,
+        **extra,
+    )
     return mk.Parameters.paper().replace(bearing=geometry, material=STEEL, waviness=mk.Waviness())
 
 
@@ -116,8 +122,17 @@ def test_displacements_from_both_reference_positions():
 @pytest.mark.parametrize("speed", [0.0, 5000.0])
 def test_deep_groove_with_clearance_converges_under_every_kind_of_load(speed):
     p = deep_groove()
-    loads = np.array([[1000, 0, 0, 0, 0], [0, 0, 1000, 0, 0], [1000, 0, 1000, 0, 0], [0, 0, 0, 0, 1.0],
-                      [0, -300, -500, 0.5, 0], [0, 0, 0, 2.0, 0]], float)
+    loads = np.array(
+        [
+            [1000, 0, 0, 0, 0],
+            [0, 0, 1000, 0, 0],
+            [1000, 0, 1000, 0, 0],
+            [0, 0, 0, 0, 1.0],
+            [0, -300, -500, 0.5, 0],
+            [0, 0, 0, 2.0, 0],
+        ],
+        float,
+    )
     ds = solve_load_distribution(p, load=loads, speed_rpm=speed)
     assert (ds.status == 0).all(), ds.status_message.values
     r_o = p.bearing.outer_groove_centre_radius
@@ -182,8 +197,12 @@ def test_clearance_to_zero_gives_the_zero_clearance_results():
         k, k0 = ds.stiffness.values, angle.stiffness.values
         u, u0 = ds.displacement_centred.values, angle.displacement_centred.values
         scale = np.array([1, 1, 1, 20e-3, 20e-3])
-        errors.append(max(np.abs((u - u0) * scale).max() / np.abs(u0 * scale).max(),
-                          np.abs(ds.Q_outer.values - angle.Q_outer.values).max() / 1000))
+        errors.append(
+            max(
+                np.abs((u - u0) * scale).max() / np.abs(u0 * scale).max(),
+                np.abs(ds.Q_outer.values - angle.Q_outer.values).max() / 1000,
+            )
+        )
         assert np.all(np.abs(np.diagonal(k - k0, axis1=1, axis2=2)) <= 1e-3 * np.abs(np.diagonal(k0, axis1=1, axis2=2)))
     # the results approach the zero-clearance ones as the clearance vanishes (like sqrt(P_d), the angle)
     assert errors[0] < 1e-3 and errors[1] < errors[0] / 5 and errors[2] < errors[1] / 5
@@ -195,8 +214,21 @@ def test_clearance_to_zero_gives_the_zero_clearance_results():
 def test_bearing_command_takes_any_load_and_a_clearance(tmp_path, capsys):
     cfg = tmp_path / "dg.toml"
     mk.dump_parameters(deep_groove(), cfg)
-    code = main(["bearing", "--config", str(cfg), "--preload", "0", "--radial", "-1000", "--speed", "0", "--json",
-                 "--allow-contact-loss"])
+    code = main(
+        [
+            "bearing",
+            "--config",
+            str(cfg),
+            "--preload",
+            "0",
+            "--radial",
+            "-1000",
+            "--speed",
+            "0",
+            "--json",
+            "--allow-contact-loss",
+        ]
+    )
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and report["status"] == "converged"
     assert report["contact_angle_deg"] == pytest.approx(7.56143, abs=1e-5) and report["balls_loaded"] == 3

@@ -45,8 +45,23 @@ def test_bearing_json_has_the_documented_keys(capsys):
 
 def test_bearing_options_reach_the_solver(capsys):
     base = json.loads(run(capsys, "bearing", "--speed", "5000", "--json")[1])
-    loaded = json.loads(run(capsys, "bearing", "--speed", "5000", "--radial", "40", "--moment", "0.2",
-                            "--formulation", "paper", "--waviness-at", "0.01", "--json")[1])
+    loaded = json.loads(
+        run(
+            capsys,
+            "bearing",
+            "--speed",
+            "5000",
+            "--radial",
+            "40",
+            "--moment",
+            "0.2",
+            "--formulation",
+            "paper",
+            "--waviness-at",
+            "0.01",
+            "--json",
+        )[1]
+    )
     assert loaded["formulation"] == "paper" and loaded["waviness_time"] == 0.01
     assert loaded["load"][0] == 40 and loaded["load"][4] == 0.2
     assert abs(loaded["displacement"][0]) > 1e-8 and base["displacement"][0] == pytest.approx(0, abs=1e-15)
@@ -74,16 +89,19 @@ def test_config_file_overrides_and_unknown_keys(capsys, tmp_path):
     assert "bearing.contact_angel_deg" in err and len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["bearing", "--clearance=-1e-6"], "bearing.diametral_clearance = -1e-06 m is out of range"),
-    (["bearing", "--load", "1,2,3"], "--load '1,2,3' has 3 values"),
-    (["bearing", "--speed", "abc"], "invalid float value"),
-    (["bearing", "--formulation", "literal"], "invalid choice"),
-    (["bearing", "--radial", "nan"], "--radial = nan is not finite"),
-    (["bearing", "--config", "/nonexistent/x.toml"], "No such file"),
-    (["simulate-everything"], "invalid choice"),
-    ([], "required"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["bearing", "--clearance=-1e-6"], "bearing.diametral_clearance = -1e-06 m is out of range"),
+        (["bearing", "--load", "1,2,3"], "--load '1,2,3' has 3 values"),
+        (["bearing", "--speed", "abc"], "invalid float value"),
+        (["bearing", "--formulation", "literal"], "invalid choice"),
+        (["bearing", "--radial", "nan"], "--radial = nan is not finite"),
+        (["bearing", "--config", "/nonexistent/x.toml"], "No such file"),
+        (["simulate-everything"], "invalid choice"),
+        ([], "required"),
+    ],
+)
 def test_bad_arguments_give_one_line_and_exit_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
@@ -96,5 +114,7 @@ def test_console_script_prints_pure_json(tmp_path):
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["status"] == "converged"
     # a bearing takes any load, none axial included (issue 13); the wheel's preload rule is the wheel's
-    bad = subprocess.run([exe, "bearing", "--preload", "0", "--radial", "nan"], capture_output=True, text=True, timeout=300)
+    bad = subprocess.run(
+        [exe, "bearing", "--preload", "0", "--radial", "nan"], capture_output=True, text=True, timeout=300
+    )
     assert bad.returncode == 2 and bad.stderr.strip().startswith("mwa: error: --radial = nan is not finite")

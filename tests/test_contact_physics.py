@@ -28,8 +28,15 @@ def test_stiffness_matches_hand_calculation(race):
     rx = rb * (1 - gamma) if race == "inner" else rb * (1 + gamma)
     ry = 3.1e-3 * rb / 0.1e-3
     kappa = (1 / rx - 1 / ry) / (1 / rx + 1 / ry)
-    k = brentq(lambda k: ((k * k + 1) * ellipe(1 - 1 / k**2) - 2 * ellipk(1 - 1 / k**2))
-               / ((k * k - 1) * ellipe(1 - 1 / k**2)) - kappa, 1.5, 50.0, xtol=1e-14)
+    k = brentq(
+        lambda k: (
+            ((k * k + 1) * ellipe(1 - 1 / k**2) - 2 * ellipk(1 - 1 / k**2)) / ((k * k - 1) * ellipe(1 - 1 / k**2))
+            - kappa
+        ),
+        1.5,
+        50.0,
+        xtol=1e-14,
+    )
     m = 1 - 1 / k**2
     e_prime = 2.075e11 / (1 - 0.3**2)
     radius = 1 / (1 / rx + 1 / ry)
@@ -51,7 +58,8 @@ def test_circular_contact_is_classical_hertz_sphere():
 def test_near_circular_limit_is_continuous():
     e_prime = 2.28e11
     assert hertz_stiffness(1e-3, 1.0001e-3, e_prime).stiffness == pytest.approx(
-        hertz_stiffness(1e-3, 1e-3, e_prime).stiffness, rel=1e-4)
+        hertz_stiffness(1e-3, 1e-3, e_prime).stiffness, rel=1e-4
+    )
 
 
 def test_contact_radii_reject_unknown_race():

@@ -45,8 +45,12 @@ LINES = (
     ("mode_1", "natural", None, {"radial_force": (1e-3, 0.0), "axial_force": 1e-3}),  # ignored
 )
 EXPECTED = {  # family, line -> C (the sum forward + backward for a radial line)
-    ("radial_force", "Omega"): 2e-6, ("radial_moment", "Omega"): 3e-7, ("axial_force", "2Omega"): 4e-8,
-    ("radial_force", "IF_3"): 8e-8, ("radial_force", "OF_8"): 5e-8, ("radial_moment", "Omega-OF_4"): 1e-8,
+    ("radial_force", "Omega"): 2e-6,
+    ("radial_moment", "Omega"): 3e-7,
+    ("axial_force", "2Omega"): 4e-8,
+    ("radial_force", "IF_3"): 8e-8,
+    ("radial_force", "OF_8"): 5e-8,
+    ("radial_moment", "Omega-OF_4"): 1e-8,
     ("axial_force", "BS_1"): 9e-9,
 }
 
@@ -105,10 +109,14 @@ def runup(seed=7):
             "status": ("config", status),
         },
         coords={
-            "config": np.arange(n), "speed_rpm": ("config", SPEEDS, {"units": "rpm"}),
-            "peak": names, "peak_kind": ("peak", [kind for _, kind, *_ in LINES]),
-            "channel": list(CHANNELS), "channel_unit": ("channel", ["N", "N", "N", "N m", "N m", "N"]),
-        })
+            "config": np.arange(n),
+            "speed_rpm": ("config", SPEEDS, {"units": "rpm"}),
+            "peak": names,
+            "peak_kind": ("peak", [kind for _, kind, *_ in LINES]),
+            "channel": list(CHANNELS),
+            "channel_unit": ("channel", ["N", "N", "N", "N m", "N m", "N"]),
+        },
+    )
 
 
 @pytest.fixture(scope="module")
@@ -225,23 +233,29 @@ def test_csv_and_netcdf_round_trip(model, tmp_path):
     xr.testing.assert_allclose(again.amplitudes, model.amplitudes)
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda ds: ds.isel(config=[0, 1]), "2 distinct positive speeds in 2 configurations: not a run-up"),
-    (lambda ds: ds.drop_sel(channel=["interface_Mx", "interface_My"]), "no interface channel"),
-    (lambda ds: ds.drop_vars("peak_phase"), r"lacks \['peak_phase'\]"),
-    (lambda ds: ds.line_frequency, "runup is a DataArray"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda ds: ds.isel(config=[0, 1]), "2 distinct positive speeds in 2 configurations: not a run-up"),
+        (lambda ds: ds.drop_sel(channel=["interface_Mx", "interface_My"]), "no interface channel"),
+        (lambda ds: ds.drop_vars("peak_phase"), r"lacks \['peak_phase'\]"),
+        (lambda ds: ds.line_frequency, "runup is a DataArray"),
+    ],
+)
 def test_bad_runups_are_refused(data, change, message):
     with pytest.raises(ValueError, match=message):
         fit_disturbance_model(change(data))
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"families": ("radial_force", "tilt")}, "families = .* is not valid"),
-    ({"families": ()}, "families = .* is not valid"),
-    ({"amplification_factor": 1.0}, "amplification_factor = 1.0 is out of range"),
-    ({"min_speeds": 1}, "min_speeds = 1 is out of range"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"families": ("radial_force", "tilt")}, "families = .* is not valid"),
+        ({"families": ()}, "families = .* is not valid"),
+        ({"amplification_factor": 1.0}, "amplification_factor = 1.0 is out of range"),
+        ({"min_speeds": 1}, "min_speeds = 1 is out of range"),
+    ],
+)
 def test_bad_settings_are_refused(data, kwargs, message):
     with pytest.raises(ValueError, match=message):
         fit_disturbance_model(data, **kwargs)
@@ -282,8 +296,18 @@ def _cli(argv):
 
 def test_cli_prints_the_table_and_writes_csv_netcdf_and_figure(data, tmp_path, capsys):
     source = write_dataset(data, tmp_path / "runup.nc")
-    code = _cli(["disturbance", str(source), "-o", str(tmp_path / "out" / "model.csv"),
-                 "--plot", str(tmp_path / "model.png"), "--top", "3"])
+    code = _cli(
+        [
+            "disturbance",
+            str(source),
+            "-o",
+            str(tmp_path / "out" / "model.csv"),
+            "--plot",
+            str(tmp_path / "model.png"),
+            "--top",
+            "3",
+        ]
+    )
     out, err = capsys.readouterr()
     assert code == 0, err
     assert "radial_force" in out and "Omega+IF_2" in out and "kg m2" in out
@@ -292,23 +316,32 @@ def test_cli_prints_the_table_and_writes_csv_netcdf_and_figure(data, tmp_path, c
     assert str(tmp_path / "out" / "model.csv") in err and str(tmp_path / "out" / "model.nc") in err
     table = read_table(tmp_path / "out" / "model.csv")
     pd.testing.assert_frame_equal(table, fit_disturbance_model(data).table())
-    assert DisturbanceModel(read_dataset(tmp_path / "out" / "model.nc")).families == ("radial_force", "axial_force",
-                                                                                       "radial_moment")
+    assert DisturbanceModel(read_dataset(tmp_path / "out" / "model.nc")).families == (
+        "radial_force",
+        "axial_force",
+        "radial_moment",
+    )
     assert (tmp_path / "model.png").stat().st_size > 10_000
     code = _cli(["disturbance", str(source), "--family", "axial_force"])
     out, _ = capsys.readouterr()
     assert code == 0 and "2Omega" in out and "radial_force" not in out
 
 
-@pytest.mark.parametrize("setup, extra, message", [
-    (lambda p, ds: p / "missing.nc", [], "no such dataset"),
-    (lambda p, ds: write_dataset(ds.isel(config=[0, 1]), p / "short.nc"), [], "not a run-up"),
-    (lambda p, ds: write_dataset(ds.drop_sel(channel=list(CHANNELS[:5])), p / "bearing.nc"), [],
-     "no interface channel"),
-    (lambda p, ds: (p / "text.nc").write_text("not netcdf") and p / "text.nc", [], "not a readable NetCDF"),
-    (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["-o", "table.nc"], "must name the CSV table"),
-    (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["--top", "0"], "--top = 0 is out of range"),
-])
+@pytest.mark.parametrize(
+    "setup, extra, message",
+    [
+        (lambda p, ds: p / "missing.nc", [], "no such dataset"),
+        (lambda p, ds: write_dataset(ds.isel(config=[0, 1]), p / "short.nc"), [], "not a run-up"),
+        (
+            lambda p, ds: write_dataset(ds.drop_sel(channel=list(CHANNELS[:5])), p / "bearing.nc"),
+            [],
+            "no interface channel",
+        ),
+        (lambda p, ds: (p / "text.nc").write_text("not netcdf") and p / "text.nc", [], "not a readable NetCDF"),
+        (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["-o", "table.nc"], "must name the CSV table"),
+        (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["--top", "0"], "--top = 0 is out of range"),
+    ],
+)
 def test_cli_bad_input_is_one_line_and_exit_2(data, tmp_path, capsys, setup, extra, message):
     code = _cli(["disturbance", str(setup(tmp_path, data)), *extra])
     out, err = capsys.readouterr()
@@ -317,6 +350,8 @@ def test_cli_bad_input_is_one_line_and_exit_2(data, tmp_path, capsys, setup, ext
 
 
 def test_importing_the_model_and_its_command_does_not_import_matplotlib():
-    code = ("import sys, mwa_kernels.disturbance, mwa_kernels.plotting, mwa_kernels._cli_disturbance; "
-            "assert 'matplotlib' not in sys.modules")
+    code = (
+        "import sys, mwa_kernels.disturbance, mwa_kernels.plotting, mwa_kernels._cli_disturbance; "
+        "assert 'matplotlib' not in sys.modules"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -99,8 +99,9 @@ def test_shell_example_runs(path, line, lang, code, marker, workdir, capsys):
 
     for text, words in _commands(code):
         program = os.path.basename(words[0])
-        assert program == "mwa", (f"{path.name}:{line}: `{text}` is not an mwa command: mark the block "
-                                  "<!-- docs-test: not run (REASON) -->")
+        assert program == "mwa", (
+            f"{path.name}:{line}: `{text}` is not an mwa command: mark the block <!-- docs-test: not run (REASON) -->"
+        )
         code_ = main(words[1:])
         out, err = capsys.readouterr()
         assert code_ == 0, f"{path.name}:{line}: `{text}` exited {code_}: {err.strip()[-500:]}"
@@ -135,21 +136,27 @@ def test_every_shell_block_either_runs_or_says_why_not():
 
 def test_no_private_module_in_the_readme_docs_or_studies():
     files = [*DOCS, *sorted((ROOT / "studies").glob("*.py")), *sorted((ROOT / "studies").glob("*.toml"))]
-    found = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in files if p.exists()
-             for m in _PRIVATE.finditer(p.read_text(encoding="utf-8"))]
+    found = [
+        f"{p.relative_to(ROOT)}: {m.group(0)}"
+        for p in files
+        if p.exists()
+        for m in _PRIVATE.finditer(p.read_text(encoding="utf-8"))
+    ]
     assert not found, found
 
 
 def test_the_public_api_imports_without_starting_taichi():
-    code = ("import sys, mwa_kernels as mk\n"
-            "for name in mk.SUBPACKAGES: getattr(mk, name)\n"
-            "assert mk.linear.modal_analysis and mk.study.sobol_indices and mk.study.tolerance_summary\n"
-            "assert mk.dynamics.simulate and mk.spectra.fit_lines and mk.io.read_dataset and mk.system.SystemModel\n"
-            "assert mk.disturbance.fit_disturbance_model and mk.plotting.plot_spectrum\n"
-            "assert 'taichi' not in sys.modules, 'taichi was imported'\n"
-            "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot was imported'\n"
-            "missing = [n for n in mk.__all__ if not hasattr(mk, n)]\n"
-            "assert not missing, missing\n")
+    code = (
+        "import sys, mwa_kernels as mk\n"
+        "for name in mk.SUBPACKAGES: getattr(mk, name)\n"
+        "assert mk.linear.modal_analysis and mk.study.sobol_indices and mk.study.tolerance_summary\n"
+        "assert mk.dynamics.simulate and mk.spectra.fit_lines and mk.io.read_dataset and mk.system.SystemModel\n"
+        "assert mk.disturbance.fit_disturbance_model and mk.plotting.plot_spectrum\n"
+        "assert 'taichi' not in sys.modules, 'taichi was imported'\n"
+        "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot was imported'\n"
+        "missing = [n for n in mk.__all__ if not hasattr(mk, n)]\n"
+        "assert not missing, missing\n"
+    )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
 

@@ -61,19 +61,24 @@ def test_batch_independence_and_determinism():
 
 
 def test_balls_that_lose_contact_are_counted():
-    light = P.replace(wheel=dataclasses.replace(P.wheel, static_imbalance=3e-4),
-                      operation=mk.Operation(speed_rpm=5000.0, preload=10.0, gravity=9.81))
+    light = P.replace(
+        wheel=dataclasses.replace(P.wheel, static_imbalance=3e-4),
+        operation=mk.Operation(speed_rpm=5000.0, preload=10.0, gravity=9.81),
+    )
     ds = simulate([P, light], t_end=5e-3, waviness=False)
     assert list(ds.status.values) == [0, 0]
     assert int(ds.balls_lost_contact[0]) == 0 and int(ds.balls_lost_contact[1]) > 0
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(dt=2e-4), "dt = 0.0002 s is out of range"),
-    (dict(sample_rate=3000.0), "must divide"),
-    (dict(t_end=-1.0), "t_end = -1.0"),
-    (dict(speed_rpm=[1.0, float("nan")]), "speed_rpm must be a finite scalar"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(dt=2e-4), "dt = 0.0002 s is out of range"),
+        (dict(sample_rate=3000.0), "must divide"),
+        (dict(t_end=-1.0), "t_end = -1.0"),
+        (dict(speed_rpm=[1.0, float("nan")]), "speed_rpm must be a finite scalar"),
+    ],
+)
 def test_bad_settings_are_rejected(kwargs, message):
     with pytest.raises(ValueError, match=message):
         simulate(**kwargs)
@@ -91,7 +96,8 @@ def _bearing_potential(u_points, u_o, params):
 def test_energy_is_conserved_without_damping_speed_gravity_or_excitation():
     conservative = P.replace(
         wheel=dataclasses.replace(P.wheel, static_imbalance=0.0, dynamic_imbalance=0.0, damping_coefficient=0.0),
-        operation=mk.Operation(speed_rpm=0.0, preload=P.operation.preload, gravity=0.0))
+        operation=mk.Operation(speed_rpm=0.0, preload=P.operation.preload, gravity=0.0),
+    )
     q0 = np.zeros(13)
     q0[[0, 1, 2, 3, 5, 11]] = [2e-7, -1e-7, 3e-7, 4e-6, -1e-7, 5e-8]
     from mwa_kernels.system import SystemModel
@@ -100,14 +106,24 @@ def test_energy_is_conserved_without_damping_speed_gravity_or_excitation():
     u_o = mk.solve_load_distribution(conservative, speed_rpm=0.0).displacement.values[0]
     drift = {}
     for dt in (1e-5, 5e-6):
-        ds = simulate(conservative, t_end=0.05, dt=dt, sample_rate=500.0, waviness=False, record_dofs=True,
-                      initial_state=(q0, np.zeros(13)))
+        ds = simulate(
+            conservative,
+            t_end=0.05,
+            dt=dt,
+            sample_rate=500.0,
+            waviness=False,
+            record_dofs=True,
+            initial_state=(q0, np.zeros(13)),
+        )
         assert int(ds.status[0]) == 0
         q, v = ds.dofs.values[0], ds.velocities.values[0]
         u_l, u_u = system.bearing_displacements(q, u_o)
-        energy = (0.5 * np.einsum("ni,ij,nj->n", v, system.mass, v)
-                  + 0.5 * np.einsum("ni,ij,nj->n", q, system.stiffness, q)
-                  + _bearing_potential(u_l, u_o, conservative) + _bearing_potential(u_u, u_o, conservative))
+        energy = (
+            0.5 * np.einsum("ni,ij,nj->n", v, system.mass, v)
+            + 0.5 * np.einsum("ni,ij,nj->n", q, system.stiffness, q)
+            + _bearing_potential(u_l, u_o, conservative)
+            + _bearing_potential(u_u, u_o, conservative)
+        )
         assert energy[0] > 0
         drift[dt] = np.ptp(energy) / energy[0]
     # over ~5 rocking periods and ~200 of the 4 kHz mode the only loss is RK4's own amplitude error,
@@ -150,7 +166,7 @@ def test_small_imbalance_matches_the_linear_harmonic_response():
     q_s, k_l, k_u, ok, _ = static_equilibrium([system], u_o, np.array([speed]))
     assert ok.all()
     k = system.stiffness + system.bearing_stiffness_blocks(k_l[0], k_u[0])
-    dynamic = -omega**2 * system.mass + 1j * omega * (system.damping + omega * system.gyroscopic) + k
+    dynamic = -(omega**2) * system.mass + 1j * omega * (system.damping + omega * system.gyroscopic) + k
     x = np.linalg.solve(dynamic, system.imbalance_amplitude(omega))
     k_fw = (k - system.stiffness)[:5, :5]
     linear = -k_fw @ (x[:5] - x[5:10])
@@ -168,17 +184,39 @@ def test_simulate_command_writes_netcdf_and_a_json_summary(tmp_path, capsys):
     from mwa_kernels.cli import main
 
     out = tmp_path / "run.nc"
-    code = main(["simulate", "--speed", "3000,5000", "--t-end", "0.02", "--settle", "0.005", "--smooth",
-                 "--json", "-o", str(out)])
+    code = main(
+        [
+            "simulate",
+            "--speed",
+            "3000,5000",
+            "--t-end",
+            "0.02",
+            "--settle",
+            "0.005",
+            "--smooth",
+            "--json",
+            "-o",
+            str(out),
+        ]
+    )
     captured = capsys.readouterr()
     assert code == 0
     summary = json.loads(captured.out)
     assert [c["speed_rpm"] for c in summary["configs"]] == [3000.0, 5000.0]
     for c in summary["configs"]:
         assert c["status"] == "converged"
-        assert set(c["channels"]) == {"bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My",
-                                      "interface_Fx", "interface_Fy", "interface_Fz", "interface_Mx",
-                                      "interface_My"}
+        assert set(c["channels"]) == {
+            "bearing_Fx",
+            "bearing_Fy",
+            "bearing_Fz",
+            "bearing_Mx",
+            "bearing_My",
+            "interface_Fx",
+            "interface_Fy",
+            "interface_Fz",
+            "interface_Mx",
+            "interface_My",
+        }
         assert c["channels"]["bearing_Fx"]["omega_amplitude"] > 0
     ds = xr.open_dataset(out)
     assert ds.channels.dims == ("config", "time", "channel") and ds.sizes["time"] == 200

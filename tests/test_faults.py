@@ -53,20 +53,24 @@ def _strip(ds):
 
 def _stopping_after(count):
     """A serial executor interrupted (as by Ctrl-C) once ``count`` chunks are done."""
+
     def run(function, tasks):
         for done, (chunk, args) in enumerate(tasks):
             if done == count:
                 raise KeyboardInterrupt
             yield chunk, function(*args)
+
     return run
 
 
 def _counting(calls):
     """The serial executor, recording which chunks it ran."""
+
     def run(function, tasks):
         for chunk, args in tasks:
             calls.append(chunk)
             yield chunk, function(*args)
+
     return run
 
 
@@ -90,8 +94,10 @@ def reference(tmp_path_factory):
 # 1, 13: random designs
 
 
-_WAVY = ('[design]\nkind = "random"\nn = 8\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 1\n'
-         'orders = [2, 6]\namplitude = {kind = "uniform", low = 1e-9, high = 1e-8}\n')
+_WAVY = (
+    '[design]\nkind = "random"\nn = 8\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 1\n'
+    'orders = [2, 6]\namplitude = {kind = "uniform", low = 1e-9, high = 1e-8}\n'
+)
 
 
 def test_a_waviness_only_monte_carlo_runs_n_wheels(tmp_path, capsys):
@@ -108,8 +114,10 @@ def test_a_waviness_only_monte_carlo_runs_n_wheels(tmp_path, capsys):
 
 
 def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_path, capsys):
-    body = ('[design]\nkind = "random"\nn = 6\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 1\n'
-            'orders = [2, 6]\namplitude = {kind = "normal", mean = 0.0, std = 5e-9}\n')
+    body = (
+        '[design]\nkind = "random"\nn = 6\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 1\n'
+        'orders = [2, 6]\namplitude = {kind = "normal", mean = 0.0, std = 5e-9}\n'
+    )
     text = STUDY.split("[design]")[0].format(seed=0) + body
     with pytest.raises(ValueError) as info:
         build_design(parse_study(text))
@@ -120,8 +128,10 @@ def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_p
         assert f"  config {c}: design.waviness[0] (inner_radial order " in str(info.value)
         assert reason.endswith(f"drawn amplitude = {float(drawn[c])!r} m is out of range: must be >= 0 m")
     # a random input is checked the same way, naming its parameter path
-    body = ('[design]\nkind = "random"\nn = 6\n[[design.input]]\npath = "waviness.inner_radial.amplitude"\n'
-            'distribution = {kind = "normal", mean = 0.0, std = 5e-9}\n')
+    body = (
+        '[design]\nkind = "random"\nn = 6\n[[design.input]]\npath = "waviness.inner_radial.amplitude"\n'
+        'distribution = {kind = "normal", mean = 0.0, std = 5e-9}\n'
+    )
     inputs = build_design(parse_study(STUDY.split("[design]")[0].format(seed=0) + body), skip_invalid=True)
     assert inputs.invalid and all(r.startswith("waviness.inner_radial.amplitude = -") for r in inputs.invalid.values())
     # and --skip-invalid runs the others
@@ -131,8 +141,9 @@ def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_p
     assert "configurations are invalid (nothing was run" in capsys.readouterr().err
     assert main(["run", str(study), "-o", str(tmp_path / "d.nc"), "--no-progress", "--skip-invalid"]) == 0
     status = read_dataset(tmp_path / "d.nc").status.values
-    assert sorted(np.nonzero(status == 7)[0]) == sorted(build_design(parse_study(text.replace("n = 6", "n = 3")),
-                                                                     skip_invalid=True).invalid)
+    assert sorted(np.nonzero(status == 7)[0]) == sorted(
+        build_design(parse_study(text.replace("n = 6", "n = 3")), skip_invalid=True).invalid
+    )
 
 
 # 12, 16: seeds and names
@@ -149,9 +160,11 @@ def test_a_seed_out_of_range_is_refused_when_the_study_is_read(seed):
 def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys):
     largest = 2**63 - 1
     for kind in ("random", "sobol"):
-        body = (f'[design]\nkind = "{kind}"\nn = 2\n[[design.input]]\npath = "operation.preload"\n'
-                + ('distribution = {kind = "uniform", low = 60.0, high = 90.0}\n' if kind == "random" else
-                   'bounds = [60.0, 90.0]\n[[design.input]]\npath = "operation.speed_rpm"\nbounds = [3000.0, 5000.0]\n'))
+        body = f'[design]\nkind = "{kind}"\nn = 2\n[[design.input]]\npath = "operation.preload"\n' + (
+            'distribution = {kind = "uniform", low = 60.0, high = 90.0}\n'
+            if kind == "random"
+            else 'bounds = [60.0, 90.0]\n[[design.input]]\npath = "operation.speed_rpm"\nbounds = [3000.0, 5000.0]\n'
+        )
         design = build_design(parse_study(STUDY.split("[design]")[0].format(seed=largest) + body))
         back = read_dataset(write_dataset(xr.Dataset(attrs=design.attrs), tmp_path / f"{kind}.nc"))
         assert back.attrs["seed"] == largest
@@ -181,8 +194,12 @@ def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatc
     study = tmp_path / "x.toml"
     study.write_text(_text())
     out = tmp_path / "x.nc"
-    for option in (["--scheduler", "notaurl"], ["--scheduler", "tcp://host:99999"], ["--workers", "0"],
-                   ["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"]):
+    for option in (
+        ["--scheduler", "notaurl"],
+        ["--scheduler", "tcp://host:99999"],
+        ["--workers", "0"],
+        ["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"],
+    ):
         assert main(["run", str(study), "-o", str(out), *option]) == 2, option
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith(f"mwa: error: {option[0]}"), err
@@ -217,8 +234,11 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(tmp_path
         (lambda: parse_study(_text(speeds=[3000.0, 4000.0])), "configurations 3 there, 2 here"),
     ]
     for spec, what in refusals:
-        with pytest.raises(ValueError, match=rf"^-o {out}: --resume found the finished result of another study or "
-                                             rf"settings \(differs: .*{what}.*\): choose another -o"):
+        with pytest.raises(
+            ValueError,
+            match=rf"^-o {out}: --resume found the finished result of another study or "
+            rf"settings \(differs: .*{what}.*\): choose another -o",
+        ):
             run_study_to_file(spec(), out, resume=True)
     with monkeypatch.context() as m:
         m.setattr(_store, "runtime_settings", lambda arch=None: ("cpu", "f32"))
@@ -231,8 +251,9 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(tmp_path
     with monkeypatch.context() as m:
         m.setattr(mwa_kernels, "__version__", "99.0")
         m.setattr(_store, "_git_commit", lambda: "0123abc")
-        with pytest.raises(ValueError, match="git_commit '.*' there, '0123abc' here; package_version '0.1.0' there, "
-                                             "'99.0' here"):
+        with pytest.raises(
+            ValueError, match="git_commit '.*' there, '0123abc' here; package_version '0.1.0' there, '99.0' here"
+        ):
             run_study_to_file(parse_study(_text()), out, resume=True)
     assert out.stat().st_mtime_ns == stamp  # the finished file is left as it was
     other = write_dataset(xr.Dataset({"x": ("config", [1.0])}), tmp_path / "other.nc")
@@ -243,14 +264,16 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(tmp_path
         run_study_to_file(parse_study(_text()), tmp_path / "junk.nc", resume=True)
 
 
-def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(tmp_path, monkeypatch, capsys,
-                                                                             reference):
+def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(tmp_path, monkeypatch, capsys, reference):
     out = tmp_path / "out.nc"
     parts = _interrupted(monkeypatch, out)
     with monkeypatch.context() as m:
         m.setattr(_store, "runtime_settings", lambda arch=None: ("cpu", "f32"))
-        with pytest.raises(ValueError, match=rf"^{parts} belongs to another study or settings \(differs: precision "
-                                             r"'f64' there, 'f32' here\)"):
+        with pytest.raises(
+            ValueError,
+            match=rf"^{parts} belongs to another study or settings \(differs: precision "
+            r"'f64' there, 'f32' here\)",
+        ):
             run_study_to_file(parse_study(_text()), out, resume=True)
     with pytest.raises(ValueError, match=r"differs: chunk_size 1 there, 2 here; chunks 3 there, 2 here"):
         run_study_to_file(parse_study(_text()).with_settings(chunk_size=2), out, resume=True)
@@ -282,16 +305,18 @@ def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(tmp_path, mo
 
     out = tmp_path / "truncated.nc"
     part = _interrupted(monkeypatch, out) / "part_000000.nc"
-    part.write_bytes(part.read_bytes()[:part.stat().st_size // 2])
+    part.write_bytes(part.read_bytes()[: part.stat().st_size // 2])
     calls, err = resumed(out)
     assert calls == [0, 2]  # the damaged one and the missing one; chunk 1 is kept
-    assert err == f"{part} is damaged (its checksum differs from the manifest's: truncated or overwritten): " \
-                  "recomputing chunk 0\n"
+    assert (
+        err == f"{part} is damaged (its checksum differs from the manifest's: truncated or overwritten): "
+        "recomputing chunk 0\n"
+    )
 
     out = tmp_path / "corrupted.nc"
     part = _interrupted(monkeypatch, out) / "part_000001.nc"
     data = bytearray(part.read_bytes())
-    data[len(data) // 2:len(data) // 2 + 64] = b"\xff" * 64  # in place, same size
+    data[len(data) // 2 : len(data) // 2 + 64] = b"\xff" * 64  # in place, same size
     part.write_bytes(bytes(data))
     calls, err = resumed(out)
     assert calls == [1, 2] and f"{part} is damaged (its checksum differs" in err
@@ -335,8 +360,11 @@ def test_without_a_manifest_the_parts_of_another_study_are_refused(tmp_path, mon
     out = tmp_path / "out.nc"
     parts = _interrupted(monkeypatch, out, text=_text(seed=5))
     (parts / "manifest.json").unlink()
-    with pytest.raises(ValueError, match=rf"manifest.json is missing and {parts}/part_000000.nc belongs to another "
-                                         rf"study or settings: delete {parts} to start again"):
+    with pytest.raises(
+        ValueError,
+        match=rf"manifest.json is missing and {parts}/part_000000.nc belongs to another "
+        rf"study or settings: delete {parts} to start again",
+    ):
         run_study_to_file(parse_study(_text()), out, resume=True)
     assert len(list(parts.glob("part_*.nc"))) == 2  # nothing of it is deleted
 
@@ -381,9 +409,14 @@ def test_a_second_run_is_refused_while_one_writes_and_a_killed_ones_lock_is_take
         capsys.readouterr()
         assert main(["run", str(study), "-o", str(out), "--resume", "--no-progress"]) == 2
         err = capsys.readouterr().err
-        assert err.endswith(f"\nmwa: error: {lock}: {out} is being written by process {run.pid} (one run per output "
-                            f"at a time): wait for it to finish, or stop it (if {run.pid} is no mwa run, delete the "
-                            "lock)\n") and "Traceback" not in err
+        assert (
+            err.endswith(
+                f"\nmwa: error: {lock}: {out} is being written by process {run.pid} (one run per output "
+                f"at a time): wait for it to finish, or stop it (if {run.pid} is no mwa run, delete the "
+                "lock)\n"
+            )
+            and "Traceback" not in err
+        )
     finally:
         os.kill(run.pid, signal.SIGKILL)
         run.wait()

@@ -20,10 +20,10 @@ import xarray as xr
 import mwa_kernels as mk
 from mwa_kernels import cli
 from mwa_kernels.cli import main
-from mwa_kernels.dynamics import MAX_STEPS, MEMORY_BUDGET, check_time_settings, physical_screen, simulate
+from mwa_kernels.dynamics import MEMORY_BUDGET, check_time_settings, physical_screen, simulate
 from mwa_kernels.io import read_dataset, write_dataset
 from mwa_kernels.kernels import _layout as L
-from mwa_kernels.study import _execute, _run, parse_study, prepare_design
+from mwa_kernels.study import _execute, _run, parse_study
 from mwa_kernels.study._design import Design
 from mwa_kernels.study._execute import ExecutorLost, run_dask
 from mwa_kernels.study._screen import screen
@@ -69,8 +69,11 @@ def one_line_error(err: str, code: int, expected: str) -> None:
 def test_an_absurd_step_or_length_is_refused_before_any_work(capsys):
     with pytest.raises(ValueError, match=r"^dt = 1e-12 s is out of range: must be >= 1e-07 s"):
         simulate(dt=1e-12, t_end=0.05)
-    with pytest.raises(ValueError, match=rf"^t_end = 1000000000.0 s at dt = 5e-05 s is 2e\+13 RK4 steps per "
-                                         r"configuration: more than the limit of 1e\+09 \(MAX_STEPS"):
+    with pytest.raises(
+        ValueError,
+        match=r"^t_end = 1000000000.0 s at dt = 5e-05 s is 2e\+13 RK4 steps per "
+        r"configuration: more than the limit of 1e\+09 \(MAX_STEPS",
+    ):
         simulate(t_end=1e9)
     started = time.perf_counter()
     code, out, err = run(capsys, "simulate", "--dt", "1e-12", "--t-end", "0.05", "--settle", "0", "--json")
@@ -96,7 +99,7 @@ def test_the_kernel_counts_steps_in_64_bits(monkeypatch):
                 args[16] = 2**32 + n_steps
                 args[18] = np.zeros((channels.shape[0], 16, channels.shape[2]), channels.dtype)  # room for the samples
             real.advance(*args)
-            channels[:] = args[18][:, :channels.shape[1]]
+            channels[:] = args[18][:, : channels.shape[1]]
             seen.append(int(args[21][0]))
 
     monkeypatch.setattr(K, "integrator_kernels", lambda: Spy())
@@ -109,9 +112,11 @@ def test_the_kernel_counts_steps_in_64_bits(monkeypatch):
 
 F32_RUN = ["simulate", "--speed", "5000", "--t-end", "0.3", "--settle", "0.1", "--json"]
 # after the run, in the same process (one runtime, compiled once): the study screen of STUDY on stderr
-F32_SCREEN = ("import sys\nfrom mwa_kernels.cli import main\nfrom mwa_kernels.study import parse_study, prepare_design\n"
-              "code = main(sys.argv[1:])\nd = prepare_design(parse_study(sys.stdin.read()), skip_invalid=True)\n"
-              "print('screen', len(d.params), len(d.invalid), file=sys.stderr)\nsys.exit(code)\n")
+F32_SCREEN = (
+    "import sys\nfrom mwa_kernels.cli import main\nfrom mwa_kernels.study import parse_study, prepare_design\n"
+    "code = main(sys.argv[1:])\nd = prepare_design(parse_study(sys.stdin.read()), skip_invalid=True)\n"
+    "print('screen', len(d.params), len(d.invalid), file=sys.stderr)\nsys.exit(code)\n"
+)
 
 
 def test_f32_runs_the_paper_case_as_f64_does():
@@ -119,8 +124,14 @@ def test_f32_runs_the_paper_case_as_f64_does():
     # side by side. Measured (5000 rpm, 0.3 s, settled after 0.1 s): the Omega lines agree to 4e-5
     # (bearing_Fx 1.60028 N in f32 against 1.60021 N in f64) and every line to 1e-3 of its channel's Omega line
     def start(precision, *command):
-        return subprocess.Popen([sys.executable, *command], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True, env=dict(os.environ, MWA_PRECISION=precision))
+        return subprocess.Popen(
+            [sys.executable, *command],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=dict(os.environ, MWA_PRECISION=precision),
+        )
 
     runs = {"f32": start("f32", "-c", F32_SCREEN, *F32_RUN), "f64": start("f64", "-m", "mwa_kernels.cli", *F32_RUN)}
     results, errors = {}, {}
@@ -153,7 +164,9 @@ def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, cap
     config = tmp_path / "low.toml"
     config.write_text("[operation]\npreload = 1.5\n")
     out = tmp_path / "low.nc"
-    code, text, _ = run(capsys, "simulate", "--config", config, "--t-end", "0.005", "--settle", "0", "--json", "-o", out)
+    code, text, _ = run(
+        capsys, "simulate", "--config", config, "--t-end", "0.005", "--settle", "0", "--json", "-o", out
+    )
     assert code == 1
     summary = json.loads(text)["configs"][0]
     assert summary["channels"]["bearing_Fy"]["rms"] is None and summary["contact_lost"]
@@ -169,8 +182,10 @@ def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path,
     found = screen(design)
     direct = physical_screen([P, LOW, huge])
     assert sorted(found) == [1, 2] and direct.reasons == found and direct.contact_lost == {1}
-    assert found[1].startswith("12 balls lose contact at the static equilibrium under gravity: "
-                               "operation.preload = 1.5 N is too low for the weight")
+    assert found[1].startswith(
+        "12 balls lose contact at the static equilibrium under gravity: "
+        "operation.preload = 1.5 N is too low for the weight"
+    )
     assert found[2].startswith("the waviness is too large for the contacts")
     # simulate(): the same reasons, the configurations not run
     ds = simulate([P, LOW, huge], t_end=0.002)
@@ -219,14 +234,20 @@ def test_dt_zero_is_an_error_not_the_default_step(capsys):
 
 
 def test_sizes_are_limited_before_anything_is_built(tmp_path, capsys):
-    random = STUDY.split("[design]")[0] + ('[design]\nkind = "random"\nn = 4\n[[design.input]]\npath = '
-                                           '"operation.preload"\ndistribution = {kind = "uniform", low = 60.0, high = 90.0}\n')
+    random = STUDY.split("[design]")[0] + (
+        '[design]\nkind = "random"\nn = 4\n[[design.input]]\npath = '
+        '"operation.preload"\ndistribution = {kind = "uniform", low = 60.0, high = 90.0}\n'
+    )
     study = tmp_path / "random.toml"
     study.write_text(random)
     started = time.perf_counter()
     code, _, err = run(capsys, "run", study, "--n", "100000000", "-o", tmp_path / "r.nc")
-    one_line_error(err, code, "--n 100000000: the random design would have 100000000 configurations, more than the "
-                              "limit of 1000000 (MAX_CONFIGS)")
+    one_line_error(
+        err,
+        code,
+        "--n 100000000: the random design would have 100000000 configurations, more than the "
+        "limit of 1000000 (MAX_CONFIGS)",
+    )
     with pytest.raises(ValueError, match=r"linspace\[2\]: = 100000000 is out of range: must be <= 1000000"):
         parse_study(STUDY.replace("values = [3000.0, 4000.0, 5000.0]", "linspace = [0.0, 5000.0, 100000000]"))
     grid = STUDY + '[[design.input]]\npath = "operation.preload"\nlinspace = [60.0, 90.0, 1000000]\n'
@@ -236,9 +257,11 @@ def test_sizes_are_limited_before_anything_is_built(tmp_path, capsys):
     one_line_error(err, code, "--speeds '0:5000:100000000': 100000000 speeds is more than the limit of 10000")
     with pytest.raises(ValueError, match=r"campbell.speeds\[2\]: = 100000000 is out of range: must be <= 10000"):
         parse_study(STUDY.split("[design]")[0] + "[campbell]\nspeeds = [0.0, 5000.0, 100000000]\n")
-    wavy = STUDY.split("[design]")[0] + ('[design]\nkind = "random"\nn = 2\n[[design.waviness]]\nsurface = '
-                                         '"inner_radial"\ncount = 1\norders = [2, 1000000000]\n'
-                                         'amplitude = {kind = "uniform", low = 1e-9, high = 1e-8}\n')
+    wavy = STUDY.split("[design]")[0] + (
+        '[design]\nkind = "random"\nn = 2\n[[design.waviness]]\nsurface = '
+        '"inner_radial"\ncount = 1\norders = [2, 1000000000]\n'
+        'amplitude = {kind = "uniform", low = 1e-9, high = 1e-8}\n'
+    )
     with pytest.raises(ValueError, match=r"orders\[1\]: = 1000000000 is out of range: must be <= 500"):
         parse_study(wavy)
     with pytest.raises(ValueError, match=r"order = 1000000000 is out of range: must be <= 500 \(MAX_WAVINESS_ORDER"):
@@ -249,8 +272,11 @@ def test_sizes_are_limited_before_anything_is_built(tmp_path, capsys):
 def test_a_simulation_is_limited_in_memory_and_chunks():
     with pytest.raises(ValueError, match=r"chunk_samples = 0 is out of range: must be an integer >= 1"):
         simulate(t_end=0.01, chunk_samples=0)  # looped forever
-    with pytest.raises(ValueError, match=r"is 100000000 samples x 100 configurations of the channels: 74\d GiB, "
-                                         r"more than the memory budget of 4 GiB \(MEMORY_BUDGET\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"is 100000000 samples x 100 configurations of the channels: 74\d GiB, "
+        r"more than the memory budget of 4 GiB \(MEMORY_BUDGET\)",
+    ):
         simulate(speed_rpm=np.full(100, 5000.0), t_end=1e4)
     every, n_samples = check_time_settings(0.5, 5e-5, 10_000.0, n_configs=1024)
     assert (every, n_samples) == (2, 5000) and 1024 * 5000 * 10 * 8 < MEMORY_BUDGET  # a realistic batch fits
@@ -271,8 +297,12 @@ def _start_worker(address, path=None):
     from distributed import Client
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(path or ""), os.environ.get("PYTHONPATH")])))
-    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny",
-                               "--nthreads", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny", "--nthreads", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
     with Client(address, timeout=60) as client:
         client.wait_for_workers(1, timeout=60)
     return worker
@@ -315,16 +345,21 @@ def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
         worker = _start_worker(cluster.scheduler_address, code_path)
         try:
             started = time.perf_counter()
-            code, _, err = run(capsys, "run", study, "-o", out, "--scheduler", cluster.scheduler_address,
-                               "--no-progress")
+            code, _, err = run(
+                capsys, "run", study, "-o", out, "--scheduler", cluster.scheduler_address, "--no-progress"
+            )
             elapsed = time.perf_counter() - started
         finally:
             worker.kill()
             worker.wait()
     parts = tmp_path / "out.nc.parts"
-    one_line_error(err, code, f"--scheduler {cluster.scheduler_address}: no worker for 2 s (every worker died, or "
-                              f"none joined): 2 of 3 chunks not run; the finished chunks are kept in {parts}, "
-                              "add --resume to continue")
+    one_line_error(
+        err,
+        code,
+        f"--scheduler {cluster.scheduler_address}: no worker for 2 s (every worker died, or "
+        f"none joined): 2 of 3 chunks not run; the finished chunks are kept in {parts}, "
+        "add --resume to continue",
+    )
     assert elapsed < 60 and len(list(parts.glob("part_*.nc"))) == 1
     assert not out.exists() and not (tmp_path / "out.nc.lock").exists()
 
@@ -332,9 +367,21 @@ def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
 def test_a_killed_scheduler_stops_the_run_with_one_line():
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                  "--port", str(port), "--dashboard-address", ":0"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--dashboard-address",
+            ":0",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     worker = _start_worker(address)
     got = []
     try:
@@ -349,8 +396,9 @@ def test_a_killed_scheduler_stops_the_run_with_one_line():
         for proc in (worker, scheduler):
             proc.kill()
             proc.wait()
-    assert str(info.value) == (f"--scheduler {address}: lost the connection to the scheduler (killed, or the "
-                               "network): 4 of 6 chunks not run")
+    assert str(info.value) == (
+        f"--scheduler {address}: lost the connection to the scheduler (killed, or the network): 4 of 6 chunks not run"
+    )
     assert len(got) == 2 and elapsed < 30
 
 
@@ -362,7 +410,7 @@ def test_unreadable_datasets_and_unwritable_places_are_one_line(tmp_path, capsys
     text.write_text("not a netcdf file\n")
     truncated = tmp_path / "cut.nc"
     whole = write_dataset(xr.Dataset({"x": ("config", np.arange(1000.0))}), tmp_path / "whole.nc")
-    truncated.write_bytes(whole.read_bytes()[:whole.stat().st_size // 2])
+    truncated.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
     for path in (text, truncated):
         code, _, err = run(capsys, "info", path)
         one_line_error(err, code, f"{path}: not a readable NetCDF dataset (truncated, damaged or another format)")
@@ -391,8 +439,11 @@ def test_unreadable_datasets_and_unwritable_places_are_one_line(tmp_path, capsys
     code, _, err = run(capsys, "simulate", "--t-end", "0.01", "--settle", "0", "-o", read_only / "x.nc")
     one_line_error(err, code, f"-o {read_only / 'x.nc'}: cannot write there ({read_only}:")
     assert "simulate:" not in err  # refused before the run
-    assert cli.error_message(PermissionError(errno.EACCES, "Permission denied", "/x/out.nc")) == \
-        "/x/out.nc: Permission denied"
+    assert (
+        cli.error_message(PermissionError(errno.EACCES, "Permission denied", "/x/out.nc"))
+        == "/x/out.nc: Permission denied"
+    )
+
     def exhausted(args):
         raise MemoryError("Unable to allocate 8.00 TiB for an array with shape (1099511627776,)")
 
@@ -407,8 +458,11 @@ def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path,
     deep.write_text("x = " + "[" * 50_000 + "]" * 50_000 + "\n")
     bom.write_bytes("\ufeff[operation]\npreload = 60.0\n".encode())
     binary.write_bytes(b"\xff\xfe\x00[operation]")
-    for path, message in ((bad, "invalid TOML"), (deep, "invalid TOML: nested too deeply"),
-                          (binary, "not a UTF-8 text file")):
+    for path, message in (
+        (bad, "invalid TOML"),
+        (deep, "invalid TOML: nested too deeply"),
+        (binary, "not a UTF-8 text file"),
+    ):
         code, _, err = run(capsys, "bearing", "--config", path)
         one_line_error(err, code, f"{path}: {message}")
     assert mk.load_parameters(bom).operation.preload == 60.0
@@ -421,12 +475,15 @@ def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path,
     one_line_error(err, code, f"{deep_study}: not valid TOML: nested too deeply")
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["simulate", "--t-end", "0"], "--t-end = 0.0 s is out of range: must be finite and > 0"),
-    (["simulate", "--speed", "1,-5"], "--speed '1,-5': every speed must be in [0, 100000] rpm"),
-    (["simulate", "--speed", "0:5000"], "--speed '0:5000' is invalid: use A:B:N"),
-    (["simulate", "--settle", "0.6"], "--settle = 0.6 s is out of range: must be in [0, --t-end = 0.5 s)"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["simulate", "--t-end", "0"], "--t-end = 0.0 s is out of range: must be finite and > 0"),
+        (["simulate", "--speed", "1,-5"], "--speed '1,-5': every speed must be in [0, 100000] rpm"),
+        (["simulate", "--speed", "0:5000"], "--speed '0:5000' is invalid: use A:B:N"),
+        (["simulate", "--settle", "0.6"], "--settle = 0.6 s is out of range: must be in [0, --t-end = 0.5 s)"),
+    ],
+)
 def test_simulate_errors_name_the_option_given(capsys, argv, message):
     code, _, err = run(capsys, *argv)
     one_line_error(err, code, message)

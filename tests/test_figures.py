@@ -13,14 +13,13 @@ import pytest
 import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.text import Text
+from test_plotting_study import amplitude_grid, monte_carlo, study
 
 from mwa_kernels.cli import main
 from mwa_kernels.io import write_dataset
-from mwa_kernels.plotting import (plot_distribution, plot_effect, plot_map, plot_spectrum, plot_waterfall,
-                                  study_figure)
+from mwa_kernels.plotting import plot_distribution, plot_effect, plot_map, plot_spectrum, plot_waterfall, study_figure
 from mwa_kernels.plotting._figure import _one_per_value
 from mwa_kernels.plotting._study_common import peak_label
-from test_plotting_study import amplitude_grid, monte_carlo, study
 
 M_FW = 4.5  # kg: the flywheel mass of the derived coordinate static_imbalance = m_fw e
 
@@ -30,8 +29,7 @@ def eccentricity_sweep(eccentricity=(0.0, 1e-6, 2e-6, 3e-6)):
     as `mwa run studies/eccentricity_sweep.toml` writes it."""
     e = np.asarray(eccentricity, float)
     ds = study(np.full(e.size, 5000.0), static_imbalance=M_FW * e + 1e-7, failed=())
-    return ds.assign_coords(static_eccentricity=("config", e, {"units": "m",
-                                                                "long_name": "wheel.static_eccentricity"}))
+    return ds.assign_coords(static_eccentricity=("config", e, {"units": "m", "long_name": "wheel.static_eccentricity"}))
 
 
 def text_boxes(fig, gid):
@@ -159,14 +157,26 @@ def crowded(n_lines=40):
         spec[0] += ak * np.exp(-0.5 * ((freq - fk) / 0.8) ** 2)[:, None]
     shape = (1, n_lines, 3)
     return xr.Dataset(
-        {"spectrum": (("config", "frequency", "channel"), spec),
-         "line_frequency": (("config", "peak"), f[None]),
-         "peak_amplitude": (("config", "peak", "channel"), np.broadcast_to(amp[None, :, None], shape).copy()),
-         "peak_frequency": (("config", "peak", "channel"), np.broadcast_to(f[None, :, None], shape).copy()),
-         "peak_above_floor": (("config", "peak", "channel"), np.broadcast_to(amp[None, :, None] / 1e-6, shape).copy()),
-         "status": (("config",), np.zeros(1, np.int32))},
-        coords={"config": [0], "frequency": ds.frequency, "channel": ds.channel, "channel_unit": ds.channel_unit,
-                "peak": names, "speed_rpm": ("config", [5000.0], {"units": "rpm"})})
+        {
+            "spectrum": (("config", "frequency", "channel"), spec),
+            "line_frequency": (("config", "peak"), f[None]),
+            "peak_amplitude": (("config", "peak", "channel"), np.broadcast_to(amp[None, :, None], shape).copy()),
+            "peak_frequency": (("config", "peak", "channel"), np.broadcast_to(f[None, :, None], shape).copy()),
+            "peak_above_floor": (
+                ("config", "peak", "channel"),
+                np.broadcast_to(amp[None, :, None] / 1e-6, shape).copy(),
+            ),
+            "status": (("config",), np.zeros(1, np.int32)),
+        },
+        coords={
+            "config": [0],
+            "frequency": ds.frequency,
+            "channel": ds.channel,
+            "channel_unit": ds.channel_unit,
+            "peak": names,
+            "speed_rpm": ("config", [5000.0], {"units": "rpm"}),
+        },
+    )
 
 
 def test_spectrum_labels_do_not_overlap_and_every_strong_line_is_labelled_or_listed():
@@ -239,18 +249,33 @@ def test_load_distribution_and_psd_take_axes():
     q[0, :n] = 10.0
     beta = np.where(np.isfinite(q), 0.3, np.nan)
     lost = np.zeros((1, 12), bool)
-    bearing = xr.Dataset({"n_balls": (("config",), [n]), "Q_outer": (("config", "ball"), q),
-                          "Q_inner": (("config", "ball"), q), "beta_outer": (("config", "ball"), beta),
-                          "beta_inner": (("config", "ball"), beta), "contact_lost_inner": (("config", "ball"), lost),
-                          "contact_lost_outer": (("config", "ball"), lost)})
+    bearing = xr.Dataset(
+        {
+            "n_balls": (("config",), [n]),
+            "Q_outer": (("config", "ball"), q),
+            "Q_inner": (("config", "ball"), q),
+            "beta_outer": (("config", "ball"), beta),
+            "beta_inner": (("config", "ball"), beta),
+            "contact_lost_inner": (("config", "ball"), lost),
+            "contact_lost_outer": (("config", "ball"), lost),
+        }
+    )
     fig = Figure()
     axes = fig.subplots(2, 1)
     assert plot_load_distribution(bearing, axes=axes) is fig and axes[0].lines and axes[1].lines
     freq = np.linspace(0.0, 100.0, 51)
-    psd = xr.Dataset({"psd": (("config", "psd_frequency", "channel"), np.ones((1, 51, 1))),
-                      "cumulative_rms": (("config", "psd_frequency", "channel"), np.linspace(0, 1, 51)[None, :, None])},
-                     coords={"psd_frequency": freq, "channel": ["interface_Fy"], "channel_unit": ("channel", ["N"]),
-                             "speed_rpm": ("config", [3000.0])})
+    psd = xr.Dataset(
+        {
+            "psd": (("config", "psd_frequency", "channel"), np.ones((1, 51, 1))),
+            "cumulative_rms": (("config", "psd_frequency", "channel"), np.linspace(0, 1, 51)[None, :, None]),
+        },
+        coords={
+            "psd_frequency": freq,
+            "channel": ["interface_Fy"],
+            "channel_unit": ("channel", ["N"]),
+            "speed_rpm": ("config", [3000.0]),
+        },
+    )
     fig = Figure()
     ax = fig.subplots()
     assert plot_psd(psd, ax=ax) is fig and ax.lines

@@ -2,17 +2,15 @@
 terms lambda M_g / d_b of Eqs. 20-21 limited by the traction mu Q the contact can carry, so that an
 opened contact carries neither load nor friction while the paper's loaded contacts keep their results."""
 
-import math
-
 import numpy as np
 import pytest
+from reference_bearing import reference_load_distribution
+from test_clearance import deep_groove
+from test_kernel_vs_reference import compare, reference_input
 
 import mwa_kernels as mk
 from mwa_kernels import bearing_force, solve_load_distribution
 from mwa_kernels.bearing import OPENED_CONTACT_FRACTION, contact_opened
-from reference_bearing import reference_load_distribution
-from test_clearance import deep_groove
-from test_kernel_vs_reference import compare, reference_input
 
 P = mk.Parameters.paper()
 LITERAL = P.replace(lubricant=mk.Lubricant(traction_coefficient=1e9))  # mu Q >> m at any loaded contact
@@ -25,8 +23,13 @@ STIFFNESS_BEFORE = {
     5000.0: [98290888.76520233, 98290888.7652024, 19388416.987341754, 2300.0959911176747, 2300.095991117672],
 }
 LINES_BEFORE = {
-    "bearing_Fy": {"IF_4": 7.430728481533712, "Omega-OF_9": 4.05684017990675, "IF_5": 2.100647749316863,
-                   "Omega-OF_10": 1.5235310970867681, "Omega": 1.4966151428214203},
+    "bearing_Fy": {
+        "IF_4": 7.430728481533712,
+        "Omega-OF_9": 4.05684017990675,
+        "IF_5": 2.100647749316863,
+        "Omega-OF_10": 1.5235310970867681,
+        "Omega": 1.4966151428214203,
+    },
     "bearing_Mx": {"Omega": 0.5779397953522832, "IF_4": 0.37733637577621865, "IF_1": 0.19781285022836828},
 }
 
@@ -91,12 +94,18 @@ def test_the_opened_case_matches_the_reference_and_its_stiffness_is_the_derivati
     kernel = solve_load_distribution(p, load=[1000, 0, 0, 0, 0], **kw).isel(config=0)
     inputs = reference_input(p, np.array([1000.0, 0, 0, 0, 0]), 5000.0, 0.0)
     n = p.bearing.n_balls
-    ref = reference_load_distribution(inputs, x0={"displacement": kernel.displacement.values, "v": np.column_stack(
-        [kernel.ball_v_y.values[:n], kernel.ball_v_z.values[:n]])})
+    ref = reference_load_distribution(
+        inputs,
+        x0={
+            "displacement": kernel.displacement.values,
+            "v": np.column_stack([kernel.ball_v_y.values[:n], kernel.ball_v_z.values[:n]]),
+        },
+    )
     compare(kernel, ref, float(kernel.load_scale), "opened contacts")
     # the friction as accurate as the loads it follows (dF/dQ <= mu; loads to 1e-9 F_s)
-    np.testing.assert_allclose(kernel.friction_inner.values, ref["friction_inner"], rtol=0,
-                               atol=1e-9 * 0.1 * float(kernel.load_scale))
+    np.testing.assert_allclose(
+        kernel.friction_inner.values, ref["friction_inner"], rtol=0, atol=1e-9 * 0.1 * float(kernel.load_scale)
+    )
     # the stiffness, with the friction's slope where it is not saturated (Q_theta = r_go F_o included)
     u = kernel.displacement.values
     r_o = p.bearing.outer_groove_centre_radius

@@ -112,7 +112,7 @@ def test_interface_lines_match_the_linear_harmonic_response():
     for c, speed in enumerate(speeds):
         omega = speed * 2 * np.pi / 60
         k = system.stiffness + system.bearing_stiffness_blocks(k_l[c], k_u[c])
-        dynamic = -omega**2 * system.mass + 1j * omega * (system.damping + omega * system.gyroscopic) + k
+        dynamic = -(omega**2) * system.mass + 1j * omega * (system.damping + omega * system.gyroscopic) + k
         x = np.linalg.solve(dynamic, system.imbalance_amplitude(omega))
         linear = (a_k + 1j * omega * a_c) @ x
         for i, name in enumerate(INTERFACE_CHANNELS):

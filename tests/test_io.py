@@ -13,19 +13,33 @@ def _result(n=5):
     rng = np.random.default_rng(1)
     return xr.Dataset(
         {
-            "spectrum": (("config", "frequency", "channel"), rng.random((n, 64, 2)), {"units": "N, N m", "long_name": "x"}),
+            "spectrum": (
+                ("config", "frequency", "channel"),
+                rng.random((n, 64, 2)),
+                {"units": "N, N m", "long_name": "x"},
+            ),
             "peak_amplitude": (("config", "peak", "channel"), rng.random((n, 3, 2)), {"units": "N, N m"}),
             "peak_resolved": (("config", "peak"), rng.random((n, 3)) > 0.5),
             "peak_unresolved_with": (("config", "peak"), np.array([["", "IF_2", ""]] * n, dtype=object)),
             "status": (("config",), np.array([0, 0, 4, 0, 0], np.int32)),
-            "status_message": (("config",), np.array(["converged", "converged", "non-finite value in the solution",
-                                                      "converged", "converged"], dtype=object)),
+            "status_message": (
+                ("config",),
+                np.array(
+                    ["converged", "converged", "non-finite value in the solution", "converged", "converged"],
+                    dtype=object,
+                ),
+            ),
         },
-        coords={"config": np.arange(n), "frequency": ("frequency", np.arange(64) * 0.5, {"units": "Hz"}),
-                "channel": ["bearing_Fy", "bearing_Mx"], "channel_unit": ("channel", ["N", "N m"]),
-                "peak": ["Omega", "IF_2", "OF_3"], "peak_kind": ("peak", ["rotation", "inner", "outer"]),
-                "speed_rpm": ("config", np.linspace(1000, 5000, n), {"units": "rpm"}),
-                "formulation": ("config", np.array(["consistent", "paper"] * 2 + ["paper"]))},
+        coords={
+            "config": np.arange(n),
+            "frequency": ("frequency", np.arange(64) * 0.5, {"units": "Hz"}),
+            "channel": ["bearing_Fy", "bearing_Mx"],
+            "channel_unit": ("channel", ["N", "N m"]),
+            "peak": ["Omega", "IF_2", "OF_3"],
+            "peak_kind": ("peak", ["rotation", "inner", "outer"]),
+            "speed_rpm": ("config", np.linspace(1000, 5000, n), {"units": "rpm"}),
+            "formulation": ("config", np.array(["consistent", "paper"] * 2 + ["paper"])),
+        },
         attrs={"title": "mwa_kernels study t", "design": "grid", "seed": 3, "study_file": '[study]\nname = "t"\n'},
     )
 

@@ -9,8 +9,7 @@ import pytest
 
 import mwa_kernels as mk
 from mwa_kernels.dynamics import simulate
-from mwa_kernels.spectra import (amplitude_spectrum, analyse_lines, identify_peaks, line_catalogue,
-                                 wheel_line_catalogue)
+from mwa_kernels.spectra import amplitude_spectrum, analyse_lines, identify_peaks, line_catalogue, wheel_line_catalogue
 from mwa_kernels.study import parse_study, prepare_design, resolve_window
 
 P = mk.Parameters.paper()
@@ -30,7 +29,10 @@ def test_smooth_bearings_make_only_the_imbalance_lines():
 
 def test_geometric_selection_rules_of_race_waviness():
     geometric = P.with_values("model", waviness_phase="geometric")
-    one = lambda surface, order: geometric.replace(waviness=mk.Waviness(**{surface: [mk.Harmonic(order, 1e-7)]}))
+
+    def one(surface, order):
+        return geometric.replace(waviness=mk.Waviness(**{surface: [mk.Harmonic(order, 1e-7)]}))
+
     # inner race (fixed), 12 balls: order 11 or 13 -> radial line at 12 f_c; order 12 -> axial 12 f_c;
     # an order far from a multiple of N_b makes no waviness line at all
     for order in (11, 12, 13):
@@ -56,7 +58,9 @@ def test_paper_phase_puts_inner_order_n_at_the_previous_cage_harmonic():
 def test_ball_waviness_makes_spin_lines_and_ball_to_ball_differences_break_the_symmetry():
     ball = P.replace(waviness=mk.Waviness(ball=[mk.Harmonic(2, 1e-7)]))
     assert "BS_2" in _possible(ball) and "IF_1" not in _possible(ball)
-    varied = P.replace(waviness=mk.Waviness(ball=[mk.Harmonic(2, 1e-7)], ball_phase_offsets=list(np.linspace(0, 3, 12))))
+    varied = P.replace(
+        waviness=mk.Waviness(ball=[mk.Harmonic(2, 1e-7)], ball_phase_offsets=list(np.linspace(0, 3, 12)))
+    )
     assert "IF_1" in _possible(varied)  # a once-per-cage pattern survives the sum over unequal balls
 
 
@@ -77,7 +81,8 @@ def test_a_smooth_bearing_run_shows_no_waviness_line_above_the_floor_even_if_ask
     full = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz, combinations=False)
     analysis = analyse_lines(smooth_600, full, max_frequency=1000.0).sel(channel="interface_Fy").isel(config=0)
     assert float(analysis.peak_amplitude.sel(peak="Omega")) == pytest.approx(
-        SMOOTH.wheel.static_imbalance * (2 * np.pi * 10) ** 2, rel=0.01)
+        SMOOTH.wheel.static_imbalance * (2 * np.pi * 10) ** 2, rel=0.01
+    )
     omega = SMOOTH.wheel.static_imbalance * (2 * np.pi * 10) ** 2  # N: quasi-static, 10 Hz against 90 Hz
     waviness = [str(n) for n, k in zip(full.peak.values, full.peak_kind.values) if k in ("inner", "outer", "spin")]
     fitted = analysis.sel(peak=waviness)
@@ -97,10 +102,14 @@ def test_a_smooth_bearing_run_shows_no_waviness_line_above_the_floor_even_if_ask
 def test_with_the_sources_catalogue_omega_is_never_unresolved_with_a_line_that_cannot_exist(smooth_600):
     lines = wheel_line_catalogue([SMOOTH.with_values("operation", speed_rpm=600.0)], waviness=False)
     analysis = analyse_lines(smooth_600, lines, max_frequency=1000.0).isel(config=0)
-    assert bool(analysis.peak_separable.sel(peak="Omega")) and str(analysis.peak_unresolved_with.sel(peak="Omega").values) == ""
+    assert (
+        bool(analysis.peak_separable.sel(peak="Omega"))
+        and str(analysis.peak_unresolved_with.sel(peak="Omega").values) == ""
+    )
     assert int(analysis.peak_found.sum()) == 2  # Omega and 2 Omega
     assert float(analysis.peak_amplitude.sel(peak="Omega", channel="interface_Fy")) == pytest.approx(
-        SMOOTH.wheel.static_imbalance * (2 * np.pi * 10) ** 2, rel=0.01)
+        SMOOTH.wheel.static_imbalance * (2 * np.pi * 10) ** 2, rel=0.01
+    )
     # the full catalogue would tie Omega to Omega-OF_5, 3 % away, a line smooth bearings cannot make
     kin = mk.ball_kinematics(P.bearing, P.material, 600.0)
     hz = 1 / (2 * np.pi)
@@ -162,8 +171,10 @@ def test_simulate_command_writes_the_psd_and_its_integral_is_the_variance(tmp_pa
     from mwa_kernels.cli import main
 
     out = tmp_path / "run.nc"
-    assert main(["simulate", "--speed", "4000", "--t-end", "1.2", "--settle", "0.2", "--psd", "-o", str(out),
-                 "--json"]) == 0
+    assert (
+        main(["simulate", "--speed", "4000", "--t-end", "1.2", "--settle", "0.2", "--psd", "-o", str(out), "--json"])
+        == 0
+    )
     summary = json.loads(capsys.readouterr().out)["configs"][0]
     for name, channel in summary["channels"].items():
         # Parseval on the settled window of a real run: the Welch PSD integrates to the variance

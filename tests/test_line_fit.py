@@ -92,8 +92,14 @@ def test_smooth_bearing_omega_does_not_leak_into_absent_catalogue_lines_as_in_th
 
 def test_amplitudes_and_absolute_phases_do_not_depend_on_the_record_length_once_it_separates_the_lines():
     spacing = 0.8  # [Hz] the closest pair
-    tones = [(1.0, 20.0, 0.3), (0.3, 20.0 + spacing, -1.0), (0.05, 23.1, 2.0), (0.5, 27.4, -2.5),
-             (0.12, 31.0, 1.1), (0.8, 35.55, 0.0)]
+    tones = [
+        (1.0, 20.0, 0.3),
+        (0.3, 20.0 + spacing, -1.0),
+        (0.05, 23.1, 2.0),
+        (0.5, 27.4, -2.5),
+        (0.12, 31.0, 1.1),
+        (0.8, 35.55, 0.0),
+    ]
     lf = lines({f"L{i}": f for i, (_, f, _) in enumerate(tones)})
     fs = 500.0
     amplitude, phase = [], []
@@ -116,8 +122,15 @@ def test_coincident_lines_share_one_fit_inseparable_lines_are_flagged_and_condit
     speed, cage, spin = 50.0, 20.3, 130.7
     cat = line_catalogue(speed, cage, spin, inner_orders=1, outer_orders=1, spin_orders=1)
     # Omega - OF_1 = IF_1 and Omega - IF_1 = OF_1 are the same lattice points
-    tones = [(1.0, speed, 0.2), (0.4, cage, 1.0), (0.25, speed - cage, -0.5), (0.1, spin, 2.0),
-             (0.05, 2 * speed, 0.0), (0.08, speed + cage, 0.9), (0.06, 2 * speed - cage, -2.0)]
+    tones = [
+        (1.0, speed, 0.2),
+        (0.4, cage, 1.0),
+        (0.25, speed - cage, -0.5),
+        (0.1, spin, 2.0),
+        (0.05, 2 * speed, 0.0),
+        (0.08, speed + cage, 0.9),
+        (0.06, 2 * speed - cage, -2.0),
+    ]
     fit = fit_lines(record(tones, n, fs, offset=1.0), cat["line_frequency"])
     assert one(fit, "line_amplitude", "IF_1") == one(fit, "line_amplitude", "Omega-OF_1")
     assert one(fit, "line_phase", "OF_1") == one(fit, "line_phase", "Omega-IF_1")
@@ -136,8 +149,11 @@ def test_coincident_lines_share_one_fit_inseparable_lines_are_flagged_and_condit
     grouped = fit_lines(sig, lf, separation=2.0)
     assert list(grouped["line_separable"].squeeze().values) == [False, False, True]
     assert list(grouped["line_neighbour"].squeeze().values) == ["B", "A", ""]
-    np.testing.assert_allclose(one(grouped, "line_window_needed", ["A", "B", "C"]),
-                               [2.0 / close, 2.0 / close, 2.0 / (80.1 - 50.37 - close)], rtol=1e-9)
+    np.testing.assert_allclose(
+        one(grouped, "line_window_needed", ["A", "B", "C"]),
+        [2.0 / close, 2.0 / close, 2.0 / (80.1 - 50.37 - close)],
+        rtol=1e-9,
+    )
     assert one(grouped, "line_amplitude", "A") == one(grouped, "line_amplitude", "B")
     kept = fit_lines(sig, lf, separation=0.1)  # 0.3 / T apart: kept as two pairs, nearly collinear
     assert kept["line_separable"].all()
@@ -165,8 +181,7 @@ def test_ill_conditioned_design_falls_back_to_qr_and_agrees_with_lstsq(monkeypat
     normal = fit_lines(sig, lf, return_residual=True)
     monkeypatch.setattr(_fit, "_NORMAL_MAX_COND", 1.0)
     qr = fit_lines(sig, lf, return_residual=True)
-    for name in ("line_amplitude", "line_phase", "line_variance_inflation", "fit_condition_number",
-                 "fit_residual_rms"):
+    for name in ("line_amplitude", "line_phase", "line_variance_inflation", "fit_condition_number", "fit_residual_rms"):
         np.testing.assert_allclose(qr[name].values, normal[name].values, rtol=1e-9, err_msg=name)
 
 
@@ -182,8 +197,13 @@ def test_residual_holds_only_what_the_lines_do_not_explain_and_its_weighted_rms_
     assert fit["line_amplitude"].attrs["units"] == "N" and fit["line_phase"].attrs["units"] == "rad"
     assert list(fit["channel"].values) == ["Fx", "Fy"]
     t = sig["time"]
-    model = sum(fit["line_amplitude"].isel(config=0, peak=p) * np.cos(2 * np.pi * fit["line_frequency"].isel(
-        config=0, peak=p) * t + fit["line_phase"].isel(config=0, peak=p)) for p in range(3))
+    model = sum(
+        fit["line_amplitude"].isel(config=0, peak=p)
+        * np.cos(
+            2 * np.pi * fit["line_frequency"].isel(config=0, peak=p) * t + fit["line_phase"].isel(config=0, peak=p)
+        )
+        for p in range(3)
+    )
     constant = sig - fit["residual"] - model  # the fitted offset: constant in time, per channel
     np.testing.assert_allclose(constant.std("time").values, 0.0, atol=1e-9)
     np.testing.assert_allclose(constant.mean("time").values, [2.0, -3.0], atol=1e-4)
@@ -204,9 +224,16 @@ def test_absent_lines_nonfinite_configs_batch_independence_and_bad_input():
     sig = sig.expand_dims(channel=["Fx"], axis=-1).assign_coords(config=[10, 20, 30])
     hz = np.array([[50.37, 51.12, np.nan, 0.0, 500.0, 700.0]] * 3)
     hz[2, 1] = -1.0
-    lf = xr.DataArray(hz, dims=("config", "peak"), coords={
-        "config": [10, 20, 30], "speed_rpm": ("config", [1.0, 2.0, 3.0]),
-        "peak": ["A", "B", "nan", "zero", "nyquist", "above"], "peak_kind": ("peak", ["extra"] * 6)})
+    lf = xr.DataArray(
+        hz,
+        dims=("config", "peak"),
+        coords={
+            "config": [10, 20, 30],
+            "speed_rpm": ("config", [1.0, 2.0, 3.0]),
+            "peak": ["A", "B", "nan", "zero", "nyquist", "above"],
+            "peak_kind": ("peak", ["extra"] * 6),
+        },
+    )
     sig[1, 7, 0] = np.nan
     fit = fit_lines(sig, lf, return_residual=True)
     assert list(fit["line_fitted"].sel(config=10).values) == [True, True, False, False, False, False]
@@ -214,8 +241,15 @@ def test_absent_lines_nonfinite_configs_batch_independence_and_bad_input():
     assert np.isnan(fit["line_amplitude"].sel(config=10).values[2:]).all()
     assert np.isnan(fit["line_frequency"].sel(config=10).values[2:]).all()
     assert not fit["line_fitted"].sel(config=20).any() and not fit["line_separable"].sel(config=20).any()
-    for name in ("line_amplitude", "line_phase", "line_window_needed", "line_variance_inflation",
-                 "fit_condition_number", "fit_residual_rms", "residual"):
+    for name in (
+        "line_amplitude",
+        "line_phase",
+        "line_window_needed",
+        "line_variance_inflation",
+        "fit_condition_number",
+        "fit_residual_rms",
+        "residual",
+    ):
         assert np.isnan(fit[name].sel(config=20).values).all(), name
     assert np.isfinite(fit["residual"].sel(config=[10, 30]).values).all()
     assert float(fit["speed_rpm"].sel(config=30)) == 3.0 and (fit["peak_kind"] == "extra").all()
@@ -249,8 +283,9 @@ def test_absent_lines_nonfinite_configs_batch_independence_and_bad_input():
 
 
 def test_separating_window_is_separation_over_the_smallest_distinct_spacing_and_separates_the_fit():
-    hz = np.array([[10.0, 12.0, 12.5, 20.0, 20.0 * (1 + 1e-12), np.nan, 0.0],
-                   [10.0, np.nan, np.nan, np.nan, np.nan, np.nan, 0.0]])
+    hz = np.array(
+        [[10.0, 12.0, 12.5, 20.0, 20.0 * (1 + 1e-12), np.nan, 0.0], [10.0, np.nan, np.nan, np.nan, np.nan, np.nan, 0.0]]
+    )
     lf = xr.DataArray(hz, dims=("config", "peak"), coords={"config": [1, 2], "peak": list("abcdefg")})
     window = separating_window(lf)
     assert window.attrs["units"] == "s" and list(window["config"].values) == [1, 2]

@@ -179,11 +179,14 @@ def test_campbell_command_json(capsys):
     assert report["whirl"][2][:2] == ["backward", "forward"]
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["campbell", "--speeds", "0:5000"], "--speeds '0:5000' is invalid"),
-    (["campbell", "--speeds", "0,-5"], "every speed must be in [0, 100000] rpm"),
-    (["campbell", "--modes", "0"], "--modes = 0"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["campbell", "--speeds", "0:5000"], "--speeds '0:5000' is invalid"),
+        (["campbell", "--speeds", "0,-5"], "every speed must be in [0, 100000] rpm"),
+        (["campbell", "--modes", "0"], "--modes = 0"),
+    ],
+)
 def test_campbell_command_rejects_bad_arguments(capsys, argv, message):
     code = main(argv)
     err = capsys.readouterr().err

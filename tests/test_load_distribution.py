@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mwa_kernels as mk
-from mwa_kernels import solve_load_distribution, bearing_force
+from mwa_kernels import bearing_force, solve_load_distribution
 
 P = mk.Parameters.paper()
 R_O = P.bearing.outer_groove_centre_radius
@@ -45,13 +45,23 @@ def test_pure_axial_preload_loads_all_balls_alike(speed, formulation):
 @pytest.mark.parametrize("wavy", [False, True])
 @pytest.mark.parametrize("angle", [0.0, 5.0, 15.0, 25.0, 40.0])
 def test_converges_from_deep_groove_to_40_degrees_under_combined_loads(angle, wavy):
-    loads = np.array([[0, 0, 50, 0, 0], [0, 0, 1, 0, 0], [100, 0, 50, 0, 0], [0, 300, 50, 0, 0],
-                      [30, -20, 50, 0.5, -0.3], [0, 0, 200, 2, 0]], float)
+    loads = np.array(
+        [
+            [0, 0, 50, 0, 0],
+            [0, 0, 1, 0, 0],
+            [100, 0, 50, 0, 0],
+            [0, 300, 50, 0, 0],
+            [30, -20, 50, 0.5, -0.3],
+            [0, 0, 200, 2, 0],
+        ],
+        float,
+    )
     n = len(loads)
     # smooth races and balls, or the paper's waviness frozen at two instants of a cage turn
     times = np.repeat([0.0, 0.0123], n) if wavy else None
-    ds = solve_load_distribution(with_angle(angle), load=np.tile(loads, (2, 1)),
-                                 speed_rpm=np.repeat([0.0, 5000.0], n), waviness_time=times)
+    ds = solve_load_distribution(
+        with_angle(angle), load=np.tile(loads, (2, 1)), speed_rpm=np.repeat([0.0, 5000.0], n), waviness_time=times
+    )
     assert (ds.status == 0).all(), ds.status_message.values
     balance = ds.external_load.values + ds.restoring_force.values
     scale = np.array([1, 1, 1, 1 / R_O, 1 / R_O])
@@ -92,8 +102,9 @@ def test_radial_load_turned_by_one_ball_turns_the_solution(speed):
     # i.e. to ~1e-13 m of deflection
     floors = {"Q": 1e-9 * float(a.load_scale), "beta": 1e-9, "delta": 1e-12}
     for name in ("Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer"):
-        np.testing.assert_allclose(np.roll(a[name].values, 1), b[name].values, rtol=1e-9,
-                                   atol=floors[name.split("_")[0]], err_msg=name)
+        np.testing.assert_allclose(
+            np.roll(a[name].values, 1), b[name].values, rtol=1e-9, atol=floors[name.split("_")[0]], err_msg=name
+        )
     u = a.displacement.values
     np.testing.assert_allclose(b.displacement.values[:2], rot @ u[:2], rtol=1e-9, atol=1e-9 * np.abs(u[:2]).max())
     np.testing.assert_allclose(b.displacement.values[3:], rot @ u[3:], rtol=1e-9, atol=1e-9 * np.abs(u[3:]).max())
@@ -147,13 +158,25 @@ def test_stiffness_of_the_preloaded_bearing_is_physical():
 def test_batch_independence_alone_or_among_1000():
     rng = np.random.default_rng(7)
     n = 1000
-    loads = np.column_stack([rng.uniform(-60, 60, n), rng.uniform(-60, 60, n), rng.uniform(20, 200, n),
-                             rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n)])
+    loads = np.column_stack(
+        [
+            rng.uniform(-60, 60, n),
+            rng.uniform(-60, 60, n),
+            rng.uniform(20, 200, n),
+            rng.uniform(-0.5, 0.5, n),
+            rng.uniform(-0.5, 0.5, n),
+        ]
+    )
     speeds = rng.uniform(0, 6000, n)
     times = rng.uniform(0, 0.05, n)
-    params = [P.replace(model=mk.ModelOptions(formulation=rng.choice(["consistent", "paper"]),
-                                              waviness_phase=rng.choice(["paper", "geometric"])))
-              for _ in range(n)]
+    params = [
+        P.replace(
+            model=mk.ModelOptions(
+                formulation=rng.choice(["consistent", "paper"]), waviness_phase=rng.choice(["paper", "geometric"])
+            )
+        )
+        for _ in range(n)
+    ]
     many = solve_load_distribution(params, load=loads, speed_rpm=speeds, waviness_time=times)
     for c in (0, 517, 999):
         alone = solve_load_distribution(params[c], load=loads[c], speed_rpm=speeds[c], waviness_time=times[c])
@@ -206,14 +229,17 @@ def test_an_axial_pull_is_carried_on_the_other_flank_as_the_mirror_image():
     assert float(pull.displacement[2]) == pytest.approx(-float(push.displacement[2]) - P.bearing.axial_play, rel=1e-9)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(load=[0, 0, 50, 0]), "load has shape"),
-    (dict(load=[0, 0, np.nan, 0, 0]), r"load\[0, 2\] = nan is not finite"),
-    (dict(speed_rpm=-10.0), r"speed_rpm\[0\] = -10.0 rpm is out of range"),
-    (dict(speed_rpm=[0.0, 1.0], load=np.zeros((3, 5))), "batch sizes disagree"),
-    (dict(formulation="literal"), "formulation"),
-    (dict(tolerance=0.5), "tolerance = 0.5"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(load=[0, 0, 50, 0]), "load has shape"),
+        (dict(load=[0, 0, np.nan, 0, 0]), r"load\[0, 2\] = nan is not finite"),
+        (dict(speed_rpm=-10.0), r"speed_rpm\[0\] = -10.0 rpm is out of range"),
+        (dict(speed_rpm=[0.0, 1.0], load=np.zeros((3, 5))), "batch sizes disagree"),
+        (dict(formulation="literal"), "formulation"),
+        (dict(tolerance=0.5), "tolerance = 0.5"),
+    ],
+)
 def test_bad_input_is_rejected_before_work(kwargs, message):
     with pytest.raises(ValueError, match=message):
         solve_load_distribution(**kwargs)

@@ -40,20 +40,16 @@ def test_defaults_match_model_tables():
     assert p == Parameters()
     b, m, w = p.bearing, p.material, p.wheel
     assert (b.n_balls, b.ball_diameter, b.pitch_diameter) == (12, 6e-3, 31e-3)
-    assert (b.contact_angle_deg, b.inner_groove_radius, b.outer_groove_radius) == (15.0, 3.1e-3,
-                                                                                   3.1e-3)
+    assert (b.contact_angle_deg, b.inner_groove_radius, b.outer_groove_radius) == (15.0, 3.1e-3, 3.1e-3)
     assert (b.raceway_control_inner, b.raceway_control_outer) == (1.0, 1.0)
     assert (m.elastic_modulus, m.poisson_ratio, m.density) == (2.075e11, 0.3, 7800.0)
     assert (p.lubricant.viscosity, p.lubricant.pressure_viscosity) == (1.2e-3, 2.2e-8)
-    assert (w.flywheel_mass, w.flywheel_diametral_inertia, w.flywheel_polar_inertia) == (
-        5.2, 3.5e-2, 7e-2)
+    assert (w.flywheel_mass, w.flywheel_diametral_inertia, w.flywheel_polar_inertia) == (5.2, 3.5e-2, 7e-2)
     assert (w.static_imbalance, w.dynamic_imbalance, w.damping_coefficient) == (5e-6, 4e-6, 2e-5)
     assert (w.lower_bearing_offset, w.upper_bearing_offset) == (30e-3, 30e-3)
-    assert (w.spindle_stiffness_x1, w.spindle_stiffness_x2, w.spindle_axial_stiffness) == (
-        1e7, 6e6, 1e8)
+    assert (w.spindle_stiffness_x1, w.spindle_stiffness_x2, w.spindle_axial_stiffness) == (1e7, 6e6, 1e8)
     assert (w.bracket_mass, w.bracket_stiffness_x, w.bracket_stiffness_z) == (1.5, 1e8, 1e9)
-    assert (p.operation.speed_rpm, p.operation.preload, p.operation.gravity) == (5000.0, 82.8,
-                                                                                 9.81)
+    assert (p.operation.speed_rpm, p.operation.preload, p.operation.gravity) == (5000.0, 82.8, 9.81)
     assert p.model == ModelOptions("consistent", "paper", "exact")
 
 
@@ -84,81 +80,97 @@ def test_paper_waviness_case():
 
 
 def test_every_field_has_unit_and_doc():
-    for cls in (BearingGeometry, Material, Lubricant, Harmonic, Waviness, Wheel, Operation,
-                ModelOptions, Parameters):
+    for cls in (BearingGeometry, Material, Lubricant, Harmonic, Waviness, Wheel, Operation, ModelOptions, Parameters):
         for f in dataclasses.fields(cls):
             assert f.metadata["unit"] and f.metadata["doc"], (cls.__name__, f.name)
     units = {f.name: f.metadata["unit"] for f in dataclasses.fields(BearingGeometry)}
     assert units["contact_angle_deg"] == "deg" and units["n_balls"] == "-"
     assert {f.name: f.metadata["unit"] for f in dataclasses.fields(Operation)}["speed_rpm"] == "rpm"
-    assert "calibrated against Fig. 14" in dict((f.name, f.metadata["doc"]) for f in dataclasses.fields(Operation))["preload"]
+    assert (
+        "calibrated against Fig. 14"
+        in dict((f.name, f.metadata["doc"]) for f in dataclasses.fields(Operation))["preload"]
+    )
 
 
 # --------------------------------------------------------------------------- validation
 
 # (constructor, substrings the ValueError message must contain: name, value, range)
 INVALID = {
-    "zero ball diameter": (lambda: BearingGeometry(ball_diameter=0.0),
-                           ["ball_diameter", "= 0 m", "> 0 m"]),
-    "negative ball diameter": (lambda: BearingGeometry(ball_diameter=-6e-3),
-                               ["ball_diameter = -0.006 m", "must be > 0 m"]),
+    "zero ball diameter": (lambda: BearingGeometry(ball_diameter=0.0), ["ball_diameter", "= 0 m", "> 0 m"]),
+    "negative ball diameter": (
+        lambda: BearingGeometry(ball_diameter=-6e-3),
+        ["ball_diameter = -0.006 m", "must be > 0 m"],
+    ),
     "negative mass": (lambda: Wheel(flywheel_mass=-1.0), ["wheel.flywheel_mass", "-1", "> 0 kg"]),
-    "zero stiffness": (lambda: Wheel(bracket_stiffness_z=0),
-                       ["bracket_stiffness_z", "0", "> 0 N/m"]),
+    "zero stiffness": (lambda: Wheel(bracket_stiffness_z=0), ["bracket_stiffness_z", "0", "> 0 N/m"]),
     "zero preload": (lambda: Operation(preload=0.0), ["operation.preload", "0 N", "> 0 N"]),
-    "negative imbalance": (lambda: Wheel(static_imbalance=-1e-6),
-                           ["static_imbalance", "-1e-06", ">= 0 kg m"]),
-    "pitch below ball": (lambda: BearingGeometry(pitch_diameter=5e-3),
-                         ["pitch_diameter", "0.005", "> ball_diameter = 0.006 m"]),
-    "inner groove = r_b": (lambda: BearingGeometry(inner_groove_radius=3e-3),
-                           ["inner_groove_radius = 0.003 m", "> ball_diameter/2 = 0.003 m"]),
-    "outer groove < r_b": (lambda: BearingGeometry(outer_groove_radius=2.9e-3),
-                           ["outer_groove_radius", "0.0029", "> ball_diameter/2 = 0.003 m"]),
+    "negative imbalance": (lambda: Wheel(static_imbalance=-1e-6), ["static_imbalance", "-1e-06", ">= 0 kg m"]),
+    "pitch below ball": (
+        lambda: BearingGeometry(pitch_diameter=5e-3),
+        ["pitch_diameter", "0.005", "> ball_diameter = 0.006 m"],
+    ),
+    "inner groove = r_b": (
+        lambda: BearingGeometry(inner_groove_radius=3e-3),
+        ["inner_groove_radius = 0.003 m", "> ball_diameter/2 = 0.003 m"],
+    ),
+    "outer groove < r_b": (
+        lambda: BearingGeometry(outer_groove_radius=2.9e-3),
+        ["outer_groove_radius", "0.0029", "> ball_diameter/2 = 0.003 m"],
+    ),
     "two balls": (lambda: BearingGeometry(n_balls=2), ["n_balls = 2", "an integer >= 3"]),
-    "contact angle -1": (lambda: BearingGeometry(contact_angle_deg=-1.0),
-                         ["contact_angle_deg = -1 deg", "in [0, 45) deg"]),
-    "contact angle 45": (lambda: BearingGeometry(contact_angle_deg=45.0),
-                         ["contact_angle_deg = 45 deg", "in [0, 45) deg"]),
+    "contact angle -1": (
+        lambda: BearingGeometry(contact_angle_deg=-1.0),
+        ["contact_angle_deg = -1 deg", "in [0, 45) deg"],
+    ),
+    "contact angle 45": (
+        lambda: BearingGeometry(contact_angle_deg=45.0),
+        ["contact_angle_deg = 45 deg", "in [0, 45) deg"],
+    ),
     "poisson 0.5": (lambda: Material(poisson_ratio=0.5), ["poisson_ratio = 0.5", "(-1, 0.5)"]),
-    "speed too high": (lambda: Operation(speed_rpm=2e5), ["speed_rpm = 200000 rpm",
-                                                          "in [0, 100000] rpm"]),
+    "speed too high": (lambda: Operation(speed_rpm=2e5), ["speed_rpm = 200000 rpm", "in [0, 100000] rpm"]),
     "nan viscosity": (lambda: Lubricant(viscosity=NAN), ["viscosity = nan Pa s", "not finite"]),
-    "inf modulus": (lambda: Material(elastic_modulus=INF), ["elastic_modulus = inf Pa",
-                                                            "not finite"]),
-    "nan phase": (lambda: Wheel(static_imbalance_phase=NAN), ["static_imbalance_phase = nan rad",
-                                                              "not finite"]),
+    "inf modulus": (lambda: Material(elastic_modulus=INF), ["elastic_modulus = inf Pa", "not finite"]),
+    "nan phase": (lambda: Wheel(static_imbalance_phase=NAN), ["static_imbalance_phase = nan rad", "not finite"]),
     "-inf gravity": (lambda: Operation(gravity=-INF), ["gravity = -inf", "not finite"]),
-    "negative amplitude": (lambda: Harmonic(order=1, amplitude=-1e-7),
-                           ["amplitude = -1e-07 m", ">= 0 m"]),
+    "negative amplitude": (lambda: Harmonic(order=1, amplitude=-1e-7), ["amplitude = -1e-07 m", ">= 0 m"]),
     "negative amplitude in dict": (
-        lambda: Waviness(inner_radial=[{"order": 1, "amplitude": 1e-7},
-                                       {"order": 2, "amplitude": -1e-7}]),
-        ["waviness.inner_radial[1].amplitude = -1e-07 m", ">= 0 m"]),
+        lambda: Waviness(inner_radial=[{"order": 1, "amplitude": 1e-7}, {"order": 2, "amplitude": -1e-7}]),
+        ["waviness.inner_radial[1].amplitude = -1e-07 m", ">= 0 m"],
+    ),
     "order 0": (lambda: Harmonic(order=0, amplitude=1e-7), ["order = 0", "an integer >= 1"]),
-    "nan ball offset": (lambda: Waviness(ball_phase_offsets=[0.0, NAN]),
-                        ["ball_phase_offsets[1] = nan rad", "not finite"]),
-    "bad formulation": (lambda: ModelOptions(formulation="literal"),
-                        ["model.formulation = 'literal'", "'consistent', 'paper'"]),
-    "bad hertz": (lambda: ModelOptions(hertz="approx"), ["model.hertz = 'approx'",
-                                                         "'exact', 'hamrock-brewe'"]),
+    "nan ball offset": (
+        lambda: Waviness(ball_phase_offsets=[0.0, NAN]),
+        ["ball_phase_offsets[1] = nan rad", "not finite"],
+    ),
+    "bad formulation": (
+        lambda: ModelOptions(formulation="literal"),
+        ["model.formulation = 'literal'", "'consistent', 'paper'"],
+    ),
+    "bad hertz": (lambda: ModelOptions(hertz="approx"), ["model.hertz = 'approx'", "'exact', 'hamrock-brewe'"]),
     "offsets wrong length": (
         lambda: Parameters(waviness=Waviness(ball_phase_offsets=(0.1,) * 5)),
-        ["waviness.ball_phase_offsets", "5 entries", "bearing.n_balls = 12"]),
+        ["waviness.ball_phase_offsets", "5 entries", "bearing.n_balls = 12"],
+    ),
     "offsets vs changed n_balls": (
-        lambda: Parameters(waviness=Waviness(ball_phase_offsets=(0.1,) * 12))
-        .with_overrides({"bearing": {"n_balls": 10}}),
-        ["ball_phase_offsets", "12 entries", "bearing.n_balls = 10"]),
-    "string for float": (lambda: BearingGeometry(ball_diameter="6e-3"),
-                         ["ball_diameter = '6e-3'", "wrong type str", "real number [m]"]),
+        lambda: Parameters(waviness=Waviness(ball_phase_offsets=(0.1,) * 12)).with_overrides(
+            {"bearing": {"n_balls": 10}}
+        ),
+        ["ball_phase_offsets", "12 entries", "bearing.n_balls = 10"],
+    ),
+    "string for float": (
+        lambda: BearingGeometry(ball_diameter="6e-3"),
+        ["ball_diameter = '6e-3'", "wrong type str", "real number [m]"],
+    ),
     "bool for float": (lambda: Operation(preload=True), ["preload = True", "wrong type bool"]),
     "float for int": (lambda: BearingGeometry(n_balls=12.0), ["n_balls = 12.0", "an integer"]),
     "bool for int": (lambda: BearingGeometry(n_balls=True), ["n_balls = True", "wrong type bool"]),
-    "dict for section": (lambda: Parameters(bearing={"n_balls": 12}),
-                         ["bearing", "wrong type dict", "BearingGeometry"]),
+    "dict for section": (
+        lambda: Parameters(bearing={"n_balls": 12}),
+        ["bearing", "wrong type dict", "BearingGeometry"],
+    ),
     "string for surface": (lambda: Waviness(ball="1e-7"), ["waviness.ball", "wrong type str"]),
     "bad harmonic item": (lambda: Waviness(ball=[(1, 1e-7)]), ["waviness.ball[0]", "wrong type"]),
-    "missing harmonic key": (lambda: Waviness(ball=[{"order": 1}]),
-                             ["waviness.ball[0]", "amplitude"]),
+    "missing harmonic key": (lambda: Waviness(ball=[{"order": 1}]), ["waviness.ball[0]", "amplitude"]),
 }
 
 
@@ -178,8 +190,7 @@ def test_accepts_ints_and_numpy_like_numbers_as_floats():
 
 
 def test_waviness_converts_lists_and_dicts():
-    wav = Waviness(ball=[{"order": 2, "amplitude": 5e-8, "phase": 0.5}, Harmonic(3, 1e-8)],
-                   ball_phase_offsets=[0, 1])
+    wav = Waviness(ball=[{"order": 2, "amplitude": 5e-8, "phase": 0.5}, Harmonic(3, 1e-8)], ball_phase_offsets=[0, 1])
     assert wav.ball == (Harmonic(2, 5e-8, 0.5), Harmonic(3, 1e-8, 0.0))
     assert wav.ball_phase_offsets == (0.0, 1.0)
     assert isinstance(wav.ball, tuple) and isinstance(wav.ball_phase_offsets, tuple)
@@ -214,14 +225,19 @@ def test_replace_and_overrides_revalidate():
         p.replace(bearng=BearingGeometry())
 
 
-@pytest.mark.parametrize("overrides, message", [
-    ({"bearing": {"n_ball": 10}}, "unknown key 'bearing.n_ball' (did you mean 'bearing.n_balls'?)"),
-    ({"bearin": {"n_balls": 10}}, "unknown key 'bearin' (did you mean 'bearing'?)"),
-    ({"n_balls": 10}, "unknown key 'n_balls' (did you mean 'bearing.n_balls'?)"),
-    ({"nonsense": {}}, "unknown key 'nonsense'"),
-    ({"waviness": {"ball": [{"ordr": 1, "amplitude": 0.0}]}},
-     "unknown key 'waviness.ball[0].ordr' (did you mean 'waviness.ball[0].order'?)"),
-])
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"bearing": {"n_ball": 10}}, "unknown key 'bearing.n_ball' (did you mean 'bearing.n_balls'?)"),
+        ({"bearin": {"n_balls": 10}}, "unknown key 'bearin' (did you mean 'bearing'?)"),
+        ({"n_balls": 10}, "unknown key 'n_balls' (did you mean 'bearing.n_balls'?)"),
+        ({"nonsense": {}}, "unknown key 'nonsense'"),
+        (
+            {"waviness": {"ball": [{"ordr": 1, "amplitude": 0.0}]}},
+            "unknown key 'waviness.ball[0].ordr' (did you mean 'waviness.ball[0].order'?)",
+        ),
+    ],
+)
 def test_unknown_keys_named_by_full_path(overrides, message):
     with pytest.raises(ValueError) as info:
         Parameters.paper().with_overrides(overrides)
@@ -232,21 +248,27 @@ def test_unknown_keys_named_by_full_path(overrides, message):
 
 
 def _modified() -> Parameters:
-    return Parameters.paper().with_overrides({
-        "bearing": {"n_balls": 10, "contact_angle_deg": 17.3},
-        "material": {"poisson_ratio": 0.1 + 0.2},  # not exactly 0.3: repr must round-trip
-        "waviness": {"inner_axial": [{"order": 10, "amplitude": 3e-8, "phase": -1.25}],
-                     "ball": [{"order": 2, "amplitude": 5e-8, "phase": math.pi / 3}],
-                     "ball_phase_offsets": [2 * math.pi * j / 10 for j in range(10)]},
-        "wheel": {"static_imbalance": 1.2345678901234567e-5, "static_imbalance_phase": -0.7},
-        "operation": {"speed_rpm": 1234.5, "gravity": 0.0},
-        "model": {"formulation": "paper", "waviness_phase": "geometric", "hertz": "hamrock-brewe"},
-    })
+    return Parameters.paper().with_overrides(
+        {
+            "bearing": {"n_balls": 10, "contact_angle_deg": 17.3},
+            "material": {"poisson_ratio": 0.1 + 0.2},  # not exactly 0.3: repr must round-trip
+            "waviness": {
+                "inner_axial": [{"order": 10, "amplitude": 3e-8, "phase": -1.25}],
+                "ball": [{"order": 2, "amplitude": 5e-8, "phase": math.pi / 3}],
+                "ball_phase_offsets": [2 * math.pi * j / 10 for j in range(10)],
+            },
+            "wheel": {"static_imbalance": 1.2345678901234567e-5, "static_imbalance_phase": -0.7},
+            "operation": {"speed_rpm": 1234.5, "gravity": 0.0},
+            "model": {"formulation": "paper", "waviness_phase": "geometric", "hertz": "hamrock-brewe"},
+        }
+    )
 
 
-@pytest.mark.parametrize("params", [Parameters.paper(), _modified(),
-                                    Parameters(waviness=Waviness.smooth())],
-                         ids=["paper", "modified", "smooth"])
+@pytest.mark.parametrize(
+    "params",
+    [Parameters.paper(), _modified(), Parameters(waviness=Waviness.smooth())],
+    ids=["paper", "modified", "smooth"],
+)
 def test_toml_round_trip(params, tmp_path):
     text = parameters_to_toml(params)
     assert parameters_from_toml(text) == params
@@ -290,25 +312,26 @@ def test_partial_toml_overrides_only_its_keys():
     assert p.operation == dataclasses.replace(base.operation, preload=80.0)
     assert p.waviness.outer_radial == (Harmonic(3, 2e-7, 0.0),)
     assert p.waviness.inner_radial == base.waviness.inner_radial  # untouched surface kept
-    assert (p.material, p.lubricant, p.wheel, p.model) == (base.material, base.lubricant,
-                                                          base.wheel, base.model)
+    assert (p.material, p.lubricant, p.wheel, p.model) == (base.material, base.lubricant, base.wheel, base.model)
     assert parameters_from_toml("") == base
     custom = base.with_overrides({"operation": {"gravity": 0.0}})
     assert parameters_from_toml("[bearing]\nn_balls = 9\n", base=custom).operation.gravity == 0.0
 
 
-@pytest.mark.parametrize("text, message", [
-    ("[bearing]\nn_ball = 10\n", "unknown key 'bearing.n_ball'"),
-    ("[bearings]\nn_balls = 10\n", "unknown key 'bearings' (did you mean 'bearing'?)"),
-    ("n_balls = 10\n", "unknown key 'n_balls'"),
-    ("[bearing.extra]\nx = 1\n", "unknown key 'bearing.extra'"),
-    ("[waviness]\nball = [{order = 1, amplitude = 0.0, phaze = 1.0}]\n",
-     "unknown key 'waviness.ball[0].phaze'"),
-    ("[bearing]\nball_diameter = -6e-3\n", "bearing.ball_diameter = -0.006 m is out of range"),
-    ("[model]\nformulation = 'exact'\n", "model.formulation = 'exact'"),
-    ("[bearing\nn_balls = 10\n", "invalid TOML"),
-    ("[bearing]\nn_balls = \n", "invalid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[bearing]\nn_ball = 10\n", "unknown key 'bearing.n_ball'"),
+        ("[bearings]\nn_balls = 10\n", "unknown key 'bearings' (did you mean 'bearing'?)"),
+        ("n_balls = 10\n", "unknown key 'n_balls'"),
+        ("[bearing.extra]\nx = 1\n", "unknown key 'bearing.extra'"),
+        ("[waviness]\nball = [{order = 1, amplitude = 0.0, phaze = 1.0}]\n", "unknown key 'waviness.ball[0].phaze'"),
+        ("[bearing]\nball_diameter = -6e-3\n", "bearing.ball_diameter = -0.006 m is out of range"),
+        ("[model]\nformulation = 'exact'\n", "model.formulation = 'exact'"),
+        ("[bearing\nn_balls = 10\n", "invalid TOML"),
+        ("[bearing]\nn_balls = \n", "invalid TOML"),
+    ],
+)
 def test_bad_toml_rejected(text, message):
     with pytest.raises(ValueError) as info:
         parameters_from_toml(text)

@@ -10,17 +10,23 @@ import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from mwa_kernels.plotting import (plot_distribution, plot_effect, plot_map, plot_spectrum,  # noqa: E402
-                                  plot_waterfall)
+from mwa_kernels.plotting import plot_distribution, plot_effect, plot_map, plot_spectrum, plot_waterfall  # noqa: E402
 from mwa_kernels.plotting._study_common import peak_label  # noqa: E402
 from mwa_kernels.spectra import PAPER_LINES  # noqa: E402
 
 CHANNELS = ("bearing_Fy", "bearing_Mx", "ground_Fz")
 UNITS = ("N", "N m", "N")
 # name, kind, order, multiple of the rotation frequency (None: a fixed natural frequency [Hz])
-PEAKS = (("Omega", "rotation", 1, 1.0), ("2Omega", "rotation", 2, 2.0), ("IF_1", "inner", 1, 5.1),
-         ("IF_2", "inner", 2, 10.2), ("OF_3", "outer", 3, 11.7), ("Omega+IF_2", "combination", 2, 11.2),
-         ("BS_1", "spin", 1, 2.3), ("mode_1", "natural", 1, None))
+PEAKS = (
+    ("Omega", "rotation", 1, 1.0),
+    ("2Omega", "rotation", 2, 2.0),
+    ("IF_1", "inner", 1, 5.1),
+    ("IF_2", "inner", 2, 10.2),
+    ("OF_3", "outer", 3, 11.7),
+    ("Omega+IF_2", "combination", 2, 11.2),
+    ("BS_1", "spin", 1, 2.3),
+    ("mode_1", "natural", 1, None),
+)
 FLOOR = 1e-6
 FAILED = 7
 
@@ -55,22 +61,30 @@ def study(speeds, static_imbalance=None, failed=(FAILED,), f_max=1500.0):
         line[c] = np.nan
     attrs = lambda u, n: {"units": u, "long_name": n}  # noqa: E731
     return xr.Dataset(
-        {"spectrum": (("config", "frequency", "channel"), spec, {"units": "N, N m (see channel_unit)"}),
-         "line_frequency": (("config", "peak"), line, {"units": "Hz"}),
-         "peak_amplitude": (("config", "peak", "channel"), amp),
-         "peak_frequency": (("config", "peak", "channel"), pf, {"units": "Hz"}),
-         "peak_resolved": (("config", "peak"), resolved),
-         "peak_above_floor": (("config", "peak", "channel"), above),
-         "status": (("config",), status)},
-        coords={"config": np.arange(n), "frequency": ("frequency", freq, {"units": "Hz"}),
-                "channel": list(CHANNELS), "channel_unit": ("channel", list(UNITS)),
-                "peak": names, "peak_kind": ("peak", [p[1] for p in PEAKS]),
-                "peak_order": ("peak", [p[2] for p in PEAKS]),
-                "speed_rpm": ("config", speeds, attrs("rpm", "wheel speed")),
-                "static_imbalance": ("config", us, attrs("kg m", "static imbalance")),
-                "inner_amplitude": ("config", np.full(n, 1e-7), attrs("m", "inner waviness amplitude")),
-                "inner_order": ("config", np.full(n, 2), attrs("1", "inner waviness order"))},
-        attrs={"window": "hann", "resolution_hz": 1.0})
+        {
+            "spectrum": (("config", "frequency", "channel"), spec, {"units": "N, N m (see channel_unit)"}),
+            "line_frequency": (("config", "peak"), line, {"units": "Hz"}),
+            "peak_amplitude": (("config", "peak", "channel"), amp),
+            "peak_frequency": (("config", "peak", "channel"), pf, {"units": "Hz"}),
+            "peak_resolved": (("config", "peak"), resolved),
+            "peak_above_floor": (("config", "peak", "channel"), above),
+            "status": (("config",), status),
+        },
+        coords={
+            "config": np.arange(n),
+            "frequency": ("frequency", freq, {"units": "Hz"}),
+            "channel": list(CHANNELS),
+            "channel_unit": ("channel", list(UNITS)),
+            "peak": names,
+            "peak_kind": ("peak", [p[1] for p in PEAKS]),
+            "peak_order": ("peak", [p[2] for p in PEAKS]),
+            "speed_rpm": ("config", speeds, attrs("rpm", "wheel speed")),
+            "static_imbalance": ("config", us, attrs("kg m", "static imbalance")),
+            "inner_amplitude": ("config", np.full(n, 1e-7), attrs("m", "inner waviness amplitude")),
+            "inner_order": ("config", np.full(n, 2), attrs("1", "inner waviness order")),
+        },
+        attrs={"window": "hann", "resolution_hz": 1.0},
+    )
 
 
 @pytest.fixture
@@ -164,8 +178,7 @@ def test_spectrum_threshold_and_band_select_the_peaks(runup):
     shown = sorted(labels(fig, "peak-label"))
     assert shown == sorted(peak_label(n) for n in ("Omega", "2Omega", "IF_1"))
     assert fig.axes[0].get_xlim()[1] <= 500.0
-    assert not any(t.startswith("unresolved") for t in
-                   (x.get_text() for x in fig.axes[0].get_legend().get_texts()))
+    assert not any(t.startswith("unresolved") for t in (x.get_text() for x in fig.axes[0].get_legend().get_texts()))
 
 
 def test_spectrum_title_names_the_varied_inputs():
@@ -204,7 +217,7 @@ def test_effect_compares_one_config_per_value(tmp_path):
     assert "3000 rpm" in title and "1 failed config skipped" in title
     # the Omega bar grows 4x with the doubled imbalance (bars stand on the axis floor)
     low = bars.get_ylim()[0]
-    omega = [p.get_y() + p.get_height() for p in bars.patches[:1] + bars.patches[len(ticks):len(ticks) + 1]]
+    omega = [p.get_y() + p.get_height() for p in bars.patches[:1] + bars.patches[len(ticks) : len(ticks) + 1]]
     assert omega[1] / omega[0] == pytest.approx(4.0, rel=1e-6)
     assert all(p.get_y() == pytest.approx(low) for p in bars.patches)
 
@@ -225,11 +238,16 @@ def amplitude_grid(ny, nx):
     amp = np.linspace(0.05e-6, 0.3e-6, ny)
     order = np.arange(1, nx + 1)
     z = 1e-3 * (amp[:, None] / 1e-7) ** 2 * order[None, :]
-    da = xr.DataArray(z, dims=("inner_amplitude", "inner_order"), name="IF_2",
-                      coords={"inner_amplitude": ("inner_amplitude", amp, {"units": "m",
-                                                                            "long_name": "inner waviness amplitude"}),
-                              "inner_order": ("inner_order", order, {"units": "1", "long_name": "inner waviness order"})},
-                      attrs={"units": "N", "long_name": "IF_2 peak of bearing_Fy"})
+    da = xr.DataArray(
+        z,
+        dims=("inner_amplitude", "inner_order"),
+        name="IF_2",
+        coords={
+            "inner_amplitude": ("inner_amplitude", amp, {"units": "m", "long_name": "inner waviness amplitude"}),
+            "inner_order": ("inner_order", order, {"units": "1", "long_name": "inner waviness order"}),
+        },
+        attrs={"units": "N", "long_name": "IF_2 peak of bearing_Fy"},
+    )
     return da
 
 
@@ -270,16 +288,22 @@ def monte_carlo():
     rng = np.random.default_rng(1)
     v = rng.lognormal(np.log(1e-2), 0.4, 200)
     v[[3, 50, 77]] = np.nan
-    return xr.DataArray(v, dims="config", name="omega_peak",
-                        attrs={"units": "N", "long_name": "Omega peak of bearing_Fy"})
+    return xr.DataArray(
+        v, dims="config", name="omega_peak", attrs={"units": "N", "long_name": "Omega peak of bearing_Fy"}
+    )
 
 
 def test_distribution_marks_percentiles_limit_and_exceedance(tmp_path):
     values = monte_carlo()
     p95 = float(np.nanpercentile(values, 95))
     path = tmp_path / "distribution.png"
-    fig = plot_distribution(values, percentiles={50.0: float(np.nanmedian(values)), 95.0: p95}, limit=0.02,
-                            exceed_probability=(0.05, 0.03, 0.08), path=path)
+    fig = plot_distribution(
+        values,
+        percentiles={50.0: float(np.nanmedian(values)), 95.0: p95},
+        limit=0.02,
+        exceed_probability=(0.05, 0.03, 0.08),
+        path=path,
+    )
     saved(fig, path)
     ax = fig.axes[0]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]

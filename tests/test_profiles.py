@@ -15,8 +15,15 @@ from mwa_kernels.cli import main
 from mwa_kernels.io import read_profile
 
 # a synthetic profile: order 0 (mean) and 1 (eccentricity), then waviness of several orders [m, rad]
-TRUE = {0: (0.3e-6, 0.0), 1: (0.5e-6, 0.2), 2: (0.08e-6, -2.5), 3: (0.05e-6, -1.0), 12: (0.02e-6, 2.0),
-        13: (0.01e-6, 0.7), 25: (0.004e-6, -0.3)}
+TRUE = {
+    0: (0.3e-6, 0.0),
+    1: (0.5e-6, 0.2),
+    2: (0.08e-6, -2.5),
+    3: (0.05e-6, -1.0),
+    12: (0.02e-6, 2.0),
+    13: (0.01e-6, 0.7),
+    25: (0.004e-6, -0.3),
+}
 
 
 def profile_of(angle, true=TRUE):
@@ -63,8 +70,10 @@ def test_synthetic_profile_is_recovered(tmp_path, spacing):
 
 def test_netcdf_profile_and_units_from_options(tmp_path):
     angle = np.arange(400) * (2 * np.pi / 400)
-    ds = xr.Dataset({"deviation": ("angle", profile_of(angle) * 1e9, {"units": "nm"})},
-                    coords={"angle": ("angle", angle, {"units": "rad"})})
+    ds = xr.Dataset(
+        {"deviation": ("angle", profile_of(angle) * 1e9, {"units": "nm"})},
+        coords={"angle": ("angle", angle, {"units": "rad"})},
+    )
     ds.to_netcdf(tmp_path / "race.nc")
     check_recovered(fit_profile(read_profile(tmp_path / "race.nc"), (2, 30), 1e-12))
     # no units in the file: given as options
@@ -92,16 +101,23 @@ def test_threshold_and_default_orders(tmp_path):
         fit_profile(read_profile(gap), (2, 25))
 
 
-@pytest.mark.parametrize("lines, where, message", [
-    (["angle [deg], height [um]", "0, 1", "90, 2", "180, 3"], "line 2", "no deviation column"),
-    (["angle [deg], deviation [um]", "0, 1", "90, nan", "180, 3"], "line 4", "deviation = nan is not finite"),
-    (["angle [deg], deviation [um]", "0, 1"], "1 point", "at least 3"),
-    (["angle [deg], deviation [furlong]", "0, 1", "90, 2", "180, 3"], "line 2", "'furlong', which is not a length unit"),
-    (["angle, deviation [um]", "0, 1", "90, 2", "180, 3"], "line 2", "column 'angle' has no unit"),
-    (["angle [deg], deviation [um]", "0, 1", "90", "180, 3"], "line 4", "missing the 'deviation' value"),
-    (["angle [deg], deviation [um]", "0, 1", "90, x", "180, 3"], "line 4", "deviation = 'x' is not a number"),
-    (["angle [deg], deviation [um]", "0, 1", "90, 2", "450, 3"], "line 5", "repeats that of line 4"),
-])
+@pytest.mark.parametrize(
+    "lines, where, message",
+    [
+        (["angle [deg], height [um]", "0, 1", "90, 2", "180, 3"], "line 2", "no deviation column"),
+        (["angle [deg], deviation [um]", "0, 1", "90, nan", "180, 3"], "line 4", "deviation = nan is not finite"),
+        (["angle [deg], deviation [um]", "0, 1"], "1 point", "at least 3"),
+        (
+            ["angle [deg], deviation [furlong]", "0, 1", "90, 2", "180, 3"],
+            "line 2",
+            "'furlong', which is not a length unit",
+        ),
+        (["angle, deviation [um]", "0, 1", "90, 2", "180, 3"], "line 2", "column 'angle' has no unit"),
+        (["angle [deg], deviation [um]", "0, 1", "90", "180, 3"], "line 4", "missing the 'deviation' value"),
+        (["angle [deg], deviation [um]", "0, 1", "90, x", "180, 3"], "line 4", "deviation = 'x' is not a number"),
+        (["angle [deg], deviation [um]", "0, 1", "90, 2", "450, 3"], "line 5", "repeats that of line 4"),
+    ],
+)
 def test_bad_profile_files_are_clear_errors(tmp_path, lines, where, message):
     path = tmp_path / "bad.csv"
     path.write_text("# comment\n" + "\n".join(lines) + "\n", encoding="utf-8")
@@ -126,13 +142,17 @@ def test_profile_tables_in_a_parameter_file(tmp_path):
     (tmp_path / "wheel.toml").write_text(
         '[waviness]\ninner_radial = {profile = "profiles/inner_race.csv", orders = [2, 60], threshold = 1e-12}\n'
         'outer_radial = {profile = "profiles/inner_race.csv", orders = [3, 30], threshold = 1e-12}\n',
-        encoding="utf-8")
+        encoding="utf-8",
+    )
     p = mk.load_parameters(tmp_path / "wheel.toml")
     assert [h.order for h in p.waviness.inner_radial] == [2, 3, 12, 13, 25]
     assert [h.order for h in p.waviness.outer_radial] == [3, 12, 13, 25]
     assert p.waviness.profile_surfaces == ("inner_radial", "outer_radial")
     # the paper convention turns the outer race's phases; the geometric one takes them as they are
-    paper, geometric = p.waviness.surface_harmonics("outer_radial", "paper"), p.waviness.surface_harmonics("outer_radial", "geometric")
+    paper, geometric = (
+        p.waviness.surface_harmonics("outer_radial", "paper"),
+        p.waviness.surface_harmonics("outer_radial", "geometric"),
+    )
     assert [h.phase for h in paper] == [-h.phase for h in geometric]
     assert p.waviness.surface_harmonics("inner_radial", "paper") == p.waviness.inner_radial
     # the dump keeps the fitted harmonics and which surfaces are measured: an equal Parameters back
@@ -157,8 +177,12 @@ def _waviness_kernel():
     from mwa_kernels.kernels._taichi import ti
 
     @ti.kernel
-    def evaluate(prm: ti.types.ndarray(ndim=2), harm: ti.types.ndarray(ndim=4), per_ball: ti.types.ndarray(ndim=2),
-                 out: ti.types.ndarray(ndim=3)):
+    def evaluate(
+        prm: ti.types.ndarray(ndim=2),
+        harm: ti.types.ndarray(ndim=4),
+        per_ball: ti.types.ndarray(ndim=2),
+        out: ti.types.ndarray(ndim=3),
+    ):
         for c in range(prm.shape[0]):
             clock = W.waviness_clock(prm, harm, c, prm[c, L.TIME])
             slot = ti.math.vec2(1.0, 0.0)
@@ -188,23 +212,35 @@ def test_kernels_read_the_fitted_profile_at_the_ball_positions(tmp_path, convent
     for j, true in enumerate(each):
         write_csv(tmp_path / f"ball{j}.csv", np.degrees(angle), profile_of(angle, true) * 1e6)
     table = {"profile": str(tmp_path / "race.csv"), "orders": [2, 30]}
-    waviness = mk.Waviness(inner_radial=table, inner_axial=table, outer_radial=table, outer_axial=table,
-                           ball={"profile": str(tmp_path / "ball.csv"), "orders": [1, 10]},
-                           balls=[{"profile": str(tmp_path / f"ball{j}.csv"), "orders": [1, 10]} for j in range(12)])
+    waviness = mk.Waviness(
+        inner_radial=table,
+        inner_axial=table,
+        outer_radial=table,
+        outer_axial=table,
+        ball={"profile": str(tmp_path / "ball.csv"), "orders": [1, 10]},
+        balls=[{"profile": str(tmp_path / f"ball{j}.csv"), "orders": [1, 10]} for j in range(12)],
+    )
     p = mk.Parameters.paper().replace(waviness=waviness, model=mk.ModelOptions(waviness_phase=convention))
     times = np.array([0.0, 0.00123, 0.0171])
-    batch = pack_batch([p] * 3, np.zeros((3, 5)), np.full(3, 5000.0), times, np.zeros(3, bool), 1e-10,
-                       runtime.dtype, runtime.precision)
+    batch = pack_batch(
+        [p] * 3, np.zeros((3, 5)), np.full(3, 5000.0), times, np.zeros(3, bool), 1e-10, runtime.dtype, runtime.precision
+    )
     out = np.zeros((3, 12, 6), runtime.dtype)
     _waviness_kernel()(batch.table, batch.harmonics, batch.ball_phase, out)
     kin = mk.ball_kinematics(p.bearing, p.material, 5000.0)
-    race = lambda x: profile_of(x) - profile_of(x, {0: TRUE[0], 1: TRUE[1]})  # the fit removes orders 0, 1
+
+    def race(x):  # the fit removes orders 0, 1
+        return profile_of(x) - profile_of(x, {0: TRUE[0], 1: TRUE[1]})
+
     scale = 1e-9 * 0.2e-6
     for k, t in enumerate(times):
         phi = kin.cage_speed * t + 2 * np.pi * np.arange(12) / 12  # the balls' azimuths
         theta_outer = phi - kin.speed * t  # the contact's angle on the turning outer race
         spin = kin.spin_speed * t
-        ball = lambda x: profile_of(x, BALL_TRUE) + np.array([profile_of(x, e) for e in each])
+
+        def ball(x, each=each):
+            return profile_of(x, BALL_TRUE) + np.array([profile_of(x, e) for e in each])
+
         balls = slice(None) if convention == "geometric" else slice(0, 1)  # paper: the reference ball
         for column, expected in ((0, race(phi)), (1, race(phi)), (2, race(theta_outer)), (3, race(theta_outer))):
             np.testing.assert_allclose(out[k, balls, column], expected[balls], rtol=0, atol=scale)
@@ -216,8 +252,10 @@ def test_kernels_read_the_fitted_profile_at_the_ball_positions(tmp_path, convent
             # ... and the other balls read the race at the printed phase n omega t + 2 pi j / N_b + psi
             fit = fit_profile(read_profile(tmp_path / "race.csv"), (2, 30))
             slots = 2 * np.pi * np.arange(12) / 12
-            printed = sum(a * np.cos(n * kin.cage_speed * t + slots + ph)
-                          for n, a, ph in zip(fit.orders, fit.amplitudes, fit.phases))
+            printed = sum(
+                a * np.cos(n * kin.cage_speed * t + slots + ph)
+                for n, a, ph in zip(fit.orders, fit.amplitudes, fit.phases)
+            )
             np.testing.assert_allclose(out[k, :, 0], printed, rtol=0, atol=scale)
 
 
@@ -228,14 +266,20 @@ def test_waviness_command(tmp_path, capsys):
     angle = np.arange(720) * (2 * np.pi / 720)
     path = write_csv(tmp_path / "race.csv", np.degrees(angle), profile_of(angle) * 1e6)
     figure = tmp_path / "fig" / "race.png"
-    assert main(["waviness", str(path), "--orders", "2:40", "--threshold", "1e-12", "--plot", str(figure), "--json"]) == 0
+    assert (
+        main(["waviness", str(path), "--orders", "2:40", "--threshold", "1e-12", "--plot", str(figure), "--json"]) == 0
+    )
     report = json.loads(capsys.readouterr().out)
     assert [h["order"] for h in report["harmonics"]] == [2, 3, 12, 13, 25]
     assert report["removed"][0]["order"] == 1 and report["removed"][0]["amplitude"] == pytest.approx(0.5e-6, rel=1e-9)
     assert figure.stat().st_size > 10_000
     assert main(["waviness", str(path), "--orders", "3:20", "--surface", "outer_radial", "--convention", "paper"]) == 0
     text = capsys.readouterr().out
-    assert "order 1 (eccentricity) 0.5 um" in text and "order 2 (low order)" in text and "outer_radial in the paper" in text
+    assert (
+        "order 1 (eccentricity) 0.5 um" in text
+        and "order 2 (low order)" in text
+        and "outer_radial in the paper" in text
+    )
     assert main(["waviness", str(path), "--orders", "2-40"]) == 2
     assert "LOW:HIGH" in capsys.readouterr().err
     bad = tmp_path / "bad.csv"

@@ -59,9 +59,18 @@ def psd_integral(psd):
 # less), so the estimate scatters around the variance: measured over 60 seeds at this length, the
 # standard deviation is 0.06-0.2 % for these settings (flattop needs >= 75 % overlap to get there; at
 # 50 % it is 0.7 %).
-@pytest.mark.parametrize("window, segment_s, overlap", [
-    ("hann", None, 0.5), ("hann", 2.0, 0.5), ("hann", 4.096, 0.75), ("flattop", 2.0, 0.8),
-    ("blackman", 1.0, 0.67), ("boxcar", None, 0.0), ("hamming", 8.0, 0.5)])
+@pytest.mark.parametrize(
+    "window, segment_s, overlap",
+    [
+        ("hann", None, 0.5),
+        ("hann", 2.0, 0.5),
+        ("hann", 4.096, 0.75),
+        ("flattop", 2.0, 0.8),
+        ("blackman", 1.0, 0.67),
+        ("boxcar", None, 0.0),
+        ("hamming", 8.0, 0.5),
+    ],
+)
 def test_parseval_white_noise(window, segment_s, overlap):
     x = signal(0.7 * rng().standard_normal(2**17) + 3.0)
     psd = power_spectral_density(x, window=window, segment_s=segment_s, overlap=overlap)
@@ -79,11 +88,13 @@ def test_parseval_tones_plus_noise(window):
 
 def test_parseval_realistic_multi_line_record_in_mixed_units():
     n = 60_000
-    records = np.stack([wheel_record(n, 3000.0, seed=1), 0.1 * wheel_record(n, 3000.0, seed=3),
-                        wheel_record(n, 4500.0, seed=5)])
+    records = np.stack(
+        [wheel_record(n, 3000.0, seed=1), 0.1 * wheel_record(n, 3000.0, seed=3), wheel_record(n, 4500.0, seed=5)]
+    )
     x = signal(records, units="N, N m (see channel_unit)", lead="channel")
-    x = x.assign_coords(channel=["interface_Fx", "interface_Mx", "interface_Fy"],
-                        channel_unit=("channel", ["N", "N m", "N"]))
+    x = x.assign_coords(
+        channel=["interface_Fx", "interface_Mx", "interface_Fy"], channel_unit=("channel", ["N", "N m", "N"])
+    )
     psd = power_spectral_density(x, segment_s=2.0)
     np.testing.assert_allclose(psd_integral(psd).values, np.var(records, axis=1), rtol=0.01)
     assert list(psd.psd_unit.values) == ["N2 Hz-1", "N2 m2 Hz-1", "N2 Hz-1"]
@@ -166,16 +177,19 @@ def test_a_failed_record_is_nan_and_leaves_the_others_alone():
     assert none.sizes[PSD_DIM] == 33 and np.isnan(none).all()
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"window": "kaiser"}, "window = 'kaiser' is not supported"),
-    ({"overlap": 1.0}, r"overlap = 1.0 is out of range: must be a fraction in \[0, 1\)"),
-    ({"overlap": -0.1}, "overlap = -0.1 is out of range"),
-    ({"overlap": 0.9, "segment_s": 0.002}, "noverlap = 4 of nperseg = 4"),
-    ({"segment_s": 10.0}, r"segment_s = 10.0 s gives 20000 samples: must be in \[4, 4096\]"),
-    ({"segment_s": 0.001}, "segment_s = 0.001 s gives 2 samples"),
-    ({"segment_s": float("nan")}, "segment_s = nan is not a finite number"),
-    ({"dim": "t"}, "dim = 't' is not a dimension"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"window": "kaiser"}, "window = 'kaiser' is not supported"),
+        ({"overlap": 1.0}, r"overlap = 1.0 is out of range: must be a fraction in \[0, 1\)"),
+        ({"overlap": -0.1}, "overlap = -0.1 is out of range"),
+        ({"overlap": 0.9, "segment_s": 0.002}, "noverlap = 4 of nperseg = 4"),
+        ({"segment_s": 10.0}, r"segment_s = 10.0 s gives 20000 samples: must be in \[4, 4096\]"),
+        ({"segment_s": 0.001}, "segment_s = 0.001 s gives 2 samples"),
+        ({"segment_s": float("nan")}, "segment_s = nan is not a finite number"),
+        ({"dim": "t"}, "dim = 't' is not a dimension"),
+    ],
+)
 def test_bad_arguments_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         power_spectral_density(signal(rng().standard_normal(4096)), **kwargs)

@@ -18,15 +18,26 @@ N_B = 12
 def default_params(**overrides):
     """docs/model.md section 1 defaults (B7004C), 50 N axial preload, at rest."""
     p = dict(
-        n_balls=N_B, ball_diameter=6e-3, pitch_diameter=31e-3, contact_angle_deg=15.0,
-        inner_groove_radius=3.1e-3, outer_groove_radius=3.1e-3,
-        raceway_control_inner=1.0, raceway_control_outer=1.0,
-        elastic_modulus=2.075e11, poisson_ratio=0.3, density=7800.0,
-        viscosity=1.2e-3, pressure_viscosity=2.2e-8, hertz="exact",
-        speed_rpm=0.0, time=0.0, load=[0.0, 0.0, 50.0, 0.0, 0.0],
-        formulation="consistent", waviness_phase="paper",
-        waviness=dict(inner_radial=[], inner_axial=[], outer_radial=[],
-                      outer_axial=[], ball=[]),
+        n_balls=N_B,
+        ball_diameter=6e-3,
+        pitch_diameter=31e-3,
+        contact_angle_deg=15.0,
+        inner_groove_radius=3.1e-3,
+        outer_groove_radius=3.1e-3,
+        raceway_control_inner=1.0,
+        raceway_control_outer=1.0,
+        elastic_modulus=2.075e11,
+        poisson_ratio=0.3,
+        density=7800.0,
+        viscosity=1.2e-3,
+        pressure_viscosity=2.2e-8,
+        hertz="exact",
+        speed_rpm=0.0,
+        time=0.0,
+        load=[0.0, 0.0, 50.0, 0.0, 0.0],
+        formulation="consistent",
+        waviness_phase="paper",
+        waviness=dict(inner_radial=[], inner_axial=[], outer_radial=[], outer_axial=[], ball=[]),
         ball_phase_offsets=[],
     )
     p.update(overrides)
@@ -35,9 +46,13 @@ def default_params(**overrides):
 
 def paper_waviness(amplitude=1e-7):
     """docs/model.md section 1: radial waviness on both races, orders 1..N_b."""
-    return dict(inner_radial=[(n, amplitude, 0.0) for n in range(1, N_B + 1)],
-                outer_radial=[(n, amplitude, 0.0) for n in range(1, N_B + 1)],
-                inner_axial=[], outer_axial=[], ball=[])
+    return dict(
+        inner_radial=[(n, amplitude, 0.0) for n in range(1, N_B + 1)],
+        outer_radial=[(n, amplitude, 0.0) for n in range(1, N_B + 1)],
+        inner_axial=[],
+        outer_axial=[],
+        ball=[],
+    )
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +71,7 @@ def test_axial_preload_at_rest(axial_rest):
     assert r["success"] and r["residual_max"] < 1e-13
     Q, beta = r["Q_outer"], r["beta_outer"]
     # all balls identical, both contacts equal (no centrifugal / gyroscopic load)
-    for key in ("Q_inner", "Q_outer", "beta_inner", "beta_outer",
-                "delta_inner", "delta_outer"):
+    for key in ("Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer"):
         assert np.ptp(r[key]) <= 1e-12 * np.max(np.abs(r[key]))
     np.testing.assert_allclose(r["Q_inner"], Q, rtol=1e-12)
     np.testing.assert_allclose(r["beta_inner"], beta, rtol=1e-12)
@@ -85,8 +99,9 @@ def test_axial_preload_matches_closed_form(axial_rest):
     np.testing.assert_allclose(r["delta_inner"] + r["delta_outer"], total, rtol=1e-9)
     np.testing.assert_allclose(r["beta_outer"], math.atan2(Dy, Dx), rtol=1e-12)
     # K_i delta_i^1.5 = K_o delta_o^1.5
-    np.testing.assert_allclose(r["K_inner"] * r["delta_inner"] ** 1.5,
-                               r["K_outer"] * r["delta_outer"] ** 1.5, rtol=1e-12)
+    np.testing.assert_allclose(
+        r["K_inner"] * r["delta_inner"] ** 1.5, r["K_outer"] * r["delta_outer"] ** 1.5, rtol=1e-12
+    )
 
 
 # (b) 5000 rpm kinematics, centrifugal load, film --------------------------
@@ -107,14 +122,11 @@ def test_speed_5000(axial_5000):
 def test_film_reduces_predeflection_only_in_consistent_form(axial_rest, axial_5000):
     """docs/model.md section 4: the film compresses the contacts in the consistent
     formulation; in the paper's literal reading it cancels to first order."""
-    paper = reference_load_distribution(
-        default_params(speed_rpm=5000.0, formulation="paper"))
-    no_film = reference_load_distribution(
-        default_params(speed_rpm=5000.0, viscosity=0.0))
+    paper = reference_load_distribution(default_params(speed_rpm=5000.0, formulation="paper"))
+    no_film = reference_load_distribution(default_params(speed_rpm=5000.0, viscosity=0.0))
     assert paper["success"] and no_film["success"]
     assert np.all(no_film["film_inner"] == 0.0)
-    w_cons, w_paper, w_dry = (axial_5000["displacement"][2],
-                              paper["displacement"][2], no_film["displacement"][2])
+    w_cons, w_paper, w_dry = (axial_5000["displacement"][2], paper["displacement"][2], no_film["displacement"][2])
     h = axial_5000["film_inner"][0] + axial_5000["film_outer"][0]
     # consistent: about h/sin(beta) less axial travel than without film
     assert w_dry - w_cons > 0.5 * h / math.sin(math.radians(15.0))
@@ -134,14 +146,12 @@ def test_radial_load_unloads_balls():
     # near phi = +-90 deg, not opposite the load)
     mirror = (-np.arange(N_B)) % N_B
     np.testing.assert_allclose(r["Q_inner"][mirror], r["Q_inner"], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(r["force"], [-200.0, 0.0, -50.0, 0.0, 0.0],
-                               atol=1e-11 * 200.0)
+    np.testing.assert_allclose(r["force"], [-200.0, 0.0, -50.0, 0.0, 0.0], atol=1e-11 * 200.0)
 
 
 def test_radial_load_at_speed_keeps_all_contacts():
     """At Omega > 0 the film keeps every contact of this case loaded."""
-    r = reference_load_distribution(
-        default_params(load=[200.0, 0.0, 50.0, 0.0, 0.0], speed_rpm=5000.0))
+    r = reference_load_distribution(default_params(load=[200.0, 0.0, 50.0, 0.0, 0.0], speed_rpm=5000.0))
     assert r["success"] and r["residual_max"] < 1e-13
     assert np.all(r["Q_inner"] > 0.0) and np.all(r["Q_outer"] > 0.0)
     assert np.all(r["delta_inner"] > 0.0)
@@ -158,8 +168,7 @@ def test_hamrock_brewe_close_to_exact(axial_rest):
 # extra consistency checks ------------------------------------------------
 def test_formulations_agree_without_film_and_waviness(axial_rest):
     paper = reference_load_distribution(default_params(formulation="paper"))
-    np.testing.assert_allclose(paper["displacement"], axial_rest["displacement"],
-                               rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(paper["displacement"], axial_rest["displacement"], rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(paper["Q_inner"], axial_rest["Q_inner"], rtol=1e-12)
 
 
@@ -169,9 +178,14 @@ def test_waviness_converges_and_warm_start_reproduces(phase, formulation):
     wav = paper_waviness()
     wav["ball"] = [(2, 5e-8, 0.3)]
     wav["inner_axial"] = [(N_B, 5e-8, 0.0)]
-    p = default_params(speed_rpm=5000.0, time=0.0123, waviness=wav,
-                       waviness_phase=phase, formulation=formulation,
-                       ball_phase_offsets=list(np.linspace(0.0, 1.0, N_B)))
+    p = default_params(
+        speed_rpm=5000.0,
+        time=0.0123,
+        waviness=wav,
+        waviness_phase=phase,
+        formulation=formulation,
+        ball_phase_offsets=list(np.linspace(0.0, 1.0, N_B)),
+    )
     r = reference_load_distribution(p)
     assert r["success"] and r["residual_max"] < 1e-13
     assert np.any(r["p_i"] != 0.0) and np.any(r["w_o"] != 0.0)
@@ -180,8 +194,7 @@ def test_waviness_converges_and_warm_start_reproduces(phase, formulation):
     cold = reference_load_distribution(p2)
     warm = reference_load_distribution(p2, x0=dict(displacement=r["displacement"], v=r["v"]))
     assert warm["success"] and cold["success"]
-    np.testing.assert_allclose(warm["displacement"], cold["displacement"],
-                               rtol=1e-9, atol=1e-16)
+    np.testing.assert_allclose(warm["displacement"], cold["displacement"], rtol=1e-9, atol=1e-16)
     np.testing.assert_allclose(warm["Q_inner"], cold["Q_inner"], rtol=1e-9)
 
 

@@ -29,13 +29,15 @@ def test_runtime_is_started_once_and_kept():
 
 def test_bad_arch_from_the_environment_is_named(tmp_path):
     script = tmp_path / "run.py"
-    script.write_text(textwrap.dedent("""
+    script.write_text(
+        textwrap.dedent("""
         import mwa_kernels
         try:
             mwa_kernels.solve_load_distribution()
         except ValueError as exc:
             print(exc)
-    """))
+    """)
+    )
     env = dict(os.environ, MWA_ARCH="tpu")
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=120)
     assert "arch = 'tpu' (from the environment variable MWA_ARCH) is invalid" in done.stdout
@@ -44,11 +46,13 @@ def test_bad_arch_from_the_environment_is_named(tmp_path):
 @pytest.mark.slow
 def test_f32_runtime_solves_to_its_own_precision(tmp_path):
     script = tmp_path / "run32.py"
-    script.write_text(textwrap.dedent("""
+    script.write_text(
+        textwrap.dedent("""
         import mwa_kernels, numpy as np
         ds = mwa_kernels.solve_load_distribution(speed_rpm=[0.0, 5000.0], waviness_time=0.01)
         print(int(ds.status.max()), float(ds.displacement[0, 2]), ds.displacement.dtype)
-    """))
+    """)
+    )
     env = dict(os.environ, MWA_PRECISION="f32")
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300)
     status, w, _ = done.stdout.split()

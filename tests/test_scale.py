@@ -28,18 +28,18 @@ settle = 0.05
 max_frequency = 600.0
 natural_frequencies = false
 """
-VALID = ['{operation = {speed_rpm = 3000.0}}', '{operation = {speed_rpm = 5000.0}}', '{operation = {preload = 60.0}}']
+VALID = ["{operation = {speed_rpm = 3000.0}}", "{operation = {speed_rpm = 5000.0}}", "{operation = {preload = 60.0}}"]
 HOSTILE = [
-    ('{bearing = {n_balls = 0}}', "bearing.n_balls = 0 is out of range"),
-    ('{wheel = {flywheel_mass = -5.2}}', "wheel.flywheel_mass = -5.2 kg is out of range"),
-    ('{waviness = {inner_radial = [{order = 2, amplitude = nan, phase = 0.0}]}}', "amplitude = nan m is not finite"),
-    ('{operation = {speed_rpm = 1e9}}', "operation.speed_rpm = 1000000000 rpm is out of range"),
-    ('{bearing = {contact_angle_deg = 50.0}}', "bearing.contact_angle_deg = 50 deg is out of range"),
-    ('{operation = {preload = 0.5}}', "too low for the weight"),
-    ('{waviness = {inner_radial = [{order = 2, amplitude = 3e-5, phase = 0.0}]}}', "the waviness opens contacts"),
+    ("{bearing = {n_balls = 0}}", "bearing.n_balls = 0 is out of range"),
+    ("{wheel = {flywheel_mass = -5.2}}", "wheel.flywheel_mass = -5.2 kg is out of range"),
+    ("{waviness = {inner_radial = [{order = 2, amplitude = nan, phase = 0.0}]}}", "amplitude = nan m is not finite"),
+    ("{operation = {speed_rpm = 1e9}}", "operation.speed_rpm = 1000000000 rpm is out of range"),
+    ("{bearing = {contact_angle_deg = 50.0}}", "bearing.contact_angle_deg = 50 deg is out of range"),
+    ("{operation = {preload = 0.5}}", "too low for the weight"),
+    ("{waviness = {inner_radial = [{order = 2, amplitude = 3e-5, phase = 0.0}]}}", "the waviness opens contacts"),
 ]
 # valid parameters that fail numerically: a 1 mg bracket on its 1e9 N/m spring is far past RK4's stability limit
-UNSTABLE = '{wheel = {bracket_mass = 1e-6}}'
+UNSTABLE = "{wheel = {bracket_mass = 1e-6}}"
 
 
 def _list_study(configs, name="hostile", chunk=4, t_end=0.2):
@@ -76,8 +76,9 @@ def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_other
     for name in ("spectrum", "peak_amplitude", "rms"):  # bit for bit what they are without the others beside them
         np.testing.assert_array_equal(ds[name].values[status == 0], alone[name].values)
     # the same through checkpoints: parts of 2 valid configurations, invalid ones between and after them
-    path = run_study_to_file(spec.with_settings(chunk_size=2), tmp_path / "mixed.nc",
-                             design=prepare_design(spec, skip_invalid=True))
+    path = run_study_to_file(
+        spec.with_settings(chunk_size=2), tmp_path / "mixed.nc", design=prepare_design(spec, skip_invalid=True)
+    )
     xr.testing.assert_identical(_strip(read_dataset(path)), _strip(ds))
 
 
@@ -89,8 +90,10 @@ def _strip(ds):
 
 @pytest.fixture(scope="module")
 def study_text():
-    grid = ('[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed_rpm"\n'
-            'values = [2000.0, 3000.0, 4000.0, 5000.0, 4500.0, 3500.0]\n')
+    grid = (
+        '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed_rpm"\n'
+        "values = [2000.0, 3000.0, 4000.0, 5000.0, 4500.0, 3500.0]\n"
+    )
     return SETTINGS.format(name="resume", chunk=1, t_end=1.0) + grid
 
 
@@ -149,8 +152,11 @@ def _cuda_available() -> bool:
 def test_asking_for_a_missing_gpu_is_an_error_not_a_silent_cpu_run(tmp_path, study_text):
     study = tmp_path / "gpu.toml"
     study.write_text(study_text)
-    run = subprocess.run([sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(tmp_path / "g.nc"),
-                          "--arch", "cuda"], capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(tmp_path / "g.nc"), "--arch", "cuda"],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 2 and "arch = 'cuda': no cuda device is available here" in run.stderr
 
 
@@ -162,8 +168,12 @@ def test_the_gpu_runs_the_same_kernels(tmp_path, precision, study_text):
     study.write_text(study_text)
     env = dict(os.environ, MWA_PRECISION=precision)
     out = tmp_path / f"gpu_{precision}.nc"
-    run = subprocess.run([sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(out), "--arch", "cuda",
-                          "--no-progress"], capture_output=True, text=True, env=env)
+    run = subprocess.run(
+        [sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(out), "--arch", "cuda", "--no-progress"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert run.returncode == 0, run.stderr
     gpu = read_dataset(out)
     cpu = run_study(parse_study(study_text))

@@ -1,4 +1,5 @@
 """Sensitivity and tolerance post-processing on hand-built study datasets (no simulation)."""
+
 import itertools
 import json
 
@@ -7,8 +8,13 @@ import pytest
 import xarray as xr
 from scipy import stats
 
-from mwa_kernels.study._sensitivity import (rank_correlations, sensitivity_map, sobol_indices,
-                                            tolerance_statistics, tolerance_summary)
+from mwa_kernels.study._sensitivity import (
+    rank_correlations,
+    sensitivity_map,
+    sobol_indices,
+    tolerance_statistics,
+    tolerance_summary,
+)
 
 PEAKS = ["Omega", "IF_2"]
 CHANNELS = ["bearing_Fy", "bearing_Mx"]
@@ -18,15 +24,23 @@ def study(inputs, amplitude, *, status=None, **attrs):
     """A study Dataset: ``inputs`` name -> values; ``amplitude`` (config, peak, channel)."""
     amplitude = np.asarray(amplitude, dtype=float)
     n = amplitude.shape[0]
-    coords = {"config": np.arange(n), "peak": PEAKS[:amplitude.shape[1]],
-              "channel": CHANNELS[:amplitude.shape[2]],
-              "channel_unit": ("channel", ["N", "N m"][:amplitude.shape[2]])}
+    coords = {
+        "config": np.arange(n),
+        "peak": PEAKS[: amplitude.shape[1]],
+        "channel": CHANNELS[: amplitude.shape[2]],
+        "channel_unit": ("channel", ["N", "N m"][: amplitude.shape[2]]),
+    }
     for name, values in inputs.items():
         coords[name] = ("config", np.asarray(values), {"units": f"u_{name}", "long_name": name})
     status = np.zeros(n, int) if status is None else np.asarray(status)
-    return xr.Dataset({"peak_amplitude": (("config", "peak", "channel"), amplitude,
-                                          {"units": "N, N m (see channel_unit)"}),
-                       "status": ("config", status)}, coords=coords, attrs=attrs)
+    return xr.Dataset(
+        {
+            "peak_amplitude": (("config", "peak", "channel"), amplitude, {"units": "N, N m (see channel_unit)"}),
+            "status": ("config", status),
+        },
+        coords=coords,
+        attrs=attrs,
+    )
 
 
 def broadcast(y, n_peaks=2, n_channels=2):
@@ -37,8 +51,9 @@ def broadcast(y, n_peaks=2, n_channels=2):
 
 # ---------------------------------------------------------------- sensitivity_map
 
+
 def f_grid(a, b):
-    return a ** 2 + 10 * b
+    return a**2 + 10 * b
 
 
 def grid_study(extra=None, status=None):
@@ -87,13 +102,16 @@ def test_map_extra_varied_input_needs_reduce():
     np.testing.assert_allclose(mean.values, (f_grid(A, B) + 50).T)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"x": "nope"}, r"unknown input 'nope'; valid inputs: \['a', 'b', 'a_derived'\]"),
-    ({"peak": "OF_3"}, r"unknown peak 'OF_3'; valid peaks: \['Omega', 'IF_2'\]"),
-    ({"channel": "bearing_Fz"}, r"unknown channel 'bearing_Fz'"),
-    ({"reduce": "min"}, r"reduce='min'"),
-    ({"y": "a"}, r"must be different"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"x": "nope"}, r"unknown input 'nope'; valid inputs: \['a', 'b', 'a_derived'\]"),
+        ({"peak": "OF_3"}, r"unknown peak 'OF_3'; valid peaks: \['Omega', 'IF_2'\]"),
+        ({"channel": "bearing_Fz"}, r"unknown channel 'bearing_Fz'"),
+        ({"reduce": "min"}, r"reduce='min'"),
+        ({"y": "a"}, r"must be different"),
+    ],
+)
 def test_map_validation(kwargs, match):
     args = {"x": "a", "y": "b", "peak": "Omega", "channel": "bearing_Fy", **kwargs}
     with pytest.raises(ValueError, match=match):
@@ -112,6 +130,7 @@ def test_map_needs_grid_design():
 
 # ---------------------------------------------------------------- rank_correlations
 
+
 def random_study(n=300, n_failed=0, seed=1):
     rng = np.random.default_rng(seed)
     a, b = rng.uniform(0, 1, n), rng.uniform(0, 1, n)
@@ -120,8 +139,9 @@ def random_study(n=300, n_failed=0, seed=1):
     status[:n_failed] = 4
     amp = broadcast(y)
     amp[:n_failed] = np.nan
-    return study({"a": a, "b": b, "fixed": np.full(n, 2.0), "label": np.array(["x"] * n)}, amp,
-                 status=status, design="random")
+    return study(
+        {"a": a, "b": b, "fixed": np.full(n, 2.0), "label": np.array(["x"] * n)}, amp, status=status, design="random"
+    )
 
 
 def test_rank_correlation_strong_and_irrelevant_input():
@@ -134,12 +154,10 @@ def test_rank_correlation_strong_and_irrelevant_input():
     assert np.all(rb["rho_low"] < 0) and np.all(rb["rho_high"] > 0) and np.all(rb["p_value"] > 0.05)
     assert np.all(r["rho_low"] < r["rho"]) and np.all(r["rho"] < r["rho_high"])
     ref = stats.spearmanr(ds["b"].values, ds["peak_amplitude"].values[:, 0, 0])
-    np.testing.assert_allclose([rb["rho"][0, 0], rb["p_value"][0, 0]], [ref.statistic, ref.pvalue],
-                               rtol=1e-10)
+    np.testing.assert_allclose([rb["rho"][0, 0], rb["p_value"][0, 0]], [ref.statistic, ref.pvalue], rtol=1e-10)
     z = np.arctanh(float(rb["rho"][0, 0]))
     half = 1.959963984540054 * np.sqrt(1.06 / (300 - 3))
-    np.testing.assert_allclose([rb["rho_low"][0, 0], rb["rho_high"][0, 0]],
-                               np.tanh([z - half, z + half]), rtol=1e-10)
+    np.testing.assert_allclose([rb["rho_low"][0, 0], rb["rho_high"][0, 0]], np.tanh([z - half, z + half]), rtol=1e-10)
     assert r["input_units"].sel(input="a") == "u_a"
 
 
@@ -181,8 +199,13 @@ def sobol_study(n=1024, second_order=False, names=("x1", "x2", "x3")):
     X = sobol_sample.sample(problem, n, calc_second_order=second_order, seed=7)
     y = Ishigami.evaluate(X)
     amp = np.stack([np.stack([y, 2 * y + 5], -1), np.stack([np.full_like(y, 1.5), y], -1)], 1)
-    return study(dict(zip(names, X.T)), amp, design="sobol", salib_problem=json.dumps(problem),
-                 salib_second_order=int(second_order))
+    return study(
+        dict(zip(names, X.T)),
+        amp,
+        design="sobol",
+        salib_problem=json.dumps(problem),
+        salib_second_order=int(second_order),
+    )
 
 
 @pytest.mark.parametrize("second_order", [False, True])
@@ -229,8 +252,7 @@ def test_sobol_validation():
     with pytest.raises(ValueError, match=r"319 configurations.*multiple of 5"):
         sobol_indices(ds.isel(config=slice(1, None)))
     with pytest.raises(ValueError, match="lack 'salib_second_order'"):
-        sobol_indices(ds.drop_attrs(deep=False).assign_attrs(design="sobol",
-                                                             salib_problem=ds.attrs["salib_problem"]))
+        sobol_indices(ds.drop_attrs(deep=False).assign_attrs(design="sobol", salib_problem=ds.attrs["salib_problem"]))
     with pytest.raises(ValueError, match="lack 'salib_problem'"):
         sobol_indices(ds.drop_attrs(deep=False).assign_attrs(design="sobol"))
     with pytest.raises(ValueError, match=r"attrs\['design'\]='grid'.*\['sobol', 'morris'\]"):
@@ -247,8 +269,13 @@ def test_morris_ranks_linear_coefficients():
     coef = np.array([1.0, 5.0, 0.0, 2.5])
     problem = {"num_vars": 4, "names": ["p", "q", "r", "s"], "bounds": [[0.0, 1.0]] * 4}
     X = morris_sample.sample(problem, 20, num_levels=4, seed=2)
-    ds = study(dict(zip(problem["names"], X.T)), broadcast(X @ coef), design="morris",
-               salib_problem=json.dumps(problem), morris_levels=4)
+    ds = study(
+        dict(zip(problem["names"], X.T)),
+        broadcast(X @ coef),
+        design="morris",
+        salib_problem=json.dumps(problem),
+        morris_levels=4,
+    )
     m = sobol_indices(ds)
     one = m.sel(peak="Omega", channel="bearing_Fy")
     np.testing.assert_allclose(one["mu_star"], coef, atol=1e-9)  # linear: every effect = coefficient
@@ -256,11 +283,11 @@ def test_morris_ranks_linear_coefficients():
     assert list(np.argsort(-one["mu_star"].values)) == [1, 3, 0, 2]
     assert list(m["channel_unit"].values) == ["N", "N m"]
     with pytest.raises(ValueError, match="lack 'morris_levels'"):
-        sobol_indices(ds.drop_attrs(deep=False).assign_attrs(design="morris",
-                                                             salib_problem=ds.attrs["salib_problem"]))
+        sobol_indices(ds.drop_attrs(deep=False).assign_attrs(design="morris", salib_problem=ds.attrs["salib_problem"]))
 
 
 # ---------------------------------------------------------------- tolerance statistics
+
 
 def test_tolerance_large_normal_sample():
     mu, sd, n = 1.0, 0.2, 20000
@@ -299,11 +326,14 @@ def test_tolerance_tiny_sample_is_open_ended():
     assert any("not zero" in s for s in st["notes"])
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"percentiles": (50, 100)}, "strictly between 0 and 100"),
-    ({"confidence": 1.5}, "confidence=1.5"),
-    ({"limit": np.nan}, "limit=nan"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"percentiles": (50, 100)}, "strictly between 0 and 100"),
+        ({"confidence": 1.5}, "confidence=1.5"),
+        ({"limit": np.nan}, "limit=nan"),
+    ],
+)
 def test_tolerance_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):
         tolerance_statistics(np.arange(10.0), **kwargs)

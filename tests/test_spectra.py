@@ -12,8 +12,15 @@ from scipy.signal import windows
 
 import mwa_kernels as mk
 from mwa_kernels.bearing import ball_kinematics
-from mwa_kernels.spectra import (PAPER_LINES, WINDOWS, amplitude_spectrum, identify_peaks, line_catalogue,
-                                 paper_lines, waterfall)
+from mwa_kernels.spectra import (
+    PAPER_LINES,
+    WINDOWS,
+    amplitude_spectrum,
+    identify_peaks,
+    line_catalogue,
+    paper_lines,
+    waterfall,
+)
 
 RNG = np.random.default_rng(20170406)
 
@@ -33,11 +40,14 @@ def record(tones, n, fs, lead=None):
 def maxima(values, depth=0.01):
     """Number of separate maxima (>= half the largest, split by a dip of >= depth) in a 1-D spectrum:
     the same criterion the resolution constants were measured with."""
-    big = [i for i in range(1, len(values) - 1)
-           if values[i] > values[i - 1] and values[i] >= values[i + 1] and values[i] >= 0.5 * values.max()]
+    big = [
+        i
+        for i in range(1, len(values) - 1)
+        if values[i] > values[i - 1] and values[i] >= values[i + 1] and values[i] >= 0.5 * values.max()
+    ]
     count = 1 if big else 0
     for i, j in zip(big[:-1], big[1:]):
-        if values[i:j + 1].min() < (1 - depth) * min(values[i], values[j]):
+        if values[i : j + 1].min() < (1 - depth) * min(values[i], values[j]):
             count += 1
     return count
 
@@ -67,12 +77,22 @@ def test_two_tones_mean_removed_units_dims_and_coords_of_a_config_time_channel_s
     n, fs = 4000, 1000.0  # T = 4 s, bin 0.25 Hz
     amps = np.array([[3.0, 0.02], [1.5, 0.04]])  # (config, channel): N and N m
     t = np.arange(n) / fs
-    x = (7.0 + amps[:, None, :] * np.cos(2 * np.pi * 40.1 * t)[None, :, None]
-         + 0.1 * amps[:, None, :] * np.sin(2 * np.pi * 123.37 * t)[None, :, None])
-    sig = xr.DataArray(x, dims=("config", "time", "channel"),
-                       coords={"time": t, "speed_rpm": ("config", [3000.0, 5000.0]), "channel": ["Fy", "Mx"],
-                               "channel_unit": ("channel", ["N", "N m"])},
-                       attrs={"units": "N or N m", "long_name": "bearing-pair load"})
+    x = (
+        7.0
+        + amps[:, None, :] * np.cos(2 * np.pi * 40.1 * t)[None, :, None]
+        + 0.1 * amps[:, None, :] * np.sin(2 * np.pi * 123.37 * t)[None, :, None]
+    )
+    sig = xr.DataArray(
+        x,
+        dims=("config", "time", "channel"),
+        coords={
+            "time": t,
+            "speed_rpm": ("config", [3000.0, 5000.0]),
+            "channel": ["Fy", "Mx"],
+            "channel_unit": ("channel", ["N", "N m"]),
+        },
+        attrs={"units": "N or N m", "long_name": "bearing-pair load"},
+    )
     spec = amplitude_spectrum(sig)
     assert spec.dims == ("config", "frequency", "channel")
     assert spec.sizes["frequency"] == n // 2 + 1
@@ -143,10 +163,31 @@ def test_catalogue_over_configs_with_modes_extra_lines_and_zero_speed():
     speeds = np.array([0.0, 2500.0, 5000.0])
     f, fc, fs = kinematics_hz(speeds)
     natural = np.array([[100.0, 250.0], [80.0, np.nan], [50.0, 200.0]])
-    cat = line_catalogue(f, fc, fs, inner_orders=2, outer_orders=3, spin_orders=1, combinations=False,
-                         natural_hz=natural, extra={"OF_3-IF_1": 3 * (f - fc) - fc, "fixed": 60.0})
-    assert list(cat.peak.values) == ["Omega", "2Omega", "IF_1", "IF_2", "OF_1", "OF_2", "OF_3", "BS_1",
-                                     "mode_1", "mode_2", "OF_3-IF_1", "fixed"]
+    cat = line_catalogue(
+        f,
+        fc,
+        fs,
+        inner_orders=2,
+        outer_orders=3,
+        spin_orders=1,
+        combinations=False,
+        natural_hz=natural,
+        extra={"OF_3-IF_1": 3 * (f - fc) - fc, "fixed": 60.0},
+    )
+    assert list(cat.peak.values) == [
+        "Omega",
+        "2Omega",
+        "IF_1",
+        "IF_2",
+        "OF_1",
+        "OF_2",
+        "OF_3",
+        "BS_1",
+        "mode_1",
+        "mode_2",
+        "OF_3-IF_1",
+        "fixed",
+    ]
     assert cat.line_frequency.dims == ("config", "peak")
     np.testing.assert_array_equal(cat.line_frequency.isel(config=0).values[:8], 0.0)
     np.testing.assert_array_equal(cat.line_frequency.sel(peak="mode_2"), [250.0, np.nan, 200.0])
@@ -178,8 +219,16 @@ def synthetic_case():
     n, fs = 8192, 2048.0  # T = 4 s, bin 0.25 Hz, Nyquist 1024 Hz
     f, fc, fspin = kinematics_hz(speeds)
     res = WINDOWS["flattop"].resolution_bins * fs / n
-    cat = line_catalogue(f, fc, fspin, inner_orders=3, outer_orders=3, spin_orders=1, combinations=False,
-                         extra={"near_IF_1": fc + 0.5 * res, "beyond_nyquist": 2000.0})
+    cat = line_catalogue(
+        f,
+        fc,
+        fspin,
+        inner_orders=3,
+        outer_orders=3,
+        spin_orders=1,
+        combinations=False,
+        extra={"near_IF_1": fc + 0.5 * res, "beyond_nyquist": 2000.0},
+    )
     present = ["Omega", "2Omega", "IF_1", "IF_2", "OF_3", "BS_1"]
     scale = np.array([1.0, 1.0, 0.05])  # Fx, Fy [N], Mx [N m]
     amps = RNG.uniform(0.5, 2.0, (len(present), 3, 3)) * scale  # (line, config, channel)
@@ -189,9 +238,17 @@ def synthetic_case():
     for i, name in enumerate(present):
         hz = cat.line_frequency.sel(peak=name).values
         x += amps[i][:, None, :] * np.cos(2 * np.pi * hz[:, None, None] * t[None, :, None] + RNG.uniform(0, 6.3))
-    sig = xr.DataArray(x, dims=("config", "time", "channel"),
-                       coords={"time": t, "speed_rpm": ("config", speeds), "channel": ["Fx", "Fy", "Mx"],
-                               "channel_unit": ("channel", ["N", "N", "N m"])}, attrs={"units": "N or N m"})
+    sig = xr.DataArray(
+        x,
+        dims=("config", "time", "channel"),
+        coords={
+            "time": t,
+            "speed_rpm": ("config", speeds),
+            "channel": ["Fx", "Fy", "Mx"],
+            "channel_unit": ("channel", ["N", "N", "N m"]),
+        },
+        attrs={"units": "N or N m"},
+    )
     w = windows.flattop(n, sym=False)
     noise_median = math.sqrt(math.log(2)) * 2 * sigma * math.sqrt((w**2).sum()) / w.sum()  # Rayleigh median
     return amplitude_spectrum(sig), cat, present, amps, noise_median
@@ -242,8 +299,9 @@ def test_interpolated_frequency_is_unbiased_across_a_bin(window):
     freq = (200 + np.linspace(0, 1, 41)) * fs / n
     sig = record([(1.0, freq, RNG.uniform(0, 6.3, 41))], n, fs, lead=("config", 41))
     spec = amplitude_spectrum(sig, window=window)
-    peaks = identify_peaks(spec, line_catalogue(freq, 0.0, 0.0, inner_orders=0, outer_orders=0, spin_orders=0,
-                                                combinations=False))
+    peaks = identify_peaks(
+        spec, line_catalogue(freq, 0.0, 0.0, inner_orders=0, outer_orders=0, spin_orders=0, combinations=False)
+    )
     err = (peaks.peak_frequency.sel(peak="Omega") - freq) / spec.attrs["bin_hz"]
     assert float(np.abs(err).max()) < 0.01
     assert peaks.attrs["search_bins"] == pytest.approx(max(1.5, WINDOWS[window].resolution_bins / 2))

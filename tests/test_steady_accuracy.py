@@ -17,11 +17,17 @@ REFERENCE = json.loads((Path(__file__).parent / "steady_reference.json").read_te
 
 
 def _params(case):
-    p = Parameters.paper().with_values("operation", speed_rpm=case["speed_rpm"]).with_values(
-        "model", formulation=case["formulation"], waviness_phase=case["waviness_phase"])
+    p = (
+        Parameters.paper()
+        .with_values("operation", speed_rpm=case["speed_rpm"])
+        .with_values("model", formulation=case["formulation"], waviness_phase=case["waviness_phase"])
+    )
     if "waviness" in case:
-        p = p.replace(waviness=Waviness(**{s: tuple(Harmonic(int(n), a, ph) for n, a, ph in h)
-                                           for s, h in case["waviness"].items()}))
+        p = p.replace(
+            waviness=Waviness(
+                **{s: tuple(Harmonic(int(n), a, ph) for n, a, ph in h) for s, h in case["waviness"].items()}
+            )
+        )
     return p
 
 
@@ -35,8 +41,11 @@ def _deviations(cases):
 
     params = [_params(c) for c in cases]
     lines = catalogue(params)
-    asked = np.isin(lines.peak_kind.values, ("natural", "extra"), invert=True) & (lines.peak_spin_order.values == 0) \
+    asked = (
+        np.isin(lines.peak_kind.values, ("natural", "extra"), invert=True)
+        & (lines.peak_spin_order.values == 0)
         & np.isfinite(lines.line_frequency.values).any(axis=0)
+    )
     lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1)[asked]
     state = harmonic_balance(params, lattice=lattice)
     assert (state.status == 0).all()
@@ -44,7 +53,9 @@ def _deviations(cases):
     result = []
     for c, case in enumerate(cases):
         amp = out.peak_amplitude.isel(config=c)
-        dev = np.array([amp.sel(peak=x["peak"], channel=x["channel"]).item() / x["integrator"] - 1 for x in case["lines"]])
+        dev = np.array(
+            [amp.sel(peak=x["peak"], channel=x["channel"]).item() / x["integrator"] - 1 for x in case["lines"]]
+        )
         above = np.array([x["above_floor"] for x in case["lines"]])
         result.append((case["label"], dev, above))
     return result

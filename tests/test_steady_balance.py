@@ -1,7 +1,6 @@
 """The harmonic balance on the torus (mwa_kernels/steady): the torus trick against the time-domain
 bearing force, grid refinement, convergence and the status of what it does not model."""
 
-
 import numpy as np
 import pytest
 
@@ -9,13 +8,22 @@ from mwa_kernels import Parameters
 from mwa_kernels._params import Harmonic, Waviness
 from mwa_kernels.kernels import _layout as L
 from mwa_kernels.spectra import wheel_line_catalogue
-from mwa_kernels.steady import (TorusBearings, choose_grid, choose_harmonics, harmonic_balance, steady_lines,
-                                torus_angles)
+from mwa_kernels.steady import (
+    TorusBearings,
+    choose_grid,
+    choose_harmonics,
+    harmonic_balance,
+    steady_lines,
+    torus_angles,
+)
 
 
 def paper(convention="paper", formulation="consistent"):
-    return Parameters.paper().with_values("operation", speed_rpm=5000.0).with_values(
-        "model", waviness_phase=convention, formulation=formulation)
+    return (
+        Parameters.paper()
+        .with_values("operation", speed_rpm=5000.0)
+        .with_values("model", waviness_phase=convention, formulation=formulation)
+    )
 
 
 @pytest.mark.parametrize("convention", ["paper", "geometric"])
@@ -79,8 +87,8 @@ def test_default_harmonics_and_grid_follow_the_catalogue_and_the_sources():
 
 
 def test_smooth_wheel_gives_the_linear_imbalance_response_and_nothing_else():
-    from mwa_kernels.dynamics import static_equilibrium, steady_start
     from mwa_kernels.bearing import solve_load_distribution
+    from mwa_kernels.dynamics import static_equilibrium, steady_start
     from mwa_kernels.system import SystemModel
 
     p = paper().replace(waviness=Waviness())

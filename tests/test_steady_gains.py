@@ -21,8 +21,9 @@ def wheel(convention):
 @pytest.fixture(scope="module", params=["paper", "geometric"])
 def gains(request):
     p = wheel(request.param)
-    return p, first_order_gains(p, [5000.0], surfaces=("inner_radial", "outer_radial", "inner_axial"),
-                                orders=[3, 11, 12, 13])
+    return p, first_order_gains(
+        p, [5000.0], surfaces=("inner_radial", "outer_radial", "inner_axial"), orders=[3, 11, 12, 13]
+    )
 
 
 def test_layout_and_units(gains):
@@ -34,8 +35,9 @@ def test_layout_and_units(gains):
     assert (g.line_frequency.values >= 0).all()
 
 
-@pytest.mark.parametrize("surface,order", [("inner_radial", 11), ("outer_radial", 3), ("inner_radial", 13),
-                                           ("inner_axial", 12)])
+@pytest.mark.parametrize(
+    "surface,order", [("inner_radial", 11), ("outer_radial", 3), ("inner_radial", 13), ("inner_axial", 12)]
+)
 def test_gain_is_the_nonlinear_model_at_small_amplitude(gains, surface, order):
     """A 1 nm harmonic with phase 0.7 rad through the harmonic balance (the nonlinear model) against
     G A e^{i s psi}: the phase sign and the gain together."""
@@ -72,8 +74,9 @@ def test_linearity_and_superposition(gains):
     ph = rng.uniform(0, 2 * np.pi, a.shape)
     one, two = first_order_lines(g, a, ph), first_order_lines(g, 2 * a, ph)
     np.testing.assert_allclose(two.values, 2 * one.values, rtol=1e-12, atol=1e-300)
-    parts = sum(first_order_lines(g, np.where(np.arange(a.shape[2]) == k, a, 0.0), ph).values
-                for k in range(a.shape[2]))
+    parts = sum(
+        first_order_lines(g, np.where(np.arange(a.shape[2]) == k, a, 0.0), ph).values for k in range(a.shape[2])
+    )
     np.testing.assert_allclose(parts, one.values, rtol=1e-10, atol=1e-20)
     # a phase shift delta turns a line by s delta
     shifted = first_order_lines(g, a, ph + 0.3).values

@@ -37,9 +37,24 @@ def lines_result():
 def test_lines_study_has_the_response_variables(lines_result):
     ds = lines_result
     assert ds.attrs["analysis"] == "lines"
-    for name in ("peak_amplitude", "peak_phase", "peak_frequency", "peak_floor", "peak_above_floor", "line_frequency",
-                 "peak_found", "peak_separable", "peak_resolved", "status", "status_message", "rms", "spectrum",
-                 "line_possible", "ball_failures", "balls_lost_contact"):
+    for name in (
+        "peak_amplitude",
+        "peak_phase",
+        "peak_frequency",
+        "peak_floor",
+        "peak_above_floor",
+        "line_frequency",
+        "peak_found",
+        "peak_separable",
+        "peak_resolved",
+        "status",
+        "status_message",
+        "rms",
+        "spectrum",
+        "line_possible",
+        "ball_failures",
+        "balls_lost_contact",
+    ):
         assert name in ds.variables, name
     assert ds.peak_amplitude.dims == ("config", "peak", "channel")
     assert (ds.status.values == 0).all()
@@ -63,8 +78,13 @@ def test_lines_study_verify_compares_with_the_integrator(lines_result):
 def test_first_order_method_gives_the_same_layout_and_close_lines(lines_result):
     fo = run_study(parse_study(STUDY.format(method="first_order", verify=0, natural="true")))
     assert fo.attrs["analysis"] == "lines" and (fo.status.values == 0).all()
-    assert set(lines_result.data_vars) - set(fo.data_vars) <= {"hb_iterations", "hb_change", "verify_config",
-                                                               "verify_deviation", "verify_max_deviation"}
+    assert set(lines_result.data_vars) - set(fo.data_vars) <= {
+        "hb_iterations",
+        "hb_change",
+        "verify_config",
+        "verify_deviation",
+        "verify_max_deviation",
+    }
     a = fo.peak_amplitude.sel(peak=["IF_1", "IF_2", "IF_5", "Omega", "OF_3"], channel="bearing_Fy").values
     b = lines_result.peak_amplitude.sel(peak=["IF_1", "IF_2", "IF_5", "Omega", "OF_3"], channel="bearing_Fy").values
     ok = b > 1e-3 * b.max()
@@ -75,5 +95,8 @@ def test_harmonic_balance_table_is_checked():
     with pytest.raises(ValueError, match="harmonic_balance.method"):
         parse_study(STUDY.format(method="nonsense", verify=0, natural="true"))
     with pytest.raises(ValueError, match="only a lines analysis"):
-        parse_study(STUDY.format(method="harmonic_balance", verify=0, natural="true").replace(
-            'analysis = "lines"', 'analysis = "response"'))
+        parse_study(
+            STUDY.format(method="harmonic_balance", verify=0, natural="true").replace(
+                'analysis = "lines"', 'analysis = "response"'
+            )
+        )

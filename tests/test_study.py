@@ -14,41 +14,73 @@ def _design(body: str, head: str = HEAD):
     return build_design(parse_study(head + body))
 
 
-@pytest.mark.parametrize("body, message", [
-    ("[bogus]\nx = 1\n", "bogus: unknown key"),
-    ('[study2]\n', "study2: unknown key"),
-    ("[simulation]\nt_end = -1.0\n", "simulation.t_end: = -1.0 is out of range"),
-    ('[simulation]\nt_end = "long"\n', "simulation.t_end: must be a number"),
-    ("[simulation]\nsettle = 2.0\nt_end = 1.0\n", "simulation.settle: = 2.0 s must be < t_end"),
-    ("[simulation]\ndt = 2e-4\n", "simulation.dt: = 0.0002 s is out of range"),
-    ("[simulation]\nsample_rate = 3000.0\n", "simulation.sample_rate: = 3000.0 Hz must divide"),
-    ("[spectrum]\nwindow = \"boxcar\"\n", "spectrum.window: = 'boxcar' is not valid (valid: flattop, hann)"),
-    ("[spectrum]\nmax_frequency = 9000.0\n", "spectrum.max_frequency: = 9000.0 Hz is above the Nyquist"),
-    ("[base.operation]\npreload = -3.0\n", "base: operation.preload"),
-    ("[base.wheel]\nfly_mass = 3.0\n", "base: unknown key 'wheel.fly_mass'"),
-    ('[design]\nkind = "latin"\n', "design.kind: = 'latin' is not valid"),
-    ('[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed"\nvalues = [1.0]\n',
-     "design.input[0].path: = 'operation.speed': unknown key (valid in [operation]: speed_rpm"),
-    ('[design]\nkind = "grid"\n[[design.input]]\npath = "waviness.inner.amplitude"\nvalues = [1.0]\n',
-     "design.input[0].path: = 'waviness.inner.amplitude': waviness inputs are"),
-    ('[design]\nkind = "grid"\n[[design.input]]\npath = "operation.preload"\n',
-     "design.input[0]: give exactly one of values or linspace"),
-    ('[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
-     'distribution = {kind = "gaussian"}\n', "design.input[0].distribution.kind: = 'gaussian' is not valid"),
-    ('[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
-     'distribution = {kind = "normal", mean = 80.0}\n', "design.input[0].distribution.std: is required"),
-    ('[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
-     'distribution = {kind = "uniform", low = 5.0, high = 1.0}\n', "design.input[0].distribution.high: = 1.0 must be > low"),
-    ('[design]\nkind = "sobol"\n[[design.input]]\npath = "operation.preload"\nbounds = [1.0, 2.0]\n',
-     "design.input: a sobol design needs at least 2 inputs"),
-    ('[design]\nkind = "zip"\n[[design.input]]\npath = "operation.preload"\nvalues = [1.0, 2.0]\n'
-     '[[design.input]]\npath = "operation.speed_rpm"\nvalues = [1.0]\n', "a zip design needs the same number"),
-    ('[design]\nkind = "random"\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 5\norders = [1, 3]\n'
-     'amplitude = {kind = "uniform", low = 0.0, high = 1e-7}\n', "design.waviness[0].count: = 5 distinct orders"),
-])
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("[bogus]\nx = 1\n", "bogus: unknown key"),
+        ("[study2]\n", "study2: unknown key"),
+        ("[simulation]\nt_end = -1.0\n", "simulation.t_end: = -1.0 is out of range"),
+        ('[simulation]\nt_end = "long"\n', "simulation.t_end: must be a number"),
+        ("[simulation]\nsettle = 2.0\nt_end = 1.0\n", "simulation.settle: = 2.0 s must be < t_end"),
+        ("[simulation]\ndt = 2e-4\n", "simulation.dt: = 0.0002 s is out of range"),
+        ("[simulation]\nsample_rate = 3000.0\n", "simulation.sample_rate: = 3000.0 Hz must divide"),
+        ('[spectrum]\nwindow = "boxcar"\n', "spectrum.window: = 'boxcar' is not valid (valid: flattop, hann)"),
+        ("[spectrum]\nmax_frequency = 9000.0\n", "spectrum.max_frequency: = 9000.0 Hz is above the Nyquist"),
+        ("[base.operation]\npreload = -3.0\n", "base: operation.preload"),
+        ("[base.wheel]\nfly_mass = 3.0\n", "base: unknown key 'wheel.fly_mass'"),
+        ('[design]\nkind = "latin"\n', "design.kind: = 'latin' is not valid"),
+        (
+            '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed"\nvalues = [1.0]\n',
+            "design.input[0].path: = 'operation.speed': unknown key (valid in [operation]: speed_rpm",
+        ),
+        (
+            '[design]\nkind = "grid"\n[[design.input]]\npath = "waviness.inner.amplitude"\nvalues = [1.0]\n',
+            "design.input[0].path: = 'waviness.inner.amplitude': waviness inputs are",
+        ),
+        (
+            '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.preload"\n',
+            "design.input[0]: give exactly one of values or linspace",
+        ),
+        (
+            '[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
+            'distribution = {kind = "gaussian"}\n',
+            "design.input[0].distribution.kind: = 'gaussian' is not valid",
+        ),
+        (
+            '[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
+            'distribution = {kind = "normal", mean = 80.0}\n',
+            "design.input[0].distribution.std: is required",
+        ),
+        (
+            '[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
+            'distribution = {kind = "uniform", low = 5.0, high = 1.0}\n',
+            "design.input[0].distribution.high: = 1.0 must be > low",
+        ),
+        (
+            '[design]\nkind = "sobol"\n[[design.input]]\npath = "operation.preload"\nbounds = [1.0, 2.0]\n',
+            "design.input: a sobol design needs at least 2 inputs",
+        ),
+        (
+            '[design]\nkind = "zip"\n[[design.input]]\npath = "operation.preload"\nvalues = [1.0, 2.0]\n'
+            '[[design.input]]\npath = "operation.speed_rpm"\nvalues = [1.0]\n',
+            "a zip design needs the same number",
+        ),
+        (
+            '[design]\nkind = "random"\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 5\norders = [1, 3]\n'
+            'amplitude = {kind = "uniform", low = 0.0, high = 1e-7}\n',
+            "design.waviness[0].count: = 5 distinct orders",
+        ),
+    ],
+)
 def test_a_bad_study_file_is_an_error_naming_the_key_path(body, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")
-                       .replace("]", r"\]").replace(".", r"\.")):
+    with pytest.raises(
+        ValueError,
+        match=message.replace("(", r"\(")
+        .replace(")", r"\)")
+        .replace("[", r"\[")
+        .replace("]", r"\]")
+        .replace(".", r"\."),
+    ):
         parse_study(HEAD + body, "study.toml")
 
 
@@ -62,30 +94,38 @@ def test_errors_name_the_file_and_bad_toml_is_reported():
 def test_an_impossible_configuration_is_rejected_before_anything_runs():
     # each value passes the file's checks, but a wheel built from it is invalid: the Parameters say why
     with pytest.raises(ValueError, match="contact_angle"):
-        _design('[design]\nkind = "grid"\n[[design.input]]\npath = "bearing.contact_angle_deg"\nvalues = [15.0, 95.0]\n')
+        _design(
+            '[design]\nkind = "grid"\n[[design.input]]\npath = "bearing.contact_angle_deg"\nvalues = [15.0, 95.0]\n'
+        )
 
 
 def test_grid_and_zip_designs():
-    grid = _design('[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed_rpm"\nvalues = [1000.0, 2000.0]\n'
-                   '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nlinspace = [0.0, 2e-7, 3]\n')
+    grid = _design(
+        '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed_rpm"\nvalues = [1000.0, 2000.0]\n'
+        '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nlinspace = [0.0, 2e-7, 3]\n'
+    )
     assert len(grid.params) == 6 and grid.units == {"speed_rpm": "rpm", "amp": "m"}
     assert [p.operation.speed_rpm for p in grid.params] == [1000.0] * 3 + [2000.0] * 3
     assert [p.waviness.inner_radial[3].amplitude for p in grid.params[:3]] == [0.0, 1e-7, 2e-7]
     assert all(len(p.waviness.inner_radial) == 12 for p in grid.params)  # every harmonic's amplitude set
-    order = _design('[design]\nkind = "zip"\n[[design.input]]\nname = "n"\npath = "waviness.inner_radial.order"\n'
-                    'values = [2.0, 5.0]\n')
+    order = _design(
+        '[design]\nkind = "zip"\n[[design.input]]\nname = "n"\npath = "waviness.inner_radial.order"\n'
+        "values = [2.0, 5.0]\n"
+    )
     assert [p.waviness.inner_radial for p in order.params][1][0].order == 5
     assert len(order.params[1].waviness.inner_radial) == 1
     ecc = _design('[design]\nkind = "zip"\n[[design.input]]\npath = "wheel.static_eccentricity"\nvalues = [1e-6]\n')
     assert ecc.params[0].wheel.static_imbalance == pytest.approx(5.2e-6)
 
 
-_RANDOM = ('[design]\nkind = "random"\nn = 4000\n'
-           '[[design.input]]\npath = "operation.preload"\ndistribution = {kind = "normal", mean = 80.0, std = 5.0, low = 72.0}\n'
-           '[[design.input]]\npath = "wheel.static_imbalance"\ndistribution = {kind = "lognormal", median = 5e-6, sigma = 0.3}\n'
-           '[[design.waviness]]\nsurface = "outer_radial"\ncount = 3\norders = [1, 20]\n'
-           'amplitude = {kind = "uniform", low = 1e-8, high = 1e-7}\n'
-           '[design.ball_phases]\nkind = "uniform"\nlow = 0.0\nhigh = 6.283185307179586\n')
+_RANDOM = (
+    '[design]\nkind = "random"\nn = 4000\n'
+    '[[design.input]]\npath = "operation.preload"\ndistribution = {kind = "normal", mean = 80.0, std = 5.0, low = 72.0}\n'
+    '[[design.input]]\npath = "wheel.static_imbalance"\ndistribution = {kind = "lognormal", median = 5e-6, sigma = 0.3}\n'
+    '[[design.waviness]]\nsurface = "outer_radial"\ncount = 3\norders = [1, 20]\n'
+    'amplitude = {kind = "uniform", low = 1e-8, high = 1e-7}\n'
+    '[design.ball_phases]\nkind = "uniform"\nlow = 0.0\nhigh = 6.283185307179586\n'
+)
 
 
 def test_random_designs_are_seeded_and_honour_their_distributions():
@@ -113,8 +153,10 @@ def test_random_designs_are_seeded_and_honour_their_distributions():
 def test_sobol_and_morris_designs_follow_salib():
     from SALib.sample import sobol
 
-    body = ('[design]\nkind = "sobol"\nn = 8\n[[design.input]]\npath = "operation.preload"\nbounds = [60.0, 100.0]\n'
-            '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nbounds = [5e-8, 2e-7]\n')
+    body = (
+        '[design]\nkind = "sobol"\nn = 8\n[[design.input]]\npath = "operation.preload"\nbounds = [60.0, 100.0]\n'
+        '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nbounds = [5e-8, 2e-7]\n'
+    )
     d = _design(body)
     problem = json.loads(d.attrs["salib_problem"])
     assert problem["names"] == ["preload", "amp"] and d.attrs["design"] == "sobol"

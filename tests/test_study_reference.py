@@ -41,16 +41,19 @@ def test_the_committed_reference_is_the_generated_one():
 
 
 def test_the_committed_schema_is_the_generated_one():
-    assert SCHEMA_JSON.read_text(encoding="utf-8") == _schema_text(), \
+    assert SCHEMA_JSON.read_text(encoding="utf-8") == _schema_text(), (
         "docs/study.schema.json is stale: run python tests/test_study_reference.py"
+    )
 
 
 # A minimal valid study that reaches each table, with {zzz} where an unknown key goes in it, and the
 # reader that validates it. A table added to the key table needs its line here.
 _HEAD = '[study]\nname = "t"\n'
-_TOLERANCE = ('[tolerance]\n{zzz}speeds_rpm = [5000.0]\n[[tolerance.requirement]]\n{zzz_requirement}'
-              'lines = ["IF_4"]\nchannel = "bearing_Fy"\nlimit = 1.0\n[[tolerance.surface]]\n{zzz_surface}'
-              'surface = "inner_radial"\norders = [1, 12]\ntolerance_bounds = [1e-8, 1e-6]\n')
+_TOLERANCE = (
+    "[tolerance]\n{zzz}speeds_rpm = [5000.0]\n[[tolerance.requirement]]\n{zzz_requirement}"
+    'lines = ["IF_4"]\nchannel = "bearing_Fy"\nlimit = 1.0\n[[tolerance.surface]]\n{zzz_surface}'
+    'surface = "inner_radial"\norders = [1, 12]\ntolerance_bounds = [1e-8, 1e-6]\n'
+)
 _REACH = {
     "": ("study", "{zzz}" + _HEAD),
     "study": ("study", _HEAD + "{zzz}"),
@@ -59,17 +62,28 @@ _REACH = {
     "campbell": ("study", _HEAD + "[campbell]\n{zzz}"),
     "harmonic_balance": ("study", _HEAD + 'analysis = "lines"\n[harmonic_balance]\n{zzz}'),
     "design": ("study", _HEAD + '[design]\nkind = "single"\n{zzz}'),
-    "design.input[]": ("study", _HEAD + '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.preload"\n'
-                                        'values = [80.0]\n{zzz}'),
-    "distribution": ("study", _HEAD + '[design]\nkind = "random"\n[[design.input]]\npath = "operation.preload"\n'
-                                      '[design.input.distribution]\nkind = "uniform"\nlow = 70.0\nhigh = 90.0\n{zzz}'),
-    "design.waviness[]": ("study", _HEAD + '[design]\nkind = "random"\n[[design.waviness]]\nsurface = "ball"\n'
-                                           'count = 1\norders = [1, 2]\n'
-                                           'amplitude = {{kind = "uniform", low = 0.0, high = 1e-8}}\n{zzz}'),
+    "design.input[]": (
+        "study",
+        _HEAD + '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.preload"\nvalues = [80.0]\n{zzz}',
+    ),
+    "distribution": (
+        "study",
+        _HEAD + '[design]\nkind = "random"\n[[design.input]]\npath = "operation.preload"\n'
+        '[design.input.distribution]\nkind = "uniform"\nlow = 70.0\nhigh = 90.0\n{zzz}',
+    ),
+    "design.waviness[]": (
+        "study",
+        _HEAD + '[design]\nkind = "random"\n[[design.waviness]]\nsurface = "ball"\n'
+        "count = 1\norders = [1, 2]\n"
+        'amplitude = {{kind = "uniform", low = 0.0, high = 1e-8}}\n{zzz}',
+    ),
     "design.ball_size": ("study", _HEAD + '[design]\nkind = "random"\n[design.ball_size]\ngrade = "G10"\n{zzz}'),
-    "design.waviness_spectrum[]": ("study", _HEAD + '[design]\nkind = "random"\n[[design.waviness_spectrum]]\n'
-                                                    'surface = "inner_radial"\norders = [1, 12]\n'
-                                                    'reference_amplitude = 5e-8\nexponent = 1.0\n{zzz}'),
+    "design.waviness_spectrum[]": (
+        "study",
+        _HEAD + '[design]\nkind = "random"\n[[design.waviness_spectrum]]\n'
+        'surface = "inner_radial"\norders = [1, 12]\n'
+        "reference_amplitude = 5e-8\nexponent = 1.0\n{zzz}",
+    ),
     "tolerance": ("tolerance", _HEAD + _TOLERANCE),
     "tolerance.requirement[]": ("tolerance", _HEAD + _TOLERANCE),
     "tolerance.surface[]": ("tolerance", _HEAD + _TOLERANCE),
@@ -139,14 +153,20 @@ def test_the_shipped_studies_validate_against_the_schema(path):
     parse_study(path.read_text(encoding="utf-8"), str(path))
 
 
-@pytest.mark.parametrize("body, where", [
-    ("[simulation]\ntt_end = 1.0\n", "tt_end"),
-    ("[base.wheel]\nfly_mass = 3.0\n", "fly_mass"),
-    ('[simulation]\ninner_solves = "fast"\n', "fast"),
-    ('[design]\nkind = "random"\n[[design.input]]\npath = "operation.preload"\n'
-     'distribution = {kind = "normal", mean = 80.0}\n', "std"),
-    ("[spectrum]\ninner_orders = 0\n", "0"),
-])
+@pytest.mark.parametrize(
+    "body, where",
+    [
+        ("[simulation]\ntt_end = 1.0\n", "tt_end"),
+        ("[base.wheel]\nfly_mass = 3.0\n", "fly_mass"),
+        ('[simulation]\ninner_solves = "fast"\n', "fast"),
+        (
+            '[design]\nkind = "random"\n[[design.input]]\npath = "operation.preload"\n'
+            'distribution = {kind = "normal", mean = 80.0}\n',
+            "std",
+        ),
+        ("[spectrum]\ninner_orders = 0\n", "0"),
+    ],
+)
 def test_the_schema_rejects_what_the_validator_rejects(body, where):
     validator = _validator()
     errors = [e.message for e in validator.iter_errors(tomllib.loads(_HEAD + body))]

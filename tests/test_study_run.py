@@ -77,8 +77,12 @@ def test_the_command_line_runs_summarises_and_plots_a_study(tmp_path, capsys):
     assert main(["info", str(out)]) == 0
     text = capsys.readouterr().out
     assert "input speed_rpm [rpm]: 3000 .. 5000" in text and "failed: 0" in text
-    for kind, extra in (("spectrum", []), ("waterfall", []), ("effect", ["--by", "inner_amplitude"]),
-                        ("map", ["--x", "speed_rpm", "--y", "inner_amplitude", "--peak", "IF_4"])):
+    for kind, extra in (
+        ("spectrum", []),
+        ("waterfall", []),
+        ("effect", ["--by", "inner_amplitude"]),
+        ("map", ["--x", "speed_rpm", "--y", "inner_amplitude", "--peak", "IF_4"]),
+    ):
         fig = tmp_path / f"{kind}.png"
         assert main(["plot", str(out), "--kind", kind, "-o", str(fig), *extra]) == 0
         assert fig.stat().st_size > 10_000

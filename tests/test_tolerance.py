@@ -9,8 +9,15 @@ import xarray as xr
 from mwa_kernels.cli import main
 from mwa_kernels.io import read_dataset, read_table, write_dataset
 from mwa_kernels.study import parse_study
-from mwa_kernels.tolerance import (ToleranceResult, design_tolerance, gains_table, gains_text, parse_tolerance, parse_tolerance_study,
-                                   semi_major)
+from mwa_kernels.tolerance import (
+    ToleranceResult,
+    design_tolerance,
+    gains_table,
+    gains_text,
+    parse_tolerance,
+    parse_tolerance_study,
+    semi_major,
+)
 
 G = 1e5  # N/m: 0.1 N per micrometre
 LIMIT = 0.05  # N
@@ -25,24 +32,42 @@ def synthetic_gains(entries, speeds=(3000.0, 5000.0), orders=range(1, 11)):
     shape = (len(speeds), len(surfaces), len(orders), len(PEAKS), len(CHANNELS))
     g = np.zeros(shape, complex)
     for (s, surface, o, p, c), value in entries.items():
-        g[list(speeds).index(s), surfaces.index(surface), list(orders).index(o), PEAKS.index(p), CHANNELS.index(c)] = value
+        g[list(speeds).index(s), surfaces.index(surface), list(orders).index(o), PEAKS.index(p), CHANNELS.index(c)] = (
+            value
+        )
     dims = ("speed_rpm", "surface", "order", "peak", "channel")
-    return xr.Dataset({"gain_real": (dims, g.real, {"units": "N/m"}), "gain_imag": (dims, g.imag, {"units": "N/m"}),
-                       "phase_sign": (dims, np.ones(shape), {"units": "1"})},
-                      coords={"speed_rpm": list(speeds), "surface": surfaces, "order": list(orders),
-                              "peak": PEAKS, "channel": CHANNELS,
-                              "channel_unit": ("channel", ["N", "N", "N", "N m", "N m"]),
-                              "peak_kind": ("peak", ["rotation", "inner", "inner", "inner", "outer", "outer",
-                                                     "combination"])})
+    return xr.Dataset(
+        {
+            "gain_real": (dims, g.real, {"units": "N/m"}),
+            "gain_imag": (dims, g.imag, {"units": "N/m"}),
+            "phase_sign": (dims, np.ones(shape), {"units": "1"}),
+        },
+        coords={
+            "speed_rpm": list(speeds),
+            "surface": surfaces,
+            "order": list(orders),
+            "peak": PEAKS,
+            "channel": CHANNELS,
+            "channel_unit": ("channel", ["N", "N", "N", "N m", "N m"]),
+            "peak_kind": ("peak", ["rotation", "inner", "inner", "inner", "outer", "outer", "combination"]),
+        },
+    )
 
 
 ONE_LINE = {(3000.0, "inner_radial", 3, "IF_3", "interface_Fz"): G}
 
 
 def one_line_spec(wheels=20000, seed=7, channel="interface_Fz", **extra):
-    table = {"requirement": [{"lines": ["IF_*", "OF_*"], "channel": channel, "limit": LIMIT}],
-             "speeds_rpm": [3000.0], "probability": 0.99, "confidence": 0.95, "wheels": wheels, "seed": seed,
-             "surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bounds": [1e-8, 1e-5]}], **extra}
+    table = {
+        "requirement": [{"lines": ["IF_*", "OF_*"], "channel": channel, "limit": LIMIT}],
+        "speeds_rpm": [3000.0],
+        "probability": 0.99,
+        "confidence": 0.95,
+        "wheels": wheels,
+        "seed": seed,
+        "surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bounds": [1e-8, 1e-5]}],
+        **extra,
+    }
     return parse_tolerance(table)
 
 
@@ -65,8 +90,10 @@ def test_radial_channel_is_the_ellipse_semi_major_axis():
     assert semi_major(1.0, 1j) == pytest.approx(1.0)  # circular whirl: radius 1
     assert semi_major(1.0, 1.0) == pytest.approx(math.sqrt(2))  # in phase: a line along the diagonal
     assert semi_major(1.0, 0.0) == pytest.approx(1.0)
-    circular = {(3000.0, "inner_radial", 3, "IF_3", "interface_Fx"): G,
-                (3000.0, "inner_radial", 3, "IF_3", "interface_Fy"): 1j * G}
+    circular = {
+        (3000.0, "inner_radial", 3, "IF_3", "interface_Fx"): G,
+        (3000.0, "inner_radial", 3, "IF_3", "interface_Fy"): 1j * G,
+    }
     ds = design_tolerance(one_line_spec(channel="interface_radial"), synthetic_gains(circular)).dataset
     assert float(ds.tolerance_low[0, 0]) <= LIMIT / (G * 0.99) <= float(ds.tolerance_high[0, 0])
     assert str(ds.binding_channel.values[0]) == "interface_radial"
@@ -92,13 +119,25 @@ def test_two_surfaces_give_a_pareto_set():
     # both surfaces feed one line, amplitudes fixed at T, random phases: |a e^{i psi1} + b e^{i psi2}| > L
     # with a = g1 T1, b = g2 T2 when cos(psi1 - psi2) > c = (L^2 - a^2 - b^2) / (2 a b): P = arccos(c) / pi
     g1, g2 = G, 2 * G
-    gains = synthetic_gains({(3000.0, "inner_radial", 3, "IF_3", "interface_Fz"): g1,
-                             (3000.0, "outer_radial", 3, "IF_3", "interface_Fz"): g2})
-    spec = parse_tolerance({
-        "requirement": [{"lines": ["IF_*", "OF_*"], "channel": "interface_Fz", "limit": LIMIT}],
-        "speeds_rpm": [3000.0], "wheels": 5000, "seed": 3, "ratio_points": 7,
-        "surface": [{"surface": "inner_radial", "orders": [3, 3], "draw": "fixed", "tolerance_bounds": [1e-8, 1e-5]},
-                    {"surface": "outer_radial", "orders": [3, 3], "draw": "fixed", "tolerance_bounds": [1e-8, 1e-5]}]})
+    gains = synthetic_gains(
+        {
+            (3000.0, "inner_radial", 3, "IF_3", "interface_Fz"): g1,
+            (3000.0, "outer_radial", 3, "IF_3", "interface_Fz"): g2,
+        }
+    )
+    spec = parse_tolerance(
+        {
+            "requirement": [{"lines": ["IF_*", "OF_*"], "channel": "interface_Fz", "limit": LIMIT}],
+            "speeds_rpm": [3000.0],
+            "wheels": 5000,
+            "seed": 3,
+            "ratio_points": 7,
+            "surface": [
+                {"surface": "inner_radial", "orders": [3, 3], "draw": "fixed", "tolerance_bounds": [1e-8, 1e-5]},
+                {"surface": "outer_radial", "orders": [3, 3], "draw": "fixed", "tolerance_bounds": [1e-8, 1e-5]},
+            ],
+        }
+    )
     result = design_tolerance(spec, gains)
     ds = result.dataset
     front = ds.tolerance.values[ds.pareto.values.astype(bool)]
@@ -107,7 +146,7 @@ def test_two_surfaces_give_a_pareto_set():
 
     def meets(t):
         a, b = g1 * t[:, 0], g2 * t[:, 1]
-        return 1 - np.arccos(np.clip((LIMIT ** 2 - a ** 2 - b ** 2) / (2 * a * b), -1, 1)) / np.pi
+        return 1 - np.arccos(np.clip((LIMIT**2 - a**2 - b**2) / (2 * a * b), -1, 1)) / np.pi
 
     # P(exceed) rises steeply once a + b > L (as the square root): the frontier is about a + b = L
     assert np.all(meets(front) >= 0.99) and np.all(meets(fail) < meets(front))
@@ -119,27 +158,50 @@ def test_two_surfaces_give_a_pareto_set():
     assert ax.get_xscale() == "log"
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limt": 0.05}]},
-     "tolerance.requirement[0].limt: unknown key"),
-    ({"requirement": [{"lines": ["IF_*"], "channel": "interface_Fq", "limit": 0.05}]},
-     "tolerance.requirement[0].channel"),
-    ({"requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limit": -1.0}]},
-     "tolerance.requirement[0].limit"),
-    ({"probabilty": 0.9}, "tolerance.probabilty: unknown key"),
-    ({"probability": 1.0}, "tolerance.probability"),
-    ({"wheels": 50}, "tolerance.wheels"),
-    ({"surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bounds": [1e-6, 1e-8]}]},
-     "tolerance.surface[0].tolerance_bounds"),
-    ({"surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bound": [1e-8, 1e-6]}]},
-     "tolerance.surface[0].tolerance_bound: unknown key"),
-    ({"surface": [{"surface": "inner_radial", "orders": [1, 5], "tolerance_bounds": [1e-8, 1e-6]},
-                  {"surface": "inner_radial", "orders": [5, 9], "name": "b", "tolerance_bounds": [1e-8, 1e-6]}]},
-     "tolerance.surface[1].orders"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            {"requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limt": 0.05}]},
+            "tolerance.requirement[0].limt: unknown key",
+        ),
+        (
+            {"requirement": [{"lines": ["IF_*"], "channel": "interface_Fq", "limit": 0.05}]},
+            "tolerance.requirement[0].channel",
+        ),
+        (
+            {"requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limit": -1.0}]},
+            "tolerance.requirement[0].limit",
+        ),
+        ({"probabilty": 0.9}, "tolerance.probabilty: unknown key"),
+        ({"probability": 1.0}, "tolerance.probability"),
+        ({"wheels": 50}, "tolerance.wheels"),
+        (
+            {"surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bounds": [1e-6, 1e-8]}]},
+            "tolerance.surface[0].tolerance_bounds",
+        ),
+        (
+            {"surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bound": [1e-8, 1e-6]}]},
+            "tolerance.surface[0].tolerance_bound: unknown key",
+        ),
+        (
+            {
+                "surface": [
+                    {"surface": "inner_radial", "orders": [1, 5], "tolerance_bounds": [1e-8, 1e-6]},
+                    {"surface": "inner_radial", "orders": [5, 9], "name": "b", "tolerance_bounds": [1e-8, 1e-6]},
+                ]
+            },
+            "tolerance.surface[1].orders",
+        ),
+    ],
+)
 def test_bad_tolerance_keys_are_refused_with_their_key_path(change, message):
-    table = {"requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limit": 0.05}], "speeds_rpm": [3000.0],
-             "surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bounds": [1e-8, 1e-5]}], **change}
+    table = {
+        "requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limit": 0.05}],
+        "speeds_rpm": [3000.0],
+        "surface": [{"surface": "inner_radial", "orders": [3, 3], "tolerance_bounds": [1e-8, 1e-5]}],
+        **change,
+    }
     with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
         parse_tolerance(table)
 
@@ -167,7 +229,7 @@ def test_study_file_takes_a_tolerance_table_and_a_bad_key_names_its_path():
     spec = parse_tolerance_study(STUDY, "tol.toml")
     assert spec.seed == 5 and spec.study.name == "tol" and spec.variables[0].name == "inner_radial_3_3"
     with pytest.raises(ValueError, match=r"tol.toml: tolerance.surface\[0\].draw"):
-        parse_tolerance_study(STUDY.replace('orders = [3, 3]', 'orders = [3, 3]\ndraw = "gauss"'), "tol.toml")
+        parse_tolerance_study(STUDY.replace("orders = [3, 3]", 'orders = [3, 3]\ndraw = "gauss"'), "tol.toml")
     with pytest.raises(ValueError, match="tolerance: is required"):
         parse_tolerance_study(STUDY.split("[tolerance]")[0], "tol.toml")
     with pytest.raises(ValueError, match=r"tolerance.requirement\[0\].lines\[0\] = 'BS_\*' matches no line"):
@@ -182,10 +244,12 @@ def test_verification_hook_corrects_the_answer():
         asked.extend(params)
         amp = np.zeros((len(params), len(PEAKS), len(CHANNELS)))
         for k, p in enumerate(params):
-            amp[k, PEAKS.index("IF_3"), CHANNELS.index("interface_Fz")] = 1.1 * G * sum(
-                h.amplitude for h in p.waviness.inner_radial if h.order == 3)
-        return xr.Dataset({"peak_amplitude": (("config", "peak", "channel"), amp)},
-                          coords={"peak": PEAKS, "channel": CHANNELS})
+            amp[k, PEAKS.index("IF_3"), CHANNELS.index("interface_Fz")] = (
+                1.1 * G * sum(h.amplitude for h in p.waviness.inner_radial if h.order == 3)
+            )
+        return xr.Dataset(
+            {"peak_amplitude": (("config", "peak", "channel"), amp)}, coords={"peak": PEAKS, "channel": CHANNELS}
+        )
 
     ds = design_tolerance(spec, synthetic_gains(ONE_LINE), verify=fake_balance).dataset
     assert len(asked) == 4 and all(p.operation.speed_rpm == 3000.0 for p in asked)
@@ -195,8 +259,13 @@ def test_verification_hook_corrects_the_answer():
 
 
 def test_gain_table_is_per_micrometre():
-    gains = synthetic_gains({**ONE_LINE, (3000.0, "inner_radial", 2, "IF_2", "interface_Fx"): 3 * G,
-                             (3000.0, "inner_radial", 2, "IF_2", "interface_Fy"): 3j * G})
+    gains = synthetic_gains(
+        {
+            **ONE_LINE,
+            (3000.0, "inner_radial", 2, "IF_2", "interface_Fx"): 3 * G,
+            (3000.0, "inner_radial", 2, "IF_2", "interface_Fy"): 3j * G,
+        }
+    )
     table = gains_table(gains)
     row = table[(table.line == "IF_3") & (table.channel == "interface_Fz")]
     assert row.gain_per_um.tolist() == pytest.approx([0.1]) and row.unit.tolist() == ["N/um"]
@@ -210,8 +279,9 @@ def test_cli_end_to_end_on_injected_gains(capsys, tmp_path):
     write_dataset(synthetic_gains(ONE_LINE), gains_nc)
     study.write_text(STUDY)
     out, fig = tmp_path / "out.nc", tmp_path / "fig.png"
-    code = main(["tolerance", str(study), "--gains-from", str(gains_nc), "-o", str(out), "--plot", str(fig),
-                 "--no-verify"])
+    code = main(
+        ["tolerance", str(study), "--gains-from", str(gains_nc), "-o", str(out), "--plot", str(fig), "--no-verify"]
+    )
     text = capsys.readouterr().out
     assert code == 0 and "binding: IF_3 on interface_Fz at 3000 rpm" in text and "tolerance" in text
     ds = read_dataset(out)
@@ -244,8 +314,9 @@ def test_end_to_end_with_the_steady_gains():
     steady = pytest.importorskip("mwa_kernels.steady")
     if not hasattr(steady, "first_order_gains"):
         pytest.skip("mwa_kernels.steady.first_order_gains is not there yet")
-    spec = parse_tolerance_study(STUDY.replace("orders = [3, 3]", "orders = [1, 4]").replace("wheels = 4000",
-                                                                                              "wheels = 500"))
+    spec = parse_tolerance_study(
+        STUDY.replace("orders = [3, 3]", "orders = [1, 4]").replace("wheels = 4000", "wheels = 500")
+    )
     from mwa_kernels.tolerance import spec_gains
 
     result = design_tolerance(spec, spec_gains(spec))
@@ -259,8 +330,10 @@ def test_a_wheel_the_harmonic_balance_does_not_solve_is_left_out():
         amp = np.zeros((len(params), len(PEAKS), len(CHANNELS)))
         for k, p in enumerate(params):
             amp[k, PEAKS.index("IF_3"), CHANNELS.index("interface_Fz")] = G * p.waviness.inner_radial[0].amplitude
-        return xr.Dataset({"peak_amplitude": (("config", "peak", "channel"), amp),
-                           "status": ("config", np.arange(len(params)) % 2)}, coords={"peak": PEAKS, "channel": CHANNELS})
+        return xr.Dataset(
+            {"peak_amplitude": (("config", "peak", "channel"), amp), "status": ("config", np.arange(len(params)) % 2)},
+            coords={"peak": PEAKS, "channel": CHANNELS},
+        )
 
     result = design_tolerance(spec, synthetic_gains(ONE_LINE), verify=half_failing)
     ds = result.dataset
@@ -273,11 +346,18 @@ def test_random_order_count_imbalance_and_clopper_pearson():
 
     from mwa_kernels.tolerance import binomial_interval, draw_units
 
-    spec = parse_tolerance({"requirement": [{"lines": ["Omega"], "channel": "interface_Fz", "limit": LIMIT}],
-                            "speeds_rpm": [3000.0], "wheels": 1000, "interval": "clopper-pearson",
-                            "surface": [{"surface": "inner_radial", "orders": [1, 10], "count": 3,
-                                         "tolerance_bounds": [1e-9, 1e-6]},
-                                        {"surface": "static_imbalance", "tolerance_bounds": [1e-7, 1e-3]}]})
+    spec = parse_tolerance(
+        {
+            "requirement": [{"lines": ["Omega"], "channel": "interface_Fz", "limit": LIMIT}],
+            "speeds_rpm": [3000.0],
+            "wheels": 1000,
+            "interval": "clopper-pearson",
+            "surface": [
+                {"surface": "inner_radial", "orders": [1, 10], "count": 3, "tolerance_bounds": [1e-9, 1e-6]},
+                {"surface": "static_imbalance", "tolerance_bounds": [1e-7, 1e-3]},
+            ],
+        }
+    )
     draws = draw_units(spec)
     orders = draws.orders[0]
     assert orders.shape == (1000, 3) and orders.min() >= 1 and orders.max() <= 10
@@ -311,7 +391,9 @@ def test_the_steady_harmonic_balance_verifies_through_the_hook():
     from mwa_kernels.tolerance import steady_verifier
 
     spec = parse_tolerance_study(STUDY.replace("verify_wheels = 4", "verify_wheels = 2"))
-    ds = design_tolerance(spec, synthetic_gains(ONE_LINE), verify=steady_verifier(inner_orders=4, outer_orders=4)).dataset
+    ds = design_tolerance(
+        spec, synthetic_gains(ONE_LINE), verify=steady_verifier(inner_orders=4, outer_orders=4)
+    ).dataset
     # the synthetic gains are not the wheel's: only that the hook ran the harmonic balance and compared
     assert int(ds.verify_wheels[0]) == 2 and int(ds.verify_failed[0]) in (0, 1, 2)
 
@@ -329,17 +411,27 @@ def test_cli_gains_without_a_gains_source_is_one_line(capsys):
 
 def test_bands_of_one_surface_are_separate_tolerances_and_one_wheel_in_the_check():
     gains = synthetic_gains({**ONE_LINE, (3000.0, "inner_radial", 1, "IF_1", "interface_Fz"): G})
-    spec = parse_tolerance({
-        "requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limit": LIMIT}], "speeds_rpm": [3000.0],
-        "wheels": 2000, "ratio_points": 3, "verify_wheels": 2,
-        "surface": [{"surface": "inner_radial", "name": "low", "orders": [1, 2], "tolerance_bounds": [1e-8, 1e-5]},
-                    {"surface": "inner_radial", "name": "high", "orders": [3, 3], "tolerance_bounds": [1e-8, 1e-5]}]})
+    spec = parse_tolerance(
+        {
+            "requirement": [{"lines": ["IF_*"], "channel": "interface_Fz", "limit": LIMIT}],
+            "speeds_rpm": [3000.0],
+            "wheels": 2000,
+            "ratio_points": 3,
+            "verify_wheels": 2,
+            "surface": [
+                {"surface": "inner_radial", "name": "low", "orders": [1, 2], "tolerance_bounds": [1e-8, 1e-5]},
+                {"surface": "inner_radial", "name": "high", "orders": [3, 3], "tolerance_bounds": [1e-8, 1e-5]},
+            ],
+        }
+    )
     seen = []
 
     def check(params):
         seen.extend(sorted(h.order for h in p.waviness.inner_radial) for p in params)
-        return xr.Dataset({"peak_amplitude": (("config", "peak", "channel"), np.zeros((len(params), len(PEAKS), 5)))},
-                          coords={"peak": PEAKS, "channel": CHANNELS})
+        return xr.Dataset(
+            {"peak_amplitude": (("config", "peak", "channel"), np.zeros((len(params), len(PEAKS), 5)))},
+            coords={"peak": PEAKS, "channel": CHANNELS},
+        )
 
     from mwa_kernels import Parameters
 

@@ -7,6 +7,22 @@ from ._load_distribution import DOFS, FORCE_COMPONENTS, bearing_force, solve_loa
 from ._loads import OPENED_CONTACT_FRACTION, bearing_load, contact_opened
 from ._profile import ProfileFit, fit_profile
 
-__all__ = ["HertzContact", "contact_radii", "hertz_contact", "hertz_stiffness", "film_coefficient", "BallKinematics",
-           "ball_kinematics", "rpm_to_rad_s", "DOFS", "FORCE_COMPONENTS", "bearing_force", "solve_load_distribution",
-           "OPENED_CONTACT_FRACTION", "bearing_load", "contact_opened", "ProfileFit", "fit_profile"]
+__all__ = [
+    "HertzContact",
+    "contact_radii",
+    "hertz_contact",
+    "hertz_stiffness",
+    "film_coefficient",
+    "BallKinematics",
+    "ball_kinematics",
+    "rpm_to_rad_s",
+    "DOFS",
+    "FORCE_COMPONENTS",
+    "bearing_force",
+    "solve_load_distribution",
+    "OPENED_CONTACT_FRACTION",
+    "bearing_load",
+    "contact_opened",
+    "ProfileFit",
+    "fit_profile",
+]

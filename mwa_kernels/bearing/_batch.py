@@ -130,12 +130,14 @@ def pack_batch(
         row[L.L_INNER], row[L.L_OUTER], row[L.R_OUTER] = g.inner_groove_offset, g.outer_groove_offset, r_o
         row[L.K_INNER], row[L.K_OUTER] = inner.stiffness, outer.stiffness
         # h = H Q^-a = H K^-a delta^-1.5a: the film in terms of the deflection (kernels/_contact.py)
-        row[L.FILM_INNER] = h_i * inner.stiffness ** -FILM_LOAD_EXPONENT
-        row[L.FILM_OUTER] = h_o * outer.stiffness ** -FILM_LOAD_EXPONENT
+        row[L.FILM_INNER] = h_i * inner.stiffness**-FILM_LOAD_EXPONENT
+        row[L.FILM_OUTER] = h_o * outer.stiffness**-FILM_LOAD_EXPONENT
         row[L.FILM_CAP_INNER] = film_cap(h_i, inner, mat)
         row[L.FILM_CAP_OUTER] = film_cap(h_o, outer, mat)
-        for slot, cap, coeff in ((L.FILM_THIN_INNER, row[L.FILM_CAP_INNER], row[L.FILM_INNER]),
-                                 (L.FILM_THIN_OUTER, row[L.FILM_CAP_OUTER], row[L.FILM_OUTER])):
+        for slot, cap, coeff in (
+            (L.FILM_THIN_INNER, row[L.FILM_CAP_INNER], row[L.FILM_INNER]),
+            (L.FILM_THIN_OUTER, row[L.FILM_CAP_OUTER], row[L.FILM_OUTER]),
+        ):
             row[slot] = (coeff / cap) ** (1.0 / FILM_DELTA_EXPONENT) if cap > 0 else 0.0
         row[L.CENTRIFUGAL] = kin.centrifugal_force
         row[L.FRICTION_INNER] = g.raceway_control_inner * gyro  # lambda_i M_g / d_b (Eqs. 20-21)
@@ -170,8 +172,15 @@ def pack_batch(
                     _pack_surface(harm[c, L.BALL_OWN + j], sorted(surface, key=lambda hm: hm.order))
         start[c], fallback[c] = load_starts(g, inner, outer, loads[c], scale, kin.cage_speed * times[c])
         constants.append(ConfigConstants(inner, outer, kin, h_i, h_o, scale))
-    return BearingBatch(table.astype(dtype), harm.astype(dtype), ball_phase.astype(dtype), start.astype(dtype),
-                        constants, n_balls_max, fallback.astype(dtype))
+    return BearingBatch(
+        table.astype(dtype),
+        harm.astype(dtype),
+        ball_phase.astype(dtype),
+        start.astype(dtype),
+        constants,
+        n_balls_max,
+        fallback.astype(dtype),
+    )
 
 
 def saturation_load(friction: float, traction: float) -> float:
@@ -186,11 +195,17 @@ def _pack_surface(out: np.ndarray, surface) -> None:
     for k, hm in enumerate(surface):
         out[k] = (hm.order, hm.amplitude * math.cos(hm.phase), hm.amplitude * math.sin(hm.phase))
     if surface:
-        out[len(surface):, 0] = surface[-1].order
+        out[len(surface) :, 0] = surface[-1].order
 
 
-def load_starts(geometry: BearingGeometry, inner: HertzContact, outer: HertzContact, load: np.ndarray,
-                scale: float, cage_angle: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def load_starts(
+    geometry: BearingGeometry,
+    inner: HertzContact,
+    outer: HertzContact,
+    load: np.ndarray,
+    scale: float,
+    cage_angle: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """Two starts [m, rad] for the load distribution of ``load`` (5,) [N, N m] (docs/model.md, Load
     distribution): the first the one that suits the load, the second tried where the first fails.
 

@@ -23,9 +23,7 @@ FILM_MIN_LOAD = 1e-9
 FILM_DELTA_EXPONENT = 1.5 * FILM_LOAD_EXPONENT
 
 
-def film_coefficient(
-    contact: HertzContact, material: Material, lubricant: Lubricant, rolling_speed: float
-) -> float:
+def film_coefficient(contact: HertzContact, material: Material, lubricant: Lubricant, rolling_speed: float) -> float:
     """H [m N^0.067] such that h_c = H Q^-0.067 at this contact; 0 at rest (``rolling_speed`` [m/s] = 0).
 
     Parameters
@@ -58,7 +56,6 @@ def film_coefficient(
         * load_scale**FILM_LOAD_EXPONENT
         * (1.0 - 0.61 * math.exp(-0.73 * contact.ellipticity))
     )
-
 
 
 def film_cap(coefficient: float, contact: HertzContact, material: Material) -> float:

@@ -44,8 +44,11 @@ def _per_config(name: str, value, n: int, shape: tuple[int, ...] = ()) -> np.nda
     if arr.shape == shape:
         arr = np.broadcast_to(arr, (n, *shape))
     if arr.shape != (n, *shape):
-        raise ValueError(f"{name} has shape {arr.shape}: must be {shape or 'a scalar'} or ({n}, {', '.join(map(str, shape))})"
-                         .replace(", )", ")"))
+        raise ValueError(
+            f"{name} has shape {arr.shape}: must be {shape or 'a scalar'} or ({n}, {', '.join(map(str, shape))})".replace(
+                ", )", ")"
+            )
+        )
     bad = ~np.isfinite(arr)
     if bad.any():
         index = np.argwhere(bad)[0]
@@ -64,8 +67,9 @@ class _Prepared:
     dtype: type
 
 
-def _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs,
-             tolerance, extra_sizes=()) -> _Prepared:
+def _prepare(
+    params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs, tolerance, extra_sizes=()
+) -> _Prepared:
     """Validate and broadcast the inputs of a batch, then pack the kernel tables."""
     if params is None:
         params = Parameters.paper()
@@ -89,8 +93,11 @@ def _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase
         loads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
     else:
         loads = _per_config("load", load, n, (5,))
-    speeds = (np.array([p.operation.speed_rpm for p in plist]) if speed_rpm is None
-              else _per_config("speed_rpm", speed_rpm, n))
+    speeds = (
+        np.array([p.operation.speed_rpm for p in plist])
+        if speed_rpm is None
+        else _per_config("speed_rpm", speed_rpm, n)
+    )
     out_of_range = (speeds < 0) | (speeds > 1e5)
     if out_of_range.any():
         i = int(np.argmax(out_of_range))
@@ -172,15 +179,19 @@ def solve_load_distribution(
     """
     prep = _prepare(params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs, tolerance)
     n = len(prep.params)
-    start = (prep.batch.start if initial_displacement is None
-             else _per_config("initial_displacement", initial_displacement, n, (5,)))
+    start = (
+        prep.batch.start
+        if initial_displacement is None
+        else _per_config("initial_displacement", initial_displacement, n, (5,))
+    )
     result = _run_kernel(prep.batch, np.ascontiguousarray(start, dtype=prep.dtype), prep.dtype)
     failed = np.flatnonzero(result["status"] != L.STATUS_CONVERGED)
     if initial_displacement is None and failed.size:
         # the other start (bearing/_batch.py, load_starts) for those that failed: a preloaded bearing's
         # start can miss a clearance bearing's solution and the other way round
-        retry = _run_kernel(_rows(prep.batch, failed), np.ascontiguousarray(prep.batch.fallback_start[failed]),
-                            prep.dtype)
+        retry = _run_kernel(
+            _rows(prep.batch, failed), np.ascontiguousarray(prep.batch.fallback_start[failed]), prep.dtype
+        )
         better = retry["status"] == L.STATUS_CONVERGED
         for name, values in retry.items():
             result[name][failed[better]] = values[better]
@@ -191,11 +202,15 @@ def _rows(batch, rows: np.ndarray):
     """The batch restricted to ``rows`` (the kernel tables only)."""
     from dataclasses import replace
 
-    return replace(batch, table=np.ascontiguousarray(batch.table[rows]),
-                   harmonics=np.ascontiguousarray(batch.harmonics[rows]),
-                   ball_phase=np.ascontiguousarray(batch.ball_phase[rows]),
-                   start=batch.start[rows], constants=[batch.constants[r] for r in rows],
-                   fallback_start=None if batch.fallback_start is None else batch.fallback_start[rows])
+    return replace(
+        batch,
+        table=np.ascontiguousarray(batch.table[rows]),
+        harmonics=np.ascontiguousarray(batch.harmonics[rows]),
+        ball_phase=np.ascontiguousarray(batch.ball_phase[rows]),
+        start=batch.start[rows],
+        constants=[batch.constants[r] for r in rows],
+        fallback_start=None if batch.fallback_start is None else batch.fallback_start[rows],
+    )
 
 
 def bearing_force(
@@ -255,8 +270,18 @@ def bearing_force(
     out = _outputs(n, nb, prep.dtype, disp)
     residual = np.zeros(n, prep.dtype)
     load_distribution_kernels().evaluate(
-        prep.batch.table, prep.batch.harmonics, prep.batch.ball_phase, out["balls"], out["ball_out"],
-        out["displacement"], 0, out["force"], out["stiffness"], out["status"], out["unloaded"], residual,
+        prep.batch.table,
+        prep.batch.harmonics,
+        prep.batch.ball_phase,
+        out["balls"],
+        out["ball_out"],
+        out["displacement"],
+        0,
+        out["force"],
+        out["stiffness"],
+        out["status"],
+        out["unloaded"],
+        residual,
     )
     out["residual"][:, 1] = residual
     out["residual"][:, 0] = np.nan
@@ -284,15 +309,33 @@ def _run_kernel(batch, start: np.ndarray, dtype) -> dict[str, np.ndarray]:
 
     out = _outputs(batch.table.shape[0], batch.n_balls_max, dtype, start)
     load_distribution_kernels().solve(
-        batch.table, batch.harmonics, batch.ball_phase, out["balls"], out["ball_out"], out["displacement"], 0,
-        out["force"], out["stiffness"], out["stiffness_fd"], out["status"], out["iterations"], out["unloaded"],
+        batch.table,
+        batch.harmonics,
+        batch.ball_phase,
+        out["balls"],
+        out["ball_out"],
+        out["displacement"],
+        0,
+        out["force"],
+        out["stiffness"],
+        out["stiffness_fd"],
+        out["status"],
+        out["iterations"],
+        out["unloaded"],
         out["residual"],
     )
     return out
 
 
 def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
-    plist, batch, loads, speeds, times, smooth = prep.params, prep.batch, prep.loads, prep.speeds, prep.times, prep.smooth
+    plist, batch, loads, speeds, times, smooth = (
+        prep.params,
+        prep.batch,
+        prep.loads,
+        prep.speeds,
+        prep.times,
+        prep.smooth,
+    )
     n, nb = batch.table.shape[0], batch.n_balls_max
     n_balls = np.array([p.bearing.n_balls for p in plist])
     ok = r["status"] == L.STATUS_CONVERGED
@@ -303,49 +346,100 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         unit, long_name = _BALL_ATTRS[name]
         data[name] = (("config", "ball"), values, {"units": unit, "long_name": long_name})
     for k, name in enumerate(("ball_v_y", "ball_v_z")):
-        data[name] = (("config", "ball"), np.where(ball_valid, r["balls"][:, :, k], np.nan).astype(float),
-                      {"units": "m", "long_name": f"ball-centre displacement {name[-3:]} (docs/model.md section 4)"})
+        data[name] = (
+            ("config", "ball"),
+            np.where(ball_valid, r["balls"][:, :, k], np.nan).astype(float),
+            {"units": "m", "long_name": f"ball-centre displacement {name[-3:]} (docs/model.md section 4)"},
+        )
     scale = np.array([c.load_scale for c in batch.constants])
     threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
     for side in ("inner", "outer"):
         lost = ball_valid & ~(r["ball_out"][:, :, 0 if side == "inner" else 1] > threshold)
-        data[f"contact_lost_{side}"] = (("config", "ball"), lost,
-                                        {"long_name": f"{side} contact carries less than {L.CONTACT_LOSS_FRACTION:g} F_s"})
-    data["displacement"] = (("config", "dof"), r["displacement"].astype(float),
-                            {"units": "m (u, v, w), rad (theta_u, theta_v)",
-                             "long_name": "outer-race displacement relative to the inner race from the free-contact "
-                                          "position (pre-deflection)"})
+        data[f"contact_lost_{side}"] = (
+            ("config", "ball"),
+            lost,
+            {"long_name": f"{side} contact carries less than {L.CONTACT_LOSS_FRACTION:g} F_s"},
+        )
+    data["displacement"] = (
+        ("config", "dof"),
+        r["displacement"].astype(float),
+        {
+            "units": "m (u, v, w), rad (theta_u, theta_v)",
+            "long_name": "outer-race displacement relative to the inner race from the free-contact "
+            "position (pre-deflection)",
+        },
+    )
     # the same from the centred position, rings concentric and coplanar (ISO/TS 16281, catalogues)
     centred = r["displacement"].astype(float).copy()
     centred[:, 2] += np.array([p.bearing.centred_offset for p in plist])
-    data["displacement_centred"] = (("config", "dof"), centred,
-                                    {"units": "m (u, v, w), rad (theta_u, theta_v)",
-                                     "long_name": "outer-race displacement from the centred position (groove-curvature "
-                                                  "centres in one radial plane; docs/model.md, Clearance)"})
+    data["displacement_centred"] = (
+        ("config", "dof"),
+        centred,
+        {
+            "units": "m (u, v, w), rad (theta_u, theta_v)",
+            "long_name": "outer-race displacement from the centred position (groove-curvature "
+            "centres in one radial plane; docs/model.md, Clearance)",
+        },
+    )
     carrying = ball_valid & (r["ball_out"][:, :, 0] > threshold[:, :1]) & (r["ball_out"][:, :, 1] > threshold[:, :1])
-    data["ball_loaded"] = (("config", "ball"), carrying,
-                           {"long_name": f"both contacts carry at least {L.CONTACT_LOSS_FRACTION:g} F_s"})
+    data["ball_loaded"] = (
+        ("config", "ball"),
+        carrying,
+        {"long_name": f"both contacts carry at least {L.CONTACT_LOSS_FRACTION:g} F_s"},
+    )
     data["balls_loaded"] = (("config",), carrying.sum(axis=1), {"long_name": "balls that carry load"})
-    data["restoring_force"] = (("config", "force_component"), r["force"].astype(float),
-                               {"units": "N (f_u, f_v, f_w), N m (m_u, m_v)",
-                                "long_name": "bearing restoring force on the outer race f(u) (Eq. 23)"})
-    data["external_load"] = (("config", "force_component"), loads, {"units": "N, N m", "long_name": "external load on the outer race"})
-    data["stiffness"] = (("config", "force_component", "dof"), r["stiffness"].astype(float),
-                         {"units": "N/m, N/rad, N m/m, N m/rad", "long_name": "bearing stiffness K_b = -df/du (full, analytic)"})
+    data["restoring_force"] = (
+        ("config", "force_component"),
+        r["force"].astype(float),
+        {
+            "units": "N (f_u, f_v, f_w), N m (m_u, m_v)",
+            "long_name": "bearing restoring force on the outer race f(u) (Eq. 23)",
+        },
+    )
+    data["external_load"] = (
+        ("config", "force_component"),
+        loads,
+        {"units": "N, N m", "long_name": "external load on the outer race"},
+    )
+    data["stiffness"] = (
+        ("config", "force_component", "dof"),
+        r["stiffness"].astype(float),
+        {"units": "N/m, N/rad, N m/m, N m/rad", "long_name": "bearing stiffness K_b = -df/du (full, analytic)"},
+    )
     fd = r["stiffness_fd"].astype(float)
-    data["stiffness_fd_diagonal"] = (("config", "dof"), fd,
-                                     {"units": "N/m, N m/rad", "long_name": "paper's stiffness: central difference of each f_k along u_k"})
+    data["stiffness_fd_diagonal"] = (
+        ("config", "dof"),
+        fd,
+        {"units": "N/m, N m/rad", "long_name": "paper's stiffness: central difference of each f_k along u_k"},
+    )
     paper = np.array([p.model.formulation == "paper" for p in plist])
     linear = np.where(paper[:, None, None], fd[:, :, None] * np.eye(5)[None], r["stiffness"].astype(float))
-    data["linear_stiffness"] = (("config", "force_component", "dof"), linear,
-                                {"units": "N/m, N/rad, N m/m, N m/rad",
-                                 "long_name": "stiffness the formulation uses (full matrix; diagonal FD under 'paper')"})
-    data["status"] = (("config",), r["status"], {"long_name": "0 converged, 1 iteration limit, 2 ball failed, 3 singular, 4 non-finite"})
+    data["linear_stiffness"] = (
+        ("config", "force_component", "dof"),
+        linear,
+        {
+            "units": "N/m, N/rad, N m/m, N m/rad",
+            "long_name": "stiffness the formulation uses (full matrix; diagonal FD under 'paper')",
+        },
+    )
+    data["status"] = (
+        ("config",),
+        r["status"],
+        {"long_name": "0 converged, 1 iteration limit, 2 ball failed, 3 singular, 4 non-finite"},
+    )
     data["status_message"] = (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in r["status"]], dtype=object))
     data["iterations"] = (("config",), r["iterations"], {"long_name": "Newton iterations of the race equilibrium"})
     data["balls_unloaded"] = (("config",), r["unloaded"], {"long_name": "balls with a lost contact"})
-    data["residual_race"] = (("config",), r["residual"][:, 0].astype(float), {"units": "1", "long_name": "max |F_ext + f| / scale"})
-    data["residual_ball"] = (("config",), r["residual"][:, 1].astype(float), {"units": "1", "long_name": "max ball |R| / F_s"})
+    data["residual_race"] = (
+        ("config",),
+        r["residual"][:, 0].astype(float),
+        {"units": "1", "long_name": "max |F_ext + f| / scale"},
+    )
+    data["residual_ball"] = (
+        ("config",),
+        r["residual"][:, 1].astype(float),
+        {"units": "1", "long_name": "max ball |R| / F_s"},
+    )
     consts = batch.constants
     coords = {
         "config": np.arange(n),
@@ -355,24 +449,49 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         "dof_unit": ("dof", list(_DOF_UNITS)),
         "force_unit": ("force_component", list(_FORCE_UNITS)),
         "speed_rpm": ("config", speeds, {"units": "rpm", "long_name": "wheel speed"}),
-        "waviness_time": ("config", np.where(smooth, np.nan, times), {"units": "s", "long_name": "time the waviness is frozen at (NaN: smooth)"}),
+        "waviness_time": (
+            "config",
+            np.where(smooth, np.nan, times),
+            {"units": "s", "long_name": "time the waviness is frozen at (NaN: smooth)"},
+        ),
         "formulation": ("config", [p.model.formulation for p in plist]),
         "waviness_phase": ("config", [p.model.waviness_phase for p in plist]),
         "n_balls": ("config", n_balls),
-        "contact_angle_deg": ("config", [p.bearing.free_contact_angle_deg for p in plist],
-                              {"units": "deg", "long_name": "nominal (free) contact angle beta0, given or from the clearance"}),
-        "diametral_clearance": ("config", [p.bearing.clearance for p in plist],
-                                {"units": "m", "long_name": "diametral clearance P_d (given, or 2 A_0 (1 - cos beta0))"}),
-        "axial_play": ("config", [p.bearing.axial_play for p in plist],
-                       {"units": "m", "long_name": "total axial play 2 A_0 sin beta0 (docs/model.md, Clearance)"}),
-        "K_inner": ("config", [c.inner.stiffness for c in consts], {"units": "N/m^1.5", "long_name": "Hertz stiffness K_i"}),
-        "K_outer": ("config", [c.outer.stiffness for c in consts], {"units": "N/m^1.5", "long_name": "Hertz stiffness K_o"}),
+        "contact_angle_deg": (
+            "config",
+            [p.bearing.free_contact_angle_deg for p in plist],
+            {"units": "deg", "long_name": "nominal (free) contact angle beta0, given or from the clearance"},
+        ),
+        "diametral_clearance": (
+            "config",
+            [p.bearing.clearance for p in plist],
+            {"units": "m", "long_name": "diametral clearance P_d (given, or 2 A_0 (1 - cos beta0))"},
+        ),
+        "axial_play": (
+            "config",
+            [p.bearing.axial_play for p in plist],
+            {"units": "m", "long_name": "total axial play 2 A_0 sin beta0 (docs/model.md, Clearance)"},
+        ),
+        "K_inner": (
+            "config",
+            [c.inner.stiffness for c in consts],
+            {"units": "N/m^1.5", "long_name": "Hertz stiffness K_i"},
+        ),
+        "K_outer": (
+            "config",
+            [c.outer.stiffness for c in consts],
+            {"units": "N/m^1.5", "long_name": "Hertz stiffness K_o"},
+        ),
         "centrifugal_force": ("config", [c.kinematics.centrifugal_force for c in consts], {"units": "N"}),
         "gyroscopic_moment": ("config", [c.kinematics.gyroscopic_moment for c in consts], {"units": "N m"}),
         "cage_frequency": ("config", [c.kinematics.cage_speed / (2 * math.pi) for c in consts], {"units": "Hz"}),
         "load_scale": ("config", scale, {"units": "N", "long_name": "load scale F_s of the tolerances"}),
     }
     ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update(title="mwa_kernels bearing load distribution", model="docs/model.md sections 2-4, 6",
-                    converged=int(ok.sum()), failed=int((~ok).sum()))
+    ds.attrs.update(
+        title="mwa_kernels bearing load distribution",
+        model="docs/model.md sections 2-4, 6",
+        converged=int(ok.sum()),
+        failed=int((~ok).sum()),
+    )
     return ds

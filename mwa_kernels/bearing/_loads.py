@@ -21,18 +21,61 @@ OPENED_CONTACT_FRACTION = L.CONTACT_LOSS_FRACTION
 def contact_opened(load, load_scale) -> np.ndarray:
     """True where the contact load ``load`` [N] (any shape) is that of an opened contact: at most
     OPENED_CONTACT_FRACTION of the load scale ``load_scale`` [N] (broadcast against ``load``; the
-    ``load_scale`` variable of a load-distribution dataset). NaN (no ball there) is not opened."""
+    ``load_scale`` variable of a load-distribution dataset). NaN (no ball there) is not opened.
+
+    Parameters
+    ----------
+    load : array_like
+        contact loads [N], any shape; NaN where there is no ball.
+    load_scale : array_like
+        the load scale [N], broadcast against ``load``.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool, the broadcast shape: True where the contact is opened (False where ``load`` is NaN).
+    """
     load = np.asarray(load, float)
     with np.errstate(invalid="ignore"):
         return load <= OPENED_CONTACT_FRACTION * np.asarray(load_scale, float)
 
 
-def bearing_load(text: str | None = None, *, preload: float | None = None, radial: float = 0.0,
-                 moment: float = 0.0, default_preload: float = 0.0) -> list[float]:
+def bearing_load(
+    text: str | None = None,
+    *,
+    preload: float | None = None,
+    radial: float = 0.0,
+    moment: float = 0.0,
+    default_preload: float = 0.0,
+) -> list[float]:
     """The external load [F_u, F_v, F_w, M_u, M_v] [N, N m] of ``mwa bearing``: ``text`` "FU,FV,FW,MU,MV"
     (--load), or else [radial, 0, preload, 0, moment] with ``default_preload`` for a preload not given.
     Any value is accepted, zero axial load included (the wheel's own rule, preload > 0, is not a
-    bearing's)."""
+    bearing's).
+
+    Parameters
+    ----------
+    text : str or None
+        "FU,FV,FW,MU,MV" [N, N m] (--load): the whole load; None: built from the others.
+    preload : float or None
+        the axial load F_w [N] (--preload/--axial); None: ``default_preload``.
+    radial : float
+        the radial load F_u [N].
+    moment : float
+        the moment M_v [N m].
+    default_preload : float
+        the axial load [N] where ``preload`` is None.
+
+    Returns
+    -------
+    list of float
+        [F_u, F_v, F_w, M_u, M_v] [N, N, N, N m, N m].
+
+    Raises
+    ------
+    ValueError
+        ``text`` together with ``preload``, ``radial`` or ``moment``, or ``text`` not five finite numbers.
+    """
     if text is not None:
         if preload is not None or radial or moment:
             raise ValueError("--load gives the whole load: not together with --preload/--axial, --radial, --moment")

@@ -34,8 +34,7 @@ __all__ = ["ProfileFit", "fit_profile", "harmonics_from_profile_table", "DEFAULT
 #: Highest order fitted when none is asked for (or the most the points determine, if fewer).
 DEFAULT_HIGHEST_ORDER = 60
 #: Keys of a profile table in a parameter file (``waviness.inner_radial = {profile = "file.csv", ...}``).
-PROFILE_KEYS = ("profile", "orders", "threshold", "angle_unit", "deviation_unit", "angle_column",
-                "deviation_column")
+PROFILE_KEYS = ("profile", "orders", "threshold", "angle_unit", "deviation_unit", "angle_column", "deviation_column")
 #: Largest condition number of the scaled least-squares matrix: beyond it the points (too few, or a
 #: gap too wide) do not determine the orders asked for.
 MAX_CONDITION = 1e8
@@ -75,8 +74,9 @@ class ProfileFit:
         if convention not in ("paper", "geometric"):
             raise ValueError(f"convention = {convention!r} is not valid: must be 'paper' or 'geometric'")
         sign = -1.0 if convention == "paper" and surface.startswith("outer") else 1.0
-        return tuple(Harmonic(int(n), float(a), float(sign * p))
-                     for n, a, p in zip(self.orders, self.amplitudes, self.phases))
+        return tuple(
+            Harmonic(int(n), float(a), float(sign * p)) for n, a, p in zip(self.orders, self.amplitudes, self.phases)
+        )
 
     def evaluate(self, angle: np.ndarray | float, *, with_removed: bool = False) -> np.ndarray:
         """The kept harmonics' sum [m] at ``angle`` [rad] (surface angle); ``with_removed`` adds the mean
@@ -94,13 +94,21 @@ class ProfileFit:
     def summary(self) -> dict[str, Any]:
         """Plain-JSON description (SI units)."""
         return {
-            "source": self.source, "n_points": self.n_points, "equally_spaced": self.equally_spaced,
-            "order_range": list(self.order_range), "threshold": self.threshold, "dropped_below_threshold": self.dropped,
+            "source": self.source,
+            "n_points": self.n_points,
+            "equally_spaced": self.equally_spaced,
+            "order_range": list(self.order_range),
+            "threshold": self.threshold,
+            "dropped_below_threshold": self.dropped,
             "mean_removed": self.mean,
             "removed": [{"order": n, "amplitude": a, "phase": p} for n, a, p in self.removed],
-            "harmonics": [{"order": int(n), "amplitude": float(a), "phase": float(p)}
-                          for n, a, p in zip(self.orders, self.amplitudes, self.phases)],
-            "residual_rms": self.residual_rms, "profile_rms": self.profile_rms, "condition_number": self.condition,
+            "harmonics": [
+                {"order": int(n), "amplitude": float(a), "phase": float(p)}
+                for n, a, p in zip(self.orders, self.amplitudes, self.phases)
+            ],
+            "residual_rms": self.residual_rms,
+            "profile_rms": self.profile_rms,
+            "condition_number": self.condition,
         }
 
 
@@ -122,7 +130,30 @@ def default_orders(n_points: int) -> tuple[int, int]:
 
 def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, threshold: float = 0.0) -> ProfileFit:
     """Least-squares Fourier fit of ``profile`` over ``orders`` = (n_0, N) (default ``default_orders``),
-    keeping the harmonics of amplitude >= ``threshold`` [m] (module docstring)."""
+    keeping the harmonics of amplitude >= ``threshold`` [m] (module docstring).
+
+    Parameters
+    ----------
+    profile : Profile
+        the measured profile (``io.read_profile``): angles [rad], deviations [m].
+    orders : tuple of (int, int) or None
+        (n_0, N), the lowest and highest orders kept, integers >= 1 with N >= n_0 and at least
+        2 N + 1 points; None: ``default_orders`` of the number of points.
+    threshold : float
+        the least amplitude kept [m], >= 0.
+
+    Returns
+    -------
+    ProfileFit
+        the kept harmonics (orders, amplitudes [m], phases [rad]), the mean and the orders below n_0
+        removed, the residual RMS [m] and the fit's condition number.
+
+    Raises
+    ------
+    ValueError
+        orders out of range, a negative or non-finite threshold, too few points for N, or angles that do
+        not determine the orders up to N (a gap too wide: condition number above MAX_CONDITION).
+    """
     n_points = profile.angle.size
     lo, hi = default_orders(n_points) if orders is None else orders
     for name, value in (("lowest", lo), ("highest", hi)):
@@ -133,17 +164,21 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
     if not (math.isfinite(threshold) and threshold >= 0.0):
         raise ValueError(f"{profile.source}: threshold = {threshold!r} m is out of range: must be >= 0 m")
     if n_points < 2 * hi + 1:
-        raise ValueError(f"{profile.source}: {n_points} points cannot determine orders up to {hi}: that takes at least "
-                         f"{2 * hi + 1} (2 n + 1); lower the highest order to {(n_points - 1) // 2}")
+        raise ValueError(
+            f"{profile.source}: {n_points} points cannot determine orders up to {hi}: that takes at least "
+            f"{2 * hi + 1} (2 n + 1); lower the highest order to {(n_points - 1) // 2}"
+        )
     matrix = _design_matrix(profile.angle, hi)
     # columns scaled to unit norm, so that the condition number measures the geometry of the points
     norms = np.linalg.norm(matrix, axis=0)
     coefficients, _, _, singular = np.linalg.lstsq(matrix / norms, profile.deviation, rcond=None)
     condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
     if not condition <= MAX_CONDITION:
-        raise ValueError(f"{profile.source}: the angles of the {n_points} points do not determine the orders up to {hi} "
-                         f"(condition number {condition:.3g}): a gap in the profile is too wide for that order; "
-                         "lower the highest order")
+        raise ValueError(
+            f"{profile.source}: the angles of the {n_points} points do not determine the orders up to {hi} "
+            f"(condition number {condition:.3g}): a gap in the profile is too wide for that order; "
+            "lower the highest order"
+        )
     coefficients = coefficients / norms
     a, b = coefficients[1::2], coefficients[2::2]
     amplitude = np.hypot(a, b)
@@ -154,16 +189,29 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
     residual = profile.deviation - matrix @ coefficients
     removed = tuple((int(k), float(amplitude[k - 1]), float(phase[k - 1])) for k in range(1, lo))
     return ProfileFit(
-        orders=n[keep], amplitudes=amplitude[keep], phases=phase[keep], order_range=(int(lo), int(hi)),
-        threshold=float(threshold), dropped=int((in_range & ~keep).sum()), mean=float(coefficients[0]),
-        removed=removed, residual_rms=float(np.sqrt(np.mean(residual**2))),
-        profile_rms=float(np.std(profile.deviation)), n_points=int(n_points), equally_spaced=profile.equally_spaced,
-        condition=condition, source=profile.source)
+        orders=n[keep],
+        amplitudes=amplitude[keep],
+        phases=phase[keep],
+        order_range=(int(lo), int(hi)),
+        threshold=float(threshold),
+        dropped=int((in_range & ~keep).sum()),
+        mean=float(coefficients[0]),
+        removed=removed,
+        residual_rms=float(np.sqrt(np.mean(residual**2))),
+        profile_rms=float(np.std(profile.deviation)),
+        n_points=int(n_points),
+        equally_spaced=profile.equally_spaced,
+        condition=condition,
+        source=profile.source,
+    )
 
 
 def _orders_of(label: str, value: Any) -> tuple[int, int]:
-    if not (isinstance(value, (list, tuple)) and len(value) == 2
-            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+    if not (
+        isinstance(value, (list, tuple))
+        and len(value) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+    ):
         raise ValueError(f"{label}.orders = {value!r} must be [lowest, highest], two integers")
     return int(value[0]), int(value[1])
 

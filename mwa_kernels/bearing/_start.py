@@ -24,8 +24,9 @@ from ._hertz import HertzContact
 _BISECTIONS = 200
 
 
-def _rigid_force(geometry: BearingGeometry, k_eff: float, azimuth: np.ndarray, interference: np.ndarray,
-                 u: np.ndarray) -> np.ndarray:
+def _rigid_force(
+    geometry: BearingGeometry, k_eff: float, azimuth: np.ndarray, interference: np.ndarray, u: np.ndarray
+) -> np.ndarray:
     """Restoring force f(u) [N, N m] of rigid balls on their groove-centre lines (Eqs. 4-5, 22-23 with
     Q = K_eff delta^1.5 along the line, no friction, no inertia loads)."""
     a0, beta = geometry.groove_centre_distance, geometry.contact_angle
@@ -38,13 +39,13 @@ def _rigid_force(geometry: BearingGeometry, k_eff: float, azimuth: np.ndarray, i
     delta = np.maximum(length - a0 + interference, 0.0)
     q = k_eff * delta * np.sqrt(delta)
     q_y, q_z = q * sy / length, -q * sz / length
-    return np.array([np.sum(q_y * cp), np.sum(q_y * sp), np.sum(q_z),
-                     np.sum(r_o * q_z * sp), -np.sum(r_o * q_z * cp)])
+    return np.array([np.sum(q_y * cp), np.sum(q_y * sp), np.sum(q_z), np.sum(r_o * q_z * sp), -np.sum(r_o * q_z * cp)])
 
 
 @lru_cache(maxsize=4096)
-def _rigid_start(geometry: BearingGeometry, k_inner: float, k_outer: float, load: tuple[float, ...],
-                 cage_angle: float) -> tuple[float, ...]:
+def _rigid_start(
+    geometry: BearingGeometry, k_inner: float, k_outer: float, load: tuple[float, ...], cage_angle: float
+) -> tuple[float, ...]:
     r_o = geometry.outer_groove_centre_radius
     weights = np.array([1.0, 1.0, 1.0, 1.0 / r_o, 1.0 / r_o])  # forces and moments over R_o, alike
     scaled = np.asarray(load) * weights
@@ -79,8 +80,9 @@ def _rigid_start(geometry: BearingGeometry, k_inner: float, k_outer: float, load
     return tuple(origin + 0.5 * (lo + hi) * direction)
 
 
-def rigid_start(geometry: BearingGeometry, inner: HertzContact, outer: HertzContact, load: np.ndarray,
-                cage_angle: float = 0.0) -> np.ndarray:
+def rigid_start(
+    geometry: BearingGeometry, inner: HertzContact, outer: HertzContact, load: np.ndarray, cage_angle: float = 0.0
+) -> np.ndarray:
     """The rigid rings' displacement [m, rad] (u, v, w, theta_u, theta_v) that carries ``load`` (5,)
     [N, N m] along its own direction from the centred position (module docstring), with the balls at
     azimuths ``cage_angle`` + 2 pi j / N_b [rad] (the cage angle omega_c t of the solve's waviness time)."""

@@ -21,14 +21,24 @@ __all__ = ["BALL_GRADES", "draw_ball_diameter_deviations", "spectrum_law"]
 
 #: Lot diameter variation V_DwL [m] of the ISO 3290-1:2014 grades of steel balls.
 BALL_GRADES = {
-    "G3": 0.13e-6, "G5": 0.25e-6, "G10": 0.5e-6, "G16": 0.8e-6, "G20": 1.0e-6, "G24": 1.2e-6,
-    "G28": 1.4e-6, "G40": 2.0e-6, "G60": 3.0e-6, "G100": 5.0e-6, "G200": 10.0e-6,
+    "G3": 0.13e-6,
+    "G5": 0.25e-6,
+    "G10": 0.5e-6,
+    "G16": 0.8e-6,
+    "G20": 1.0e-6,
+    "G24": 1.2e-6,
+    "G28": 1.4e-6,
+    "G40": 2.0e-6,
+    "G60": 3.0e-6,
+    "G100": 5.0e-6,
+    "G200": 10.0e-6,
 }
 DEVIATION_KINDS = ("uniform", "normal")
 
 
-def draw_ball_diameter_deviations(rng: np.random.Generator, size: tuple[int, int], spread: float,
-                                  kind: str = "uniform") -> np.ndarray:
+def draw_ball_diameter_deviations(
+    rng: np.random.Generator, size: tuple[int, int], spread: float, kind: str = "uniform"
+) -> np.ndarray:
     """Ball diameter deviations [m], shape ``size`` (wheel, ball), from nominal, of spread ``spread``
     [m] (the lot diameter variation: largest minus smallest at most): ``uniform`` in +-spread/2, or
     ``normal`` with sigma = spread/4 truncated at +-spread/2 by redrawing (a function of the seed alone)."""

@@ -2,8 +2,22 @@
 J. Sound Vib. 249(3), 2002), fitted to a simulated run-up; docs/model.md section "Interface loads and
 disturbance model". Pure numpy/xarray: no Taichi, no file I/O."""
 
-from ._harmonic_model import (AMPLITUDE_UNITS, COEFFICIENT_UNITS, FAMILIES, RATIO_RTOL, TABLE_COLUMNS,
-                              DisturbanceModel, fit_disturbance_model)
+from ._harmonic_model import (
+    AMPLITUDE_UNITS,
+    COEFFICIENT_UNITS,
+    FAMILIES,
+    RATIO_RTOL,
+    TABLE_COLUMNS,
+    DisturbanceModel,
+    fit_disturbance_model,
+)
 
-__all__ = ["AMPLITUDE_UNITS", "COEFFICIENT_UNITS", "FAMILIES", "RATIO_RTOL", "TABLE_COLUMNS", "DisturbanceModel",
-           "fit_disturbance_model"]
+__all__ = [
+    "AMPLITUDE_UNITS",
+    "COEFFICIENT_UNITS",
+    "FAMILIES",
+    "RATIO_RTOL",
+    "TABLE_COLUMNS",
+    "DisturbanceModel",
+    "fit_disturbance_model",
+]

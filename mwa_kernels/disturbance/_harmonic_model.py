@@ -34,13 +34,28 @@ AMPLITUDE_UNITS = {"force": "N", "moment": "N m"}
 # tells a line tied to the speed from one that is not (a natural frequency drifts by percents)
 RATIO_RTOL = 1e-6
 REQUIRED = ("speed_rpm", "line_frequency", "peak_amplitude", "peak_phase", "peak_kind")
-TABLE_COLUMNS = ("family", "line", "h", "C", "unit", "fit_residual", "speed_min_rpm", "speed_max_rpm", "n_speeds",
-                 "amplified_ranges", "attenuated_ranges", "aliases")
-_SOURCE = ("Masterson, Miller and Grogan, J. Sound Vib. 249(3), 2002 (empirical model); docs/model.md section "
-           "'Disturbance model'")
+TABLE_COLUMNS = (
+    "family",
+    "line",
+    "h",
+    "C",
+    "unit",
+    "fit_residual",
+    "speed_min_rpm",
+    "speed_max_rpm",
+    "n_speeds",
+    "amplified_ranges",
+    "attenuated_ranges",
+    "aliases",
+)
+_SOURCE = (
+    "Masterson, Miller and Grogan, J. Sound Vib. 249(3), 2002 (empirical model); docs/model.md section "
+    "'Disturbance model'"
+)
 
 
 # ----------------------------------------------------------------------------- checks
+
 
 def _check_families(families) -> tuple[str, ...]:
     if isinstance(families, str):
@@ -51,18 +66,28 @@ def _check_families(families) -> tuple[str, ...]:
         raise ValueError(f"families = {families!r} is not a sequence: must be names among {list(FAMILIES)}") from None
     bad = [f for f in families if f not in FAMILIES]
     if not families or bad or len(set(families)) != len(families):
-        raise ValueError(f"families = {list(families)} is not valid: must be distinct names among {list(FAMILIES)}"
-                         + (f" (unknown: {bad})" if bad else ""))
+        raise ValueError(
+            f"families = {list(families)} is not valid: must be distinct names among {list(FAMILIES)}"
+            + (f" (unknown: {bad})" if bad else "")
+        )
     return families
 
 
 def _check_settings(amplification_factor, min_speeds, min_above_floor) -> None:
-    if isinstance(min_above_floor, bool) or not isinstance(min_above_floor, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(min_above_floor) and min_above_floor >= 0):
+    if (
+        isinstance(min_above_floor, bool)
+        or not isinstance(min_above_floor, (int, float, np.integer, np.floating))
+        or not (np.isfinite(min_above_floor) and min_above_floor >= 0)
+    ):
         raise ValueError(f"min_above_floor = {min_above_floor!r} is out of range: must be a finite number >= 0")
-    if isinstance(amplification_factor, bool) or not isinstance(amplification_factor, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(amplification_factor) and amplification_factor > 1):
-        raise ValueError(f"amplification_factor = {amplification_factor!r} is out of range: must be a finite number > 1")
+    if (
+        isinstance(amplification_factor, bool)
+        or not isinstance(amplification_factor, (int, float, np.integer, np.floating))
+        or not (np.isfinite(amplification_factor) and amplification_factor > 1)
+    ):
+        raise ValueError(
+            f"amplification_factor = {amplification_factor!r} is out of range: must be a finite number > 1"
+        )
     if isinstance(min_speeds, bool) or not isinstance(min_speeds, (int, np.integer)) or min_speeds < 2:
         raise ValueError(f"min_speeds = {min_speeds!r} is out of range: must be an integer >= 2")
 
@@ -72,16 +97,23 @@ def _check_runup(runup, families, min_speeds) -> None:
         raise ValueError(f"runup is a {type(runup).__name__}: must be an xarray.Dataset (a run-up study result)")
     missing = [n for n in REQUIRED if n not in runup.variables]
     if missing:
-        raise ValueError(f"runup lacks {missing}: not a run-up study result with a peak catalogue (needs "
-                         f"{list(REQUIRED)})")
+        raise ValueError(
+            f"runup lacks {missing}: not a run-up study result with a peak catalogue (needs {list(REQUIRED)})"
+        )
     if "config" not in runup.dims or runup["speed_rpm"].dims != ("config",):
-        raise ValueError(f"runup speed_rpm dims = {runup['speed_rpm'].dims}: not a run-up, must be one speed per "
-                         f"configuration along ('config',)")
+        raise ValueError(
+            f"runup speed_rpm dims = {runup['speed_rpm'].dims}: not a run-up, must be one speed per "
+            f"configuration along ('config',)"
+        )
     if not np.issubdtype(runup["speed_rpm"].dtype, np.number):
         raise ValueError(f"runup speed_rpm dtype = {runup['speed_rpm'].dtype}: must be numeric [rpm]")
-    expected = {"line_frequency": {"config", "peak"}, "peak_amplitude": {"config", "peak", "channel"},
-                "peak_phase": {"config", "peak", "channel"}, "peak_separable": {"config", "peak"},
-                "status": {"config"}}
+    expected = {
+        "line_frequency": {"config", "peak"},
+        "peak_amplitude": {"config", "peak", "channel"},
+        "peak_phase": {"config", "peak", "channel"},
+        "peak_separable": {"config", "peak"},
+        "status": {"config"},
+    }
     for name, dims in expected.items():
         if name in runup.variables and set(runup[name].dims) != dims:
             raise ValueError(f"runup {name} dims = {runup[name].dims}: must be {tuple(sorted(dims))}")
@@ -90,17 +122,22 @@ def _check_runup(runup, families, min_speeds) -> None:
     speed = np.asarray(runup["speed_rpm"].values, dtype=float)
     distinct = np.unique(speed[np.isfinite(speed) & (speed > 0)])
     if distinct.size < min_speeds:
-        raise ValueError(f"runup has {distinct.size} distinct positive speeds in {speed.size} configurations: not a "
-                         f"run-up, must have >= min_speeds = {min_speeds}")
+        raise ValueError(
+            f"runup has {distinct.size} distinct positive speeds in {speed.size} configurations: not a "
+            f"run-up, must have >= min_speeds = {min_speeds}"
+        )
     channels = [str(c) for c in runup["channel"].values] if "channel" in runup.coords else []
     for family in families:
         absent = [c for c in FAMILIES[family][1] if c not in channels]
         if absent:
-            raise ValueError(f"runup has no interface channel(s) {absent} for family {family!r}: channels are "
-                             f"{channels} (the run-up must record the interface loads)")
+            raise ValueError(
+                f"runup has no interface channel(s) {absent} for family {family!r}: channels are "
+                f"{channels} (the run-up must record the interface loads)"
+            )
 
 
 # ----------------------------------------------------------------------------- fit
+
 
 def _fmt_ratio(q: float) -> str:
     return f"{q:.0f}" if q >= 10 else f"{q:.2g}"
@@ -119,7 +156,7 @@ def _ranges(speed: np.ndarray, ratio: np.ndarray, flag: np.ndarray, largest: boo
         j = i
         while j + 1 < s.size and f[j + 1]:
             j += 1
-        peak = float(q[i:j + 1].max() if largest else q[i:j + 1].min())
+        peak = float(q[i : j + 1].max() if largest else q[i : j + 1].min())
         span = f"{s[i]:.0f}" if s[i] == s[j] else f"{s[i]:.0f}-{s[j]:.0f}"
         runs.append(f"{span} rpm (x{_fmt_ratio(peak)})")
         i = j + 1
@@ -160,9 +197,14 @@ def _coincident_aliases(runup, names, keep) -> dict[str, str]:
     return {k: ", ".join(v) for k, v in aliases.items()}
 
 
-def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial_force", "radial_moment"),
-                          amplification_factor: float = 2.0, min_speeds: int = 3,
-                          min_above_floor: float = 10.0) -> DisturbanceModel:
+def fit_disturbance_model(
+    runup: xr.Dataset,
+    *,
+    families=("radial_force", "axial_force", "radial_moment"),
+    amplification_factor: float = 2.0,
+    min_speeds: int = 3,
+    min_above_floor: float = 10.0,
+) -> DisturbanceModel:
     """Fit the empirical model A_i(Omega) = C_i Omega^2 (Masterson et al. 2002) to every speed-tied line
     of a run-up, for each family of ``families`` (radial_force: interface_Fx, interface_Fy;
     axial_force: interface_Fz; radial_moment: interface_Mx, interface_My).
@@ -219,8 +261,9 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
     f_omega = speed / 60.0
     omega = 2.0 * np.pi * f_omega  # rad/s: the unit the empirical coefficients are defined in
     n_config = speed.size
-    names = np.asarray(runup.indexes["peak"] if "peak" in runup.indexes else
-                       [f"peak_{p}" for p in range(runup.sizes["peak"])]).astype(str)
+    names = np.asarray(
+        runup.indexes["peak"] if "peak" in runup.indexes else [f"peak_{p}" for p in range(runup.sizes["peak"])]
+    ).astype(str)
     kinds = np.asarray(runup["peak_kind"].values).astype(str)
     keep = kinds != "natural"
     ignored = names[~keep].tolist()
@@ -244,8 +287,10 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
         h = float(np.median(r))
         spread = float(np.max(np.abs(r - h)) / h)
         if spread > RATIO_RTOL:
-            line_reason[k] = (f"not a fixed multiple of the speed (line_frequency / f_Omega varies by {spread:.2g} "
-                              f"relative, more than {RATIO_RTOL:g})")
+            line_reason[k] = (
+                f"not a fixed multiple of the speed (line_frequency / f_Omega varies by {spread:.2g} "
+                f"relative, more than {RATIO_RTOL:g})"
+            )
         else:
             harmonic[k] = h
     tied = np.isfinite(harmonic)
@@ -271,16 +316,21 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
     per_family = {}
     for i, family in enumerate(families):
         kind, channels = FAMILIES[family]
-        amp = np.asarray(runup["peak_amplitude"].sel(channel=list(channels))
-                         .transpose("config", "peak", "channel").values, dtype=float)[:, peaks]
-        phase = np.asarray(runup["peak_phase"].sel(channel=list(channels))
-                           .transpose("config", "peak", "channel").values, dtype=float)[:, peaks]
+        amp = np.asarray(
+            runup["peak_amplitude"].sel(channel=list(channels)).transpose("config", "peak", "channel").values,
+            dtype=float,
+        )[:, peaks]
+        phase = np.asarray(
+            runup["peak_phase"].sel(channel=list(channels)).transpose("config", "peak", "channel").values, dtype=float
+        )[:, peaks]
         a, forward, backward = _family_amplitudes(amp, phase)
         per_family[family] = (a, forward, backward)
         usable = base_usable & np.isfinite(a)
         if "peak_above_floor" in runup.variables:
-            above = np.asarray(runup["peak_above_floor"].sel(channel=list(channels))
-                               .transpose("config", "peak", "channel").values, dtype=float)[:, peaks]
+            above = np.asarray(
+                runup["peak_above_floor"].sel(channel=list(channels)).transpose("config", "peak", "channel").values,
+                dtype=float,
+            )[:, peaks]
             usable &= np.nanmax(np.where(np.isfinite(above), above, -np.inf), axis=-1) >= min_above_floor
         if forward is not None:
             usable &= np.isfinite(forward) & np.isfinite(backward)
@@ -312,8 +362,10 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
                 reason[i, k] = line_reason[k]
                 continue
             if not fit[k]:
-                reason[i, k] = (f"too few usable speeds ({int(n[k])} < min_speeds = {min_speeds}; usable: status 0, "
-                                f"line present, separable, finite amplitude, >= {min_above_floor:g} x floor)")
+                reason[i, k] = (
+                    f"too few usable speeds ({int(n[k])} < min_speeds = {min_speeds}; usable: status 0, "
+                    f"line present, separable, finite amplitude, >= {min_above_floor:g} x floor)"
+                )
                 continue
             s = speed[usable[:, k]]
             speed_min[i, k], speed_max[i, k] = float(s.min()), float(s.max())
@@ -325,53 +377,102 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
     fam_kind = [FAMILIES[f][0] for f in families]
     dims2 = ("family", "line")
     data = {
-        "harmonic_number": ("line", harmonic, {
-            "units": "1", "long_name": "line frequency over the wheel speed frequency f_Omega = speed_rpm / 60"}),
+        "harmonic_number": (
+            "line",
+            harmonic,
+            {"units": "1", "long_name": "line frequency over the wheel speed frequency f_Omega = speed_rpm / 60"},
+        ),
     }
     for kind in ("force", "moment"):
         if kind in fam_kind:
             mask = np.array([k == kind for k in fam_kind])[:, None]
-            data[f"{kind}_coefficient"] = (dims2, np.where(mask, coefficient, np.nan), {
-                "units": COEFFICIENT_UNITS[kind],
-                "long_name": f"{kind} coefficient C_i of the empirical model A_i = C_i Omega^2 (Omega in rad/s); "
-                             f"NaN for the {'moment' if kind == 'force' else 'force'} families"})
-    data.update({
-        "fit_residual": (dims2, residual, {"units": "1", "long_name": "relative residual ||A - C Omega^2|| / ||A||"}),
-        "forward_fraction": (dims2, forward_fraction, {
-            "units": "1", "long_name": "forward-whirl share C+ / C of a radial line (1 forward circle, 0 backward, "
-                                       "0.5 straight-line); NaN for the axial family"}),
-        "speed_min_rpm": (dims2, speed_min, {"units": "rpm", "long_name": "lowest speed used in the fit"}),
-        "speed_max_rpm": (dims2, speed_max, {"units": "rpm", "long_name": "highest speed used in the fit"}),
-        "n_speeds": (dims2, n_speeds, {"units": "1", "long_name": "configurations used in the fit"}),
-        "amplified_ranges": (dims2, amplified.astype(str), {
-            "long_name": f"speed ranges where A / (C Omega^2) > {amplification_factor:g}, with the largest ratio"}),
-        "attenuated_ranges": (dims2, attenuated.astype(str), {
-            "long_name": f"speed ranges where A / (C Omega^2) < 1/{amplification_factor:g}, with the smallest ratio"}),
-        "skip_reason": (dims2, reason.astype(str), {"long_name": "why the line was not fitted ('' if fitted)"}),
-        "model_ratio": (("family", "line", "config"), model_ratio, {
-            "units": "1", "long_name": "amplitude over the fitted model, A / (C Omega^2)"}),
-        "usable": (("family", "line", "config"), usable_all, {
-            "long_name": "configuration used in the fit (status 0, line present, separable, finite amplitude)"}),
-    })
+            data[f"{kind}_coefficient"] = (
+                dims2,
+                np.where(mask, coefficient, np.nan),
+                {
+                    "units": COEFFICIENT_UNITS[kind],
+                    "long_name": f"{kind} coefficient C_i of the empirical model A_i = C_i Omega^2 (Omega in rad/s); "
+                    f"NaN for the {'moment' if kind == 'force' else 'force'} families",
+                },
+            )
+    data.update(
+        {
+            "fit_residual": (
+                dims2,
+                residual,
+                {"units": "1", "long_name": "relative residual ||A - C Omega^2|| / ||A||"},
+            ),
+            "forward_fraction": (
+                dims2,
+                forward_fraction,
+                {
+                    "units": "1",
+                    "long_name": "forward-whirl share C+ / C of a radial line (1 forward circle, 0 backward, "
+                    "0.5 straight-line); NaN for the axial family",
+                },
+            ),
+            "speed_min_rpm": (dims2, speed_min, {"units": "rpm", "long_name": "lowest speed used in the fit"}),
+            "speed_max_rpm": (dims2, speed_max, {"units": "rpm", "long_name": "highest speed used in the fit"}),
+            "n_speeds": (dims2, n_speeds, {"units": "1", "long_name": "configurations used in the fit"}),
+            "amplified_ranges": (
+                dims2,
+                amplified.astype(str),
+                {"long_name": f"speed ranges where A / (C Omega^2) > {amplification_factor:g}, with the largest ratio"},
+            ),
+            "attenuated_ranges": (
+                dims2,
+                attenuated.astype(str),
+                {
+                    "long_name": f"speed ranges where A / (C Omega^2) < 1/{amplification_factor:g}, with the smallest ratio"
+                },
+            ),
+            "skip_reason": (dims2, reason.astype(str), {"long_name": "why the line was not fitted ('' if fitted)"}),
+            "model_ratio": (
+                ("family", "line", "config"),
+                model_ratio,
+                {"units": "1", "long_name": "amplitude over the fitted model, A / (C Omega^2)"},
+            ),
+            "usable": (
+                ("family", "line", "config"),
+                usable_all,
+                {"long_name": "configuration used in the fit (status 0, line present, separable, finite amplitude)"},
+            ),
+        }
+    )
     for family in families:
         kind = FAMILIES[family][0]
         a, forward, backward = per_family[family]
         unit = AMPLITUDE_UNITS[kind]
         label = family.replace("_", " ")
-        data[f"{family}_amplitude"] = (("line", "config"), a.T, {
-            "units": unit, "long_name": f"{label} amplitude of the line"
-                                        + (" (semi-major axis |a+| + |a-| of its ellipse)" if forward is not None else "")})
+        data[f"{family}_amplitude"] = (
+            ("line", "config"),
+            a.T,
+            {
+                "units": unit,
+                "long_name": f"{label} amplitude of the line"
+                + (" (semi-major axis |a+| + |a-| of its ellipse)" if forward is not None else ""),
+            },
+        )
         if forward is not None:
-            data[f"{family}_forward"] = (("line", "config"), forward.T, {
-                "units": unit, "long_name": f"forward whirl {label} amplitude |a+| (turning from +x to +y)"})
-            data[f"{family}_backward"] = (("line", "config"), backward.T, {
-                "units": unit, "long_name": f"backward whirl {label} amplitude |a-|"})
+            data[f"{family}_forward"] = (
+                ("line", "config"),
+                forward.T,
+                {"units": unit, "long_name": f"forward whirl {label} amplitude |a+| (turning from +x to +y)"},
+            )
+            data[f"{family}_backward"] = (
+                ("line", "config"),
+                backward.T,
+                {"units": unit, "long_name": f"backward whirl {label} amplitude |a-|"},
+            )
     coords = {
         "family": ("family", list(families)),
         "line": ("line", names.tolist()),
         "line_kind": ("line", kinds.tolist()),
-        "line_aliases": ("line", [aliases.get(str(n), "") for n in names],
-                         {"long_name": "other catalogue names of the same line (same frequency at every speed)"}),
+        "line_aliases": (
+            "line",
+            [aliases.get(str(n), "") for n in names],
+            {"long_name": "other catalogue names of the same line (same frequency at every speed)"},
+        ),
         "coefficient_unit": ("family", [COEFFICIENT_UNITS[k] for k in fam_kind]),
         "amplitude_unit": ("family", [AMPLITUDE_UNITS[k] for k in fam_kind]),
         "speed_rpm": ("config", speed, {"units": "rpm", "long_name": "wheel speed"}),
@@ -388,12 +489,13 @@ def fit_disturbance_model(runup: xr.Dataset, *, families=("radial_force", "axial
         "ignored_lines": ", ".join(ignored),
         "ignored_reason": "natural-frequency lines: their frequency does not follow the speed",
         "radial_amplitude": "semi-major axis |a+| + |a-| of the line's ellipse, a+- = (X +- iY) / 2 with "
-                            "X = A_x e^(i phi_x), Y = A_y e^(i phi_y): the largest radial load over a period",
+        "X = A_x e^(i phi_x), Y = A_y e^(i phi_y): the largest radial load over a period",
     }
     return DisturbanceModel(xr.Dataset(data, coords=coords, attrs=attrs))
 
 
 # ----------------------------------------------------------------------------- result
+
 
 @dataclass(frozen=True, eq=False)
 class DisturbanceModel:
@@ -405,10 +507,16 @@ class DisturbanceModel:
 
     def __post_init__(self):
         ds = self.dataset
-        if not isinstance(ds, xr.Dataset) or not {"family", "line"} <= set(ds.dims) \
-                or "harmonic_number" not in ds or "fit_residual" not in ds:
-            raise ValueError("dataset is not a disturbance model: must have dims family, line and harmonic_number, "
-                             "fit_residual (from fit_disturbance_model)")
+        if (
+            not isinstance(ds, xr.Dataset)
+            or not {"family", "line"} <= set(ds.dims)
+            or "harmonic_number" not in ds
+            or "fit_residual" not in ds
+        ):
+            raise ValueError(
+                "dataset is not a disturbance model: must have dims family, line and harmonic_number, "
+                "fit_residual (from fit_disturbance_model)"
+            )
 
     @property
     def families(self) -> tuple[str, ...]:
@@ -434,18 +542,30 @@ class DisturbanceModel:
     def _stack(self, variables, families, long_name) -> xr.DataArray:
         ds = self.dataset
         values = np.stack([np.asarray(ds[v].transpose("line", "config").values, dtype=float) for v in variables])
-        coords = {"family": list(families), "line": ds["line"], "config": ds["config"], "speed_rpm": ds["speed_rpm"],
-                  "amplitude_unit": ("family", [str(ds["amplitude_unit"].sel(family=f).values) for f in families])}
-        return xr.DataArray(values, dims=("family", "line", "config"), coords=coords,
-                            attrs={"long_name": f"{long_name} (unit: amplitude_unit)"})
+        coords = {
+            "family": list(families),
+            "line": ds["line"],
+            "config": ds["config"],
+            "speed_rpm": ds["speed_rpm"],
+            "amplitude_unit": ("family", [str(ds["amplitude_unit"].sel(family=f).values) for f in families]),
+        }
+        return xr.DataArray(
+            values,
+            dims=("family", "line", "config"),
+            coords=coords,
+            attrs={"long_name": f"{long_name} (unit: amplitude_unit)"},
+        )
 
     @property
     def amplitudes(self) -> xr.DataArray:
         """The amplitudes A (family, line, config) the fit saw, N or N m by family (coordinate
         ``amplitude_unit``; no units attribute, the array may mix two), with coordinates speed_rpm
         (config) and usable (family, line, config: used in the fit)."""
-        a = self._stack([f"{f}_amplitude" for f in self.families], self.families,
-                        "line amplitude (radial: semi-major axis of the ellipse)")
+        a = self._stack(
+            [f"{f}_amplitude" for f in self.families],
+            self.families,
+            "line amplitude (radial: semi-major axis of the ellipse)",
+        )
         return a.assign_coords(usable=self.dataset["usable"].transpose("family", "line", "config")).rename("amplitude")
 
     @property
@@ -455,8 +575,12 @@ class DisturbanceModel:
         radial = [f for f in self.families if f"{f}_forward" in self.dataset]
         if not radial:
             raise ValueError(f"the model has no radial family (families: {list(self.families)}): no whirl split")
-        return xr.Dataset({part: self._stack([f"{f}_{part}" for f in radial], radial, f"{part} whirl amplitude")
-                           for part in ("forward", "backward")})
+        return xr.Dataset(
+            {
+                part: self._stack([f"{f}_{part}" for f in radial], radial, f"{part} whirl amplitude")
+                for part in ("forward", "backward")
+            }
+        )
 
     def table(self, family: str | None = None) -> pd.DataFrame:
         """The fitted lines as a DataFrame (TABLE_COLUMNS): family, line, h, C, unit, fit_residual,
@@ -471,17 +595,22 @@ class DisturbanceModel:
             for k in np.argsort(-np.where(np.isfinite(c), c, -np.inf), kind="stable"):
                 if not np.isfinite(c[k]):
                     continue
-                rows.append({
-                    "family": f, "line": str(ds["line"].values[k]), "h": float(ds["harmonic_number"].values[k]),
-                    "C": float(c[k]), "unit": str(one["coefficient_unit"].values),
-                    "fit_residual": float(one["fit_residual"].values[k]),
-                    "speed_min_rpm": float(one["speed_min_rpm"].values[k]),
-                    "speed_max_rpm": float(one["speed_max_rpm"].values[k]),
-                    "n_speeds": int(one["n_speeds"].values[k]),
-                    "amplified_ranges": str(one["amplified_ranges"].values[k]),
-                    "attenuated_ranges": str(one["attenuated_ranges"].values[k]),
-                    "aliases": str(ds["line_aliases"].values[k]) if "line_aliases" in ds else "",
-                })
+                rows.append(
+                    {
+                        "family": f,
+                        "line": str(ds["line"].values[k]),
+                        "h": float(ds["harmonic_number"].values[k]),
+                        "C": float(c[k]),
+                        "unit": str(one["coefficient_unit"].values),
+                        "fit_residual": float(one["fit_residual"].values[k]),
+                        "speed_min_rpm": float(one["speed_min_rpm"].values[k]),
+                        "speed_max_rpm": float(one["speed_max_rpm"].values[k]),
+                        "n_speeds": int(one["n_speeds"].values[k]),
+                        "amplified_ranges": str(one["amplified_ranges"].values[k]),
+                        "attenuated_ranges": str(one["attenuated_ranges"].values[k]),
+                        "aliases": str(ds["line_aliases"].values[k]) if "line_aliases" in ds else "",
+                    }
+                )
         return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
 
     def skipped(self, family: str | None = None) -> pd.DataFrame:
@@ -489,8 +618,12 @@ class DisturbanceModel:
         dataset.attrs['ignored_lines'] instead)."""
         families = self.families if family is None else (self._family(family),)
         reason = self.dataset["skip_reason"]
-        rows = [{"family": f, "line": str(line), "reason": str(r)} for f in families
-                for line, r in zip(self.dataset["line"].values, reason.sel(family=f).values) if str(r)]
+        rows = [
+            {"family": f, "line": str(line), "reason": str(r)}
+            for f in families
+            for line, r in zip(self.dataset["line"].values, reason.sel(family=f).values)
+            if str(r)
+        ]
         return pd.DataFrame(rows, columns=["family", "line", "reason"])
 
     def plot(self, *, family: str = "radial_force", top: int = 6, axes=None):

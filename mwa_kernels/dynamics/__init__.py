@@ -6,5 +6,19 @@ from ._settings import MAX_DT, MAX_STEPS, MEMORY_BUDGET, MIN_DT, check_time_sett
 from ._simulate import CHANNELS, DEFAULT_DT, simulate
 from ._start import STATIC_TOLERANCE, solve_static, static_equilibrium, steady_start
 
-__all__ = ["CHANNELS", "DEFAULT_DT", "MAX_DT", "MAX_STEPS", "MEMORY_BUDGET", "MIN_DT", "STATIC_TOLERANCE", "ScreenResult",
-           "check_time_settings", "physical_screen", "simulate", "solve_static", "static_equilibrium", "steady_start"]
+__all__ = [
+    "CHANNELS",
+    "DEFAULT_DT",
+    "MAX_DT",
+    "MAX_STEPS",
+    "MEMORY_BUDGET",
+    "MIN_DT",
+    "STATIC_TOLERANCE",
+    "ScreenResult",
+    "check_time_settings",
+    "physical_screen",
+    "simulate",
+    "solve_static",
+    "static_equilibrium",
+    "steady_start",
+]

@@ -51,15 +51,38 @@ def _largest_amplitude(p: Parameters) -> float:
     return max((h.amplitude for s in p.waviness.SURFACES for h in getattr(p.waviness, s)), default=0.0)
 
 
-def physical_screen(params: Parameters | Sequence[Parameters], speeds_rpm: Sequence[float] | np.ndarray | None = None,
-                    *, waviness: bool = True, gravity: bool = True) -> ScreenResult:
+def physical_screen(
+    params: Parameters | Sequence[Parameters],
+    speeds_rpm: Sequence[float] | np.ndarray | None = None,
+    *,
+    waviness: bool = True,
+    gravity: bool = True,
+) -> ScreenResult:
     """Screen a batch of configurations (``speeds_rpm`` default: each one's operation.speed_rpm). A
     configuration fails where its preload solve fails; with ``waviness``, where its waviness opens
     contacts under the preload or the balls cannot be solved with it (every ball solved with the races
     held at the preload's displacement, a stiffly held wheel, and the waviness frozen at
     SCREEN_INSTANTS instants of a cage revolution: a sampled check); with ``gravity``, where the
     static equilibrium under gravity fails or balls lose contact there (preload too low for the
-    weight). The first reason found is reported."""
+    weight). The first reason found is reported.
+
+    Parameters
+    ----------
+    params : Parameters or sequence of Parameters
+        the configurations.
+    speeds_rpm : sequence of float, numpy.ndarray or None
+        the wheel speed of each configuration [rpm]; None: each one's operation.speed_rpm.
+    waviness : bool
+        check the waviness under the preload (opened contacts, ball solves).
+    gravity : bool
+        check the static equilibrium under gravity (its solve, lost contacts).
+
+    Returns
+    -------
+    ScreenResult
+        why each failing configuration fails (by index), which of those are a lost contact, and the
+        preload load distribution and static equilibrium computed on the way.
+    """
     from ..bearing import bearing_force, solve_load_distribution
     from ..system import SystemModel
     from ._start import solve_static
@@ -75,28 +98,37 @@ def physical_screen(params: Parameters | Sequence[Parameters], speeds_rpm: Seque
     if wavy:
         rows = [(k, t) for k in wavy for t in _instants(plist[k], float(speeds[k]))]
         index = [k for k, _ in rows]
-        frozen = bearing_force(pre.displacement.values[index], [plist[k] for k in index], speed_rpm=speeds[index],
-                               waviness_time=np.array([t for _, t in rows]))
+        frozen = bearing_force(
+            pre.displacement.values[index],
+            [plist[k] for k in index],
+            speed_rpm=speeds[index],
+            waviness_time=np.array([t for _, t in rows]),
+        )
         # an opened contact carries no load, its friction limited by the traction it can carry
         # (docs/model.md, Friction): the criterion is the kernel's own (bearing.contact_opened)
         nominal = np.nanmean(np.minimum(pre.Q_inner.values, pre.Q_outer.values), axis=1)
         least = np.nanmin(np.minimum(frozen.Q_inner.values, frozen.Q_outer.values), axis=1)
         scale = np.asarray(frozen.load_scale.values, float)
-        for (k, t), status, message, q_min, f_s in zip(rows, frozen.status.values, frozen.status_message.values, least,
-                                                       scale):
+        for (k, t), status, message, q_min, f_s in zip(
+            rows, frozen.status.values, frozen.status_message.values, least, scale
+        ):
             if k in found:
                 continue
             p = plist[k]
             if status != 0:
-                found[k] = (f"the waviness is too large for the contacts: with the races held at the preload and the "
-                            f"waviness frozen at t = {t:.4g} s the ball equilibria fail ({str(message).split(':')[0]}); "
-                            f"its largest amplitude is {_largest_amplitude(p):.3g} m; lower the waviness or raise "
-                            f"operation.preload (= {p.operation.preload:g} N)")
+                found[k] = (
+                    f"the waviness is too large for the contacts: with the races held at the preload and the "
+                    f"waviness frozen at t = {t:.4g} s the ball equilibria fail ({str(message).split(':')[0]}); "
+                    f"its largest amplitude is {_largest_amplitude(p):.3g} m; lower the waviness or raise "
+                    f"operation.preload (= {p.operation.preload:g} N)"
+                )
             elif contact_opened(q_min, f_s):
-                found[k] = (f"the waviness opens contacts under the preload: with the races held at the preload "
-                            f"and the waviness frozen at t = {t:.4g} s the least contact load is {q_min:.3g} N "
-                            f"(smooth: {nominal[k]:.3g} N); lower the waviness or raise operation.preload "
-                            f"(= {p.operation.preload:g} N)")
+                found[k] = (
+                    f"the waviness opens contacts under the preload: with the races held at the preload "
+                    f"and the waviness frozen at t = {t:.4g} s the least contact load is {q_min:.3g} N "
+                    f"(smooth: {nominal[k]:.3g} N); lower the waviness or raise operation.preload "
+                    f"(= {p.operation.preload:g} N)"
+                )
                 contact.add(k)
     static = None
     if gravity:
@@ -108,7 +140,9 @@ def physical_screen(params: Parameters | Sequence[Parameters], speeds_rpm: Seque
             if not static.converged[k]:
                 found[k] = f"the static equilibrium under gravity fails: {static.reason[k]}"
             elif static.unloaded[k] > 0:
-                found[k] = (f"{int(static.unloaded[k])} balls lose contact at the static equilibrium under gravity: "
-                            f"operation.preload = {p.operation.preload:g} N is too low for the weight; raise it")
+                found[k] = (
+                    f"{int(static.unloaded[k])} balls lose contact at the static equilibrium under gravity: "
+                    f"operation.preload = {p.operation.preload:g} N is too low for the weight; raise it"
+                )
                 contact.add(k)
     return ScreenResult(found, contact, pre, static)

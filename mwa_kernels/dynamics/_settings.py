@@ -45,45 +45,91 @@ def _positive(name: str, value, unit: str) -> float:
     return float(value)
 
 
-def check_time_settings(t_end: float, dt: float, sample_rate: float, *, n_configs: int = 1,
-                        record_dofs: bool = False, chunk_samples: int | None = None,
-                        names: dict[str, str] | None = None) -> tuple[int, int]:
+def check_time_settings(
+    t_end: float,
+    dt: float,
+    sample_rate: float,
+    *,
+    n_configs: int = 1,
+    record_dofs: bool = False,
+    chunk_samples: int | None = None,
+    names: dict[str, str] | None = None,
+) -> tuple[int, int]:
     """(steps per sample, number of samples) of a run of ``t_end`` [s] at the RK4 step ``dt`` [s],
     recorded at ``sample_rate`` [Hz], after checking them: each finite and > 0; MIN_DT <= dt <= MAX_DT;
     the sample rate a divisor of 1/dt; at least one sample; at most MAX_STEPS steps per configuration;
     the time series of ``n_configs`` configurations (``record_dofs``: with q, q', q'') within
     MEMORY_BUDGET; ``chunk_samples`` (if given) an integer >= 1. ``names`` maps these settings to the
-    caller's names for them in the messages (``{"dt": "--dt"}``)."""
+    caller's names for them in the messages (``{"dt": "--dt"}``).
+
+    Parameters
+    ----------
+    t_end : float
+        the duration of the run [s], > 0, at least one sample.
+    dt : float
+        the RK4 step [s], in [MIN_DT, MAX_DT].
+    sample_rate : float
+        the recording rate [Hz], > 0, a divisor of 1 / dt.
+    n_configs : int
+        the number of configurations run together (for the memory check).
+    record_dofs : bool
+        whether q, q', q'' are recorded too (for the memory check).
+    chunk_samples : int or None
+        samples per chunk, an integer >= 1; None: not checked.
+    names : dict or None
+        the caller's name of each setting (``{"dt": "--dt"}``) for the messages; None: the parameter names.
+
+    Returns
+    -------
+    tuple of (int, int)
+        (RK4 steps per sample, number of samples).
+
+    Raises
+    ------
+    ValueError
+        a setting out of range (above), named as in ``names``.
+    """
     name = {k: k for k in _NAMES} | (names or {})
     t_end = _positive(name["t_end"], t_end, "s")
     dt = _positive(name["dt"], dt, "s")
     sample_rate = _positive(name["sample_rate"], sample_rate, "Hz")
     if dt > MAX_DT:
-        raise ValueError(f"{name['dt']} = {dt!r} s is out of range: must be <= {MAX_DT:g} s "
-                         "(RK4 stability with the ~4 kHz highest mode)")
+        raise ValueError(
+            f"{name['dt']} = {dt!r} s is out of range: must be <= {MAX_DT:g} s "
+            "(RK4 stability with the ~4 kHz highest mode)"
+        )
     if dt < MIN_DT:
-        raise ValueError(f"{name['dt']} = {dt!r} s is out of range: must be >= {MIN_DT:g} s (a finer step "
-                         "only adds round-off and run time: RK4's error per step is at f64's round-off there)")
+        raise ValueError(
+            f"{name['dt']} = {dt!r} s is out of range: must be >= {MIN_DT:g} s (a finer step "
+            "only adds round-off and run time: RK4's error per step is at f64's round-off there)"
+        )
     every = int(round(1.0 / (sample_rate * dt)))
     if every < 1 or abs(every * dt * sample_rate - 1.0) > 1e-9:
         raise ValueError(f"{name['sample_rate']} = {sample_rate!r} Hz must divide 1/dt = {1 / dt:g} Hz")
     n_samples = int(math.floor(t_end / (every * dt) + 1e-9))
     if n_samples < 1:
-        raise ValueError(f"{name['t_end']} = {t_end!r} s is out of range: shorter than one sample "
-                         f"(1/{name['sample_rate']} = {1 / sample_rate:g} s)")
+        raise ValueError(
+            f"{name['t_end']} = {t_end!r} s is out of range: shorter than one sample "
+            f"(1/{name['sample_rate']} = {1 / sample_rate:g} s)"
+        )
     steps = n_samples * every
     if steps > MAX_STEPS:
-        raise ValueError(f"{name['t_end']} = {t_end!r} s at {name['dt']} = {dt!r} s is {steps:.3g} RK4 steps per "
-                         f"configuration: more than the limit of {MAX_STEPS:.0e} (MAX_STEPS, ~4 h of a CPU core); "
-                         f"shorten {name['t_end']} or use a coarser {name['dt']}")
+        raise ValueError(
+            f"{name['t_end']} = {t_end!r} s at {name['dt']} = {dt!r} s is {steps:.3g} RK4 steps per "
+            f"configuration: more than the limit of {MAX_STEPS:.0e} (MAX_STEPS, ~4 h of a CPU core); "
+            f"shorten {name['t_end']} or use a coarser {name['dt']}"
+        )
     size = time_series_bytes(n_configs, n_samples, record_dofs)
     if size > MEMORY_BUDGET:
         what = "q, q', q'' and the channels" if record_dofs else "channels"
-        raise ValueError(f"{name['t_end']} = {t_end!r} s at {name['sample_rate']} = {sample_rate!r} Hz is "
-                         f"{n_samples} samples x {n_configs} configurations of the {what}: {size / 2**30:.3g} GiB, "
-                         f"more than the memory budget of {MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); shorten "
-                         f"{name['t_end']}, lower {name['sample_rate']} or run fewer configurations at a time")
-    if chunk_samples is not None and (isinstance(chunk_samples, bool) or not isinstance(chunk_samples, numbers.Integral)
-                                      or chunk_samples < 1):
+        raise ValueError(
+            f"{name['t_end']} = {t_end!r} s at {name['sample_rate']} = {sample_rate!r} Hz is "
+            f"{n_samples} samples x {n_configs} configurations of the {what}: {size / 2**30:.3g} GiB, "
+            f"more than the memory budget of {MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); shorten "
+            f"{name['t_end']}, lower {name['sample_rate']} or run fewer configurations at a time"
+        )
+    if chunk_samples is not None and (
+        isinstance(chunk_samples, bool) or not isinstance(chunk_samples, numbers.Integral) or chunk_samples < 1
+    ):
         raise ValueError(f"{name['chunk_samples']} = {chunk_samples!r} is out of range: must be an integer >= 1")
     return every, n_samples

@@ -44,7 +44,9 @@ def _initial_state(initial_state, n: int):
     try:
         q0, v0 = (np.broadcast_to(np.asarray(x, float), (n, 13)).copy() for x in initial_state)
     except (TypeError, ValueError):
-        raise ValueError(f"initial_state must be (q0, q0'), each of shape (13,) or ({n}, 13) [m, rad, m/s, rad/s]") from None
+        raise ValueError(
+            f"initial_state must be (q0, q0'), each of shape (13,) or ({n}, 13) [m, rad, m/s, rad/s]"
+        ) from None
     if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
         raise ValueError("initial_state must be finite")
     return q0, v0
@@ -153,8 +155,9 @@ def simulate(
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     if inner_solves not in INNER_SOLVES:
         raise ValueError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
-    every, n_samples = check_time_settings(t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs,
-                                           chunk_samples=chunk_samples)
+    every, n_samples = check_time_settings(
+        t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs, chunk_samples=chunk_samples
+    )
     start_state = None if initial_state is None else _initial_state(initial_state, n)
 
     runtime = ensure_runtime()
@@ -174,8 +177,9 @@ def simulate(
     for i, reason in screened.failures(allow_contact_loss).items():
         if status[i] == L.STATUS_CONVERGED:
             status[i] = L.STATUS_SCREENED
-            messages[i] = (f"fails the physical screen: {reason}"
-                           + (" (allow_contact_loss runs it)" if i in screened.contact_lost else ""))
+            messages[i] = f"fails the physical screen: {reason}" + (
+                " (allow_contact_loss runs it)" if i in screened.contact_lost else ""
+            )
     # 3. the start state
     if start_state is not None:
         q0, v0 = start_state
@@ -187,8 +191,16 @@ def simulate(
     dtype = runtime.dtype
     # the preload sets each bearing's load scale (the tolerances), as in the load distribution
     preloads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
-    batch = pack_batch(plist, preloads, speeds, np.zeros(n), np.full(n, not waviness),
-                       DEFAULT_TOLERANCE[runtime.precision], dtype, runtime.precision)
+    batch = pack_batch(
+        plist,
+        preloads,
+        speeds,
+        np.zeros(n),
+        np.full(n, not waviness),
+        DEFAULT_TOLERANCE[runtime.precision],
+        dtype,
+        runtime.precision,
+    )
     nb = batch.n_balls_max
     from ..kernels import _integrator as K
 
@@ -198,8 +210,8 @@ def simulate(
         drive[i, K.OMEGA] = 2 * math.pi * speeds[i] / 60
         drive[i, K.STATIC_C], drive[i, K.STATIC_S] = unbalance[0].real, unbalance[0].imag
         drive[i, K.DYNAMIC_C], drive[i, K.DYNAMIC_S] = unbalance[3].real, unbalance[3].imag
-        drive[i, K.PRE_DEFLECTION:K.PRE_DEFLECTION + 5] = pre_deflection[i]
-        drive[i, K.GRAVITY:K.GRAVITY + 13] = s.gravity_load()
+        drive[i, K.PRE_DEFLECTION : K.PRE_DEFLECTION + 5] = pre_deflection[i]
+        drive[i, K.GRAVITY : K.GRAVITY + 13] = s.gravity_load()
     arrays = dict(
         minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
         k1=np.array([s.stiffness for s in systems]),
@@ -226,19 +238,47 @@ def simulate(
         m = min(chunk_samples, n_samples - done)
         ch = np.zeros((n, m, len(CHANNELS)), dtype)
         dq = np.zeros((n, m if record_dofs else 1, K.N_RECORD), dtype)
-        kernels.advance(batch.table, batch.harmonics, batch.ball_phase, balls, ball_out, arrays["minv"], arrays["k1"],
-                        arrays["c1"], arrays["tl"], arrays["tu"], drive, arrays["interface"], q_state, v_state, float(dt), done * every,
-                        m * every, every, ch, dq, int(record_dofs), status, failures, lost,
-                        inner_solves == "one-step")
-        channels[:, done:done + m] = ch
+        kernels.advance(
+            batch.table,
+            batch.harmonics,
+            batch.ball_phase,
+            balls,
+            ball_out,
+            arrays["minv"],
+            arrays["k1"],
+            arrays["c1"],
+            arrays["tl"],
+            arrays["tu"],
+            drive,
+            arrays["interface"],
+            q_state,
+            v_state,
+            float(dt),
+            done * every,
+            m * every,
+            every,
+            ch,
+            dq,
+            int(record_dofs),
+            status,
+            failures,
+            lost,
+            inner_solves == "one-step",
+        )
+        channels[:, done : done + m] = ch
         if record_dofs:
-            dofs[:, done:done + m] = dq
+            dofs[:, done : done + m] = dq
         done += m
         if progress:
             elapsed = _time.perf_counter() - started
             eta = elapsed / done * (n_samples - done)
-            print(f"\rsimulate: {done * every * dt:8.4f} / {n_samples * every * dt:.4f} s simulated, "
-                  f"{elapsed:6.1f} s elapsed, ETA {eta:6.1f} s", end="", file=sys.stderr, flush=True)
+            print(
+                f"\rsimulate: {done * every * dt:8.4f} / {n_samples * every * dt:.4f} s simulated, "
+                f"{elapsed:6.1f} s elapsed, ETA {eta:6.1f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
     if progress:
         print(file=sys.stderr)
     wall_integration = _time.perf_counter() - started
@@ -248,8 +288,10 @@ def simulate(
     all_balls = 2 * batch.table[:, L.N_BALLS].astype(int)
     status[ran & (lost >= all_balls)] = L.STATUS_CONTACT_LOST
     # the reasons found while running (ball failures, non-finite, every contact lost)
-    messages = [L.STATUS_MESSAGES[int(c)] if c != L.STATUS_CONVERGED and m == L.STATUS_MESSAGES[L.STATUS_CONVERGED]
-                else m for c, m in zip(status, messages)]
+    messages = [
+        L.STATUS_MESSAGES[int(c)] if c != L.STATUS_CONVERGED and m == L.STATUS_MESSAGES[L.STATUS_CONVERGED] else m
+        for c, m in zip(status, messages)
+    ]
     # nothing a failed configuration computed can be trusted (one frozen mid-way, or never run, left
     # zeros behind): NaN, as in every result of it
     frozen = status != L.STATUS_CONVERGED
@@ -257,9 +299,26 @@ def simulate(
     dofs[frozen] = np.nan
     contact = (lost > 0) | np.isin(np.arange(n), list(screened.contact_lost))
     screen_text = np.array([screened.reasons.get(i, "") for i in range(n)], dtype=object)
-    return _dataset(plist, systems, speeds, channels, dofs if record_dofs else None, every * dt, status, messages,
-                    failures, lost, contact, screen_text, q_static, dt, waviness, inner_solves, allow_contact_loss,
-                    (started - wall_start, wall_integration))
+    return _dataset(
+        plist,
+        systems,
+        speeds,
+        channels,
+        dofs if record_dofs else None,
+        every * dt,
+        status,
+        messages,
+        failures,
+        lost,
+        contact,
+        screen_text,
+        q_static,
+        dt,
+        waviness,
+        inner_solves,
+        allow_contact_loss,
+        (started - wall_start, wall_integration),
+    )
 
 
 def _warm_balls(batch, systems, q0, pre_deflection, dtype):
@@ -272,33 +331,86 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
     for b in range(2):
         part = np.zeros((n, nb, L.N_WARM), dtype)
         kernels = load_distribution_kernels()
-        kernels.evaluate(batch.table, batch.harmonics, batch.ball_phase, part, np.zeros((n, nb, L.N_BALL_OUTPUTS), dtype),
-                         np.ascontiguousarray(u[:, 5 * b:5 * b + 5], dtype), 0, np.zeros((n, 5), dtype),
-                         np.zeros((n, 5, 5), dtype), np.zeros(n, np.int32), np.zeros(n, np.int32), np.zeros(n, dtype))
-        balls[:, b * nb:(b + 1) * nb] = part
+        kernels.evaluate(
+            batch.table,
+            batch.harmonics,
+            batch.ball_phase,
+            part,
+            np.zeros((n, nb, L.N_BALL_OUTPUTS), dtype),
+            np.ascontiguousarray(u[:, 5 * b : 5 * b + 5], dtype),
+            0,
+            np.zeros((n, 5), dtype),
+            np.zeros((n, 5, 5), dtype),
+            np.zeros(n, np.int32),
+            np.zeros(n, np.int32),
+            np.zeros(n, dtype),
+        )
+        balls[:, b * nb : (b + 1) * nb] = part
     return balls
 
 
-def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, messages, failures, lost, contact, screen,
-             q_static, dt, waviness, inner_solves, allow_contact_loss, wall) -> xr.Dataset:
+def _dataset(
+    plist,
+    systems,
+    speeds,
+    channels,
+    dofs,
+    sample_dt,
+    status,
+    messages,
+    failures,
+    lost,
+    contact,
+    screen,
+    q_static,
+    dt,
+    waviness,
+    inner_solves,
+    allow_contact_loss,
+    wall,
+) -> xr.Dataset:
     n, n_samples = channels.shape[:2]
     data = {
-        "channels": (("config", "time", "channel"), channels,
-                     {"long_name": "bearing-pair load on the flywheel (f_L + f_U) and interface load on the "
-                                   "fixed base (moments about interface_reference_z)",
-                      "units": "N, N m (see channel_unit)"}),
-        "status": (("config",), status, {"long_name": "0 ok; otherwise the reason (status_message): 1-3 preload "
-                                           "solve failed, 2 ball equilibria not converged, 4 non-finite (frozen), "
-                                           "5 static equilibrium failed, 6 every ball lost contact, 10 fails the "
-                                           "physical screen (not run)"}),
+        "channels": (
+            ("config", "time", "channel"),
+            channels,
+            {
+                "long_name": "bearing-pair load on the flywheel (f_L + f_U) and interface load on the "
+                "fixed base (moments about interface_reference_z)",
+                "units": "N, N m (see channel_unit)",
+            },
+        ),
+        "status": (
+            ("config",),
+            status,
+            {
+                "long_name": "0 ok; otherwise the reason (status_message): 1-3 preload "
+                "solve failed, 2 ball equilibria not converged, 4 non-finite (frozen), "
+                "5 static equilibrium failed, 6 every ball lost contact, 10 fails the "
+                "physical screen (not run)"
+            },
+        ),
         "status_message": (("config",), np.array(messages, dtype=object)),
-        "ball_failures": (("config",), failures, {"long_name": "right-hand sides with a ball equilibrium not converged"}),
-        "balls_lost_contact": (("config",), lost, {"long_name": "most balls (both bearings) with a contact "
-                                                   "below 1e-6 F_s at any right-hand side"}),
-        "contact_lost": (("config",), contact, {"long_name": "balls lost contact: during the run, or at the screen "
-                                                             "(allow_contact_loss)"}),
-        "screen": (("config",), screen, {"long_name": "what the physical screen found before the run (empty: "
-                                                      "nothing)"}),
+        "ball_failures": (
+            ("config",),
+            failures,
+            {"long_name": "right-hand sides with a ball equilibrium not converged"},
+        ),
+        "balls_lost_contact": (
+            ("config",),
+            lost,
+            {"long_name": "most balls (both bearings) with a contact below 1e-6 F_s at any right-hand side"},
+        ),
+        "contact_lost": (
+            ("config",),
+            contact,
+            {"long_name": "balls lost contact: during the run, or at the screen (allow_contact_loss)"},
+        ),
+        "screen": (
+            ("config",),
+            screen,
+            {"long_name": "what the physical screen found before the run (empty: nothing)"},
+        ),
         "q_static": (("config", "dof"), q_static, {"units": "m, rad", "long_name": "static equilibrium under gravity"}),
     }
     if dofs is not None:
@@ -317,16 +429,27 @@ def _dataset(plist, systems, speeds, channels, dofs, sample_dt, status, messages
         "gravity": ("config", [p.operation.gravity for p in plist], {"units": "m/s^2"}),
         "static_imbalance": ("config", [x.static_imbalance for x in w], {"units": "kg m"}),
         "dynamic_imbalance": ("config", [x.dynamic_imbalance for x in w], {"units": "kg m^2"}),
-        "interface_reference_z": ("config", [s.interface_reference_z for s in systems],
-                                  {"units": "m", "long_name": "height of the interface-moment reference point "
-                                                              "above the flywheel centre"}),
+        "interface_reference_z": (
+            "config",
+            [s.interface_reference_z for s in systems],
+            {"units": "m", "long_name": "height of the interface-moment reference point above the flywheel centre"},
+        ),
         "formulation": ("config", [p.model.formulation for p in plist]),
         "waviness_phase": ("config", [p.model.waviness_phase for p in plist]),
     }
-    return xr.Dataset(data, coords=coords, attrs={"title": "mwa_kernels time response", "dt_s": dt,
-                                                   "integrator": "RK4, fixed step", "waviness": int(waviness),
-                                                   "inner_solves": inner_solves,
-                                                   "allow_contact_loss": int(allow_contact_loss),
-                                                   "configs_with_contact_loss": int(np.sum(contact)),
-                                                   "wall_time_start_s": wall[0], "wall_time_integration_s": wall[1],
-                                                   "model": "docs/model.md sections 5 and 7"})
+    return xr.Dataset(
+        data,
+        coords=coords,
+        attrs={
+            "title": "mwa_kernels time response",
+            "dt_s": dt,
+            "integrator": "RK4, fixed step",
+            "waviness": int(waviness),
+            "inner_solves": inner_solves,
+            "allow_contact_loss": int(allow_contact_loss),
+            "configs_with_contact_loss": int(np.sum(contact)),
+            "wall_time_start_s": wall[0],
+            "wall_time_integration_s": wall[1],
+            "model": "docs/model.md sections 5 and 7",
+        },
+    )

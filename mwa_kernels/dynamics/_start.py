@@ -22,10 +22,13 @@ def _bearing_pair(systems, plist, q, pre_deflection, speeds):
     converged and how many balls (both bearings) lost a contact."""
     u_l, u_u = zip(*(s.bearing_displacements(qi, po) for s, qi, po in zip(systems, q, pre_deflection)))
     n = len(plist)
-    ds = bearing_force(np.concatenate([np.array(u_l), np.array(u_u)]), plist + plist,
-                       speed_rpm=np.concatenate([speeds, speeds]))
+    ds = bearing_force(
+        np.concatenate([np.array(u_l), np.array(u_u)]), plist + plist, speed_rpm=np.concatenate([speeds, speeds])
+    )
     f, k = ds.restoring_force.values, ds.stiffness.values
-    ok = (ds.status.values[:n] == 0) & (ds.status.values[n:] == 0) & np.isfinite(f).all(axis=1).reshape(2, n).all(axis=0)
+    ok = (
+        (ds.status.values[:n] == 0) & (ds.status.values[n:] == 0) & np.isfinite(f).all(axis=1).reshape(2, n).all(axis=0)
+    )
     unloaded = ds.balls_unloaded.values[:n] + ds.balls_unloaded.values[n:]
     return f[:n], f[n:], k[:n], k[n:], ok, unloaded
 
@@ -55,14 +58,40 @@ class StaticEquilibrium:
     tolerance: float
 
 
-def solve_static(systems: list[SystemModel], pre_deflection: np.ndarray, speeds_rpm: np.ndarray,
-                 tolerance: float | None = None) -> StaticEquilibrium:
+def solve_static(
+    systems: list[SystemModel], pre_deflection: np.ndarray, speeds_rpm: np.ndarray, tolerance: float | None = None
+) -> StaticEquilibrium:
     """q with K1 q = F_b(q) + F_g (Eq. 32 at rest, smooth bearings), by Newton with the bearings'
     analytic stiffness, to |residual| < ``tolerance`` (default STATIC_TOLERANCE of the runtime's
     precision) x (largest weight + preload). A configuration that fails (a ball or bearing solve, a
     singular Jacobian, no convergence in _STATIC_ITERATIONS) is reported with its reason, q left at
     its last iterate; the others go on, each stopping where it converged (its result does not depend
-    on the batch)."""
+    on the batch).
+
+    Parameters
+    ----------
+    systems : list of SystemModel
+        the configurations' models.
+    pre_deflection : numpy.ndarray
+        (n, 5) race displacement under the preload [m, rad] (``displacement`` of
+        ``solve_load_distribution``).
+    speeds_rpm : numpy.ndarray
+        (n,) wheel speeds [rpm].
+    tolerance : float or None
+        the residual tolerance relative to the load scale, in (0, 0.01); None: STATIC_TOLERANCE of the
+        runtime's precision.
+
+    Returns
+    -------
+    StaticEquilibrium
+        q (n, 13) [m, rad], the bearing stiffness there, converged, unloaded balls, the relative
+        residual and the reason of each failure.
+
+    Raises
+    ------
+    ValueError
+        ``tolerance`` not in (0, 0.01).
+    """
     if tolerance is None:
         tolerance = STATIC_TOLERANCE[ensure_runtime().precision]
     if not (isinstance(tolerance, (int, float)) and 0.0 < tolerance < 1e-2):
@@ -80,11 +109,17 @@ def solve_static(systems: list[SystemModel], pre_deflection: np.ndarray, speeds_
     for iteration in range(_STATIC_ITERATIONS):
         f_l, f_u, k_l, k_u, ok, lost = _bearing_pair(systems, plist, q, pre_deflection, speeds_rpm)
         for i in np.nonzero(~done & ~failed & ~ok)[0]:
-            reason[i] = (f"the bearings' ball or race solve fails at Newton iteration {iteration} (the bearings "
-                         "cannot carry the weight at this preload)")
+            reason[i] = (
+                f"the bearings' ball or race solve fails at Newton iteration {iteration} (the bearings "
+                "cannot carry the weight at this preload)"
+            )
         failed |= ~done & ~ok
-        residual = np.array([s.bearing_load(fl, fu) + s.gravity_load() - s.stiffness @ qi
-                             for s, fl, fu, qi in zip(systems, f_l, f_u, q)])
+        residual = np.array(
+            [
+                s.bearing_load(fl, fu) + s.gravity_load() - s.stiffness @ qi
+                for s, fl, fu, qi in zip(systems, f_l, f_u, q)
+            ]
+        )
         relative = np.where(done | failed, relative, np.abs(residual).max(axis=1) / scale)
         # a configuration stops where it converged, so its result does not depend on the batch
         newly = ~done & ~failed & (relative <= tolerance)
@@ -102,13 +137,16 @@ def solve_static(systems: list[SystemModel], pre_deflection: np.ndarray, speeds_
                 failed[i] = True
                 reason[i] = "the stiffness at the iterate is singular (the bearings hold the wheel in no direction)"
     for i in np.nonzero(~done & ~failed)[0]:
-        reason[i] = (f"no convergence in {_STATIC_ITERATIONS} Newton iterations: the residual is {relative[i]:.2g} of "
-                     f"the load scale against the tolerance {tolerance:g}")
+        reason[i] = (
+            f"no convergence in {_STATIC_ITERATIONS} Newton iterations: the residual is {relative[i]:.2g} of "
+            f"the load scale against the tolerance {tolerance:g}"
+        )
     return StaticEquilibrium(q, k_lower, k_upper, done, unloaded, relative, reason, tolerance)
 
 
-def static_equilibrium(systems: list[SystemModel], pre_deflection: np.ndarray, speeds_rpm: np.ndarray,
-                       tolerance: float | None = None):
+def static_equilibrium(
+    systems: list[SystemModel], pre_deflection: np.ndarray, speeds_rpm: np.ndarray, tolerance: float | None = None
+):
     """``solve_static`` as a tuple: q (n, 13) [m, rad], the lower/upper bearing stiffness there
     (n, 5, 5) each, ``converged`` (bool) and ``unloaded`` (balls, both bearings, with a lost contact
     at the equilibrium) per configuration.
@@ -134,8 +172,14 @@ def static_equilibrium(systems: list[SystemModel], pre_deflection: np.ndarray, s
     return s.q, s.k_lower, s.k_upper, s.converged, s.unloaded
 
 
-def steady_start(systems: list[SystemModel], q_static: np.ndarray, k_lower: np.ndarray, k_upper: np.ndarray,
-                 speeds_rpm: np.ndarray, valid: np.ndarray | None = None):
+def steady_start(
+    systems: list[SystemModel],
+    q_static: np.ndarray,
+    k_lower: np.ndarray,
+    k_upper: np.ndarray,
+    speeds_rpm: np.ndarray,
+    valid: np.ndarray | None = None,
+):
     """(q0, q0') (n, 13): the static equilibrium plus the steady response of the wheel linearised
     there to the imbalance at Omega, q = Re(X e^{i Omega t}), so that the barely damped flywheel
     modes start near their steady state instead of ringing for seconds. Configurations not ``valid``
@@ -167,7 +211,7 @@ def steady_start(systems: list[SystemModel], q_static: np.ndarray, k_lower: np.n
         if omega == 0.0 or (valid is not None and not valid[i]):
             continue
         k = s.stiffness + s.bearing_stiffness_blocks(k_lower[i], k_upper[i])
-        dynamic = -omega**2 * s.mass + 1j * omega * (s.damping + omega * s.gyroscopic) + k
+        dynamic = -(omega**2) * s.mass + 1j * omega * (s.damping + omega * s.gyroscopic) + k
         x = np.linalg.solve(dynamic, s.imbalance_amplitude(omega))
         q0[i] += x.real
         v0[i] = (1j * omega * x).real

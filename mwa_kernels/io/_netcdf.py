@@ -49,8 +49,9 @@ def atomic_output(path: str | os.PathLike) -> Iterator[str]:
             os.unlink(tmp)
 
 
-def write_dataset(ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4, unlimited: str | None = None,
-                  atomic: bool = True) -> Path:
+def write_dataset(
+    ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4, unlimited: str | None = None, atomic: bool = True
+) -> Path:
     """Write ``ds`` to ``path`` (NetCDF-4, zlib level ``compression`` on numeric variables), under a
     temporary name renamed at the end unless ``atomic`` is False; ``unlimited``: a dimension that
     ``append_dataset`` can extend later.
@@ -103,6 +104,16 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
         the file.
     dim : str
         its unlimited dimension.
+
+    Returns
+    -------
+    None
+        the file is extended in place.
+
+    Raises
+    ------
+    ValueError
+        a variable of ``ds`` along ``dim`` that the file lacks or that does not have ``dim`` first.
     """
     import netCDF4
     from xarray import conventions
@@ -118,7 +129,7 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
             data = np.asarray(var.values)
             if data.dtype.kind in "UO":  # variable-length strings
                 data = data.astype(object)
-            nc.variables[name][start:start + count, ...] = data
+            nc.variables[name][start : start + count, ...] = data
 
 
 def read_dataset(path: str | os.PathLike) -> xr.Dataset:
@@ -151,8 +162,9 @@ def read_dataset(path: str | os.PathLike) -> xr.Dataset:
         raise
     except Exception as exc:  # netCDF4 and HDF5 fail in many ways on a damaged file: say which file, one line
         detail = " ".join(str(exc).split())[:200] or type(exc).__name__
-        raise ValueError(f"{path}: not a readable NetCDF dataset (truncated, damaged or another format): "
-                         f"{detail}") from None
+        raise ValueError(
+            f"{path}: not a readable NetCDF dataset (truncated, damaged or another format): {detail}"
+        ) from None
     for name, var in out.variables.items():  # netCDF returns vlen strings as object arrays: keep them so
         if var.dtype.kind == "O" and var.size and isinstance(var.values.flat[0], bytes):
             out[name] = var.astype(str)
@@ -199,6 +211,7 @@ def dataset_summary(ds: xr.Dataset) -> str:
         channel = "bearing_Fy" if "bearing_Fy" in ds.channel.values else str(ds.channel.values[0])
         amp = ds.peak_amplitude.sel(channel=channel).median("config")
         top = amp.fillna(0).argsort().values[::-1][:8]
-        lines.append(f"  largest median peaks ({channel}): " + ", ".join(
-            f"{ds.peak.values[k]} {float(amp[k]):.3g}" for k in top))
+        lines.append(
+            f"  largest median peaks ({channel}): " + ", ".join(f"{ds.peak.values[k]} {float(amp[k]):.3g}" for k in top)
+        )
     return "\n".join(lines)

@@ -32,11 +32,17 @@ import numpy as np
 __all__ = ["Profile", "read_profile", "resolve_profile_path", "profile_directory", "ANGLE_UNITS", "LENGTH_UNITS"]
 
 #: Angle units [rad per unit].
-ANGLE_UNITS = {"rad": 1.0, "radian": 1.0, "radians": 1.0, "deg": math.pi / 180.0, "degree": math.pi / 180.0,
-               "degrees": math.pi / 180.0, "°": math.pi / 180.0}
+ANGLE_UNITS = {
+    "rad": 1.0,
+    "radian": 1.0,
+    "radians": 1.0,
+    "deg": math.pi / 180.0,
+    "degree": math.pi / 180.0,
+    "degrees": math.pi / 180.0,
+    "°": math.pi / 180.0,
+}
 #: Length units [m per unit].
-LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "micron": 1e-6, "microns": 1e-6,
-                "nm": 1e-9}
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "micron": 1e-6, "microns": 1e-6, "nm": 1e-9}
 _ANGLE_NAMES = ("angle", "theta")
 _DEVIATION_NAMES = ("deviation", "radius")
 _UNIT_IN_NAME = re.compile(r"^\s*(?P<name>[^\[\(]*?)\s*(?:[\[\(]\s*(?P<unit>[^\]\)]*?)\s*[\]\)])\s*$")
@@ -49,7 +55,18 @@ _DIRECTORY: contextvars.ContextVar[str | None] = contextvars.ContextVar("mwa_pro
 @contextlib.contextmanager
 def profile_directory(directory: str | os.PathLike) -> Iterator[None]:
     """Within this context relative profile paths are taken relative to ``directory`` (the directory of
-    the TOML file that names them)."""
+    the TOML file that names them).
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        the directory relative profile paths are taken relative to.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        the context (it yields None); leaving it restores the directory in force before.
+    """
     token = _DIRECTORY.set(os.fspath(directory))
     try:
         yield
@@ -96,31 +113,48 @@ def _split_unit(cell: str) -> tuple[str, str | None]:
     return cell.lower(), None
 
 
-def _unit_factor(source: str, where: str, column: str, header_unit: str | None, option_unit: str | None,
-                 units: dict[str, float], kind: str, option: str) -> float:
+def _unit_factor(
+    source: str,
+    where: str,
+    column: str,
+    header_unit: str | None,
+    option_unit: str | None,
+    units: dict[str, float],
+    kind: str,
+    option: str,
+) -> float:
     """The unit factor of ``column`` from its header and the option (they must agree if both are given)."""
     if header_unit is not None and option_unit is not None and header_unit != option_unit:
-        raise ValueError(f"{source}: {where}: column {column!r} is in {header_unit!r} by its header but "
-                         f"{option} = {option_unit!r}: give one or make them agree")
+        raise ValueError(
+            f"{source}: {where}: column {column!r} is in {header_unit!r} by its header but "
+            f"{option} = {option_unit!r}: give one or make them agree"
+        )
     unit = header_unit if header_unit is not None else option_unit
     if unit is None:
-        raise ValueError(f"{source}: {where}: column {column!r} has no unit: give it in the header "
-                         f"(e.g. '{column} [{'deg' if kind == 'angle' else 'um'}]') or as {option}")
+        raise ValueError(
+            f"{source}: {where}: column {column!r} has no unit: give it in the header "
+            f"(e.g. '{column} [{'deg' if kind == 'angle' else 'um'}]') or as {option}"
+        )
     if unit not in units:
-        raise ValueError(f"{source}: {where}: column {column!r} has the unit {unit!r}, which is not a {kind} unit "
-                         f"(valid: {', '.join(units)})")
+        raise ValueError(
+            f"{source}: {where}: column {column!r} has the unit {unit!r}, which is not a {kind} unit "
+            f"(valid: {', '.join(units)})"
+        )
     return units[unit]
 
 
-def _find_column(source: str, where: str, names: list[str], wanted: str | None, defaults: tuple[str, ...],
-                 what: str, option: str) -> int:
+def _find_column(
+    source: str, where: str, names: list[str], wanted: str | None, defaults: tuple[str, ...], what: str, option: str
+) -> int:
     candidates = [wanted.lower()] if wanted is not None else list(defaults)
     for cand in candidates:
         if cand in names:
             return names.index(cand)
     hint = f"a column named {' or '.join(repr(c) for c in candidates)}"
-    raise ValueError(f"{source}: {where}: no {what} column: the header has {', '.join(repr(n) for n in names)}; "
-                     f"expected {hint} (or name it with {option})")
+    raise ValueError(
+        f"{source}: {where}: no {what} column: the header has {', '.join(repr(n) for n in names)}; "
+        f"expected {hint} (or name it with {option})"
+    )
 
 
 def _delimiter(header: str) -> str | None:
@@ -137,7 +171,9 @@ def _read_csv(path: Path, angle_unit, deviation_unit, angle_column, deviation_co
             continue
         rows.append((number, text))
     if not rows:
-        raise ValueError(f"{source}: no header and no data (expected a header line such as 'angle [deg], deviation [um]')")
+        raise ValueError(
+            f"{source}: no header and no data (expected a header line such as 'angle [deg], deviation [um]')"
+        )
     header_line, header = rows[0]
     delimiter = _delimiter(header)
 
@@ -152,20 +188,25 @@ def _read_csv(path: Path, angle_unit, deviation_unit, angle_column, deviation_co
     ia = _find_column(source, where, names, angle_column, _ANGLE_NAMES, "angle", "angle_column")
     idev = _find_column(source, where, names, deviation_column, _DEVIATION_NAMES, "deviation", "deviation_column")
     fa = _unit_factor(source, where, names[ia], cells[ia][1], angle_unit, ANGLE_UNITS, "angle", "angle_unit")
-    fd = _unit_factor(source, where, names[idev], cells[idev][1], deviation_unit, LENGTH_UNITS, "length",
-                      "deviation_unit")
+    fd = _unit_factor(
+        source, where, names[idev], cells[idev][1], deviation_unit, LENGTH_UNITS, "length", "deviation_unit"
+    )
     angle, deviation, at = [], [], []
     for number, text in rows[1:]:
         fields = split(text)
         values = []
         for index, column in ((ia, names[ia]), (idev, names[idev])):
             if index >= len(fields) or not fields[index].strip():
-                raise ValueError(f"{source}: line {number}: missing the {column!r} value "
-                                 f"(the header at line {header_line} has {len(names)} columns, this line {len(fields)})")
+                raise ValueError(
+                    f"{source}: line {number}: missing the {column!r} value "
+                    f"(the header at line {header_line} has {len(names)} columns, this line {len(fields)})"
+                )
             try:
                 value = float(fields[index])
             except ValueError:
-                raise ValueError(f"{source}: line {number}: {column} = {fields[index].strip()!r} is not a number") from None
+                raise ValueError(
+                    f"{source}: line {number}: {column} = {fields[index].strip()!r} is not a number"
+                ) from None
             if not math.isfinite(value):
                 raise ValueError(f"{source}: line {number}: {column} = {fields[index].strip()} is not finite")
             values.append(value)
@@ -187,8 +228,10 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
         name = deviation_column or ("deviation" if "deviation" in ds.data_vars else None)
         if name is None:
             if len(ds.data_vars) != 1:
-                raise ValueError(f"{source}: no variable 'deviation' (it has {', '.join(map(str, ds.data_vars)) or 'none'}); "
-                                 "name it with deviation_column")
+                raise ValueError(
+                    f"{source}: no variable 'deviation' (it has {', '.join(map(str, ds.data_vars)) or 'none'}); "
+                    "name it with deviation_column"
+                )
             name = str(next(iter(ds.data_vars)))
         if name not in ds.variables:
             raise ValueError(f"{source}: no variable {name!r}")
@@ -200,11 +243,29 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
             raise ValueError(f"{source}: no angle variable {angle_name!r} (name it with angle_column)")
         ang = ds[angle_name]
         if ang.shape != dev.shape:
-            raise ValueError(f"{source}: variable {angle_name!r} has shape {ang.shape}, {name!r} {dev.shape}: must match")
-        fa = _unit_factor(source, f"variable {angle_name!r}", angle_name, ang.attrs.get("units"), angle_unit,
-                          ANGLE_UNITS, "angle", "angle_unit")
-        fd = _unit_factor(source, f"variable {name!r}", name, dev.attrs.get("units"), deviation_unit,
-                          LENGTH_UNITS, "length", "deviation_unit")
+            raise ValueError(
+                f"{source}: variable {angle_name!r} has shape {ang.shape}, {name!r} {dev.shape}: must match"
+            )
+        fa = _unit_factor(
+            source,
+            f"variable {angle_name!r}",
+            angle_name,
+            ang.attrs.get("units"),
+            angle_unit,
+            ANGLE_UNITS,
+            "angle",
+            "angle_unit",
+        )
+        fd = _unit_factor(
+            source,
+            f"variable {name!r}",
+            name,
+            dev.attrs.get("units"),
+            deviation_unit,
+            LENGTH_UNITS,
+            "length",
+            "deviation_unit",
+        )
         a, d = np.asarray(ang.values, float), np.asarray(dev.values, float)
     for values, label in ((a, angle_name), (d, name)):
         bad = ~np.isfinite(values)
@@ -214,12 +275,46 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
     return a * fa, d * fd, tuple(f"{name}[{i}]" for i in range(a.size))
 
 
-def read_profile(path: str | os.PathLike, *, angle_unit: str | None = None, deviation_unit: str | None = None,
-                 angle_column: str | None = None, deviation_column: str | None = None) -> Profile:
+def read_profile(
+    path: str | os.PathLike,
+    *,
+    angle_unit: str | None = None,
+    deviation_unit: str | None = None,
+    angle_column: str | None = None,
+    deviation_column: str | None = None,
+) -> Profile:
     """The profile in the CSV or NetCDF (``.nc``) file at ``path`` (relative paths: see
     ``profile_directory``). ``angle_unit``, ``deviation_unit`` give units the file does not (or must
     match those it does); ``angle_column``, ``deviation_column`` name the columns (CSV) or variables
-    (NetCDF) when they are not called angle and deviation. Errors name the file and line."""
+    (NetCDF) when they are not called angle and deviation. Errors name the file and line.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        the CSV or NetCDF (``.nc``, ``.nc4``, ``.netcdf``) file; relative: see ``profile_directory``.
+    angle_unit : str or None
+        the unit of the angles where the file gives none (or the one it must give); None: the file's.
+    deviation_unit : str or None
+        the unit of the deviations, likewise.
+    angle_column : str or None
+        the column (CSV) or variable (NetCDF) of the angles; None: angle.
+    deviation_column : str or None
+        the column (CSV) or variable (NetCDF) of the deviations; None: deviation.
+
+    Returns
+    -------
+    Profile
+        the angles [rad] wrapped to [0, 2 pi) and sorted, the deviations [m], the file and where in it
+        each point is (a closing point repeating the first dropped).
+
+    Raises
+    ------
+    FileNotFoundError
+        no file at ``path``.
+    ValueError
+        a file that cannot be read as a profile (named with the line), fewer than 3 points or an angle
+        repeated modulo one turn.
+    """
     path = resolve_profile_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such profile file")
@@ -227,13 +322,17 @@ def read_profile(path: str | os.PathLike, *, angle_unit: str | None = None, devi
     angle, deviation, where = reader(path, angle_unit, deviation_unit, angle_column, deviation_column)
     source = str(path)
     if angle.size < 3:
-        raise ValueError(f"{source}: {angle.size} point{'s' if angle.size != 1 else ''}: a profile needs at least 3 "
-                         "(and 2 n + 1 to fit order n)")
+        raise ValueError(
+            f"{source}: {angle.size} point{'s' if angle.size != 1 else ''}: a profile needs at least 3 "
+            "(and 2 n + 1 to fit order n)"
+        )
     wrapped = np.mod(angle, _TURN)
     wrapped[wrapped >= _TURN] = 0.0  # mod can round up to one full turn
     keep = np.ones(wrapped.size, bool)
     # a closing point one turn after the first (0 ... 360 deg) repeats it: drop it if it agrees
-    last_same = math.isclose(wrapped[-1], wrapped[0], abs_tol=1e-12) or math.isclose(abs(wrapped[-1] - wrapped[0]), _TURN, abs_tol=1e-12)
+    last_same = math.isclose(wrapped[-1], wrapped[0], abs_tol=1e-12) or math.isclose(
+        abs(wrapped[-1] - wrapped[0]), _TURN, abs_tol=1e-12
+    )
     if last_same and math.isclose(deviation[-1], deviation[0], rel_tol=1e-9, abs_tol=1e-15):
         keep[-1] = False
     order = np.argsort(wrapped[keep], kind="stable")
@@ -242,6 +341,8 @@ def read_profile(path: str | os.PathLike, *, angle_unit: str | None = None, devi
     if np.any(diffs <= 1e-12):
         k = int(np.argmax(diffs <= 1e-12))
         first, second = sorted((int(kept[k]), int(kept[k + 1])))
-        raise ValueError(f"{source}: {where[second]}: the angle {angle[second]:.9g} rad repeats that of {where[first]} "
-                         "(modulo one turn): each angle once")
+        raise ValueError(
+            f"{source}: {where[second]}: the angle {angle[second]:.9g} rad repeats that of {where[first]} "
+            "(modulo one turn): each angle once"
+        )
     return Profile(wrapped[keep], deviation[keep], source, tuple(w for w, k in zip(where, keep) if k))

@@ -5,11 +5,9 @@ Jacobian (film coupling included through the contact derivatives), backtracking 
 from the caller's warm start.
 """
 
-
-from ._taichi import ti
-
 from . import _layout as L
 from ._contact import Contact, contact, contact_force, limited_friction, search_dload
+from ._taichi import ti
 from ._waviness import BallWaviness
 
 _BALL_ITERATIONS = 100
@@ -139,8 +137,12 @@ def cold_start(prm: ti.template(), c, zeta, eta, offsets):
 @ti.func
 def _newton_step(inner_jac, outer_jac, residual):
     # dR/dv with r_inner = (-v_y, v_z), r_outer = (v_y - zeta, eta - v_z); -J^-1 R (0 if singular)
-    jac = ti.math.mat2([[-inner_jac[0, 0] - outer_jac[0, 0], inner_jac[0, 1] + outer_jac[0, 1]],
-                        [-inner_jac[1, 0] - outer_jac[1, 0], inner_jac[1, 1] + outer_jac[1, 1]]])
+    jac = ti.math.mat2(
+        [
+            [-inner_jac[0, 0] - outer_jac[0, 0], inner_jac[0, 1] + outer_jac[0, 1]],
+            [-inner_jac[1, 0] - outer_jac[1, 0], inner_jac[1, 1] + outer_jac[1, 1]],
+        ]
+    )
     step = ti.math.vec2(0.0, 0.0)
     if ti.abs(jac.determinant()) > 0.0:
         step = -(jac.inverse() @ residual)
@@ -148,8 +150,18 @@ def _newton_step(inner_jac, outer_jac, residual):
 
 
 @ti.func
-def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, tol, with_stiffness: ti.template(),
-                     one_step: ti.template()) -> Ball:
+def ball_equilibrium(
+    prm: ti.template(),
+    c,
+    zeta,
+    eta,
+    offsets,
+    v_start,
+    guess,
+    tol,
+    with_stiffness: ti.template(),
+    one_step: ti.template(),
+) -> Ball:
     """Solve R(v) = 0 (Eqs. 20-21) for one ball with race-relative displacement (zeta, eta) [m].
 
     ``offsets`` from contact_offsets; ``v_start`` the warm start [m]; ``guess`` the previous contact
@@ -182,12 +194,34 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
             step = ti.math.vec2(0.0, 0.0)
             lam = 1.0
             switched = 1
-        ci = contact(ti.math.vec2(-trial[0], trial[1]), e0, offsets[0], offsets[1], kappa,
-                     prm[c, L.K_INNER], prm[c, L.FILM_INNER], prm[c, L.FILM_CAP_INNER], prm[c, L.FILM_THIN_INNER],
-                     film_guess[0], film_guess[2], one_step)
-        co = contact(ti.math.vec2(-zeta + trial[0], eta - trial[1]), e0, offsets[2], offsets[3], kappa,
-                     prm[c, L.K_OUTER], prm[c, L.FILM_OUTER], prm[c, L.FILM_CAP_OUTER], prm[c, L.FILM_THIN_OUTER],
-                     film_guess[1], film_guess[3], one_step)
+        ci = contact(
+            ti.math.vec2(-trial[0], trial[1]),
+            e0,
+            offsets[0],
+            offsets[1],
+            kappa,
+            prm[c, L.K_INNER],
+            prm[c, L.FILM_INNER],
+            prm[c, L.FILM_CAP_INNER],
+            prm[c, L.FILM_THIN_INNER],
+            film_guess[0],
+            film_guess[2],
+            one_step,
+        )
+        co = contact(
+            ti.math.vec2(-zeta + trial[0], eta - trial[1]),
+            e0,
+            offsets[2],
+            offsets[3],
+            kappa,
+            prm[c, L.K_OUTER],
+            prm[c, L.FILM_OUTER],
+            prm[c, L.FILM_CAP_OUTER],
+            prm[c, L.FILM_THIN_OUTER],
+            film_guess[1],
+            film_guess[3],
+            one_step,
+        )
         p_i, b_i = contact_force(ci, m_i, mu, sat_i, ci.dload)
         p_o, a_o = contact_force(co, m_o, mu, sat_o, co.dload)
         residual = p_i - p_o + ti.math.vec2(fc, 0.0)  # Eqs. 20-21
@@ -234,12 +268,34 @@ def ball_equilibrium(prm: ti.template(), c, zeta, eta, offsets, v_start, guess, 
             # clearance, and a solve leaves it wherever its path did: report it on the line of its
             # groove centres (the cold start), so that the report is a function of the state alone.
             out.v = cold_start(prm, c, zeta, eta, offsets)
-            out.inner = contact(ti.math.vec2(-out.v[0], out.v[1]), e0, offsets[0], offsets[1], kappa,
-                                prm[c, L.K_INNER], prm[c, L.FILM_INNER], prm[c, L.FILM_CAP_INNER],
-                                prm[c, L.FILM_THIN_INNER], 0.0, 0.0, one_step)
-            out.outer = contact(ti.math.vec2(-zeta + out.v[0], eta - out.v[1]), e0, offsets[2], offsets[3], kappa,
-                                prm[c, L.K_OUTER], prm[c, L.FILM_OUTER], prm[c, L.FILM_CAP_OUTER],
-                                prm[c, L.FILM_THIN_OUTER], 0.0, 0.0, one_step)
+            out.inner = contact(
+                ti.math.vec2(-out.v[0], out.v[1]),
+                e0,
+                offsets[0],
+                offsets[1],
+                kappa,
+                prm[c, L.K_INNER],
+                prm[c, L.FILM_INNER],
+                prm[c, L.FILM_CAP_INNER],
+                prm[c, L.FILM_THIN_INNER],
+                0.0,
+                0.0,
+                one_step,
+            )
+            out.outer = contact(
+                ti.math.vec2(-zeta + out.v[0], eta - out.v[1]),
+                e0,
+                offsets[2],
+                offsets[3],
+                kappa,
+                prm[c, L.K_OUTER],
+                prm[c, L.FILM_OUTER],
+                prm[c, L.FILM_CAP_OUTER],
+                prm[c, L.FILM_THIN_OUTER],
+                0.0,
+                0.0,
+                one_step,
+            )
     f_o, slope_o = limited_friction(m_o, mu, sat_o, out.outer.load)
     out.tilt = prm[c, L.GROOVE_OUTER] * f_o  # Q_theta = r_go F_o (Eq. 22)
     if ti.static(one_step):

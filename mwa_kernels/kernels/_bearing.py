@@ -1,10 +1,8 @@
 """The bearing's restoring force and stiffness from its balls (docs/model.md section 4, paper Eqs. 4-5, 22-23)."""
 
-
-from ._taichi import ti
-
 from . import _layout as L
 from ._ball import ball_equilibrium, cold_start, contact_offsets
+from ._taichi import ti
 from ._waviness import WavinessClock, ball_waviness, complex_product
 
 vec5 = ti.types.vector(5, float)
@@ -26,9 +24,20 @@ class BearingState:
 
 
 @ti.func
-def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
-                  ball_out: ti.template(), c, first, u, clock: WavinessClock, warm, with_details: ti.template(),
-                  one_step: ti.template()) -> BearingState:
+def bearing_state(
+    prm: ti.template(),
+    harm: ti.template(),
+    ball_phase: ti.template(),
+    balls: ti.template(),
+    ball_out: ti.template(),
+    c,
+    first,
+    u,
+    clock: WavinessClock,
+    warm,
+    with_details: ti.template(),
+    one_step: ti.template(),
+) -> BearingState:
     """Solve every ball of configuration c at race displacement u = [u, v, w, theta_u, theta_v]
     (relative to the inner race) at the time of ``clock`` (waviness_clock: ball azimuths, waviness)
     and sum them up (Eq. 23).
@@ -60,8 +69,12 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
         eta = u[2] + r_o * (u[3] * sp - u[4] * cp) + wav.q_outer - wav.q_inner
         offsets = contact_offsets(prm, c, wav, ball_phase[c, per_ball + L.PER_BALL_RADIUS])
         v_start = ti.math.vec2(balls[c, first + j, L.WARM_V], balls[c, first + j, L.WARM_V + 1])
-        guess = ti.math.vec4(balls[c, first + j, L.WARM_DELTA], balls[c, first + j, L.WARM_DELTA + 1],
-                             balls[c, first + j, L.WARM_FILM], balls[c, first + j, L.WARM_FILM + 1])
+        guess = ti.math.vec4(
+            balls[c, first + j, L.WARM_DELTA],
+            balls[c, first + j, L.WARM_DELTA + 1],
+            balls[c, first + j, L.WARM_FILM],
+            balls[c, first + j, L.WARM_FILM + 1],
+        )
         if warm == 0:
             v_start = cold_start(prm, c, zeta, eta, offsets)
             guess = ti.math.vec4(0.0)
@@ -93,8 +106,12 @@ def bearing_state(prm: ti.template(), harm: ti.template(), ball_phase: ti.templa
         out.force[4] -= ball.tilt * cp
         if ti.static(with_details):
             k = ball.stiffness
-            out.stiffness += (k[0, 0] * a.outer_product(a) + k[0, 1] * a.outer_product(b)
-                              + k[1, 0] * b.outer_product(a) + k[1, 1] * b.outer_product(b))
+            out.stiffness += (
+                k[0, 0] * a.outer_product(a)
+                + k[0, 1] * a.outer_product(b)
+                + k[1, 0] * b.outer_product(a)
+                + k[1, 1] * b.outer_product(b)
+            )
             # Q_theta enters the tilt rows (0, 0, 0, sin phi, -cos phi) once its friction is not saturated
             kt = ball.tilt_stiffness
             tilt_row = vec5(0.0, 0.0, 0.0, sp, -cp)

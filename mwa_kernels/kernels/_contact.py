@@ -63,8 +63,9 @@ class Contact:
 
 
 @ti.func
-def contact(r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_guess, film_guess,
-            one_step: ti.template()) -> Contact:
+def contact(
+    r, e0, ld0, ldel0, kappa, stiffness, hd, h_max, delta_min, delta_guess, film_guess, one_step: ti.template()
+) -> Contact:
     """Solve the contact relation (film coupled) at displacement part ``r`` and return its state.
     ``delta_min`` = (Hd / h_max)^(1/b), the deflection above which the film thins (host-computed);
     ``delta_guess`` [m] a previous deflection (<= 0: none) and ``film_guess`` [m] the film at it

@@ -7,8 +7,8 @@ time loop runs inside the kernel; the host calls it in chunks.
 
 from . import _layout as L
 from ._bearing import bearing_state, vec5
-from ._waviness import WavinessClock, waviness_clock
 from ._taichi import ti
+from ._waviness import WavinessClock, waviness_clock
 
 vec13 = ti.types.vector(13, float)
 mat5 = ti.types.matrix(5, 5, float)
@@ -33,9 +33,25 @@ def _load_mat5(arr: ti.template(), c):
 
 
 @ti.func
-def _rhs(prm: ti.template(), harm: ti.template(), ball_phase: ti.template(), balls: ti.template(),
-         ball_out: ti.template(), minv: ti.template(), k1: ti.template(), c1: ti.template(),
-         drive: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template()):
+def _rhs(
+    prm: ti.template(),
+    harm: ti.template(),
+    ball_phase: ti.template(),
+    balls: ti.template(),
+    ball_out: ti.template(),
+    minv: ti.template(),
+    k1: ti.template(),
+    c1: ti.template(),
+    drive: ti.template(),
+    c,
+    tl,
+    tu,
+    q,
+    v,
+    t,
+    clock,
+    one_step: ti.template(),
+):
     """(q'', total bearing force on the flywheel [f_L + f_U], balls converged, balls with a lost
     contact in both bearings) at state (q, q') and
     time t (``clock`` its waviness_clock, shared by both bearings): M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32); ``c1`` holds C1 + Omega G."""
@@ -140,8 +156,25 @@ class IntegratorKernels:
                     for stage in range(4):
                         if stage != 2:  # stages 1 and 2 share the time t0 + dt / 2
                             clock = waviness_clock(prm, harm, c, ts)
-                        a, fb, ok, lost = _rhs(prm, harm, ball_phase, balls, ball_out, minv, k1, c1, drive, c, tl, tu,
-                                               qs, vs, ts, clock, one_step)
+                        a, fb, ok, lost = _rhs(
+                            prm,
+                            harm,
+                            ball_phase,
+                            balls,
+                            ball_out,
+                            minv,
+                            k1,
+                            c1,
+                            drive,
+                            c,
+                            tl,
+                            tu,
+                            qs,
+                            vs,
+                            ts,
+                            clock,
+                            one_step,
+                        )
                         if ok == 0:
                             ball_failures[c] += 1
                         lost_contact[c] = ti.max(lost_contact[c], lost)

@@ -5,7 +5,6 @@ the table as an ndarray argument, so they compile once and serve any batch size 
 speeds, formulations and waviness conventions. ``bearing/_batch.py`` fills it.
 """
 
-
 N_BALLS = 0  # number of balls N_b (stored as a float)
 COS_B0 = 1  # cos of the nominal contact angle
 SIN_B0 = 2
@@ -61,8 +60,16 @@ N_PER_BALL = 2
 
 # Per-ball outputs, the last axis of the ball table.
 BALL_OUTPUTS = (
-    "Q_inner", "Q_outer", "beta_inner", "beta_outer",
-    "delta_inner", "delta_outer", "film_inner", "film_outer", "friction_inner", "friction_outer",
+    "Q_inner",
+    "Q_outer",
+    "beta_inner",
+    "beta_outer",
+    "delta_inner",
+    "delta_outer",
+    "film_inner",
+    "film_outer",
+    "friction_inner",
+    "friction_outer",
 )
 N_BALL_OUTPUTS = len(BALL_OUTPUTS)
 
@@ -105,7 +112,7 @@ STATUS_MESSAGES = {
     STATUS_SCREENED: "fails the physical screen (dynamics/_screen.py), not run",
     STATUS_HB_NOT_CONVERGED: "harmonic balance did not converge (contacts opening or a response that is not "
     "quasi-periodic): raise [harmonic_balance] max_iterations or grid/harmonics, lower the waviness, or use "
-    "analysis = \"response\" for this configuration",
+    'analysis = "response" for this configuration',
     STATUS_HB_UNSUPPORTED: "harmonic balance does not model ball waviness yet (it needs a third torus angle, the "
-    "ball spin): use analysis = \"response\"",
+    'ball spin): use analysis = "response"',
 }

@@ -9,11 +9,9 @@ scaled residual. After convergence the kernel also takes the paper's stiffness, 
 difference of each f_k along its own u_k with the balls re-solved (the diagonal variant).
 """
 
-
-from ._taichi import ti
-
 from . import _layout as L
 from ._bearing import bearing_state, solve5, vec5
+from ._taichi import ti
 from ._waviness import waviness_clock
 
 _MAX_NEWTON = 100
@@ -155,7 +153,6 @@ class LoadDistributionKernels:
             residual[c, 0] = last_merit
             status[c] = code
 
-
     @ti.kernel
     def evaluate(
         self,
@@ -178,8 +175,20 @@ class LoadDistributionKernels:
             u = vec5(0.0)
             for i in ti.static(range(5)):
                 u[i] = displacement[c, i]
-            state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, 0, u,
-                                  waviness_clock(prm, harm, c, prm[c, L.TIME]), warm, True, False)
+            state = bearing_state(
+                prm,
+                harm,
+                ball_phase,
+                balls,
+                ball_out,
+                c,
+                0,
+                u,
+                waviness_clock(prm, harm, c, prm[c, L.TIME]),
+                warm,
+                True,
+                False,
+            )
             for i in ti.static(range(5)):
                 force[c, i] = state.force[i]
                 for k in ti.static(range(5)):

@@ -8,12 +8,10 @@ angle n phi_j + psi carries the ball in x, and each ball forms its own sums, by 
 e^{i phi_j}, without trigonometric calls.
 """
 
-
 import math
 
-from ._taichi import ti
-
 from . import _layout as L
+from ._taichi import ti
 
 vec2 = ti.math.vec2
 
@@ -95,8 +93,9 @@ def waviness_clock(prm: ti.template(), harm: ti.template(), c, t) -> WavinessClo
     """
     wc, ws, wo = prm[c, L.CAGE_SPEED], prm[c, L.SPIN_SPEED], prm[c, L.SPEED]
     spin = _expi(ws * t)
-    out = WavinessClock(cage=_expi(wc * t), slot_step=_expi(2.0 * math.pi / prm[c, L.N_BALLS]), turn=_expi(-wo * t),
-                        spin=spin)
+    out = WavinessClock(
+        cage=_expi(wc * t), slot_step=_expi(2.0 * math.pi / prm[c, L.N_BALLS]), turn=_expi(-wo * t), spin=spin
+    )
     out.ball_inner = _harmonic_sum(prm, harm, c, 4, spin)
     if prm[c, L.WAVINESS_PHASE] < 0.5:  # paper
         out.inner_p = _harmonic_sum(prm, harm, c, 0, out.cage)
@@ -112,8 +111,9 @@ def waviness_clock(prm: ti.template(), harm: ti.template(), c, t) -> WavinessClo
 
 
 @ti.func
-def ball_waviness(prm: ti.template(), harm: ti.template(), clock: WavinessClock, c, slot, ball_phase,
-                  j) -> BallWaviness:
+def ball_waviness(
+    prm: ti.template(), harm: ti.template(), clock: WavinessClock, c, slot, ball_phase, j
+) -> BallWaviness:
     """Waviness at ball ``j`` of configuration c, given its slot e^{i 2 pi j / N_b} and its own phase
     offset theta_j [rad], in the configuration's convention (see ``waviness_clock``). The ball's own
     waviness (surface BALL_OWN + j, no phase offset: its phases are its own) adds to the shared one, read

@@ -5,5 +5,14 @@ from ._harmonic import harmonic_response, imbalance_response
 from ._linearize import LinearSystem, linearize
 from ._modal import mac, quadratic_eigen
 
-__all__ = ["Campbell", "LinearSystem", "excitation_lines", "harmonic_response", "imbalance_response", "linearize",
-           "mac", "modal_analysis", "quadratic_eigen"]
+__all__ = [
+    "Campbell",
+    "LinearSystem",
+    "excitation_lines",
+    "harmonic_response",
+    "imbalance_response",
+    "linearize",
+    "mac",
+    "modal_analysis",
+    "quadratic_eigen",
+]

@@ -63,9 +63,15 @@ class Campbell:
                 for k in np.nonzero(np.sign(gap[:-1]) * np.sign(gap[1:]) < 0)[0]:
                     t = gap[k] / (gap[k] - gap[k + 1])
                     speed = rpm[k] + t * (rpm[k + 1] - rpm[k])
-                    found.append(dict(mode=int(m), line=name, speed_rpm=float(speed),
-                                      frequency_hz=float(multiple * speed / 60.0),
-                                      whirl=str(ds.whirl.values[k, m])))
+                    found.append(
+                        dict(
+                            mode=int(m),
+                            line=name,
+                            speed_rpm=float(speed),
+                            frequency_hz=float(multiple * speed / 60.0),
+                            whirl=str(ds.whirl.values[k, m]),
+                        )
+                    )
         return sorted(found, key=lambda c: (c["speed_rpm"], c["mode"]))
 
     def to_json(self) -> dict:
@@ -80,8 +86,14 @@ class Campbell:
             "crossings": self.crossings(),
         }
 
-    def plot(self, path=None, max_frequency_hz: float | None = None, lines: dict[str, float] | None = None,
-             n_modes: int | None = None, ax=None):
+    def plot(
+        self,
+        path=None,
+        max_frequency_hz: float | None = None,
+        lines: dict[str, float] | None = None,
+        n_modes: int | None = None,
+        ax=None,
+    ):
         """Frequencies against rpm up to ``max_frequency_hz`` (default 1.15 x the highest of the first
         ``n_modes`` modes at the first speed), forward (^) / backward (v) markers, excitation lines
         labelled where they leave the axes (named as in the spectra: Ω, 2Ω, IF₁ ...; of two labels
@@ -103,7 +115,7 @@ class Campbell:
         for m in range(n_modes):
             if not (f[:, m] <= top).any():
                 continue  # above the range shown: neither drawn nor in the legend
-            line, = ax.plot(rpm, f[:, m], "-", lw=1.5, label=peak_label(f"mode_{m + 1}"), color=f"C{m % 10}")
+            (line,) = ax.plot(rpm, f[:, m], "-", lw=1.5, label=peak_label(f"mode_{m + 1}"), color=f"C{m % 10}")
             for k in range(0, len(rpm), step):
                 if f[k, m] <= top:
                     ax.plot(rpm[k], f[k, m], markers[str(ds.whirl.values[k, m])], color=line.get_color(), ms=5)
@@ -131,8 +143,12 @@ class Campbell:
         ax.set_ylim(0, top)
         ax.set_xlabel("wheel speed [rpm]")
         ax.set_ylabel("damped natural frequency [Hz]")
-        ax.set_title(f"Campbell diagram ({ds.attrs['formulation']} formulation, preload {ds.attrs['preload']:g} N); "
-                     f"dotted: excitation lines", fontsize=10, pad=30 if top_labels else 6)
+        ax.set_title(
+            f"Campbell diagram ({ds.attrs['formulation']} formulation, preload {ds.attrs['preload']:g} N); "
+            f"dotted: excitation lines",
+            fontsize=10,
+            pad=30 if top_labels else 6,
+        )
         # below the axes: inside it would hide curves, at the right the line labels
         ax.legend(fontsize=7, ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.11), frameon=False)
         ax.grid(alpha=0.3)
@@ -143,22 +159,39 @@ class Campbell:
             yf = np.array([s[0] for s in side_labels]) / top
             ys = _spread(yf, 9.5 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height, 0.0, 1.0)
             for (y_line, text, p), y_text in zip(side_labels, ys):
-                t = ax.annotate(text, xy=(1.0, y_line / top), xycoords="axes fraction", xytext=(1.025, y_text),
-                                textcoords="axes fraction", ha="left", va="center", fontsize=7,
-                                annotation_clip=False, gid="line-label",
-                                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0,
-                                                relpos=(0.0, 0.5)))  # from the text's middle: clear of its neighbours
+                t = ax.annotate(
+                    text,
+                    xy=(1.0, y_line / top),
+                    xycoords="axes fraction",
+                    xytext=(1.025, y_text),
+                    textcoords="axes fraction",
+                    ha="left",
+                    va="center",
+                    fontsize=7,
+                    annotation_clip=False,
+                    gid="line-label",
+                    arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0, relpos=(0.0, 0.5)),
+                )  # from the text's middle: clear of its neighbours
                 texts.append(t)
                 power.append(p)
         if top_labels:
             xf = (np.array([t[0] for t in top_labels]) - x_lo) / (x_hi - x_lo)
             xs = _spread(xf, 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).width, 0.0, 1.0)
             for (x_line, text, p), x_text in zip(top_labels, xs):
-                t = ax.annotate(text, xy=((x_line - x_lo) / (x_hi - x_lo), 1.0), xycoords="axes fraction",
-                                xytext=(x_text, 1.015), textcoords="axes fraction", rotation=90, ha="center",
-                                va="bottom", fontsize=7, annotation_clip=False, gid="line-label",
-                                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0,
-                                                relpos=(0.5, 0.0)))
+                t = ax.annotate(
+                    text,
+                    xy=((x_line - x_lo) / (x_hi - x_lo), 1.0),
+                    xycoords="axes fraction",
+                    xytext=(x_text, 1.015),
+                    textcoords="axes fraction",
+                    rotation=90,
+                    ha="center",
+                    va="bottom",
+                    fontsize=7,
+                    annotation_clip=False,
+                    gid="line-label",
+                    arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)),
+                )
                 t.set_in_layout(False)  # the title's pad keeps their room
                 texts.append(t)
                 power.append(p)
@@ -197,16 +230,19 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
     mass = system.mass[np.ix_(keep, keep)]
     n = len(keep)
     speeds = linear.speeds
-    damping = (0.0 if undamped else 1.0) * system.damping[np.ix_(keep, keep)][None] \
-        + speeds[:, None, None] * system.gyroscopic[np.ix_(keep, keep)][None]
+    damping = (0.0 if undamped else 1.0) * system.damping[np.ix_(keep, keep)][None] + speeds[
+        :, None, None
+    ] * system.gyroscopic[np.ix_(keep, keep)][None]
     stiffness = linear.stiffness[:, keep][:, :, keep]
     lam, x = quadratic_eigen(mass, damping, stiffness)
     freqs, zetas, shapes, lams = [], [], [], []
     for s in range(len(speeds)):
         upper = np.nonzero(lam[s].imag > 0)[0]
         if upper.size != n:
-            raise RuntimeError(f"{upper.size} oscillating modes of {n} at {linear.speeds_rpm[s]} rpm: "
-                               "an overdamped or unstable linear system")
+            raise RuntimeError(
+                f"{upper.size} oscillating modes of {n} at {linear.speeds_rpm[s]} rpm: "
+                "an overdamped or unstable linear system"
+            )
         order = upper[np.argsort(lam[s, upper].imag)]
         pair_lam, pair_x = circular_pairs(lam[s, order], x[s][:, order], np.diag(mass))
         lams.append(pair_lam)
@@ -234,10 +270,18 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
             "eigenvalue_real": (("speed", "mode"), lams.real, {"units": "1/s"}),
             "eigenvalue_imag": (("speed", "mode"), lams.imag, {"units": "rad/s"}),
         },
-        coords={"speed_rpm": ("speed", linear.speeds_rpm, {"units": "rpm"}), "mode": np.arange(n),
-                "dof": list(DOF_NAMES)},
-        attrs={"formulation": system.formulation, "preload": float(system.params.operation.preload),
-               "gamma": gamma, "rigid_spindle": int(rigid_spindle),
-               "title": "mwa_kernels Campbell diagram", "model": "docs/model.md section 6"},
+        coords={
+            "speed_rpm": ("speed", linear.speeds_rpm, {"units": "rpm"}),
+            "mode": np.arange(n),
+            "dof": list(DOF_NAMES),
+        },
+        attrs={
+            "formulation": system.formulation,
+            "preload": float(system.params.operation.preload),
+            "gamma": gamma,
+            "rigid_spindle": int(rigid_spindle),
+            "title": "mwa_kernels Campbell diagram",
+            "model": "docs/model.md section 6",
+        },
     )
     return Campbell(ds)

@@ -88,8 +88,9 @@ def linearize(
     bearing = solve_load_distribution(params, speed_rpm=speeds)
     failed = np.nonzero(bearing.status.values != 0)[0]
     if failed.size:
-        raise RuntimeError(f"bearing load distribution failed at {speeds[failed]} rpm: "
-                           f"{bearing.status_message.values[failed[0]]}")
+        raise RuntimeError(
+            f"bearing load distribution failed at {speeds[failed]} rpm: {bearing.status_message.values[failed[0]]}"
+        )
     system = SystemModel.from_parameters(params)
     stiffness = system.stiffness[None] + system.bearing_stiffness_blocks(bearing.linear_stiffness.values)
     return LinearSystem(system, speeds, stiffness, bearing)

@@ -126,12 +126,12 @@ def circular_pairs(lam: np.ndarray, x: np.ndarray, mass_diagonal: np.ndarray):
     k = 0
     while k < len(lam) - 1:
         if abs(lam[k + 1] - lam[k]) <= DEGENERATE_GAP * abs(lam[k]):
-            pair = x[:, k:k + 2]
+            pair = x[:, k : k + 2]
             _, vec = np.linalg.eigh(pair.conj().T @ op @ pair)
             circles = pair @ vec  # eigh sorts ascending: the first has the larger forward sense
             circles = circles / np.linalg.norm(circles, axis=0)
             big = circles[np.argmax(np.abs(circles), axis=0), [0, 1]]
-            x[:, k:k + 2] = (circles * (np.abs(big) / big))[:, ::-1]  # backward first
+            x[:, k : k + 2] = (circles * (np.abs(big) / big))[:, ::-1]  # backward first
             k += 2
         else:
             k += 1

@@ -11,5 +11,17 @@ from ._study import plot_effect, plot_spectrum, plot_waterfall
 from ._study_maps import plot_distribution, plot_map
 from ._tolerance import plot_tolerance
 
-__all__ = ["FIGURE_KINDS", "plot_distribution", "plot_disturbance_model", "plot_effect", "plot_load_distribution",
-           "plot_map", "plot_profile", "plot_psd", "plot_spectrum", "plot_tolerance", "plot_waterfall", "study_figure"]
+__all__ = [
+    "FIGURE_KINDS",
+    "plot_distribution",
+    "plot_disturbance_model",
+    "plot_effect",
+    "plot_load_distribution",
+    "plot_map",
+    "plot_profile",
+    "plot_psd",
+    "plot_spectrum",
+    "plot_tolerance",
+    "plot_waterfall",
+    "study_figure",
+]

@@ -37,7 +37,7 @@ def plot_load_distribution(ds, labels=None, path=None, title=None, *, axes=None)
         n = int(one.n_balls)
         azimuth = np.degrees(2 * np.pi * np.arange(n) / n)
         label = labels[c] if labels is not None else f"config {c}"
-        line, = ax_q.plot(azimuth, one.Q_outer.values[:n], "o-", label=f"{label}: outer")
+        (line,) = ax_q.plot(azimuth, one.Q_outer.values[:n], "o-", label=f"{label}: outer")
         ax_q.plot(azimuth, one.Q_inner.values[:n], "s--", color=line.get_color(), label=f"{label}: inner")
         ax_b.plot(azimuth, np.degrees(one.beta_outer.values[:n]), "o-", color=line.get_color())
         ax_b.plot(azimuth, np.degrees(one.beta_inner.values[:n]), "s--", color=line.get_color())

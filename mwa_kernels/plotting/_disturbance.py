@@ -114,8 +114,17 @@ def plot_disturbance_model(model, *, family: str = "radial_force", top: int = 6,
     xfrac = (shown.h.to_numpy(float) - (h_lo - pad)) / (h_hi - h_lo + 2 * pad)
     levels = _stagger(xfrac, np.array([_text_width_frac(ax_c, t, 8) for t in texts]))
     for (_, row), text, level in zip(shown.iterrows(), texts, levels):
-        ax_c.annotate(text, xy=(row.h, row.C), xytext=(0, 5 + 10 * level), textcoords="offset points",
-                      ha="center", va="bottom", fontsize=8, color=colours[row.line], gid="line-label")
+        ax_c.annotate(
+            text,
+            xy=(row.h, row.C),
+            xytext=(0, 5 + 10 * level),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            color=colours[row.line],
+            gid="line-label",
+        )
     ax_c.set_xlabel("harmonic number h = line frequency / wheel speed frequency [-]")
     ax_c.set_ylabel(f"coefficient C of A = C Ω² [{unit_c}]")
     ax_c.set_title(f"{label}: empirical model A = C Ω², {len(table)} lines", fontsize=10)
@@ -136,21 +145,26 @@ def plot_disturbance_model(model, *, family: str = "radial_force", top: int = 6,
         used = np.asarray(amplitudes.usable.sel(line=row.line).values, bool)[order]
         ratio = np.asarray(ds["model_ratio"].sel(family=family, line=row.line).values, float)[order]
         amp_values.append(a)
-        ax_s.plot(grid, row.C * omega2, "-", lw=1.3, color=colour,
-                  label=f"{peak_label(row.line)}  h = {row.h:.4g}, C = {row.C:.3g} {unit_c}")
+        ax_s.plot(
+            grid,
+            row.C * omega2,
+            "-",
+            lw=1.3,
+            color=colour,
+            label=f"{peak_label(row.line)}  h = {row.h:.4g}, C = {row.C:.3g} {unit_c}",
+        )
         ax_s.plot(speed_all[used], a[used], "o", ms=4, color=colour)
         other = ~used & np.isfinite(a) & (a > 0)
         if other.any():
             ax_s.plot(speed_all[other], a[other], "o", ms=4, mfc="none", color=colour)
         s_used, q_used = speed_all[used], ratio[used]
-        runs = [(lo, hi, float(q_used[i:j + 1].max())) for lo, hi, i, j in _bands(s_used, q_used > factor)]
+        runs = [(lo, hi, float(q_used[i : j + 1].max())) for lo, hi, i, j in _bands(s_used, q_used > factor)]
         if runs:
             bands[row.line] = runs
     # amplified ranges as bars in a strip along the top, one row per amplified line: full-height
     # shading of several lines would hide the points
     strip = _STRIP * len(bands)
-    a_low, a_high = _log_range(np.concatenate(amp_values + [np.asarray(shown.C, float) * omega2.max()]),
-                               decades=7.0)
+    a_low, a_high = _log_range(np.concatenate(amp_values + [np.asarray(shown.C, float) * omega2.max()]), decades=7.0)
     a_low /= 2
     a_top = 10 ** (np.log10(a_low) + np.log10(a_high * 2 / a_low) / (1 - strip))
     ax_s.set_yscale("log")
@@ -158,17 +172,35 @@ def plot_disturbance_model(model, *, family: str = "radial_force", top: int = 6,
     for k, (line, runs) in enumerate(bands.items()):
         y_mid = 1 - (k + 0.5) * _STRIP
         for lo, hi, q in runs:
-            ax_s.axvspan(lo, hi, ymin=y_mid - 0.35 * _STRIP, ymax=y_mid + 0.35 * _STRIP, color=colours[line], lw=0,
-                         gid="amplified")
-            ax_s.text(hi, y_mid, f" ×{q:.0f}" if q >= 10 else f" ×{q:.2g}", transform=ax_s.get_xaxis_transform(), ha="left",
-                      va="center", fontsize=6.5, color=colours[line], clip_on=True)
+            ax_s.axvspan(
+                lo,
+                hi,
+                ymin=y_mid - 0.35 * _STRIP,
+                ymax=y_mid + 0.35 * _STRIP,
+                color=colours[line],
+                lw=0,
+                gid="amplified",
+            )
+            ax_s.text(
+                hi,
+                y_mid,
+                f" ×{q:.0f}" if q >= 10 else f" ×{q:.2g}",
+                transform=ax_s.get_xaxis_transform(),
+                ha="left",
+                va="center",
+                fontsize=6.5,
+                color=colours[line],
+                clip_on=True,
+            )
     if strip:
         ax_s.axhline(a_top / (a_top / a_low) ** strip, color="0.6", lw=0.5)
     ax_s.set_xlim(grid[0], grid[-1] * 1.02)
     ax_s.set_xlabel("wheel speed [rpm]")
     ax_s.set_ylabel(f"{label} amplitude [{unit_a}]")
-    ax_s.set_title(f"largest {len(shown)} lines: points per speed, fitted C Ω² curves; bars at the top: "
-                   f"amplified > ×{factor:g}", fontsize=10)
+    ax_s.set_title(
+        f"largest {len(shown)} lines: points per speed, fitted C Ω² curves; bars at the top: amplified > ×{factor:g}",
+        fontsize=10,
+    )
     ax_s.grid(alpha=0.3, which="major")
     from matplotlib.lines import Line2D
 

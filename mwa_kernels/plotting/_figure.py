@@ -45,9 +45,22 @@ def _one_per_value(ds, by: str):
     return ds.isel(config=np.nonzero(keep)[0])
 
 
-def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: int = 0, peak: str | None = None,
-                 by: str | None = None, x: str | None = None, y: str | None = None, limit: float | None = None,
-                 max_frequency_hz: float | None = None, cdf: bool = False, ax=None):
+def study_figure(
+    ds,
+    kind: str,
+    path,
+    *,
+    channel: str = "bearing_Fy",
+    config: int = 0,
+    peak: str | None = None,
+    by: str | None = None,
+    x: str | None = None,
+    y: str | None = None,
+    limit: float | None = None,
+    max_frequency_hz: float | None = None,
+    cdf: bool = False,
+    ax=None,
+):
     """Draw figure ``kind`` (KINDS) of dataset ``ds`` to ``path`` (None: not saved); returns the Figure.
     ``peak`` is the line an effect (comma-separated names: several), map or mc figure shows; the other
     kinds refuse it rather than ignore it, and every kind but mc refuses ``cdf``. ``ax``: the axes to
@@ -100,8 +113,10 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
         raise ValueError(f"--kind {kind} does not use --cdf (only mc does)")
     is_campbell = "frequency_hz" in ds and "mode" in ds.dims
     if (kind == "campbell") != is_campbell:
-        raise ValueError(f"--kind {kind} does not fit this dataset ({'a Campbell' if is_campbell else 'a response'} "
-                         f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, psd, effect, map or mc'})")
+        raise ValueError(
+            f"--kind {kind} does not fit this dataset ({'a Campbell' if is_campbell else 'a response'} "
+            f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, psd, effect, map or mc'})"
+        )
     from . import _study, _study_maps
     from ._study_common import channel_quantity, channel_words, peak_label
 
@@ -111,8 +126,9 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
         return Campbell(ds).plot(path, max_frequency_hz=max_frequency_hz, ax=ax)
     if kind == "waterfall":
         by = by or "speed_rpm"
-        return _study.plot_waterfall(_one_per_value(ds, by), channel, by=by, max_frequency_hz=max_frequency_hz,
-                                     ax=ax, path=path)
+        return _study.plot_waterfall(
+            _one_per_value(ds, by), channel, by=by, max_frequency_hz=max_frequency_hz, ax=ax, path=path
+        )
     if kind == "spectrum":
         return _study.plot_spectrum(ds, config, channel, max_frequency_hz=max_frequency_hz, ax=ax, path=path)
     if kind == "psd":
@@ -132,19 +148,34 @@ def study_figure(ds, kind: str, path, *, channel: str = "bearing_Fy", config: in
     if peak not in ds.peak.values:
         raise ValueError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")
     values = ds.peak_amplitude.sel(peak=peak, channel=channel)
-    unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else values.attrs.get("units", "")
-    values.attrs = {"units": unit, "long_name": f"{peak_label(peak)} line, {channel_quantity(channel)}: "
-                                                f"single-sided peak amplitude"}
+    unit = (
+        str(ds.channel_unit.sel(channel=channel).values)
+        if "channel_unit" in ds.coords
+        else values.attrs.get("units", "")
+    )
+    values.attrs = {
+        "units": unit,
+        "long_name": f"{peak_label(peak)} line, {channel_quantity(channel)}: single-sided peak amplitude",
+    }
     stats = tolerance_statistics(values.values, limit=limit)
     percentiles = {float(p): float(v) for p, v in zip(stats["percentiles"], stats["value"])}
-    intervals = {float(p): (float(lo), float(hi)) for p, lo, hi in zip(stats["percentiles"], stats["lower"],
-                                                                      stats["upper"])}
+    intervals = {
+        float(p): (float(lo), float(hi)) for p, lo, hi in zip(stats["percentiles"], stats["lower"], stats["upper"])
+    }
     exceed = None
     if stats["exceedance"] is not None:
         e = stats["exceedance"]
         exceed = (e["probability"], e["lower"], e["upper"])
     return _study_maps.plot_distribution(
-        values, percentiles=percentiles, intervals=intervals, confidence=stats["confidence"], limit=limit,
-        exceed_probability=exceed, cdf=cdf, ax=ax, path=path,
+        values,
+        percentiles=percentiles,
+        intervals=intervals,
+        confidence=stats["confidence"],
+        limit=limit,
+        exceed_probability=exceed,
+        cdf=cdf,
+        ax=ax,
+        path=path,
         title=f"{peak_label(peak)} line of the {channel_words(channel)}: {stats['n']} wheels "
-              f"({stats['n_excluded']} failed)")
+        f"({stats['n_excluded']} failed)",
+    )

@@ -8,8 +8,9 @@ import numpy as np
 from ._study_common import _axes_or_new, _finish
 
 
-def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequency_hz: float | None = None,
-             ax=None, path=None):
+def plot_psd(
+    ds, config: int = 0, channel: str = "interface_Fy", *, max_frequency_hz: float | None = None, ax=None, path=None
+):
     """One-sided PSD (log scale, left axis) and cumulative RMS over frequency (right axis) of ``channel``
     for configuration ``config`` of a dataset with ``psd`` and ``cumulative_rms`` (a study with
     spectrum.psd = true, or ``mwa simulate --psd -o``). ``ax``: the axes to draw on (default a new
@@ -42,8 +43,9 @@ def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequenc
     """
     for name in ("psd", "cumulative_rms"):
         if name not in ds:
-            raise ValueError(f"the dataset has no {name!r}: run the study with spectrum.psd = true "
-                             f"(or mwa simulate --psd -o OUT.nc)")
+            raise ValueError(
+                f"the dataset has no {name!r}: run the study with spectrum.psd = true (or mwa simulate --psd -o OUT.nc)"
+            )
     if channel not in ds.channel.values:
         raise ValueError(f"channel = {channel!r} is not in the dataset (channels: {', '.join(ds.channel.values)})")
     if not 0 <= config < ds.sizes["config"]:
@@ -64,6 +66,8 @@ def plot_psd(ds, config: int = 0, channel: str = "interface_Fy", *, max_frequenc
     right.set_ylim(bottom=0)
     speed = float(one.speed_rpm) if "speed_rpm" in one.coords else float("nan")
     attrs = ds.psd.attrs
-    ax.set_title(f"{channel} at {speed:g} rpm: Welch PSD ({attrs.get('window', '')} window, "
-                 f"{attrs.get('bin_hz', float('nan')):.3g} Hz bins) and cumulative RMS")
+    ax.set_title(
+        f"{channel} at {speed:g} rpm: Welch PSD ({attrs.get('window', '')} window, "
+        f"{attrs.get('bin_hz', float('nan')):.3g} Hz bins) and cumulative RMS"
+    )
     return _finish(fig, path)

@@ -18,16 +18,41 @@ from __future__ import annotations
 import numpy as np
 
 from ..spectra import PAPER_LINES  # the lines the paper's waterfalls and spectra show (Figs. 15-18)
-from ._study_common import (EFFECT_PEAKS, channel_words, peak_label, _amplitude_label, _axes_or_new,
-                            _check_channel, _check_input, _check_peaks, _drop_colliding, _edges, _finish, _fmt,
-                            _input_label, _inputs, _layout, _log_range, _note_below, _ok, _place_above, _pool_max,
-                            _require, _skipped_text, _spread, _value_text, _varied_inputs, _words)
-
+from ._study_common import (
+    EFFECT_PEAKS,
+    _amplitude_label,
+    _axes_or_new,
+    _check_channel,
+    _check_input,
+    _check_peaks,
+    _drop_colliding,
+    _edges,
+    _finish,
+    _fmt,
+    _input_label,
+    _inputs,
+    _layout,
+    _log_range,
+    _note_below,
+    _ok,
+    _place_above,
+    _pool_max,
+    _require,
+    _skipped_text,
+    _spread,
+    _value_text,
+    _varied_inputs,
+    _words,
+    channel_words,
+    peak_label,
+)
 
 # ----------------------------------------------------------------------------- waterfall
 
-def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_frequency_hz=None, modes=True,
-                   ax=None, path=None):
+
+def plot_waterfall(
+    ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_frequency_hz=None, modes=True, ax=None, path=None
+):
     """Waterfall of a sweep: frequency [Hz] (x) against input ``by`` (y), colour the single-sided peak
     amplitude of ``channel`` on a log scale, with the catalogue lines (``line_frequency`` against
     ``by``) drawn as thin white curves and, with ``modes``, the natural frequencies (the catalogue's
@@ -77,10 +102,16 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
         names = []
     mode_names = []
     if modes and "peak" in ds.dims and "line_frequency" in ds.variables:
-        kinds = (np.asarray(ds.peak_kind.values).astype(str) if "peak_kind" in ds.coords
-                 else np.array([""] * ds.sizes["peak"]))
-        mode_names = [str(p) for p, k in zip(ds.peak.values, kinds)
-                      if (k == "natural" or str(p).startswith("mode_")) and str(p) not in names]
+        kinds = (
+            np.asarray(ds.peak_kind.values).astype(str)
+            if "peak_kind" in ds.coords
+            else np.array([""] * ds.sizes["peak"])
+        )
+        mode_names = [
+            str(p)
+            for p, k in zip(ds.peak.values, kinds)
+            if (k == "natural" or str(p).startswith("mode_")) and str(p) not in names
+        ]
     if names:
         _require(ds, ("line_frequency",))
     if max_frequency_hz is not None and not max_frequency_hz > 0:
@@ -93,8 +124,10 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
     sub = ds.isel(config=np.nonzero(ok)[0])
     y = np.asarray(sub[by].values, float)
     if np.unique(y).size != y.size:
-        raise ValueError(f"several configurations share a value of {by!r}: a waterfall needs one spectrum per "
-                         f"value; select a sub-sweep first (e.g. ds.where(..., drop=True))")
+        raise ValueError(
+            f"several configurations share a value of {by!r}: a waterfall needs one spectrum per "
+            f"value; select a sub-sweep first (e.g. ds.where(..., drop=True))"
+        )
     order = np.argsort(y)
     sub = sub.isel(config=order)
     y = y[order]
@@ -107,12 +140,19 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
     low, high = _log_range(z, decades=6.0)
     z = np.clip(z, low, None)  # NaN stays NaN (drawn blank)
 
-    from matplotlib.colors import LogNorm
     import matplotlib.patheffects as pe
+    from matplotlib.colors import LogNorm
 
     fig, ax = _axes_or_new(ax, (9.0, 6.0))
-    mesh = ax.pcolormesh(_edges(freq), _edges(y), np.ma.masked_invalid(z), norm=LogNorm(vmin=low, vmax=high),
-                         cmap="viridis", shading="flat", rasterized=True)
+    mesh = ax.pcolormesh(
+        _edges(freq),
+        _edges(y),
+        np.ma.masked_invalid(z),
+        norm=LogNorm(vmin=low, vmax=high),
+        cmap="viridis",
+        shading="flat",
+        rasterized=True,
+    )
     cbar = fig.colorbar(mesh, ax=ax, pad=0.01)
     cbar.set_label(_amplitude_label(ds, channel))
     x_lo, x_hi = float(_edges(freq)[0]), float(_edges(freq)[-1])
@@ -139,8 +179,15 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
             continue
         is_mode = name in mode_names
         colour = "tab:orange" if is_mode else "w"
-        ax.plot(np.where(inside, lf, np.nan), y, color=colour, lw=1.0 if is_mode else 0.7,
-                ls="--" if is_mode else "-", alpha=0.9 if is_mode else 0.6, gid="mode-curve" if is_mode else None)
+        ax.plot(
+            np.where(inside, lf, np.nan),
+            y,
+            color=colour,
+            lw=1.0 if is_mode else 0.7,
+            ls="--" if is_mode else "-",
+            alpha=0.9 if is_mode else 0.6,
+            gid="mode-curve" if is_mode else None,
+        )
         last = int(np.nonzero(inside)[0][-1])
         entry = (lf[last], peak_label(name), strength(name), "tab:orange" if is_mode else "k", is_mode)
         (top if last == y.size - 1 else side).append(entry if last == y.size - 1 else (y[last],) + entry[1:])
@@ -153,10 +200,21 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
         gap = 9.5 * fig.dpi / 72.0 / frame.width  # one rotated line of 7-pt text, in axes fractions
         xs = _spread(xf, gap, 0.0, 1.0)
         for (x_line, text, p, colour, is_mode), x_text in zip(top, xs):
-            t = ax.annotate(text, xy=((x_line - x_lo) / (x_hi - x_lo), 1.0), xycoords="axes fraction",
-                            xytext=(x_text, 1.02), textcoords="axes fraction", rotation=90, ha="center", va="bottom",
-                            fontsize=7, color=colour, annotation_clip=False, gid="mode-label" if is_mode else "line-label",
-                            arrowprops=dict(arrowstyle="-", lw=0.5, color="0.4", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)))
+            t = ax.annotate(
+                text,
+                xy=((x_line - x_lo) / (x_hi - x_lo), 1.0),
+                xycoords="axes fraction",
+                xytext=(x_text, 1.02),
+                textcoords="axes fraction",
+                rotation=90,
+                ha="center",
+                va="bottom",
+                fontsize=7,
+                color=colour,
+                annotation_clip=False,
+                gid="mode-label" if is_mode else "line-label",
+                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.4", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)),
+            )
             t.set_in_layout(False)  # the title's pad keeps their room
             texts.append(t)
             power.append(p)
@@ -165,9 +223,18 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
         gap = 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height
         ys = _spread(yf, gap, 0.0, 0.97)
         for (_, text, p, colour, is_mode), y_text in zip(side, ys):
-            t = ax.text(0.995, y_text, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
-                        color="tab:orange" if is_mode else "w", path_effects=stroke,
-                        gid="mode-label" if is_mode else "line-label")
+            t = ax.text(
+                0.995,
+                y_text,
+                text,
+                transform=ax.transAxes,
+                ha="right",
+                va="bottom",
+                fontsize=7,
+                color="tab:orange" if is_mode else "w",
+                path_effects=stroke,
+                gid="mode-label" if is_mode else "line-label",
+            )
             t.set_in_layout(False)
             texts.append(t)
             power.append(p)
@@ -182,12 +249,16 @@ def plot_waterfall(ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_
     ax.set_title(title, fontsize=10, pad=42 if top else 6)
     if texts:
         removed = _drop_colliding(texts, power, _layout(fig))
-        _note_below(ax, [texts[i].get_text() for i in sorted(removed, key=lambda k: -power[k])],
-                    "lines drawn, not labelled for room")
+        _note_below(
+            ax,
+            [texts[i].get_text() for i in sorted(removed, key=lambda k: -power[k])],
+            "lines drawn, not labelled for room",
+        )
     return _finish(fig, path)
 
 
 # ----------------------------------------------------------------------------- one spectrum
+
 
 def _spectrum_title(ds, config, channel) -> str:
     """The channel in words, then the configuration: speed, formulation, the other varied inputs."""
@@ -203,8 +274,9 @@ def _spectrum_title(ds, config, channel) -> str:
     return f"{channel_words(channel)}: " + ", ".join(parts + [f"config {config}"])
 
 
-def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_floor=10.0, max_frequency_hz=None,
-                  ax=None, path=None):
+def plot_spectrum(
+    ds, config=0, channel="bearing_Fy", *, label=None, min_above_floor=10.0, max_frequency_hz=None, ax=None, path=None
+):
     """Log-amplitude spectrum of configuration ``config`` (position along ``config``) in ``channel``, with
     its identified peaks marked: the paper's lines (PAPER_LINES) and every catalogue line at least
     ``min_above_floor`` times its local floor. Labels are placed strongest first where they meet no
@@ -247,7 +319,9 @@ def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_f
     if isinstance(config, (bool, np.bool_)) or not isinstance(config, (int, np.integer)):
         raise ValueError(f"config must be an integer position along config, got {config!r}")
     if not -n_config <= config < n_config:
-        raise ValueError(f"config {config} is out of range: the dataset has {n_config} configurations (0..{n_config - 1})")
+        raise ValueError(
+            f"config {config} is out of range: the dataset has {n_config} configurations (0..{n_config - 1})"
+        )
     config = int(config) % n_config
     if max_frequency_hz is not None and not max_frequency_hz > 0:
         raise ValueError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
@@ -268,14 +342,21 @@ def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_f
     marks = []
     if "peak" in ds.dims and "peak_amplitude" in ds.variables:
         names = [str(p) for p in ds.peak.values]
-        above = (np.asarray(one.peak_above_floor.sel(channel=channel).values, float)
-                 if "peak_above_floor" in ds.variables else np.full(len(names), np.nan))
-        resolved = (np.asarray(one.peak_resolved.values, bool) if "peak_resolved" in ds.variables
-                    else np.ones(len(names), bool))
+        above = (
+            np.asarray(one.peak_above_floor.sel(channel=channel).values, float)
+            if "peak_above_floor" in ds.variables
+            else np.full(len(names), np.nan)
+        )
+        resolved = (
+            np.asarray(one.peak_resolved.values, bool) if "peak_resolved" in ds.variables else np.ones(len(names), bool)
+        )
         pf = np.asarray(one.peak_frequency.sel(channel=channel).values, float)
         pa = np.asarray(one.peak_amplitude.sel(channel=channel).values, float)
-        lf = (np.asarray(one.line_frequency.values, float) if "line_frequency" in ds.variables
-              else np.full(len(names), np.nan))
+        lf = (
+            np.asarray(one.line_frequency.values, float)
+            if "line_frequency" in ds.variables
+            else np.full(len(names), np.nan)
+        )
         for i, name in enumerate(names):
             strong = np.isfinite(above[i]) and above[i] >= min_above_floor
             if not (name in PAPER_LINES or strong):
@@ -299,8 +380,15 @@ def plot_spectrum(ds, config=0, channel="bearing_Fy", *, label=None, min_above_f
         if res.any():
             ax.plot(f[res], a[res] * 1.25, "v", ms=5, color="C3", label="identified peak")
         if (~res).any():
-            ax.plot(f[~res], a[~res] * 1.25, "v", ms=5, mfc="none", color="0.3",
-                    label="unresolved (too close to another line)")
+            ax.plot(
+                f[~res],
+                a[~res] * 1.25,
+                "v",
+                ms=5,
+                mfc="none",
+                color="0.3",
+                label="unresolved (too close to another line)",
+            )
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(_amplitude_label(ds, channel))
     ax.grid(alpha=0.3, which="major")
@@ -337,8 +425,12 @@ def _label_peaks(ax, marks, legend):
     # the last note may differ in height from the one the labels were placed with: drop what now meets
     renderer = _layout(ax.figure)
     shown = [i for i, t in enumerate(texts) if t is not None]
-    removed = _drop_colliding([texts[i] for i in shown], [items[i][3] for i in shown], renderer,
-                              obstacles=[legend.get_window_extent(renderer)])
+    removed = _drop_colliding(
+        [texts[i] for i in shown],
+        [items[i][3] for i in shown],
+        renderer,
+        obstacles=[legend.get_window_extent(renderer)],
+    )
     if removed or missing != missing_before:
         if note is not None:
             note.remove()
@@ -346,6 +438,7 @@ def _label_peaks(ax, marks, legend):
 
 
 # ----------------------------------------------------------------------------- before / after
+
 
 def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, path=None):
     """Effect of input ``by`` (the paper's Figs. 20-23): for each of its values, grouped bars of the
@@ -402,8 +495,10 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
     for v in levels:
         hit = idx[values == v]
         if hit.size != 1:
-            raise ValueError(f"{hit.size} configurations have {by} = {_fmt(v)}: plot_effect compares one configuration "
-                             f"per value; select one speed and one value of the other inputs first")
+            raise ValueError(
+                f"{hit.size} configurations have {by} = {_fmt(v)}: plot_effect compares one configuration "
+                f"per value; select one speed and one value of the other inputs first"
+            )
         picks.append(int(hit[0]))
 
     amp = np.asarray(ds.peak_amplitude.sel(channel=channel, peak=names).transpose("config", "peak").values, float)
@@ -439,8 +534,9 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
         # many values: the legend's title names the input once, each entry gives the value
         text = _value_text(ds, by, ds[by].values[c]) if n <= 4 else _fmt(ds[by].values[c])
         ax_b.bar(x + (k - (n - 1) / 2) * width, heights, width * 0.95, bottom=bar_low, color=colours[k], label=text)
-        ax_s.semilogy(freq[band], np.clip(spectra[k][band], low, None), lw=0.8, color=colours[k], alpha=0.85,
-                      label=text)
+        ax_s.semilogy(
+            freq[band], np.clip(spectra[k][band], low, None), lw=0.8, color=colours[k], alpha=0.85, label=text
+        )
         ok_peaks = np.isfinite(a) & (a > 0)
         pf = np.asarray(ds.peak_frequency.sel(channel=channel, peak=names).values, float)[c]
         ok_peaks &= np.isfinite(pf) & (pf <= f_top)
@@ -454,8 +550,13 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
     ax_b.set_ylabel(ylab)
     ax_b.set_xlabel("spectral line")
     ax_b.grid(alpha=0.3, axis="y")
-    ax_b.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-                title=None if n <= 4 else _input_label(ds, by), title_fontsize=7)
+    ax_b.legend(
+        fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        title=None if n <= 4 else _input_label(ds, by),
+        title_fontsize=7,
+    )
     ax_s.set_xlim(0.0 if freq[0] >= 0 else freq[0], f_top)
     ax_s.set_ylim(low / 2, high * 5)
     ax_s.set_xlabel("frequency [Hz]")

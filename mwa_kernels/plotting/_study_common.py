@@ -17,6 +17,7 @@ _TINY = 1e-300  # below any physical amplitude: only guards the logarithm agains
 
 # ----------------------------------------------------------------------------- helpers
 
+
 def _new_figure(figsize, nrows=1, ncols=1, **subplots_kw):
     """(figure, axes) of a new Figure with an Agg canvas of its own and constrained layout: neither
     pyplot nor a backend choice, so a caller's pyplot state and backend are left alone."""
@@ -35,7 +36,9 @@ def _axes_or_new(ax, figsize, n=1, name="ax", **subplots_kw):
         return _new_figure(figsize, n, 1, **subplots_kw)
     axes = [ax] if n == 1 and hasattr(ax, "plot") else list(ax) if np.iterable(ax) else [ax]
     if len(axes) != n or not all(hasattr(a, "plot") and hasattr(a, "figure") for a in axes):
-        raise ValueError(f"{name} = {ax!r} is not valid: must be {'one matplotlib Axes' if n == 1 else f'{n} matplotlib Axes'}")
+        raise ValueError(
+            f"{name} = {ax!r} is not valid: must be {'one matplotlib Axes' if n == 1 else f'{n} matplotlib Axes'}"
+        )
     return axes[0].figure, (axes[0] if n == 1 else axes)
 
 
@@ -66,16 +69,30 @@ def peak_label(name: str) -> str:
 
 
 # channel names in words: the quantity (by the name's last part) and where it acts (by its first part)
-_QUANTITIES = {"Fx": "lateral force X", "Fy": "lateral force Y", "Fz": "axial force Z", "Mx": "moment about X",
-               "My": "moment about Y", "Mz": "moment about Z"}
+_QUANTITIES = {
+    "Fx": "lateral force X",
+    "Fy": "lateral force Y",
+    "Fz": "axial force Z",
+    "Mx": "moment about X",
+    "My": "moment about Y",
+    "Mz": "moment about Z",
+}
 _WHERE = {"bearing": "of the bearings on the flywheel", "interface": "on the base"}
 # inputs in words where the dataset's long_name is missing or a parameter path (wheel.static_eccentricity)
-_INPUT_WORDS = {"speed_rpm": "wheel speed", "static_eccentricity": "static mass eccentricity",
-                "static_imbalance": "static imbalance", "dynamic_imbalance": "dynamic imbalance",
-                "preload": "axial preload", "gravity": "gravity", "formulation": "formulation",
-                "inner_amplitude": "inner waviness amplitude", "inner_order": "inner waviness order",
-                "outer_amplitude": "outer waviness amplitude", "outer_order": "outer waviness order",
-                "interface_reference_z": "interface-moment reference height"}
+_INPUT_WORDS = {
+    "speed_rpm": "wheel speed",
+    "static_eccentricity": "static mass eccentricity",
+    "static_imbalance": "static imbalance",
+    "dynamic_imbalance": "dynamic imbalance",
+    "preload": "axial preload",
+    "gravity": "gravity",
+    "formulation": "formulation",
+    "inner_amplitude": "inner waviness amplitude",
+    "inner_order": "inner waviness order",
+    "outer_amplitude": "outer waviness amplitude",
+    "outer_order": "outer waviness order",
+    "interface_reference_z": "interface-moment reference height",
+}
 
 
 def channel_quantity(channel: str) -> str:
@@ -209,7 +226,7 @@ def _log_range(values, decades=8.0):
     if v.size == 0:
         return 1e-12, 1.0
     high = float(v.max())
-    low = max(float(v.min()), high * 10.0 ** -decades)
+    low = max(float(v.min()), high * 10.0**-decades)
     if low >= high:
         low = high / 10.0
     return low, high
@@ -294,6 +311,7 @@ def _varied_inputs(ds):
 
 # ----------------------------------------------------------------------------- label collisions
 
+
 def _boxes_meet(a, b, pad=1.0) -> bool:
     return a.x0 < b.x1 + pad and b.x0 < a.x1 + pad and a.y0 < b.y1 + pad and b.y0 < a.y1 + pad
 
@@ -323,16 +341,24 @@ def _label_boxes(t, renderer):
 
 
 def _points_in(points, box, pad=1.0) -> bool:
-    return bool(((points[:, 0] > box.x0 - pad) & (points[:, 0] < box.x1 + pad)
-                 & (points[:, 1] > box.y0 - pad) & (points[:, 1] < box.y1 + pad)).any())
+    return bool(
+        (
+            (points[:, 0] > box.x0 - pad)
+            & (points[:, 0] < box.x1 + pad)
+            & (points[:, 1] > box.y0 - pad)
+            & (points[:, 1] < box.y1 + pad)
+        ).any()
+    )
 
 
 def _label_meets(label, taken) -> bool:
     """Whether a label (text box, leader lines) meets any of ``taken``: a text meets a text or a
     leader line; two leader lines may touch (near their points, when two lines are that close)."""
     text, leaders = label
-    return any(_boxes_meet(text, t) or any(_points_in(l, text) for l in ls) or any(_points_in(l, t) for l in leaders)
-               for t, ls in taken)
+    return any(
+        _boxes_meet(text, t) or any(_points_in(l, text) for l in ls) or any(_points_in(l, t) for l in leaders)
+        for t, ls in taken
+    )
 
 
 def _drop_colliding(texts, priority, renderer, obstacles=()):
@@ -362,9 +388,19 @@ def _place_above(ax, items, *, gid, fontsize=7, offsets=(3, 13, 23, 33, 43), obs
         x, y, text, _, colour = items[i]
         for k, off in enumerate(offsets):
             arrow = dict(arrowstyle="-", lw=0.4, color="0.55", shrinkA=0, shrinkB=1) if k else None
-            t = ax.annotate(text, xy=(x, y), xytext=(0, off), textcoords="offset points", ha="center",
-                            va="bottom", fontsize=fontsize, color=colour, gid=gid, arrowprops=arrow,
-                            annotation_clip=False)
+            t = ax.annotate(
+                text,
+                xy=(x, y),
+                xytext=(0, off),
+                textcoords="offset points",
+                ha="center",
+                va="bottom",
+                fontsize=fontsize,
+                color=colour,
+                gid=gid,
+                arrowprops=arrow,
+                annotation_clip=False,
+            )
             t.set_in_layout(False)  # placed after the layout: must not move the axes
             label = _label_boxes(t, renderer)
             box = label[0]
@@ -386,6 +422,15 @@ def _note_below(ax, names, lead, width=120):
 
     body = textwrap.fill(f"{lead}: " + ", ".join(names), width=width)
     # under the x label (whatever the tick labels' height): x in axes fraction, y from the label's box
-    return ax.annotate(body, xy=(0.0, 0.0), xycoords=("axes fraction", ax.xaxis.label), xytext=(0, -3),
-                       textcoords="offset points",
-                       ha="left", va="top", fontsize=7, color="0.25", gid="unlabelled-lines")
+    return ax.annotate(
+        body,
+        xy=(0.0, 0.0),
+        xycoords=("axes fraction", ax.xaxis.label),
+        xytext=(0, -3),
+        textcoords="offset points",
+        ha="left",
+        va="top",
+        fontsize=7,
+        color="0.25",
+        gid="unlabelled-lines",
+    )

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._study_common import (_TINY, _axes_or_new, _axis_label, _finish, _fmt, _log_range, _units)
-
+from ._study_common import _TINY, _axes_or_new, _axis_label, _finish, _fmt, _log_range, _units
 
 # ----------------------------------------------------------------------------- 2-D map
+
 
 def plot_map(amplitude_map, *, ax=None, path=None, title=None):
     """Heat map of a 2-D DataArray (dims (y, x), numeric coordinates, e.g. inner waviness amplitude
@@ -66,8 +66,14 @@ def plot_map(amplitude_map, *, ax=None, path=None, title=None):
 
     fig, ax = _axes_or_new(ax, (max(5.0, min(9.0, 2.5 + 0.6 * nx)), max(4.0, min(7.5, 1.8 + 0.45 * ny))))
     norm = LogNorm(vmin=low, vmax=high) if high > low else LogNorm(vmin=low / 2, vmax=high * 2)
-    mesh = ax.pcolormesh(np.arange(nx + 1) - 0.5, np.arange(ny + 1) - 0.5, np.ma.masked_invalid(zc), norm=norm,
-                         cmap="viridis", shading="flat")
+    mesh = ax.pcolormesh(
+        np.arange(nx + 1) - 0.5,
+        np.arange(ny + 1) - 0.5,
+        np.ma.masked_invalid(zc),
+        norm=norm,
+        cmap="viridis",
+        shading="flat",
+    )
     cbar = fig.colorbar(mesh, ax=ax, pad=0.02)
     cbar.set_label(_axis_label(amplitude_map, amplitude_map.name or "value"))
 
@@ -91,16 +97,24 @@ def plot_map(amplitude_map, *, ax=None, path=None, title=None):
                     text = f"{v:.2g}"
                     colour = "k" if v > 0 and np.log10(max(v, _TINY)) > log_mid else "w"
                 ax.text(j, i, text, ha="center", va="center", fontsize=7, color=colour, gid="cell-value")
-    ax.set_title(title if title is not None else str(amplitude_map.attrs.get("long_name") or amplitude_map.name or ""),
-                 fontsize=10)
+    ax.set_title(
+        title if title is not None else str(amplitude_map.attrs.get("long_name") or amplitude_map.name or ""),
+        fontsize=10,
+    )
     return _finish(fig, path)
 
 
 # ----------------------------------------------------------------------------- Monte Carlo distribution
 
 # one style per percentile (colour and dash both differ, so they read apart in grey print too)
-_PERCENTILE_STYLES = (("C1", "--"), ("C2", "-."), ("C4", ":"), ("C5", (0, (5, 1, 1, 1))), ("C6", (0, (1, 1))),
-                      ("C8", (0, (8, 2))))
+_PERCENTILE_STYLES = (
+    ("C1", "--"),
+    ("C2", "-."),
+    ("C4", ":"),
+    ("C5", (0, (5, 1, 1, 1))),
+    ("C6", (0, (1, 1))),
+    ("C8", (0, (8, 2))),
+)
 
 
 def _open_needs(q: float, side: str, confidence: float) -> int:
@@ -110,8 +124,19 @@ def _open_needs(q: float, side: str, confidence: float) -> int:
     return int(np.ceil(np.log((1.0 - confidence) / 2.0) / np.log(tail)))
 
 
-def plot_distribution(values, *, percentiles=None, intervals=None, confidence=None, limit=None,
-                      exceed_probability=None, cdf=False, ax=None, path=None, title=None):
+def plot_distribution(
+    values,
+    *,
+    percentiles=None,
+    intervals=None,
+    confidence=None,
+    limit=None,
+    exceed_probability=None,
+    cdf=False,
+    ax=None,
+    path=None,
+    title=None,
+):
     """Distribution of a Monte Carlo output (1-D DataArray over config; NaN, i.e. failed configurations,
     skipped and counted): a histogram, or with ``cdf`` the empirical CDF (fraction of wheels at or below
     each value). ``percentiles`` ({95.0: value, ...}) are vertical lines, each in its own colour and dash,
@@ -164,7 +189,7 @@ def plot_distribution(values, *, percentiles=None, intervals=None, confidence=No
         raise ValueError(f"plot_distribution needs a 1-D DataArray (over config), got dims {values.dims}")
     if percentiles is not None and not isinstance(percentiles, dict):
         raise ValueError(f"percentiles must be a dict {{percent: value}}, got {type(percentiles).__name__}")
-    for q in (percentiles or {}):
+    for q in percentiles or {}:
         if not 0 <= float(q) <= 100:
             raise ValueError(f"percentile {q!r} is outside 0..100")
     if intervals is not None:
@@ -191,8 +216,14 @@ def plot_distribution(values, *, percentiles=None, intervals=None, confidence=No
     if cdf:
         x = np.sort(good)
         frac = np.arange(1, x.size + 1) / x.size
-        ax.step(np.concatenate([[x[0]], x]), np.concatenate([[0.0], frac]), where="post", color="C0", lw=1.4,
-                label=f"empirical CDF, {label}")
+        ax.step(
+            np.concatenate([[x[0]], x]),
+            np.concatenate([[0.0], frac]),
+            where="post",
+            color="C0",
+            lw=1.4,
+            label=f"empirical CDF, {label}",
+        )
         ax.set_ylim(0.0, 1.05)
     else:
         n_bins = int(np.clip(np.ceil(np.sqrt(good.size)), 5, 60))
@@ -205,8 +236,10 @@ def plot_distribution(values, *, percentiles=None, intervals=None, confidence=No
         pad = 0.05 * (hi_x - lo_x if hi_x > lo_x else abs(hi_x) or 1.0)
         # an open bound's arrow needs room beyond the data to show
         open_side = [np.isnan(np.asarray((intervals or {}).get(q, (0.0, 0.0)), float)) for q, _ in items]
-        ax.set_xlim(lo_x - pad * (2.5 if any(o[0] for o in open_side) else 1.0),
-                    hi_x + pad * (2.5 if any(o[1] for o in open_side) else 1.0))
+        ax.set_xlim(
+            lo_x - pad * (2.5 if any(o[0] for o in open_side) else 1.0),
+            hi_x + pad * (2.5 if any(o[1] for o in open_side) else 1.0),
+        )
     x_lo, x_hi = ax.get_xlim()
     y_top = ax.get_ylim()[1]
     if not cdf and intervals is not None and items:  # room above the bins for one interval bar per percentile
@@ -218,10 +251,13 @@ def plot_distribution(values, *, percentiles=None, intervals=None, confidence=No
         if intervals is not None and q in intervals:
             lo, hi = (float(b) for b in intervals[q])
             open_lo, open_hi = not np.isfinite(lo), not np.isfinite(hi)
-            shown = (f"{'open' if open_lo else _fmt(lo)}, {'open' if open_hi else _fmt(hi)}")
+            shown = f"{'open' if open_lo else _fmt(lo)}, {'open' if open_hi else _fmt(hi)}"
             text += f"\n    {level} CI [{shown}]"
-            needs = [f"{side} bound open: needs n ≥ {_open_needs(q / 100, side, float(confidence))}"
-                     for side, is_open in (("lower", open_lo), ("upper", open_hi)) if is_open]
+            needs = [
+                f"{side} bound open: needs n ≥ {_open_needs(q / 100, side, float(confidence))}"
+                for side, is_open in (("lower", open_lo), ("upper", open_hi))
+                if is_open
+            ]
             if needs:
                 text += f"\n    {'; '.join(needs)} (here {good.size})"
             # the interval as a bar: at height q in the CDF, stacked under the top of the histogram
@@ -230,8 +266,13 @@ def plot_distribution(values, *, percentiles=None, intervals=None, confidence=No
             ax.plot([a, b], [y_bar, y_bar], color=colour, ls=dash, lw=2.2, solid_capstyle="butt", gid="percentile-ci")
             for end, is_open, sign in ((a, open_lo, -1), (b, open_hi, 1)):
                 if is_open:
-                    ax.annotate("", xy=(end, y_bar), xytext=(end - sign * 0.04 * (x_hi - x_lo), y_bar),
-                                arrowprops=dict(arrowstyle="->", color=colour, lw=1.5), gid="open-bound")
+                    ax.annotate(
+                        "",
+                        xy=(end, y_bar),
+                        xytext=(end - sign * 0.04 * (x_hi - x_lo), y_bar),
+                        arrowprops=dict(arrowstyle="->", color=colour, lw=1.5),
+                        gid="open-bound",
+                    )
                 else:
                     ax.plot([end], [y_bar], "|", color=colour, ms=9, mew=1.8)
             ax.plot([x], [y_bar], "o", color=colour, ms=5)

@@ -67,8 +67,15 @@ def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int 
     allowed = float(ds.attrs["allowed_exceedance"])
     floor = 0.1 / ds.attrs["wheels"]  # a log axis cannot show 0
     p = np.maximum(ds.curve_probability.values[direction], floor)
-    ax.fill_between(x, np.maximum(ds.curve_low.values[direction], floor), np.maximum(ds.curve_high.values[direction], floor),
-                    color="C0", alpha=0.25, lw=0, label=f"{ds.attrs['confidence']:.0%} {ds.attrs['interval']} interval")
+    ax.fill_between(
+        x,
+        np.maximum(ds.curve_low.values[direction], floor),
+        np.maximum(ds.curve_high.values[direction], floor),
+        color="C0",
+        alpha=0.25,
+        lw=0,
+        label=f"{ds.attrs['confidence']:.0%} {ds.attrs['interval']} interval",
+    )
     ax.plot(x, p, color="C0", label="P(exceed), first order")
     ax.axhline(allowed, color="C3", ls="--", label=f"requirement 1 - p = {allowed:.3g}")
     answer = float(ds.tolerance.values[direction, variable]) * f
@@ -83,7 +90,13 @@ def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int 
     title = f"{names[variable]}" + (f", direction {direction}" if ds.sizes["direction"] > 1 else "")
     if str(ds.binding_line.values[direction]):
         title += f"; binding {ds.binding_line.values[direction]} @ {float(ds.binding_speed_rpm[direction]):g} rpm"
-    ax.set(xscale="log", yscale="log", xlabel=f"{names[variable]} tolerance [{unit}]", ylabel="P(exceed)",
-           ylim=(floor, 1.05), title=title)
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel=f"{names[variable]} tolerance [{unit}]",
+        ylabel="P(exceed)",
+        ylim=(floor, 1.05),
+        title=title,
+    )
     ax.legend(loc="lower right", fontsize="small")
     return ax

@@ -5,14 +5,29 @@ from ._analysis import analyse_lines
 from ._fit import fit_lines, separating_window
 from ._lines import PAPER_LINES, PEAK_KINDS, line_catalogue, paper_lines
 from ._peaks import identify_peaks
+from ._sources import possible_lines, reachable_lines, restrict_to_sources, wheel_line_catalogue
 from ._spectrum import WINDOWS, WindowInfo, amplitude_spectrum, interpolation_table, waterfall, window_info
 
-from ._sources import possible_lines, reachable_lines, restrict_to_sources, wheel_line_catalogue
-
-__all__ = ["PAPER_LINES", "PEAK_KINDS", "WINDOWS", "WindowInfo", "amplitude_spectrum", "analyse_lines", "fit_lines",
-           "possible_lines", "reachable_lines", "restrict_to_sources", "wheel_line_catalogue",
-           "identify_peaks", "interpolation_table", "line_catalogue", "paper_lines", "separating_window",
-           "waterfall", "window_info"]
+__all__ = [
+    "PAPER_LINES",
+    "PEAK_KINDS",
+    "WINDOWS",
+    "WindowInfo",
+    "amplitude_spectrum",
+    "analyse_lines",
+    "fit_lines",
+    "possible_lines",
+    "reachable_lines",
+    "restrict_to_sources",
+    "wheel_line_catalogue",
+    "identify_peaks",
+    "interpolation_table",
+    "line_catalogue",
+    "paper_lines",
+    "separating_window",
+    "waterfall",
+    "window_info",
+]
 
 from ._psd import PSD_DIM, PSD_WINDOWS, cumulative_rms, power_spectral_density  # noqa: E402
 

@@ -12,8 +12,15 @@ from ._peaks import identify_peaks
 from ._spectrum import amplitude_spectrum
 
 
-def analyse_lines(settled: xr.DataArray, lines: xr.Dataset, *, window: str = "flattop", fit_window: str = "hann",
-                  separation: float = 1.0, max_frequency: float | None = None) -> xr.Dataset:
+def analyse_lines(
+    settled: xr.DataArray,
+    lines: xr.Dataset,
+    *,
+    window: str = "flattop",
+    fit_window: str = "hann",
+    separation: float = 1.0,
+    max_frequency: float | None = None,
+) -> xr.Dataset:
     """Line amplitudes of ``settled`` (config, time, channel; the window after the settling interval,
     finite: mask failed configurations before and after) for the catalogue ``lines`` (config, peak).
 
@@ -64,36 +71,58 @@ def analyse_lines(settled: xr.DataArray, lines: xr.Dataset, *, window: str = "fl
     units = settled.attrs.get("units")
     unit_attrs = {"units": units} if units is not None else {}
     separable = fit["line_separable"]
-    out = xr.Dataset({
-        "spectrum": spectrum,
-        "peak_amplitude": amplitude.assign_attrs(long_name="line amplitude, single-sided peak (joint least-squares "
-                                                 "fit at the line frequency)", **unit_attrs),
-        "peak_phase": fit["line_phase"].assign_attrs(
-            units="rad", long_name="line phase: the line is A cos(2 pi f t + phase), t the simulation time"),
-        "peak_frequency": (fit["line_frequency"] + 0 * amplitude).where(fit["line_fitted"]).assign_attrs(
-            units="Hz", long_name="line frequency (kinematics, or the linear model for natural frequencies)"),
-        "peak_floor": floor.assign_attrs(long_name="local floor: median of the spectrum of what the lines do not "
-                                         "explain, around the line outside its search band", **unit_attrs),
-        "peak_above_floor": (amplitude / floor).where(floor > 0).assign_attrs(
-            units="1", long_name="line amplitude over local floor"),
-        "line_frequency": frequency,
-        "peak_found": fit["line_fitted"].assign_attrs(units="1", long_name="line present and fitted"),
-        "peak_separable": separable.assign_attrs(
-            units="1", long_name="line separable from every other line in this window (docs/lines.md)"),
-        "peak_resolved": separable.copy().assign_attrs(units="1", long_name="same as peak_separable"),
-        "peak_unresolved_with": fit["line_neighbour"].assign_attrs(
-            long_name="nearest other line it cannot be separated from (\"\" if separable)"),
-        "peak_coincident_with": fit["line_coincident_with"].assign_attrs(
-            long_name="other lines at exactly the same frequency (one line, several names)"),
-        "peak_window_needed": fit["line_window_needed"].assign_attrs(
-            units="s", long_name="record length that separates the line from its nearest neighbour"),
-        "peak_variance_inflation": fit["line_variance_inflation"].assign_attrs(
-            units="1", long_name="fit conditioning: variance inflation by correlated neighbours (1 if orthogonal)"),
-        "fit_condition_number": fit["fit_condition_number"].assign_attrs(
-            units="1", long_name="condition number of the weighted line-fit design matrix"),
-    })
+    out = xr.Dataset(
+        {
+            "spectrum": spectrum,
+            "peak_amplitude": amplitude.assign_attrs(
+                long_name="line amplitude, single-sided peak (joint least-squares fit at the line frequency)",
+                **unit_attrs,
+            ),
+            "peak_phase": fit["line_phase"].assign_attrs(
+                units="rad", long_name="line phase: the line is A cos(2 pi f t + phase), t the simulation time"
+            ),
+            "peak_frequency": (fit["line_frequency"] + 0 * amplitude)
+            .where(fit["line_fitted"])
+            .assign_attrs(
+                units="Hz", long_name="line frequency (kinematics, or the linear model for natural frequencies)"
+            ),
+            "peak_floor": floor.assign_attrs(
+                long_name="local floor: median of the spectrum of what the lines do not "
+                "explain, around the line outside its search band",
+                **unit_attrs,
+            ),
+            "peak_above_floor": (amplitude / floor)
+            .where(floor > 0)
+            .assign_attrs(units="1", long_name="line amplitude over local floor"),
+            "line_frequency": frequency,
+            "peak_found": fit["line_fitted"].assign_attrs(units="1", long_name="line present and fitted"),
+            "peak_separable": separable.assign_attrs(
+                units="1", long_name="line separable from every other line in this window (docs/lines.md)"
+            ),
+            "peak_resolved": separable.copy().assign_attrs(units="1", long_name="same as peak_separable"),
+            "peak_unresolved_with": fit["line_neighbour"].assign_attrs(
+                long_name='nearest other line it cannot be separated from ("" if separable)'
+            ),
+            "peak_coincident_with": fit["line_coincident_with"].assign_attrs(
+                long_name="other lines at exactly the same frequency (one line, several names)"
+            ),
+            "peak_window_needed": fit["line_window_needed"].assign_attrs(
+                units="s", long_name="record length that separates the line from its nearest neighbour"
+            ),
+            "peak_variance_inflation": fit["line_variance_inflation"].assign_attrs(
+                units="1", long_name="fit conditioning: variance inflation by correlated neighbours (1 if orthogonal)"
+            ),
+            "fit_condition_number": fit["fit_condition_number"].assign_attrs(
+                units="1", long_name="condition number of the weighted line-fit design matrix"
+            ),
+        }
+    )
     out = out.transpose("config", "peak", ...)
-    out.attrs = {"fit_window": fit_window, "separation": float(separation), "window": window,
-                 "record_length_s": float(fit.attrs.get("record_length_s", float("nan"))),
-                 "resolution_hz": float(spectrum.attrs["resolution_hz"])}
+    out.attrs = {
+        "fit_window": fit_window,
+        "separation": float(separation),
+        "window": window,
+        "record_length_s": float(fit.attrs.get("record_length_s", float("nan"))),
+        "resolution_hz": float(spectrum.attrs["resolution_hz"]),
+    }
     return out

@@ -19,14 +19,19 @@ from ._spectrum import _time_step
 WEIGHTS = ("hann", "boxcar")
 _COINCIDENT_RTOL = 1e-9  # lattice points such as IF_1 and Omega-OF_1 agree to round-off, far below this
 _NORMAL_MAX_COND = 1e4  # above it the normal equations' ~eps cond^2 error (2e-8) would grow: QR instead
-_METHOD = ("joint weighted least squares of x(t) = c0 + sum_k a_k cos(2 pi f_k t) + b_k sin(2 pi f_k t) at "
-           "the catalogue frequencies (t the absolute sample times), weight scipy.signal.get_window(window, N, "
-           "fftbins=False); lines closer than separation / T fitted as one pair at their mean frequency")
+_METHOD = (
+    "joint weighted least squares of x(t) = c0 + sum_k a_k cos(2 pi f_k t) + b_k sin(2 pi f_k t) at "
+    "the catalogue frequencies (t the absolute sample times), weight scipy.signal.get_window(window, N, "
+    "fftbins=False); lines closer than separation / T fitted as one pair at their mean frequency"
+)
 
 
 def _positive(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(value) and value > 0):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not (np.isfinite(value) and value > 0)
+    ):
         raise ValueError(f"{name} = {value!r} is out of range: must be a finite number > 0")
     return float(value)
 
@@ -34,8 +39,9 @@ def _positive(value, name: str) -> float:
 def _lines(line_frequency, n_config: int | None, config_index=None):
     """line_frequency as a float (config, peak) array, the peak names and the coordinates to keep."""
     if not isinstance(line_frequency, xr.DataArray):
-        raise ValueError(f"line_frequency is a {type(line_frequency).__name__}: must be an xarray.DataArray "
-                         f"(config, peak) in Hz")
+        raise ValueError(
+            f"line_frequency is a {type(line_frequency).__name__}: must be an xarray.DataArray (config, peak) in Hz"
+        )
     dims = line_frequency.dims
     if "peak" not in dims or not set(dims) <= {"config", "peak"}:
         raise ValueError(f"line_frequency dims = {dims}: must be ('config', 'peak') or ('peak',)")
@@ -43,17 +49,25 @@ def _lines(line_frequency, n_config: int | None, config_index=None):
     if "config" not in dims:  # one catalogue for every configuration
         lf = lf.expand_dims(config=1 if n_config is None else n_config)
     elif n_config is not None and lf.sizes["config"] != n_config:
-        raise ValueError(f"line_frequency config = {lf.sizes['config']} does not match the signal's config = "
-                         f"{n_config} (1 if it has no config dim): must be the same configurations")
-    if config_index is not None and "config" in lf.indexes and \
-            not np.array_equal(np.asarray(lf.indexes["config"]), np.asarray(config_index)):
+        raise ValueError(
+            f"line_frequency config = {lf.sizes['config']} does not match the signal's config = "
+            f"{n_config} (1 if it has no config dim): must be the same configurations"
+        )
+    if (
+        config_index is not None
+        and "config" in lf.indexes
+        and not np.array_equal(np.asarray(lf.indexes["config"]), np.asarray(config_index))
+    ):
         raise ValueError("line_frequency and signal have different 'config' coordinate values: must be the same")
     try:
         hz = np.asarray(lf.transpose("config", "peak").values, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"line_frequency dtype = {lf.dtype} is not numeric: must be frequencies in Hz") from None
-    names = np.asarray(lf.indexes["peak"]).astype(str) if "peak" in lf.indexes else \
-        np.array([f"peak_{p}" for p in range(hz.shape[1])])
+    names = (
+        np.asarray(lf.indexes["peak"]).astype(str)
+        if "peak" in lf.indexes
+        else np.array([f"peak_{p}" for p in range(hz.shape[1])])
+    )
     coords = {k: v for k, v in lf.coords.items() if v.dims in (("peak",), ("config",))}
     return hz, names, coords
 
@@ -102,10 +116,10 @@ def _fit_one(t, sqrt_w, x, group_hz):
     # normal equations first (one Gram product, ~7x cheaper than a QR of the N x K design): their relative
     # error is ~eps cond^2, negligible below _NORMAL_MAX_COND; the channels are extra right-hand sides
     lam, v = np.linalg.eigh(a.T @ a)
-    if k <= n and lam[0] > lam[-1] / _NORMAL_MAX_COND ** 2:
+    if k <= n and lam[0] > lam[-1] / _NORMAL_MAX_COND**2:
         coef = v @ ((v.T @ (a.T @ y)) / lam[:, None])
         # diag((A^T A)^-1) diag(A^T A), scale-invariant; A^T A has a unit diagonal here
-        vif, cond = (v ** 2) @ (1.0 / lam), float(np.sqrt(lam[-1] / lam[0]))
+        vif, cond = (v**2) @ (1.0 / lam), float(np.sqrt(lam[-1] / lam[0]))
     else:
         # ill-conditioned (lines near 0 Hz or Nyquist, or a small separation): one QR of [A | y] gives R and
         # Q^T y without forming Q, then lstsq's cut on R's singular values keeps the solution finite
@@ -116,14 +130,21 @@ def _fit_one(t, sqrt_w, x, group_hz):
         inv = np.where(keep, 1.0 / np.where(keep, sv, 1.0), 0.0)
         coef = vt.T @ (inv[:, None] * (u.T @ r[:m, k:]))
         with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-            vif = (vt.T ** 2) @ (1.0 / sv ** 2) if m == k else np.full(k, np.inf)
+            vif = (vt.T**2) @ (1.0 / sv**2) if m == k else np.full(k, np.inf)
             cond = float(sv[0] / sv[-1]) if m == k else np.inf
     coef /= scale[:, None]
     return coef, design @ coef, vif, cond
 
 
-def fit_lines(signal: xr.DataArray, line_frequency: xr.DataArray, *, dim: str = "time", window: str = "hann",
-              separation: float = 1.0, return_residual: bool = False) -> xr.Dataset:
+def fit_lines(
+    signal: xr.DataArray,
+    line_frequency: xr.DataArray,
+    *,
+    dim: str = "time",
+    window: str = "hann",
+    separation: float = 1.0,
+    return_residual: bool = False,
+) -> xr.Dataset:
     """Amplitude and phase of every catalogue line, fitted jointly at its known frequency.
 
     signal: dims ``dim`` (uniform sample times in s, >= 16 samples), usually ``config``, and any others
@@ -181,8 +202,10 @@ def fit_lines(signal: xr.DataArray, line_frequency: xr.DataArray, *, dim: str = 
         raise ValueError(f"return_residual = {return_residual!r} is not supported: must be True or False")
     dt, n = _time_step(signal, dim)
     if dim in ("config", "peak") or "peak" in signal.dims:
-        raise ValueError(f"signal dims = {list(signal.dims)} with dim = {dim!r}: 'config' cannot be the time dim "
-                         f"and 'peak' is the output's line dim, so neither may be used that way")
+        raise ValueError(
+            f"signal dims = {list(signal.dims)} with dim = {dim!r}: 'config' cannot be the time dim "
+            f"and 'peak' is the output's line dim, so neither may be used that way"
+        )
     sig = signal if "config" in signal.dims else signal.expand_dims("config")
     n_config = sig.sizes["config"]
     hz, names, line_coords = _lines(line_frequency, n_config, sig.indexes.get("config"))
@@ -217,7 +240,7 @@ def fit_lines(signal: xr.DataArray, line_frequency: xr.DataArray, *, dim: str = 
         with threadpool_limits(limits=1, user_api="blas"):
             coef, model, vif, cond = _fit_one(t, sqrt_w, xc, group_hz)
         resid = xc - model
-        rms[c] = np.sqrt(w @ resid ** 2 / w.sum())
+        rms[c] = np.sqrt(w @ resid**2 / w.sum())
         if residual is not None:
             residual[c] = resid
         cond_out[c] = cond
@@ -244,40 +267,62 @@ def fit_lines(signal: xr.DataArray, line_frequency: xr.DataArray, *, dim: str = 
     cp = ("config", "peak")
     data = {
         "line_amplitude": (dims, amp.reshape(full), {**units, "long_name": "fitted single-sided peak amplitude"}),
-        "line_phase": (dims, phase.reshape(full),
-                       {"units": "rad", "long_name": "phase phi of A cos(2 pi f t + phi), t the time coordinate"}),
+        "line_phase": (
+            dims,
+            phase.reshape(full),
+            {"units": "rad", "long_name": "phase phi of A cos(2 pi f t + phi), t the time coordinate"},
+        ),
         "line_frequency": (cp, np.where(present, hz, np.nan), {"units": "Hz", "long_name": "line frequency fitted"}),
         "line_fitted": (cp, fitted, {"units": "1", "long_name": "line present and its configuration finite"}),
         "line_separable": (cp, separable, {"units": "1", "long_name": "no other line within separation / T"}),
         "line_neighbour": (cp, neighbour.astype(str), {"long_name": "nearest other line of its inseparable group"}),
-        "line_coincident_with": (cp, coincident.astype(str),
-                                 {"long_name": "lines at the same frequency, comma-separated"}),
-        "line_window_needed": (cp, needed, {"units": "s",
-                                            "long_name": "record length separating the nearest other line"}),
+        "line_coincident_with": (
+            cp,
+            coincident.astype(str),
+            {"long_name": "lines at the same frequency, comma-separated"},
+        ),
+        "line_window_needed": (
+            cp,
+            needed,
+            {"units": "s", "long_name": "record length separating the nearest other line"},
+        ),
         "line_variance_inflation": (cp, vif_out, {"units": "1", "long_name": "variance inflation of its pair"}),
-        "fit_condition_number": (("config",), cond_out,
-                                 {"units": "1", "long_name": "condition number of the weighted design"}),
-        "fit_residual_rms": (("config", *others), rms.reshape(n_config, *other_shape),
-                             {**units, "long_name": "weighted RMS of the fit residual"}),
+        "fit_condition_number": (
+            ("config",),
+            cond_out,
+            {"units": "1", "long_name": "condition number of the weighted design"},
+        ),
+        "fit_residual_rms": (
+            ("config", *others),
+            rms.reshape(n_config, *other_shape),
+            {**units, "long_name": "weighted RMS of the fit residual"},
+        ),
     }
     coords = {k: v for k, v in sig.coords.items() if dim not in v.dims}
     coords.update({k: v for k, v in line_coords.items() if k not in coords})
     if "peak" not in coords:
         coords["peak"] = ("peak", names)
     if residual is not None:
-        res = xr.DataArray(residual.reshape(n_config, n, *other_shape), dims=("config", dim, *others),
-                           coords={k: v for k, v in sig.coords.items()},
-                           attrs={**units, "long_name": "signal minus the fitted lines and constant"})
+        res = xr.DataArray(
+            residual.reshape(n_config, n, *other_shape),
+            dims=("config", dim, *others),
+            coords={k: v for k, v in sig.coords.items()},
+            attrs={**units, "long_name": "signal minus the fitted lines and constant"},
+        )
         res = res.transpose(*sig.dims)
         data["residual"] = res if "config" in signal.dims else res.isel(config=0, drop=True)
     name = signal.attrs.get("long_name", signal.name if signal.name is not None else "the signal")
-    attrs = {"window": window, "separation": separation, "record_length_s": record_s,
-             "long_name": f"catalogue lines fitted to {name}", "method": _METHOD}
+    attrs = {
+        "window": window,
+        "separation": separation,
+        "record_length_s": record_s,
+        "long_name": f"catalogue lines fitted to {name}",
+        "method": _METHOD,
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def separating_window(line_frequency: xr.DataArray, *, separation: float = 1.0,
-                      min_hz: float = 0.0) -> xr.DataArray:
+def separating_window(line_frequency: xr.DataArray, *, separation: float = 1.0, min_hz: float = 0.0) -> xr.DataArray:
     """Per configuration, the record length [s] = separation / (smallest distance between two distinct present
     lines) that fit_lines needs to fit every line on its own: use a record at least this long (round N up).
     Lines agreeing to 1e-9 relative are one line; pairs closer than min_hz [Hz] are ignored, like coincident
@@ -304,8 +349,11 @@ def separating_window(line_frequency: xr.DataArray, *, separation: float = 1.0,
         a separation <= 0 or a negative min_hz.
     """
     separation = _positive(separation, "separation")
-    if isinstance(min_hz, bool) or not isinstance(min_hz, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(min_hz) and min_hz >= 0):
+    if (
+        isinstance(min_hz, bool)
+        or not isinstance(min_hz, (int, float, np.integer, np.floating))
+        or not (np.isfinite(min_hz) and min_hz >= 0)
+    ):
         raise ValueError(f"min_hz = {min_hz!r} is out of range: must be a finite number >= 0 Hz")
     hz, _, coords = _lines(line_frequency, None)
     out = np.full(hz.shape[0], np.nan)
@@ -315,6 +363,14 @@ def separating_window(line_frequency: xr.DataArray, *, separation: float = 1.0,
         apart = (d > _COINCIDENT_RTOL * np.maximum(f[:, None], f[None, :])) & (d >= min_hz)
         if apart.any():
             out[c] = separation / d[apart].min()
-    return xr.DataArray(out, dims="config", coords={k: v for k, v in coords.items() if v.dims == ("config",)},
-                        attrs={"units": "s", "long_name": "record length separating every pair of lines",
-                               "separation": separation, "min_hz": float(min_hz)})
+    return xr.DataArray(
+        out,
+        dims="config",
+        coords={k: v for k, v in coords.items() if v.dims == ("config",)},
+        attrs={
+            "units": "s",
+            "long_name": "record length separating every pair of lines",
+            "separation": separation,
+            "min_hz": float(min_hz),
+        },
+    )

@@ -44,8 +44,10 @@ def paper_lines(catalogue: xr.Dataset | None = None):
         return list(PAPER_LINES)
     missing = [n for n in PAPER_LINES if n not in catalogue.indexes["peak"]]
     if missing:
-        raise ValueError(f"catalogue lacks paper lines {missing}: build it with inner_orders >= 7, "
-                         f"outer_orders >= 8 and combinations=True")
+        raise ValueError(
+            f"catalogue lacks paper lines {missing}: build it with inner_orders >= 7, "
+            f"outer_orders >= 8 and combinations=True"
+        )
     return catalogue.sel(peak=list(PAPER_LINES))
 
 
@@ -58,8 +60,10 @@ def _frequency(value, name: str, allow_nan: bool = False) -> np.ndarray:
     bad |= a < 0
     if np.any(bad):
         first = a[bad].flat[0]
-        raise ValueError(f"{name} = {first} Hz is out of range: must be finite and >= 0"
-                         + (" (NaN allowed for an absent line)" if allow_nan else ""))
+        raise ValueError(
+            f"{name} = {first} Hz is out of range: must be finite and >= 0"
+            + (" (NaN allowed for an absent line)" if allow_nan else "")
+        )
     return a
 
 
@@ -76,9 +80,18 @@ def _config_coords(*arrays) -> dict:
     return {}
 
 
-def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_orders: int = 12,
-                   spin_orders: int = 2, combinations: bool = True, natural_hz=None,
-                   extra: Mapping[str, object] | None = None) -> xr.Dataset:
+def line_catalogue(
+    speed_hz,
+    cage_hz,
+    spin_hz,
+    *,
+    inner_orders: int = 12,
+    outer_orders: int = 12,
+    spin_orders: int = 2,
+    combinations: bool = True,
+    natural_hz=None,
+    extra: Mapping[str, object] | None = None,
+) -> xr.Dataset:
     """Expected line frequencies [Hz] for each configuration.
 
     speed_hz Omega / 2 pi, cage_hz omega_c / 2 pi, spin_hz omega_s / 2 pi [Hz]: scalars or 1-D over
@@ -126,15 +139,19 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
         negative or non-finite frequencies, shapes that do not broadcast, orders out of [0, 1000], a
         cage faster than the wheel, a duplicate extra name.
     """
-    orders = {n: _order(v, n) for n, v in
-              (("inner_orders", inner_orders), ("outer_orders", outer_orders), ("spin_orders", spin_orders))}
+    orders = {
+        n: _order(v, n)
+        for n, v in (("inner_orders", inner_orders), ("outer_orders", outer_orders), ("spin_orders", spin_orders))
+    }
     coords = _config_coords(speed_hz, cage_hz, spin_hz)
     f, fc, fs = (_frequency(v, n) for v, n in ((speed_hz, "speed_hz"), (cage_hz, "cage_hz"), (spin_hz, "spin_hz")))
     try:
         f, fc, fs = (np.atleast_1d(a) for a in np.broadcast_arrays(f, fc, fs))
     except ValueError:
-        raise ValueError(f"speed_hz, cage_hz, spin_hz shapes {np.shape(f)}, {np.shape(fc)}, {np.shape(fs)} "
-                         f"do not broadcast: must be scalars or 1-D over the same configurations") from None
+        raise ValueError(
+            f"speed_hz, cage_hz, spin_hz shapes {np.shape(f)}, {np.shape(fc)}, {np.shape(fs)} "
+            f"do not broadcast: must be scalars or 1-D over the same configurations"
+        ) from None
     if f.ndim != 1:
         raise ValueError(f"speed_hz shape = {f.shape} is not supported: must be a scalar or 1-D over configs")
     if np.any(fc > f):
@@ -149,8 +166,9 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
         kinds.append(kind)
         order_list.append(order)
         lattice.append(point or (0, 0, 0))
-        values.append(np.broadcast_to(np.abs(point[0] * fc + point[1] * fo + point[2] * fs)
-                                      if point else value, (n_config,)))
+        values.append(
+            np.broadcast_to(np.abs(point[0] * fc + point[1] * fo + point[2] * fs) if point else value, (n_config,))
+        )
 
     add("Omega", "rotation", 1, (1, 1, 0))  # Omega = f_c + f_o
     add("2Omega", "rotation", 2, (2, 2, 0))
@@ -171,32 +189,53 @@ def line_catalogue(speed_hz, cage_hz, spin_hz, *, inner_orders: int = 12, outer_
     if natural_hz is not None:
         nat = _frequency(natural_hz, "natural_hz", allow_nan=True)
         if nat.ndim != 2 or nat.shape[0] not in (1, n_config):
-            raise ValueError(f"natural_hz shape = {nat.shape} is not supported: must be (config, mode) with "
-                             f"{n_config} configs")
+            raise ValueError(
+                f"natural_hz shape = {nat.shape} is not supported: must be (config, mode) with {n_config} configs"
+            )
         for p in range(nat.shape[1]):
             add(f"mode_{p + 1}", "natural", p + 1, value=nat[:, p])
     for name, value in (extra or {}).items():
         if not isinstance(name, str) or not name or name in names:
-            raise ValueError(f"extra line name = {name!r} is not allowed: must be a new non-empty string "
-                             f"(not one of the catalogue's names)")
+            raise ValueError(
+                f"extra line name = {name!r} is not allowed: must be a new non-empty string "
+                f"(not one of the catalogue's names)"
+            )
         a = _frequency(value, f"extra[{name!r}]")
         if a.ndim > 1 or a.size not in (1, n_config):
-            raise ValueError(f"extra[{name!r}] shape = {a.shape} is not supported: must be a scalar or "
-                             f"1-D over {n_config} configs")
+            raise ValueError(
+                f"extra[{name!r}] shape = {a.shape} is not supported: must be a scalar or 1-D over {n_config} configs"
+            )
         add(name, "extra", 0, value=a.reshape(-1))
-    line = xr.DataArray(np.stack(values, axis=1).astype(float), dims=("config", "peak"),
-                        attrs={"units": "Hz", "long_name": "expected line frequency"})
+    line = xr.DataArray(
+        np.stack(values, axis=1).astype(float),
+        dims=("config", "peak"),
+        attrs={"units": "Hz", "long_name": "expected line frequency"},
+    )
     peak_coords = {
         "peak": ("peak", np.array(names), {"long_name": "line name"}),
         "peak_kind": ("peak", np.array(kinds), {"long_name": "line family", "allowed": ", ".join(PEAK_KINDS)}),
-        "peak_order": ("peak", np.array(order_list, dtype=np.int64),
-                       {"units": "1", "long_name": "harmonic or mode order (0: not applicable)"}),
+        "peak_order": (
+            "peak",
+            np.array(order_list, dtype=np.int64),
+            {"units": "1", "long_name": "harmonic or mode order (0: not applicable)"},
+        ),
     }
     lattice_names = ("cage", "outer", "spin")
     for axis, (key, label) in enumerate(zip(lattice_names, ("f_c", "f_o = f - f_c", "f_s"))):
-        peak_coords[f"peak_{key}_order"] = ("peak", np.array([x[axis] for x in lattice], dtype=np.int64),
-                                            {"units": "1", "long_name": f"multiple of {label} in the line "
-                                             "frequency |p f_c + q f_o + s f_s| (0 for natural and extra lines)"})
-    return xr.Dataset({"line_frequency": line}, coords={**coords, **peak_coords},
-                      attrs={"description": "expected spectral lines of a wavy-bearing wheel",
-                             "source": "docs/model.md sections 1 and 8; Wang et al. (2017) Eqs. 47-48"})
+        peak_coords[f"peak_{key}_order"] = (
+            "peak",
+            np.array([x[axis] for x in lattice], dtype=np.int64),
+            {
+                "units": "1",
+                "long_name": f"multiple of {label} in the line "
+                "frequency |p f_c + q f_o + s f_s| (0 for natural and extra lines)",
+            },
+        )
+    return xr.Dataset(
+        {"line_frequency": line},
+        coords={**coords, **peak_coords},
+        attrs={
+            "description": "expected spectral lines of a wavy-bearing wheel",
+            "source": "docs/model.md sections 1 and 8; Wang et al. (2017) Eqs. 47-48",
+        },
+    )

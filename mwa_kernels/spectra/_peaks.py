@@ -29,10 +29,15 @@ def _check_inputs(spectrum, lines):
             raise ValueError(f"spectrum has no 'config' dim but lines have config = {n_lines}: must match")
         spectrum = spectrum.expand_dims("config")
     if spectrum.sizes["config"] != n_lines:
-        raise ValueError(f"spectrum config = {spectrum.sizes['config']} does not match lines config = "
-                         f"{n_lines}: must be the same configurations")
-    if "config" in spectrum.indexes and "config" in lines.indexes and \
-            not np.array_equal(spectrum.indexes["config"], lines.indexes["config"]):
+        raise ValueError(
+            f"spectrum config = {spectrum.sizes['config']} does not match lines config = "
+            f"{n_lines}: must be the same configurations"
+        )
+    if (
+        "config" in spectrum.indexes
+        and "config" in lines.indexes
+        and not np.array_equal(spectrum.indexes["config"], lines.indexes["config"])
+    ):
         raise ValueError("spectrum and lines have different 'config' coordinate values: must be the same")
     freq = np.asarray(spectrum["frequency"].values, dtype=float)
     bin_hz = float(freq[1] - freq[0])
@@ -70,8 +75,9 @@ def _unresolved(freq_hz, found, names, resolution_hz):
     return resolved, text.astype(str), close.sum(axis=2).astype(np.int16)
 
 
-def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: float | None = None,
-                   floor_bins: int = 25) -> xr.Dataset:
+def identify_peaks(
+    spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: float | None = None, floor_bins: int = 25
+) -> xr.Dataset:
     """Measure every catalogue line in ``spectrum`` (from amplitude_spectrum; dims config, frequency and
     any others, e.g. channel) for each config and other index.
 
@@ -116,8 +122,9 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
     if isinstance(floor_bins, bool) or not isinstance(floor_bins, (int, np.integer)) or floor_bins < 3:
         raise ValueError(f"floor_bins = {floor_bins!r} is out of range: must be an integer >= 3")
     if not (np.isfinite(search_bins) and 0.5 <= search_bins <= floor_bins - 1):
-        raise ValueError(f"search_bins = {search_bins!r} is out of range: must be in [0.5, floor_bins - 1 = "
-                         f"{floor_bins - 1}] bins")
+        raise ValueError(
+            f"search_bins = {search_bins!r} is out of range: must be in [0.5, floor_bins - 1 = {floor_bins - 1}] bins"
+        )
     others = [d for d in spectrum.dims if d not in ("config", "frequency")]
     arr = spectrum.transpose("config", "frequency", *others)
     x = np.asarray(arr.values, dtype=float).reshape(arr.sizes["config"], freq.size, -1)
@@ -163,8 +170,11 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
     ratio = np.full_like(amp, np.nan)
     np.divide(amp, floor, out=ratio, where=floor > 0)
     ratio[(floor == 0) & (amp > 0)] = np.inf
-    names = np.asarray(lines.indexes["peak"]).astype(str) if "peak" in lines.indexes else \
-        np.array([f"peak_{p}" for p in range(n_peak)])
+    names = (
+        np.asarray(lines.indexes["peak"]).astype(str)
+        if "peak" in lines.indexes
+        else np.array([f"peak_{p}" for p in range(n_peak)])
+    )
     resolved, partners, n_close = _unresolved(np.where(found, line_hz, np.nan), found, names, resolution_hz)
 
     shape = (n_config, n_peak, *[arr.sizes[d] for d in others])
@@ -178,24 +188,34 @@ def identify_peaks(spectrum: xr.DataArray, lines: xr.Dataset, *, search_bins: fl
     data = {
         "peak_amplitude": var(amp, "largest spectrum value within the search band", **amp_attrs),
         "peak_frequency": var(peak_hz, "frequency of the peak, interpolated between bins", units="Hz"),
-        "peak_floor": var(floor, "local floor: median spectrum around the line outside the search band",
-                          **amp_attrs),
+        "peak_floor": var(floor, "local floor: median spectrum around the line outside the search band", **amp_attrs),
         "peak_above_floor": var(ratio, "peak amplitude over local floor", units="1"),
-        "line_frequency": xr.Variable(("config", "peak"), line_hz,
-                                      {"units": "Hz", "long_name": "expected line frequency"}),
-        "peak_found": xr.Variable(("config", "peak"), found,
-                                  {"units": "1", "long_name": "line lies in (0 Hz, top of the spectrum]"}),
-        "peak_resolved": xr.Variable(("config", "peak"), resolved,
-                                     {"units": "1", "long_name": "no other found line within resolution_hz"}),
-        "peak_unresolved_with": xr.Variable(("config", "peak"), partners,
-                                            {"long_name": "nearest other line within resolution_hz"}),
-        "peak_unresolved_count": xr.Variable(("config", "peak"), n_close,
-                                             {"units": "1", "long_name": "other lines within resolution_hz"}),
+        "line_frequency": xr.Variable(
+            ("config", "peak"), line_hz, {"units": "Hz", "long_name": "expected line frequency"}
+        ),
+        "peak_found": xr.Variable(
+            ("config", "peak"), found, {"units": "1", "long_name": "line lies in (0 Hz, top of the spectrum]"}
+        ),
+        "peak_resolved": xr.Variable(
+            ("config", "peak"), resolved, {"units": "1", "long_name": "no other found line within resolution_hz"}
+        ),
+        "peak_unresolved_with": xr.Variable(
+            ("config", "peak"), partners, {"long_name": "nearest other line within resolution_hz"}
+        ),
+        "peak_unresolved_count": xr.Variable(
+            ("config", "peak"), n_close, {"units": "1", "long_name": "other lines within resolution_hz"}
+        ),
     }
     coords = {k: v for k, v in spectrum.coords.items() if "frequency" not in v.dims}
-    coords.update({k: v for k, v in lines.coords.items() if v.dims == ("peak",)
-                   or (v.dims == ("config",) and k not in coords)})
-    attrs = {"window": info.name, "resolution_hz": resolution_hz, "bin_hz": bin_hz,
-             "search_bins": float(search_bins), "floor_bins": int(floor_bins),
-             "long_name": f"catalogue lines read off {spectrum.attrs.get('long_name', 'a spectrum')}"}
+    coords.update(
+        {k: v for k, v in lines.coords.items() if v.dims == ("peak",) or (v.dims == ("config",) and k not in coords)}
+    )
+    attrs = {
+        "window": info.name,
+        "resolution_hz": resolution_hz,
+        "bin_hz": bin_hz,
+        "search_bins": float(search_bins),
+        "floor_bins": int(floor_bins),
+        "long_name": f"catalogue lines read off {spectrum.attrs.get('long_name', 'a spectrum')}",
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)

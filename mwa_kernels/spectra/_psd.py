@@ -61,8 +61,9 @@ def _check_window(window) -> None:
         raise ValueError(f"window = {window!r} is not supported: must be one of {list(PSD_WINDOWS)}")
 
 
-def power_spectral_density(x: xr.DataArray, *, dim: str = "time", segment_s: float | None = None,
-                           window: str = "hann", overlap: float = 0.5) -> xr.DataArray:
+def power_spectral_density(
+    x: xr.DataArray, *, dim: str = "time", segment_s: float | None = None, window: str = "hann", overlap: float = 0.5
+) -> xr.DataArray:
     """One-sided power spectral density of ``x`` along ``dim`` (time in s, uniform, >= 16 samples) by
     Welch's method (scipy.signal.welch: segments of nperseg samples overlapping by noverlap, each with
     its mean removed (detrend "constant") and windowed, their periodograms averaged; scaling "density").
@@ -114,24 +115,34 @@ def power_spectral_density(x: xr.DataArray, *, dim: str = "time", segment_s: flo
         raise ValueError(f"x is a {type(x).__name__}: must be an xarray.DataArray")
     _check_window(window)
     dt, n = _time_step(x, dim)
-    if isinstance(overlap, bool) or not isinstance(overlap, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(overlap) and 0.0 <= overlap < 1.0):
+    if (
+        isinstance(overlap, bool)
+        or not isinstance(overlap, (int, float, np.integer, np.floating))
+        or not (np.isfinite(overlap) and 0.0 <= overlap < 1.0)
+    ):
         raise ValueError(f"overlap = {overlap!r} is out of range: must be a fraction in [0, 1)")
     if segment_s is None:
         # a quarter of the record, to the nearest power of two: >= 4 since the record has >= 16 samples
         nperseg = int(2 ** round(np.log2(n / 4)))
     else:
-        if isinstance(segment_s, bool) or not isinstance(segment_s, (int, float, np.integer, np.floating)) \
-                or not np.isfinite(segment_s):
+        if (
+            isinstance(segment_s, bool)
+            or not isinstance(segment_s, (int, float, np.integer, np.floating))
+            or not np.isfinite(segment_s)
+        ):
             raise ValueError(f"segment_s = {segment_s!r} is not a finite number of seconds")
         nperseg = int(round(float(segment_s) / dt))
         if not MIN_SEGMENT <= nperseg <= n:
-            raise ValueError(f"segment_s = {segment_s!r} s gives {nperseg} samples: must be in [{MIN_SEGMENT}, {n}] "
-                             f"samples, i.e. [{MIN_SEGMENT * dt:.6g}, {n * dt:.6g}] s at dt = {dt:.6g} s")
+            raise ValueError(
+                f"segment_s = {segment_s!r} s gives {nperseg} samples: must be in [{MIN_SEGMENT}, {n}] "
+                f"samples, i.e. [{MIN_SEGMENT * dt:.6g}, {n * dt:.6g}] s at dt = {dt:.6g} s"
+            )
     noverlap = int(round(overlap * nperseg))
     if noverlap >= nperseg:
-        raise ValueError(f"overlap = {overlap!r} gives noverlap = {noverlap} of nperseg = {nperseg} samples: "
-                         f"must leave a step of >= 1 sample (a smaller overlap)")
+        raise ValueError(
+            f"overlap = {overlap!r} gives noverlap = {noverlap} of nperseg = {nperseg} samples: "
+            f"must leave a step of >= 1 sample (a smaller overlap)"
+        )
 
     others = [d for d in x.dims if d != dim]
     values = np.asarray(x.transpose(*others, dim).values)
@@ -143,8 +154,17 @@ def power_spectral_density(x: xr.DataArray, *, dim: str = "time", segment_s: flo
     density = np.full((records.shape[0], freq.size), np.nan)
     ok = np.all(np.isfinite(records), axis=1)
     if ok.any():
-        f_w, p = welch(records[ok], fs=fs, window=window, nperseg=nperseg, noverlap=noverlap, detrend="constant",
-                       return_onesided=True, scaling="density", axis=-1)
+        f_w, p = welch(
+            records[ok],
+            fs=fs,
+            window=window,
+            nperseg=nperseg,
+            noverlap=noverlap,
+            detrend="constant",
+            return_onesided=True,
+            scaling="density",
+            axis=-1,
+        )
         density[ok] = p
         freq = f_w
     w = get_window(window, nperseg)
@@ -158,22 +178,41 @@ def power_spectral_density(x: xr.DataArray, *, dim: str = "time", segment_s: flo
     signal_units = x.attrs.get("units")
     channel_unit = coords.get("channel_unit")
     if channel_unit is not None and channel_unit.dims == ("channel",):
-        coords["psd_unit"] = ("channel", [_unit_power(str(u), 2, {"Hz": -1}) for u in channel_unit.values],
-                              {"long_name": "unit of the density: channel_unit squared per Hz"})
+        coords["psd_unit"] = (
+            "channel",
+            [_unit_power(str(u), 2, {"Hz": -1}) for u in channel_unit.values],
+            {"long_name": "unit of the density: channel_unit squared per Hz"},
+        )
         attrs["units"] = "see psd_unit"
         attrs["long_name"] += _PER_CHANNEL
     elif signal_units is not None:
         attrs["units"] = _unit_power(str(signal_units), 2, {"Hz": -1})
-    attrs.update({
-        "method": "welch", "window": window, "nperseg": nperseg, "noverlap": noverlap,
-        "n_segments": 1 + (n - nperseg) // (nperseg - noverlap), "segment_s": nperseg * dt, "overlap": float(overlap),
-        "detrend": "constant", "scaling": "density", "sample_rate_hz": fs, "bin_hz": bin_hz, "enbw_hz": enbw_hz,
-        "duration_s": n * dt,
-    })
+    attrs.update(
+        {
+            "method": "welch",
+            "window": window,
+            "nperseg": nperseg,
+            "noverlap": noverlap,
+            "n_segments": 1 + (n - nperseg) // (nperseg - noverlap),
+            "segment_s": nperseg * dt,
+            "overlap": float(overlap),
+            "detrend": "constant",
+            "scaling": "density",
+            "sample_rate_hz": fs,
+            "bin_hz": bin_hz,
+            "enbw_hz": enbw_hz,
+            "duration_s": n * dt,
+        }
+    )
     if signal_units is not None:
         attrs["signal_units"] = str(signal_units)
-    out = xr.DataArray(density.reshape(*[x.sizes[d] for d in others], freq.size), dims=(*others, PSD_DIM),
-                       coords=coords, attrs=attrs, name=x.name)
+    out = xr.DataArray(
+        density.reshape(*[x.sizes[d] for d in others], freq.size),
+        dims=(*others, PSD_DIM),
+        coords=coords,
+        attrs=attrs,
+        name=x.name,
+    )
     return out.transpose(*[(PSD_DIM if d == dim else d) for d in x.dims])
 
 
@@ -204,8 +243,9 @@ def cumulative_rms(psd: xr.DataArray) -> xr.DataArray:
     if not isinstance(psd, xr.DataArray):
         raise ValueError(f"psd is a {type(psd).__name__}: must be an xarray.DataArray")
     if PSD_DIM not in psd.dims or PSD_DIM not in psd.coords:
-        raise ValueError(f"psd dims = {list(psd.dims)} lack {PSD_DIM!r} with a coordinate: pass a "
-                         f"power_spectral_density output")
+        raise ValueError(
+            f"psd dims = {list(psd.dims)} lack {PSD_DIM!r} with a coordinate: pass a power_spectral_density output"
+        )
     freq = np.asarray(psd[PSD_DIM].values, dtype=float)
     if freq.size < 2:
         raise ValueError(f"psd has {freq.size} frequencies: must have >= 2")
@@ -214,15 +254,17 @@ def cumulative_rms(psd: xr.DataArray) -> xr.DataArray:
     if not (bin_hz > 0 and np.allclose(step, bin_hz, rtol=1e-9, atol=0)):
         raise ValueError(f"psd frequency spacing = {bin_hz} Hz: must be uniform and increasing")
     if "bin_hz" in psd.attrs and not np.isclose(float(psd.attrs["bin_hz"]), bin_hz, rtol=1e-9):
-        raise ValueError(f"psd attrs bin_hz = {psd.attrs['bin_hz']} Hz disagrees with the coordinate spacing "
-                         f"{bin_hz} Hz: must be the same")
+        raise ValueError(
+            f"psd attrs bin_hz = {psd.attrs['bin_hz']} Hz disagrees with the coordinate spacing "
+            f"{bin_hz} Hz: must be the same"
+        )
     axis = psd.dims.index(PSD_DIM)
     values = np.asarray(psd.values, dtype=float)
     # numpy's cumsum, not xarray's: xarray skips NaN, which would turn a failed record into zeros
     rms = np.sqrt(np.cumsum(values, axis=axis) * bin_hz)
     attrs = {k: v for k, v in psd.attrs.items() if k not in ("units", "long_name")}
     name = str(psd.attrs.get("long_name", ""))
-    name = name.replace(_PER_CHANNEL, "")[len(_PREFIX):] if name.startswith(_PREFIX) else "the signal"
+    name = name.replace(_PER_CHANNEL, "")[len(_PREFIX) :] if name.startswith(_PREFIX) else "the signal"
     attrs["long_name"] = f"cumulative RMS from 0 Hz of {name}"
     coords = {k: v for k, v in psd.coords.items() if k != "psd_unit"}
     if "channel_unit" in psd.coords and psd["channel_unit"].dims == ("channel",):

@@ -138,8 +138,10 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
         a number of Parameters other than the catalogue's configurations.
     """
     if len(params) != lines.sizes.get("config", 1):
-        raise ValueError(f"params has {len(params)} configurations, lines has {lines.sizes.get('config', 1)}: "
-                         f"must be one Parameters per configuration")
+        raise ValueError(
+            f"params has {len(params)} configurations, lines has {lines.sizes.get('config', 1)}: "
+            f"must be one Parameters per configuration"
+        )
     lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
     lattice = _canonical(lattice.astype(np.int64))
     on_lattice = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)
@@ -147,8 +149,12 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
     for c, p in enumerate(params):
         reach = reachable_lines(p, waviness=waviness)
         out[c] = ~on_lattice | np.array([tuple(x) in reach for x in lattice.tolist()])
-    return xr.DataArray(out, dims=("config", "peak"), coords={"peak": lines["peak"].values},
-                        attrs={"long_name": "the configuration's sources can make the line (docs/lines.md)"})
+    return xr.DataArray(
+        out,
+        dims=("config", "peak"),
+        coords={"peak": lines["peak"].values},
+        attrs={"long_name": "the configuration's sources can make the line (docs/lines.md)"},
+    )
 
 
 def restrict_to_sources(lines: xr.Dataset, params: Sequence[Parameters], *, waviness: bool = True) -> xr.Dataset:
@@ -178,9 +184,16 @@ def restrict_to_sources(lines: xr.Dataset, params: Sequence[Parameters], *, wavi
     return out
 
 
-def wheel_line_catalogue(params: Sequence[Parameters], *, waviness: bool = True, inner_orders: int = 12,
-                         outer_orders: int = 12, spin_orders: int = 2, combinations: bool = True,
-                         natural_hz=None) -> xr.Dataset:
+def wheel_line_catalogue(
+    params: Sequence[Parameters],
+    *,
+    waviness: bool = True,
+    inner_orders: int = 12,
+    outer_orders: int = 12,
+    spin_orders: int = 2,
+    combinations: bool = True,
+    natural_hz=None,
+) -> xr.Dataset:
     """The line catalogue of each configuration of ``params`` (one Parameters each, at its
     operation.speed_rpm): frequencies from the ball kinematics at the nominal contact angle
     (docs/model.md section 1: omega_c = (1 + gamma) Omega / 2, omega_s = (d_e / 2 d_b)(1 - gamma^2) Omega),
@@ -213,8 +226,14 @@ def wheel_line_catalogue(params: Sequence[Parameters], *, waviness: bool = True,
 
     kin = [ball_kinematics(p.bearing, p.material, p.operation.speed_rpm) for p in params]
     hz = 1 / (2 * np.pi)
-    lines = line_catalogue(np.array([k.speed for k in kin]) * hz, np.array([k.cage_speed for k in kin]) * hz,
-                           np.array([k.spin_speed for k in kin]) * hz, inner_orders=inner_orders,
-                           outer_orders=outer_orders, spin_orders=spin_orders, combinations=combinations,
-                           natural_hz=natural_hz)
+    lines = line_catalogue(
+        np.array([k.speed for k in kin]) * hz,
+        np.array([k.cage_speed for k in kin]) * hz,
+        np.array([k.spin_speed for k in kin]) * hz,
+        inner_orders=inner_orders,
+        outer_orders=outer_orders,
+        spin_orders=spin_orders,
+        combinations=combinations,
+        natural_hz=natural_hz,
+    )
     return restrict_to_sources(lines, params, waviness=waviness)

@@ -102,8 +102,10 @@ def _time_step(signal: xr.DataArray, dim: str) -> tuple[float, int]:
         raise ValueError(f"time step along {dim!r} = {dt} s is out of range: times must increase")
     worst = float(np.max(np.abs(step - dt)))
     if not worst <= _UNIFORM_RTOL * dt:
-        raise ValueError(f"time along {dim!r} is not uniformly sampled: step deviates by {worst:.3g} s from "
-                         f"{dt:.6g} s, must be within {_UNIFORM_RTOL:g} of the step")
+        raise ValueError(
+            f"time along {dim!r} is not uniformly sampled: step deviates by {worst:.3g} s from "
+            f"{dt:.6g} s, must be within {_UNIFORM_RTOL:g} of the step"
+        )
     return dt, n
 
 
@@ -159,13 +161,17 @@ def amplitude_spectrum(signal: xr.DataArray, *, dim: str = "time", window: str =
     amplitude = np.abs(np.fft.rfft(x * w, axis=-1)) / (w.sum() / 2.0)  # coherent gain: tone A reads A
     duration_s = n * dt
     bin_hz = 1.0 / duration_s
-    frequency = xr.DataArray(np.fft.rfftfreq(n, dt), dims="frequency",
-                             attrs={"units": "Hz", "long_name": "frequency"})
+    frequency = xr.DataArray(np.fft.rfftfreq(n, dt), dims="frequency", attrs={"units": "Hz", "long_name": "frequency"})
     coords = {k: v for k, v in signal.coords.items() if dim not in v.dims}
     coords["frequency"] = frequency
     name = signal.attrs.get("long_name", signal.name if signal.name is not None else "the signal")
-    attrs = {"long_name": f"single-sided amplitude spectrum of {name}", "window": window,
-             "bin_hz": bin_hz, "resolution_hz": info.resolution_bins * bin_hz, "duration_s": duration_s}
+    attrs = {
+        "long_name": f"single-sided amplitude spectrum of {name}",
+        "window": window,
+        "bin_hz": bin_hz,
+        "resolution_hz": info.resolution_bins * bin_hz,
+        "duration_s": duration_s,
+    }
     if "units" in signal.attrs:
         attrs = {"units": signal.attrs["units"], **attrs}
     out = xr.DataArray(amplitude, dims=(*others, "frequency"), coords=coords, attrs=attrs, name=signal.name)

@@ -8,10 +8,22 @@ each race harmonic about the static equilibrium, and their sum over many wheels 
 
 from ._balance import DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, SteadyState, harmonic_balance
 from ._gains import first_order_gains, first_order_lines
-from ._lines import line_harmonics, steady_lines
 from ._lattice import choose_grid, choose_harmonics, harmonic_indices
+from ._lines import line_harmonics, steady_lines
 from ._torus import TorusBearings, torus_angles
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_TOLERANCE", "SteadyState", "TorusBearings", "choose_grid", "first_order_gains",
-           "first_order_lines",
-           "choose_harmonics", "harmonic_balance", "harmonic_indices", "line_harmonics", "steady_lines", "torus_angles"]
+__all__ = [
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_TOLERANCE",
+    "SteadyState",
+    "TorusBearings",
+    "choose_grid",
+    "first_order_gains",
+    "first_order_lines",
+    "choose_harmonics",
+    "harmonic_balance",
+    "harmonic_indices",
+    "line_harmonics",
+    "steady_lines",
+    "torus_angles",
+]

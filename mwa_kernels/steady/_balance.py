@@ -32,8 +32,8 @@ from ..dynamics import static_equilibrium
 from ..kernels import _layout as L
 from ..system import SystemModel
 from ..system._model import FLYWHEEL, SPINDLE
-from ._lattice import choose_grid, choose_harmonics, harmonic_indices
 from ._krylov import newton_step
+from ._lattice import choose_grid, choose_harmonics, harmonic_indices
 from ._torus import TorusBearings
 
 DEFAULT_TOLERANCE = 1e-6
@@ -82,16 +82,30 @@ class SteadyState:
 def _check(name, value, low, kind=int):
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(value) or value < low or (kind is int and float(value) != int(value)):
-        raise ValueError(f"{name} = {value!r} is out of range: must be {'an integer' if kind is int else 'a number'} >= {low}")
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not math.isfinite(value)
+        or value < low
+        or (kind is int and float(value) != int(value))
+    ):
+        raise ValueError(
+            f"{name} = {value!r} is out of range: must be {'an integer' if kind is int else 'a number'} >= {low}"
+        )
     return kind(value)
 
 
-def harmonic_balance(params: Parameters | list[Parameters], *, speed_rpm=None, harmonics: int | None = None,
-                     grid: int | None = None, lattice: np.ndarray | None = None,
-                     tolerance: float = DEFAULT_TOLERANCE, max_iterations: int = DEFAULT_MAX_ITERATIONS,
-                     jacobian: str = "krylov") -> SteadyState:
+def harmonic_balance(
+    params: Parameters | list[Parameters],
+    *,
+    speed_rpm=None,
+    harmonics: int | None = None,
+    grid: int | None = None,
+    lattice: np.ndarray | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    jacobian: str = "krylov",
+) -> SteadyState:
     """Steady quasi-periodic response of each configuration (module docstring).
 
     Parameters
@@ -126,8 +140,9 @@ def harmonic_balance(params: Parameters | list[Parameters], *, speed_rpm=None, h
         raise ValueError(f"jacobian = {jacobian!r} is not valid: must be 'krylov' or 'mean'")
     if not plist:
         raise ValueError("params is empty: must be one or more Parameters")
-    speeds = np.broadcast_to(np.asarray([p.operation.speed_rpm for p in plist] if speed_rpm is None else speed_rpm,
-                                        float), (len(plist),)).copy()
+    speeds = np.broadcast_to(
+        np.asarray([p.operation.speed_rpm for p in plist] if speed_rpm is None else speed_rpm, float), (len(plist),)
+    ).copy()
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     _check("tolerance", tolerance, 0.0, float)
     max_iterations = _check("max_iterations", max_iterations, 1)
@@ -135,12 +150,26 @@ def harmonic_balance(params: Parameters | list[Parameters], *, speed_rpm=None, h
     n_grid = _check("grid", grid, 2 * h + 1) or choose_grid(h)
     a, b = harmonic_indices(h, n_grid)
     per_batch = max(1, MAX_ROWS // (n_grid * n_grid))
-    parts = [_solve(plist[k:k + per_batch], speeds[k:k + per_batch], a, b, h, n_grid, tolerance, max_iterations,
-                    jacobian)
-             for k in range(0, len(plist), per_batch)]
-    joined = {f: np.concatenate([getattr(p, f) for p in parts]) for f in
-              ("frequency", "dofs", "bearing", "interface", "floor", "status", "iterations", "change",
-               "balls_lost_contact")}
+    parts = [
+        _solve(
+            plist[k : k + per_batch], speeds[k : k + per_batch], a, b, h, n_grid, tolerance, max_iterations, jacobian
+        )
+        for k in range(0, len(plist), per_batch)
+    ]
+    joined = {
+        f: np.concatenate([getattr(p, f) for p in parts])
+        for f in (
+            "frequency",
+            "dofs",
+            "bearing",
+            "interface",
+            "floor",
+            "status",
+            "iterations",
+            "change",
+            "balls_lost_contact",
+        )
+    }
     return SteadyState(a=a, b=b, harmonics=h, grid=n_grid, **joined)
 
 
@@ -164,8 +193,9 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
     mass = np.array([s.mass for s in systems])
     damping = np.array([s.damping + om * s.gyroscopic for s, om in zip(systems, omega)])
     k1 = np.array([s.stiffness for s in systems])
-    dynamic = (-w[..., None, None] ** 2 * mass[:, None] + 1j * w[..., None, None] * damping[:, None]
-               + k1[:, None])  # D_ab (n, K, 13, 13)
+    dynamic = (
+        -(w[..., None, None] ** 2) * mass[:, None] + 1j * w[..., None, None] * damping[:, None] + k1[:, None]
+    )  # D_ab (n, K, 13, 13)
     external = np.zeros((n, k_count, 13), complex)
     zero, one, minus = (int(np.flatnonzero((a == x) & (b == x))[0]) for x in (0, 1, -1))
     external[:, zero] = [s.gravity_load() for s in systems]
@@ -215,8 +245,9 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
         dq = -np.linalg.solve(mean_jacobian, residual[..., None])[..., 0]
         if jacobian == "krylov":  # the exact Newton step, from the mean-stiffness one (_krylov.py)
             for i in np.flatnonzero(active & np.isfinite(dq).all(axis=(1, 2))):
-                dq[i], _ = newton_step(dynamic[i], mean_jacobian[i], kl[i], ku[i], t_l[i], t_u[i], residual[i],
-                                       bins, n_grid, dq[i])
+                dq[i], _ = newton_step(
+                    dynamic[i], mean_jacobian[i], kl[i], ku[i], t_l[i], t_u[i], residual[i], bins, n_grid, dq[i]
+                )
         finite = np.isfinite(dq).all(axis=(1, 2)) & np.isfinite(fb_hat).all(axis=(1, 2))
         status[active & (bad != 0)] = bad[active & (bad != 0)]
         status[active & ~finite] = L.STATUS_HB_NOT_CONVERGED
@@ -248,7 +279,18 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
     for arr in (q, bearing_h, interface):
         arr[bad] = np.nan
     floor[bad] = np.nan
-    return SteadyState(a=a, b=b, frequency=w / (2 * math.pi), dofs=q, bearing=bearing_h, interface=interface,
-                       floor=floor, status=status, iterations=iterations, change=change, balls_lost_contact=lost,
-                       harmonics=h, grid=n_grid)
-
+    return SteadyState(
+        a=a,
+        b=b,
+        frequency=w / (2 * math.pi),
+        dofs=q,
+        bearing=bearing_h,
+        interface=interface,
+        floor=floor,
+        status=status,
+        iterations=iterations,
+        change=change,
+        balls_lost_contact=lost,
+        harmonics=h,
+        grid=n_grid,
+    )

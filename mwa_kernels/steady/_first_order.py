@@ -44,8 +44,9 @@ def gain_grid(orders) -> int:
     return n + (n % 2)
 
 
-def harmonic_responses(params: Parameters, speed_rpm: float, harmonics: list[tuple[str, int, float]],
-                       lattice: np.ndarray, grid: int):
+def harmonic_responses(
+    params: Parameters, speed_rpm: float, harmonics: list[tuple[str, int, float]], lattice: np.ndarray, grid: int
+):
     """Complex channel amplitudes (H, m, 10) of the positive-frequency lines at the ``lattice`` points
     (m, 2) for each harmonic (surface, order, phase [rad]) of unit amplitude [per m], at first order
     about the static equilibrium of ``params`` (without its waviness) at ``speed_rpm``; and the signed
@@ -55,8 +56,9 @@ def harmonic_responses(params: Parameters, speed_rpm: float, harmonics: list[tup
     system = SystemModel.from_parameters(smooth)
     pre = solve_load_distribution([smooth], speed_rpm=[speed_rpm])
     if pre.status.values[0] != 0:
-        raise RuntimeError(f"first_order_gains: the preload solve failed at {speed_rpm} rpm: "
-                           f"{pre.status_message.values[0]}")
+        raise RuntimeError(
+            f"first_order_gains: the preload solve failed at {speed_rpm} rpm: {pre.status_message.values[0]}"
+        )
     u_o = pre.displacement.values
     q_s, k_l, k_u, ok, _ = static_equilibrium([system], u_o, np.array([speed_rpm]))
     if not ok[0]:
@@ -70,17 +72,25 @@ def harmonic_responses(params: Parameters, speed_rpm: float, harmonics: list[tup
     w = np.abs(w)
     a, b = lattice[:, 0] % grid, lattice[:, 1] % grid
     k_b = system.bearing_stiffness_blocks(k_l[0], k_u[0])
-    dynamic = (-w[:, None, None] ** 2 * system.mass + 1j * w[:, None, None] * (system.damping + omega * system.gyroscopic)
-               + system.stiffness + k_b)
+    dynamic = (
+        -(w[:, None, None] ** 2) * system.mass
+        + 1j * w[:, None, None] * (system.damping + omega * system.gyroscopic)
+        + system.stiffness
+        + k_b
+    )
     a_k, a_c = system.interface_matrices()
     k_fw = k_b[FLYWHEEL, FLYWHEEL]
     cases = [(surface, order, phase, sign) for surface, order, phase in harmonics for sign in (1.0, -1.0)]
     per_batch = max(1, MAX_ROWS // (grid * grid))
     blocked = np.zeros((len(cases), lattice.shape[0], 5), complex)
     for first in range(0, len(cases), per_batch):
-        part = cases[first:first + per_batch]
-        plist = [smooth.replace(waviness=Waviness(**{s: (Harmonic(n, DIFFERENCE_AMPLITUDE, ph + (0 if sg > 0 else math.pi)),)}))
-                 for s, n, ph, sg in part]
+        part = cases[first : first + per_batch]
+        plist = [
+            smooth.replace(
+                waviness=Waviness(**{s: (Harmonic(n, DIFFERENCE_AMPLITUDE, ph + (0 if sg > 0 else math.pi)),)})
+            )
+            for s, n, ph, sg in part
+        ]
         torus = TorusBearings(plist, np.full(len(plist), speed_rpm), grid, runtime.dtype, runtime.precision)
         shape = (len(plist), grid * grid, 5)
         (f_l, f_u), _, status, _ = torus.evaluate(np.broadcast_to(u_lower, shape), np.broadcast_to(u_upper, shape))
@@ -88,7 +98,7 @@ def harmonic_responses(params: Parameters, speed_rpm: float, harmonics: list[tup
             raise RuntimeError(f"first_order_gains: a ball equilibrium failed at {speed_rpm} rpm")
         fb = f_l @ system.lower + f_u @ system.upper  # Eqs. 28-29
         spectrum = np.fft.fft2(fb.reshape(len(plist), grid, grid, 5), axes=(1, 2)) / grid**2
-        blocked[first:first + len(part)] = spectrum[:, a, b]
+        blocked[first : first + len(part)] = spectrum[:, a, b]
     # central difference: -A is the harmonic with psi + pi; the smooth force cancels
     blocked = (blocked[0::2] - blocked[1::2]) / (2 * DIFFERENCE_AMPLITUDE)
     force = np.zeros(blocked.shape[:2] + (13,), complex)

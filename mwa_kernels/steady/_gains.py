@@ -33,12 +33,20 @@ def _catalogue(params: Parameters, speed_rpm: float):
     kin = ball_kinematics(params.bearing, params.material, speed_rpm)
     hz = 1 / (2 * np.pi)
     lines = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz)
-    keep = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (lines["peak_spin_order"].values == 0)
+    keep = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (
+        lines["peak_spin_order"].values == 0
+    )
     return lines.isel(peak=np.flatnonzero(keep), config=0)
 
 
-def first_order_gains(params: Parameters, speeds_rpm, *, surfaces: Sequence[str] = RACE_SURFACES,
-                      orders=range(1, 31), channels: Sequence[str] | None = None) -> xr.Dataset:
+def first_order_gains(
+    params: Parameters,
+    speeds_rpm,
+    *,
+    surfaces: Sequence[str] = RACE_SURFACES,
+    orders=range(1, 31),
+    channels: Sequence[str] | None = None,
+) -> xr.Dataset:
     """First-order gains of every catalogue line per unit amplitude of each race harmonic.
 
     Parameters
@@ -72,8 +80,10 @@ def first_order_gains(params: Parameters, speeds_rpm, *, surfaces: Sequence[str]
     surfaces = tuple(surfaces)
     for s in surfaces:
         if s not in RACE_SURFACES:
-            raise ValueError(f"surface = {s!r} is not valid: must be one of {', '.join(RACE_SURFACES)} "
-                             f"(ball waviness needs a third torus angle, not supported)")
+            raise ValueError(
+                f"surface = {s!r} is not valid: must be one of {', '.join(RACE_SURFACES)} "
+                f"(ball waviness needs a third torus angle, not supported)"
+            )
     orders = np.array(list(orders), int)
     if orders.size == 0 or orders.min() < 1:
         raise ValueError(f"orders = {orders.tolist()} is out of range: must be integers >= 1")
@@ -96,9 +106,15 @@ def first_order_gains(params: Parameters, speeds_rpm, *, surfaces: Sequence[str]
         gain[i] = g
         # G e^{i s pi / 2} = i s G: s from the largest channel of each line
         big = np.argmax(np.abs(g), axis=-1)[..., None]
-        ratio = (np.take_along_axis(g_quarter, big, -1) / (1j * np.where(np.take_along_axis(g, big, -1) != 0,
-                                                                         np.take_along_axis(g, big, -1), 1)))[..., 0]
-        s = np.where(np.abs(ratio.real - 1) < SIGN_TOLERANCE, 1.0, np.where(np.abs(ratio.real + 1) < SIGN_TOLERANCE, -1.0, np.nan))
+        ratio = (
+            np.take_along_axis(g_quarter, big, -1)
+            / (1j * np.where(np.take_along_axis(g, big, -1) != 0, np.take_along_axis(g, big, -1), 1))
+        )[..., 0]
+        s = np.where(
+            np.abs(ratio.real - 1) < SIGN_TOLERANCE,
+            1.0,
+            np.where(np.abs(ratio.real + 1) < SIGN_TOLERANCE, -1.0, np.nan),
+        )
         # a line below GAIN_FLOOR of the harmonic's largest is the central difference's round-off: no line
         scale = np.abs(g).max(axis=-1)
         largest = scale.max()
@@ -108,18 +124,31 @@ def first_order_gains(params: Parameters, speeds_rpm, *, surfaces: Sequence[str]
     dims = ("speed_rpm", "surface", "order", "peak", "channel")
     units = "N/m, N m/m (see channel_unit)"
     return xr.Dataset(
-        {"gain_real": (dims, gain.real, {"units": units, "long_name": "first-order line gain, real part"}),
-         "gain_imag": (dims, gain.imag, {"units": units, "long_name": "first-order line gain, imaginary part"}),
-         "phase_sign": (dims[:-1], sign, {"units": "1", "long_name": "line = G A e^{i s psi}: s"}),
-         "line_frequency": (("speed_rpm", "peak"), frequency, {"units": "Hz"})},
-        coords={"speed_rpm": ("speed_rpm", speeds, {"units": "rpm"}), "surface": list(surfaces), "order": orders,
-                "peak": catalogue.peak.values, "channel": channels,
-                "channel_unit": ("channel", [CHANNEL_UNITS[k] for k in pick]),
-                **{k: ("peak", catalogue[k].values) for k in ("peak_kind", "peak_order", "peak_cage_order",
-                                                             "peak_outer_order", "peak_spin_order")}},
-        attrs={"model": "mwa_kernels/steady/_first_order.py: linearised wheel at the static equilibrium under "
-                        "gravity, driven by the blocked waviness force", "formulation": params.model.formulation,
-               "waviness_phase": params.model.waviness_phase})
+        {
+            "gain_real": (dims, gain.real, {"units": units, "long_name": "first-order line gain, real part"}),
+            "gain_imag": (dims, gain.imag, {"units": units, "long_name": "first-order line gain, imaginary part"}),
+            "phase_sign": (dims[:-1], sign, {"units": "1", "long_name": "line = G A e^{i s psi}: s"}),
+            "line_frequency": (("speed_rpm", "peak"), frequency, {"units": "Hz"}),
+        },
+        coords={
+            "speed_rpm": ("speed_rpm", speeds, {"units": "rpm"}),
+            "surface": list(surfaces),
+            "order": orders,
+            "peak": catalogue.peak.values,
+            "channel": channels,
+            "channel_unit": ("channel", [CHANNEL_UNITS[k] for k in pick]),
+            **{
+                k: ("peak", catalogue[k].values)
+                for k in ("peak_kind", "peak_order", "peak_cage_order", "peak_outer_order", "peak_spin_order")
+            },
+        },
+        attrs={
+            "model": "mwa_kernels/steady/_first_order.py: linearised wheel at the static equilibrium under "
+            "gravity, driven by the blocked waviness force",
+            "formulation": params.model.formulation,
+            "waviness_phase": params.model.waviness_phase,
+        },
+    )
 
 
 def first_order_lines(gains: xr.Dataset, amplitudes, phases) -> xr.DataArray:
@@ -139,6 +168,7 @@ def first_order_lines(gains: xr.Dataset, amplitudes, phases) -> xr.DataArray:
         (wheel, speed_rpm, peak, channel) complex: A_line e^{i phase_line} (single-sided peak, the line
         is |.| cos(2 pi f t + arg)). Vectorised: one complex matrix product per phase sign.
     """
+
     def arr(x, name):
         if isinstance(x, xr.DataArray):
             x = x.transpose("wheel", "surface", "order").sel(surface=gains.surface, order=gains.order).values
@@ -147,10 +177,11 @@ def first_order_lines(gains: xr.Dataset, amplitudes, phases) -> xr.DataArray:
         if x.ndim != 3 or x.shape[1:] != want or not np.all(np.isfinite(x)):
             raise ValueError(f"{name} shape = {x.shape} is not valid: must be finite (wheel, {want[0]}, {want[1]})")
         return x
+
     amp, ph = arr(amplitudes, "amplitudes"), arr(phases, "phases")
     if amp.shape != ph.shape:
         raise ValueError(f"amplitudes {amp.shape} and phases {ph.shape} must have the same shape")
-    g = (gains.gain_real.values + 1j * gains.gain_imag.values)  # (v, s, o, k, c)
+    g = gains.gain_real.values + 1j * gains.gain_imag.values  # (v, s, o, k, c)
     s = np.nan_to_num(gains.phase_sign.values)[..., None]
     n_w, (n_v, n_s, n_o, n_k, n_c) = amp.shape[0], g.shape
     out = np.zeros((n_w, n_v, n_k, n_c), complex)
@@ -158,9 +189,12 @@ def first_order_lines(gains: xr.Dataset, amplitudes, phases) -> xr.DataArray:
         part = np.where(s == sign, g, 0).transpose(1, 2, 0, 3, 4).reshape(n_s * n_o, -1)
         c = (amp * np.exp(1j * sign * ph)).reshape(n_w, -1)
         out += (c @ part).reshape(n_w, n_v, n_k, n_c)
-    return xr.DataArray(out, dims=("wheel", "speed_rpm", "peak", "channel"),
-                        coords={k: gains[k] for k in ("speed_rpm", "peak", "channel")},
-                        attrs={"long_name": "first-order line amplitudes (complex, single-sided peak)"})
+    return xr.DataArray(
+        out,
+        dims=("wheel", "speed_rpm", "peak", "channel"),
+        coords={k: gains[k] for k in ("speed_rpm", "peak", "channel")},
+        attrs={"long_name": "first-order line amplitudes (complex, single-sided peak)"},
+    )
 
 
 def _wheel_key(p: Parameters):
@@ -169,8 +203,9 @@ def _wheel_key(p: Parameters):
 
     from .._params import Waviness
 
-    return p.replace(waviness=Waviness(), wheel=dataclasses.replace(p.wheel, static_imbalance=0.0,
-                                                                    dynamic_imbalance=0.0))
+    return p.replace(
+        waviness=Waviness(), wheel=dataclasses.replace(p.wheel, static_imbalance=0.0, dynamic_imbalance=0.0)
+    )
 
 
 def _imbalance_operator(p: Parameters) -> np.ndarray:
@@ -188,7 +223,7 @@ def _imbalance_operator(p: Parameters) -> np.ndarray:
     _, k_l, k_u, ok, _ = static_equilibrium([s], u_o, np.array([speed]))
     omega = rpm_to_rad_s(speed)
     k_b = s.bearing_stiffness_blocks(k_l[0], k_u[0])
-    response = np.linalg.inv(-omega**2 * s.mass + 1j * omega * (s.damping + omega * s.gyroscopic) + s.stiffness + k_b)
+    response = np.linalg.inv(-(omega**2) * s.mass + 1j * omega * (s.damping + omega * s.gyroscopic) + s.stiffness + k_b)
     a_k, a_c = s.interface_matrices()
     bearing = -k_b[FLYWHEEL, FLYWHEEL] @ (response[FLYWHEEL] - response[SPINDLE])
     return np.concatenate([bearing, (a_k + 1j * omega * a_c) @ response])
@@ -226,8 +261,9 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
             if cache_key not in _GAINS_CACHE:
                 if len(_GAINS_CACHE) >= _GAINS_CACHE_SIZE:
                     _GAINS_CACHE.pop(next(iter(_GAINS_CACHE)))
-                _GAINS_CACHE[cache_key] = first_order_gains(key, key.operation.speed_rpm, surfaces=surfaces,
-                                                            orders=orders)
+                _GAINS_CACHE[cache_key] = first_order_gains(
+                    key, key.operation.speed_rpm, surfaces=surfaces, orders=orders
+                )
             gains = _GAINS_CACHE[cache_key]
             a = np.zeros((len(members), len(surfaces), len(orders)))
             ph = np.zeros_like(a)
@@ -247,7 +283,9 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
         amp[members] = out
     kinds = lines["peak_kind"].values
     on = np.isin(kinds, ("natural", "extra"), invert=True) & (lines["peak_spin_order"].values == 0)
-    kept = on[None, :] & np.isfinite(lines["line_frequency"].transpose("config", "peak").values) & (status == 0)[:, None]
+    kept = (
+        on[None, :] & np.isfinite(lines["line_frequency"].transpose("config", "peak").values) & (status == 0)[:, None]
+    )
     floor = np.zeros((n, len(CHANNELS)))
     out = lines_dataset(amp, kept, floor, lines, max_frequency=max_frequency)
     out["peak_floor"].attrs["long_name"] = "0: the first-order lines have no numerical floor"

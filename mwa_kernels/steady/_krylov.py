@@ -23,9 +23,18 @@ KRYLOV_RESTART = 20
 KRYLOV_MAXITER = 2
 
 
-def newton_step(dynamic: np.ndarray, mean_jacobian: np.ndarray, k_lower: np.ndarray, k_upper: np.ndarray,
-                t_lower: np.ndarray, t_upper: np.ndarray, residual: np.ndarray, bins: np.ndarray, grid: int,
-                start: np.ndarray) -> tuple[np.ndarray, int]:
+def newton_step(
+    dynamic: np.ndarray,
+    mean_jacobian: np.ndarray,
+    k_lower: np.ndarray,
+    k_upper: np.ndarray,
+    t_lower: np.ndarray,
+    t_upper: np.ndarray,
+    residual: np.ndarray,
+    bins: np.ndarray,
+    grid: int,
+    start: np.ndarray,
+) -> tuple[np.ndarray, int]:
     """dQ (K, 13) with J dQ = -R for one configuration, and GMRES's info (0 converged).
 
     ``dynamic`` (K, 13, 13) D_ab; ``mean_jacobian`` (K, 13, 13) D_ab + K_B (the preconditioner);
@@ -36,8 +45,9 @@ def newton_step(dynamic: np.ndarray, mean_jacobian: np.ndarray, k_lower: np.ndar
     k_count = dynamic.shape[0]
     points = grid * grid
     # T^T K T per grid point: the relative displacement to the flywheel force, both bearings
-    stiff = (np.einsum("ji,pjk,kl->pil", t_lower, k_lower, t_lower)
-             + np.einsum("ji,pjk,kl->pil", t_upper, k_upper, t_upper))
+    stiff = np.einsum("ji,pjk,kl->pil", t_lower, k_lower, t_lower) + np.einsum(
+        "ji,pjk,kl->pil", t_upper, k_upper, t_upper
+    )
     inverse = np.linalg.inv(mean_jacobian)
 
     def matvec(x):
@@ -45,8 +55,12 @@ def newton_step(dynamic: np.ndarray, mean_jacobian: np.ndarray, k_lower: np.ndar
         spectrum = np.zeros((points, 5), complex)
         spectrum[bins] = x[:, :5] - x[:, 5:10]
         rel = np.fft.ifft2(spectrum.reshape(grid, grid, 5), axes=(0, 1)).reshape(points, 5) * points
-        g = np.fft.fft2(np.einsum("pij,pj->pi", stiff, rel).reshape(grid, grid, 5),
-                        axes=(0, 1)).reshape(points, 5)[bins] / points
+        g = (
+            np.fft.fft2(np.einsum("pij,pj->pi", stiff, rel).reshape(grid, grid, 5), axes=(0, 1)).reshape(points, 5)[
+                bins
+            ]
+            / points
+        )
         out = np.einsum("kij,kj->ki", dynamic, x)
         out[:, :5] += g
         out[:, 5:10] -= g
@@ -58,6 +72,7 @@ def newton_step(dynamic: np.ndarray, mean_jacobian: np.ndarray, k_lower: np.ndar
     size = 13 * k_count
     a = LinearOperator((size, size), matvec=matvec, dtype=complex)
     m = LinearOperator((size, size), matvec=precondition, dtype=complex)
-    x, info = gmres(a, -residual.ravel(), x0=start.ravel(), M=m, rtol=KRYLOV_RTOL, maxiter=KRYLOV_MAXITER,
-                    restart=KRYLOV_RESTART)
+    x, info = gmres(
+        a, -residual.ravel(), x0=start.ravel(), M=m, rtol=KRYLOV_RTOL, maxiter=KRYLOV_MAXITER, restart=KRYLOV_RESTART
+    )
     return x.reshape(k_count, 13), int(info)

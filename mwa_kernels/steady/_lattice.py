@@ -52,7 +52,20 @@ def source_extent(params: Parameters) -> int:
 def choose_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = None) -> int:
     """H for a batch: the largest |p|, |q| of the ``lattice`` points (m, 2 or 3) of the lines asked for
     and of every configuration's first-order source lines (``source_extent``), plus HARMONIC_MARGIN; with
-    race waviness at least BALL_PASS_MULTIPLES N_b + 1; at least MIN_HARMONICS."""
+    race waviness at least BALL_PASS_MULTIPLES N_b + 1; at least MIN_HARMONICS.
+
+    Parameters
+    ----------
+    params : sequence of Parameters
+        the batch's configurations.
+    lattice : numpy.ndarray or None
+        (m, 2 or 3) lattice points (cage, outer[, spin] orders) of the lines asked for; None: none.
+
+    Returns
+    -------
+    int
+        H, the harmonics kept per angle.
+    """
     extent = [0] + [source_extent(p) for p in params]
     if lattice is not None and np.size(lattice):
         extent.append(int(np.abs(np.asarray(lattice)[:, :2]).max()))
@@ -62,17 +75,48 @@ def choose_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = 
 
 def choose_grid(harmonics: int) -> int:
     """N for H kept harmonics: the smallest even N >= 4H + 1 (no aliasing of products of up to three
-    kept harmonics onto a kept one; module docstring)."""
+    kept harmonics onto a kept one; module docstring).
+
+    Parameters
+    ----------
+    harmonics : int
+        H, the harmonics kept per angle.
+
+    Returns
+    -------
+    int
+        N, the grid points per angle.
+    """
     n = 4 * int(harmonics) + 1
     return n + (n % 2)
 
 
 def harmonic_indices(harmonics: int, grid: int) -> tuple[np.ndarray, np.ndarray]:
     """(a, b) (K,) of the kept harmonics |a|, |b| <= H, K = (2H + 1)^2, in ascending a then b; their
-    FFT bins on an N-grid are a mod N, b mod N."""
+    FFT bins on an N-grid are a mod N, b mod N.
+
+    Parameters
+    ----------
+    harmonics : int
+        H, the harmonics kept per angle, >= 0.
+    grid : int
+        N, the grid points per angle, > 2 H.
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, numpy.ndarray)
+        (a, b), each (K,) integers.
+
+    Raises
+    ------
+    ValueError
+        H < 0 or 2 H >= N.
+    """
     if not 0 <= 2 * harmonics < grid:
-        raise ValueError(f"harmonics = {harmonics} is out of range for grid = {grid}: must have 2 H < N "
-                         f"(grid >= {2 * harmonics + 1})")
+        raise ValueError(
+            f"harmonics = {harmonics} is out of range for grid = {grid}: must have 2 H < N "
+            f"(grid >= {2 * harmonics + 1})"
+        )
     r = np.arange(-harmonics, harmonics + 1)
     a, b = np.meshgrid(r, r, indexing="ij")
     return a.ravel(), b.ravel()

@@ -20,14 +20,33 @@ from ._balance import SteadyState
 def line_harmonics(state: SteadyState, lines: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
     """(complex amplitudes (config, peak, channel) of the positive-frequency lines, A e^{i phase} with
     A the single-sided peak; kept (config, peak): the line has a lattice point within the kept
-    harmonics, no ball-spin order, and a finite line_frequency)."""
+    harmonics, no ball-spin order, and a finite line_frequency).
+
+    Parameters
+    ----------
+    state : SteadyState
+        the harmonic-balance solution (``harmonic_balance``).
+    lines : xarray.Dataset
+        the line catalogue of the same configurations (``spectra.wheel_line_catalogue``):
+        peak_cage_order, peak_outer_order, peak_spin_order, peak_kind, line_frequency (config, peak).
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, numpy.ndarray)
+        (amplitudes (config, peak, channel) complex in the channels' units [N or N m], NaN where not
+        kept; kept (config, peak) bool).
+    """
     lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
     kinds = lines["peak_kind"].values
     frequency = lines["line_frequency"].transpose("config", "peak").values
     n, m = frequency.shape
     h = state.harmonics
-    on = np.isin(kinds, ("natural", "extra"), invert=True) & (lattice[:, 2] == 0) \
-        & (np.abs(lattice[:, :2]) <= h).all(axis=1) & (np.abs(lattice[:, :2]).sum(axis=1) > 0)
+    on = (
+        np.isin(kinds, ("natural", "extra"), invert=True)
+        & (lattice[:, 2] == 0)
+        & (np.abs(lattice[:, :2]) <= h).all(axis=1)
+        & (np.abs(lattice[:, :2]).sum(axis=1) > 0)
+    )
     channels = np.concatenate([state.bearing, state.interface], axis=2)  # (n, K, 10)
     out = np.full((n, m, channels.shape[2]), np.nan, complex)
     for k in np.flatnonzero(on):
@@ -71,8 +90,9 @@ def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency: float 
     return out
 
 
-def lines_dataset(amp: np.ndarray, kept: np.ndarray, floor: np.ndarray, lines: xr.Dataset, *,
-                  max_frequency: float | None = None) -> xr.Dataset:
+def lines_dataset(
+    amp: np.ndarray, kept: np.ndarray, floor: np.ndarray, lines: xr.Dataset, *, max_frequency: float | None = None
+) -> xr.Dataset:
     """The response analysis's line variables from complex line amplitudes ``amp`` (config, peak, channel)
     (A e^{i phase}), where ``kept`` (config, peak), with a per-channel ``floor`` (config, channel)
     (``steady_lines`` says what each variable holds)."""
@@ -87,28 +107,55 @@ def lines_dataset(amp: np.ndarray, kept: np.ndarray, floor: np.ndarray, lines: x
     floor = np.broadcast_to(floor[:, None, :], amp.shape).copy()
     floor[~kept] = np.nan
     magnitude = np.abs(amp)
-    found = xr.DataArray(kept, dims=("config", "peak"), attrs={"units": "1", "long_name": "line present in the "
-                                                               "harmonic balance (a kept lattice harmonic)"})
-    out = xr.Dataset({
-        "peak_amplitude": (dims, magnitude, {"long_name": "line amplitude, single-sided peak (harmonic balance)",
-                                             "units": "N, N m (see channel_unit)"}),
-        "peak_phase": (dims, np.angle(amp), {"units": "rad", "long_name": "line phase: the line is "
-                                             "A cos(2 pi f t + phase), t the simulation time"}),
-        "peak_frequency": (dims, np.where(kept[..., None], frequency.values[..., None], np.nan) + 0 * magnitude,
-                           {"units": "Hz", "long_name": "line frequency (kinematics)"}),
-        "peak_floor": (dims, floor, {"long_name": "harmonic-balance convergence floor of the channel (largest change "
-                                     "of a harmonic in the last Newton iteration + 1e-12 of its largest line)",
-                                     "units": "N, N m (see channel_unit)"}),
-        "peak_above_floor": (dims, np.where(floor > 0, magnitude / np.where(floor > 0, floor, 1.0), np.nan),
-                             {"units": "1", "long_name": "line amplitude over the convergence floor"}),
-        "line_frequency": frequency,
-        "peak_found": found,
-        "peak_separable": found.copy().assign_attrs(long_name="line separable (always, in a harmonic balance)"),
-        "peak_resolved": found.copy().assign_attrs(long_name="same as peak_separable"),
-        "peak_unresolved_with": (("config", "peak"), np.full((n, m), "", object)),
-        "peak_coincident_with": (("config", "peak"), np.full((n, m), "", object)),
-        "peak_window_needed": (("config", "peak"), np.where(kept, 0.0, np.nan), {"units": "s"}),
-        "peak_variance_inflation": (("config", "peak"), np.where(kept, 1.0, np.nan), {"units": "1"}),
-    }, coords=coords)
+    found = xr.DataArray(
+        kept,
+        dims=("config", "peak"),
+        attrs={"units": "1", "long_name": "line present in the harmonic balance (a kept lattice harmonic)"},
+    )
+    out = xr.Dataset(
+        {
+            "peak_amplitude": (
+                dims,
+                magnitude,
+                {
+                    "long_name": "line amplitude, single-sided peak (harmonic balance)",
+                    "units": "N, N m (see channel_unit)",
+                },
+            ),
+            "peak_phase": (
+                dims,
+                np.angle(amp),
+                {"units": "rad", "long_name": "line phase: the line is A cos(2 pi f t + phase), t the simulation time"},
+            ),
+            "peak_frequency": (
+                dims,
+                np.where(kept[..., None], frequency.values[..., None], np.nan) + 0 * magnitude,
+                {"units": "Hz", "long_name": "line frequency (kinematics)"},
+            ),
+            "peak_floor": (
+                dims,
+                floor,
+                {
+                    "long_name": "harmonic-balance convergence floor of the channel (largest change "
+                    "of a harmonic in the last Newton iteration + 1e-12 of its largest line)",
+                    "units": "N, N m (see channel_unit)",
+                },
+            ),
+            "peak_above_floor": (
+                dims,
+                np.where(floor > 0, magnitude / np.where(floor > 0, floor, 1.0), np.nan),
+                {"units": "1", "long_name": "line amplitude over the convergence floor"},
+            ),
+            "line_frequency": frequency,
+            "peak_found": found,
+            "peak_separable": found.copy().assign_attrs(long_name="line separable (always, in a harmonic balance)"),
+            "peak_resolved": found.copy().assign_attrs(long_name="same as peak_separable"),
+            "peak_unresolved_with": (("config", "peak"), np.full((n, m), "", object)),
+            "peak_coincident_with": (("config", "peak"), np.full((n, m), "", object)),
+            "peak_window_needed": (("config", "peak"), np.where(kept, 0.0, np.nan), {"units": "s"}),
+            "peak_variance_inflation": (("config", "peak"), np.where(kept, 1.0, np.nan), {"units": "1"}),
+        },
+        coords=coords,
+    )
     out["peak_separable"] = out["peak_separable"].where(kept, False)
     return out.assign_coords({k: v for k, v in lines.coords.items() if k != "config"})

@@ -20,9 +20,15 @@ def study_catalogue(spec, params: list[Parameters]) -> xr.Dataset:
     sim, sp = spec.simulation, spec.spectrum
     speeds = np.array([p.operation.speed_rpm for p in params])
     natural = _natural_frequencies(params, speeds, int(spec.campbell["modes"])) if sp["natural_frequencies"] else None
-    return wheel_line_catalogue(params, waviness=sim["waviness"], inner_orders=sp["inner_orders"],
-                                outer_orders=sp["outer_orders"], spin_orders=sp["spin_orders"],
-                                combinations=sp["combinations"], natural_hz=natural)
+    return wheel_line_catalogue(
+        params,
+        waviness=sim["waviness"],
+        inner_orders=sp["inner_orders"],
+        outer_orders=sp["outer_orders"],
+        spin_orders=sp["spin_orders"],
+        combinations=sp["combinations"],
+        natural_hz=natural,
+    )
 
 
 def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> xr.DataArray:
@@ -36,10 +42,16 @@ def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> 
         ok = np.isfinite(hz[c]) & (hz[c] <= bins[-1] + resolution / 2)
         index = np.clip(np.round(hz[c][ok] / resolution).astype(int), 0, bins.size - 1)
         np.maximum.at(spectrum[c], index, amp[c][ok])
-    return xr.DataArray(spectrum, dims=("config", "frequency", "channel"),
-                        coords={"frequency": ("frequency", bins, {"units": "Hz"})},
-                        attrs={"long_name": "line spectrum: each line's amplitude in the bin nearest its frequency "
-                                            "(steady-state lines, no floor)", "resolution_hz": resolution})
+    return xr.DataArray(
+        spectrum,
+        dims=("config", "frequency", "channel"),
+        coords={"frequency": ("frequency", bins, {"units": "Hz"})},
+        attrs={
+            "long_name": "line spectrum: each line's amplitude in the bin nearest its frequency "
+            "(steady-state lines, no floor)",
+            "resolution_hz": resolution,
+        },
+    )
 
 
 def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Dataset:
@@ -61,9 +73,14 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
 
         out, status, extra = first_order_study_lines(params, lines, max_frequency=sp["max_frequency"])
     else:
-        state = harmonic_balance(params, harmonics=hb["harmonics"] or None, grid=hb["grid"] or None,
-                                 lattice=lattice[present], tolerance=hb["tolerance"],
-                                 max_iterations=hb["max_iterations"])
+        state = harmonic_balance(
+            params,
+            harmonics=hb["harmonics"] or None,
+            grid=hb["grid"] or None,
+            lattice=lattice[present],
+            tolerance=hb["tolerance"],
+            max_iterations=hb["max_iterations"],
+        )
         out = steady_lines(state, lines, max_frequency=sp["max_frequency"])
         status, extra = state.status, {"balls_lost_contact": state.balls_lost_contact}
     out = out.assign_coords(config=np.array(indices))
@@ -79,11 +96,16 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     out["ball_failures"] = ("config", (status == L.STATUS_BALL_FAILED).astype(np.int64))
     out["balls_lost_contact"] = ("config", np.asarray(extra.get("balls_lost_contact", np.zeros(len(params))), np.int64))
     speeds = np.array([p.operation.speed_rpm for p in params])
-    out = out.assign_coords(speed_rpm=("config", speeds, {"units": "rpm"}),
-                            preload=("config", [p.operation.preload for p in params], {"units": "N"}),
-                            formulation=("config", [p.model.formulation for p in params]),
-                            waviness_phase=("config", [p.model.waviness_phase for p in params]))
-    out.attrs = {"analysis_method": hb["method"], **{k: v for k, v in out.attrs.items() if isinstance(v, (int, float, str))}}
+    out = out.assign_coords(
+        speed_rpm=("config", speeds, {"units": "rpm"}),
+        preload=("config", [p.operation.preload for p in params], {"units": "N"}),
+        formulation=("config", [p.model.formulation for p in params]),
+        waviness_phase=("config", [p.model.waviness_phase for p in params]),
+    )
+    out.attrs = {
+        "analysis_method": hb["method"],
+        **{k: v for k, v in out.attrs.items() if isinstance(v, (int, float, str))},
+    }
     return out
 
 
@@ -109,8 +131,14 @@ def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
     labels = ds.config.values[picks]
     params = [design.params[int(c)] for c in labels]
     sim = spec.simulation
-    response = simulate(params, t_end=sim["t_end"], dt=sim["dt"], sample_rate=sim["sample_rate"],
-                        waviness=sim["waviness"], inner_solves=sim["inner_solves"])
+    response = simulate(
+        params,
+        t_end=sim["t_end"],
+        dt=sim["dt"],
+        sample_rate=sim["sample_rate"],
+        waviness=sim["waviness"],
+        inner_solves=sim["inner_solves"],
+    )
     ref = _reduce_chunk(response.assign_coords(config=labels), params, spec)
     mine = ds.isel(config=picks)
     common = [p for p in mine.peak.values if p in ref.peak.values]
@@ -125,15 +153,29 @@ def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
     full = np.full((len(picks), ds.sizes["peak"], len(CHANNELS)), np.nan)
     where = [list(ds.peak.values).index(p) for p in common]
     full[:, where] = deviation
-    out = ds.assign(verify_config=("verify", labels.astype(np.int64), {"long_name": "configurations re-run by "
-                                                                       "the time integrator"}),
-                    verify_deviation=(("verify", "peak", "channel"), full,
-                                      {"units": "1", "long_name": "steady line amplitude / integrator's - 1 (lines "
-                                                                  ">= 20 dB above the integrator's floor, separable)"}))
+    out = ds.assign(
+        verify_config=(
+            "verify",
+            labels.astype(np.int64),
+            {"long_name": "configurations re-run by the time integrator"},
+        ),
+        verify_deviation=(
+            ("verify", "peak", "channel"),
+            full,
+            {
+                "units": "1",
+                "long_name": "steady line amplitude / integrator's - 1 (lines "
+                ">= 20 dB above the integrator's floor, separable)",
+            },
+        ),
+    )
     finite = np.isfinite(full)
     per_line = np.where(finite.any(axis=(0, 2)), np.where(finite, np.abs(full), -1.0).max(axis=(0, 2)), np.nan)
-    out["verify_max_deviation"] = (("peak",), per_line, {"units": "1", "long_name": "largest |verify_deviation| "
-                                                                                  "per line"})
+    out["verify_max_deviation"] = (
+        ("peak",),
+        per_line,
+        {"units": "1", "long_name": "largest |verify_deviation| per line"},
+    )
     out.attrs["verify_max_deviation"] = float(np.abs(full[finite]).max()) if finite.any() else float("nan")
     # 60 dB above the integrator's floor its own error (leakage, the floor) no longer blurs the comparison
     clear = np.abs(np.where((r_floor >= 1000) & r_sep[..., None], deviation, np.nan))

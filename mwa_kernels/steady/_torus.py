@@ -21,14 +21,24 @@ from .._params import Parameters
 from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
 from ..kernels import _layout as L
 
-
 #: Waviness scales of the continuation that re-solves a failed cold start (``TorusBearings._continuation``).
 CONTINUATION = (0.25, 0.5, 0.75, 1.0)
 
 
 def torus_angles(grid: int) -> tuple[np.ndarray, np.ndarray]:
     """(theta_c, theta_o) [rad], each (grid * grid,): the N x N grid 2 pi (i, k) / N, theta_c along the
-    first axis (row-major, the layout of ``numpy.fft.fft2`` on a (N, N) array)."""
+    first axis (row-major, the layout of ``numpy.fft.fft2`` on a (N, N) array).
+
+    Parameters
+    ----------
+    grid : int
+        N, the grid points per angle.
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, numpy.ndarray)
+        (theta_c, theta_o) [rad], each (N * N,).
+    """
     theta = 2 * math.pi * np.arange(grid) / grid
     tc, to = np.meshgrid(theta, theta, indexing="ij")
     return tc.ravel(), to.ravel()
@@ -57,8 +67,16 @@ class TorusBearings:
         self.n_configs, self.points, self.grid = n, points, grid
         preloads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in params])
         # the same tables (and tolerances) as the time integrator's (dynamics/_simulate.py)
-        batch = pack_batch(params, preloads, np.asarray(speeds_rpm, float), np.zeros(n), np.zeros(n, bool),
-                           DEFAULT_TOLERANCE[precision], np.float64, precision)
+        batch = pack_batch(
+            params,
+            preloads,
+            np.asarray(speeds_rpm, float),
+            np.zeros(n),
+            np.zeros(n, bool),
+            DEFAULT_TOLERANCE[precision],
+            np.float64,
+            precision,
+        )
         self.n_balls = batch.n_balls_max
         tc, to = torus_angles(grid)
         table = np.repeat(batch.table, points, axis=0)
@@ -94,8 +112,20 @@ class TorusBearings:
             unloaded = np.zeros(rows, np.int32)
             residual = np.zeros(rows, self.dtype)
             u_rows = np.ascontiguousarray(np.reshape(u, (rows, 5)), self.dtype)
-            kernels.evaluate(self.table, self.harmonics, self.ball_phase, self._balls[b], self._ball_out, u_rows,
-                             int(self._warm), force, stiffness, codes, unloaded, residual)
+            kernels.evaluate(
+                self.table,
+                self.harmonics,
+                self.ball_phase,
+                self._balls[b],
+                self._ball_out,
+                u_rows,
+                int(self._warm),
+                force,
+                stiffness,
+                codes,
+                unloaded,
+                residual,
+            )
             if not self._warm and (codes != L.STATUS_CONVERGED).any():
                 self._continuation(b, u_rows, force, stiffness, codes, unloaded)
             forces.append(force.reshape(self.n_configs, self.points, 5).astype(float))
@@ -114,13 +144,25 @@ class TorusBearings:
         rows = np.flatnonzero(codes != L.STATUS_CONVERGED)
         table, ball_phase, u = self.table[rows], self.ball_phase[rows], u_rows[rows]
         balls = np.zeros((rows.size, self.n_balls, L.N_WARM), self.dtype)
-        out = [np.zeros((rows.size, 5), self.dtype), np.zeros((rows.size, 5, 5), self.dtype),
-               np.zeros(rows.size, np.int32), np.zeros(rows.size, np.int32), np.zeros(rows.size, self.dtype)]
+        out = [
+            np.zeros((rows.size, 5), self.dtype),
+            np.zeros((rows.size, 5, 5), self.dtype),
+            np.zeros(rows.size, np.int32),
+            np.zeros(rows.size, np.int32),
+            np.zeros(rows.size, self.dtype),
+        ]
         for step, scale in enumerate(CONTINUATION):
             harm = self.harmonics[rows].copy()
             harm[..., 1:] *= scale  # (order, A cos psi, A sin psi): scale the amplitude
-            load_distribution_kernels().evaluate(table, np.ascontiguousarray(harm), ball_phase, balls,
-                                                 np.zeros((rows.size, self.n_balls, L.N_BALL_OUTPUTS), self.dtype),
-                                                 u, int(step > 0), *out)
+            load_distribution_kernels().evaluate(
+                table,
+                np.ascontiguousarray(harm),
+                ball_phase,
+                balls,
+                np.zeros((rows.size, self.n_balls, L.N_BALL_OUTPUTS), self.dtype),
+                u,
+                int(step > 0),
+                *out,
+            )
         self._balls[b][rows] = balls
         force[rows], stiffness[rows], codes[rows], unloaded[rows] = out[0], out[1], out[2], out[3]

@@ -7,12 +7,24 @@ from ._run import prepare_design, run_chunk, run_study, run_study_to_file
 from ._spec import StudySpec, load_study, parse_study
 from ._window import needed_window, resolve_window
 
-__all__ = ["Design", "StudySpec", "apply_inputs", "build_design", "invalid_report", "load_study", "needed_window",
-           "parse_study", "prepare_design", "resolve_window", "run_chunk", "run_study", "run_study_to_file"]
+__all__ = [
+    "Design",
+    "StudySpec",
+    "apply_inputs",
+    "build_design",
+    "invalid_report",
+    "load_study",
+    "needed_window",
+    "parse_study",
+    "prepare_design",
+    "resolve_window",
+    "run_chunk",
+    "run_study",
+    "run_study_to_file",
+]
 
 # The post-processing of a result: sensitivity maps and indices, tolerance statistics.
-from ._sensitivity import (rank_correlations, sensitivity_map, sobol_indices, tolerance_statistics,  # noqa: E402
-                           tolerance_summary)
+from ._sensitivity import rank_correlations, sensitivity_map, sobol_indices, tolerance_statistics, tolerance_summary  # noqa: E402
 
 __all__ += ["rank_correlations", "sensitivity_map", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
 

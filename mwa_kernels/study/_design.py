@@ -110,12 +110,16 @@ def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple
                 template = current[0] if current else None
                 amplitude = fields.get("amplitude", template.amplitude if template else None)
                 if amplitude is None:
-                    raise ValueError(f"waviness.{surface}.order is varied but the base surface has no harmonic "
-                                     f"and no waviness.{surface}.amplitude input gives its amplitude")
+                    raise ValueError(
+                        f"waviness.{surface}.order is varied but the base surface has no harmonic "
+                        f"and no waviness.{surface}.amplitude input gives its amplitude"
+                    )
                 phase = fields.get("phase", template.phase if template else 0.0)
                 harmonics = [(int(round(fields["order"])), amplitude, phase)]
             else:
-                harmonics = [(h.order, fields.get("amplitude", h.amplitude), fields.get("phase", h.phase)) for h in current]
+                harmonics = [
+                    (h.order, fields.get("amplitude", h.amplitude), fields.get("phase", h.phase)) for h in current
+                ]
             try:  # a Harmonic's own message names only its field: add the surface
                 changes[surface] = tuple(Harmonic(o, float(a), float(f)) for o, a, f in harmonics)
             except ValueError as exc:
@@ -163,7 +167,11 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     else:
         from SALib.sample import morris, sobol
 
-        problem = {"num_vars": len(inputs), "names": [i.name for i in inputs], "bounds": [list(i.bounds) for i in inputs]}
+        problem = {
+            "num_vars": len(inputs),
+            "names": [i.name for i in inputs],
+            "bounds": [list(i.bounds) for i in inputs],
+        }
         attrs["salib_problem"] = json.dumps(problem)  # before sampling: SALib's samplers add keys to it
         if spec.design == "sobol":
             x = sobol.sample(problem, spec.n, calc_second_order=spec.second_order, seed=spec.seed)
@@ -185,8 +193,11 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
             if spec.design == "list":
                 params.append(base.with_overrides(spec.configs[c]))
             else:
-                params.append(apply_inputs(base, {k: (v[c].item() if hasattr(v[c], "item") else v[c])
-                                                  for k, v in table.items()}, inputs))
+                params.append(
+                    apply_inputs(
+                        base, {k: (v[c].item() if hasattr(v[c], "item") else v[c]) for k, v in table.items()}, inputs
+                    )
+                )
         except (ValueError, TypeError) as exc:
             invalid[c] = str(exc)
             params.append(base)
@@ -195,7 +206,11 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     for wav in spec.waviness:  # random harmonics: `count` distinct orders per wheel
         span = np.arange(wav.orders[0], wav.orders[1] + 1)
         orders = np.array([np.sort(rng.choice(span, wav.count, replace=False)) for _ in range(n)])
-        harmonics[wav.surface] = (orders, _draw(wav.amplitude, rng, (n, wav.count)), _draw(wav.phase, rng, (n, wav.count)))
+        harmonics[wav.surface] = (
+            orders,
+            _draw(wav.amplitude, rng, (n, wav.count)),
+            _draw(wav.phase, rng, (n, wav.count)),
+        )
     ball_phases = None
     if spec.ball_phases is not None:
         ball_phases = _draw(spec.ball_phases, rng, (n, max(p.bearing.n_balls for p in params)))
@@ -211,8 +226,9 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     if spec.ball_size is not None:
         from ..bearing._variation import draw_ball_diameter_deviations
 
-        ball_sizes = draw_ball_diameter_deviations(rng, (n, max(p.bearing.n_balls for p in params)),
-                                                   spec.ball_size.spread, spec.ball_size.distribution)
+        ball_sizes = draw_ball_diameter_deviations(
+            rng, (n, max(p.bearing.n_balls for p in params)), spec.ball_size.spread, spec.ball_size.distribution
+        )
     if harmonics or ball_phases is not None or ball_sizes is not None:
         for c in range(n):
             if c not in invalid:
@@ -228,8 +244,14 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     return design
 
 
-def _with_drawn(p: Parameters, spec: StudySpec, harmonics: dict, ball_phases: np.ndarray | None, c: int,
-                ball_sizes: np.ndarray | None = None) -> Parameters:
+def _with_drawn(
+    p: Parameters,
+    spec: StudySpec,
+    harmonics: dict,
+    ball_phases: np.ndarray | None,
+    c: int,
+    ball_sizes: np.ndarray | None = None,
+) -> Parameters:
     """``p`` with configuration ``c``'s random harmonics, waviness spectra, ball phases and ball-size
     variation; an invalid draw is a ValueError naming its study key, surface, order and value
     (``design.waviness[0] (inner_radial order 3): drawn amplitude = -1e-08 m is out of range``)."""
@@ -246,11 +268,12 @@ def _with_drawn(p: Parameters, spec: StudySpec, harmonics: dict, ball_phases: np
                 raise ValueError(f"{key} ({name} order {int(o)}): drawn {exc}") from None
         changes[name] = tuple(surface)
     if ball_phases is not None:
-        changes["ball_phase_offsets"] = tuple(float(x) for x in ball_phases[c, :p.bearing.n_balls])
+        changes["ball_phase_offsets"] = tuple(float(x) for x in ball_phases[c, : p.bearing.n_balls])
     if ball_sizes is not None:
         try:
-            p = p.with_overrides({"bearing": {"ball_diameter_deviations": tuple(
-                float(x) for x in ball_sizes[c, :p.bearing.n_balls])}})
+            p = p.with_overrides(
+                {"bearing": {"ball_diameter_deviations": tuple(float(x) for x in ball_sizes[c, : p.bearing.n_balls])}}
+            )
         except ValueError as exc:
             raise ValueError(f"design.ball_size: drawn {exc}") from None
     if not changes:
@@ -279,8 +302,9 @@ def invalid_report(design: Design, *, nothing_ran: bool = False, most: int = 20)
         the report.
     """
     n, bad = len(design.params), design.invalid
-    head = (f"{len(bad)} of {n} configurations are invalid"
-            + (" (nothing was run; --skip-invalid runs the others and flags these)" if nothing_ran else ", skipped"))
+    head = f"{len(bad)} of {n} configurations are invalid" + (
+        " (nothing was run; --skip-invalid runs the others and flags these)" if nothing_ran else ", skipped"
+    )
     lines = [head] + [f"  config {c}: {reason}" for c, reason in sorted(bad.items())[:most]]
     if len(bad) > most:
         lines.append(f"  ... and {len(bad) - most} more")

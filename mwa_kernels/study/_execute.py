@@ -26,8 +26,10 @@ def check_executor(workers: int | None, scheduler: str | None) -> None:
     if scheduler is not None:
         match = _ADDRESS.fullmatch(scheduler) if isinstance(scheduler, str) else None
         if match is None or not 1 <= int(match.group(1)) <= 65535:
-            raise ValueError(f"--scheduler {scheduler!r} is not a scheduler address: use tcp://HOST:PORT "
-                             "(as the dask scheduler prints it)")
+            raise ValueError(
+                f"--scheduler {scheduler!r} is not a scheduler address: use tcp://HOST:PORT "
+                "(as the dask scheduler prints it)"
+            )
 
 
 def run_serial(function: Callable, tasks: Iterable[Task]) -> Iterator[tuple[int, Any]]:
@@ -52,9 +54,16 @@ class ExecutorLost(RuntimeError):
     workers keep dying): the chunks finished before are kept."""
 
 
-def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None = None,
-             scheduler: str | None = None, retries: int = 2, no_worker_timeout: float | None = None,
-             scheduler_timeout: float | None = None) -> Iterator[tuple[int, Any]]:
+def run_dask(
+    function: Callable,
+    tasks: Iterable[Task],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retries: int = 2,
+    no_worker_timeout: float | None = None,
+    scheduler_timeout: float | None = None,
+) -> Iterator[tuple[int, Any]]:
     """Chunks on Dask, yielded as they finish. ``workers``: a local cluster of that many worker
     processes (spawned, not forked: Taichi is not fork-safe), the machine's cores split
     between them; ``scheduler``: the address of a running dask.distributed cluster. A chunk whose
@@ -87,21 +96,30 @@ def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None =
     try:
         if scheduler is None:
             threads = max(1, (os.cpu_count() or 1) // workers)
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   env={"MWA_CPU_THREADS": str(threads)})
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                env={"MWA_CPU_THREADS": str(threads)},
+            )
             client = Client(cluster)
         else:
             try:
                 client = Client(scheduler, timeout=scheduler_timeout)
             except (OSError, TimeoutError) as exc:  # no scheduler there: one line, not distributed's traceback
-                raise ValueError(f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?") from None
+                raise ValueError(
+                    f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?"
+                ) from None
     except BaseException:
         if cluster is not None:
             cluster.close()
         raise
     try:
-        futures = {client.submit(function, *args, retries=retries, pure=False, key=f"mwa-chunk-{chunk}-{os.getpid()}"): chunk
-                   for chunk, args in tasks}
+        futures = {
+            client.submit(function, *args, retries=retries, pure=False, key=f"mwa-chunk-{chunk}-{os.getpid()}"): chunk
+            for chunk, args in tasks
+        }
         total, pending, idle_since = len(futures), set(futures), None
 
         def lost(what: str) -> ExecutorLost:
@@ -130,8 +148,9 @@ def run_dask(function: Callable, tasks: Iterable[Task], *, workers: int | None =
             try:
                 count = len(client.scheduler_info()["workers"])
             except (OSError, TimeoutError, KeyError, ValueError):
-                raise lost(f"the scheduler does not answer (killed, or the network); waited up to "
-                           f"{scheduler_timeout:g} s") from None
+                raise lost(
+                    f"the scheduler does not answer (killed, or the network); waited up to {scheduler_timeout:g} s"
+                ) from None
             if count:
                 idle_since = None
             elif idle_since is None:

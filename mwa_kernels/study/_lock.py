@@ -73,14 +73,20 @@ class OutputLock:
             owner = json.loads(text)
             pid, host = int(owner["pid"]), str(owner["host"])
         except (ValueError, TypeError, KeyError):
-            raise ValueError(f"{self.path} names no owner (a run killed as it started?): if no run is writing "
-                             f"{self.output}, delete {self.path}") from None
+            raise ValueError(
+                f"{self.path} names no owner (a run killed as it started?): if no run is writing "
+                f"{self.output}, delete {self.path}"
+            ) from None
         if host != socket.gethostname():
-            raise ValueError(f"{self.path}: {self.output} is being written by process {pid} on {host}: wait for "
-                             f"that run, or delete {self.path} if it is gone")
+            raise ValueError(
+                f"{self.path}: {self.output} is being written by process {pid} on {host}: wait for "
+                f"that run, or delete {self.path} if it is gone"
+            )
         if _alive(pid):
-            raise ValueError(f"{self.path}: {self.output} is being written by process {pid} (one run per output "
-                             f"at a time): wait for it to finish, or stop it (if {pid} is no mwa run, delete the lock)")
+            raise ValueError(
+                f"{self.path}: {self.output} is being written by process {pid} (one run per output "
+                f"at a time): wait for it to finish, or stop it (if {pid} is no mwa run, delete the lock)"
+            )
         # stale: moved aside atomically; if what moved is not what was judged stale (another run took
         # the lock over in between), it is put back
         aside = self.path.with_name(f"{self.path.name}.stale-{os.getpid()}")

@@ -29,16 +29,21 @@ _HARMONICS = {"type": "array", "items": {"$ref": "#/$defs/harmonic"}}
 # The composite parameter kinds (_params.py metadata "kind"): their type in words and their schema.
 _COMPOSITE = {
     # a surface: harmonics {order, amplitude, phase}, or a measured profile (a table) fitted to them
-    "harmonics": ("array of tables {order, amplitude, phase}, or a table (a measured profile)",
-                  {"anyOf": [_HARMONICS, {"type": "object"}]}),
-    "ball_harmonics": ("array, one per ball: an array of tables {order, amplitude, phase}, or a table",
-                       {"type": "array", "items": {"anyOf": [_HARMONICS, {"type": "object"}]}}),
+    "harmonics": (
+        "array of tables {order, amplitude, phase}, or a table (a measured profile)",
+        {"anyOf": [_HARMONICS, {"type": "object"}]},
+    ),
+    "ball_harmonics": (
+        "array, one per ball: an array of tables {order, amplitude, phase}, or a table",
+        {"type": "array", "items": {"anyOf": [_HARMONICS, {"type": "object"}]}},
+    ),
     "floats": ("array of numbers", {"type": "array", "items": {"type": "number"}}),
     "names": ("array of strings", {"type": "array", "items": {"type": "string"}}),
 }
 
 
 # ----------------------------------------------------------------------------- text helpers
+
 
 def _literal(value: Any) -> str:
     """``value`` as a TOML literal (what one writes in a study file)."""
@@ -93,12 +98,18 @@ def _allowed_text(key: K.StudyKey) -> str:
 
 def _type_text(key: K.StudyKey) -> str:
     if key.type == "array":
-        inner = f" of {key.items}s" if key.items and " or " not in key.items else (
-            f" of {key.items.replace(' or ', 's or ')}s" if key.items else "")
+        inner = (
+            f" of {key.items}s"
+            if key.items and " or " not in key.items
+            else (f" of {key.items.replace(' or ', 's or ')}s" if key.items else "")
+        )
         return f"array{inner}" + (f" ({key.length})" if key.length else "")
     if key.type in ("table", "array of tables") and key.contains:
-        target = "parameter tables" if key.contains == "parameters" else (
-            "distribution" if key.contains == "distribution" else K.TABLES[key.contains])
+        target = (
+            "parameter tables"
+            if key.contains == "parameters"
+            else ("distribution" if key.contains == "distribution" else K.TABLES[key.contains])
+        )
         return f"{key.type}: {target}"
     return key.type
 
@@ -120,8 +131,11 @@ def _parameter_rows() -> list[tuple[str, str, str, str, str, str]]:
                 rules.append(_PARAMETER_RULES[path])
             if kind == "harmonics":
                 type_ = _COMPOSITE[kind][0]
-                default = (f"orders {value[0].order}-{value[-1].order}, {value[0].amplitude:g} m, phase 0 "
-                           "(the paper's case)") if value else "`[]`"
+                default = (
+                    (f"orders {value[0].order}-{value[-1].order}, {value[0].amplitude:g} m, phase 0 (the paper's case)")
+                    if value
+                    else "`[]`"
+                )
                 rules.append("order an integer >= 1, amplitude >= 0 [m], phase [rad] (default 0)")
             elif kind in _COMPOSITE:
                 type_, default = _COMPOSITE[kind][0], f"`{_literal(list(value))}`" if not value else "see description"
@@ -147,20 +161,40 @@ def study_reference_markdown() -> str:
     """
     out = []
     for table, title in K.TABLES.items():
-        heading = "Top level" if table == "" else (title[0].upper() + title[1:] if not title.startswith("[")
-                                                   else f"`{title}`")
+        heading = (
+            "Top level"
+            if table == ""
+            else (title[0].upper() + title[1:] if not title.startswith("[") else f"`{title}`")
+        )
         out += [f"### {heading}", ""]
         out += ["| key | type | unit | default | allowed | description |", "|---|---|---|---|---|---|"]
         for key in K.keys_of(table):
-            out.append("| " + " | ".join(_cell(x) for x in (
-                f"`{key.name}`", _type_text(key), key.unit, _default_text(key), _allowed_text(key),
-                key.description)) + " |")
+            out.append(
+                "| "
+                + " | ".join(
+                    _cell(x)
+                    for x in (
+                        f"`{key.name}`",
+                        _type_text(key),
+                        key.unit,
+                        _default_text(key),
+                        _allowed_text(key),
+                        key.description,
+                    )
+                )
+                + " |"
+            )
         out.append("")
-    out += ["### Parameters (`[base.<section>]` and `[[design.config]]`)", "",
-            "The tables of `mwa config --dump`; a key given replaces that value of the paper's defaults, "
-            "a waviness surface given replaces that whole surface. An input path `section.key` of "
-            "`[[design.input]]` names one of these.", "",
-            "| key | type | unit | default | allowed | description |", "|---|---|---|---|---|---|"]
+    out += [
+        "### Parameters (`[base.<section>]` and `[[design.config]]`)",
+        "",
+        "The tables of `mwa config --dump`; a key given replaces that value of the paper's defaults, "
+        "a waviness surface given replaces that whole surface. An input path `section.key` of "
+        "`[[design.input]]` names one of these.",
+        "",
+        "| key | type | unit | default | allowed | description |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in _parameter_rows():
         path, *rest = row
         out.append("| " + " | ".join(_cell(x) for x in (f"`{path}`", *rest)) + " |")
@@ -170,6 +204,7 @@ def study_reference_markdown() -> str:
 
 # ----------------------------------------------------------------------------- JSON Schema
 
+
 def _description(text: str, unit: str = "", allowed: str = "") -> str:
     extra = [f"[{unit}]"] if unit and unit != "1" else []
     if allowed:
@@ -178,8 +213,13 @@ def _description(text: str, unit: str = "", allowed: str = "") -> str:
 
 
 def _scalar_schema(type_: str) -> dict:
-    return {"number": {"type": "number"}, "integer": {"type": "integer"}, "string": {"type": "string"},
-            "boolean": {"type": "boolean"}, "number or string": {"type": ["number", "string"]}}[type_]
+    return {
+        "number": {"type": "number"},
+        "integer": {"type": "integer"},
+        "string": {"type": "string"},
+        "boolean": {"type": "boolean"},
+        "number or string": {"type": ["number", "string"]},
+    }[type_]
 
 
 def _key_schema(key: K.StudyKey) -> dict:
@@ -214,17 +254,19 @@ def _def_name(table: str) -> str:
 
 def _table_schema(table: str) -> dict:
     keys = K.keys_of(table)
-    node = {"type": "object", "additionalProperties": False,
-            "properties": {k.name: _key_schema(k) for k in keys}}
+    node = {"type": "object", "additionalProperties": False, "properties": {k.name: _key_schema(k) for k in keys}}
     if any(k.required for k in keys):
         node["required"] = [k.name for k in keys if k.required]
     if table == "distribution":
         from ._spec import _OPTIONAL, DISTRIBUTIONS
 
-        node["allOf"] = [{"if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]},
-                          "then": {"required": list(need),
-                                   "propertyNames": {"enum": ["kind", *need, *_OPTIONAL.get(kind, ())]}}}
-                         for kind, need in DISTRIBUTIONS.items()]
+        node["allOf"] = [
+            {
+                "if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]},
+                "then": {"required": list(need), "propertyNames": {"enum": ["kind", *need, *_OPTIONAL.get(kind, ())]}},
+            }
+            for kind, need in DISTRIBUTIONS.items()
+        ]
     return node
 
 
@@ -241,8 +283,12 @@ def _parameters_schema() -> dict:
                 node = {"type": "string", "enum": list(meta["choices"])}
             elif kind in ("float", "int", "optional"):  # optional: a number that may be left out
                 node = {"type": "integer" if kind == "int" else "number"}
-                for rule, word in (("min", "minimum"), ("min_exclusive", "exclusiveMinimum"), ("max", "maximum"),
-                                   ("max_exclusive", "exclusiveMaximum")):
+                for rule, word in (
+                    ("min", "minimum"),
+                    ("min_exclusive", "exclusiveMinimum"),
+                    ("max", "maximum"),
+                    ("max_exclusive", "exclusiveMaximum"),
+                ):
                     if rule in meta:
                         node[word] = meta[rule]
             else:  # a kind this schema does not know: no constraint but the description
@@ -250,13 +296,22 @@ def _parameters_schema() -> dict:
             default = f.default if f.default is not dataclasses.MISSING else None
             if default is not None and kind not in _COMPOSITE:
                 node["default"] = default
-            node["description"] = _description(meta.get("doc", ""), "" if unit == "-" else unit,
-                                               _PARAMETER_RULES.get(f"{section.name}.{f.name}", ""))
+            node["description"] = _description(
+                meta.get("doc", ""), "" if unit == "-" else unit, _PARAMETER_RULES.get(f"{section.name}.{f.name}", "")
+            )
             props[f.name] = node
-        sections[section.name] = {"type": "object", "additionalProperties": False, "properties": props,
-                                  "description": section.metadata.get("doc", "")}
-    return {"type": "object", "additionalProperties": False, "properties": sections,
-            "description": "parameter overrides: the tables of `mwa config --dump`"}
+        sections[section.name] = {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": props,
+            "description": section.metadata.get("doc", ""),
+        }
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": sections,
+        "description": "parameter overrides: the tables of `mwa config --dump`",
+    }
 
 
 def _harmonic_schema() -> dict:
@@ -288,8 +343,12 @@ def study_json_schema() -> dict:
     defs["parameters"] = _parameters_schema()
     defs["harmonic"] = _harmonic_schema()
     top = _table_schema("")
-    schema = {"$schema": SCHEMA_DIALECT, "title": "mwa_kernels study file",
-              "description": "A study: the base wheel, the analysis, its settings and what varies (docs/studies.md).",
-              **top, "$defs": defs}
+    schema = {
+        "$schema": SCHEMA_DIALECT,
+        "title": "mwa_kernels study file",
+        "description": "A study: the base wheel, the analysis, its settings and what varies (docs/studies.md).",
+        **top,
+        "$defs": defs,
+    }
     json.dumps(schema, allow_nan=False)  # finite and serialisable
     return schema

@@ -24,16 +24,28 @@ from ._window import resolve_window
 
 def _provenance(spec: StudySpec, design: Design) -> dict:
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
-                                text=True, timeout=10).stdout.strip() or "unknown"
+        commit = (
+            subprocess.run(
+                ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10
+            ).stdout.strip()
+            or "unknown"
+        )
     except (OSError, subprocess.SubprocessError):
         commit = "unknown"
     formulations = sorted({p.model.formulation for p in design.params})
-    return {"title": f"mwa_kernels study {spec.name}", "study_name": spec.name, "description": spec.description,
-            "analysis": spec.analysis, "package_version": __version__, "git_commit": commit,
-            "formulation": ",".join(formulations), "study_file": spec.text,
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "Conventions": "CF-1.8", **design.attrs}
+    return {
+        "title": f"mwa_kernels study {spec.name}",
+        "study_name": spec.name,
+        "description": spec.description,
+        "analysis": spec.analysis,
+        "package_version": __version__,
+        "git_commit": commit,
+        "formulation": ",".join(formulations),
+        "study_file": spec.text,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "Conventions": "CF-1.8",
+        **design.attrs,
+    }
 
 
 def _natural_frequencies(params: list[Parameters], speeds: np.ndarray, modes: int) -> np.ndarray:
@@ -45,9 +57,21 @@ def _natural_frequencies(params: list[Parameters], speeds: np.ndarray, modes: in
     out = np.full((len(params), modes), np.nan)
     cache: dict = {}
     for c, (p, speed) in enumerate(zip(params, speeds)):
-        key = (p.replace(waviness=dataclasses.replace(p.waviness, inner_radial=(), inner_axial=(), outer_radial=(),
-                                                       outer_axial=(), ball=(), ball_phase_offsets=()),
-                         wheel=dataclasses.replace(p.wheel, static_imbalance=0.0, dynamic_imbalance=0.0)), float(speed))
+        key = (
+            p.replace(
+                waviness=dataclasses.replace(
+                    p.waviness,
+                    inner_radial=(),
+                    inner_axial=(),
+                    outer_radial=(),
+                    outer_axial=(),
+                    ball=(),
+                    ball_phase_offsets=(),
+                ),
+                wheel=dataclasses.replace(p.wheel, static_imbalance=0.0, dynamic_imbalance=0.0),
+            ),
+            float(speed),
+        )
         if key not in cache:
             try:
                 f = modal_analysis(linearize(key[0], [speed])).dataset.frequency_hz.values[0]
@@ -72,12 +96,24 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
     settled.attrs = response.channels.attrs
     speeds = response.speed_rpm.values
     natural = _natural_frequencies(params, speeds, int(spec.campbell["modes"])) if sp["natural_frequencies"] else None
-    lines = wheel_line_catalogue(params, waviness=sim["waviness"], inner_orders=sp["inner_orders"],
-                                 outer_orders=sp["outer_orders"], spin_orders=sp["spin_orders"],
-                                 combinations=sp["combinations"], natural_hz=natural)
+    lines = wheel_line_catalogue(
+        params,
+        waviness=sim["waviness"],
+        inner_orders=sp["inner_orders"],
+        outer_orders=sp["outer_orders"],
+        spin_orders=sp["spin_orders"],
+        combinations=sp["combinations"],
+        natural_hz=natural,
+    )
     lines = lines.assign_coords(config=response.config.values)
-    analysis = analyse_lines(settled, lines, window=sp["window"], fit_window=sp["fit_window"],
-                             separation=sp["separation"], max_frequency=sp["max_frequency"])
+    analysis = analyse_lines(
+        settled,
+        lines,
+        window=sp["window"],
+        fit_window=sp["fit_window"],
+        separation=sp["separation"],
+        max_frequency=sp["max_frequency"],
+    )
     rms = settled.std("time")
     out = analysis.assign(rms=rms, line_possible=lines["line_possible"])
     out.attrs = {}
@@ -94,8 +130,10 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
         attrs = out[name].attrs
         out[name] = out[name].where(mask)
         out[name].attrs = attrs
-    out["rms"].attrs = {"long_name": "RMS of the settled window (mean removed)",
-                        "units": response.channels.attrs.get("units", "N, N m")}
+    out["rms"].attrs = {
+        "long_name": "RMS of the settled window (mean removed)",
+        "units": response.channels.attrs.get("units", "N, N m"),
+    }
     out.attrs.update({f"line_fit_{k}": v for k, v in analysis.attrs.items()})
     if sim["keep_time_series"]:
         out["channels"] = response.channels
@@ -168,15 +206,21 @@ def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arc
 
         return run_lines_chunk(spec, params, indices)
     sim = spec.simulation
-    response = simulate(params, t_end=sim["t_end"], dt=sim["dt"], sample_rate=sim["sample_rate"],
-                        waviness=sim["waviness"], inner_solves=sim["inner_solves"])
+    response = simulate(
+        params,
+        t_end=sim["t_end"],
+        dt=sim["dt"],
+        sample_rate=sim["sample_rate"],
+        waviness=sim["waviness"],
+        inner_solves=sim["inner_solves"],
+    )
     return _reduce_chunk(response.assign_coords(config=np.array(indices)), params, spec)
 
 
 def chunk_members(spec: StudySpec, design: Design) -> list[list[int]]:
     """The study indices of the valid configurations in each chunk, ``spec.chunk_size`` at a time."""
     valid = [c for c in range(len(design.params)) if c not in design.invalid]
-    return [valid[first:first + spec.chunk_size] for first in range(0, len(valid), spec.chunk_size)]
+    return [valid[first : first + spec.chunk_size] for first in range(0, len(valid), spec.chunk_size)]
 
 
 def _tasks(spec: StudySpec, design: Design, members: list[list[int]], arch: str | None, only=None):
@@ -205,16 +249,27 @@ class _Progress:
         if self.enabled:
             elapsed = time.perf_counter() - self.started
             eta = elapsed / self.fresh * (self.total - self.done)
-            print(f"\r{self.name}: {self.done}/{self.total} configurations, {elapsed:7.1f} s elapsed, "
-                  f"ETA {eta:7.1f} s", end="", file=sys.stderr, flush=True)
+            print(
+                f"\r{self.name}: {self.done}/{self.total} configurations, {elapsed:7.1f} s elapsed, ETA {eta:7.1f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self) -> None:
         if self.enabled:
             print(file=sys.stderr)
 
 
-def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None = None, workers: int | None = None,
-              scheduler: str | None = None, arch: str | None = None) -> xr.Dataset:
+def run_study(
+    spec: StudySpec,
+    *,
+    progress: bool = False,
+    design: Design | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    arch: str | None = None,
+) -> xr.Dataset:
     """Run ``spec`` and return its Dataset, in memory (``progress``: a progress line with an ETA on
     stderr; ``workers``/``scheduler``: run the chunks on Dask). For studies too large to hold in
     memory, and for checkpoints, use ``run_study_to_file``.
@@ -255,8 +310,14 @@ def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None 
         parts[chunk] = ds
         bar.advance(ds.sizes["config"])
     bar.close()
-    ds = xr.concat([parts[k] for k in sorted(parts)], "config", data_vars="minimal", coords="minimal",
-                   compat="override", join="override")
+    ds = xr.concat(
+        [parts[k] for k in sorted(parts)],
+        "config",
+        data_vars="minimal",
+        coords="minimal",
+        compat="override",
+        join="override",
+    )
     ds = _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
     if spec.analysis == "lines":  # [harmonic_balance] verify: a few configurations by the integrator
         from ..steady._study import verify_lines
@@ -265,9 +326,17 @@ def run_study(spec: StudySpec, *, progress: bool = False, design: Design | None 
     return ds
 
 
-def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design: Design | None = None,
-                      resume: bool = False, workers: int | None = None, scheduler: str | None = None,
-                      arch: str | None = None):
+def run_study_to_file(
+    spec: StudySpec,
+    output,
+    *,
+    progress: bool = False,
+    design: Design | None = None,
+    resume: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    arch: str | None = None,
+):
     """Run ``spec`` into the NetCDF file ``output`` with a checkpoint per chunk (study/_store.py):
     memory stays bounded by the chunk size, and ``resume`` after an interruption verifies the parts
     and recomputes only the chunks that did not finish (or were damaged); a finished ``output`` is
@@ -317,8 +386,9 @@ def run_study_to_file(spec: StudySpec, output, *, progress: bool = False, design
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
     # the fingerprint under this run's arch (a design may have been prepared before it was chosen)
-    design = dataclasses.replace(design, attrs={**design.attrs, **fingerprint_attrs(
-        spec.text, len(design.params), spec.seed, arch)})
+    design = dataclasses.replace(
+        design, attrs={**design.attrs, **fingerprint_attrs(spec.text, len(design.params), spec.seed, arch)}
+    )
     output = Path(output)
     if spec.analysis in ("response", "lines") and len(design.invalid) == len(design.params):
         raise ValueError(f"{spec.name}: every configuration is invalid, nothing to run")
@@ -374,8 +444,11 @@ def _with_invalid(ds: xr.Dataset, design: Design, span: np.ndarray | None = None
     if not bad.any():
         return ds
     # a skipped configuration reads: no value (NaN), not found / not resolved, no partner, no count
-    fill = {name: (False if v.dtype.kind == "b" else 0 if v.dtype.kind in "iu" else "" if v.dtype.kind in "UO"
-                   else np.nan) for name, v in ds.data_vars.items() if "config" in v.dims}
+    fill = {
+        name: (False if v.dtype.kind == "b" else 0 if v.dtype.kind in "iu" else "" if v.dtype.kind in "UO" else np.nan)
+        for name, v in ds.data_vars.items()
+        if "config" in v.dims
+    }
     out = ds.reindex(config=span, fill_value=fill)
     for name, coord in ds.coords.items():  # text coordinates (formulation, ...) of a skipped row: ""
         if coord.dims == ("config",) and name != "config" and coord.dtype.kind in "UO":
@@ -411,19 +484,38 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design, provenance: dict) ->
         orders, amplitudes, phases = orders[rows], amplitudes[rows], phases[rows]
         dim = f"{surface}_harmonic"
         ds[f"{surface}_order"] = (("config", dim), orders, {"units": "1", "long_name": f"{surface} waviness orders"})
-        ds[f"{surface}_amplitude"] = (("config", dim), amplitudes, {"units": "m", "long_name": f"{surface} waviness amplitudes"})
+        ds[f"{surface}_amplitude"] = (
+            ("config", dim),
+            amplitudes,
+            {"units": "m", "long_name": f"{surface} waviness amplitudes"},
+        )
         ds[f"{surface}_phase"] = (("config", dim), phases, {"units": "rad", "long_name": f"{surface} waviness phases"})
-        ds = ds.assign_coords({f"{surface}_rms_amplitude": ("config", np.sqrt(0.5 * (amplitudes**2).sum(axis=1)),
-                                                            {"units": "m", "long_name": f"RMS {surface} waviness"})})
+        ds = ds.assign_coords(
+            {
+                f"{surface}_rms_amplitude": (
+                    "config",
+                    np.sqrt(0.5 * (amplitudes**2).sum(axis=1)),
+                    {"units": "m", "long_name": f"RMS {surface} waviness"},
+                )
+            }
+        )
     if design.ball_phases is not None:
-        ds["ball_phase"] = (("config", "ball"), design.ball_phases[rows], {"units": "rad", "long_name": "ball waviness phases"})
+        ds["ball_phase"] = (
+            ("config", "ball"),
+            design.ball_phases[rows],
+            {"units": "rad", "long_name": "ball waviness phases"},
+        )
     if getattr(design, "ball_sizes", None) is not None:  # design.ball_size (study/_design.py)
-        ds["ball_diameter_deviation"] = (("config", "ball"), design.ball_sizes[rows],
-                                         {"units": "m", "long_name": "ball diameter deviations (ball-size variation)"})
+        ds["ball_diameter_deviation"] = (
+            ("config", "ball"),
+            design.ball_sizes[rows],
+            {"units": "m", "long_name": "ball diameter deviations (ball-size variation)"},
+        )
     ds.attrs = {k: v for k, v in ds.attrs.items() if isinstance(v, (str, int, float))}
     ds.attrs.update(provenance)
-    ds.attrs.update({f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items()
-                     if v is not None})
+    ds.attrs.update(
+        {f"simulation_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.simulation.items() if v is not None}
+    )
     ds.attrs.update({f"spectrum_{k}": (int(v) if isinstance(v, bool) else v) for k, v in spec.spectrum.items()})
     return ds
 

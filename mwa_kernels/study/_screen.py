@@ -20,7 +20,7 @@ def screen(design: Design, *, block: int = 512, waviness: bool = True) -> dict[i
     index = [c for c in range(len(design.params)) if c not in design.invalid]
     found: dict[int, str] = {}
     for first in range(0, len(index), block):
-        members = index[first:first + block]
+        members = index[first : first + block]
         result = physical_screen([design.params[c] for c in members], waviness=waviness)
         found.update({members[k]: reason for k, reason in result.reasons.items()})
     return found

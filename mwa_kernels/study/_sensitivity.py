@@ -6,6 +6,7 @@ A study result is an ``xarray.Dataset`` along ``config``: inputs are 1-D coordin
 carry ``design`` (grid | random | sobol | morris) plus the SALib metadata for sobol/morris designs.
 A configuration is excluded when its status is non-zero or its output is not finite.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -16,8 +17,7 @@ import numpy as np
 import xarray as xr
 from scipy import stats
 
-__all__ = ["sensitivity_map", "rank_correlations", "sobol_indices", "tolerance_statistics",
-           "tolerance_summary"]
+__all__ = ["sensitivity_map", "rank_correlations", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
 
 _OUT = "peak_amplitude"
 _MIN_CORR = 4  # the Fisher-z variance 1.06/(n-3) needs n > 3
@@ -42,8 +42,10 @@ def _check_study(ds, designs=None, **levels):
         raise TypeError(f"expected an xarray.Dataset, got {type(ds).__name__}")
     for var, dims in ((_OUT, {"config", "peak", "channel"}), ("status", {"config"})):
         if var not in ds.data_vars or set(ds[var].dims) != dims:
-            raise ValueError(f"a study needs variable {var!r} with dims {sorted(dims)}; data "
-                             f"variables: { {k: ds[k].dims for k in ds.data_vars} }")
+            raise ValueError(
+                f"a study needs variable {var!r} with dims {sorted(dims)}; data "
+                f"variables: { {k: ds[k].dims for k in ds.data_vars} }"
+            )
     if ds.sizes["config"] < 1:
         raise ValueError("the study has no configurations (config dimension of size 0)")
     for name, level in levels.items():
@@ -137,8 +139,10 @@ def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str 
         # Name the inputs that vary within an (x, y) cell; derived coordinates (e.g. speed_rpm
         # from an input 'speed') are constant there and need no reduction.
         others = [k for k in inputs if k not in (x, y) and _spread_in_cells(ds[k].values, cell, size)]
-        raise ValueError(f"(x={x!r}, y={y!r}) pairs repeat (up to {np.bincount(cell).max()} times); "
-                         f"other varied inputs: {others}; select a slice or pass reduce='mean'/'max'")
+        raise ValueError(
+            f"(x={x!r}, y={y!r}) pairs repeat (up to {np.bincount(cell).max()} times); "
+            f"other varied inputs: {others}; select a slice or pass reduce='mean'/'max'"
+        )
     n = np.bincount(cell[g], minlength=size)
     if reduce == "mean":
         grid = np.bincount(cell[g], v[g], size) / np.maximum(n, 1)
@@ -147,15 +151,25 @@ def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str 
         np.maximum.at(grid, cell[g], v[g])
     grid = np.where(n > 0, grid, np.nan).reshape(ys.size, xs.size)
     return xr.DataArray(
-        grid, dims=(y, x), name=_OUT,
+        grid,
+        dims=(y, x),
+        name=_OUT,
         coords={y: (y, ys, dict(ds[y].attrs)), x: (x, xs, dict(ds[x].attrs))},
-        attrs={"units": _units(ds, channel), "long_name": f"{peak} peak amplitude, {channel}",
-               "peak": peak, "channel": channel, "reduce": str(reduce), "n_excluded": int(bad.sum()),
-               "n_empty_cells": int(np.isnan(grid).sum())})
+        attrs={
+            "units": _units(ds, channel),
+            "long_name": f"{peak} peak amplitude, {channel}",
+            "peak": peak,
+            "channel": channel,
+            "reduce": str(reduce),
+            "n_excluded": int(bad.sum()),
+            "n_empty_cells": int(np.isnan(grid).sum()),
+        },
+    )
 
 
-def rank_correlations(ds, inputs: list[str] | None = None, *, peaks=None, channels=None,
-                      confidence: float = 0.95) -> xr.Dataset:
+def rank_correlations(
+    ds, inputs: list[str] | None = None, *, peaks=None, channels=None, confidence: float = 0.95
+) -> xr.Dataset:
     """Spearman rank correlation of each peak amplitude with each input (dims input, peak, channel).
 
     ``rho_low``/``rho_high``: Fisher-z interval with the Spearman variance 1.06/(n-3) (Fieller,
@@ -204,42 +218,61 @@ def rank_correlations(ds, inputs: list[str] | None = None, *, peaks=None, channe
         g = ~bad
         n_used[a, b], n_excl[a, b] = g.sum(), bad.sum()
         if g.sum() < _MIN_CORR:
-            raise ValueError(f"peak {pk!r}, channel {ch!r}: only {g.sum()} usable configurations "
-                             f"({bad.sum()} excluded); rank correlations need >= {_MIN_CORR}")
+            raise ValueError(
+                f"peak {pk!r}, channel {ch!r}: only {g.sum()} usable configurations "
+                f"({bad.sum()} excluded); rank correlations need >= {_MIN_CORR}"
+            )
         rx, ry = stats.rankdata(X[g], axis=0), stats.rankdata(v[g])
         rx, ry = rx - rx.mean(0), ry - ry.mean()
-        den = np.sqrt((rx ** 2).sum(0) * (ry ** 2).sum())
+        den = np.sqrt((rx**2).sum(0) * (ry**2).sum())
         # Constant input or output among the usable configs: undefined -> NaN, not a warning.
         rho[:, a, b] = np.divide(rx.T @ ry, den, out=np.full(len(inputs), np.nan), where=den > 1e-9)
     rc = np.clip(rho, -1 + 1e-15, 1 - 1e-15)  # z and t are infinite at |rho| = 1
     n = n_used[None].astype(float)
     half = stats.norm.ppf(0.5 + confidence / 2) * np.sqrt(1.06 / (n - 3))
     z = np.arctanh(rc)
-    p = 2 * stats.t.sf(np.abs(rc * np.sqrt((n - 2) / (1 - rc ** 2))), n - 2)
+    p = 2 * stats.t.sf(np.abs(rc * np.sqrt((n - 2) / (1 - rc**2))), n - 2)
     dims, ci = ("input", "peak", "channel"), f"{confidence:.0%} CI"
-    data = {"rho": (rho, "Spearman rank correlation"), "rho_low": (np.tanh(z - half), f"{ci} low"),
-            "rho_high": (np.tanh(z + half), f"{ci} high"), "p_value": (p, "two-sided p of rho = 0")}
+    data = {
+        "rho": (rho, "Spearman rank correlation"),
+        "rho_low": (np.tanh(z - half), f"{ci} low"),
+        "rho_high": (np.tanh(z + half), f"{ci} high"),
+        "p_value": (p, "two-sided p of rho = 0"),
+    }
     return xr.Dataset(
-        {**{k: (dims, a, {"units": "1", "long_name": t}) for k, (a, t) in data.items()},
-         "n": (dims[1:], n_used, {"long_name": "configurations used"}),
-         "n_excluded": (dims[1:], n_excl, {"long_name": "configurations excluded (failed / NaN)"})},
-        coords={"input": inputs, "peak": peaks, "channel": channels,
-                "input_units": ("input", [str(ds[k].attrs.get("units", "")) for k in inputs])},
-        attrs={"confidence": confidence, "method": "Spearman; Fisher z, var 1.06/(n-3)"})
+        {
+            **{k: (dims, a, {"units": "1", "long_name": t}) for k, (a, t) in data.items()},
+            "n": (dims[1:], n_used, {"long_name": "configurations used"}),
+            "n_excluded": (dims[1:], n_excl, {"long_name": "configurations excluded (failed / NaN)"}),
+        },
+        coords={
+            "input": inputs,
+            "peak": peaks,
+            "channel": channels,
+            "input_units": ("input", [str(ds[k].attrs.get("units", "")) for k in inputs]),
+        },
+        attrs={"confidence": confidence, "method": "Spearman; Fisher z, var 1.06/(n-3)"},
+    )
 
 
 def _problem(ds):
     raw = ds.attrs.get("salib_problem")
     if raw is None:
-        raise ValueError(f"dataset attrs lack 'salib_problem' (JSON SALib problem), needed for "
-                         f"design={ds.attrs['design']!r}")
+        raise ValueError(
+            f"dataset attrs lack 'salib_problem' (JSON SALib problem), needed for design={ds.attrs['design']!r}"
+        )
     try:
         prob = json.loads(raw) if isinstance(raw, str) else dict(raw)
     except (TypeError, ValueError) as err:
         raise ValueError(f"attrs['salib_problem'] is not a JSON problem dict: {err}") from None
     names, bounds = prob.get("names"), prob.get("bounds")
-    if (not isinstance(names, list) or not names or not isinstance(bounds, list)
-            or len(bounds) != len(names) or prob.get("num_vars", len(names)) != len(names)):
+    if (
+        not isinstance(names, list)
+        or not names
+        or not isinstance(bounds, list)
+        or len(bounds) != len(names)
+        or prob.get("num_vars", len(names)) != len(names)
+    ):
         raise ValueError(f"salib_problem={prob!r} needs consistent 'num_vars', 'names', 'bounds'")
     # SALib's morris.sample writes groups = names into the problem it is given: that is ungrouped.
     if prob.get("groups") is not None and list(prob["groups"]) != names:
@@ -266,17 +299,27 @@ def _check_order(X, design, D, block):
     if design == "sobol":
         A, B, col = R[:, 0], R[:, -1], np.arange(D)
         swaps = [(1 + j, A, B, j) for j in col] + [(1 + D + j, B, A, j) for j in col if block > D + 2]
-        if any(np.any(np.abs(np.where(col == j, donor, base) - R[:, row]) > tol)
-               for row, base, donor, j in swaps):
-            raise ValueError("configs are not in SALib.sample.sobol.sample order; was the dataset "
-                             "sorted, filtered or concatenated?")
+        if any(np.any(np.abs(np.where(col == j, donor, base) - R[:, row]) > tol) for row, base, donor, j in swaps):
+            raise ValueError(
+                "configs are not in SALib.sample.sobol.sample order; was the dataset sorted, filtered or concatenated?"
+            )
     elif np.any((np.abs(np.diff(R, axis=1)) > tol).sum(-1) > 1):
-        raise ValueError("configs are not in SALib.sample.morris.sample order (a trajectory step "
-                         "changes more than one input); was the dataset sorted or filtered?")
+        raise ValueError(
+            "configs are not in SALib.sample.morris.sample order (a trajectory step "
+            "changes more than one input); was the dataset sorted or filtered?"
+        )
 
 
-def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, seed: int = 20240611,
-                  num_resamples: int = 100, conf_level: float = 0.95) -> xr.Dataset:
+def sobol_indices(
+    ds,
+    *,
+    peaks=None,
+    channels=None,
+    fill: str | None = None,
+    seed: int = 20240611,
+    num_resamples: int = 100,
+    conf_level: float = 0.95,
+) -> xr.Dataset:
     """Global sensitivity indices per (peak, channel), dims (input, peak, channel).
 
     design "sobol": SALib.analyze.sobol -> S1, S1_conf, ST, ST_conf (``*_conf`` = half-width of the
@@ -315,7 +358,8 @@ def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, see
         not a sobol or morris design, a size or order SALib's analysis cannot use, failed
         configurations without ``fill``.
     """
-    from SALib.analyze import morris as salib_morris, sobol as salib_sobol  # pulls in pandas: load lazily
+    from SALib.analyze import morris as salib_morris  # pulls in pandas: load lazily
+    from SALib.analyze import sobol as salib_sobol
 
     design = _check_study(ds, ("sobol", "morris"), conf_level=conf_level)
     if fill not in (None, "mean"):
@@ -333,8 +377,10 @@ def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, see
         levels = _attr_int(ds, "morris_levels", 2)
         block, keys = D + 1, ("mu", "mu_star", "mu_star_conf", "sigma")
     if X.shape[0] % block or X.shape[0] // block < _MIN_BASE:
-        raise ValueError(f"{X.shape[0]} configurations; a {design} design with {D} inputs needs a "
-                         f"multiple of {block}, at least {_MIN_BASE * block}")
+        raise ValueError(
+            f"{X.shape[0]} configurations; a {design} design with {D} inputs needs a "
+            f"multiple of {block}, at least {_MIN_BASE * block}"
+        )
     _check_order(X, design, D, block)
     peaks = _names("peak", peaks, ds["peak"].values)
     channels = _names("channel", channels, ds["channel"].values)
@@ -347,7 +393,8 @@ def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, see
                 raise ValueError(
                     f"peak {pk!r}, channel {ch!r}: {bad.sum()} of {bad.size} configurations "
                     f"failed; a {design} design cannot drop runs. Re-run the failed configs, use "
-                    "rank_correlations(), or pass fill='mean' (biased indices)")
+                    "rank_correlations(), or pass fill='mean' (biased indices)"
+                )
             v = np.where(bad, v[~bad].mean(), v)
             n_fill[a, b] = bad.sum()
         if design == "sobol":
@@ -355,11 +402,24 @@ def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, see
             # and returns 0, but the indices are undefined -> NaN.
             if np.ptp(v.reshape(-1, block)[:, [0, -1]]) <= 1e-9 * v.std():
                 continue
-            S = salib_sobol.analyze(dict(problem), v, calc_second_order=second, seed=int(seed),
-                                    num_resamples=num_resamples, conf_level=conf_level)
+            S = salib_sobol.analyze(
+                dict(problem),
+                v,
+                calc_second_order=second,
+                seed=int(seed),
+                num_resamples=num_resamples,
+                conf_level=conf_level,
+            )
         else:
-            S = salib_morris.analyze(dict(problem), X, v, num_levels=levels, seed=int(seed),
-                                     num_resamples=num_resamples, conf_level=conf_level)
+            S = salib_morris.analyze(
+                dict(problem),
+                X,
+                v,
+                num_levels=levels,
+                seed=int(seed),
+                num_resamples=num_resamples,
+                conf_level=conf_level,
+            )
         for k in keys:
             res[k][:, a, b] = np.asarray(S[k], dtype=float)
     units = "1" if design == "sobol" else str(ds[_OUT].attrs.get("units", ""))
@@ -369,14 +429,21 @@ def sobol_indices(ds, *, peaks=None, channels=None, fill: str | None = None, see
     dims = ("input", "peak", "channel")
     data = {k: (dims, res[k], {"units": units, "long_name": f"{design} {k}"}) for k in keys}
     data["n_filled"] = (dims[1:], n_fill, {"long_name": f"failed configs filled by fill={fill!r}"})
-    return xr.Dataset(data, coords=coords,
-                      attrs={"design": design, "seed": int(seed), "conf_level": conf_level,
-                             "num_resamples": num_resamples, "n_base": X.shape[0] // block,
-                             "fill": str(fill)})
+    return xr.Dataset(
+        data,
+        coords=coords,
+        attrs={
+            "design": design,
+            "seed": int(seed),
+            "conf_level": conf_level,
+            "num_resamples": num_resamples,
+            "n_base": X.shape[0] // block,
+            "fill": str(fill),
+        },
+    )
 
 
-def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None,
-                         confidence: float = 0.95) -> dict:
+def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None, confidence: float = 0.95) -> dict:
     """Percentiles of a Monte Carlo sample with distribution-free CIs, and P(value > limit).
 
     Point estimates: ``np.quantile`` (linear). CI of the q-quantile: order statistics
@@ -427,8 +494,10 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None,
             if ranks.size:
                 out[i] = x[ranks[rank]]  # 0-based index = 1-based rank - 1
             else:  # exists only once tail**n <= alpha/2
-                notes.append(f"P{pct[i]:g}: no distribution-free {side} {confidence:.0%} bound with "
-                             f"n={n} (needs n >= {math.ceil(math.log(alpha / 2) / math.log(tail))})")
+                notes.append(
+                    f"P{pct[i]:g}: no distribution-free {side} {confidence:.0%} bound with "
+                    f"n={n} (needs n >= {math.ceil(math.log(alpha / 2) / math.log(tail))})"
+                )
         if lo.size and hi.size:
             cover[i] = F[hi[0]] - F[lo[-1]]
     exceed = None
@@ -437,20 +506,39 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None,
             raise ValueError(f"limit={limit!r}; must be a finite number")
         cnt = int((x > limit).sum())
         p, z2 = cnt / n, stats.norm.ppf(1 - alpha / 2) ** 2
-        centre, half = (p + z2 / (2 * n)) / (1 + z2 / n), \
-            math.sqrt(z2) / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-        exceed = {"limit": float(limit), "count": cnt, "probability": p,
-                  "lower": max(0.0, centre - half), "upper": min(1.0, centre + half)}
+        centre, half = (
+            (p + z2 / (2 * n)) / (1 + z2 / n),
+            math.sqrt(z2) / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)),
+        )
+        exceed = {
+            "limit": float(limit),
+            "count": cnt,
+            "probability": p,
+            "lower": max(0.0, centre - half),
+            "upper": min(1.0, centre + half),
+        }
         if cnt == 0:
-            notes.append(f"no value exceeds {limit:g}: P(exceed) is below {exceed['upper']:.3g} at "
-                         f"{confidence:.0%} confidence, not zero")
-    return {"n": n, "n_excluded": int(v.size - n), "confidence": confidence, "percentiles": pct,
-            "value": np.quantile(x, pct / 100), "lower": lower, "upper": upper, "coverage": cover,
-            "exceedance": exceed, "notes": notes}
+            notes.append(
+                f"no value exceeds {limit:g}: P(exceed) is below {exceed['upper']:.3g} at "
+                f"{confidence:.0%} confidence, not zero"
+            )
+    return {
+        "n": n,
+        "n_excluded": int(v.size - n),
+        "confidence": confidence,
+        "percentiles": pct,
+        "value": np.quantile(x, pct / 100),
+        "lower": lower,
+        "upper": upper,
+        "coverage": cover,
+        "exceedance": exceed,
+        "notes": notes,
+    }
 
 
-def tolerance_summary(ds, peak: str, channel: str, *, limit=None, percentiles=(50, 90, 95, 99),
-                      confidence: float = 0.95) -> xr.Dataset:
+def tolerance_summary(
+    ds, peak: str, channel: str, *, limit=None, percentiles=(50, 90, 95, 99), confidence: float = 0.95
+) -> xr.Dataset:
     """tolerance_statistics of one peak amplitude over a random (Monte Carlo) design, as a Dataset
     with dim ``percentile`` (value, lower, upper, coverage) and, with ``limit``, scalar
     exceed_probability / exceed_low / exceed_high; attrs n, n_excluded, notes.
@@ -488,18 +576,32 @@ def tolerance_summary(ds, peak: str, channel: str, *, limit=None, percentiles=(5
     st = tolerance_statistics(v[~bad], percentiles=percentiles, limit=limit, confidence=confidence)
     units, pc, lbl = _units(ds, channel), ("percentile",), f"{peak} peak amplitude, {channel}"
     ci = f"{confidence:.0%} CI"
-    labels = {"value": (units, f"{lbl}, sample percentile"), "lower": (units, f"{ci} lower bound"),
-              "upper": (units, f"{ci} upper bound"), "coverage": ("1", "achieved CI coverage")}
+    labels = {
+        "value": (units, f"{lbl}, sample percentile"),
+        "lower": (units, f"{ci} lower bound"),
+        "upper": (units, f"{ci} upper bound"),
+        "coverage": ("1", "achieved CI coverage"),
+    }
     out = xr.Dataset(
         {k: (pc, st[k], {"units": u, "long_name": t}) for k, (u, t) in labels.items()},
         coords={"percentile": ("percentile", st["percentiles"], {"units": "%"})},
-        attrs={"peak": peak, "channel": channel, "n": st["n"], "n_excluded": int(bad.sum()),
-               "confidence": confidence, "notes": "; ".join(st["notes"]) or "none",
-               "method": "order-statistic CI (Hahn & Meeker 1991); Wilson score for P(exceed)"})
+        attrs={
+            "peak": peak,
+            "channel": channel,
+            "n": st["n"],
+            "n_excluded": int(bad.sum()),
+            "confidence": confidence,
+            "notes": "; ".join(st["notes"]) or "none",
+            "method": "order-statistic CI (Hahn & Meeker 1991); Wilson score for P(exceed)",
+        },
+    )
     if st["exceedance"] is not None:
         e = st["exceedance"]
-        for k, key, t in (("probability", "probability", f"P({lbl} > limit)"),
-                          ("low", "lower", f"Wilson {ci} lower bound"), ("high", "upper", f"Wilson {ci} upper bound")):
+        for k, key, t in (
+            ("probability", "probability", f"P({lbl} > limit)"),
+            ("low", "lower", f"Wilson {ci} lower bound"),
+            ("high", "upper", f"Wilson {ci} upper bound"),
+        ):
             out[f"exceed_{k}"] = ((), e[key], {"units": "1", "long_name": t})
         out.attrs.update(limit=e["limit"], exceed_count=e["count"], limit_units=units)
     return out

@@ -22,11 +22,14 @@ from .._params import MAX_WAVINESS_ORDER, Parameters, Waviness
 from ..dynamics._settings import check_time_settings
 from ..linear._linearize import MAX_SPEEDS
 from . import _keys as K
-from ._keys import ANALYSES, DESIGNS, MAX_SEPARATING_WINDOW, SEED_LIMIT, SURFACES, WAVINESS_FIELDS
+from ._keys import ANALYSES, DESIGNS, SEED_LIMIT, SURFACES, WAVINESS_FIELDS
 
 DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
-    "uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma"),
-    "choice": ("values",), "integers": ("low", "high"),
+    "uniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "lognormal": ("median", "sigma"),
+    "choice": ("values",),
+    "integers": ("low", "high"),
 }
 _OPTIONAL = {"normal": ("low", "high")}
 
@@ -47,8 +50,15 @@ def _keys(path: str, table: Any, allowed: tuple[str, ...], required: tuple[str, 
     return table
 
 
-def _number(path: str, value: Any, *, low: float | None = None, high: float | None = None,
-            low_open: bool = False, integer: bool = False) -> float:
+def _number(
+    path: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    integer: bool = False,
+) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _fail(path, f"must be a number, got {value!r}")
     if integer and not float(value).is_integer():
@@ -115,9 +125,13 @@ def _distribution(path: str, table: Any) -> Distribution:
                 raise _fail(f"{path}.values", "must be a non-empty list")
             args[key] = tuple(_number(f"{path}.values[{i}]", v) for i, v in enumerate(value))
         else:
-            args[key] = _number(f"{path}.{key}", value, integer=kind == "integers",
-                                low=0.0 if key in ("std", "sigma", "median") else None,
-                                low_open=key in ("std", "sigma", "median"))
+            args[key] = _number(
+                f"{path}.{key}",
+                value,
+                integer=kind == "integers",
+                low=0.0 if key in ("std", "sigma", "median") else None,
+                low_open=key in ("std", "sigma", "median"),
+            )
     if "low" in args and "high" in args and not args["low"] < args["high"]:
         raise _fail(f"{path}.high", f"= {args['high']!r} must be > low = {args['low']!r}")
     return Distribution(kind, tuple(sorted(args.items())))
@@ -202,21 +216,26 @@ class StudySpec:
     ball_size: BallSize | None = None
     waviness_spectra: tuple[WavinessSpectrum, ...] = ()
 
-    def with_settings(self, *, n: int | None = None, seed: int | None = None,
-                      chunk_size: int | None = None) -> "StudySpec":
+    def with_settings(
+        self, *, n: int | None = None, seed: int | None = None, chunk_size: int | None = None
+    ) -> "StudySpec":
         """A copy with the command line's ``--n``, ``--seed`` and ``--chunk-size`` applied (validated)."""
         changes: dict[str, Any] = {}
         if chunk_size is not None:
             changes["chunk_size"] = _number("--chunk-size", chunk_size, low=1, integer=True)
         if n is not None:
             if self.design not in ("random", "sobol", "morris"):
-                raise ValueError(f"--n {n}: only random, sobol and morris designs take a sample size "
-                                 f"(this study's design is {self.design!r})")
+                raise ValueError(
+                    f"--n {n}: only random, sobol and morris designs take a sample size "
+                    f"(this study's design is {self.design!r})"
+                )
             changes["n"] = _number("--n", n, low=1, integer=True)
             size = design_size(self.design, self.inputs, changes["n"], self.second_order, self.configs)
             if size > MAX_CONFIGS:
-                raise ValueError(f"--n {n}: the {self.design} design would have {size} configurations, more than "
-                                 f"the limit of {MAX_CONFIGS} (MAX_CONFIGS); split the study")
+                raise ValueError(
+                    f"--n {n}: the {self.design} design would have {size} configurations, more than "
+                    f"the limit of {MAX_CONFIGS} (MAX_CONFIGS); split the study"
+                )
         if seed is not None:
             changes["seed"] = _seed("--seed", seed)
         return dataclasses.replace(self, **changes)
@@ -229,8 +248,7 @@ class StudySpec:
 MAX_CONFIGS = 1_000_000
 
 
-def design_size(design: str, inputs: tuple[Input, ...], n: int, second_order: bool = False,
-                configs: tuple = ()) -> int:
+def design_size(design: str, inputs: tuple[Input, ...], n: int, second_order: bool = False, configs: tuple = ()) -> int:
     """How many configurations a design makes, counted without building them."""
     if design == "single":
         return 1
@@ -281,7 +299,9 @@ def _input(path: str, table: Any, design: str, base: Parameters) -> Input:
     if not isinstance(target, str):
         raise _fail(f"{path}.path", f"must be a string, got {target!r}")
     _check_target(f"{path}.path", target, base)
-    name = table.get("name", target.split(".")[-1] if not target.startswith("waviness.") else "_".join(target.split(".")[1:]))
+    name = table.get(
+        "name", target.split(".")[-1] if not target.startswith("waviness.") else "_".join(target.split(".")[1:])
+    )
     if not isinstance(name, str) or not name.isidentifier():
         raise _fail(f"{path}.name", f"= {name!r} must be an identifier (a dataset coordinate name)")
     values: tuple = ()
@@ -323,8 +343,11 @@ def _check_target(path: str, target: str, base: Parameters) -> None:
     parts = target.split(".")
     if parts[0] == "waviness":
         if len(parts) != 3 or parts[1] not in SURFACES or parts[2] not in WAVINESS_FIELDS:
-            raise _fail(path, f"= {target!r}: waviness inputs are waviness.<surface>.<field> with surface in "
-                              f"{', '.join(SURFACES)} and field in {', '.join(WAVINESS_FIELDS)}")
+            raise _fail(
+                path,
+                f"= {target!r}: waviness inputs are waviness.<surface>.<field> with surface in "
+                f"{', '.join(SURFACES)} and field in {', '.join(WAVINESS_FIELDS)}",
+            )
         return
     if target == "wheel.static_eccentricity":
         return
@@ -348,8 +371,13 @@ def _random_waviness(path: str, table: Any) -> RandomWaviness:
     if high - low + 1 < count:
         raise _fail(f"{path}.count", f"= {count} distinct orders do not fit in [{low}, {high}]")
     phase = table.get("phase", K.key("design.waviness[]", "phase").default)
-    return RandomWaviness(surface, count, (low, high), _distribution(f"{path}.amplitude", table["amplitude"]),
-                          _distribution(f"{path}.phase", phase))
+    return RandomWaviness(
+        surface,
+        count,
+        (low, high),
+        _distribution(f"{path}.amplitude", table["amplitude"]),
+        _distribution(f"{path}.phase", phase),
+    )
 
 
 def parse_study(text: str, source: str = "study") -> StudySpec:
@@ -418,8 +446,11 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     study = _keys("study", data["study"], K.allowed("study"), K.required("study"))
     name = study["name"]
     if not isinstance(name, str) or not _NAME.fullmatch(name) or name.startswith("."):
-        raise _fail("study.name", f"= {name!r} must be a name (letters, digits, _ - .; not starting with a dot; "
-                                  "no path separators): it names the default output datasets/<name>.nc")
+        raise _fail(
+            "study.name",
+            f"= {name!r} must be a name (letters, digits, _ - .; not starting with a dot; "
+            "no path separators): it names the default output datasets/<name>.nc",
+        )
     study = {**{k.name: k.default for k in K.keys_of("study") if not k.required}, **study}  # the table's defaults
     analysis = _choice("study.analysis", study["analysis"], ANALYSES)
     seed = _seed("study.seed", study["seed"])
@@ -461,12 +492,16 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
         if design != "random":
             raise _fail("design.ball_phases", "random ball phases need a random design")
         ball_phases = _distribution("design.ball_phases", design_table["ball_phases"])
-    levels = _number("design.levels", design_table.get("levels", K.key("design", "levels").default), low=2, integer=True)
+    levels = _number(
+        "design.levels", design_table.get("levels", K.key("design", "levels").default), low=2, integer=True
+    )
     second = _bool("design.second_order", design_table.get("second_order", K.key("design", "second_order").default))
     size = design_size(design, inputs, n, second, tuple(configs))
     if size > MAX_CONFIGS:
-        raise _fail("design", f"makes {size} configurations: more than the limit of {MAX_CONFIGS} (MAX_CONFIGS); "
-                              "split the study")
+        raise _fail(
+            "design",
+            f"makes {size} configurations: more than the limit of {MAX_CONFIGS} (MAX_CONFIGS); split the study",
+        )
     simulation = _settings("simulation", data.get("simulation"), _SIMULATION)
     window = simulation["window"]
     if window is not None:
@@ -474,8 +509,11 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
         if "t_end" in (data.get("simulation") or {}):
             raise _fail("simulation.window", "give t_end or window, not both (t_end = settle + window)")
         if window != "separate":
-            simulation["window"] = _number("simulation.window", window, low=0.0, low_open=True) \
-                if not isinstance(window, str) else _choice("simulation.window", window, ("separate",))
+            simulation["window"] = (
+                _number("simulation.window", window, low=0.0, low_open=True)
+                if not isinstance(window, str)
+                else _choice("simulation.window", window, ("separate",))
+            )
             simulation["t_end"] = simulation["settle"] + simulation["window"]
     # the one validation of a run's settings (dynamics/_settings.py: step range, sample rate, step count,
     # a chunk's memory); a separating window is known only later, so its length is checked when it runs
@@ -485,13 +523,16 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
         check_time_settings(t_end, simulation["dt"], simulation["sample_rate"], n_configs=chunk, names=names)
     except ValueError as exc:  # "simulation.dt = ..." as every key path here: "simulation.dt: = ..."
         key = next(k for k in names.values() if str(exc).startswith(f"{k} = "))
-        raise _fail(key, str(exc)[len(key) + 1:]) from None
+        raise _fail(key, str(exc)[len(key) + 1 :]) from None
     if window != "separate" and simulation["settle"] >= simulation["t_end"]:
         raise _fail("simulation.settle", f"= {simulation['settle']} s must be < t_end = {simulation['t_end']} s")
     spectrum = _settings("spectrum", data.get("spectrum"), _SPECTRUM)
     if spectrum["max_frequency"] > simulation["sample_rate"] / 2:
-        raise _fail("spectrum.max_frequency", f"= {spectrum['max_frequency']} Hz is above the Nyquist frequency "
-                                              f"{simulation['sample_rate'] / 2} Hz of simulation.sample_rate")
+        raise _fail(
+            "spectrum.max_frequency",
+            f"= {spectrum['max_frequency']} Hz is above the Nyquist frequency "
+            f"{simulation['sample_rate'] / 2} Hz of simulation.sample_rate",
+        )
     campbell = _settings("campbell", data.get("campbell"), _CAMPBELL)
     speeds = campbell["speeds"]
     if not (isinstance(speeds, list) and len(speeds) == 3):
@@ -502,13 +543,37 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     harmonic_balance = _settings("harmonic_balance", data.get("harmonic_balance"), _HARMONIC_BALANCE)
     if data.get("harmonic_balance") and analysis != "lines":
         raise _fail("harmonic_balance", f"only a lines analysis takes [harmonic_balance] (this one is {analysis!r})")
-    if harmonic_balance["grid"] and harmonic_balance["harmonics"] and \
-            harmonic_balance["grid"] <= 2 * harmonic_balance["harmonics"]:
-        raise _fail("harmonic_balance.grid", f"= {harmonic_balance['grid']} is out of range: must be > 2 harmonics "
-                                             f"= {2 * harmonic_balance['harmonics']}")
-    return StudySpec(name, str(study.get("description", "")), analysis, base, seed, chunk, design, n, inputs,
-                     waviness, ball_phases, levels, second, simulation, spectrum, campbell, tuple(configs), text,
-                     harmonic_balance)
+    if (
+        harmonic_balance["grid"]
+        and harmonic_balance["harmonics"]
+        and harmonic_balance["grid"] <= 2 * harmonic_balance["harmonics"]
+    ):
+        raise _fail(
+            "harmonic_balance.grid",
+            f"= {harmonic_balance['grid']} is out of range: must be > 2 harmonics "
+            f"= {2 * harmonic_balance['harmonics']}",
+        )
+    return StudySpec(
+        name,
+        str(study.get("description", "")),
+        analysis,
+        base,
+        seed,
+        chunk,
+        design,
+        n,
+        inputs,
+        waviness,
+        ball_phases,
+        levels,
+        second,
+        simulation,
+        spectrum,
+        campbell,
+        tuple(configs),
+        text,
+        harmonic_balance,
+    )
 
 
 def _ball_size(path: str, table: Any) -> BallSize:
@@ -524,8 +589,11 @@ def _ball_size(path: str, table: Any) -> BallSize:
         spread = BALL_GRADES[grade]  # the grade's lot diameter variation (ISO 3290-1)
     else:
         raise _fail(path, "give grade (its lot diameter variation is the spread) or spread [m]")
-    distribution = _choice(f"{path}.distribution", table.get("distribution", K.key("design.ball_size", "distribution").default),
-                           K.key("design.ball_size", "distribution").choices)
+    distribution = _choice(
+        f"{path}.distribution",
+        table.get("distribution", K.key("design.ball_size", "distribution").default),
+        K.key("design.ball_size", "distribution").choices,
+    )
     return BallSize(grade, spread, distribution)
 
 
@@ -565,8 +633,10 @@ def _with_variation(spec: StudySpec, data: Mapping[str, Any]) -> StudySpec:
         taken = [w.surface for w in spec.waviness]
         for i, sp in enumerate(spectra):
             if sp.surface in taken:
-                raise _fail(f"design.waviness_spectrum[{i}].surface", f"= {sp.surface!r} already gets random "
-                                                                       "harmonics (design.waviness or another spectrum)")
+                raise _fail(
+                    f"design.waviness_spectrum[{i}].surface",
+                    f"= {sp.surface!r} already gets random harmonics (design.waviness or another spectrum)",
+                )
             taken.append(sp.surface)
         changes["waviness_spectra"] = spectra
     return dataclasses.replace(spec, **changes) if changes else spec

@@ -48,8 +48,12 @@ def _file_sha256(path: Path) -> str:
 def _git_commit() -> str:
     """The package checkout's commit, as the provenance records it ("unknown" outside a git checkout)."""
     try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
-                              text=True, timeout=10).stdout.strip() or "unknown"
+        return (
+            subprocess.run(
+                ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10
+            ).stdout.strip()
+            or "unknown"
+        )
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
@@ -63,8 +67,10 @@ def runtime_settings(arch: str | None = None) -> tuple[str, str]:
     info = runtime_info()
     if info is not None:
         return (arch or info.arch).lower(), info.precision
-    return (_resolve(arch, "MWA_ARCH", "cpu", _VALID_ARCHS, "arch"),
-            _resolve(None, "MWA_PRECISION", "f64", _VALID_PRECISIONS, "precision"))
+    return (
+        _resolve(arch, "MWA_ARCH", "cpu", _VALID_ARCHS, "arch"),
+        _resolve(None, "MWA_PRECISION", "f64", _VALID_PRECISIONS, "precision"),
+    )
 
 
 def fingerprint_attrs(spec_text: str, n_configs: int, seed: int, arch: str | None = None) -> dict[str, str]:
@@ -74,9 +80,15 @@ def fingerprint_attrs(spec_text: str, n_configs: int, seed: int, arch: str | Non
     from .. import __version__
 
     arch_name, precision = runtime_settings(arch)
-    items = {"study_sha256": hashlib.sha256(spec_text.encode()).hexdigest(), "configurations": n_configs,
-             "seed": seed, "package_version": __version__, "git_commit": _git_commit(), "precision": precision,
-             "arch": arch_name}
+    items = {
+        "study_sha256": hashlib.sha256(spec_text.encode()).hexdigest(),
+        "configurations": n_configs,
+        "seed": seed,
+        "package_version": __version__,
+        "git_commit": _git_commit(),
+        "precision": precision,
+        "arch": arch_name,
+    }
     return {FINGERPRINT: _digest(items), FINGERPRINT_ITEMS: json.dumps(items, sort_keys=True)}
 
 
@@ -92,8 +104,9 @@ def _differences(mine: dict, theirs) -> str:
     found = []
     for key, value in mine.items():
         if theirs.get(key) != value:
-            found.append("the study file's text" if key == "study_sha256"
-                         else f"{key} {theirs.get(key)!r} there, {value!r} here")
+            found.append(
+                "the study file's text" if key == "study_sha256" else f"{key} {theirs.get(key)!r} there, {value!r} here"
+            )
     return "differs: " + "; ".join(found) if found else "its fingerprint differs"
 
 
@@ -106,14 +119,20 @@ def check_finished(output: Path, attrs: dict) -> None:
         with netCDF4.Dataset(output) as nc:
             theirs = {key: nc.getncattr(key) for key in (FINGERPRINT, FINGERPRINT_ITEMS) if key in nc.ncattrs()}
     except OSError as exc:
-        raise ValueError(f"-o {output}: --resume found a file that cannot be read ({exc}): delete it to run "
-                         "this study") from None
+        raise ValueError(
+            f"-o {output}: --resume found a file that cannot be read ({exc}): delete it to run this study"
+        ) from None
     if theirs.get(FINGERPRINT) == attrs[FINGERPRINT]:
         return
-    what = (_differences(json.loads(attrs[FINGERPRINT_ITEMS]), theirs.get(FINGERPRINT_ITEMS))
-            if FINGERPRINT in theirs else "it has no study fingerprint: another program's or an older mwa's")
-    raise ValueError(f"-o {output}: --resume found the finished result of another study or settings ({what}): "
-                     "choose another -o, or delete the file to run this study")
+    what = (
+        _differences(json.loads(attrs[FINGERPRINT_ITEMS]), theirs.get(FINGERPRINT_ITEMS))
+        if FINGERPRINT in theirs
+        else "it has no study fingerprint: another program's or an older mwa's"
+    )
+    raise ValueError(
+        f"-o {output}: --resume found the finished result of another study or settings ({what}): "
+        "choose another -o, or delete the file to run this study"
+    )
 
 
 def _part_name(chunk: int) -> str:
@@ -131,8 +150,9 @@ class PartStore:
     ``notes`` says what was repaired. The folder is made by ``create``, when the first chunk is about
     to run, so that a run that fails before leaves nothing."""
 
-    def __init__(self, output: str | os.PathLike, attrs: dict, chunk_size: int, members: list[list[int]], *,
-                 resume: bool):
+    def __init__(
+        self, output: str | os.PathLike, attrs: dict, chunk_size: int, members: list[list[int]], *, resume: bool
+    ):
         self.output = Path(output)
         self.folder = self.output.with_name(self.output.name + ".parts")
         self.manifest_path = self.folder / "manifest.json"
@@ -143,8 +163,10 @@ class PartStore:
         self.notes: list[str] = []
         if self.folder.exists():
             if not resume:
-                raise FileExistsError(f"{self.folder} holds the parts of an interrupted run: add --resume to "
-                                      "continue it, or delete the folder to start again")
+                raise FileExistsError(
+                    f"{self.folder} holds the parts of an interrupted run: add --resume to "
+                    "continue it, or delete the folder to start again"
+                )
             if not self.folder.is_dir():
                 raise ValueError(f"{self.folder} is not a folder: delete it to run this study")
             self._resume()
@@ -160,12 +182,15 @@ class PartStore:
         if not isinstance(data, dict) or not isinstance(data.get("fingerprint"), str):
             return {}, "is malformed"
         if data["fingerprint"] != self.fingerprint:
-            raise ValueError(f"{self.folder} belongs to another study or settings ({_differences(self.items, data.get('items'))}): "
-                             f"--resume needs the same study file, settings and software, or delete {self.folder} "
-                             "to start again")
+            raise ValueError(
+                f"{self.folder} belongs to another study or settings ({_differences(self.items, data.get('items'))}): "
+                f"--resume needs the same study file, settings and software, or delete {self.folder} "
+                "to start again"
+            )
         try:
-            return {int(k): {"file": str(v["file"]), "sha256": str(v["sha256"])}
-                    for k, v in data["parts"].items()}, None
+            return {
+                int(k): {"file": str(v["file"]), "sha256": str(v["sha256"])} for k, v in data["parts"].items()
+            }, None
         except (KeyError, TypeError, ValueError, AttributeError):
             return {}, "is malformed"
 
@@ -183,14 +208,18 @@ class PartStore:
             if reason is None:
                 self.parts[k] = {"file": path.name, "sha256": recorded.get(k, {}).get("sha256") or _file_sha256(path)}
             elif foreign and problem:  # no manifest to say whose folder this is, and the parts say another's
-                raise ValueError(f"{self.manifest_path} {problem} and {path} belongs to another study or settings: "
-                                 f"delete {self.folder} to start again")
+                raise ValueError(
+                    f"{self.manifest_path} {problem} and {path} belongs to another study or settings: "
+                    f"delete {self.folder} to start again"
+                )
             else:
                 self.notes.append(f"{path} is damaged ({reason}): recomputing chunk {k}")
                 path.unlink()
         if problem:
-            self.notes.append(f"{self.manifest_path} {problem}: rebuilt from the parts that verify ({len(self.parts)} "
-                              f"of {self.n_chunks} chunks)")
+            self.notes.append(
+                f"{self.manifest_path} {problem}: rebuilt from the parts that verify ({len(self.parts)} "
+                f"of {self.n_chunks} chunks)"
+            )
         self._write_manifest()
 
     def _verify(self, chunk: int, path: Path, sha256: str | None) -> tuple[str | None, bool]:
@@ -213,9 +242,19 @@ class PartStore:
         return None, False
 
     def _write_manifest(self) -> None:
-        _atomic_write_text(self.manifest_path, json.dumps(
-            {"format": _FORMAT, "fingerprint": self.fingerprint, "items": self.items, "n_chunks": self.n_chunks,
-             "parts": {str(k): v for k, v in sorted(self.parts.items())}}, indent=1))
+        _atomic_write_text(
+            self.manifest_path,
+            json.dumps(
+                {
+                    "format": _FORMAT,
+                    "fingerprint": self.fingerprint,
+                    "items": self.items,
+                    "n_chunks": self.n_chunks,
+                    "parts": {str(k): v for k, v in sorted(self.parts.items())},
+                },
+                indent=1,
+            ),
+        )
 
     def create(self) -> None:
         """The folder and its manifest, unless they exist."""
@@ -248,8 +287,9 @@ class PartStore:
                     with xr.open_dataset(path, engine="netcdf4") as part:
                         piece = part.load()
                 except OSError as exc:  # damaged since it was verified: the next --resume recomputes it
-                    raise ValueError(f"{path} cannot be read ({exc}): run again with --resume to recompute "
-                                     "it") from None
+                    raise ValueError(
+                        f"{path} cannot be read ({exc}): run again with --resume to recompute it"
+                    ) from None
                 piece.attrs.pop(_PART_ATTR, None)
                 piece = transform(k, piece)
                 if k == 0:

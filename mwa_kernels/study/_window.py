@@ -10,7 +10,8 @@ import math
 import numpy as np
 
 from ._design import Design
-from ._spec import MAX_SEPARATING_WINDOW, StudySpec
+from ._keys import MAX_SEPARATING_WINDOW
+from ._spec import StudySpec
 
 
 def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
@@ -38,10 +39,15 @@ def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
         return math.nan, None
     worst, where = -math.inf, None
     for first in range(0, len(valid), 1024):  # bounded memory for large designs
-        block = valid[first:first + 1024]
-        lines = wheel_line_catalogue([design.params[c] for c in block], waviness=spec.simulation["waviness"],
-                                     inner_orders=sp["inner_orders"], outer_orders=sp["outer_orders"],
-                                     spin_orders=sp["spin_orders"], combinations=sp["combinations"])
+        block = valid[first : first + 1024]
+        lines = wheel_line_catalogue(
+            [design.params[c] for c in block],
+            waviness=spec.simulation["waviness"],
+            inner_orders=sp["inner_orders"],
+            outer_orders=sp["outer_orders"],
+            spin_orders=sp["spin_orders"],
+            combinations=sp["combinations"],
+        )
         frequency = lines.line_frequency.where(lines.line_frequency <= sp["max_frequency"])
         window = separating_window(frequency, separation=sp["separation"]).values
         if np.isfinite(window).any() and np.nanmax(window) > worst:
@@ -81,16 +87,20 @@ def resolve_window(spec: StudySpec, design: Design) -> tuple[StudySpec, list[str
         if not math.isfinite(window):
             window = sim["t_end"] - settle if sim["t_end"] > settle else 1.0
         if window > MAX_SEPARATING_WINDOW:
-            raise ValueError(f"simulation.window = 'separate': configuration {config} needs a {window:.3g} s window "
-                             f"to separate its lines, more than {MAX_SEPARATING_WINDOW:g} s: give a fixed "
-                             f"simulation.window, lower spectrum.max_frequency or leave out low speeds")
+            raise ValueError(
+                f"simulation.window = 'separate': configuration {config} needs a {window:.3g} s window "
+                f"to separate its lines, more than {MAX_SEPARATING_WINDOW:g} s: give a fixed "
+                f"simulation.window, lower spectrum.max_frequency or leave out low speeds"
+            )
         # whole samples: the record is a whole number of sample intervals
         window = math.ceil(window * sim["sample_rate"]) / sim["sample_rate"]
         simulation = {**sim, "window": window, "t_end": settle + window}
         return dataclasses.replace(spec, simulation=simulation), []
     have = sim["t_end"] - settle
     if math.isfinite(window) and window > have * (1 + 1e-9):
-        return spec, [f"{spec.name}: the {have:g} s window after settling cannot separate every line of "
-                      f"configuration {config}: it needs {window:.3g} s (t_end = {settle + window:.3g} s, or "
-                      f"simulation.window = \"separate\"); its close lines are flagged peak_separable = false"]
+        return spec, [
+            f"{spec.name}: the {have:g} s window after settling cannot separate every line of "
+            f"configuration {config}: it needs {window:.3g} s (t_end = {settle + window:.3g} s, or "
+            f'simulation.window = "separate"); its close lines are flagged peak_separable = false'
+        ]
     return spec, []

@@ -1,8 +1,24 @@
 """The 13-DOF flywheel / spindle / bracket model (docs/model.md sections 5-6, paper Eqs. 25-40) and the
 interface loads it puts into the fixed base."""
 
-from ._model import (BEARING_CHANNELS, CHANNEL_UNITS, CHANNELS, DOF_NAMES, INTERFACE_CHANNELS, SystemModel,
-                     bearing_transforms, rigid_body_modes)
+from ._model import (
+    BEARING_CHANNELS,
+    CHANNEL_UNITS,
+    CHANNELS,
+    DOF_NAMES,
+    INTERFACE_CHANNELS,
+    SystemModel,
+    bearing_transforms,
+    rigid_body_modes,
+)
 
-__all__ = ["BEARING_CHANNELS", "CHANNELS", "CHANNEL_UNITS", "DOF_NAMES", "INTERFACE_CHANNELS", "SystemModel",
-           "bearing_transforms", "rigid_body_modes"]
+__all__ = [
+    "BEARING_CHANNELS",
+    "CHANNELS",
+    "CHANNEL_UNITS",
+    "DOF_NAMES",
+    "INTERFACE_CHANNELS",
+    "SystemModel",
+    "bearing_transforms",
+    "rigid_body_modes",
+]

@@ -14,8 +14,21 @@ import numpy as np
 
 from .._params import Parameters
 
-DOF_NAMES = ("u_fw", "v_fw", "w_fw", "theta_u_fw", "theta_v_fw", "u_s", "v_s", "w_s", "theta_u_s",
-             "theta_v_s", "u_f", "v_f", "w_f")
+DOF_NAMES = (
+    "u_fw",
+    "v_fw",
+    "w_fw",
+    "theta_u_fw",
+    "theta_v_fw",
+    "u_s",
+    "v_s",
+    "w_s",
+    "theta_u_s",
+    "theta_v_s",
+    "u_f",
+    "v_f",
+    "w_f",
+)
 DOF_UNITS = ("m", "m", "m", "rad", "rad", "m", "m", "m", "rad", "rad", "m", "m", "m")
 N_DOF = 13
 FLYWHEEL = slice(0, 5)
@@ -76,12 +89,22 @@ def _structural_stiffness(w) -> np.ndarray:
     kx1, ky1, kx2, ky2 = w.spindle_stiffness_x1, w.spindle_stiffness_y1, w.spindle_stiffness_x2, w.spindle_stiffness_y2
     kz = w.spindle_axial_stiffness
     entries = {
-        (5, 5): kx1 + kx2, (5, 9): kx2 * l2 - kx1 * l1, (5, 7): -w.spindle_coupling_xz, (5, 10): -kx1,
-        (6, 6): ky1 + ky2, (6, 8): ky1 * l1 - ky2 * l2, (6, 7): -w.spindle_coupling_yz, (6, 11): -ky1,
-        (7, 7): kz, (7, 12): -kz,
-        (8, 8): ky1 * l1**2 + ky2 * l2**2, (8, 11): -ky1 * l1,
-        (9, 9): kx1 * l1**2 + kx2 * l2**2, (9, 10): kx1 * l1,
-        (10, 10): kx1 + w.bracket_stiffness_x, (11, 11): ky1 + w.bracket_stiffness_y,
+        (5, 5): kx1 + kx2,
+        (5, 9): kx2 * l2 - kx1 * l1,
+        (5, 7): -w.spindle_coupling_xz,
+        (5, 10): -kx1,
+        (6, 6): ky1 + ky2,
+        (6, 8): ky1 * l1 - ky2 * l2,
+        (6, 7): -w.spindle_coupling_yz,
+        (6, 11): -ky1,
+        (7, 7): kz,
+        (7, 12): -kz,
+        (8, 8): ky1 * l1**2 + ky2 * l2**2,
+        (8, 11): -ky1 * l1,
+        (9, 9): kx1 * l1**2 + kx2 * l2**2,
+        (9, 10): kx1 * l1,
+        (10, 10): kx1 + w.bracket_stiffness_x,
+        (11, 11): ky1 + w.bracket_stiffness_y,
         (12, 12): kz + w.bracket_stiffness_z,
     }
     for (i, j), value in entries.items():
@@ -145,8 +168,9 @@ class SystemModel:
     upper: np.ndarray = field(repr=False)
 
     @classmethod
-    def from_parameters(cls, params: Parameters | None = None, *, gravity: float | None = None,
-                        formulation: str | None = None) -> "SystemModel":
+    def from_parameters(
+        cls, params: Parameters | None = None, *, gravity: float | None = None, formulation: str | None = None
+    ) -> "SystemModel":
         """The model of ``params`` (default: the paper's); ``gravity`` [m/s^2] defaults to
         operation.gravity (9.81 ground test, 0 in orbit), ``formulation`` to model.formulation."""
         params = params or Parameters.paper()
@@ -155,8 +179,13 @@ class SystemModel:
         if not (np.isfinite(g) and g >= 0):
             raise ValueError(f"gravity = {g} m/s^2 is out of range: must be finite and >= 0")
         formulation = formulation or params.model.formulation
-        mass = np.diag([w.flywheel_mass] * 3 + [w.flywheel_diametral_inertia] * 2 + [w.spindle_mass] * 3
-                       + [w.spindle_inertia] * 2 + [w.bracket_mass] * 3)
+        mass = np.diag(
+            [w.flywheel_mass] * 3
+            + [w.flywheel_diametral_inertia] * 2
+            + [w.spindle_mass] * 3
+            + [w.spindle_inertia] * 2
+            + [w.bracket_mass] * 3
+        )
         k1 = _structural_stiffness(w)
         gyro = np.zeros((N_DOF, N_DOF))
         gyro[3, 4], gyro[4, 3] = w.flywheel_polar_inertia, -w.flywheel_polar_inertia  # Eq. 1
@@ -186,7 +215,9 @@ class SystemModel:
         a_k, a_c = self.interface_matrices()
         return np.asarray(q) @ a_k.T + np.asarray(v) @ a_c.T
 
-    def bearing_stiffness_blocks(self, bearing_stiffness: np.ndarray, upper_stiffness: np.ndarray | None = None) -> np.ndarray:
+    def bearing_stiffness_blocks(
+        self, bearing_stiffness: np.ndarray, upper_stiffness: np.ndarray | None = None
+    ) -> np.ndarray:
         """13x13 contribution of the bearing pair for a bearing stiffness K_b (5x5, or (..., 5, 5)):
         [[K_fw, -K_fw], [-K_fw, K_fw]] on (flywheel, spindle), K_fw = T_L^T K_b T_L + T_U^T K_b T_U
         (Eqs. 43-45); ``upper_stiffness`` gives the upper bearing its own K_b (e.g. under gravity)."""
@@ -218,7 +249,11 @@ class SystemModel:
         """F_g = -g [0, 0, m_fw, 0, 0, 0, 0, m_s, 0, 0, 0, 0, m_f] [N] (Eq. 32)."""
         w = self.params.wheel
         f = np.zeros(N_DOF)
-        f[2], f[7], f[12] = -self.gravity * w.flywheel_mass, -self.gravity * w.spindle_mass, -self.gravity * w.bracket_mass
+        f[2], f[7], f[12] = (
+            -self.gravity * w.flywheel_mass,
+            -self.gravity * w.spindle_mass,
+            -self.gravity * w.bracket_mass,
+        )
         return f
 
     def imbalance_amplitude(self, speed: float) -> np.ndarray:

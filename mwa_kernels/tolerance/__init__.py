@@ -15,16 +15,50 @@ harmonic-balance hook verifies and corrects the answer on a sample of wheels.
 """
 
 from ._design import design_tolerance
-from ._verify import Verifier, hb_margins, steady_verifier, verify_answer
 from ._gains import compute_gains, gains_table, gains_text, spec_gains
 from ._model import LineModel, UnitDraws, build_line_model, check_gains, draw_units, semi_major
 from ._result import ToleranceResult
 from ._search import binomial_interval, bisect_scale, directions, pareto_mask, upper_bound
-from ._spec import (CHANNEL_NAMES, COMBINED_CHANNELS, Requirement, ToleranceSpec, ToleranceVariable,
-                    load_tolerance_study, parse_tolerance, parse_tolerance_study)
+from ._spec import (
+    CHANNEL_NAMES,
+    COMBINED_CHANNELS,
+    Requirement,
+    ToleranceSpec,
+    ToleranceVariable,
+    load_tolerance_study,
+    parse_tolerance,
+    parse_tolerance_study,
+)
+from ._verify import Verifier, hb_margins, steady_verifier, verify_answer
 
-__all__ = ["CHANNEL_NAMES", "COMBINED_CHANNELS", "LineModel", "Requirement", "ToleranceResult", "ToleranceSpec",
-           "ToleranceVariable", "UnitDraws", "Verifier", "binomial_interval", "bisect_scale", "build_line_model",
-           "check_gains", "compute_gains", "design_tolerance", "directions", "draw_units", "gains_table", "gains_text",
-           "hb_margins", "load_tolerance_study", "pareto_mask", "parse_tolerance", "parse_tolerance_study", "steady_verifier",
-           "semi_major", "spec_gains", "upper_bound", "verify_answer"]
+__all__ = [
+    "CHANNEL_NAMES",
+    "COMBINED_CHANNELS",
+    "LineModel",
+    "Requirement",
+    "ToleranceResult",
+    "ToleranceSpec",
+    "ToleranceVariable",
+    "UnitDraws",
+    "Verifier",
+    "binomial_interval",
+    "bisect_scale",
+    "build_line_model",
+    "check_gains",
+    "compute_gains",
+    "design_tolerance",
+    "directions",
+    "draw_units",
+    "gains_table",
+    "gains_text",
+    "hb_margins",
+    "load_tolerance_study",
+    "pareto_mask",
+    "parse_tolerance",
+    "parse_tolerance_study",
+    "steady_verifier",
+    "semi_major",
+    "spec_gains",
+    "upper_bound",
+    "verify_answer",
+]

@@ -20,8 +20,9 @@ from ._verify import Verifier, verify_answer
 CURVE_POINTS = 81  # half over the whole search range, half within a factor 1.5 of the answer
 
 
-def design_tolerance(spec: ToleranceSpec, gains: xr.Dataset, *, verify: Verifier | None = None,
-                     base=None) -> ToleranceResult:
+def design_tolerance(
+    spec: ToleranceSpec, gains: xr.Dataset, *, verify: Verifier | None = None, base=None
+) -> ToleranceResult:
     """The largest tolerances meeting ``spec``'s requirement at first order (see the package docstring).
 
     Parameters
@@ -40,13 +41,41 @@ def design_tolerance(spec: ToleranceSpec, gains: xr.Dataset, *, verify: Verifier
     u, t_low = directions(spec)
     n_dir, n_var = u.shape
     curve_t = np.zeros((n_dir, CURVE_POINTS))
-    out = {k: np.full((n_dir, n_var), np.nan) for k in ("tolerance", "tolerance_fail", "tolerance_estimate",
-                                                         "tolerance_low", "tolerance_high", "tolerance_corrected")}
-    scalars = {k: np.full(n_dir, np.nan) for k in ("exceed_probability", "exceed_low", "exceed_high",
-                                                   "binding_speed_rpm", "binding_quantile_ratio",
-                                                   "verify_ratio_median", "verify_ratio_max", "verify_deviation")}
-    ints = {k: np.full(n_dir, -1) for k in ("exceed_count", "binding_requirement", "binding_count",
-                                            "verify_wheels", "verify_failed", "verify_exceed_count")}
+    out = {
+        k: np.full((n_dir, n_var), np.nan)
+        for k in (
+            "tolerance",
+            "tolerance_fail",
+            "tolerance_estimate",
+            "tolerance_low",
+            "tolerance_high",
+            "tolerance_corrected",
+        )
+    }
+    scalars = {
+        k: np.full(n_dir, np.nan)
+        for k in (
+            "exceed_probability",
+            "exceed_low",
+            "exceed_high",
+            "binding_speed_rpm",
+            "binding_quantile_ratio",
+            "verify_ratio_median",
+            "verify_ratio_max",
+            "verify_deviation",
+        )
+    }
+    ints = {
+        k: np.full(n_dir, -1)
+        for k in (
+            "exceed_count",
+            "binding_requirement",
+            "binding_count",
+            "verify_wheels",
+            "verify_failed",
+            "verify_exceed_count",
+        )
+    }
     texts = {k: [""] * n_dir for k in ("status", "binding_line", "binding_channel")}
     curve = {k: np.full((n_dir, CURVE_POINTS), np.nan) for k in ("curve_probability", "curve_low", "curve_high")}
     traces, notes = [], list(model.notes)
@@ -69,12 +98,16 @@ def design_tolerance(spec: ToleranceSpec, gains: xr.Dataset, *, verify: Verifier
         counts = np.count_nonzero(curve_t[d][:, None] * margins[None, :] > 1.0, axis=1)
         curve["curve_probability"][d] = counts / n
         for j, c in enumerate(counts):
-            curve["curve_low"][d, j], curve["curve_high"][d, j] = binomial_interval(c, n, spec.confidence, spec.interval)
+            curve["curve_low"][d, j], curve["curve_high"][d, j] = binomial_interval(
+                c, n, spec.confidence, spec.interval
+            )
         if math.isfinite(t_pass):
             count = int(np.count_nonzero(t_pass * margins > 1.0))
             ints["exceed_count"][d] = count
             scalars["exceed_probability"][d] = count / n
-            scalars["exceed_low"][d], scalars["exceed_high"][d] = binomial_interval(count, n, spec.confidence, spec.interval)
+            scalars["exceed_low"][d], scalars["exceed_high"][d] = binomial_interval(
+                count, n, spec.confidence, spec.interval
+            )
             b = binding(model, t_pass * u[d], spec)
             ints["binding_requirement"][d], ints["binding_count"][d] = b["requirement"], b["count"]
             scalars["binding_speed_rpm"][d], scalars["binding_quantile_ratio"][d] = b["speed_rpm"], b["quantile_ratio"]
@@ -109,19 +142,26 @@ def _curve_scales(t_low: float, t_answer: float) -> np.ndarray:
 def _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto, notes) -> xr.Dataset:
     units = [v.unit for v in spec.variables]
     dv = ("direction", "variable")
-    longs = {"tolerance": "largest tolerance meeting the requirement at confidence (last passing scale)",
-             "tolerance_fail": "smallest failing tolerance of the bisection (first failing scale)",
-             "tolerance_estimate": "tolerance where the sample P(exceed) = 1 - p (1 / p-quantile of the margins)",
-             "tolerance_low": "order-statistic confidence interval of tolerance_estimate, low",
-             "tolerance_high": "order-statistic confidence interval of tolerance_estimate, high",
-             "tolerance_corrected": "tolerance divided by the median harmonic-balance / first-order margin ratio"}
+    longs = {
+        "tolerance": "largest tolerance meeting the requirement at confidence (last passing scale)",
+        "tolerance_fail": "smallest failing tolerance of the bisection (first failing scale)",
+        "tolerance_estimate": "tolerance where the sample P(exceed) = 1 - p (1 / p-quantile of the margins)",
+        "tolerance_low": "order-statistic confidence interval of tolerance_estimate, low",
+        "tolerance_high": "order-statistic confidence interval of tolerance_estimate, high",
+        "tolerance_corrected": "tolerance divided by the median harmonic-balance / first-order margin ratio",
+    }
     data = {k: (dv, v, {"units": "see variable_unit", "long_name": longs[k]}) for k, v in out.items()}
     data["direction_vector"] = (dv, u, {"units": "see variable_unit", "long_name": "tolerances at scale 1"})
-    one = {"exceed_probability": "P(exceed) at tolerance", "exceed_low": "interval on P(exceed), low",
-           "exceed_high": "interval on P(exceed), high (<= 1 - p)", "binding_speed_rpm": "speed of the binding line",
-           "binding_quantile_ratio": "p-quantile of the binding line's amplitude / limit",
-           "verify_ratio_median": "median HB / first-order margin", "verify_ratio_max": "largest HB / first-order margin",
-           "verify_deviation": "largest |HB / first-order margin - 1|"}
+    one = {
+        "exceed_probability": "P(exceed) at tolerance",
+        "exceed_low": "interval on P(exceed), low",
+        "exceed_high": "interval on P(exceed), high (<= 1 - p)",
+        "binding_speed_rpm": "speed of the binding line",
+        "binding_quantile_ratio": "p-quantile of the binding line's amplitude / limit",
+        "verify_ratio_median": "median HB / first-order margin",
+        "verify_ratio_max": "largest HB / first-order margin",
+        "verify_deviation": "largest |HB / first-order margin - 1|",
+    }
     for k, v in scalars.items():
         data[k] = ("direction", v, {"units": "rpm" if k.endswith("rpm") else "1", "long_name": one[k]})
     for k, v in ints.items():
@@ -136,22 +176,37 @@ def _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto,
     steps = max(len(t) for t in traces)
     trace = np.full((len(traces), steps, 3), np.nan)
     for d, t in enumerate(traces):
-        trace[d, :len(t)] = np.array(t, float)
+        trace[d, : len(t)] = np.array(t, float)
     data["search_scale"] = (("direction", "step"), trace[..., 0], {"units": "1", "long_name": "bisection scale t"})
     data["search_count"] = (("direction", "step"), trace[..., 1], {"units": "1", "long_name": "wheels exceeding"})
     data["search_meets"] = (("direction", "step"), trace[..., 2], {"units": "1", "long_name": "1: meets"})
-    requirement = [dataclasses.asdict(r) | {"channel_components": list(COMBINED_CHANNELS.get(r.channel, (r.channel,)))}
-                   for r in spec.requirements]
-    attrs = {"probability": spec.probability, "confidence": spec.confidence, "allowed_exceedance": 1 - spec.probability,
-             "interval": spec.interval, "wheels": spec.wheels, "seed": spec.seed, "rtol": spec.rtol,
-             "speeds_rpm": list(spec.all_speeds), "requirement": json.dumps(requirement),
-             "variables": json.dumps([dataclasses.asdict(v) for v in spec.variables]),
-             "method": "first-order gains, common random numbers, bisection on log scale; "
-                       f"{spec.interval} interval on P(exceed); order statistics for the estimate",
-             "notes": "; ".join(notes) or "none"}
+    requirement = [
+        dataclasses.asdict(r) | {"channel_components": list(COMBINED_CHANNELS.get(r.channel, (r.channel,)))}
+        for r in spec.requirements
+    ]
+    attrs = {
+        "probability": spec.probability,
+        "confidence": spec.confidence,
+        "allowed_exceedance": 1 - spec.probability,
+        "interval": spec.interval,
+        "wheels": spec.wheels,
+        "seed": spec.seed,
+        "rtol": spec.rtol,
+        "speeds_rpm": list(spec.all_speeds),
+        "requirement": json.dumps(requirement),
+        "variables": json.dumps([dataclasses.asdict(v) for v in spec.variables]),
+        "method": "first-order gains, common random numbers, bisection on log scale; "
+        f"{spec.interval} interval on P(exceed); order statistics for the estimate",
+        "notes": "; ".join(notes) or "none",
+    }
     if spec.study is not None:
         attrs["study"] = spec.study.name
-    coords = {"direction": np.arange(u.shape[0]), "variable": [v.name for v in spec.variables],
-              "variable_unit": ("variable", units), "variable_surface": ("variable", [v.surface for v in spec.variables]),
-              "point": np.arange(curve_t.shape[1]), "step": np.arange(steps)}
+    coords = {
+        "direction": np.arange(u.shape[0]),
+        "variable": [v.name for v in spec.variables],
+        "variable_unit": ("variable", units),
+        "variable_surface": ("variable", [v.surface for v in spec.variables]),
+        "point": np.arange(curve_t.shape[1]),
+        "step": np.arange(steps),
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -22,7 +22,24 @@ GAIN_DIMS = ("speed_rpm", "surface", "order", "peak", "channel")
 
 
 def check_gains(gains: xr.Dataset) -> xr.Dataset:
-    """``gains`` with gain_real, gain_imag, phase_sign broadcast to GAIN_DIMS (ValueError naming what is missing)."""
+    """``gains`` with gain_real, gain_imag, phase_sign broadcast to GAIN_DIMS (ValueError naming what is missing).
+
+    Parameters
+    ----------
+    gains : xarray.Dataset
+        first-order gains (``steady.first_order_gains``) with gain_real, gain_imag, phase_sign.
+
+    Returns
+    -------
+    xarray.Dataset
+        those three variables broadcast and transposed to GAIN_DIMS, with the coords and attrs of
+        ``gains``.
+
+    Raises
+    ------
+    ValueError
+        not a Dataset, a variable or dimension missing, or a variable with dims outside GAIN_DIMS.
+    """
     if not isinstance(gains, xr.Dataset):
         raise ValueError(f"gains is a {type(gains).__name__}: must be an xarray.Dataset (first_order_gains)")
     for name in ("gain_real", "gain_imag", "phase_sign"):
@@ -35,8 +52,11 @@ def check_gains(gains: xr.Dataset) -> xr.Dataset:
         if dim not in gains.dims:
             raise ValueError(f"gains lacks dimension {dim!r}: must have {GAIN_DIMS}")
     out = xr.broadcast(gains.gain_real, gains.gain_imag, gains.phase_sign)
-    return xr.Dataset({k: v.transpose(*GAIN_DIMS) for k, v in zip(("gain_real", "gain_imag", "phase_sign"), out)},
-                      coords=gains.coords, attrs=gains.attrs)
+    return xr.Dataset(
+        {k: v.transpose(*GAIN_DIMS) for k, v in zip(("gain_real", "gain_imag", "phase_sign"), out)},
+        coords=gains.coords,
+        attrs=gains.attrs,
+    )
 
 
 @dataclass(frozen=True)
@@ -51,7 +71,18 @@ class UnitDraws:
 
 def draw_units(spec: ToleranceSpec) -> UnitDraws:
     """The unit draws of ``spec.wheels`` wheels (numpy PCG64 seeded by ``spec.seed``; variables in
-    their order, for each: orders, unit amplitudes, phases), the common random numbers of the search."""
+    their order, for each: orders, unit amplitudes, phases), the common random numbers of the search.
+
+    Parameters
+    ----------
+    spec : ToleranceSpec
+        the tolerance study (its wheels, seed and variables).
+
+    Returns
+    -------
+    UnitDraws
+        per variable: orders [1], unit amplitudes [1] and phases [rad], each (wheel, harmonic).
+    """
     rng = np.random.Generator(np.random.PCG64(spec.seed))
     n, orders, unit, phases = spec.wheels, [], [], []
     for v in spec.variables:
@@ -59,7 +90,7 @@ def draw_units(spec: ToleranceSpec) -> UnitDraws:
         if v.count is None:
             o = np.broadcast_to(span, (n, span.size)).copy()
         else:
-            o = np.sort(np.argsort(rng.random((n, span.size)), axis=1)[:, :v.count], axis=1) + v.orders[0]
+            o = np.sort(np.argsort(rng.random((n, span.size)), axis=1)[:, : v.count], axis=1) + v.orders[0]
         orders.append(o)
         unit.append(rng.uniform(0.0, 1.0, o.shape) if v.draw == "uniform" else np.ones(o.shape))
         phases.append(rng.uniform(0.0, 2 * np.pi, o.shape))
@@ -100,8 +131,10 @@ class LineModel:
     def margins(self, tolerance, wheels=None) -> np.ndarray:
         """Per wheel, the largest amplitude / limit over every requirement, speed and line [1]:
         the wheel exceeds the requirement when this is above 1."""
-        parts = [a.reshape(a.shape[0], -1).max(axis=1) / item.limit
-                 for a, item in zip(self.item_amplitudes(tolerance, wheels), self.items)]
+        parts = [
+            a.reshape(a.shape[0], -1).max(axis=1) / item.limit
+            for a, item in zip(self.item_amplitudes(tolerance, wheels), self.items)
+        ]
         return np.max(parts, axis=0)
 
 
@@ -114,7 +147,20 @@ def _amplitude(total: np.ndarray, model: LineModel, item: Item) -> np.ndarray:
 
 
 def semi_major(x, y):
-    """Semi-major axis of the ellipse (Re(X e^{iwt}), Re(Y e^{iwt})): |a+| + |a-|, a± = (X ± iY) / 2."""
+    """Semi-major axis of the ellipse (Re(X e^{iwt}), Re(Y e^{iwt})): |a+| + |a-|, a± = (X ± iY) / 2.
+
+    Parameters
+    ----------
+    x : array_like
+        complex amplitude X of the first component.
+    y : array_like
+        complex amplitude Y of the second component, broadcast against ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        the semi-major axis, in the components' unit.
+    """
     x, y = np.asarray(x), np.asarray(y)
     return 0.5 * (np.abs(x + 1j * y) + np.abs(x - 1j * y))
 
@@ -126,8 +172,10 @@ def match_lines(patterns, names, path: str) -> tuple[str, ...]:
     for i, pattern in enumerate(patterns):
         found = fnmatch.filter(names, pattern)
         if not found:
-            raise ValueError(f"{path}.lines[{i}] = {pattern!r} matches no line of the gains (lines: "
-                             f"{', '.join(names[:12])}{', ...' if len(names) > 12 else ''})")
+            raise ValueError(
+                f"{path}.lines[{i}] = {pattern!r} matches no line of the gains (lines: "
+                f"{', '.join(names[:12])}{', ...' if len(names) > 12 else ''})"
+            )
         hits.update(found)
     return tuple(n for n in names if n in hits)
 
@@ -135,7 +183,9 @@ def match_lines(patterns, names, path: str) -> tuple[str, ...]:
 def _pick_speed(available: np.ndarray, speed: float, path: str) -> float:
     k = int(np.argmin(np.abs(available - speed)))
     if abs(available[k] - speed) > 1e-6 * max(1.0, speed):
-        raise ValueError(f"{path} = {speed:g} rpm is not a speed of the gains ({', '.join(f'{x:g}' for x in available)})")
+        raise ValueError(
+            f"{path} = {speed:g} rpm is not a speed of the gains ({', '.join(f'{x:g}' for x in available)})"
+        )
     return float(available[k])
 
 
@@ -162,8 +212,10 @@ def build_line_model(spec: ToleranceSpec, gains: xr.Dataset, draws: UnitDraws | 
         need = COMBINED_CHANNELS.get(r.channel, (r.channel,))
         for c in need:
             if c not in gain_channels:
-                raise ValueError(f"{path}.channel = {r.channel!r} needs {c}, which the gains lack "
-                                 f"(channels: {', '.join(gain_channels)})")
+                raise ValueError(
+                    f"{path}.channel = {r.channel!r} needs {c}, which the gains lack "
+                    f"(channels: {', '.join(gain_channels)})"
+                )
         names = match_lines(r.lines, gains.peak.values, path)
         at = tuple(_pick_speed(available, s, f"{path}.speeds_rpm") for s in r.speeds_rpm)
         items.append(Item(i, names, at, need, r.channel, r.limit))
@@ -176,12 +228,16 @@ def build_line_model(spec: ToleranceSpec, gains: xr.Dataset, draws: UnitDraws | 
     for k, v in enumerate(spec.variables):
         where = f"tolerance.surface[{k}]"
         if v.surface not in [str(s) for s in sub.surface.values]:
-            raise ValueError(f"{where}.surface = {v.surface!r} is not in the gains (surfaces: "
-                             f"{', '.join(map(str, sub.surface.values))})")
+            raise ValueError(
+                f"{where}.surface = {v.surface!r} is not in the gains (surfaces: "
+                f"{', '.join(map(str, sub.surface.values))})"
+            )
         missing = sorted(set(range(v.orders[0], v.orders[1] + 1)) - set(order_coord.tolist()))
         if missing:
-            raise ValueError(f"{where}.orders = {list(v.orders)}: the gains lack orders {missing[:8]} "
-                             f"(they have {order_coord.min()}-{order_coord.max()})")
+            raise ValueError(
+                f"{where}.orders = {list(v.orders)}: the gains lack orders {missing[:8]} "
+                f"(they have {order_coord.min()}-{order_coord.max()})"
+            )
         g = sub.sel(surface=v.surface)
         # (speed, order, peak, channel); NaN: a line the first order does not give, so no contribution
         gain = np.nan_to_num(g.gain_real.values) + 1j * np.nan_to_num(g.gain_imag.values)
@@ -192,14 +248,18 @@ def build_line_model(spec: ToleranceSpec, gains: xr.Dataset, draws: UnitDraws | 
         mixed = np.isnan(sign) & (np.abs(gain) > 1e-3 * np.abs(gain).max())
         if mixed.any():
             names = sorted({peaks[i] for i in np.nonzero(mixed)[2]})
-            notes.append(f"{v.name}: lines with both phase signs left out ({', '.join(names[:6])}"
-                         f"{', ...' if len(names) > 6 else ''})")
+            notes.append(
+                f"{v.name}: lines with both phase signs left out ({', '.join(names[:6])}"
+                f"{', ...' if len(names) > 6 else ''})"
+            )
         col = np.searchsorted(order_coord, draws.orders[k])  # the gains' order index of each harmonic
         coeff = np.zeros((spec.wheels, order_coord.size), complex)  # U exp(i psi) per wheel and order
         np.add.at(coeff, (np.arange(spec.wheels)[:, None], col), draws.unit[k] * np.exp(1j * draws.phases[k]))
         # exp(-i psi) = conj(exp(i psi)) for the lines whose phase sign is -1
-        z.append(np.einsum("wo,sopc->wspc", coeff, np.where(sign >= 0, gain, 0))
-                 + np.einsum("wo,sopc->wspc", coeff.conj(), np.where(sign < 0, gain, 0)))
+        z.append(
+            np.einsum("wo,sopc->wspc", coeff, np.where(sign >= 0, gain, 0))
+            + np.einsum("wo,sopc->wspc", coeff.conj(), np.where(sign < 0, gain, 0))
+        )
     return LineModel(tuple(z), tuple(speeds), tuple(peaks), tuple(channels), tuple(items), tuple(notes))
 
 
@@ -210,5 +270,6 @@ def wheel_harmonics(spec: ToleranceSpec, draws: UnitDraws, tolerance, wheel: int
     for k, v in enumerate(spec.variables):
         out.setdefault(v.surface, []).extend(
             (int(o), float(tolerance[k] * u), float(f))
-            for o, u, f in zip(draws.orders[k][wheel], draws.unit[k][wheel], draws.phases[k][wheel]))
+            for o, u, f in zip(draws.orders[k][wheel], draws.unit[k][wheel], draws.phases[k][wheel])
+        )
     return out

@@ -49,45 +49,65 @@ class ToleranceResult:
         a = ds.attrs
         units = [str(u) for u in ds.variable_unit.values]
         names = [str(v) for v in ds.variable.values]
-        lines = [f"Tolerance design{' of ' + a['study'] if 'study' in a else ''}: P(meets) >= {a['probability']:g} at "
-                 f"{a['confidence']:g} confidence ({a['interval']} bound on P(exceed) <= {a['allowed_exceedance']:.3g}), "
-                 f"{a['wheels']} wheels, seed {a['seed']}, speeds {', '.join(f'{s:g}' for s in np.atleast_1d(a['speeds_rpm']))} rpm"]
+        lines = [
+            f"Tolerance design{' of ' + a['study'] if 'study' in a else ''}: P(meets) >= {a['probability']:g} at "
+            f"{a['confidence']:g} confidence ({a['interval']} bound on P(exceed) <= {a['allowed_exceedance']:.3g}), "
+            f"{a['wheels']} wheels, seed {a['seed']}, speeds {', '.join(f'{s:g}' for s in np.atleast_1d(a['speeds_rpm']))} rpm"
+        ]
         for r in json.loads(a["requirement"]):
             unit = "N m" if r["channel"].endswith(("_Mx", "_My", "_tilt")) else "N"
-            lines.append(f"  requirement: {', '.join(r['lines'])} on {r['channel']} <= {r['limit']:g} {unit} "
-                         f"at {', '.join(f'{s:g}' for s in r['speeds_rpm'])} rpm")
+            lines.append(
+                f"  requirement: {', '.join(r['lines'])} on {r['channel']} <= {r['limit']:g} {unit} "
+                f"at {', '.join(f'{s:g}' for s in r['speeds_rpm'])} rpm"
+            )
         status = str(ds.status.values[d])
         lines.append("")
         if status == "infeasible":
             lines.append("  no tolerance within the bounds meets the requirement (the lowest fails)")
         for k, (name, unit) in enumerate(zip(names, units)):
             g = lambda key: float(ds[key].values[d, k])  # noqa: E731
-            lines.append(f"  {name:<22} tolerance {_fmt(g('tolerance'), unit):>12}  (bracket {_fmt(g('tolerance'), unit)}"
-                         f" - {_fmt(g('tolerance_fail'), unit)}; estimate {_fmt(g('tolerance_estimate'), unit)}, "
-                         f"{a['confidence']:.0%} CI {_fmt(g('tolerance_low'), unit)} - {_fmt(g('tolerance_high'), unit)})")
+            lines.append(
+                f"  {name:<22} tolerance {_fmt(g('tolerance'), unit):>12}  (bracket {_fmt(g('tolerance'), unit)}"
+                f" - {_fmt(g('tolerance_fail'), unit)}; estimate {_fmt(g('tolerance_estimate'), unit)}, "
+                f"{a['confidence']:.0%} CI {_fmt(g('tolerance_low'), unit)} - {_fmt(g('tolerance_high'), unit)})"
+            )
             if math.isfinite(g("tolerance_corrected")):
                 lines.append(f"  {'':<22} corrected by the harmonic balance: {_fmt(g('tolerance_corrected'), unit)}")
         if status == "upper_bound":
-            lines.append("  the upper tolerance bound meets the requirement: the answer may be larger (widen "
-                         "tolerance_bounds; the estimate extrapolates the first order beyond them)")
+            lines.append(
+                "  the upper tolerance bound meets the requirement: the answer may be larger (widen "
+                "tolerance_bounds; the estimate extrapolates the first order beyond them)"
+            )
         if int(ds.exceed_count.values[d]) >= 0:
-            lines.append(f"  P(exceed) at the answer {float(ds.exceed_probability[d]):.4g} ({int(ds.exceed_count[d])} of "
-                         f"{a['wheels']}), interval {float(ds.exceed_low[d]):.4g} - {float(ds.exceed_high[d]):.4g}")
-            lines.append(f"  binding: {ds.binding_line.values[d]} on {ds.binding_channel.values[d]} at "
-                         f"{float(ds.binding_speed_rpm[d]):g} rpm (exceeds in {int(ds.binding_count[d])} wheels; "
-                         f"p-quantile amplitude / limit {float(ds.binding_quantile_ratio[d]):.3g})")
+            lines.append(
+                f"  P(exceed) at the answer {float(ds.exceed_probability[d]):.4g} ({int(ds.exceed_count[d])} of "
+                f"{a['wheels']}), interval {float(ds.exceed_low[d]):.4g} - {float(ds.exceed_high[d]):.4g}"
+            )
+            lines.append(
+                f"  binding: {ds.binding_line.values[d]} on {ds.binding_channel.values[d]} at "
+                f"{float(ds.binding_speed_rpm[d]):g} rpm (exceeds in {int(ds.binding_count[d])} wheels; "
+                f"p-quantile amplitude / limit {float(ds.binding_quantile_ratio[d]):.3g})"
+            )
         if int(ds.verify_wheels.values[d]) > 0:
-            lines.append(f"  harmonic balance on {int(ds.verify_wheels[d])} wheels: HB / first-order margin median "
-                         f"{float(ds.verify_ratio_median[d]):.4f}, max {float(ds.verify_ratio_max[d]):.4f}, deviation "
-                         f"{float(ds.verify_deviation[d]):.3g}; {int(ds.verify_exceed_count[d])} exceed under the HB"
-                         + (f"; {int(ds.verify_failed[d])} did not converge" if int(ds.verify_failed[d]) > 0 else ""))
+            lines.append(
+                f"  harmonic balance on {int(ds.verify_wheels[d])} wheels: HB / first-order margin median "
+                f"{float(ds.verify_ratio_median[d]):.4f}, max {float(ds.verify_ratio_max[d]):.4f}, deviation "
+                f"{float(ds.verify_deviation[d]):.3g}; {int(ds.verify_exceed_count[d])} exceed under the HB"
+                + (f"; {int(ds.verify_failed[d])} did not converge" if int(ds.verify_failed[d]) > 0 else "")
+            )
         if ds.sizes["direction"] > 1:
-            lines += ["", "  Pareto set (" + ", ".join(f"{n} [{'um' if u == 'm' else u}]" for n, u in zip(names, units)) + "):"]
+            lines += [
+                "",
+                "  Pareto set (" + ", ".join(f"{n} [{'um' if u == 'm' else u}]" for n, u in zip(names, units)) + "):",
+            ]
             front = np.flatnonzero(ds.pareto.values)
             for k in front[np.argsort(ds.tolerance.values[front, 0])]:
                 row = ds.tolerance.values[k]
-                lines.append("    " + "  ".join(f"{x * 1e6 if u == 'm' else x:10.4g}" for x, u in zip(row, units))
-                             + f"   binding {ds.binding_line.values[k]} @ {float(ds.binding_speed_rpm[k]):g} rpm")
+                lines.append(
+                    "    "
+                    + "  ".join(f"{x * 1e6 if u == 'm' else x:10.4g}" for x, u in zip(row, units))
+                    + f"   binding {ds.binding_line.values[k]} @ {float(ds.binding_speed_rpm[k]):g} rpm"
+                )
         if a.get("notes", "none") != "none":
             lines += ["", f"  notes: {a['notes']}"]
         return "\n".join(lines)
@@ -98,5 +118,6 @@ class ToleranceResult:
         "pareto": the Pareto set of the first two variables. Returns the Axes."""
         from ..plotting._tolerance import plot_tolerance
 
-        return plot_tolerance(self, ax=ax, kind=kind, direction=self.best if direction is None else direction,
-                              variable=variable)
+        return plot_tolerance(
+            self, ax=ax, kind=kind, direction=self.best if direction is None else direction, variable=variable
+        )

@@ -48,13 +48,35 @@ def _interval(count: int, n: int, confidence: float, method: str) -> tuple[float
         raise ValueError(f"method = {method!r} is not valid (valid: wilson, clopper-pearson)")
     # tolerance_statistics reads counts from values: count ones above the limit 0.5
     values = np.zeros(int(n))
-    values[:int(count)] = 1.0
+    values[: int(count)] = 1.0
     e = tolerance_statistics(values, percentiles=(50,), limit=0.5, confidence=confidence)["exceedance"]
     return (0.0 if count == 0 else e["lower"]), e["upper"]  # no exceedance: the lower end is 0, not round-off
 
 
 def upper_bound(count: int, n: int, confidence: float, method: str = "wilson") -> float:
-    """Upper end of binomial_interval: the bound on P(exceed) that must be <= 1 - p."""
+    """Upper end of binomial_interval: the bound on P(exceed) that must be <= 1 - p.
+
+    Parameters
+    ----------
+    count : int
+        exceedances.
+    n : int
+        trials (wheels).
+    confidence : float
+        the confidence of the two-sided interval, in (0, 1).
+    method : str
+        "wilson" or "clopper-pearson" (``binomial_interval``).
+
+    Returns
+    -------
+    float
+        the upper bound on P(exceed) [1].
+
+    Raises
+    ------
+    ValueError
+        an unknown ``method``.
+    """
     return binomial_interval(count, n, confidence, method)[1]
 
 
@@ -102,7 +124,18 @@ def directions(spec: ToleranceSpec) -> tuple[np.ndarray, float]:
     One variable: u = its upper bound, t in [low / high, 1]. Several: u_j = high_j 10^-a_j with a_j on
     ``ratio_points`` points of [0, log10(high_j / low_j)] and at least one a_j = 0 (u on the upper
     faces of the bounds box), t_low the smallest low_j / high_j: every ratio of the tolerances the
-    bounds allow is searched along its own ray."""
+    bounds allow is searched along its own ray.
+
+    Parameters
+    ----------
+    spec : ToleranceSpec
+        the tolerance study (its variables' bounds and ratio_points).
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, float)
+        (u (direction, variable) [m or kg m], t_low [1]).
+    """
     high = np.array([v.bounds[1] for v in spec.variables])
     span = np.log10(high / np.array([v.bounds[0] for v in spec.variables]))
     t_low = float(10 ** -span.max())
@@ -115,7 +148,18 @@ def directions(spec: ToleranceSpec) -> tuple[np.ndarray, float]:
 
 def pareto_mask(points: np.ndarray) -> np.ndarray:
     """True for the rows of ``points`` (direction, variable) that no other finite row dominates
-    (>= in every variable, > in one): larger tolerances are better."""
+    (>= in every variable, > in one): larger tolerances are better.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        (direction, variable) tolerances; a row with a non-finite value is never kept.
+
+    Returns
+    -------
+    numpy.ndarray
+        (direction,) bool.
+    """
     ok = np.all(np.isfinite(points), axis=1)
     keep = ok.copy()
     for i in np.flatnonzero(ok):
@@ -137,5 +181,11 @@ def binding(model: LineModel, tolerance: np.ndarray, spec: ToleranceSpec) -> dic
             if best is None or key > best[0]:
                 best = (key, item, s, p)
     (count, quantile), item, s, p = best
-    return {"requirement": item.index, "line": item.peaks[p], "speed_rpm": item.speeds[s],
-            "channel": item.channel, "count": count, "quantile_ratio": quantile}
+    return {
+        "requirement": item.index,
+        "line": item.peaks[p],
+        "speed_rpm": item.speeds[s],
+        "channel": item.channel,
+        "count": count,
+        "quantile_ratio": quantile,
+    }

@@ -196,15 +196,21 @@ def _wheels(path: str, value: Any, probability: float, confidence: float, interv
     from ._search import upper_bound
 
     if upper_bound(0, wheels, confidence, interval) > 1 - probability:
-        need = next(n for n in (2 ** k for k in range(4, 40)) if upper_bound(0, n, confidence, interval) <= 1 - probability)
-        raise _fail(path, f"= {wheels} is too few: even with no wheel exceeding, the {interval} upper "
-                          f"{confidence:g} bound on P(exceed) is above 1 - p = {1 - probability:g} "
-                          f"(needs about {need} or more)")
+        need = next(
+            n for n in (2**k for k in range(4, 40)) if upper_bound(0, n, confidence, interval) <= 1 - probability
+        )
+        raise _fail(
+            path,
+            f"= {wheels} is too few: even with no wheel exceeding, the {interval} upper "
+            f"{confidence:g} bound on P(exceed) is above 1 - p = {1 - probability:g} "
+            f"(needs about {need} or more)",
+        )
     return wheels
 
 
-def parse_tolerance(table: Any, *, seed: int = 0, study: StudySpec | None = None,
-                    path: str = "tolerance") -> ToleranceSpec:
+def parse_tolerance(
+    table: Any, *, seed: int = 0, study: StudySpec | None = None, path: str = "tolerance"
+) -> ToleranceSpec:
     """Validate a ``[tolerance]`` table (a mapping, as TOML gives it).
 
     Parameters
@@ -234,8 +240,10 @@ def parse_tolerance(table: Any, *, seed: int = 0, study: StudySpec | None = None
     for i, a in enumerate(variables):  # two bands of one surface must not share an order
         for b in variables[:i]:
             if a.surface == b.surface and a.orders[0] <= b.orders[1] and b.orders[0] <= a.orders[1]:
-                raise _fail(f"{path}.surface[{i}].orders", f"= {list(a.orders)} overlaps {b.name}'s "
-                                                          f"{list(b.orders)} on {a.surface}")
+                raise _fail(
+                    f"{path}.surface[{i}].orders",
+                    f"= {list(a.orders)} overlaps {b.name}'s {list(b.orders)} on {a.surface}",
+                )
     probability = _number(f"{path}.probability", table.get("probability", 0.99), low=0.0, low_open=True)
     confidence = _number(f"{path}.confidence", table.get("confidence", 0.95), low=0.0, low_open=True)
     for key, value in (("probability", probability), ("confidence", confidence)):
@@ -244,17 +252,41 @@ def parse_tolerance(table: Any, *, seed: int = 0, study: StudySpec | None = None
     interval = _choice(f"{path}.interval", table.get("interval", "wilson"), INTERVALS)
     wheels = _wheels(f"{path}.wheels", table.get("wheels", 2000), probability, confidence, interval)
     return ToleranceSpec(
-        requirements, variables, speeds or tuple(sorted({s for r in requirements for s in r.speeds_rpm})),
-        probability, confidence, interval, wheels,
+        requirements,
+        variables,
+        speeds or tuple(sorted({s for r in requirements for s in r.speeds_rpm})),
+        probability,
+        confidence,
+        interval,
+        wheels,
         _seed(f"{path}.seed", table.get("seed", seed)),
         _number(f"{path}.ratio_points", table.get("ratio_points", 9), low=2, high=101, integer=True),
         _number(f"{path}.rtol", table.get("rtol", 1e-3), low=1e-9, high=0.5),
         _number(f"{path}.verify_wheels", table.get("verify_wheels", 8), low=0, integer=True),
-        study)
+        study,
+    )
 
 
 def parse_tolerance_study(text: str, source: str = "study") -> ToleranceSpec:
-    """Validate a study file's text with its ``[tolerance]`` table; errors name ``source`` and the key path."""
+    """Validate a study file's text with its ``[tolerance]`` table; errors name ``source`` and the key path.
+
+    Parameters
+    ----------
+    text : str
+        the study file's TOML text.
+    source : str
+        the name of the file in the messages.
+
+    Returns
+    -------
+    ToleranceSpec
+        the validated ``[tolerance]`` table and its study.
+
+    Raises
+    ------
+    ValueError
+        an invalid study or ``[tolerance]`` table, or none (the message names ``source`` and the key).
+    """
     import tomllib
 
     study = parse_study(text, source)
@@ -268,10 +300,34 @@ def parse_tolerance_study(text: str, source: str = "study") -> ToleranceSpec:
 
 
 def load_tolerance_study(path: str) -> ToleranceSpec:
-    """Read and validate the tolerance study file at ``path``."""
+    """Read and validate the tolerance study file at ``path``.
+
+    Parameters
+    ----------
+    path : str
+        the study file (TOML, UTF-8).
+
+    Returns
+    -------
+    ToleranceSpec
+        the validated ``[tolerance]`` table and its study.
+
+    Raises
+    ------
+    ValueError
+        an invalid study (the message names the file and the key).
+    """
     with open(path, encoding="utf-8") as fh:
         return parse_tolerance_study(fh.read(), path)
 
 
-__all__ = ["COMBINED_CHANNELS", "CHANNEL_NAMES", "Requirement", "ToleranceSpec", "ToleranceVariable",
-           "load_tolerance_study", "parse_tolerance", "parse_tolerance_study"]
+__all__ = [
+    "COMBINED_CHANNELS",
+    "CHANNEL_NAMES",
+    "Requirement",
+    "ToleranceSpec",
+    "ToleranceVariable",
+    "load_tolerance_study",
+    "parse_tolerance",
+    "parse_tolerance_study",
+]

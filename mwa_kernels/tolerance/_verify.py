@@ -20,9 +20,23 @@ def steady_verifier(*, inner_orders: int = 30, outer_orders: int = 30) -> Verifi
     """A Verifier from mwa_kernels.steady: harmonic_balance of the wheels, steady_lines on their line
     catalogue (spectra.wheel_line_catalogue with ``inner_orders``, ``outer_orders``).
 
+    Parameters
+    ----------
+    inner_orders : int
+        the inner-race orders of the line catalogue (IF_1 .. IF_n).
+    outer_orders : int
+        the outer-race orders of the line catalogue (OF_1 .. OF_m).
+
     Returns
     -------
-    Verifier (RuntimeError if mwa_kernels.steady is not available)
+    Verifier
+        verify(params) -> Dataset of peak_amplitude, peak_phase (config, peak, channel) and status
+        (config) (0: converged), one config per Parameters.
+
+    Raises
+    ------
+    RuntimeError
+        mwa_kernels.steady is not available.
     """
     try:
         from ..steady import harmonic_balance, steady_lines
@@ -31,12 +45,15 @@ def steady_verifier(*, inner_orders: int = 30, outer_orders: int = 30) -> Verifi
     from ..spectra import wheel_line_catalogue
 
     def verify(params: Sequence) -> xr.Dataset:
-        lines = wheel_line_catalogue(list(params), inner_orders=inner_orders, outer_orders=outer_orders,
-                                     natural_hz=None)
+        lines = wheel_line_catalogue(
+            list(params), inner_orders=inner_orders, outer_orders=outer_orders, natural_hz=None
+        )
         lattice = np.stack([lines[f"peak_{k}_order"].values for k in ("cage", "outer", "spin")], axis=1)
         state = harmonic_balance(list(params), lattice=lattice)
         out = steady_lines(state, lines)
-        return out.assign(status=("config", np.asarray(state.status), {"long_name": "harmonic balance status (0: converged)"}))
+        return out.assign(
+            status=("config", np.asarray(state.status), {"long_name": "harmonic balance status (0: converged)"})
+        )
 
     return verify
 
@@ -45,7 +62,39 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
     """Harmonic balance on the wheels whose first-order margin at the answer is nearest 1 (those decide
     the exceedance): the ratio of their HB margin to the first-order one, its median (the correction
     factor of the tolerance), largest value and largest |ratio - 1| (the deviation), and how many of
-    them exceed under the HB."""
+    them exceed under the HB.
+
+    Parameters
+    ----------
+    spec : ToleranceSpec
+        the tolerance study (verify_wheels, wheels and its study's base wheel).
+    draws : UnitDraws
+        the search's unit draws (``draw_units``).
+    model : LineModel
+        the first-order line model of the search.
+    margins : numpy.ndarray
+        (wheel,) first-order margins [1] along ``u`` at scale 1.
+    t_pass : float
+        the answer's scale [1].
+    u : numpy.ndarray
+        (variable,) the tolerance direction [m or kg m].
+    verify : Verifier
+        the harmonic-balance hook (``steady_verifier``).
+    base : Parameters or None
+        the wheel; None: the base wheel of ``spec``'s study.
+
+    Returns
+    -------
+    dict
+        wheels (verified), failed (those whose harmonic balance failed), median and max of the ratio
+        of HB to first-order margin, deviation (the largest abs(ratio - 1)) and exceed (wheels above
+        1 under the HB; -1 where no wheel could be compared).
+
+    Raises
+    ------
+    ValueError
+        no wheel: ``base`` None and ``spec`` not read from a study file.
+    """
     from .._params import Harmonic
 
     base = base if base is not None else (spec.study.base if spec.study is not None else None)
@@ -61,7 +110,7 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
         if changes:
             wheel = wheel.replace(waviness=dataclasses.replace(wheel.waviness, **changes))
         if "static_imbalance" in harmonics:
-            (_, amount, phase), = harmonics["static_imbalance"]
+            ((_, amount, phase),) = harmonics["static_imbalance"]
             wheel = wheel.with_values("wheel", static_imbalance=amount, static_imbalance_phase=phase)
         params += [wheel.with_values("operation", speed_rpm=s) for s in speeds]
     result = verify(params)
@@ -70,18 +119,50 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
     ok = np.isfinite(hb) & (first > 0)  # a wheel with no first-order line has no ratio to compare
     ratio = hb[ok] / first[ok]
     if not ok.any():  # every wheel failed in the harmonic balance: nothing to compare
-        return {"wheels": len(wheels), "failed": len(wheels), "median": np.nan, "max": np.nan,
-                "deviation": np.nan, "exceed": -1}
-    return {"wheels": len(wheels), "failed": int(np.count_nonzero(~ok)), "median": float(np.median(ratio)),
-            "max": float(np.max(ratio)), "deviation": float(np.max(np.abs(ratio - 1.0))),
-            "exceed": int(np.count_nonzero(hb[ok] > 1.0))}
+        return {
+            "wheels": len(wheels),
+            "failed": len(wheels),
+            "median": np.nan,
+            "max": np.nan,
+            "deviation": np.nan,
+            "exceed": -1,
+        }
+    return {
+        "wheels": len(wheels),
+        "failed": int(np.count_nonzero(~ok)),
+        "median": float(np.median(ratio)),
+        "max": float(np.max(ratio)),
+        "deviation": float(np.max(np.abs(ratio - 1.0))),
+        "exceed": int(np.count_nonzero(hb[ok] > 1.0)),
+    }
 
 
 def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarray:
     """Per wheel, the largest line amplitude / limit of a harmonic-balance result whose configs are
     (wheel, speed) in the order _verify built them; a combined channel is the ellipse semi-major axis
     when peak_phase is given, else the larger component. NaN for a wheel with a config whose
-    ``status`` (if given) is not 0: a harmonic balance that did not converge says nothing."""
+    ``status`` (if given) is not 0: a harmonic balance that did not converge says nothing.
+
+    Parameters
+    ----------
+    result : xarray.Dataset
+        the verifier's output: peak_amplitude (config, peak, channel), optionally peak_phase [rad]
+        and status (config).
+    model : LineModel
+        the first-order line model (its items, speeds and limits).
+    n_wheels : int
+        the number of wheels: the configs are n_wheels x len(model.speeds).
+
+    Returns
+    -------
+    numpy.ndarray
+        (wheel,) margins [1]; NaN for a wheel whose harmonic balance failed.
+
+    Raises
+    ------
+    ValueError
+        ``result`` without peak_amplitude (config, peak, channel) or with another number of configs.
+    """
     if "peak_amplitude" not in result or set(result.peak_amplitude.dims) != {"config", "peak", "channel"}:
         raise ValueError("the verifier must return a Dataset with peak_amplitude (config, peak, channel)")
     n_speed = len(model.speeds)
