@@ -198,13 +198,20 @@ def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arc
         the chunk's reduced result along ``config``.
     """
     from .._runtime import ensure_runtime
-    from ..dynamics import simulate
 
     ensure_runtime(arch)
     if spec.analysis == "lines":  # steady-state lines without time integration (mwa_kernels/steady)
-        from ..steady._study import run_lines_chunk
+        from ._lines import run_lines_chunk
 
         return run_lines_chunk(spec, params, indices)
+    return response_chunk(spec, params, indices)
+
+
+def response_chunk(spec: StudySpec, params: list[Parameters], indices) -> xr.Dataset:
+    """The ``response`` analysis of the configurations ``params`` (study indices ``indices``): their time
+    responses in one batched integration, reduced to the line analysis (``_reduce_chunk``)."""
+    from ..dynamics import simulate
+
     sim = spec.simulation
     response = simulate(
         params,
@@ -214,7 +221,7 @@ def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arc
         waviness=sim["waviness"],
         inner_solves=sim["inner_solves"],
     )
-    return _reduce_chunk(response.assign_coords(config=np.array(indices)), params, spec)
+    return _reduce_chunk(response.assign_coords(config=np.asarray(indices)), params, spec)
 
 
 def chunk_members(spec: StudySpec, design: Design) -> list[list[int]]:
@@ -320,7 +327,7 @@ def run_study(
     )
     ds = _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
     if spec.analysis == "lines":  # [harmonic_balance] verify: a few configurations by the integrator
-        from ..steady._study import verify_lines
+        from ._lines import verify_lines
 
         ds = verify_lines(ds, spec, design)
     return ds
@@ -429,7 +436,7 @@ def run_study_to_file(
         store.remove()
         if spec.analysis == "lines" and spec.harmonic_balance["verify"]:
             from ..io import read_dataset
-            from ..steady._study import verify_lines
+            from ._lines import verify_lines
 
             checked = verify_lines(read_dataset(path).load(), spec, design)
             write_dataset(checked, path)

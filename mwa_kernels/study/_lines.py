@@ -1,6 +1,6 @@
-"""The study's ``analysis = "lines"``: each chunk's catalogue lines from the steady-state solvers, in the
-output layout of the ``response`` analysis (study/_run.py ``_reduce_chunk``), and the check of a few
-configurations against the time integrator (``[harmonic_balance] verify``)."""
+"""The study's ``analysis = "lines"``: each chunk's catalogue lines from the steady-state solvers
+(mwa_kernels.steady), in the output layout of the ``response`` analysis (study/_run.py ``_reduce_chunk``),
+and the check of a few configurations against the time integrator (``[harmonic_balance] verify``)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from ..system import CHANNELS
 def study_catalogue(spec, params: list[Parameters]) -> xr.Dataset:
     """The chunk's line catalogue, built as the response analysis builds it (spectrum settings)."""
     from ..spectra import wheel_line_catalogue
-    from ..study._run import _natural_frequencies
+    from ._run import _natural_frequencies
 
     sim, sp = spec.simulation, spec.spectrum
     speeds = np.array([p.operation.speed_rpm for p in params])
@@ -58,8 +58,7 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     """One chunk of a lines study: the catalogue lines of every configuration from the harmonic balance
     (or, with ``method = "first_order"``, the first-order gains), as study/_run.py's ``_reduce_chunk``
     lays out a response chunk."""
-    from ._balance import harmonic_balance
-    from ._lines import steady_lines
+    from ..steady import harmonic_balance, steady_lines
 
     hb, sp = spec.harmonic_balance, spec.spectrum
     lines = study_catalogue(spec, params)
@@ -69,7 +68,7 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     on = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (lines["peak_spin_order"].values == 0)
     present = np.isfinite(lines["line_frequency"].values).any(axis=0) & on
     if hb["method"] == "first_order":
-        from ._gains import first_order_study_lines
+        from ..steady._gains import first_order_study_lines
 
         out, status, extra = first_order_study_lines(params, lines, max_frequency=sp["max_frequency"])
     else:
@@ -117,8 +116,7 @@ def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
     floor and separable in its window (NaN otherwise), ``verify_max_deviation`` (peak) [1] over those, and
     the attributes ``verify_max_deviation`` (all of them) and ``verify_max_deviation_60dB`` (the lines 60 dB
     above the floor)."""
-    from ..dynamics import simulate
-    from ..study._run import _reduce_chunk
+    from ._run import response_chunk
 
     count = int(spec.harmonic_balance["verify"])
     ok = np.flatnonzero(ds.status.values == L.STATUS_CONVERGED)
@@ -130,16 +128,7 @@ def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
     picks = np.sort(np.concatenate([[worst], others]).astype(int))
     labels = ds.config.values[picks]
     params = [design.params[int(c)] for c in labels]
-    sim = spec.simulation
-    response = simulate(
-        params,
-        t_end=sim["t_end"],
-        dt=sim["dt"],
-        sample_rate=sim["sample_rate"],
-        waviness=sim["waviness"],
-        inner_solves=sim["inner_solves"],
-    )
-    ref = _reduce_chunk(response.assign_coords(config=labels), params, spec)
+    ref = response_chunk(spec, params, labels)
     mine = ds.isel(config=picks)
     common = [p for p in mine.peak.values if p in ref.peak.values]
     order = ("config", "peak", "channel")
