@@ -15,6 +15,7 @@ catalogue, line fit, PSD), ``mk.study`` (study files, runs, sensitivity and tole
 import importlib as _importlib
 
 from ._config_io import dump_parameters, load_parameters, parameters_from_toml, parameters_to_toml
+from ._errors import InputError
 from ._params import (
     BearingGeometry,
     Harmonic,
@@ -47,6 +48,7 @@ SUBPACKAGES = (
 )
 
 __all__ = [
+    "InputError",
     "BearingGeometry",
     "Harmonic",
     "Lubricant",

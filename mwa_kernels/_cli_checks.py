@@ -3,8 +3,10 @@ code of a result in which balls lost contact.
 
 Exit codes: 0 everything ran and can be trusted; 1 it ran, but a configuration failed, failed the
 physical screen (dynamics/_screen.py) or lost a ball contact (unless ``--allow-contact-loss`` says a
-lost contact is expected); 2 a bad argument or input, nothing ran (or, for a run cut short, the
-parts written are kept); 130 interrupted.
+lost contact is expected), every configuration of a study failed, or an internal failure (one line;
+``mwa --debug ...`` shows its traceback); 2 a bad argument or input, nothing ran (or, for a run cut
+short, the parts written are kept); 3 a study in which some configurations failed (counted by reason);
+130 interrupted.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ._errors import InputError
 
 #: Highest speed [rpm] a command accepts (as the bearing solve does).
 MAX_RPM = 1e5
@@ -35,13 +39,13 @@ def speed_list(option: str, text: str) -> list[float]:
             values = [float(x) for x in text.split(",")]
             count = len(values)
     except ValueError:
-        raise ValueError(usage) from None
+        raise InputError(usage) from None
     if count < 1:
-        raise ValueError(usage)
+        raise InputError(usage)
     if count > MAX_SPEEDS:
-        raise ValueError(f"{option} {text!r}: {count} speeds is more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
+        raise InputError(f"{option} {text!r}: {count} speeds is more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
     if any(not math.isfinite(x) or not 0 <= x <= MAX_RPM for x in values):
-        raise ValueError(f"{option} {text!r}: every speed must be in [0, {MAX_RPM:.0f}] rpm")
+        raise InputError(f"{option} {text!r}: every speed must be in [0, {MAX_RPM:.0f}] rpm")
     return [float(x) for x in np.linspace(values[0], values[1], count)] if ":" in text else values
 
 
@@ -52,7 +56,7 @@ def check_output(option: str, path: str | os.PathLike | None) -> None:
         return
     target = Path(path)
     if target.is_dir():
-        raise ValueError(f"{option} {path}: is a directory")
+        raise InputError(f"{option} {path}: is a directory")
     parent = target.parent if str(target.parent) else Path(".")
     while not parent.exists() and parent != parent.parent:  # the folders it would create
         parent = parent.parent
@@ -60,7 +64,7 @@ def check_output(option: str, path: str | os.PathLike | None) -> None:
         with tempfile.TemporaryFile(dir=parent):
             pass
     except OSError as exc:
-        raise ValueError(f"{option} {path}: cannot write there ({parent}: {exc.strerror or exc})") from None
+        raise InputError(f"{option} {path}: cannot write there ({parent}: {exc.strerror or exc})") from None
 
 
 def error_message(exc: BaseException) -> str:

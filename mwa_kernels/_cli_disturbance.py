@@ -9,6 +9,7 @@ import math
 import sys
 from pathlib import Path
 
+from ._errors import InputError
 from .disturbance import FAMILIES
 
 _DPI = 120
@@ -115,12 +116,12 @@ def _run(args: argparse.Namespace) -> int:
     from .io import write_dataset, write_table
 
     if args.top < 1:
-        raise ValueError(f"--top = {args.top} is out of range: must be >= 1")
+        raise InputError(f"--top = {args.top} is out of range: must be >= 1")
     csv = nc = None
     if args.output:
         csv = Path(args.output)
         if csv.suffix.lower() == ".nc":
-            raise ValueError(f"-o {csv}: must name the CSV table (the NetCDF is written next to it as .nc)")
+            raise InputError(f"-o {csv}: must name the CSV table (the NetCDF is written next to it as .nc)")
         if csv.is_dir():
             raise IsADirectoryError(f"-o {csv}: is a directory")
         nc = csv.with_suffix(".nc")
@@ -141,13 +142,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def run_disturbance(args: argparse.Namespace) -> int:
-    """Run ``mwa disturbance`` with parsed ``args``; returns the exit code (2 for bad input, reported
-    as one line on stderr)."""
-    try:
-        return _run(args)
-    except (ValueError, FileNotFoundError, IsADirectoryError) as exc:
-        print(f"mwa: error: {exc or type(exc).__name__}", file=sys.stderr)
-        return 2
+    """Run ``mwa disturbance`` with parsed ``args``; returns the exit code (bad input raises: mwa_kernels.cli.main
+    reports it as one line, exit 2)."""
+    return _run(args)
 
 
 COMMANDS = {"disturbance": run_disturbance}

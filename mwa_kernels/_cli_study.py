@@ -123,7 +123,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"  {int(((status == 0) & (lost > 0)).sum())} of the ok configurations lost ball contacts during "
             "the run (balls_lost_contact)"
         )
-    return 0
+    # 0 every configuration succeeded, 3 some failed (counted by reason above), 1 none succeeded
+    ok = int((status == 0).sum())
+    return 0 if ok == status.size else (1 if ok == 0 else 3)
 
 
 def cmd_info(args: argparse.Namespace) -> int:

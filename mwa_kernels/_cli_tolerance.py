@@ -9,6 +9,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ._errors import InputError
+
 _DPI = 120
 _SURFACES = ("inner_radial", "outer_radial")
 
@@ -48,9 +50,9 @@ def _list(option: str, text: str, kind=float) -> list:
     try:
         out = [kind(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise ValueError(f"{option} {text!r} is invalid: must be a comma-separated list") from None
+        raise InputError(f"{option} {text!r} is invalid: must be a comma-separated list") from None
     if not out:
-        raise ValueError(f"{option} {text!r} is empty")
+        raise InputError(f"{option} {text!r} is empty")
     return out
 
 
@@ -58,9 +60,9 @@ def _orders(text: str) -> range:
     try:
         low, high = (int(x) for x in text.split(":"))
     except ValueError:
-        raise ValueError(f"--orders {text!r} is invalid: must be A:B (integers, 1 <= A <= B)") from None
+        raise InputError(f"--orders {text!r} is invalid: must be A:B (integers, 1 <= A <= B)") from None
     if not 1 <= low <= high:
-        raise ValueError(f"--orders {text!r} is out of range: must have 1 <= A <= B")
+        raise InputError(f"--orders {text!r} is out of range: must have 1 <= A <= B")
     return range(low, high + 1)
 
 
@@ -72,7 +74,7 @@ def _read_gains(path: str):
     except FileNotFoundError:
         raise
     except OSError as exc:
-        raise ValueError(f"--gains-from {path}: cannot be read as a NetCDF dataset ({exc})") from None
+        raise InputError(f"--gains-from {path}: cannot be read as a NetCDF dataset ({exc})") from None
 
 
 def _spec(args):
@@ -100,7 +102,7 @@ def _run_gains(args) -> int:
 
     csv = Path(args.output) if args.output else None
     if csv is not None and csv.suffix.lower() == ".nc":
-        raise ValueError(f"-o {csv}: must name the CSV table (the gains dataset is written next to it as .nc)")
+        raise InputError(f"-o {csv}: must name the CSV table (the gains dataset is written next to it as .nc)")
     if args.gains_from:
         gains = _read_gains(args.gains_from)
     elif args.study:
@@ -110,7 +112,7 @@ def _run_gains(args) -> int:
         from ._params import Parameters
 
         if not args.speeds:
-            raise ValueError("--gains needs STUDY.toml, --gains-from GAINS.nc or --speeds S1,S2,...")
+            raise InputError("--gains needs STUDY.toml, --gains-from GAINS.nc or --speeds S1,S2,...")
         params = load_parameters(args.config) if args.config else Parameters.paper()
         surfaces = _list("--surfaces", args.surfaces, str) if args.surfaces else list(_SURFACES)
         gains = compute_gains(params, _list("--speeds", args.speeds), surfaces=surfaces, orders=_orders(args.orders))
@@ -144,7 +146,7 @@ def _run(args: argparse.Namespace) -> int:
     from .tolerance import design_tolerance, spec_gains
 
     if not args.study:
-        raise ValueError("mwa tolerance needs STUDY.toml (or --gains for the gain table)")
+        raise InputError("mwa tolerance needs STUDY.toml (or --gains for the gain table)")
     if args.output and Path(args.output).is_dir():
         raise IsADirectoryError(f"-o {args.output}: is a directory")
     spec = _spec(args)
@@ -161,13 +163,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def run_tolerance(args: argparse.Namespace) -> int:
-    """Run ``mwa tolerance`` with parsed ``args``; returns the exit code (2 for bad input, reported as
-    one line on stderr)."""
-    try:
-        return _run(args)
-    except (ValueError, RuntimeError, FileNotFoundError, IsADirectoryError) as exc:
-        print(f"mwa: error: {exc or type(exc).__name__}", file=sys.stderr)
-        return 2
+    """Run ``mwa tolerance`` with parsed ``args``; returns the exit code (bad input raises: mwa_kernels.cli.main
+    reports it as one line, exit 2)."""
+    return _run(args)
 
 
 COMMANDS = {"tolerance": run_tolerance}

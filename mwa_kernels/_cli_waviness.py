@@ -10,8 +10,11 @@ import math
 import sys
 from pathlib import Path
 
+from ._errors import InputError
+from ._params import Waviness
+
 _DPI = 120
-_SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+_SURFACES = Waviness.SURFACES
 
 
 def add_waviness_command(sub) -> None:
@@ -63,7 +66,7 @@ def _orders(text: str | None) -> tuple[int, int] | None:
     try:
         low, high = (int(x) for x in text.split(":"))
     except ValueError:
-        raise ValueError(f"--orders {text!r} is invalid: must be LOW:HIGH, two integers (e.g. 2:60)") from None
+        raise InputError(f"--orders {text!r} is invalid: must be LOW:HIGH, two integers (e.g. 2:60)") from None
     return low, high
 
 
@@ -98,7 +101,7 @@ def _run(args: argparse.Namespace) -> int:
     from .io import read_profile
 
     if not (math.isfinite(args.threshold) and args.threshold >= 0):
-        raise ValueError(f"--threshold = {args.threshold} m is out of range: must be >= 0 m")
+        raise InputError(f"--threshold = {args.threshold} m is out of range: must be >= 0 m")
     if args.plot and Path(args.plot).is_dir():
         raise IsADirectoryError(f"--plot {args.plot}: is a directory")
     profile = read_profile(
@@ -131,13 +134,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``mwa waviness`` with parsed ``args``; returns the exit code (2 for bad input, reported as one
-    line on stderr)."""
-    try:
-        return _run(args)
-    except (ValueError, FileNotFoundError, IsADirectoryError) as exc:
-        print(f"mwa: error: {exc or type(exc).__name__}", file=sys.stderr)
-        return 2
+    """Run ``mwa waviness`` with parsed ``args``; returns the exit code (bad input raises: mwa_kernels.cli.main
+    reports it as one line, exit 2)."""
+    return _run(args)
 
 
 COMMANDS = {"waviness": run}

@@ -16,6 +16,7 @@ import tomllib
 from collections.abc import Mapping
 from typing import Any
 
+from ._errors import InputError
 from ._params import Harmonic, Parameters, Waviness
 from .io._profiles import profile_directory
 
@@ -77,7 +78,7 @@ def _toml_value(value: Any) -> str:
         # repr is the shortest exact form; it always has '.', 'e' or is inf/nan (rejected
         # by validation), so tomllib reads it back as the same float.
         if not math.isfinite(value):
-            raise ValueError(f"cannot write the non-finite float {value!r} to TOML")
+            raise InputError(f"cannot write the non-finite float {value!r} to TOML")
         return repr(value)
     if isinstance(value, str):
         return json.dumps(value, ensure_ascii=False)  # JSON escapes are valid TOML escapes
@@ -156,9 +157,9 @@ def parameters_from_toml(text: str, base: Parameters | None = None) -> Parameter
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"invalid TOML: {exc}") from exc
+        raise InputError(f"invalid TOML: {exc}") from exc
     except RecursionError:  # tomllib recurses once per nesting level of arrays and inline tables
-        raise ValueError("invalid TOML: nested too deeply (arrays or inline tables)") from None
+        raise InputError("invalid TOML: nested too deeply (arrays or inline tables)") from None
     return parameters_from_dict(data, base)
 
 
@@ -170,7 +171,7 @@ def read_toml_text(path: str | os.PathLike[str]) -> str:
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{os.fspath(path)}: not a UTF-8 text file (byte {exc.start}: {exc.reason})") from None
+        raise InputError(f"{os.fspath(path)}: not a UTF-8 text file (byte {exc.start}: {exc.reason})") from None
 
 
 def load_parameters(path: str | os.PathLike[str], *, base: Parameters | None = None) -> Parameters:
@@ -202,7 +203,7 @@ def load_parameters(path: str | os.PathLike[str], *, base: Parameters | None = N
         try:
             return parameters_from_toml(text, base)
         except ValueError as exc:
-            raise ValueError(f"{os.fspath(path)}: {exc}") from None
+            raise InputError(f"{os.fspath(path)}: {exc}") from None
 
 
 def dump_parameters(params: Parameters, path: str | os.PathLike[str]) -> None:

@@ -17,6 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from ._errors import InputError
+
 __all__ = [
     "BearingGeometry",
     "Material",
@@ -49,8 +51,8 @@ def _u(unit: str) -> str:
     return "" if unit == "-" else f" {unit}"
 
 
-def _wrong_type(label: str, value: Any, expected: str) -> ValueError:
-    return ValueError(f"{label} = {value!r} has the wrong type {type(value).__name__}: expected {expected}")
+def _wrong_type(label: str, value: Any, expected: str) -> InputError:
+    return InputError(f"{label} = {value!r} has the wrong type {type(value).__name__}: expected {expected}")
 
 
 def _as_number(label: str, value: Any, unit: str, integer: bool = False) -> Any:
@@ -61,7 +63,7 @@ def _as_number(label: str, value: Any, unit: str, integer: bool = False) -> Any:
     if integer:
         return int(value)
     if not math.isfinite(value := float(value)):
-        raise ValueError(f"{label} = {_fmt(value)}{_u(unit)} is not finite")
+        raise InputError(f"{label} = {_fmt(value)}{_u(unit)} is not finite")
     return value
 
 
@@ -94,7 +96,7 @@ def _check_range(
     else:
         (op, _, _), b = bounds[0]
         text = f"{op} {bound_name + ' = ' if bound_name else ''}{_fmt(b)}{_u(unit)}"
-    raise ValueError(
+    raise InputError(
         f"{label} = {_fmt(value)}{_u(unit)} is out of range: must be {'an integer ' if integer else ''}{text}"
     )
 
@@ -113,7 +115,7 @@ def _validate_fields(obj: Any) -> None:
         elif kind == "choice":
             if not isinstance(value, str) or value not in meta["choices"]:
                 allowed = ", ".join(repr(c) for c in meta["choices"])
-                raise ValueError(f"{label} = {value!r} is not valid: must be one of {allowed}")
+                raise InputError(f"{label} = {value!r} is not valid: must be one of {allowed}")
         else:
             continue  # composite fields are checked by their class
         object.__setattr__(obj, f.name, value)  # frozen: store the normalised value
@@ -126,7 +128,7 @@ def _check_keys(path: str, given: Any, allowed: list[str]) -> None:
         if key not in allowed:
             close = difflib.get_close_matches(str(key), allowed, n=1)
             hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
-            raise ValueError(f"unknown key '{prefix}{key}'{hint}")
+            raise InputError(f"unknown key '{prefix}{key}'{hint}")
 
 
 # --------------------------------------------------------------------------- sections
@@ -210,7 +212,7 @@ class BearingGeometry:
         self._check_clearance()
         n_dev = len(self.ball_diameter_deviations)
         if n_dev not in (0, self.n_balls):
-            raise ValueError(
+            raise InputError(
                 f"bearing.ball_diameter_deviations has {n_dev} entries: must be empty or one "
                 f"per ball (bearing.n_balls = {self.n_balls})"
             )
@@ -218,7 +220,7 @@ class BearingGeometry:
             # the deviation acts as an interference at both contacts, with the Hertz constants and the
             # ball's mass kept at d_b: an error of |dev| / d_b relative, so the deviation stays small
             if abs(dev) > MAX_DIAMETER_DEVIATION * d_b:
-                raise ValueError(
+                raise InputError(
                     f"bearing.ball_diameter_deviations[{j}] = {_fmt(dev)} m is out of range: "
                     f"must be in [-{_fmt(MAX_DIAMETER_DEVIATION * d_b)}, "
                     f"{_fmt(MAX_DIAMETER_DEVIATION * d_b)}] m (ball_diameter / 100)"
@@ -231,7 +233,7 @@ class BearingGeometry:
                 object.__setattr__(self, "contact_angle_deg", DEFAULT_CONTACT_ANGLE_DEG)
             return
         if self.contact_angle_deg is not None:
-            raise ValueError(
+            raise InputError(
                 f"bearing.contact_angle_deg = {_fmt(self.contact_angle_deg)} deg and "
                 f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m are both given: "
                 "give one of them (the free contact angle follows from the clearance and the "
@@ -242,7 +244,7 @@ class BearingGeometry:
         limit = 2.0 * a0 * (1.0 - math.cos(math.radians(45.0)))
         if not self.diametral_clearance < limit:
             angle = math.degrees(math.acos(max(cos_f, -1.0)))
-            raise ValueError(
+            raise InputError(
                 f"bearing.diametral_clearance = {_fmt(self.diametral_clearance)} m does not fit the "
                 f"geometry: with A_0 = inner_groove_radius + outer_groove_radius - ball_diameter = "
                 f"{a0:.6g} m it gives a free contact angle (bearing.contact_angle_deg) of "
@@ -386,7 +388,7 @@ class Harmonic:
     def __post_init__(self) -> None:
         _validate_fields(self)
         if self.order > MAX_WAVINESS_ORDER:
-            raise ValueError(
+            raise InputError(
                 f"order = {self.order} is out of range: must be <= {MAX_WAVINESS_ORDER} "
                 "(MAX_WAVINESS_ORDER: higher orders are roughness, not waviness)"
             )
@@ -459,7 +461,7 @@ class Waviness:
             object.__setattr__(self, name, _to_harmonics(f"waviness.{name}", value))
         for name in measured:
             if name not in _SURFACES:
-                raise ValueError(f"{label} names {name!r}: must be one of {', '.join(_SURFACES)}")
+                raise InputError(f"{label} names {name!r}: must be one of {', '.join(_SURFACES)}")
         object.__setattr__(self, "profile_surfaces", tuple(n for n in _SURFACES if n in measured))
         label = "waviness.ball_phase_offsets"
         offsets = _as_list(label, self.ball_phase_offsets, "a list of real numbers [rad]")
@@ -527,11 +529,11 @@ def _to_harmonics(label: str, value: Any) -> tuple[Harmonic, ...]:
         _check_keys(where, item, _HARMONIC_KEYS)
         missing = [k for k in ("order", "amplitude") if k not in item]
         if missing:
-            raise ValueError(f"{where} is missing the key(s) {', '.join(missing)}")
+            raise InputError(f"{where} is missing the key(s) {', '.join(missing)}")
         try:
             out.append(Harmonic(**item))
         except ValueError as exc:  # Harmonic names the bare field; add where it sits
-            raise ValueError(f"{where}.{exc}") from None
+            raise InputError(f"{where}.{exc}") from None
     return tuple(out)
 
 
@@ -652,7 +654,7 @@ class Parameters:
         for name in ("ball_phase_offsets", "balls"):
             count = len(getattr(self.waviness, name))
             if count not in (0, n_balls):
-                raise ValueError(
+                raise InputError(
                     f"waviness.{name} has {count} entries: must be empty or one per ball (bearing.n_balls = {n_balls})"
                 )
 
@@ -680,7 +682,7 @@ class Parameters:
         for name, sub in mapping.items():
             owner = [f"{s}.{name}" for s, c in sections.items() if name in [g.name for g in dataclasses.fields(c)]]
             if name not in sections and owner:  # a key given outside its table
-                raise ValueError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
+                raise InputError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
             _check_keys("", [name], list(sections))
             current = getattr(self, name)
             if isinstance(sub, sections[name]):

@@ -15,6 +15,8 @@ import threading
 import warnings
 from dataclasses import dataclass
 
+from ._errors import InputError
+
 _VALID_ARCHS = ("cpu", "cuda", "vulkan")
 _VALID_PRECISIONS = ("f64", "f32")
 _lock = threading.Lock()
@@ -39,7 +41,7 @@ def _resolve(value: str | None, env: str, default: str, valid: tuple[str, ...], 
     chosen = (value or os.environ.get(env) or default).strip().lower()
     if chosen not in valid:
         source = "argument" if value else f"environment variable {env}"
-        raise ValueError(f"{what} = {chosen!r} (from the {source}) is invalid: must be one of {', '.join(valid)}")
+        raise InputError(f"{what} = {chosen!r} (from the {source}) is invalid: must be one of {', '.join(valid)}")
     return chosen
 
 
@@ -63,8 +65,9 @@ def ensure_runtime(arch: str | None = None, precision: str | None = None) -> Run
 
     Raises
     ------
-    ValueError
-        an arch or precision that is not one of the above.
+    InputError
+        an arch or precision that is not one of the above, or an arch whose device is not available
+        (Taichi would silently fall back to the CPU).
     RuntimeError
         settings that differ from those of the runtime already running in this process.
     """
@@ -100,14 +103,14 @@ def _init_taichi(arch_name: str, precision_name: str) -> None:
         threads = os.environ.get("MWA_CPU_THREADS")
         if threads:  # worker processes sharing a machine (study/_execute.py) split its cores
             if not threads.isdigit() or int(threads) < 1:
-                raise ValueError(f"MWA_CPU_THREADS = {threads!r} is invalid: must be a positive integer")
+                raise InputError(f"MWA_CPU_THREADS = {threads!r} is invalid: must be a positive integer")
             options["cpu_max_num_threads"] = int(threads)
         ti.init(arch=ti.cpu, **options)
     else:
         ti.init(arch=getattr(ti, arch_name), **options)
         running = ti.lang.impl.current_cfg().arch
         if running != getattr(ti, arch_name):  # Taichi falls back to the CPU with only a log line
-            raise RuntimeError(
+            raise InputError(
                 f"arch = {arch_name!r}: no {arch_name} device is available here (Taichi "
                 f"would run on {running}); use arch cpu"
             )

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from . import __version__
 from ._cli_checks import check_output, error_message, speed_list
 from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
@@ -23,6 +24,7 @@ from ._cli_tolerance import add_tolerance_command
 from ._cli_waviness import COMMANDS as WAVINESS_COMMANDS
 from ._cli_waviness import add_waviness_command
 from ._config_io import load_parameters, parameters_to_toml
+from ._errors import InputError
 from ._params import Parameters
 from .io import write_dataset
 
@@ -38,6 +40,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mwa", description="Moment wheel assemblies on nonlinear ball bearings (Wang et al. 2017).")
+    parser.add_argument("--version", action="version", version=f"mwa {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal failure")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     config = sub.add_parser("config", help="write the default parameter set (paper Tables 1-2) as commented TOML")
@@ -191,7 +195,7 @@ def _cmd_config(args: argparse.Namespace) -> int:
 
 def _finite(name: str, value: float) -> float:
     if not math.isfinite(value):
-        raise ValueError(f"--{name} = {value} is not finite")
+        raise InputError(f"--{name} = {value} is not finite")
     return value
 
 
@@ -348,12 +352,12 @@ def _bearing_table(r: dict) -> str:
 def _cmd_campbell(args: argparse.Namespace) -> int:
     speeds = speed_list("--speeds", args.speeds)
     if args.modes < 1:
-        raise ValueError(f"--modes = {args.modes} is out of range: must be >= 1")
+        raise InputError(f"--modes = {args.modes} is out of range: must be >= 1")
     if args.max_frequency is not None:  # a plot setting: refused, not ignored, without --plot
         if not args.plot:
-            raise ValueError("--max-frequency sets the plot's frequency axis: it needs --plot FILE.png")
+            raise InputError("--max-frequency sets the plot's frequency axis: it needs --plot FILE.png")
         if not (math.isfinite(args.max_frequency) and args.max_frequency > 0):
-            raise ValueError(
+            raise InputError(
                 f"--max-frequency = {args.max_frequency:g} is out of range: must be a positive frequency [Hz]"
             )
     check_output("--plot", args.plot)
@@ -419,7 +423,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         names={"t_end": "--t-end", "dt": "--dt", "sample_rate": "--sample-rate"},
     )
     if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
-        raise ValueError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end = {args.t_end:g} s)")
+        raise InputError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end = {args.t_end:g} s)")
     check_output("-o", args.output)
     params = _parameters(args)
     ds = simulate(
@@ -544,14 +548,29 @@ _COMMANDS = {
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mwa`` console script; returns the exit code (see _cli_checks.py)."""
+    """Entry point of the ``mwa`` console script; returns the exit code (see _cli_checks.py): bad input
+    (a usage error, an InputError, a missing, unreadable or unwritable file, a request that does not fit in
+    memory) is one line and exit 2; any
+    other failure is one line and exit 1, its traceback shown with ``--debug``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     try:
         args = _build_parser().parse_args(argv)
         return _COMMANDS[args.command](args)
-    except (UsageError, ValueError, RuntimeError, OSError, MemoryError) as exc:
-        # OSError: a missing, unreadable or unwritable file (a read-only folder); one line, no traceback
+    except (UsageError, InputError, OSError, MemoryError) as exc:
+        # OSError: a missing, unreadable or unwritable file (a read-only folder); MemoryError: a request
+        # larger than the machine, like the size limits the inputs are checked against; one line
         print(f"mwa: error: {error_message(exc)}", file=sys.stderr)
         return 2
+    except Exception as exc:  # a failure that is not the input's: say so, the traceback on request
+        if debug:
+            raise
+        print(
+            f"mwa: internal error: {error_message(exc)} ({type(exc).__name__}; --debug shows the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

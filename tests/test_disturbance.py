@@ -1,7 +1,6 @@
 """The empirical harmonic disturbance model (mwa_kernels.disturbance; Masterson et al. 2002) fitted to a
 synthetic run-up built by hand in the study output format: no simulation, no Taichi."""
 
-import argparse
 import re
 import subprocess
 import sys
@@ -16,7 +15,6 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from mwa_kernels._cli_disturbance import add_disturbance_command, run_disturbance  # noqa: E402
 from mwa_kernels.disturbance import TABLE_COLUMNS, DisturbanceModel, fit_disturbance_model  # noqa: E402
 from mwa_kernels.io import read_dataset, read_table, write_dataset, write_table  # noqa: E402
 from mwa_kernels.plotting import plot_disturbance_model  # noqa: E402
@@ -289,9 +287,9 @@ def test_plot_draws_both_panels(model, tmp_path):
 
 
 def _cli(argv):
-    parser = argparse.ArgumentParser(prog="mwa")
-    add_disturbance_command(parser.add_subparsers(dest="command", required=True))
-    return run_disturbance(parser.parse_args(argv))
+    from mwa_kernels.cli import main
+
+    return main(argv)
 
 
 def test_cli_prints_the_table_and_writes_csv_netcdf_and_figure(data, tmp_path, capsys):

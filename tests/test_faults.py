@@ -139,7 +139,8 @@ def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_p
     study.write_text(text.replace("n = 6", "n = 3"))
     assert main(["run", str(study), "-o", str(tmp_path / "d.nc"), "--no-progress"]) == 2
     assert "configurations are invalid (nothing was run" in capsys.readouterr().err
-    assert main(["run", str(study), "-o", str(tmp_path / "d.nc"), "--no-progress", "--skip-invalid"]) == 0
+    # some configurations skipped: the run says how many by reason and exits 3
+    assert main(["run", str(study), "-o", str(tmp_path / "d.nc"), "--no-progress", "--skip-invalid"]) == 3
     status = read_dataset(tmp_path / "d.nc").status.values
     assert sorted(np.nonzero(status == 7)[0]) == sorted(
         build_design(parse_study(text.replace("n = 6", "n = 3")), skip_invalid=True).invalid

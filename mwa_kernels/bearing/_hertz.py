@@ -13,6 +13,7 @@ from typing import Literal
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
+from .._errors import InputError
 from .._params import BearingGeometry, Material
 
 HertzMethod = Literal["exact", "hamrock-brewe"]
@@ -68,7 +69,7 @@ def contact_radii(geometry: BearingGeometry, race: Race) -> tuple[float, float]:
     elif race == "outer":
         rx, rg = rb * (1.0 + geometry.gamma), geometry.outer_groove_radius
     else:
-        raise ValueError(f"race = {race!r} is invalid: must be 'inner' or 'outer'")
+        raise InputError(f"race = {race!r} is invalid: must be 'inner' or 'outer'")
     return rx, rg * rb / (rg - rb)
 
 
@@ -109,7 +110,7 @@ def hertz_stiffness(rx: float, ry: float, effective_modulus: float, method: Hert
         R_y < R_x, or an unknown method.
     """
     if ry < rx:
-        raise ValueError(
+        raise InputError(
             f"R_y = {ry:.6g} m < R_x = {rx:.6g} m: the contact ellipse would turn across the rolling "
             "direction (groove radius too large for this ball and pitch diameter)"
         )
@@ -131,7 +132,7 @@ def hertz_stiffness(rx: float, ry: float, effective_modulus: float, method: Hert
         e_int = 1.0 + (math.pi / 2.0 - 1.0) * rx / ry
         f_int = math.pi / 2.0 + (math.pi / 2.0 - 1.0) * math.log(ry / rx)
     else:
-        raise ValueError(f"hertz = {method!r} is invalid: must be 'exact' or 'hamrock-brewe'")
+        raise InputError(f"hertz = {method!r} is invalid: must be 'exact' or 'hamrock-brewe'")
     stiffness = math.pi * k * effective_modulus * math.sqrt(2.0 * e_int * radius / (9.0 * f_int**3))
     return HertzContact(stiffness, rx, ry, radius, float(k), f_int, e_int, method)
 

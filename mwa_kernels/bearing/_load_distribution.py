@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from .._params import Parameters
 from .._runtime import ensure_runtime
 from ..kernels import _layout as L
@@ -44,7 +45,7 @@ def _per_config(name: str, value, n: int, shape: tuple[int, ...] = ()) -> np.nda
     if arr.shape == shape:
         arr = np.broadcast_to(arr, (n, *shape))
     if arr.shape != (n, *shape):
-        raise ValueError(
+        raise InputError(
             f"{name} has shape {arr.shape}: must be {shape or 'a scalar'} or ({n}, {', '.join(map(str, shape))})".replace(
                 ", )", ")"
             )
@@ -52,7 +53,7 @@ def _per_config(name: str, value, n: int, shape: tuple[int, ...] = ()) -> np.nda
     bad = ~np.isfinite(arr)
     if bad.any():
         index = np.argwhere(bad)[0]
-        raise ValueError(f"{name}[{', '.join(map(str, index))}] = {arr[tuple(index)]} is not finite")
+        raise InputError(f"{name}[{', '.join(map(str, index))}] = {arr[tuple(index)]} is not finite")
     return np.array(arr)
 
 
@@ -76,7 +77,7 @@ def _prepare(
     plist = [params] if isinstance(params, Parameters) else list(params)
     for i, p in enumerate(plist):
         if not isinstance(p, Parameters):
-            raise ValueError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
+            raise InputError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
     sizes = {len(plist), *extra_sizes}
     for value, ndim in ((load, 2), (speed_rpm, 1), (waviness_time, 1)):
         if value is not None and np.ndim(value) == ndim:
@@ -87,7 +88,7 @@ def _prepare(
     if len(plist) == 1:
         plist = plist * n
     if len(plist) != n or any(s not in (1, n) for s in sizes):
-        raise ValueError(f"batch sizes disagree: {sorted(sizes)} (params, load, speed_rpm, waviness_time, n_configs)")
+        raise InputError(f"batch sizes disagree: {sorted(sizes)} (params, load, speed_rpm, waviness_time, n_configs)")
     plist = [p.with_values("model", formulation=formulation, waviness_phase=waviness_phase, hertz=hertz) for p in plist]
     if load is None:
         loads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
@@ -101,11 +102,11 @@ def _prepare(
     out_of_range = (speeds < 0) | (speeds > 1e5)
     if out_of_range.any():
         i = int(np.argmax(out_of_range))
-        raise ValueError(f"speed_rpm[{i}] = {speeds[i]} rpm is out of range: must be in [0, 100000] rpm")
+        raise InputError(f"speed_rpm[{i}] = {speeds[i]} rpm is out of range: must be in [0, 100000] rpm")
     smooth = np.full(n, waviness_time is None)
     times = np.zeros(n) if waviness_time is None else _per_config("waviness_time", waviness_time, n)
     if tolerance is not None and not (0.0 < float(tolerance) < 1e-2):
-        raise ValueError(f"tolerance = {tolerance} is out of range: must be in (0, 0.01)")
+        raise InputError(f"tolerance = {tolerance} is out of range: must be in (0, 0.01)")
     runtime = ensure_runtime()
     tol = DEFAULT_TOLERANCE[runtime.precision] if tolerance is None else float(tolerance)
     batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype, runtime.precision)
@@ -422,11 +423,7 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
             "long_name": "stiffness the formulation uses (full matrix; diagonal FD under 'paper')",
         },
     )
-    data["status"] = (
-        ("config",),
-        r["status"],
-        {"long_name": "0 converged, 1 iteration limit, 2 ball failed, 3 singular, 4 non-finite"},
-    )
+    data["status"] = (("config",), r["status"], L.status_attrs())
     data["status_message"] = (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in r["status"]], dtype=object))
     data["iterations"] = (("config",), r["iterations"], {"long_name": "Newton iterations of the race equilibrium"})
     data["balls_unloaded"] = (("config",), r["unloaded"], {"long_name": "balls with a lost contact"})

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from .._errors import InputError
 from ..kernels import _layout as L
 
 __all__ = ["bearing_load", "contact_opened", "OPENED_CONTACT_FRACTION"]
@@ -78,15 +79,15 @@ def bearing_load(
     """
     if text is not None:
         if preload is not None or radial or moment:
-            raise ValueError("--load gives the whole load: not together with --preload/--axial, --radial, --moment")
+            raise InputError("--load gives the whole load: not together with --preload/--axial, --radial, --moment")
         try:
             values = [float(x) for x in text.split(",")]
         except ValueError:
-            raise ValueError(f"--load {text!r} is invalid: must be five numbers FU,FV,FW,MU,MV [N, N m]") from None
+            raise InputError(f"--load {text!r} is invalid: must be five numbers FU,FV,FW,MU,MV [N, N m]") from None
         if len(values) != 5:
-            raise ValueError(f"--load {text!r} has {len(values)} values: must be five, FU,FV,FW,MU,MV [N, N m]")
+            raise InputError(f"--load {text!r} has {len(values)} values: must be five, FU,FV,FW,MU,MV [N, N m]")
         for name, value in zip(("FU", "FV", "FW", "MU", "MV"), values):
             if not math.isfinite(value):
-                raise ValueError(f"--load {name} = {value} is not finite")
+                raise InputError(f"--load {name} = {value} is not finite")
         return values
     return [float(radial), 0.0, float(default_preload if preload is None else preload), 0.0, float(moment)]

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .._errors import InputError
 from .._params import Harmonic
 from ..io._profiles import Profile, read_profile
 
@@ -72,7 +73,7 @@ class ProfileFit:
         """The kept harmonics as the kernels read them on ``surface`` in the phase ``convention``
         (see Waviness.surface_harmonics: the paper convention turns an outer race's phases)."""
         if convention not in ("paper", "geometric"):
-            raise ValueError(f"convention = {convention!r} is not valid: must be 'paper' or 'geometric'")
+            raise InputError(f"convention = {convention!r} is not valid: must be 'paper' or 'geometric'")
         sign = -1.0 if convention == "paper" and surface.startswith("outer") else 1.0
         return tuple(
             Harmonic(int(n), float(a), float(sign * p)) for n, a, p in zip(self.orders, self.amplitudes, self.phases)
@@ -158,13 +159,13 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
     lo, hi = default_orders(n_points) if orders is None else orders
     for name, value in (("lowest", lo), ("highest", hi)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{profile.source}: orders: the {name} order = {value!r} must be an integer >= 1")
+            raise InputError(f"{profile.source}: orders: the {name} order = {value!r} must be an integer >= 1")
     if hi < lo:
-        raise ValueError(f"{profile.source}: orders = [{lo}, {hi}]: the highest order must be >= the lowest")
+        raise InputError(f"{profile.source}: orders = [{lo}, {hi}]: the highest order must be >= the lowest")
     if not (math.isfinite(threshold) and threshold >= 0.0):
-        raise ValueError(f"{profile.source}: threshold = {threshold!r} m is out of range: must be >= 0 m")
+        raise InputError(f"{profile.source}: threshold = {threshold!r} m is out of range: must be >= 0 m")
     if n_points < 2 * hi + 1:
-        raise ValueError(
+        raise InputError(
             f"{profile.source}: {n_points} points cannot determine orders up to {hi}: that takes at least "
             f"{2 * hi + 1} (2 n + 1); lower the highest order to {(n_points - 1) // 2}"
         )
@@ -174,7 +175,7 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
     coefficients, _, _, singular = np.linalg.lstsq(matrix / norms, profile.deviation, rcond=None)
     condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
     if not condition <= MAX_CONDITION:
-        raise ValueError(
+        raise InputError(
             f"{profile.source}: the angles of the {n_points} points do not determine the orders up to {hi} "
             f"(condition number {condition:.3g}): a gap in the profile is too wide for that order; "
             "lower the highest order"
@@ -212,7 +213,7 @@ def _orders_of(label: str, value: Any) -> tuple[int, int]:
         and len(value) == 2
         and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
     ):
-        raise ValueError(f"{label}.orders = {value!r} must be [lowest, highest], two integers")
+        raise InputError(f"{label}.orders = {value!r} must be [lowest, highest], two integers")
     return int(value[0]), int(value[1])
 
 
@@ -223,22 +224,22 @@ def harmonics_from_profile_table(label: str, table: Mapping[str, Any]) -> tuple[
     ``label`` (the key path) and, for the file, its name and line."""
     for key in table:
         if key not in PROFILE_KEYS:
-            raise ValueError(f"unknown key '{label}.{key}' (valid in a profile table: {', '.join(PROFILE_KEYS)})")
+            raise InputError(f"unknown key '{label}.{key}' (valid in a profile table: {', '.join(PROFILE_KEYS)})")
     if "profile" not in table:
-        raise ValueError(f"{label} is a table without 'profile': give profile = \"file.csv\" (or a list of harmonics)")
+        raise InputError(f"{label} is a table without 'profile': give profile = \"file.csv\" (or a list of harmonics)")
     path = table["profile"]
     if not isinstance(path, str) or not path:
-        raise ValueError(f"{label}.profile = {path!r} must be a file name")
+        raise InputError(f"{label}.profile = {path!r} must be a file name")
     options = {}
     for key in ("angle_unit", "deviation_unit", "angle_column", "deviation_column"):
         if key in table:
             if not isinstance(table[key], str):
-                raise ValueError(f"{label}.{key} = {table[key]!r} must be a string")
+                raise InputError(f"{label}.{key} = {table[key]!r} must be a string")
             options[key] = table[key]
     orders = _orders_of(label, table["orders"]) if "orders" in table else None
     threshold = table.get("threshold", 0.0)
     if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
-        raise ValueError(f"{label}.threshold = {threshold!r} must be a number [m]")
+        raise InputError(f"{label}.threshold = {threshold!r} must be a number [m]")
     try:
         fit = fit_profile(read_profile(path, **options), orders, float(threshold))
     except (ValueError, FileNotFoundError) as exc:

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
+
 __all__ = ["BALL_GRADES", "draw_ball_diameter_deviations", "spectrum_law"]
 
 #: Lot diameter variation V_DwL [m] of the ISO 3290-1:2014 grades of steel balls.
@@ -46,7 +48,7 @@ def draw_ball_diameter_deviations(
     if kind == "uniform":
         return rng.uniform(-half, half, size)
     if kind != "normal":
-        raise ValueError(f"kind = {kind!r} is not valid: must be one of {', '.join(DEVIATION_KINDS)}")
+        raise InputError(f"kind = {kind!r} is not valid: must be one of {', '.join(DEVIATION_KINDS)}")
     values = rng.normal(0.0, 0.5 * half, size)
     bad = np.abs(values) > half
     while bad.any():

@@ -21,6 +21,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .._errors import InputError
+
 # family -> (kind, interface channels): a radial family's amplitude is read off its two channels'
 # ellipse, the axial one off its single channel
 FAMILIES = {
@@ -63,10 +65,10 @@ def _check_families(families) -> tuple[str, ...]:
     try:
         families = tuple(families)
     except TypeError:
-        raise ValueError(f"families = {families!r} is not a sequence: must be names among {list(FAMILIES)}") from None
+        raise InputError(f"families = {families!r} is not a sequence: must be names among {list(FAMILIES)}") from None
     bad = [f for f in families if f not in FAMILIES]
     if not families or bad or len(set(families)) != len(families):
-        raise ValueError(
+        raise InputError(
             f"families = {list(families)} is not valid: must be distinct names among {list(FAMILIES)}"
             + (f" (unknown: {bad})" if bad else "")
         )
@@ -79,34 +81,34 @@ def _check_settings(amplification_factor, min_speeds, min_above_floor) -> None:
         or not isinstance(min_above_floor, (int, float, np.integer, np.floating))
         or not (np.isfinite(min_above_floor) and min_above_floor >= 0)
     ):
-        raise ValueError(f"min_above_floor = {min_above_floor!r} is out of range: must be a finite number >= 0")
+        raise InputError(f"min_above_floor = {min_above_floor!r} is out of range: must be a finite number >= 0")
     if (
         isinstance(amplification_factor, bool)
         or not isinstance(amplification_factor, (int, float, np.integer, np.floating))
         or not (np.isfinite(amplification_factor) and amplification_factor > 1)
     ):
-        raise ValueError(
+        raise InputError(
             f"amplification_factor = {amplification_factor!r} is out of range: must be a finite number > 1"
         )
     if isinstance(min_speeds, bool) or not isinstance(min_speeds, (int, np.integer)) or min_speeds < 2:
-        raise ValueError(f"min_speeds = {min_speeds!r} is out of range: must be an integer >= 2")
+        raise InputError(f"min_speeds = {min_speeds!r} is out of range: must be an integer >= 2")
 
 
 def _check_runup(runup, families, min_speeds) -> None:
     if not isinstance(runup, xr.Dataset):
-        raise ValueError(f"runup is a {type(runup).__name__}: must be an xarray.Dataset (a run-up study result)")
+        raise InputError(f"runup is a {type(runup).__name__}: must be an xarray.Dataset (a run-up study result)")
     missing = [n for n in REQUIRED if n not in runup.variables]
     if missing:
-        raise ValueError(
+        raise InputError(
             f"runup lacks {missing}: not a run-up study result with a peak catalogue (needs {list(REQUIRED)})"
         )
     if "config" not in runup.dims or runup["speed_rpm"].dims != ("config",):
-        raise ValueError(
+        raise InputError(
             f"runup speed_rpm dims = {runup['speed_rpm'].dims}: not a run-up, must be one speed per "
             f"configuration along ('config',)"
         )
     if not np.issubdtype(runup["speed_rpm"].dtype, np.number):
-        raise ValueError(f"runup speed_rpm dtype = {runup['speed_rpm'].dtype}: must be numeric [rpm]")
+        raise InputError(f"runup speed_rpm dtype = {runup['speed_rpm'].dtype}: must be numeric [rpm]")
     expected = {
         "line_frequency": {"config", "peak"},
         "peak_amplitude": {"config", "peak", "channel"},
@@ -116,13 +118,13 @@ def _check_runup(runup, families, min_speeds) -> None:
     }
     for name, dims in expected.items():
         if name in runup.variables and set(runup[name].dims) != dims:
-            raise ValueError(f"runup {name} dims = {runup[name].dims}: must be {tuple(sorted(dims))}")
+            raise InputError(f"runup {name} dims = {runup[name].dims}: must be {tuple(sorted(dims))}")
     if runup["peak_kind"].dims != ("peak",):
-        raise ValueError(f"runup peak_kind dims = {runup['peak_kind'].dims}: must be ('peak',)")
+        raise InputError(f"runup peak_kind dims = {runup['peak_kind'].dims}: must be ('peak',)")
     speed = np.asarray(runup["speed_rpm"].values, dtype=float)
     distinct = np.unique(speed[np.isfinite(speed) & (speed > 0)])
     if distinct.size < min_speeds:
-        raise ValueError(
+        raise InputError(
             f"runup has {distinct.size} distinct positive speeds in {speed.size} configurations: not a "
             f"run-up, must have >= min_speeds = {min_speeds}"
         )
@@ -130,7 +132,7 @@ def _check_runup(runup, families, min_speeds) -> None:
     for family in families:
         absent = [c for c in FAMILIES[family][1] if c not in channels]
         if absent:
-            raise ValueError(
+            raise InputError(
                 f"runup has no interface channel(s) {absent} for family {family!r}: channels are "
                 f"{channels} (the run-up must record the interface loads)"
             )
@@ -513,7 +515,7 @@ class DisturbanceModel:
             or "harmonic_number" not in ds
             or "fit_residual" not in ds
         ):
-            raise ValueError(
+            raise InputError(
                 "dataset is not a disturbance model: must have dims family, line and harmonic_number, "
                 "fit_residual (from fit_disturbance_model)"
             )
@@ -524,7 +526,7 @@ class DisturbanceModel:
 
     def _family(self, family) -> str:
         if family not in self.families:
-            raise ValueError(f"family = {family!r} is not in this model: must be one of {list(self.families)}")
+            raise InputError(f"family = {family!r} is not in this model: must be one of {list(self.families)}")
         return family
 
     @property
@@ -574,7 +576,7 @@ class DisturbanceModel:
         (their sum is the amplitude; forward turns from +x to +y), coordinate ``amplitude_unit``."""
         radial = [f for f in self.families if f"{f}_forward" in self.dataset]
         if not radial:
-            raise ValueError(f"the model has no radial family (families: {list(self.families)}): no whirl split")
+            raise InputError(f"the model has no radial family (families: {list(self.families)}): no whirl split")
         return xr.Dataset(
             {
                 part: self._stack([f"{f}_{part}" for f in radial], radial, f"{part} whirl amplitude")

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import numbers
 
+from .._errors import InputError
 from ..system import CHANNELS, DOF_NAMES
 
 # what simulate() records per sample (kernels/_integrator.py N_CHANNELS, N_RECORD), known here without
@@ -41,7 +42,7 @@ def time_series_bytes(n_configs: int, n_samples: int, record_dofs: bool = False)
 
 def _positive(name: str, value, unit: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} = {value!r} {unit} is out of range: must be finite and > 0")
+        raise InputError(f"{name} = {value!r} {unit} is out of range: must be finite and > 0")
     return float(value)
 
 
@@ -94,27 +95,27 @@ def check_time_settings(
     dt = _positive(name["dt"], dt, "s")
     sample_rate = _positive(name["sample_rate"], sample_rate, "Hz")
     if dt > MAX_DT:
-        raise ValueError(
+        raise InputError(
             f"{name['dt']} = {dt!r} s is out of range: must be <= {MAX_DT:g} s "
             "(RK4 stability with the ~4 kHz highest mode)"
         )
     if dt < MIN_DT:
-        raise ValueError(
+        raise InputError(
             f"{name['dt']} = {dt!r} s is out of range: must be >= {MIN_DT:g} s (a finer step "
             "only adds round-off and run time: RK4's error per step is at f64's round-off there)"
         )
     every = int(round(1.0 / (sample_rate * dt)))
     if every < 1 or abs(every * dt * sample_rate - 1.0) > 1e-9:
-        raise ValueError(f"{name['sample_rate']} = {sample_rate!r} Hz must divide 1/dt = {1 / dt:g} Hz")
+        raise InputError(f"{name['sample_rate']} = {sample_rate!r} Hz must divide 1/dt = {1 / dt:g} Hz")
     n_samples = int(math.floor(t_end / (every * dt) + 1e-9))
     if n_samples < 1:
-        raise ValueError(
+        raise InputError(
             f"{name['t_end']} = {t_end!r} s is out of range: shorter than one sample "
             f"(1/{name['sample_rate']} = {1 / sample_rate:g} s)"
         )
     steps = n_samples * every
     if steps > MAX_STEPS:
-        raise ValueError(
+        raise InputError(
             f"{name['t_end']} = {t_end!r} s at {name['dt']} = {dt!r} s is {steps:.3g} RK4 steps per "
             f"configuration: more than the limit of {MAX_STEPS:.0e} (MAX_STEPS, ~4 h of a CPU core); "
             f"shorten {name['t_end']} or use a coarser {name['dt']}"
@@ -122,7 +123,7 @@ def check_time_settings(
     size = time_series_bytes(n_configs, n_samples, record_dofs)
     if size > MEMORY_BUDGET:
         what = "q, q', q'' and the channels" if record_dofs else "channels"
-        raise ValueError(
+        raise InputError(
             f"{name['t_end']} = {t_end!r} s at {name['sample_rate']} = {sample_rate!r} Hz is "
             f"{n_samples} samples x {n_configs} configurations of the {what}: {size / 2**30:.3g} GiB, "
             f"more than the memory budget of {MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); shorten "
@@ -131,5 +132,5 @@ def check_time_settings(
     if chunk_samples is not None and (
         isinstance(chunk_samples, bool) or not isinstance(chunk_samples, numbers.Integral) or chunk_samples < 1
     ):
-        raise ValueError(f"{name['chunk_samples']} = {chunk_samples!r} is out of range: must be an integer >= 1")
+        raise InputError(f"{name['chunk_samples']} = {chunk_samples!r} is out of range: must be an integer >= 1")
     return every, n_samples

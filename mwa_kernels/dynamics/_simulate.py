@@ -11,6 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from .._params import Parameters
 from .._runtime import ensure_runtime
 from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
@@ -35,7 +36,7 @@ def _per_config(name, value, n, default):
     arr = np.asarray(default if value is None else value, float)
     arr = np.broadcast_to(arr, (n,)) if arr.ndim == 0 else arr
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite scalar or one value per configuration ({n})")
+        raise InputError(f"{name} must be a finite scalar or one value per configuration ({n})")
     return np.array(arr)
 
 
@@ -44,11 +45,11 @@ def _initial_state(initial_state, n: int):
     try:
         q0, v0 = (np.broadcast_to(np.asarray(x, float), (n, 13)).copy() for x in initial_state)
     except (TypeError, ValueError):
-        raise ValueError(
+        raise InputError(
             f"initial_state must be (q0, q0'), each of shape (13,) or ({n}, 13) [m, rad, m/s, rad/s]"
         ) from None
     if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
-        raise ValueError("initial_state must be finite")
+        raise InputError("initial_state must be finite")
     return q0, v0
 
 
@@ -146,7 +147,7 @@ def simulate(
     plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
     for i, p in enumerate(plist):
         if not isinstance(p, Parameters):
-            raise ValueError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
+            raise InputError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
     plist = [p.with_values("model", formulation=formulation, waviness_phase=waviness_phase) for p in plist]
     speeds = None if speed_rpm is None else np.atleast_1d(np.asarray(speed_rpm, float))
     n = max(len(plist), 1 if speeds is None else len(speeds))
@@ -154,7 +155,7 @@ def simulate(
     speeds = _per_config("speed_rpm", speeds, n, [p.operation.speed_rpm for p in plist])
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     if inner_solves not in INNER_SOLVES:
-        raise ValueError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
+        raise InputError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
     every, n_samples = check_time_settings(
         t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs, chunk_samples=chunk_samples
     )
@@ -380,16 +381,7 @@ def _dataset(
                 "units": "N, N m (see channel_unit)",
             },
         ),
-        "status": (
-            ("config",),
-            status,
-            {
-                "long_name": "0 ok; otherwise the reason (status_message): 1-3 preload "
-                "solve failed, 2 ball equilibria not converged, 4 non-finite (frozen), "
-                "5 static equilibrium failed, 6 every ball lost contact, 10 fails the "
-                "physical screen (not run)"
-            },
-        ),
+        "status": (("config",), status, L.status_attrs()),
         "status_message": (("config",), np.array(messages, dtype=object)),
         "ball_failures": (
             ("config",),

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._errors import InputError
 from .._runtime import ensure_runtime
 from ..bearing import bearing_force, rpm_to_rad_s
 from ..bearing._batch import DEFAULT_TOLERANCE
@@ -95,7 +96,7 @@ def solve_static(
     if tolerance is None:
         tolerance = STATIC_TOLERANCE[ensure_runtime().precision]
     if not (isinstance(tolerance, (int, float)) and 0.0 < tolerance < 1e-2):
-        raise ValueError(f"tolerance = {tolerance!r} is out of range: must be in (0, 0.01)")
+        raise InputError(f"tolerance = {tolerance!r} is out of range: must be in (0, 0.01)")
     plist = [s.params for s in systems]
     n = len(systems)
     q = np.zeros((n, 13))

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
+
 _ENGINE = "netcdf4"
 
 
@@ -75,7 +77,7 @@ def write_dataset(
         the path written.
     """
     if not 0 <= compression <= 9:
-        raise ValueError(f"compression = {compression} is out of range: must be 0-9")
+        raise InputError(f"compression = {compression} is out of range: must be 0-9")
     path = Path(path)
     encoding = {}
     for name, var in {**ds.data_vars, **ds.coords}.items():
@@ -125,7 +127,7 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
             if dim not in var.dims:
                 continue
             if var.dims[0] != dim or name not in nc.variables:
-                raise ValueError(f"{path}: cannot append variable {name!r} {var.dims} along {dim!r}")
+                raise InputError(f"{path}: cannot append variable {name!r} {var.dims} along {dim!r}")
             data = np.asarray(var.values)
             if data.dtype.kind in "UO":  # variable-length strings
                 data = data.astype(object)
@@ -162,7 +164,7 @@ def read_dataset(path: str | os.PathLike) -> xr.Dataset:
         raise
     except Exception as exc:  # netCDF4 and HDF5 fail in many ways on a damaged file: say which file, one line
         detail = " ".join(str(exc).split())[:200] or type(exc).__name__
-        raise ValueError(
+        raise InputError(
             f"{path}: not a readable NetCDF dataset (truncated, damaged or another format): {detail}"
         ) from None
     for name, var in out.variables.items():  # netCDF returns vlen strings as object arrays: keep them so

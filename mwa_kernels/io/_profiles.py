@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._errors import InputError
+
 __all__ = ["Profile", "read_profile", "resolve_profile_path", "profile_directory", "ANGLE_UNITS", "LENGTH_UNITS"]
 
 #: Angle units [rad per unit].
@@ -125,18 +127,18 @@ def _unit_factor(
 ) -> float:
     """The unit factor of ``column`` from its header and the option (they must agree if both are given)."""
     if header_unit is not None and option_unit is not None and header_unit != option_unit:
-        raise ValueError(
+        raise InputError(
             f"{source}: {where}: column {column!r} is in {header_unit!r} by its header but "
             f"{option} = {option_unit!r}: give one or make them agree"
         )
     unit = header_unit if header_unit is not None else option_unit
     if unit is None:
-        raise ValueError(
+        raise InputError(
             f"{source}: {where}: column {column!r} has no unit: give it in the header "
             f"(e.g. '{column} [{'deg' if kind == 'angle' else 'um'}]') or as {option}"
         )
     if unit not in units:
-        raise ValueError(
+        raise InputError(
             f"{source}: {where}: column {column!r} has the unit {unit!r}, which is not a {kind} unit "
             f"(valid: {', '.join(units)})"
         )
@@ -151,7 +153,7 @@ def _find_column(
         if cand in names:
             return names.index(cand)
     hint = f"a column named {' or '.join(repr(c) for c in candidates)}"
-    raise ValueError(
+    raise InputError(
         f"{source}: {where}: no {what} column: the header has {', '.join(repr(n) for n in names)}; "
         f"expected {hint} (or name it with {option})"
     )
@@ -171,7 +173,7 @@ def _read_csv(path: Path, angle_unit, deviation_unit, angle_column, deviation_co
             continue
         rows.append((number, text))
     if not rows:
-        raise ValueError(
+        raise InputError(
             f"{source}: no header and no data (expected a header line such as 'angle [deg], deviation [um]')"
         )
     header_line, header = rows[0]
@@ -197,18 +199,18 @@ def _read_csv(path: Path, angle_unit, deviation_unit, angle_column, deviation_co
         values = []
         for index, column in ((ia, names[ia]), (idev, names[idev])):
             if index >= len(fields) or not fields[index].strip():
-                raise ValueError(
+                raise InputError(
                     f"{source}: line {number}: missing the {column!r} value "
                     f"(the header at line {header_line} has {len(names)} columns, this line {len(fields)})"
                 )
             try:
                 value = float(fields[index])
             except ValueError:
-                raise ValueError(
+                raise InputError(
                     f"{source}: line {number}: {column} = {fields[index].strip()!r} is not a number"
                 ) from None
             if not math.isfinite(value):
-                raise ValueError(f"{source}: line {number}: {column} = {fields[index].strip()} is not finite")
+                raise InputError(f"{source}: line {number}: {column} = {fields[index].strip()} is not finite")
             values.append(value)
         angle.append(values[0] * fa)
         deviation.append(values[1] * fd)
@@ -223,27 +225,27 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
     try:
         ds = xr.open_dataset(path)
     except (OSError, ValueError) as exc:
-        raise ValueError(f"{source}: cannot be read as a NetCDF profile ({exc})") from None
+        raise InputError(f"{source}: cannot be read as a NetCDF profile ({exc})") from None
     with ds:
         name = deviation_column or ("deviation" if "deviation" in ds.data_vars else None)
         if name is None:
             if len(ds.data_vars) != 1:
-                raise ValueError(
+                raise InputError(
                     f"{source}: no variable 'deviation' (it has {', '.join(map(str, ds.data_vars)) or 'none'}); "
                     "name it with deviation_column"
                 )
             name = str(next(iter(ds.data_vars)))
         if name not in ds.variables:
-            raise ValueError(f"{source}: no variable {name!r}")
+            raise InputError(f"{source}: no variable {name!r}")
         dev = ds[name]
         if dev.ndim != 1:
-            raise ValueError(f"{source}: variable {name!r} has dimensions {dev.dims}: must be one-dimensional")
+            raise InputError(f"{source}: variable {name!r} has dimensions {dev.dims}: must be one-dimensional")
         angle_name = angle_column or ("angle" if "angle" in ds.variables else str(dev.dims[0]))
         if angle_name not in ds.variables:
-            raise ValueError(f"{source}: no angle variable {angle_name!r} (name it with angle_column)")
+            raise InputError(f"{source}: no angle variable {angle_name!r} (name it with angle_column)")
         ang = ds[angle_name]
         if ang.shape != dev.shape:
-            raise ValueError(
+            raise InputError(
                 f"{source}: variable {angle_name!r} has shape {ang.shape}, {name!r} {dev.shape}: must match"
             )
         fa = _unit_factor(
@@ -271,7 +273,7 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
         bad = ~np.isfinite(values)
         if bad.any():
             i = int(np.argmax(bad))
-            raise ValueError(f"{source}: variable {label!r}[{i}] = {values[i]} is not finite")
+            raise InputError(f"{source}: variable {label!r}[{i}] = {values[i]} is not finite")
     return a * fa, d * fd, tuple(f"{name}[{i}]" for i in range(a.size))
 
 
@@ -322,7 +324,7 @@ def read_profile(
     angle, deviation, where = reader(path, angle_unit, deviation_unit, angle_column, deviation_column)
     source = str(path)
     if angle.size < 3:
-        raise ValueError(
+        raise InputError(
             f"{source}: {angle.size} point{'s' if angle.size != 1 else ''}: a profile needs at least 3 "
             "(and 2 n + 1 to fit order n)"
         )
@@ -341,7 +343,7 @@ def read_profile(
     if np.any(diffs <= 1e-12):
         k = int(np.argmax(diffs <= 1e-12))
         first, second = sorted((int(kept[k]), int(kept[k + 1])))
-        raise ValueError(
+        raise InputError(
             f"{source}: {where[second]}: the angle {angle[second]:.9g} rad repeats that of {where[first]} "
             "(modulo one turn): each angle once"
         )

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .._errors import InputError
 from ._netcdf import atomic_output
 
 _NAN = "NaN"  # written for a missing number, so that an empty text field stays an empty string
@@ -30,7 +31,7 @@ def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
         the path written.
     """
     if not isinstance(table, pd.DataFrame):
-        raise ValueError(f"table is a {type(table).__name__}: must be a pandas.DataFrame")
+        raise InputError(f"table is a {type(table).__name__}: must be a pandas.DataFrame")
     path = Path(path)
     if path.is_dir():
         raise IsADirectoryError(f"{path}: is a directory")

@@ -5,6 +5,8 @@ the table as an ndarray argument, so they compile once and serve any batch size 
 speeds, formulations and waviness conventions. ``bearing/_batch.py`` fills it.
 """
 
+from .._params import Waviness
+
 N_BALLS = 0  # number of balls N_b (stored as a float)
 COS_B0 = 1  # cos of the nominal contact angle
 SIN_B0 = 2
@@ -49,7 +51,7 @@ FORMULATION_CODES = {"consistent": 0, "paper": 1}
 WAVINESS_PHASE_CODES = {"paper": 0, "geometric": 1}
 
 # Waviness surfaces, the second axis of the harmonic table [config, surface, harmonic, (order, A cos psi, A sin psi)].
-SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+SURFACES = Waviness.SURFACES
 #: Surface index of ball 0's own waviness (Waviness.balls); ball j's is BALL_OWN + j.
 BALL_OWN = len(SURFACES)
 
@@ -116,3 +118,32 @@ STATUS_MESSAGES = {
     STATUS_HB_UNSUPPORTED: "harmonic balance does not model ball waviness yet (it needs a third torus angle, the "
     'ball spin): use analysis = "response"',
 }
+
+#: One word per status code, for the CF flag attributes of every ``status`` variable.
+STATUS_NAMES = {
+    STATUS_CONVERGED: "converged",
+    STATUS_MAX_ITERATIONS: "load_distribution_not_converged",
+    STATUS_BALL_FAILED: "ball_equilibrium_not_converged",
+    STATUS_SINGULAR: "stiffness_singular",
+    STATUS_NON_FINITE: "non_finite",
+    STATUS_STATIC_FAILED: "static_equilibrium_failed",
+    STATUS_CONTACT_LOST: "every_ball_lost_contact",
+    STATUS_INVALID: "invalid_skipped",
+    STATUS_HB_NOT_CONVERGED: "harmonic_balance_not_converged",
+    STATUS_HB_UNSUPPORTED: "harmonic_balance_unsupported",
+    STATUS_SCREENED: "fails_physical_screen",
+}
+
+
+def status_attrs() -> dict:
+    """The attributes of a ``status`` variable: every code with its name (CF ``flag_values`` and
+    ``flag_meanings``), ``units`` 1, and a long name pointing to ``status_message``."""
+    import numpy as np
+
+    codes = sorted(STATUS_NAMES)
+    return {
+        "long_name": "0 ok; otherwise the reason, in words in status_message",
+        "units": "1",
+        "flag_values": np.array(codes, dtype=np.int32),
+        "flag_meanings": " ".join(STATUS_NAMES[c] for c in codes),
+    }

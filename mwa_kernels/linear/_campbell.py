@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from ..system._model import DOF_NAMES, FLYWHEEL
 from ._linearize import LinearSystem
 from ._modal import circular_pairs, circularity, quadratic_eigen, track_modes, whirl_labels
@@ -103,7 +104,7 @@ class Campbell:
         from ..plotting._study_common import _axes_or_new, _drop_colliding, _finish, _layout, _spread, peak_label
 
         if max_frequency_hz is not None and not max_frequency_hz > 0:
-            raise ValueError(f"max_frequency_hz = {max_frequency_hz!r} is out of range: must be positive")
+            raise InputError(f"max_frequency_hz = {max_frequency_hz!r} is out of range: must be positive")
         ds = self.dataset
         rpm = np.asarray(ds.speed_rpm.values, float)
         n_modes = n_modes or ds.sizes["mode"]

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from .._params import Parameters
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..system import SystemModel
@@ -82,9 +83,9 @@ def linearize(
     params = params.with_values("model", formulation=formulation).with_values("operation", preload=preload)
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or speeds.size == 0:
-        raise ValueError(f"speeds_rpm has shape {speeds.shape}: must be a non-empty list of speeds")
+        raise InputError(f"speeds_rpm has shape {speeds.shape}: must be a non-empty list of speeds")
     if speeds.size > MAX_SPEEDS:
-        raise ValueError(f"speeds_rpm has {speeds.size} speeds: more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
+        raise InputError(f"speeds_rpm has {speeds.size} speeds: more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
     bearing = solve_load_distribution(params, speed_rpm=speeds)
     failed = np.nonzero(bearing.status.values != 0)[0]
     if failed.size:

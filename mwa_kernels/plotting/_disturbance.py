@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
 from ._study_common import _log_range, _stagger, _text_width_frac, peak_label
 
 _STRIP = 0.03  # axes fraction per line of the amplified-range strip
@@ -13,18 +14,18 @@ _STRIP = 0.03  # axes fraction per line of the amplified-range strip
 
 def _check(model, family, top, axes):
     if not hasattr(model, "dataset") or not hasattr(model, "table") or not hasattr(model, "amplitudes"):
-        raise ValueError(f"model is a {type(model).__name__}: must be a DisturbanceModel (fit_disturbance_model)")
+        raise InputError(f"model is a {type(model).__name__}: must be a DisturbanceModel (fit_disturbance_model)")
     if family not in model.families:
-        raise ValueError(f"family = {family!r} is not in this model: must be one of {list(model.families)}")
+        raise InputError(f"family = {family!r} is not in this model: must be one of {list(model.families)}")
     if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or top < 1:
-        raise ValueError(f"top = {top!r} is out of range: must be an integer >= 1")
+        raise InputError(f"top = {top!r} is out of range: must be an integer >= 1")
     if axes is not None:
         try:
             n = len(axes)
         except TypeError:
             n = 1
         if n != 2 or not all(hasattr(ax, "plot") for ax in axes):
-            raise ValueError(f"axes = {axes!r} is not valid: must be two matplotlib Axes (coefficients, speeds)")
+            raise InputError(f"axes = {axes!r} is not valid: must be two matplotlib Axes (coefficients, speeds)")
 
 
 def _bands(speed, flag):
@@ -76,7 +77,7 @@ def plot_disturbance_model(model, *, family: str = "radial_force", top: int = 6,
     _check(model, family, top, axes)
     table = model.table(family)
     if table.empty:
-        raise ValueError(f"family {family!r} has no fitted line: nothing to plot")
+        raise InputError(f"family {family!r} has no fitted line: nothing to plot")
     ds = model.dataset
     factor = float(ds.attrs.get("amplification_factor", 2.0))
     unit_c = str(ds["coefficient_unit"].sel(family=family).values)

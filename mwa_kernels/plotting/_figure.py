@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
+
 KINDS = ("campbell", "waterfall", "spectrum", "psd", "effect", "map", "mc")
 
 
 def _need(kind: str, **given) -> None:
     for name, value in given.items():
         if value is None:
-            raise ValueError(f"--kind {kind} needs --{name.replace('_', '-')}")
+            raise InputError(f"--kind {kind} needs --{name.replace('_', '-')}")
 
 
 # the kinds that draw one peak (--peak) and those that draw many or none
@@ -33,7 +35,7 @@ def _one_per_value(ds, by: str):
     follow ``by`` (derived from it) are not other inputs: they change with it."""
     if by not in ds.coords or ds[by].dims != ("config",):
         inputs = [k for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
-        raise ValueError(f"--by {by!r} is not an input of this dataset (inputs: {', '.join(inputs)})")
+        raise InputError(f"--by {by!r} is not an input of this dataset (inputs: {', '.join(inputs)})")
     by_values = ds[by].values
     keep = np.ones(ds.sizes["config"], bool)
     for name, coord in ds.coords.items():
@@ -106,14 +108,14 @@ def study_figure(
         an unknown kind, or options the kind does not take.
     """
     if kind not in KINDS:
-        raise ValueError(f"--kind {kind!r} is not valid (valid: {', '.join(KINDS)})")
+        raise InputError(f"--kind {kind!r} is not valid (valid: {', '.join(KINDS)})")
     if peak is not None and kind not in PEAK_KINDS:
-        raise ValueError(f"--kind {kind} does not use --peak (only {', '.join(PEAK_KINDS)} do): drop --peak {peak}")
+        raise InputError(f"--kind {kind} does not use --peak (only {', '.join(PEAK_KINDS)} do): drop --peak {peak}")
     if cdf and kind != "mc":
-        raise ValueError(f"--kind {kind} does not use --cdf (only mc does)")
+        raise InputError(f"--kind {kind} does not use --cdf (only mc does)")
     is_campbell = "frequency_hz" in ds and "mode" in ds.dims
     if (kind == "campbell") != is_campbell:
-        raise ValueError(
+        raise InputError(
             f"--kind {kind} does not fit this dataset ({'a Campbell' if is_campbell else 'a response'} "
             f"study: use {'--kind campbell' if is_campbell else 'waterfall, spectrum, psd, effect, map or mc'})"
         )
@@ -146,7 +148,7 @@ def study_figure(
         return _study_maps.plot_map(sensitivity_map(ds, x, y, peak, channel), ax=ax, path=path)
     _need(kind, peak=peak)
     if peak not in ds.peak.values:
-        raise ValueError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")
+        raise InputError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")
     values = ds.peak_amplitude.sel(peak=peak, channel=channel)
     unit = (
         str(ds.channel_unit.sel(channel=channel).values)

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
+
 
 def _check_axes(ax):
     if ax is None:
@@ -13,11 +15,11 @@ def _check_axes(ax):
     try:
         polar, flat = ax
     except (TypeError, ValueError):
-        raise ValueError(
+        raise InputError(
             f"ax = {ax!r} is not valid: must be two matplotlib Axes (a polar one, then a cartesian one)"
         ) from None
     if not (hasattr(polar, "plot") and hasattr(flat, "plot") and getattr(polar, "name", "") == "polar"):
-        raise ValueError("ax must be two matplotlib Axes, the first polar (projection='polar')")
+        raise InputError("ax must be two matplotlib Axes, the first polar (projection='polar')")
     return polar, flat
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
 from ._study_common import _axes_or_new, _finish
 
 
@@ -43,13 +44,13 @@ def plot_psd(
     """
     for name in ("psd", "cumulative_rms"):
         if name not in ds:
-            raise ValueError(
+            raise InputError(
                 f"the dataset has no {name!r}: run the study with spectrum.psd = true (or mwa simulate --psd -o OUT.nc)"
             )
     if channel not in ds.channel.values:
-        raise ValueError(f"channel = {channel!r} is not in the dataset (channels: {', '.join(ds.channel.values)})")
+        raise InputError(f"channel = {channel!r} is not in the dataset (channels: {', '.join(ds.channel.values)})")
     if not 0 <= config < ds.sizes["config"]:
-        raise ValueError(f"config = {config} is out of range: must be in [0, {ds.sizes['config'] - 1}]")
+        raise InputError(f"config = {config} is out of range: must be in [0, {ds.sizes['config'] - 1}]")
     one = ds.isel(config=config).sel(channel=channel)
     unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else ""
     frequency = one.psd_frequency.values

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
 from ..spectra import PAPER_LINES  # the lines the paper's waterfalls and spectra show (Figs. 15-18)
 from ._study_common import (
     EFFECT_PEAKS,
@@ -97,7 +98,7 @@ def plot_waterfall(
     if "peak" in ds.dims:
         names = _check_peaks(ds, lines, PAPER_LINES)
     elif lines:
-        raise ValueError(f"the dataset has no peak catalogue: cannot draw lines {list(lines)}")
+        raise InputError(f"the dataset has no peak catalogue: cannot draw lines {list(lines)}")
     else:
         names = []
     mode_names = []
@@ -115,16 +116,16 @@ def plot_waterfall(
     if names:
         _require(ds, ("line_frequency",))
     if max_frequency_hz is not None and not max_frequency_hz > 0:
-        raise ValueError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
+        raise InputError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
 
     ok = _ok(ds)
     if not ok.any():
-        raise ValueError("every configuration failed: nothing to plot")
+        raise InputError("every configuration failed: nothing to plot")
     n_skipped = int((~ok).sum())
     sub = ds.isel(config=np.nonzero(ok)[0])
     y = np.asarray(sub[by].values, float)
     if np.unique(y).size != y.size:
-        raise ValueError(
+        raise InputError(
             f"several configurations share a value of {by!r}: a waterfall needs one spectrum per "
             f"value; select a sub-sweep first (e.g. ds.where(..., drop=True))"
         )
@@ -317,18 +318,18 @@ def plot_spectrum(
     _check_channel(ds, channel)
     n_config = ds.sizes["config"]
     if isinstance(config, (bool, np.bool_)) or not isinstance(config, (int, np.integer)):
-        raise ValueError(f"config must be an integer position along config, got {config!r}")
+        raise InputError(f"config must be an integer position along config, got {config!r}")
     if not -n_config <= config < n_config:
-        raise ValueError(
+        raise InputError(
             f"config {config} is out of range: the dataset has {n_config} configurations (0..{n_config - 1})"
         )
     config = int(config) % n_config
     if max_frequency_hz is not None and not max_frequency_hz > 0:
-        raise ValueError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
+        raise InputError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
     ok = _ok(ds)
     if not ok[config]:
         status = int(ds.status.values[config]) if "status" in ds.variables else "non-finite spectrum"
-        raise ValueError(f"config {config} failed (status {status}): it has no spectrum to plot")
+        raise InputError(f"config {config} failed (status {status}): it has no spectrum to plot")
 
     one = ds.isel(config=config)
     freq = np.asarray(one.frequency.values, float)
@@ -478,11 +479,11 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
     _check_input(ds, by)
     names = _check_peaks(ds, peaks, EFFECT_PEAKS)
     if not names:
-        raise ValueError(f"none of the default peaks {list(EFFECT_PEAKS)} is in the dataset; name them with peaks=")
+        raise InputError(f"none of the default peaks {list(EFFECT_PEAKS)} is in the dataset; name them with peaks=")
 
     ok = _ok(ds)
     if not ok.any():
-        raise ValueError("every configuration failed: nothing to plot")
+        raise InputError("every configuration failed: nothing to plot")
     n_skipped = int((~ok).sum())
     idx = np.nonzero(ok)[0]
     values = ds[by].values[idx]
@@ -495,7 +496,7 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
     for v in levels:
         hit = idx[values == v]
         if hit.size != 1:
-            raise ValueError(
+            raise InputError(
                 f"{hit.size} configurations have {by} = {_fmt(v)}: plot_effect compares one configuration "
                 f"per value; select one speed and one value of the other inputs first"
             )

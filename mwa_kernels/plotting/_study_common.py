@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
+
 # the peaks the paper's before/after figures compare (Figs. 20-23)
 EFFECT_PEAKS = ("Omega", "2Omega", "IF_1", "IF_2", "IF_3", "IF_4", "OF_3", "OF_8", "Omega+IF_2")
 
@@ -36,7 +38,7 @@ def _axes_or_new(ax, figsize, n=1, name="ax", **subplots_kw):
         return _new_figure(figsize, n, 1, **subplots_kw)
     axes = [ax] if n == 1 and hasattr(ax, "plot") else list(ax) if np.iterable(ax) else [ax]
     if len(axes) != n or not all(hasattr(a, "plot") and hasattr(a, "figure") for a in axes):
-        raise ValueError(
+        raise InputError(
             f"{name} = {ax!r} is not valid: must be {'one matplotlib Axes' if n == 1 else f'{n} matplotlib Axes'}"
         )
     return axes[0].figure, (axes[0] if n == 1 else axes)
@@ -161,15 +163,15 @@ def _value_text(ds, name, value) -> str:
 def _require(ds, names):
     missing = [n for n in names if n not in ds.variables]
     if missing:
-        raise ValueError(f"the dataset lacks {missing}: is it a study result (spectrum and peak catalogue)?")
+        raise InputError(f"the dataset lacks {missing}: is it a study result (spectrum and peak catalogue)?")
 
 
 def _check_channel(ds, channel):
     if "channel" not in ds.coords:
-        raise ValueError("the dataset has no 'channel' coordinate")
+        raise InputError("the dataset has no 'channel' coordinate")
     valid = [str(c) for c in ds.channel.values]
     if channel not in valid:
-        raise ValueError(f"unknown channel {channel!r}; valid channels: {valid}")
+        raise InputError(f"unknown channel {channel!r}; valid channels: {valid}")
 
 
 def _channel_unit(ds, channel) -> str:
@@ -187,9 +189,9 @@ def _inputs(ds):
 def _check_input(ds, name, numeric=False):
     valid = _inputs(ds)
     if name not in valid:
-        raise ValueError(f"unknown input {name!r}; valid inputs (1-D coordinates along config): {valid}")
+        raise InputError(f"unknown input {name!r}; valid inputs (1-D coordinates along config): {valid}")
     if numeric and not np.issubdtype(ds[name].dtype, np.number):
-        raise ValueError(f"input {name!r} is not numeric (dtype {ds[name].dtype}); it cannot be an axis")
+        raise InputError(f"input {name!r} is not numeric (dtype {ds[name].dtype}); it cannot be an axis")
 
 
 def _check_peaks(ds, names, default):
@@ -200,7 +202,7 @@ def _check_peaks(ds, names, default):
     names = [names] if isinstance(names, str) else list(names)
     unknown = [n for n in names if n not in valid]
     if unknown:
-        raise ValueError(f"unknown peak(s) {unknown}; valid peaks: {valid}")
+        raise InputError(f"unknown peak(s) {unknown}; valid peaks: {valid}")
     return names
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
 from ._study_common import _TINY, _axes_or_new, _axis_label, _finish, _fmt, _log_range, _units
 
 # ----------------------------------------------------------------------------- 2-D map
@@ -40,16 +41,16 @@ def plot_map(amplitude_map, *, ax=None, path=None, title=None):
     import xarray as xr
 
     if not isinstance(amplitude_map, xr.DataArray):
-        raise ValueError(f"plot_map takes an xarray.DataArray, got {type(amplitude_map).__name__}")
+        raise InputError(f"plot_map takes an xarray.DataArray, got {type(amplitude_map).__name__}")
     if amplitude_map.ndim != 2:
-        raise ValueError(f"plot_map needs a 2-D DataArray (dims (y, x)), got dims {amplitude_map.dims}")
+        raise InputError(f"plot_map needs a 2-D DataArray (dims (y, x)), got dims {amplitude_map.dims}")
     dim_y, dim_x = amplitude_map.dims
     for d in (dim_y, dim_x):
         if d in amplitude_map.coords and not np.issubdtype(amplitude_map[d].dtype, np.number):
-            raise ValueError(f"coordinate {d!r} is not numeric (dtype {amplitude_map[d].dtype})")
+            raise InputError(f"coordinate {d!r} is not numeric (dtype {amplitude_map[d].dtype})")
     z = np.asarray(amplitude_map.values, float)
     if not (np.isfinite(z) & (z > 0)).any():
-        raise ValueError("the map has no positive finite value to show on a log scale")
+        raise InputError("the map has no positive finite value to show on a log scale")
     low, high = _log_range(z, decades=12.0)
     zc = np.where(np.isfinite(z), np.clip(z, low, None), np.nan)
 
@@ -184,29 +185,29 @@ def plot_distribution(
     import xarray as xr
 
     if not isinstance(values, xr.DataArray):
-        raise ValueError(f"plot_distribution takes an xarray.DataArray, got {type(values).__name__}")
+        raise InputError(f"plot_distribution takes an xarray.DataArray, got {type(values).__name__}")
     if values.ndim != 1:
-        raise ValueError(f"plot_distribution needs a 1-D DataArray (over config), got dims {values.dims}")
+        raise InputError(f"plot_distribution needs a 1-D DataArray (over config), got dims {values.dims}")
     if percentiles is not None and not isinstance(percentiles, dict):
-        raise ValueError(f"percentiles must be a dict {{percent: value}}, got {type(percentiles).__name__}")
+        raise InputError(f"percentiles must be a dict {{percent: value}}, got {type(percentiles).__name__}")
     for q in percentiles or {}:
         if not 0 <= float(q) <= 100:
-            raise ValueError(f"percentile {q!r} is outside 0..100")
+            raise InputError(f"percentile {q!r} is outside 0..100")
     if intervals is not None:
         if not isinstance(intervals, dict) or any(len(iv) != 2 for iv in intervals.values()):
-            raise ValueError(f"intervals must be a dict {{percent: (lower, upper)}}, got {intervals!r}")
+            raise InputError(f"intervals must be a dict {{percent: (lower, upper)}}, got {intervals!r}")
         if confidence is None:
-            raise ValueError("intervals need their confidence level (e.g. confidence=0.95)")
+            raise InputError("intervals need their confidence level (e.g. confidence=0.95)")
     if confidence is not None and not 0 < float(confidence) < 1:
-        raise ValueError(f"confidence = {confidence!r} is out of range: must be in (0, 1)")
+        raise InputError(f"confidence = {confidence!r} is out of range: must be in (0, 1)")
     if exceed_probability is not None:
         if len(exceed_probability) != 3:
-            raise ValueError(f"exceed_probability must be (p, low, high), got {exceed_probability!r}")
+            raise InputError(f"exceed_probability must be (p, low, high), got {exceed_probability!r}")
     v = np.asarray(values.values, float)
     good = v[np.isfinite(v)]
     n_skipped = int(v.size - good.size)
     if good.size == 0:
-        raise ValueError("every value is NaN: nothing to plot")
+        raise InputError("every value is NaN: nothing to plot")
     unit = _units(values)
     u = f" {unit}" if unit else ""
     level = f"{float(confidence):.0%}" if confidence is not None else ""

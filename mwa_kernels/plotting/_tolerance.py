@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._errors import InputError
+
 KINDS = ("exceedance", "pareto")
 
 
 def _axes(ax):
     if ax is not None:
         if not hasattr(ax, "plot"):
-            raise ValueError(f"ax = {ax!r} is not valid: must be a matplotlib Axes")
+            raise InputError(f"ax = {ax!r} is not valid: must be a matplotlib Axes")
         return ax
     from matplotlib.figure import Figure  # a Figure without pyplot: no backend, no global state
 
@@ -40,18 +42,18 @@ def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int 
     """
     ds = getattr(result, "dataset", None)
     if ds is None or "curve_probability" not in ds:
-        raise ValueError(f"result is a {type(result).__name__}: must be a ToleranceResult (design_tolerance)")
+        raise InputError(f"result is a {type(result).__name__}: must be a ToleranceResult (design_tolerance)")
     if kind not in KINDS:
-        raise ValueError(f"kind = {kind!r} is not valid (valid: {', '.join(KINDS)})")
+        raise InputError(f"kind = {kind!r} is not valid (valid: {', '.join(KINDS)})")
     if not 0 <= direction < ds.sizes["direction"]:
-        raise ValueError(f"direction = {direction} is out of range: must be in [0, {ds.sizes['direction'] - 1}]")
+        raise InputError(f"direction = {direction} is out of range: must be in [0, {ds.sizes['direction'] - 1}]")
     if not 0 <= variable < ds.sizes["variable"]:
-        raise ValueError(f"variable = {variable} is out of range: must be in [0, {ds.sizes['variable'] - 1}]")
+        raise InputError(f"variable = {variable} is out of range: must be in [0, {ds.sizes['variable'] - 1}]")
     ax = _axes(ax)
     names, units = [str(v) for v in ds.variable.values], [str(u) for u in ds.variable_unit.values]
     if kind == "pareto":
         if ds.sizes["variable"] < 2:
-            raise ValueError("kind = 'pareto' needs a design of at least two tolerances")
+            raise InputError("kind = 'pareto' needs a design of at least two tolerances")
         (fx, ux), (fy, uy) = _scale(units[0]), _scale(units[1])
         tol = ds.tolerance.values
         ok = np.isfinite(tol).all(axis=1)

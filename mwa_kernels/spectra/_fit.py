@@ -14,6 +14,7 @@ import xarray as xr
 from scipy.signal import get_window
 from threadpoolctl import threadpool_limits
 
+from .._errors import InputError
 from ._spectrum import _time_step
 
 WEIGHTS = ("hann", "boxcar")
@@ -32,24 +33,24 @@ def _positive(value, name: str) -> float:
         or not isinstance(value, (int, float, np.integer, np.floating))
         or not (np.isfinite(value) and value > 0)
     ):
-        raise ValueError(f"{name} = {value!r} is out of range: must be a finite number > 0")
+        raise InputError(f"{name} = {value!r} is out of range: must be a finite number > 0")
     return float(value)
 
 
 def _lines(line_frequency, n_config: int | None, config_index=None):
     """line_frequency as a float (config, peak) array, the peak names and the coordinates to keep."""
     if not isinstance(line_frequency, xr.DataArray):
-        raise ValueError(
+        raise InputError(
             f"line_frequency is a {type(line_frequency).__name__}: must be an xarray.DataArray (config, peak) in Hz"
         )
     dims = line_frequency.dims
     if "peak" not in dims or not set(dims) <= {"config", "peak"}:
-        raise ValueError(f"line_frequency dims = {dims}: must be ('config', 'peak') or ('peak',)")
+        raise InputError(f"line_frequency dims = {dims}: must be ('config', 'peak') or ('peak',)")
     lf = line_frequency
     if "config" not in dims:  # one catalogue for every configuration
         lf = lf.expand_dims(config=1 if n_config is None else n_config)
     elif n_config is not None and lf.sizes["config"] != n_config:
-        raise ValueError(
+        raise InputError(
             f"line_frequency config = {lf.sizes['config']} does not match the signal's config = "
             f"{n_config} (1 if it has no config dim): must be the same configurations"
         )
@@ -58,11 +59,11 @@ def _lines(line_frequency, n_config: int | None, config_index=None):
         and "config" in lf.indexes
         and not np.array_equal(np.asarray(lf.indexes["config"]), np.asarray(config_index))
     ):
-        raise ValueError("line_frequency and signal have different 'config' coordinate values: must be the same")
+        raise InputError("line_frequency and signal have different 'config' coordinate values: must be the same")
     try:
         hz = np.asarray(lf.transpose("config", "peak").values, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"line_frequency dtype = {lf.dtype} is not numeric: must be frequencies in Hz") from None
+        raise InputError(f"line_frequency dtype = {lf.dtype} is not numeric: must be frequencies in Hz") from None
     names = (
         np.asarray(lf.indexes["peak"]).astype(str)
         if "peak" in lf.indexes
@@ -194,15 +195,15 @@ def fit_lines(
         inputs of the wrong type, dims or values (named in the message).
     """
     if not isinstance(signal, xr.DataArray):
-        raise ValueError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
+        raise InputError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
     if window not in WEIGHTS:
-        raise ValueError(f"window = {window!r} is not supported: must be one of {list(WEIGHTS)}")
+        raise InputError(f"window = {window!r} is not supported: must be one of {list(WEIGHTS)}")
     separation = _positive(separation, "separation")
     if not isinstance(return_residual, (bool, np.bool_)):
-        raise ValueError(f"return_residual = {return_residual!r} is not supported: must be True or False")
+        raise InputError(f"return_residual = {return_residual!r} is not supported: must be True or False")
     dt, n = _time_step(signal, dim)
     if dim in ("config", "peak") or "peak" in signal.dims:
-        raise ValueError(
+        raise InputError(
             f"signal dims = {list(signal.dims)} with dim = {dim!r}: 'config' cannot be the time dim "
             f"and 'peak' is the output's line dim, so neither may be used that way"
         )
@@ -213,7 +214,7 @@ def fit_lines(
     arr = sig.transpose("config", dim, *others)
     x = arr.values
     if np.iscomplexobj(x) or not np.issubdtype(x.dtype, np.number):
-        raise ValueError(f"signal dtype = {x.dtype} is not supported: must be real")
+        raise InputError(f"signal dtype = {x.dtype} is not supported: must be real")
     other_shape = tuple(arr.sizes[d] for d in others)
     n_peak, n_other = hz.shape[1], int(np.prod(other_shape, dtype=np.int64))
     t = np.asarray(arr[dim].values, dtype=float)
@@ -354,7 +355,7 @@ def separating_window(line_frequency: xr.DataArray, *, separation: float = 1.0, 
         or not isinstance(min_hz, (int, float, np.integer, np.floating))
         or not (np.isfinite(min_hz) and min_hz >= 0)
     ):
-        raise ValueError(f"min_hz = {min_hz!r} is out of range: must be a finite number >= 0 Hz")
+        raise InputError(f"min_hz = {min_hz!r} is out of range: must be a finite number >= 0 Hz")
     hz, _, coords = _lines(line_frequency, None)
     out = np.full(hz.shape[0], np.nan)
     for c, row in enumerate(hz):

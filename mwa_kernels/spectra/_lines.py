@@ -14,6 +14,8 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
+
 PEAK_KINDS = ("rotation", "inner", "outer", "spin", "combination", "natural", "extra")
 
 # Lines visible in the paper's nonlinear spectra (docs/model.md section 8, Figs. 15-18); the natural
@@ -44,7 +46,7 @@ def paper_lines(catalogue: xr.Dataset | None = None):
         return list(PAPER_LINES)
     missing = [n for n in PAPER_LINES if n not in catalogue.indexes["peak"]]
     if missing:
-        raise ValueError(
+        raise InputError(
             f"catalogue lacks paper lines {missing}: build it with inner_orders >= 7, "
             f"outer_orders >= 8 and combinations=True"
         )
@@ -55,12 +57,12 @@ def _frequency(value, name: str, allow_nan: bool = False) -> np.ndarray:
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not numeric: must be frequencies in Hz") from None
+        raise InputError(f"{name} = {value!r} is not numeric: must be frequencies in Hz") from None
     bad = ~np.isfinite(a) if not allow_nan else np.isinf(a)
     bad |= a < 0
     if np.any(bad):
         first = a[bad].flat[0]
-        raise ValueError(
+        raise InputError(
             f"{name} = {first} Hz is out of range: must be finite and >= 0"
             + (" (NaN allowed for an absent line)" if allow_nan else "")
         )
@@ -69,7 +71,7 @@ def _frequency(value, name: str, allow_nan: bool = False) -> np.ndarray:
 
 def _order(value, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value <= 1000:
-        raise ValueError(f"{name} = {value!r} is out of range: must be an integer in [0, 1000]")
+        raise InputError(f"{name} = {value!r} is out of range: must be an integer in [0, 1000]")
     return int(value)
 
 
@@ -148,14 +150,14 @@ def line_catalogue(
     try:
         f, fc, fs = (np.atleast_1d(a) for a in np.broadcast_arrays(f, fc, fs))
     except ValueError:
-        raise ValueError(
+        raise InputError(
             f"speed_hz, cage_hz, spin_hz shapes {np.shape(f)}, {np.shape(fc)}, {np.shape(fs)} "
             f"do not broadcast: must be scalars or 1-D over the same configurations"
         ) from None
     if f.ndim != 1:
-        raise ValueError(f"speed_hz shape = {f.shape} is not supported: must be a scalar or 1-D over configs")
+        raise InputError(f"speed_hz shape = {f.shape} is not supported: must be a scalar or 1-D over configs")
     if np.any(fc > f):
-        raise ValueError(f"cage_hz = {fc[fc > f][0]} Hz exceeds speed_hz: must be in [0, speed_hz] (Eq. 47)")
+        raise InputError(f"cage_hz = {fc[fc > f][0]} Hz exceeds speed_hz: must be in [0, speed_hz] (Eq. 47)")
     n_config = f.size
     names, kinds, order_list, values, lattice = [], [], [], [], []
     fo = f - fc  # outer race relative to the cage, the ball-pass rate on the turning race (Eq. 48)
@@ -189,20 +191,20 @@ def line_catalogue(
     if natural_hz is not None:
         nat = _frequency(natural_hz, "natural_hz", allow_nan=True)
         if nat.ndim != 2 or nat.shape[0] not in (1, n_config):
-            raise ValueError(
+            raise InputError(
                 f"natural_hz shape = {nat.shape} is not supported: must be (config, mode) with {n_config} configs"
             )
         for p in range(nat.shape[1]):
             add(f"mode_{p + 1}", "natural", p + 1, value=nat[:, p])
     for name, value in (extra or {}).items():
         if not isinstance(name, str) or not name or name in names:
-            raise ValueError(
+            raise InputError(
                 f"extra line name = {name!r} is not allowed: must be a new non-empty string "
                 f"(not one of the catalogue's names)"
             )
         a = _frequency(value, f"extra[{name!r}]")
         if a.ndim > 1 or a.size not in (1, n_config):
-            raise ValueError(
+            raise InputError(
                 f"extra[{name!r}] shape = {a.shape} is not supported: must be a scalar or 1-D over {n_config} configs"
             )
         add(name, "extra", 0, value=a.reshape(-1))

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from ._spectrum import interpolation_table, window_info
 
 _CHUNK_ELEMENTS = 4_000_000  # gathered floor samples held at once; bounds memory, keeps numpy calls large
@@ -14,22 +15,22 @@ _CHUNK_ELEMENTS = 4_000_000  # gathered floor samples held at once; bounds memor
 
 def _check_inputs(spectrum, lines):
     if not isinstance(spectrum, xr.DataArray):
-        raise ValueError(f"spectrum is a {type(spectrum).__name__}: must be an xarray.DataArray")
+        raise InputError(f"spectrum is a {type(spectrum).__name__}: must be an xarray.DataArray")
     if not isinstance(lines, xr.Dataset) or "line_frequency" not in lines:
-        raise ValueError("lines must be an xarray.Dataset with 'line_frequency' (from line_catalogue)")
+        raise InputError("lines must be an xarray.Dataset with 'line_frequency' (from line_catalogue)")
     if "frequency" not in spectrum.dims or spectrum.sizes["frequency"] < 3:
-        raise ValueError(f"spectrum dims = {dict(spectrum.sizes)}: must have 'frequency' with >= 3 bins")
+        raise InputError(f"spectrum dims = {dict(spectrum.sizes)}: must have 'frequency' with >= 3 bins")
     window = spectrum.attrs.get("window")
     if window is None:
-        raise ValueError("spectrum.attrs['window'] is missing: pass a spectrum from amplitude_spectrum")
+        raise InputError("spectrum.attrs['window'] is missing: pass a spectrum from amplitude_spectrum")
     info = window_info(window)
     n_lines = lines.sizes.get("config", 1)
     if "config" not in spectrum.dims:
         if n_lines != 1:
-            raise ValueError(f"spectrum has no 'config' dim but lines have config = {n_lines}: must match")
+            raise InputError(f"spectrum has no 'config' dim but lines have config = {n_lines}: must match")
         spectrum = spectrum.expand_dims("config")
     if spectrum.sizes["config"] != n_lines:
-        raise ValueError(
+        raise InputError(
             f"spectrum config = {spectrum.sizes['config']} does not match lines config = "
             f"{n_lines}: must be the same configurations"
         )
@@ -38,11 +39,11 @@ def _check_inputs(spectrum, lines):
         and "config" in lines.indexes
         and not np.array_equal(spectrum.indexes["config"], lines.indexes["config"])
     ):
-        raise ValueError("spectrum and lines have different 'config' coordinate values: must be the same")
+        raise InputError("spectrum and lines have different 'config' coordinate values: must be the same")
     freq = np.asarray(spectrum["frequency"].values, dtype=float)
     bin_hz = float(freq[1] - freq[0])
     if not (bin_hz > 0 and np.allclose(np.diff(freq), bin_hz, rtol=1e-9, atol=0)):
-        raise ValueError(f"spectrum frequency spacing = {bin_hz} Hz: must be uniform and increasing")
+        raise InputError(f"spectrum frequency spacing = {bin_hz} Hz: must be uniform and increasing")
     return spectrum, info, freq, bin_hz
 
 
@@ -120,9 +121,9 @@ def identify_peaks(
     if search_bins is None:
         search_bins = max(1.5, 0.5 * resolution_hz / bin_hz)
     if isinstance(floor_bins, bool) or not isinstance(floor_bins, (int, np.integer)) or floor_bins < 3:
-        raise ValueError(f"floor_bins = {floor_bins!r} is out of range: must be an integer >= 3")
+        raise InputError(f"floor_bins = {floor_bins!r} is out of range: must be an integer >= 3")
     if not (np.isfinite(search_bins) and 0.5 <= search_bins <= floor_bins - 1):
-        raise ValueError(
+        raise InputError(
             f"search_bins = {search_bins!r} is out of range: must be in [0.5, floor_bins - 1 = {floor_bins - 1}] bins"
         )
     others = [d for d in spectrum.dims if d not in ("config", "frequency")]

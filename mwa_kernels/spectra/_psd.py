@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 from scipy.signal import get_window, welch
 
+from .._errors import InputError
 from ._spectrum import _time_step
 
 PSD_WINDOWS = ("hann", "hamming", "blackman", "blackmanharris", "flattop", "boxcar")
@@ -58,7 +59,7 @@ def _unit_power(unit: str, power: int, extra: dict[str, int] | None = None) -> s
 
 def _check_window(window) -> None:
     if window not in PSD_WINDOWS:
-        raise ValueError(f"window = {window!r} is not supported: must be one of {list(PSD_WINDOWS)}")
+        raise InputError(f"window = {window!r} is not supported: must be one of {list(PSD_WINDOWS)}")
 
 
 def power_spectral_density(
@@ -112,7 +113,7 @@ def power_spectral_density(
         overlap out of range.
     """
     if not isinstance(x, xr.DataArray):
-        raise ValueError(f"x is a {type(x).__name__}: must be an xarray.DataArray")
+        raise InputError(f"x is a {type(x).__name__}: must be an xarray.DataArray")
     _check_window(window)
     dt, n = _time_step(x, dim)
     if (
@@ -120,7 +121,7 @@ def power_spectral_density(
         or not isinstance(overlap, (int, float, np.integer, np.floating))
         or not (np.isfinite(overlap) and 0.0 <= overlap < 1.0)
     ):
-        raise ValueError(f"overlap = {overlap!r} is out of range: must be a fraction in [0, 1)")
+        raise InputError(f"overlap = {overlap!r} is out of range: must be a fraction in [0, 1)")
     if segment_s is None:
         # a quarter of the record, to the nearest power of two: >= 4 since the record has >= 16 samples
         nperseg = int(2 ** round(np.log2(n / 4)))
@@ -130,16 +131,16 @@ def power_spectral_density(
             or not isinstance(segment_s, (int, float, np.integer, np.floating))
             or not np.isfinite(segment_s)
         ):
-            raise ValueError(f"segment_s = {segment_s!r} is not a finite number of seconds")
+            raise InputError(f"segment_s = {segment_s!r} is not a finite number of seconds")
         nperseg = int(round(float(segment_s) / dt))
         if not MIN_SEGMENT <= nperseg <= n:
-            raise ValueError(
+            raise InputError(
                 f"segment_s = {segment_s!r} s gives {nperseg} samples: must be in [{MIN_SEGMENT}, {n}] "
                 f"samples, i.e. [{MIN_SEGMENT * dt:.6g}, {n * dt:.6g}] s at dt = {dt:.6g} s"
             )
     noverlap = int(round(overlap * nperseg))
     if noverlap >= nperseg:
-        raise ValueError(
+        raise InputError(
             f"overlap = {overlap!r} gives noverlap = {noverlap} of nperseg = {nperseg} samples: "
             f"must leave a step of >= 1 sample (a smaller overlap)"
         )
@@ -147,7 +148,7 @@ def power_spectral_density(
     others = [d for d in x.dims if d != dim]
     values = np.asarray(x.transpose(*others, dim).values)
     if np.iscomplexobj(values) or not np.issubdtype(values.dtype, np.number) or values.dtype == bool:
-        raise ValueError(f"x dtype = {values.dtype} is not supported: must be real")
+        raise InputError(f"x dtype = {values.dtype} is not supported: must be real")
     records = values.astype(float).reshape(-1, n)
     fs = 1.0 / dt
     freq = np.fft.rfftfreq(nperseg, dt)  # what welch returns for a real, one-sided record
@@ -241,20 +242,20 @@ def cumulative_rms(psd: xr.DataArray) -> xr.DataArray:
         not a power_spectral_density output (no uniform ``psd_frequency``).
     """
     if not isinstance(psd, xr.DataArray):
-        raise ValueError(f"psd is a {type(psd).__name__}: must be an xarray.DataArray")
+        raise InputError(f"psd is a {type(psd).__name__}: must be an xarray.DataArray")
     if PSD_DIM not in psd.dims or PSD_DIM not in psd.coords:
-        raise ValueError(
+        raise InputError(
             f"psd dims = {list(psd.dims)} lack {PSD_DIM!r} with a coordinate: pass a power_spectral_density output"
         )
     freq = np.asarray(psd[PSD_DIM].values, dtype=float)
     if freq.size < 2:
-        raise ValueError(f"psd has {freq.size} frequencies: must have >= 2")
+        raise InputError(f"psd has {freq.size} frequencies: must have >= 2")
     step = np.diff(freq)
     bin_hz = float(step[0])
     if not (bin_hz > 0 and np.allclose(step, bin_hz, rtol=1e-9, atol=0)):
-        raise ValueError(f"psd frequency spacing = {bin_hz} Hz: must be uniform and increasing")
+        raise InputError(f"psd frequency spacing = {bin_hz} Hz: must be uniform and increasing")
     if "bin_hz" in psd.attrs and not np.isclose(float(psd.attrs["bin_hz"]), bin_hz, rtol=1e-9):
-        raise ValueError(
+        raise InputError(
             f"psd attrs bin_hz = {psd.attrs['bin_hz']} Hz disagrees with the coordinate spacing "
             f"{bin_hz} Hz: must be the same"
         )

@@ -30,6 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from .._params import Parameters
 
 _INNER = ("inner_radial", "inner_axial")
@@ -138,7 +139,7 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
         a number of Parameters other than the catalogue's configurations.
     """
     if len(params) != lines.sizes.get("config", 1):
-        raise ValueError(
+        raise InputError(
             f"params has {len(params)} configurations, lines has {lines.sizes.get('config', 1)}: "
             f"must be one Parameters per configuration"
         )

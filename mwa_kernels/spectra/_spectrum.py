@@ -14,6 +14,8 @@ import numpy as np
 import xarray as xr
 from scipy.signal import windows as _windows
 
+from .._errors import InputError
+
 MIN_SAMPLES = 16
 _UNIFORM_RTOL = 1e-6  # float round-off of t = k dt stays far below this; a dropped sample does not
 
@@ -59,7 +61,7 @@ def window_info(window: str) -> WindowInfo:
         an unknown window.
     """
     if window not in WINDOWS:
-        raise ValueError(f"window = {window!r} is not supported: must be one of {sorted(WINDOWS)}")
+        raise InputError(f"window = {window!r} is not supported: must be one of {sorted(WINDOWS)}")
     return WINDOWS[window]
 
 
@@ -89,20 +91,20 @@ def _window(window: str, n: int) -> np.ndarray:
 
 def _time_step(signal: xr.DataArray, dim: str) -> tuple[float, int]:
     if dim not in signal.dims:
-        raise ValueError(f"dim = {dim!r} is not a dimension of the signal: must be one of {list(signal.dims)}")
+        raise InputError(f"dim = {dim!r} is not a dimension of the signal: must be one of {list(signal.dims)}")
     n = signal.sizes[dim]
     if n < MIN_SAMPLES:
-        raise ValueError(f"signal length along {dim!r} = {n} samples is too short: must be >= {MIN_SAMPLES}")
+        raise InputError(f"signal length along {dim!r} = {n} samples is too short: must be >= {MIN_SAMPLES}")
     if dim not in signal.coords:
-        raise ValueError(f"dim = {dim!r} has no coordinate: the signal needs sample times in s along it")
+        raise InputError(f"dim = {dim!r} has no coordinate: the signal needs sample times in s along it")
     t = np.asarray(signal[dim].values, dtype=float)
     step = np.diff(t)
     dt = float(np.median(step))
     if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"time step along {dim!r} = {dt} s is out of range: times must increase")
+        raise InputError(f"time step along {dim!r} = {dt} s is out of range: times must increase")
     worst = float(np.max(np.abs(step - dt)))
     if not worst <= _UNIFORM_RTOL * dt:
-        raise ValueError(
+        raise InputError(
             f"time along {dim!r} is not uniformly sampled: step deviates by {worst:.3g} s from "
             f"{dt:.6g} s, must be within {_UNIFORM_RTOL:g} of the step"
         )
@@ -143,16 +145,16 @@ def amplitude_spectrum(signal: xr.DataArray, *, dim: str = "time", window: str =
         or complex values, an unknown window.
     """
     if not isinstance(signal, xr.DataArray):
-        raise ValueError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
+        raise InputError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
     info = window_info(window)
     dt, n = _time_step(signal, dim)
     others = [d for d in signal.dims if d != dim]
     x = np.asarray(signal.transpose(*others, dim).values)
     if np.iscomplexobj(x) or not np.issubdtype(x.dtype, np.number):
-        raise ValueError(f"signal dtype = {x.dtype} is not supported: must be real")
+        raise InputError(f"signal dtype = {x.dtype} is not supported: must be real")
     x = x.astype(float)
     if not np.all(np.isfinite(x)):
-        raise ValueError(f"signal has {int(np.sum(~np.isfinite(x)))} non-finite values: must be all finite")
+        raise InputError(f"signal has {int(np.sum(~np.isfinite(x)))} non-finite values: must be all finite")
     w = _window(window, n)
     # the window-weighted mean, not the plain one: a tone over a non-integer number of periods biases the
     # plain mean by ~A / (2 pi cycles), which would reappear at DC and in the low bins; the weighted mean
@@ -200,9 +202,9 @@ def waterfall(spectrum: xr.DataArray, by: str = "speed_rpm") -> xr.DataArray:
         no ``config`` dimension, or ``by`` not a 1-D coordinate along it.
     """
     if "config" not in spectrum.dims:
-        raise ValueError(f"spectrum dims = {list(spectrum.dims)} lack 'config': nothing to order by {by!r}")
+        raise InputError(f"spectrum dims = {list(spectrum.dims)} lack 'config': nothing to order by {by!r}")
     if by not in spectrum.coords:
-        raise ValueError(f"by = {by!r} is not a coordinate of the spectrum: must be one of {list(spectrum.coords)}")
+        raise InputError(f"by = {by!r} is not a coordinate of the spectrum: must be one of {list(spectrum.coords)}")
     if spectrum[by].dims != ("config",):
-        raise ValueError(f"by = {by!r} has dims {spectrum[by].dims}: must be a 1-D coordinate along ('config',)")
+        raise InputError(f"by = {by!r} has dims {spectrum[by].dims}: must be a 1-D coordinate along ('config',)")
     return spectrum.swap_dims({"config": by}).sortby(by)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._errors import InputError
 from .._params import Parameters
 from .._runtime import ensure_runtime
 from ..bearing import rpm_to_rad_s, solve_load_distribution
@@ -75,7 +76,7 @@ class SteadyState:
         """Position of harmonic (a, b) in the K axis (ValueError when it is not kept)."""
         h = self.harmonics
         if abs(a) > h or abs(b) > h:
-            raise ValueError(f"harmonic ({a}, {b}) is not kept: |a|, |b| must be <= harmonics = {h}")
+            raise InputError(f"harmonic ({a}, {b}) is not kept: |a|, |b| must be <= harmonics = {h}")
         return (a + h) * (2 * h + 1) + (b + h)
 
 
@@ -89,7 +90,7 @@ def _check(name, value, low, kind=int):
         or value < low
         or (kind is int and float(value) != int(value))
     ):
-        raise ValueError(
+        raise InputError(
             f"{name} = {value!r} is out of range: must be {'an integer' if kind is int else 'a number'} >= {low}"
         )
     return kind(value)
@@ -137,9 +138,9 @@ def harmonic_balance(
     """
     plist = [params] if isinstance(params, Parameters) else list(params)
     if jacobian not in ("krylov", "mean"):
-        raise ValueError(f"jacobian = {jacobian!r} is not valid: must be 'krylov' or 'mean'")
+        raise InputError(f"jacobian = {jacobian!r} is not valid: must be 'krylov' or 'mean'")
     if not plist:
-        raise ValueError("params is empty: must be one or more Parameters")
+        raise InputError("params is empty: must be one or more Parameters")
     speeds = np.broadcast_to(
         np.asarray([p.operation.speed_rpm for p in plist] if speed_rpm is None else speed_rpm, float), (len(plist),)
     ).copy()

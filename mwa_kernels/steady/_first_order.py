@@ -29,7 +29,7 @@ from ..system import SystemModel
 from ..system._model import FLYWHEEL, SPINDLE
 from ._torus import TorusBearings
 
-RACE_SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial")
+RACE_SURFACES = tuple(s for s in Waviness.SURFACES if s != "ball")
 #: Amplitude of the central difference [m]: the blocked force's cubic term is (A / delta)^2 ~ 1e-6 of
 #: its linear one at a contact deflection delta ~ 1 um, the kernels' round-off ~1e-12 of the preload.
 DIFFERENCE_AMPLITUDE = 1e-9

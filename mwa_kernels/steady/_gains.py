@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from .._params import Parameters
 from ..system import CHANNEL_UNITS, CHANNELS
 from ._first_order import RACE_SURFACES, gain_grid, harmonic_responses
@@ -76,21 +77,21 @@ def first_order_gains(
     """
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise ValueError(f"speeds_rpm = {speeds_rpm!r} is out of range: must be finite speeds > 0 rpm")
+        raise InputError(f"speeds_rpm = {speeds_rpm!r} is out of range: must be finite speeds > 0 rpm")
     surfaces = tuple(surfaces)
     for s in surfaces:
         if s not in RACE_SURFACES:
-            raise ValueError(
+            raise InputError(
                 f"surface = {s!r} is not valid: must be one of {', '.join(RACE_SURFACES)} "
                 f"(ball waviness needs a third torus angle, not supported)"
             )
     orders = np.array(list(orders), int)
     if orders.size == 0 or orders.min() < 1:
-        raise ValueError(f"orders = {orders.tolist()} is out of range: must be integers >= 1")
+        raise InputError(f"orders = {orders.tolist()} is out of range: must be integers >= 1")
     channels = list(CHANNELS) if channels is None else list(channels)
     bad = [c for c in channels if c not in CHANNELS]
     if bad:
-        raise ValueError(f"channels {bad} are not valid: must be among {', '.join(CHANNELS)}")
+        raise InputError(f"channels {bad} are not valid: must be among {', '.join(CHANNELS)}")
     pick = [CHANNELS.index(c) for c in channels]
     catalogue = _catalogue(params, float(speeds[0]))
     lattice = np.stack([catalogue[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1).astype(int)
@@ -175,12 +176,12 @@ def first_order_lines(gains: xr.Dataset, amplitudes, phases) -> xr.DataArray:
         x = np.asarray(x, float)
         want = (gains.sizes["surface"], gains.sizes["order"])
         if x.ndim != 3 or x.shape[1:] != want or not np.all(np.isfinite(x)):
-            raise ValueError(f"{name} shape = {x.shape} is not valid: must be finite (wheel, {want[0]}, {want[1]})")
+            raise InputError(f"{name} shape = {x.shape} is not valid: must be finite (wheel, {want[0]}, {want[1]})")
         return x
 
     amp, ph = arr(amplitudes, "amplitudes"), arr(phases, "phases")
     if amp.shape != ph.shape:
-        raise ValueError(f"amplitudes {amp.shape} and phases {ph.shape} must have the same shape")
+        raise InputError(f"amplitudes {amp.shape} and phases {ph.shape} must have the same shape")
     g = gains.gain_real.values + 1j * gains.gain_imag.values  # (v, s, o, k, c)
     s = np.nan_to_num(gains.phase_sign.values)[..., None]
     n_w, (n_v, n_s, n_o, n_k, n_c) = amp.shape[0], g.shape

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .._errors import InputError
 from .._params import Parameters
 from ..spectra._sources import _lines_of, _patterns
 
@@ -113,7 +114,7 @@ def harmonic_indices(harmonics: int, grid: int) -> tuple[np.ndarray, np.ndarray]
         H < 0 or 2 H >= N.
     """
     if not 0 <= 2 * harmonics < grid:
-        raise ValueError(
+        raise InputError(
             f"harmonics = {harmonics} is out of range for grid = {grid}: must have 2 H < N "
             f"(grid >= {2 * harmonics + 1})"
         )

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._errors import InputError
 from .._params import Harmonic, Parameters
 from ._spec import Distribution, Input, StudySpec
 
@@ -110,7 +111,7 @@ def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple
                 template = current[0] if current else None
                 amplitude = fields.get("amplitude", template.amplitude if template else None)
                 if amplitude is None:
-                    raise ValueError(
+                    raise InputError(
                         f"waviness.{surface}.order is varied but the base surface has no harmonic "
                         f"and no waviness.{surface}.amplitude input gives its amplitude"
                     )
@@ -123,7 +124,7 @@ def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple
             try:  # a Harmonic's own message names only its field: add the surface
                 changes[surface] = tuple(Harmonic(o, float(a), float(f)) for o, a, f in harmonics)
             except ValueError as exc:
-                raise ValueError(f"waviness.{surface}.{exc}") from None
+                raise InputError(f"waviness.{surface}.{exc}") from None
         params = params.replace(waviness=dataclasses.replace(params.waviness, **changes))
     return params
 
@@ -240,7 +241,7 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     units = {i.name: _unit(base, i.path) for i in inputs}
     design = Design(params, table, units, harmonics, ball_phases, attrs, invalid, ball_sizes)
     if invalid and not skip_invalid:
-        raise ValueError(invalid_report(design, nothing_ran=True))
+        raise InputError(invalid_report(design, nothing_ran=True))
     return design
 
 
@@ -265,7 +266,7 @@ def _with_drawn(
             try:
                 surface.append(Harmonic(int(o), float(a), float(f)))
             except ValueError as exc:
-                raise ValueError(f"{key} ({name} order {int(o)}): drawn {exc}") from None
+                raise InputError(f"{key} ({name} order {int(o)}): drawn {exc}") from None
         changes[name] = tuple(surface)
     if ball_phases is not None:
         changes["ball_phase_offsets"] = tuple(float(x) for x in ball_phases[c, : p.bearing.n_balls])
@@ -275,13 +276,13 @@ def _with_drawn(
                 {"bearing": {"ball_diameter_deviations": tuple(float(x) for x in ball_sizes[c, : p.bearing.n_balls])}}
             )
         except ValueError as exc:
-            raise ValueError(f"design.ball_size: drawn {exc}") from None
+            raise InputError(f"design.ball_size: drawn {exc}") from None
     if not changes:
         return p
     try:  # drawn surfaces replace the base's, measured ones included
         return p.replace(waviness=p.waviness.with_surfaces(**changes))
     except ValueError as exc:
-        raise ValueError(f"design.{'ball_phases' if ball_phases is not None else 'waviness'}: drawn {exc}") from None
+        raise InputError(f"design.{'ball_phases' if ball_phases is not None else 'waviness'}: drawn {exc}") from None
 
 
 def invalid_report(design: Design, *, nothing_ran: bool = False, most: int = 20) -> str:

@@ -9,6 +9,8 @@ import re
 from collections.abc import Iterable, Iterator
 from typing import Any, Callable
 
+from .._errors import InputError
+
 Task = tuple[int, tuple[Any, ...]]  # (chunk index, arguments of the chunk function)
 
 # a dask.distributed address: [protocol://]host:port, the host a name, an IPv4 or a bracketed IPv6 address
@@ -20,13 +22,13 @@ def check_executor(workers: int | None, scheduler: str | None) -> None:
     executor: at most one of them, a worker count >= 1, a scheduler address ``[tcp://]HOST:PORT``.
     Cheap, and called before anything is created, so a typo leaves nothing behind."""
     if workers is not None and scheduler is not None:
-        raise ValueError("--workers and --scheduler exclude each other: a local cluster or an existing one")
+        raise InputError("--workers and --scheduler exclude each other: a local cluster or an existing one")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"--workers {workers!r} is out of range: must be an integer >= 1")
+        raise InputError(f"--workers {workers!r} is out of range: must be an integer >= 1")
     if scheduler is not None:
         match = _ADDRESS.fullmatch(scheduler) if isinstance(scheduler, str) else None
         if match is None or not 1 <= int(match.group(1)) <= 65535:
-            raise ValueError(
+            raise InputError(
                 f"--scheduler {scheduler!r} is not a scheduler address: use tcp://HOST:PORT "
                 "(as the dask scheduler prints it)"
             )
@@ -80,13 +82,13 @@ def run_dask(
     from distributed.scheduler import KilledWorker
 
     if (workers is None) == (scheduler is None):
-        raise ValueError("run_dask needs exactly one of workers or scheduler")
+        raise InputError("run_dask needs exactly one of workers or scheduler")
     check_executor(workers, scheduler)
     no_worker_timeout = NO_WORKER_TIMEOUT if no_worker_timeout is None else no_worker_timeout
     scheduler_timeout = SCHEDULER_TIMEOUT if scheduler_timeout is None else scheduler_timeout
     for name, value in (("no_worker_timeout", no_worker_timeout), ("scheduler_timeout", scheduler_timeout)):
         if not (isinstance(value, (int, float)) and value > 0):
-            raise ValueError(f"{name} = {value!r} is out of range: must be > 0 s")
+            raise InputError(f"{name} = {value!r} is out of range: must be > 0 s")
     where = f"--scheduler {scheduler}" if scheduler else f"--workers {workers}"
     # the run's own progress line and messages say enough; distributed's reconnect errors (logged by its
     # client's thread, also after the run) are ours to word
@@ -108,7 +110,7 @@ def run_dask(
             try:
                 client = Client(scheduler, timeout=scheduler_timeout)
             except (OSError, TimeoutError) as exc:  # no scheduler there: one line, not distributed's traceback
-                raise ValueError(
+                raise InputError(
                     f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?"
                 ) from None
     except BaseException:

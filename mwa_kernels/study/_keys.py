@@ -14,6 +14,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .._errors import InputError
+from .._params import Waviness
+
 
 class _Required:
     """Marker: the key has no default and must be given."""
@@ -35,7 +38,7 @@ DERIVED = _Derived()
 ANALYSES = ("response", "campbell", "lines")
 DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris", "list")
 DISTRIBUTION_KINDS = ("uniform", "normal", "lognormal", "choice", "integers")
-SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
+SURFACES = Waviness.SURFACES
 WAVINESS_FIELDS = ("amplitude", "order", "phase")
 #: simulation.window = "separate": the window that separates the study's lines, at most this long [s]
 MAX_SEPARATING_WINDOW = 20.0
@@ -957,7 +960,7 @@ TABLES: dict[str, str] = {
 def keys_of(table: str) -> tuple[StudyKey, ...]:
     """The keys of ``table`` (a TABLES name), in order."""
     if table not in TABLES:
-        raise ValueError(f"table = {table!r} is not a study table: must be one of {list(TABLES)}")
+        raise InputError(f"table = {table!r} is not a study table: must be one of {list(TABLES)}")
     return tuple(k for k in KEYS if k.table == table)
 
 

@@ -90,7 +90,7 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     out["rms"] = np.sqrt(two_sided.sum("peak")).where(xr.DataArray(ok, dims="config", coords={"config": out.config}))
     out["rms"].attrs = {"long_name": "RMS of the catalogue lines (steady state, mean removed)", "units": "N, N m"}
     out["line_possible"] = lines["line_possible"].assign_coords(config=out.config)
-    out["status"] = ("config", status.astype(np.int32), {"long_name": "0 ok; otherwise the reason (status_message)"})
+    out["status"] = ("config", status.astype(np.int32), L.status_attrs())
     out["status_message"] = ("config", np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object))
     out["ball_failures"] = ("config", (status == L.STATUS_BALL_FAILED).astype(np.int64))
     out["balls_lost_contact"] = ("config", np.asarray(extra.get("balls_lost_contact", np.zeros(len(params))), np.int64))

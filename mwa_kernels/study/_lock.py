@@ -8,6 +8,8 @@ import os
 import socket
 from pathlib import Path
 
+from .._errors import InputError
+
 
 def _alive(pid: int) -> bool:
     """Whether process ``pid`` of this host still runs (this process counts as running)."""
@@ -62,7 +64,7 @@ class OutputLock:
                 os.fsync(fh.fileno())
             self.held = True
             return self
-        raise ValueError(f"{self.path}: other runs keep taking this lock; one run per output at a time")
+        raise InputError(f"{self.path}: other runs keep taking this lock; one run per output at a time")
 
     def _take_over_if_stale(self) -> None:
         try:
@@ -73,17 +75,17 @@ class OutputLock:
             owner = json.loads(text)
             pid, host = int(owner["pid"]), str(owner["host"])
         except (ValueError, TypeError, KeyError):
-            raise ValueError(
+            raise InputError(
                 f"{self.path} names no owner (a run killed as it started?): if no run is writing "
                 f"{self.output}, delete {self.path}"
             ) from None
         if host != socket.gethostname():
-            raise ValueError(
+            raise InputError(
                 f"{self.path}: {self.output} is being written by process {pid} on {host}: wait for "
                 f"that run, or delete {self.path} if it is gone"
             )
         if _alive(pid):
-            raise ValueError(
+            raise InputError(
                 f"{self.path}: {self.output} is being written by process {pid} (one run per output "
                 f"at a time): wait for it to finish, or stop it (if {pid} is no mwa run, delete the lock)"
             )

@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
+from .._errors import InputError
 from .._params import Parameters
 from ..kernels import _layout as L
 from ._design import Design, build_design
@@ -172,7 +173,7 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     if spec.analysis in ("response", "lines"):
         design.invalid.update(screen(design, block=max(spec.chunk_size, 256), waviness=spec.simulation["waviness"]))
     if design.invalid and not skip_invalid:
-        raise ValueError(invalid_report(design, nothing_ran=True))
+        raise InputError(invalid_report(design, nothing_ran=True))
     design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed))
     return design
 
@@ -398,7 +399,7 @@ def run_study_to_file(
     )
     output = Path(output)
     if spec.analysis in ("response", "lines") and len(design.invalid) == len(design.params):
-        raise ValueError(f"{spec.name}: every configuration is invalid, nothing to run")
+        raise InputError(f"{spec.name}: every configuration is invalid, nothing to run")
     members = chunk_members(spec, design) if spec.analysis in ("response", "lines") else []
     with OutputLock(output) as lock:
         for note in lock.notes:

@@ -5,6 +5,7 @@ valid configurations in blocks, its findings reported like an invalid input."""
 
 from __future__ import annotations
 
+from .._errors import InputError
 from ..dynamics._screen import SCREEN_INSTANTS, physical_screen
 from ._design import Design
 
@@ -16,7 +17,7 @@ def screen(design: Design, *, block: int = 512, waviness: bool = True) -> dict[i
     (``physical_screen``; ``waviness``: the study runs with its waviness), in blocks of ``block``
     configurations so that memory stays bounded for any study size."""
     if block < 1:
-        raise ValueError(f"block = {block!r} is out of range: must be >= 1")
+        raise InputError(f"block = {block!r} is out of range: must be >= 1")
     index = [c for c in range(len(design.params)) if c not in design.invalid]
     found: dict[int, str] = {}
     for first in range(0, len(index), block):

@@ -17,6 +17,8 @@ import numpy as np
 import xarray as xr
 from scipy import stats
 
+from .._errors import InputError
+
 __all__ = ["sensitivity_map", "rank_correlations", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
 
 _OUT = "peak_amplitude"
@@ -32,7 +34,7 @@ def _names(kind, given, valid):
     given = [given] if isinstance(given, str) else list(given)
     for g in given or [None]:
         if g not in valid:
-            raise ValueError(f"unknown {kind} {g!r}; valid {kind}s: {valid}")
+            raise InputError(f"unknown {kind} {g!r}; valid {kind}s: {valid}")
     return given
 
 
@@ -42,25 +44,25 @@ def _check_study(ds, designs=None, **levels):
         raise TypeError(f"expected an xarray.Dataset, got {type(ds).__name__}")
     for var, dims in ((_OUT, {"config", "peak", "channel"}), ("status", {"config"})):
         if var not in ds.data_vars or set(ds[var].dims) != dims:
-            raise ValueError(
+            raise InputError(
                 f"a study needs variable {var!r} with dims {sorted(dims)}; data "
                 f"variables: { {k: ds[k].dims for k in ds.data_vars} }"
             )
     if ds.sizes["config"] < 1:
-        raise ValueError("the study has no configurations (config dimension of size 0)")
+        raise InputError("the study has no configurations (config dimension of size 0)")
     for name, level in levels.items():
         _check_level(name, level)
     if designs is None:
         return None
     design = ds.attrs.get("design")
     if design not in designs:
-        raise ValueError(f"attrs['design']={design!r} is not valid here; valid designs: {list(designs)}")
+        raise InputError(f"attrs['design']={design!r} is not valid here; valid designs: {list(designs)}")
     return design
 
 
 def _check_level(name, value):
     if not 0 < value < 1:
-        raise ValueError(f"{name}={value!r}; must lie strictly between 0 and 1")
+        raise InputError(f"{name}={value!r}; must lie strictly between 0 and 1")
 
 
 def _inputs(ds, numeric=False):
@@ -128,9 +130,9 @@ def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str 
     inputs = _inputs(ds)
     _names("input", [x, y], inputs)
     if x == y:
-        raise ValueError(f"x and y must be different inputs; both are {x!r}")
+        raise InputError(f"x and y must be different inputs; both are {x!r}")
     if reduce not in (None, "mean", "max"):
-        raise ValueError(f"reduce={reduce!r}; valid: None, 'mean', 'max'")
+        raise InputError(f"reduce={reduce!r}; valid: None, 'mean', 'max'")
     v, bad = _output(ds, peak, channel)
     xs, ix = np.unique(ds[x].values, return_inverse=True)
     ys, iy = np.unique(ds[y].values, return_inverse=True)
@@ -139,7 +141,7 @@ def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str 
         # Name the inputs that vary within an (x, y) cell; derived coordinates (e.g. speed_rpm
         # from an input 'speed') are constant there and need no reduction.
         others = [k for k in inputs if k not in (x, y) and _spread_in_cells(ds[k].values, cell, size)]
-        raise ValueError(
+        raise InputError(
             f"(x={x!r}, y={y!r}) pairs repeat (up to {np.bincount(cell).max()} times); "
             f"other varied inputs: {others}; select a slice or pass reduce='mean'/'max'"
         )
@@ -204,7 +206,7 @@ def rank_correlations(
     if inputs is None:
         inputs = [k for k in numeric if np.unique(ds[k].values).size > 1]
         if not inputs:
-            raise ValueError(f"no numeric input coordinate varies along config; inputs: {_inputs(ds)}")
+            raise InputError(f"no numeric input coordinate varies along config; inputs: {_inputs(ds)}")
     else:
         inputs = _names("numeric input", inputs, numeric)
     peaks = _names("peak", peaks, ds["peak"].values)
@@ -218,7 +220,7 @@ def rank_correlations(
         g = ~bad
         n_used[a, b], n_excl[a, b] = g.sum(), bad.sum()
         if g.sum() < _MIN_CORR:
-            raise ValueError(
+            raise InputError(
                 f"peak {pk!r}, channel {ch!r}: only {g.sum()} usable configurations "
                 f"({bad.sum()} excluded); rank correlations need >= {_MIN_CORR}"
             )
@@ -258,13 +260,13 @@ def rank_correlations(
 def _problem(ds):
     raw = ds.attrs.get("salib_problem")
     if raw is None:
-        raise ValueError(
+        raise InputError(
             f"dataset attrs lack 'salib_problem' (JSON SALib problem), needed for design={ds.attrs['design']!r}"
         )
     try:
         prob = json.loads(raw) if isinstance(raw, str) else dict(raw)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"attrs['salib_problem'] is not a JSON problem dict: {err}") from None
+        raise InputError(f"attrs['salib_problem'] is not a JSON problem dict: {err}") from None
     names, bounds = prob.get("names"), prob.get("bounds")
     if (
         not isinstance(names, list)
@@ -273,20 +275,20 @@ def _problem(ds):
         or len(bounds) != len(names)
         or prob.get("num_vars", len(names)) != len(names)
     ):
-        raise ValueError(f"salib_problem={prob!r} needs consistent 'num_vars', 'names', 'bounds'")
+        raise InputError(f"salib_problem={prob!r} needs consistent 'num_vars', 'names', 'bounds'")
     # SALib's morris.sample writes groups = names into the problem it is given: that is ungrouped.
     if prob.get("groups") is not None and list(prob["groups"]) != names:
-        raise ValueError(f"salib_problem groups={prob['groups']!r}; grouped designs are not supported")
+        raise InputError(f"salib_problem groups={prob['groups']!r}; grouped designs are not supported")
     _names("salib_problem input", names, _inputs(ds, numeric=True))
     return {"num_vars": len(names), "names": names, "bounds": [[float(b) for b in bd] for bd in bounds]}
 
 
 def _attr_int(ds, key, lowest):
     if key not in ds.attrs:
-        raise ValueError(f"dataset attrs lack {key!r}, needed for design={ds.attrs['design']!r}")
+        raise InputError(f"dataset attrs lack {key!r}, needed for design={ds.attrs['design']!r}")
     val = ds.attrs[key]
     if not float(val).is_integer() or int(val) < lowest:
-        raise ValueError(f"attrs[{key!r}]={val!r}; must be an integer >= {lowest}")
+        raise InputError(f"attrs[{key!r}]={val!r}; must be an integer >= {lowest}")
     return int(val)
 
 
@@ -300,11 +302,11 @@ def _check_order(X, design, D, block):
         A, B, col = R[:, 0], R[:, -1], np.arange(D)
         swaps = [(1 + j, A, B, j) for j in col] + [(1 + D + j, B, A, j) for j in col if block > D + 2]
         if any(np.any(np.abs(np.where(col == j, donor, base) - R[:, row]) > tol) for row, base, donor, j in swaps):
-            raise ValueError(
+            raise InputError(
                 "configs are not in SALib.sample.sobol.sample order; was the dataset sorted, filtered or concatenated?"
             )
     elif np.any((np.abs(np.diff(R, axis=1)) > tol).sum(-1) > 1):
-        raise ValueError(
+        raise InputError(
             "configs are not in SALib.sample.morris.sample order (a trajectory step "
             "changes more than one input); was the dataset sorted or filtered?"
         )
@@ -363,9 +365,9 @@ def sobol_indices(
 
     design = _check_study(ds, ("sobol", "morris"), conf_level=conf_level)
     if fill not in (None, "mean"):
-        raise ValueError(f"fill={fill!r}; valid: None, 'mean'")
+        raise InputError(f"fill={fill!r}; valid: None, 'mean'")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 1:
-        raise ValueError(f"seed={seed!r}; must be a positive integer")
+        raise InputError(f"seed={seed!r}; must be a positive integer")
     problem = _problem(ds)
     D = problem["num_vars"]
     X = np.column_stack([ds[k].values.astype(np.float64) for k in problem["names"]])
@@ -377,7 +379,7 @@ def sobol_indices(
         levels = _attr_int(ds, "morris_levels", 2)
         block, keys = D + 1, ("mu", "mu_star", "mu_star_conf", "sigma")
     if X.shape[0] % block or X.shape[0] // block < _MIN_BASE:
-        raise ValueError(
+        raise InputError(
             f"{X.shape[0]} configurations; a {design} design with {D} inputs needs a "
             f"multiple of {block}, at least {_MIN_BASE * block}"
         )
@@ -390,7 +392,7 @@ def sobol_indices(
         v, bad = _output(ds, pk, ch)
         if bad.any():
             if fill is None or bad.all():
-                raise ValueError(
+                raise InputError(
                     f"peak {pk!r}, channel {ch!r}: {bad.sum()} of {bad.size} configurations "
                     f"failed; a {design} design cannot drop runs. Re-run the failed configs, use "
                     "rank_correlations(), or pass fill='mean' (biased indices)"
@@ -479,11 +481,11 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None, co
     x = np.sort(v[np.isfinite(v)])
     n = x.size
     if n < 1:
-        raise ValueError(f"no finite values among the {v.size} given")
+        raise InputError(f"no finite values among the {v.size} given")
     _check_level("confidence", confidence)
     pct = np.atleast_1d(np.asarray(percentiles, dtype=float))
     if pct.ndim != 1 or np.any((pct <= 0) | (pct >= 100)):
-        raise ValueError(f"percentiles={percentiles!r}; each must lie strictly between 0 and 100")
+        raise InputError(f"percentiles={percentiles!r}; each must lie strictly between 0 and 100")
     alpha, k = 1 - confidence, np.arange(n + 1)
     lower, upper, cover = (np.full(pct.size, np.nan) for _ in range(3))
     notes = []
@@ -503,7 +505,7 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None, co
     exceed = None
     if limit is not None:
         if not np.isfinite(limit):
-            raise ValueError(f"limit={limit!r}; must be a finite number")
+            raise InputError(f"limit={limit!r}; must be a finite number")
         cnt = int((x > limit).sum())
         p, z2 = cnt / n, stats.norm.ppf(1 - alpha / 2) ** 2
         centre, half = (
@@ -572,7 +574,7 @@ def tolerance_summary(
     _check_study(ds, ("random",), confidence=confidence)
     v, bad = _output(ds, peak, channel)
     if bad.all():
-        raise ValueError(f"peak {peak!r}, channel {channel!r}: all {bad.size} configurations failed")
+        raise InputError(f"peak {peak!r}, channel {channel!r}: all {bad.size} configurations failed")
     st = tolerance_statistics(v[~bad], percentiles=percentiles, limit=limit, confidence=confidence)
     units, pc, lbl = _units(ds, channel), ("percentile",), f"{peak} peak amplitude, {channel}"
     ci = f"{confidence:.0%} CI"

@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from .._errors import InputError
 from .._params import MAX_WAVINESS_ORDER, Parameters, Waviness
 from ..dynamics._settings import check_time_settings
 from ..linear._linearize import MAX_SPEEDS
@@ -34,8 +35,8 @@ DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
 _OPTIONAL = {"normal": ("low", "high")}
 
 
-def _fail(path: str, message: str) -> ValueError:
-    return ValueError(f"{path}: {message}")
+def _fail(path: str, message: str) -> InputError:
+    return InputError(f"{path}: {message}")
 
 
 def _keys(path: str, table: Any, allowed: tuple[str, ...], required: tuple[str, ...] = ()) -> Mapping[str, Any]:
@@ -225,14 +226,14 @@ class StudySpec:
             changes["chunk_size"] = _number("--chunk-size", chunk_size, low=1, integer=True)
         if n is not None:
             if self.design not in ("random", "sobol", "morris"):
-                raise ValueError(
+                raise InputError(
                     f"--n {n}: only random, sobol and morris designs take a sample size "
                     f"(this study's design is {self.design!r})"
                 )
             changes["n"] = _number("--n", n, low=1, integer=True)
             size = design_size(self.design, self.inputs, changes["n"], self.second_order, self.configs)
             if size > MAX_CONFIGS:
-                raise ValueError(
+                raise InputError(
                     f"--n {n}: the {self.design} design would have {size} configurations, more than "
                     f"the limit of {MAX_CONFIGS} (MAX_CONFIGS); split the study"
                 )
@@ -404,13 +405,13 @@ def parse_study(text: str, source: str = "study") -> StudySpec:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{source}: not valid TOML: {exc}") from None
+        raise InputError(f"{source}: not valid TOML: {exc}") from None
     except RecursionError:  # tomllib recurses once per nesting level of arrays and inline tables
-        raise ValueError(f"{source}: not valid TOML: nested too deeply (arrays or inline tables)") from None
+        raise InputError(f"{source}: not valid TOML: nested too deeply (arrays or inline tables)") from None
     try:
         return _with_variation(_parse(data, text), data)
     except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
+        raise InputError(f"{source}: {exc}") from None
 
 
 def load_study(path: str) -> StudySpec:

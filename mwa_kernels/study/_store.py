@@ -19,6 +19,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from .._errors import InputError
 from ..io import append_dataset, atomic_output, write_dataset
 
 _FORMAT = 2
@@ -119,7 +120,7 @@ def check_finished(output: Path, attrs: dict) -> None:
         with netCDF4.Dataset(output) as nc:
             theirs = {key: nc.getncattr(key) for key in (FINGERPRINT, FINGERPRINT_ITEMS) if key in nc.ncattrs()}
     except OSError as exc:
-        raise ValueError(
+        raise InputError(
             f"-o {output}: --resume found a file that cannot be read ({exc}): delete it to run this study"
         ) from None
     if theirs.get(FINGERPRINT) == attrs[FINGERPRINT]:
@@ -129,7 +130,7 @@ def check_finished(output: Path, attrs: dict) -> None:
         if FINGERPRINT in theirs
         else "it has no study fingerprint: another program's or an older mwa's"
     )
-    raise ValueError(
+    raise InputError(
         f"-o {output}: --resume found the finished result of another study or settings ({what}): "
         "choose another -o, or delete the file to run this study"
     )
@@ -168,7 +169,7 @@ class PartStore:
                     "continue it, or delete the folder to start again"
                 )
             if not self.folder.is_dir():
-                raise ValueError(f"{self.folder} is not a folder: delete it to run this study")
+                raise InputError(f"{self.folder} is not a folder: delete it to run this study")
             self._resume()
 
     def _read_manifest(self) -> tuple[dict[int, dict[str, str]], str | None]:
@@ -182,7 +183,7 @@ class PartStore:
         if not isinstance(data, dict) or not isinstance(data.get("fingerprint"), str):
             return {}, "is malformed"
         if data["fingerprint"] != self.fingerprint:
-            raise ValueError(
+            raise InputError(
                 f"{self.folder} belongs to another study or settings ({_differences(self.items, data.get('items'))}): "
                 f"--resume needs the same study file, settings and software, or delete {self.folder} "
                 "to start again"
@@ -208,7 +209,7 @@ class PartStore:
             if reason is None:
                 self.parts[k] = {"file": path.name, "sha256": recorded.get(k, {}).get("sha256") or _file_sha256(path)}
             elif foreign and problem:  # no manifest to say whose folder this is, and the parts say another's
-                raise ValueError(
+                raise InputError(
                     f"{self.manifest_path} {problem} and {path} belongs to another study or settings: "
                     f"delete {self.folder} to start again"
                 )
@@ -287,7 +288,7 @@ class PartStore:
                     with xr.open_dataset(path, engine="netcdf4") as part:
                         piece = part.load()
                 except OSError as exc:  # damaged since it was verified: the next --resume recomputes it
-                    raise ValueError(
+                    raise InputError(
                         f"{path} cannot be read ({exc}): run again with --resume to recompute it"
                     ) from None
                 piece.attrs.pop(_PART_ATTR, None)

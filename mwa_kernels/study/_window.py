@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from .._errors import InputError
 from ._design import Design
 from ._keys import MAX_SEPARATING_WINDOW
 from ._spec import StudySpec
@@ -87,7 +88,7 @@ def resolve_window(spec: StudySpec, design: Design) -> tuple[StudySpec, list[str
         if not math.isfinite(window):
             window = sim["t_end"] - settle if sim["t_end"] > settle else 1.0
         if window > MAX_SEPARATING_WINDOW:
-            raise ValueError(
+            raise InputError(
                 f"simulation.window = 'separate': configuration {config} needs a {window:.3g} s window "
                 f"to separate its lines, more than {MAX_SEPARATING_WINDOW:g} s: give a fixed "
                 f"simulation.window, lower spectrum.max_frequency or leave out low speeds"

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._errors import InputError
 from .._params import Parameters
 
 DOF_NAMES = (
@@ -78,7 +79,7 @@ def bearing_transforms(lower_offset: float, upper_offset: float, formulation: st
         lower[3, 1], lower[4, 0] = -1.0 / l1, 1.0 / l1
         upper[3, 1], upper[4, 0] = 1.0 / l2, 1.0 / l2
     elif formulation != "consistent":
-        raise ValueError(f"formulation = {formulation!r} is invalid: must be 'consistent' or 'paper'")
+        raise InputError(f"formulation = {formulation!r} is invalid: must be 'consistent' or 'paper'")
     return lower, upper
 
 
@@ -177,7 +178,7 @@ class SystemModel:
         w = params.wheel
         g = params.operation.gravity if gravity is None else float(gravity)
         if not (np.isfinite(g) and g >= 0):
-            raise ValueError(f"gravity = {g} m/s^2 is out of range: must be finite and >= 0")
+            raise InputError(f"gravity = {g} m/s^2 is out of range: must be finite and >= 0")
         formulation = formulation or params.model.formulation
         mass = np.diag(
             [w.flywheel_mass] * 3

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .._errors import InputError
 from ._model import check_gains, semi_major
 from ._spec import COMBINED_CHANNELS, SURFACES, ToleranceSpec, channel_unit, variable_unit
 
@@ -58,7 +59,7 @@ def spec_gains(spec: ToleranceSpec) -> xr.Dataset:
         ``spec`` not read from a study file.
     """
     if spec.study is None:
-        raise ValueError("spec_gains needs a spec read from a study file (its base wheel)")
+        raise InputError("spec_gains needs a spec read from a study file (its base wheel)")
     # the waviness surfaces only: an imbalance tolerance needs gains with a static_imbalance surface
     # (per kg m, line Omega) merged into the dataset by the caller
     surfaces = list(dict.fromkeys(v.surface for v in spec.variables if v.surface in SURFACES))

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from ._spec import COMBINED_CHANNELS, ToleranceSpec
 
 GAIN_DIMS = ("speed_rpm", "surface", "order", "peak", "channel")
@@ -41,16 +42,16 @@ def check_gains(gains: xr.Dataset) -> xr.Dataset:
         not a Dataset, a variable or dimension missing, or a variable with dims outside GAIN_DIMS.
     """
     if not isinstance(gains, xr.Dataset):
-        raise ValueError(f"gains is a {type(gains).__name__}: must be an xarray.Dataset (first_order_gains)")
+        raise InputError(f"gains is a {type(gains).__name__}: must be an xarray.Dataset (first_order_gains)")
     for name in ("gain_real", "gain_imag", "phase_sign"):
         if name not in gains.data_vars:
-            raise ValueError(f"gains lacks variable {name!r}: must have gain_real, gain_imag, phase_sign")
+            raise InputError(f"gains lacks variable {name!r}: must have gain_real, gain_imag, phase_sign")
         extra = set(gains[name].dims) - set(GAIN_DIMS)
         if extra:
-            raise ValueError(f"gains[{name!r}] has dims {gains[name].dims}: must be within {GAIN_DIMS}")
+            raise InputError(f"gains[{name!r}] has dims {gains[name].dims}: must be within {GAIN_DIMS}")
     for dim in GAIN_DIMS:
         if dim not in gains.dims:
-            raise ValueError(f"gains lacks dimension {dim!r}: must have {GAIN_DIMS}")
+            raise InputError(f"gains lacks dimension {dim!r}: must have {GAIN_DIMS}")
     out = xr.broadcast(gains.gain_real, gains.gain_imag, gains.phase_sign)
     return xr.Dataset(
         {k: v.transpose(*GAIN_DIMS) for k, v in zip(("gain_real", "gain_imag", "phase_sign"), out)},
@@ -172,7 +173,7 @@ def match_lines(patterns, names, path: str) -> tuple[str, ...]:
     for i, pattern in enumerate(patterns):
         found = fnmatch.filter(names, pattern)
         if not found:
-            raise ValueError(
+            raise InputError(
                 f"{path}.lines[{i}] = {pattern!r} matches no line of the gains (lines: "
                 f"{', '.join(names[:12])}{', ...' if len(names) > 12 else ''})"
             )
@@ -183,7 +184,7 @@ def match_lines(patterns, names, path: str) -> tuple[str, ...]:
 def _pick_speed(available: np.ndarray, speed: float, path: str) -> float:
     k = int(np.argmin(np.abs(available - speed)))
     if abs(available[k] - speed) > 1e-6 * max(1.0, speed):
-        raise ValueError(
+        raise InputError(
             f"{path} = {speed:g} rpm is not a speed of the gains ({', '.join(f'{x:g}' for x in available)})"
         )
     return float(available[k])
@@ -212,7 +213,7 @@ def build_line_model(spec: ToleranceSpec, gains: xr.Dataset, draws: UnitDraws | 
         need = COMBINED_CHANNELS.get(r.channel, (r.channel,))
         for c in need:
             if c not in gain_channels:
-                raise ValueError(
+                raise InputError(
                     f"{path}.channel = {r.channel!r} needs {c}, which the gains lack "
                     f"(channels: {', '.join(gain_channels)})"
                 )
@@ -228,13 +229,13 @@ def build_line_model(spec: ToleranceSpec, gains: xr.Dataset, draws: UnitDraws | 
     for k, v in enumerate(spec.variables):
         where = f"tolerance.surface[{k}]"
         if v.surface not in [str(s) for s in sub.surface.values]:
-            raise ValueError(
+            raise InputError(
                 f"{where}.surface = {v.surface!r} is not in the gains (surfaces: "
                 f"{', '.join(map(str, sub.surface.values))})"
             )
         missing = sorted(set(range(v.orders[0], v.orders[1] + 1)) - set(order_coord.tolist()))
         if missing:
-            raise ValueError(
+            raise InputError(
                 f"{where}.orders = {list(v.orders)}: the gains lack orders {missing[:8]} "
                 f"(they have {order_coord.min()}-{order_coord.max()})"
             )

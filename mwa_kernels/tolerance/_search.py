@@ -16,6 +16,7 @@ import math
 import numpy as np
 from scipy import stats
 
+from .._errors import InputError
 from ..study._sensitivity import tolerance_statistics
 from ._model import LineModel
 from ._spec import ToleranceSpec
@@ -45,7 +46,7 @@ def _interval(count: int, n: int, confidence: float, method: str) -> tuple[float
         ci = stats.binomtest(int(count), int(n)).proportion_ci(confidence_level=confidence, method="exact")
         return float(ci.low), float(ci.high)
     if method != "wilson":
-        raise ValueError(f"method = {method!r} is not valid (valid: wilson, clopper-pearson)")
+        raise InputError(f"method = {method!r} is not valid (valid: wilson, clopper-pearson)")
     # tolerance_statistics reads counts from values: count ones above the limit 0.5
     values = np.zeros(int(n))
     values[: int(count)] = 1.0

@@ -33,8 +33,10 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from .._errors import InputError
 from ..study import _keys as K
 from ..study._spec import SURFACES, StudySpec, _choice, _fail, _keys, _number, _seed, parse_study
+from ..system import CHANNELS
 
 #: Radial (and tilt) channels: the semi-major axis of the ellipse the two components trace,
 #: |a+| + |a-| with a± = (X ± iY) / 2 (X, Y the complex line amplitudes).
@@ -44,7 +46,7 @@ COMBINED_CHANNELS = {
     "bearing_radial": ("bearing_Fx", "bearing_Fy"),
     "bearing_tilt": ("bearing_Mx", "bearing_My"),
 }
-BASE_CHANNELS = tuple(f"{where}_{c}" for where in ("bearing", "interface") for c in ("Fx", "Fy", "Fz", "Mx", "My"))
+BASE_CHANNELS = CHANNELS
 CHANNEL_NAMES = BASE_CHANNELS + tuple(COMBINED_CHANNELS)
 #: Decision variables besides the waviness surfaces: the static imbalance U_s [kg m] (its line is Omega).
 OTHER_VARIABLES = {"static_imbalance": "kg m"}
@@ -292,11 +294,11 @@ def parse_tolerance_study(text: str, source: str = "study") -> ToleranceSpec:
     study = parse_study(text, source)
     data = tomllib.loads(text)
     if "tolerance" not in data:
-        raise ValueError(f"{source}: tolerance: is required (a tolerance study states its requirement in [tolerance])")
+        raise InputError(f"{source}: tolerance: is required (a tolerance study states its requirement in [tolerance])")
     try:
         return parse_tolerance(data["tolerance"], seed=study.seed, study=study)
     except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
+        raise InputError(f"{source}: {exc}") from None
 
 
 def load_tolerance_study(path: str) -> ToleranceSpec:

@@ -9,6 +9,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import xarray as xr
 
+from .._errors import InputError
 from ._model import LineModel, semi_major, wheel_harmonics
 
 #: verify(params) -> Dataset with peak_amplitude (config, peak, channel) [N or N m] (and optionally
@@ -99,7 +100,7 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
 
     base = base if base is not None else (spec.study.base if spec.study is not None else None)
     if base is None:
-        raise ValueError("verify needs the wheel's Parameters: pass base= or a spec read from a study file")
+        raise InputError("verify needs the wheel's Parameters: pass base= or a spec read from a study file")
     m = min(spec.verify_wheels, spec.wheels)
     wheels = np.argsort(np.abs(t_pass * margins - 1.0), kind="stable")[:m]
     params, speeds = [], list(model.speeds)
@@ -164,10 +165,10 @@ def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarra
         ``result`` without peak_amplitude (config, peak, channel) or with another number of configs.
     """
     if "peak_amplitude" not in result or set(result.peak_amplitude.dims) != {"config", "peak", "channel"}:
-        raise ValueError("the verifier must return a Dataset with peak_amplitude (config, peak, channel)")
+        raise InputError("the verifier must return a Dataset with peak_amplitude (config, peak, channel)")
     n_speed = len(model.speeds)
     if result.sizes["config"] != n_wheels * n_speed:
-        raise ValueError(f"the verifier returned {result.sizes['config']} configs for {n_wheels * n_speed} asked")
+        raise InputError(f"the verifier returned {result.sizes['config']} configs for {n_wheels * n_speed} asked")
     out = np.zeros(n_wheels)
     failed = np.zeros(n_wheels, bool)
     if "status" in result and result.status.dims == ("config",):
