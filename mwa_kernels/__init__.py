@@ -70,18 +70,7 @@ __all__ = [
     "solve_load_distribution",
     "bearing_force",
     "__version__",
-    # the subpackages (SUBPACKAGES), imported at first use
-    "bearing",
-    "system",
-    "linear",
-    "dynamics",
-    "spectra",
-    "study",
-    "io",
-    "disturbance",
-    "plotting",
-    "steady",
-    "tolerance",
+    *SUBPACKAGES,  # imported at first use
 ]
 
 

@@ -256,21 +256,11 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
 
 
 def _bearing_report(ds, params: Parameters) -> dict:
+    from .kernels import _layout as L
+
     balls = []
     for j in range(params.bearing.n_balls):
-        ball = {
-            name: float(ds[name].values[j])
-            for name in (
-                "Q_inner",
-                "Q_outer",
-                "beta_inner",
-                "beta_outer",
-                "delta_inner",
-                "delta_outer",
-                "film_inner",
-                "film_outer",
-            )
-        }
+        ball = {name: float(ds[name].values[j]) for name in L.BALL_OUTPUTS}  # the kernel's per-ball outputs
         ball["azimuth"] = 2 * math.pi * j / params.bearing.n_balls
         ball["contact_lost"] = bool(ds.contact_lost_inner.values[j] or ds.contact_lost_outer.values[j])
         ball["loaded"] = bool(ds.ball_loaded.values[j])

@@ -12,25 +12,6 @@ from ..kernels import _layout as L
 from ..system import CHANNELS
 
 
-def study_catalogue(spec, params: list[Parameters]) -> xr.Dataset:
-    """The chunk's line catalogue, built as the response analysis builds it (spectrum settings)."""
-    from ..spectra import wheel_line_catalogue
-    from ._run import _natural_frequencies
-
-    sim, sp = spec.simulation, spec.spectrum
-    speeds = np.array([p.operation.speed_rpm for p in params])
-    natural = _natural_frequencies(params, speeds, int(spec.campbell["modes"])) if sp["natural_frequencies"] else None
-    return wheel_line_catalogue(
-        params,
-        waviness=sim["waviness"],
-        inner_orders=sp["inner_orders"],
-        outer_orders=sp["outer_orders"],
-        spin_orders=sp["spin_orders"],
-        combinations=sp["combinations"],
-        natural_hz=natural,
-    )
-
-
 def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> xr.DataArray:
     """A line spectrum (config, frequency, channel) for plots: each line's amplitude in the bin nearest its
     frequency (the largest where lines share a bin), zero elsewhere."""
@@ -59,6 +40,7 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     (or, with ``method = "first_order"``, the first-order gains), as study/_run.py's ``_reduce_chunk``
     lays out a response chunk."""
     from ..steady import harmonic_balance, steady_lines
+    from ._run import study_catalogue  # the response analysis's own catalogue
 
     hb, sp = spec.harmonic_balance, spec.spectrum
     lines = study_catalogue(spec, params)

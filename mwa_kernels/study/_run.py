@@ -83,11 +83,34 @@ def _natural_frequencies(params: list[Parameters], speeds: np.ndarray, modes: in
     return out
 
 
+def study_catalogue(spec: StudySpec, params: list[Parameters], *, natural: bool = True) -> xr.Dataset:
+    """The line catalogue of the configurations ``params`` under the study's spectrum settings (the lines
+    their sources can make, spectra.wheel_line_catalogue), with the linear model's natural frequencies
+    when ``natural`` and spectrum.natural_frequencies ask for them. The one catalogue of the response and
+    lines analyses and of the window a study needs."""
+    from ..spectra import wheel_line_catalogue
+
+    sp = spec.spectrum
+    modes = None
+    if natural and sp["natural_frequencies"]:
+        speeds = np.array([p.operation.speed_rpm for p in params])
+        modes = _natural_frequencies(params, speeds, int(spec.campbell["modes"]))
+    return wheel_line_catalogue(
+        params,
+        waviness=spec.simulation["waviness"],
+        inner_orders=sp["inner_orders"],
+        outer_orders=sp["outer_orders"],
+        spin_orders=sp["spin_orders"],
+        combinations=sp["combinations"],
+        natural_hz=modes,
+    )
+
+
 def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpec) -> xr.Dataset:
     """The line analysis of the settled window (spectra/_analysis.py: the lines the configuration's
     sources can make, fitted at their kinematic frequencies; the flat-top spectrum), the RMS and, if
     asked, the power spectral densities."""
-    from ..spectra import analyse_lines, cumulative_rms, power_spectral_density, wheel_line_catalogue
+    from ..spectra import analyse_lines, cumulative_rms, power_spectral_density
 
     sim, sp = spec.simulation, spec.spectrum
     ok = response.status.values == L.STATUS_CONVERGED
@@ -95,18 +118,7 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
     # failed (frozen) configurations are masked after the analysis, not fed to it as NaN
     settled = settled.where(xr.DataArray(ok, dims="config"), 0.0)
     settled.attrs = response.channels.attrs
-    speeds = response.speed_rpm.values
-    natural = _natural_frequencies(params, speeds, int(spec.campbell["modes"])) if sp["natural_frequencies"] else None
-    lines = wheel_line_catalogue(
-        params,
-        waviness=sim["waviness"],
-        inner_orders=sp["inner_orders"],
-        outer_orders=sp["outer_orders"],
-        spin_orders=sp["spin_orders"],
-        combinations=sp["combinations"],
-        natural_hz=natural,
-    )
-    lines = lines.assign_coords(config=response.config.values)
+    lines = study_catalogue(spec, params).assign_coords(config=response.config.values)
     analysis = analyse_lines(
         settled,
         lines,

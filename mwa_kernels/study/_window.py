@@ -32,7 +32,8 @@ def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
     tuple
         (window [s], configuration index), or (nan, None).
     """
-    from ..spectra import separating_window, wheel_line_catalogue
+    from ..spectra import separating_window
+    from ._run import study_catalogue
 
     sp = spec.spectrum
     valid = [c for c in range(len(design.params)) if c not in design.invalid]
@@ -41,14 +42,7 @@ def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
     worst, where = -math.inf, None
     for first in range(0, len(valid), 1024):  # bounded memory for large designs
         block = valid[first : first + 1024]
-        lines = wheel_line_catalogue(
-            [design.params[c] for c in block],
-            waviness=spec.simulation["waviness"],
-            inner_orders=sp["inner_orders"],
-            outer_orders=sp["outer_orders"],
-            spin_orders=sp["spin_orders"],
-            combinations=sp["combinations"],
-        )
+        lines = study_catalogue(spec, [design.params[c] for c in block], natural=False)
         frequency = lines.line_frequency.where(lines.line_frequency <= sp["max_frequency"])
         window = separating_window(frequency, separation=sp["separation"]).values
         if np.isfinite(window).any() and np.nanmax(window) > worst:
