@@ -62,6 +62,9 @@ def main(argv=None):
     for method, n in (("harmonic_balance", args.lines_n), ("first_order", args.first_order_n)):
         if n <= 0:
             continue
+        from mwa_kernels.steady import _gains
+
+        _gains._GAINS_CACHE.clear()  # end to end: the first-order gains table is part of the timing
         ds, t = timed("lines", n, method=method, harmonics=args.harmonics)
         per = t / n
         # the agreement on the response's own wheels: a random design of another size draws other wheels
@@ -78,6 +81,7 @@ def main(argv=None):
             "wall_s": t,
             "per_wheel_s": per,
             "speedup": record["response"]["per_wheel_s"] / per,
+            "wheels_per_s": n / t,
             "converged": int((ds.status.values == 0).sum()),
             "lines_60dB_compared": int(dev.size),
             "median_deviation": float(np.median(dev)) if dev.size else None,
@@ -85,7 +89,8 @@ def main(argv=None):
             "max_deviation": float(dev.max()) if dev.size else None,
         }
         print(
-            f"lines ({method}): {n} wheels in {t:.1f} s, {per:.4f} s per wheel, {record[method]['speedup']:.2f}x "
+            f"lines ({method}): {n} wheels in {t:.1f} s ({n / t:.0f} wheels/s), {per:.4f} s per wheel, "
+            f"{record[method]['speedup']:.2f}x "
             f"less than the response; {record[method]['converged']} converged; against the response on its "
             f"{args.response_n} wheels, {dev.size} line-channels >= 60 dB above its floor: median |dev| "
             f"{record[method]['median_deviation']:.2e}, 95 % {record[method]['p95_deviation']:.2e}, max "

@@ -1,5 +1,6 @@
-"""Checks the ``mwa`` commands share: speed lists, output paths, one-line error messages, and the exit
-code of a result in which balls lost contact.
+"""What the ``mwa`` commands share: the options several of them take (declared once here, given to each
+command as argparse parents by ``add_command``), speed lists, output paths, one-line error messages,
+informational lines that ``--quiet`` silences, and the exit code of a result in which balls lost contact.
 
 Exit codes: 0 everything ran and can be trusted; 1 it ran, but a configuration failed, failed the
 physical screen (dynamics/_screen.py) or lost a ball contact (unless ``--allow-contact-loss`` says a
@@ -11,8 +12,10 @@ short, the parts written are kept); 3 a study in which some configurations faile
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -24,11 +27,115 @@ from ._errors import InputError
 MAX_RPM = 1e5
 
 
+def global_options(subcommand: bool) -> argparse.ArgumentParser:
+    """The options of ``mwa`` itself, taken before or after the command (``mwa -q run S.toml`` and
+    ``mwa run S.toml -q``). A command's parser leaves them unset when they are not given
+    (argparse.SUPPRESS): argparse copies every attribute of the command's namespace over the main
+    parser's, so a default there would undo ``mwa -q run``."""
+    parent = argparse.ArgumentParser(add_help=False)
+    unset = {"default": argparse.SUPPRESS} if subcommand else {}
+    parent.add_argument("--debug", action="store_true", help="show the traceback of an internal failure", **unset)
+    verbosity = parent.add_mutually_exclusive_group()
+    verbosity.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="only results, warnings and errors: no progress bar, no informational lines",
+        **unset,
+    )
+    verbosity.add_argument(
+        "--verbose",
+        action="store_true",
+        help="also Taichi's own start-up lines and info log (on stderr), hidden by default",
+        **unset,
+    )
+    return parent
+
+
+def _parent() -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(add_help=False)
+
+
+def _config_option() -> argparse.ArgumentParser:
+    parent = _parent()
+    parent.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    return parent
+
+
+def _formulation_option() -> argparse.ArgumentParser:
+    parent = _parent()
+    parent.add_argument(
+        "--formulation",
+        choices=["consistent", "paper"],
+        help="bearing formulation (docs/model.md sections 4-6; default model.formulation)",
+    )
+    return parent
+
+
+def _waviness_phase_option() -> argparse.ArgumentParser:
+    parent = _parent()
+    parent.add_argument(
+        "--waviness-phase",
+        choices=["paper", "geometric"],
+        help="waviness phase convention (docs/model.md section 3; default model.waviness_phase)",
+    )
+    return parent
+
+
+def _json_option() -> argparse.ArgumentParser:
+    parent = _parent()
+    parent.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object instead of the text (SI units, angles in rad, unless a key names "
+        "its unit: speed_rpm, frequency_hz)",
+    )
+    return parent
+
+
+def _allow_contact_loss_option() -> argparse.ArgumentParser:
+    parent = _parent()
+    parent.add_argument(
+        "--allow-contact-loss",
+        action="store_true",
+        help="balls that lose contact (at the physical screen or during a run) are expected: exit code 0, "
+        "and simulate runs the configurations whose only fault is a lost contact (default: exit code 1, "
+        "and simulate does not run them; the outputs say so)",
+    )
+    return parent
+
+
+#: The options several commands take, by the name ``add_command`` knows them by.
+SHARED_OPTIONS = {
+    "config": _config_option,
+    "formulation": _formulation_option,
+    "waviness_phase": _waviness_phase_option,
+    "json": _json_option,
+    "allow_contact_loss": _allow_contact_loss_option,
+}
+
+
+def add_command(sub, name: str, help: str, shared: tuple[str, ...] = (), **kwargs) -> argparse.ArgumentParser:
+    """The parser of the command ``name`` in the subparsers ``sub``, with the global options and the
+    ``shared`` options (names in SHARED_OPTIONS) already declared; ``kwargs`` go to add_parser."""
+    unknown = [key for key in shared if key not in SHARED_OPTIONS]
+    if unknown:  # a programming error of a command's declaration, not the user's input
+        raise KeyError(f"shared options {unknown} are not among {sorted(SHARED_OPTIONS)}")
+    parents = [SHARED_OPTIONS[key]() for key in shared] + [global_options(subcommand=True)]
+    return sub.add_parser(name, help=help, parents=parents, **kwargs)
+
+
+def note(args: argparse.Namespace, message: str) -> None:
+    """An informational line on stderr (what was written, what runs), left out under ``--quiet``."""
+    if not getattr(args, "quiet", False):
+        print(message, file=sys.stderr)
+
+
 def speed_list(option: str, text: str) -> list[float]:
     """The speeds [rpm] of ``option``'s value ``text``: ``A:B:N`` (N points from A to B) or
     ``S1,S2,...``; each in [0, MAX_RPM], at most MAX_SPEEDS of them (linear/_linearize.py), counted
     before any array is made."""
-    from .linear._linearize import MAX_SPEEDS
+    from .linear import MAX_SPEEDS
 
     usage = f"{option} {text!r} is invalid: use A:B:N (N >= 1 points) or a list S1,S2,..."
     try:

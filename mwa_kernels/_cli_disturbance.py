@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
+from ._cli_checks import add_command, note
 from ._errors import InputError
 from .disturbance import FAMILIES
 
@@ -17,7 +17,7 @@ _DPI = 120
 
 def add_disturbance_command(sub) -> None:
     """Add the ``disturbance`` subcommand to the subparsers ``sub`` (run it with run_disturbance)."""
-    p = sub.add_parser("disturbance", help="fit the empirical disturbance model A_i = C_i Omega^2 to a run-up result")
+    p = add_command(sub, "disturbance", "fit the empirical disturbance model A_i = C_i Omega^2 to a run-up result")
     p.add_argument("runup", metavar="RUNUP.nc", help="run-up study result (one configuration per speed)")
     p.add_argument(
         "-o",
@@ -132,12 +132,12 @@ def _run(args: argparse.Namespace) -> int:
     if csv is not None:
         write_table(model.table(), csv)
         write_dataset(model.dataset, nc)
-        print(f"wrote {csv}", file=sys.stderr)
-        print(f"wrote {nc}", file=sys.stderr)
+        note(args, f"wrote {csv}")
+        note(args, f"wrote {nc}")
     if args.plot:
         family = args.family or ("radial_force" if "radial_force" in model.families else model.families[0])
         _save_figure(model, family, args.top, Path(args.plot))
-        print(f"wrote {args.plot}", file=sys.stderr)
+        note(args, f"wrote {args.plot}")
     return 0
 
 

@@ -9,6 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ._cli_checks import add_command, note
 from ._errors import InputError
 
 _DPI = 120
@@ -17,9 +18,10 @@ _SURFACES = ("inner_radial", "outer_radial")
 
 def add_tolerance_command(sub) -> None:
     """Add the ``tolerance`` subcommand to the subparsers ``sub`` (run it with run_tolerance)."""
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "tolerance",
-        help="largest waviness tolerances meeting a line requirement (first order, "
+        "largest waviness tolerances meeting a line requirement (first order, "
         "verified by the harmonic balance), or the gain table (--gains)",
     )
     p.add_argument("study", metavar="STUDY.toml", nargs="?", help="study file with a [tolerance] table")
@@ -43,7 +45,9 @@ def add_tolerance_command(sub) -> None:
     p.add_argument("--orders", metavar="A:B", default="1:30", help="--gains without a study: orders (default 1:30)")
     p.add_argument("--wheels", type=int, metavar="N", help="override tolerance.wheels")
     p.add_argument("--seed", type=int, metavar="S", help="override tolerance.seed")
-    p.add_argument("--no-verify", action="store_true", help="skip the harmonic-balance verification")
+    p.add_argument(
+        "--no-verify", action="store_true", help="skip the harmonic-balance and time-integrator verification"
+    )
 
 
 def _list(option: str, text: str, kind=float) -> list:
@@ -120,8 +124,8 @@ def _run_gains(args) -> int:
     if csv is not None:
         write_table(gains_table(gains), csv)
         write_dataset(gains, csv.with_suffix(".nc"))
-        print(f"wrote {csv}", file=sys.stderr)
-        print(f"wrote {csv.with_suffix('.nc')}", file=sys.stderr)
+        note(args, f"wrote {csv}")
+        note(args, f"wrote {csv.with_suffix('.nc')}")
     return 0
 
 
@@ -151,14 +155,20 @@ def _run(args: argparse.Namespace) -> int:
         raise IsADirectoryError(f"-o {args.output}: is a directory")
     spec = _spec(args)
     gains = _read_gains(args.gains_from) if args.gains_from else spec_gains(spec)
-    result = design_tolerance(spec, gains, verify=_verifier(args) if spec.verify_wheels else None)
+    verify = _verifier(args) if spec.verify_wheels else None
+    integrate = None
+    if verify is not None and spec.verify_integrator and spec.study is not None:
+        from .tolerance import integrator_verifier
+
+        integrate = integrator_verifier(spec.study)
+    result = design_tolerance(spec, gains, verify=verify, integrate=integrate)
     print(result.summary())
     if args.output:
         write_dataset(result.dataset, args.output)
-        print(f"wrote {args.output}", file=sys.stderr)
+        note(args, f"wrote {args.output}")
     if args.plot:
         _save_figure(result, Path(args.plot))
-        print(f"wrote {args.plot}", file=sys.stderr)
+        note(args, f"wrote {args.plot}")
     return 1 if str(result.dataset.status.values[result.best]) == "infeasible" else 0
 
 

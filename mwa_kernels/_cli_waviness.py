@@ -7,9 +7,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
+from ._cli_checks import add_command, note
 from ._errors import InputError
 from ._params import Waviness
 
@@ -19,7 +19,9 @@ _SURFACES = Waviness.SURFACES
 
 def add_waviness_command(sub) -> None:
     """Add the ``waviness`` subcommand to the subparsers ``sub``."""
-    p = sub.add_parser("waviness", help="fit a measured waviness profile with harmonics (order, amplitude, phase)")
+    p = add_command(
+        sub, "waviness", "fit a measured waviness profile with harmonics (order, amplitude, phase)", ("json",)
+    )
     p.add_argument(
         "profile", metavar="PROFILE", help="the profile: CSV (angle, deviation, units in the header) or NetCDF"
     )
@@ -57,7 +59,6 @@ def add_waviness_command(sub) -> None:
         "the surface's own angle)",
     )
     p.add_argument("--plot", metavar="FIG.png", help="save the profile (polar and unrolled) with its reconstruction")
-    p.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
 
 
 def _orders(text: str | None) -> tuple[int, int] | None:
@@ -129,7 +130,7 @@ def _run(args: argparse.Namespace) -> int:
         fig = plot_profile(profile, fit, title=Path(profile.source).name)
         Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(args.plot, dpi=_DPI)
-        print(f"wrote {args.plot}", file=sys.stderr)
+        note(args, f"wrote {args.plot}")
     return 0
 
 

@@ -18,7 +18,7 @@ from typing import Any
 
 from ._errors import InputError
 from ._params import Harmonic, Parameters, Waviness
-from .io._profiles import profile_directory
+from .io import profile_directory
 
 __all__ = [
     "parameters_to_dict",

@@ -4,11 +4,17 @@ Arch from the argument or the ``MWA_ARCH`` environment variable (``cpu`` default
 precision from the argument or ``MWA_PRECISION`` (``f64`` default, ``f32``). A second call with other
 settings is an error: re-initialising Taichi invalidates every kernel and field built before it
 (docs/performance.md, Taichi on the CPU), so a process keeps the runtime it started with.
+
+Taichi talks as it starts: ``import taichi`` prints a ``[Taichi] version ...`` banner and ``ti.init`` a
+``[Taichi] Starting on arch=...`` line (Python prints to stdout), and its C++ logger writes ``[I ...]``
+info lines to stderr. The package keeps all of that to itself (``set_taichi_output``: only Taichi's
+warnings and errors reach stderr by default); ``mwa --verbose`` shows it, on stderr.
 """
 
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 import threading
@@ -19,8 +25,13 @@ from ._errors import InputError
 
 _VALID_ARCHS = ("cpu", "cuda", "vulkan")
 _VALID_PRECISIONS = ("f64", "f32")
+#: How much of Taichi's own output reaches stderr (``set_taichi_output``).
+TAICHI_OUTPUTS = ("quiet", "normal", "verbose")
+# Taichi's log level for each: errors only; warnings and errors; its info lines too
+_TAICHI_LOG_LEVELS = {"quiet": "error", "normal": "warn", "verbose": "info"}
 _lock = threading.Lock()
 _state: "RuntimeInfo | None" = None
+_taichi_output = "normal"
 
 
 @dataclass(frozen=True)
@@ -82,8 +93,11 @@ def ensure_runtime(arch: str | None = None, precision: str | None = None) -> Run
             return _state
         arch_name = _resolve(arch, "MWA_ARCH", "cpu", _VALID_ARCHS, "arch")
         precision_name = _resolve(precision, "MWA_PRECISION", "f64", _VALID_PRECISIONS, "precision")
-        # Taichi prints its banner and arch line on stdout, which belongs to our output (--json).
-        with warnings.catch_warnings(), contextlib.redirect_stdout(sys.stderr):
+        verbose = _taichi_output == "verbose"
+        # Taichi prints its banner and arch line on stdout, which belongs to our output (--json): to
+        # stderr when asked for, else nowhere
+        sink = sys.stderr if verbose else io.StringIO()
+        with warnings.catch_warnings(), contextlib.redirect_stdout(sink):
             # Taichi 1.7 calls locale.getdefaultlocale(), deprecated since Python 3.11.
             warnings.filterwarnings("ignore", message=".*getdefaultlocale", category=DeprecationWarning)
             _init_taichi(arch_name, precision_name)
@@ -91,11 +105,45 @@ def ensure_runtime(arch: str | None = None, precision: str | None = None) -> Run
         return _state
 
 
+@contextlib.contextmanager
+def _taichi_import_environment():
+    """The environment Taichi reads once, while it is imported, set for the import only (a variable the
+    user set is left as it is): ti.init's own options come too late for these.
+
+    - ``ENABLE_TAICHI_HEADER_PRINT=0``: no ``[Taichi] version`` banner (taichi/_lib/utils.py) unless verbose.
+    - ``TI_LOG_LEVEL``: the C++ logger's level from the import on (taichi/_lib/utils.py); ti.init's
+      ``log_level`` only applies after the import's own info lines.
+    - ``TI_ENABLE_PYBUF=0``: taichi/lang/shell.py takes a ``sys.stdout`` other than ``sys.__stdout__``
+      (ensure_runtime's redirect, pytest's capture, Jupyter) for a "graphical shell", logs "Graphical python
+      shell detected" and wraps every kernel launch to flush a print buffer that these kernels never
+      fill (they do not print).
+
+    A process that imported taichi before (a user's script) has had its banner already: nothing here
+    can take it back, and ti.init's log level and stdout redirect still apply.
+    """
+    settings = {"TI_ENABLE_PYBUF": "0"}
+    if _taichi_output != "verbose":
+        settings.update(ENABLE_TAICHI_HEADER_PRINT="0", TI_LOG_LEVEL=_TAICHI_LOG_LEVELS[_taichi_output])
+    ours = [name for name in settings if name not in os.environ]
+    os.environ.update({name: settings[name] for name in ours})
+    try:
+        yield
+    finally:
+        # removed again: ti.init warns about a TI_LOG_LEVEL it overrides, and child processes (Dask
+        # workers) choose their own
+        for name in ours:
+            os.environ.pop(name, None)
+
+
 def _init_taichi(arch_name: str, precision_name: str) -> None:
-    import taichi as ti
+    user_log_level = "TI_LOG_LEVEL" in os.environ
+    with _taichi_import_environment():
+        import taichi as ti
 
     fp = ti.f64 if precision_name == "f64" else ti.f32
-    options = dict(default_fp=fp, offline_cache=True, log_level=ti.WARN)
+    options = dict(default_fp=fp, offline_cache=True)
+    if not user_log_level:  # a TI_LOG_LEVEL of the user's wins (ti.init would warn that it overrides it)
+        options["log_level"] = _TAICHI_LOG_LEVELS[_taichi_output]
     if arch_name == "cpu":
         # Spread small batches over all cores: the default gives each thread >= 512 iterations
         # (docs/performance.md, Taichi on the CPU).
@@ -114,6 +162,41 @@ def _init_taichi(arch_name: str, precision_name: str) -> None:
                 f"arch = {arch_name!r}: no {arch_name} device is available here (Taichi "
                 f"would run on {running}); use arch cpu"
             )
+
+
+def set_taichi_output(level: str) -> str:
+    """Choose how much of Taichi's own output reaches stderr, for this process.
+
+    ``"normal"`` (the default) lets through Taichi's warnings and errors only; ``"quiet"`` its errors
+    only; ``"verbose"`` also its start-up banner, its ``Starting on arch=...`` line (both moved from
+    stdout to stderr) and its info log. Set before the first solve for the start-up lines; the log
+    level also applies to a runtime already running.
+
+    Parameters
+    ----------
+    level : str
+        'quiet', 'normal' or 'verbose'.
+
+    Returns
+    -------
+    str
+        the level it replaces.
+
+    Raises
+    ------
+    InputError
+        a level that is not one of the above.
+    """
+    global _taichi_output
+    if level not in TAICHI_OUTPUTS:
+        raise InputError(f"level = {level!r} is invalid: must be one of {', '.join(TAICHI_OUTPUTS)}")
+    with _lock:
+        previous, _taichi_output = _taichi_output, level
+        if _state is not None and "TI_LOG_LEVEL" not in os.environ:
+            import taichi as ti
+
+            ti.set_logging_level(_TAICHI_LOG_LEVELS[level])
+    return previous
 
 
 def runtime_info() -> RuntimeInfo | None:

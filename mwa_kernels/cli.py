@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import __version__
-from ._cli_checks import check_output, error_message, speed_list
+from ._cli_checks import add_command, check_output, error_message, global_options, speed_list
 from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
@@ -26,6 +26,7 @@ from ._cli_waviness import add_waviness_command
 from ._config_io import load_parameters, parameters_to_toml
 from ._errors import InputError
 from ._params import Parameters
+from ._runtime import set_taichi_output
 from .io import write_dataset
 
 
@@ -39,19 +40,29 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="mwa", description="Moment wheel assemblies on nonlinear ball bearings (Wang et al. 2017).")
+    parser = _Parser(
+        prog="mwa",
+        description="Moment wheel assemblies on nonlinear ball bearings (Wang et al. 2017).",
+        epilog="-q/--quiet, --verbose and --debug go before or after the command. Progress bars, "
+        "informational lines, warnings and errors go to stderr; Taichi's start-up lines only with --verbose.",
+        parents=[global_options(subcommand=False)],
+    )
     parser.add_argument("--version", action="version", version=f"mwa {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal failure")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    config = sub.add_parser("config", help="write the default parameter set (paper Tables 1-2) as commented TOML")
+    config = add_command(
+        sub, "config", "write the default parameter set (paper Tables 1-2) as commented TOML", ("config",)
+    )
     config.add_argument(
         "--dump", nargs="?", const="-", metavar="FILE", required=True, help="write to FILE (stdout without FILE)"
     )
-    config.add_argument("--config", metavar="FILE.toml", help="start from this file instead of the defaults")
 
-    bearing = sub.add_parser("bearing", help="solve one bearing's load distribution and stiffness")
-    bearing.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    bearing = add_command(
+        sub,
+        "bearing",
+        "solve one bearing's load distribution and stiffness",
+        ("config", "formulation", "waviness_phase", "json", "allow_contact_loss"),
+    )
     bearing.add_argument(
         "--preload",
         "--axial",
@@ -79,8 +90,6 @@ def _build_parser() -> argparse.ArgumentParser:
         help="diametral clearance P_d [m] instead of the contact angle (bearing.diametral_clearance)",
     )
     bearing.add_argument("--speed", type=float, metavar="RPM", help="wheel speed [rpm] (default: operation.speed_rpm)")
-    bearing.add_argument("--formulation", choices=["consistent", "paper"], help="docs/model.md section 4")
-    bearing.add_argument("--waviness-phase", choices=["paper", "geometric"], help="docs/model.md section 3")
     bearing.add_argument(
         "--hertz", choices=["exact", "hamrock-brewe"], help="contact stiffness (docs/model.md section 2)"
     )
@@ -90,16 +99,14 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="T",
         help="use the configured waviness frozen at time T [s] (default: smooth races and balls)",
     )
-    bearing.add_argument("--json", action="store_true", help="print one JSON object in SI units (angles in rad)")
     bearing.add_argument("--plot", metavar="FILE.png", help="save a figure of the contact loads and angles")
-    bearing.add_argument(
-        "--allow-contact-loss",
-        action="store_true",
-        help="balls that lose contact are expected: exit code 0 (default 1; the outputs say so)",
-    )
 
-    campbell = sub.add_parser("campbell", help="Campbell diagram of the linearised wheel")
-    campbell.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    campbell = add_command(
+        sub,
+        "campbell",
+        "Campbell diagram of the linearised wheel",
+        ("config", "formulation", "json", "allow_contact_loss"),
+    )
     campbell.add_argument(
         "--speeds",
         default="0:5000:51",
@@ -109,9 +116,7 @@ def _build_parser() -> argparse.ArgumentParser:
     campbell.add_argument(
         "--preload", type=float, metavar="N", help="axial preload F_a [N] (default: operation.preload)"
     )
-    campbell.add_argument("--formulation", choices=["consistent", "paper"], help="docs/model.md sections 4-6")
     campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
-    campbell.add_argument("--json", action="store_true", help="print one JSON object")
     campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")
     campbell.add_argument(
         "--max-frequency",
@@ -119,15 +124,15 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="HZ",
         help="upper end of the Campbell diagram's frequency axis (default: 1.15 x the highest mode at the first speed)",
     )
-    campbell.add_argument(
-        "--allow-contact-loss",
-        action="store_true",
-        help="balls that lose contact at the static equilibrium are expected: exit code 0 "
-        "(default 1; the outputs say so)",
-    )
 
-    simulate = sub.add_parser("simulate", help="nonlinear time response of the wheel (batched RK4 in Taichi)")
-    simulate.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
+    simulate = add_command(
+        sub,
+        "simulate",
+        "nonlinear time response of the wheel (batched RK4 in Taichi)",
+        ("config", "formulation", "waviness_phase", "json", "allow_contact_loss"),
+        description="Nonlinear time response of the wheel (batched RK4 in Taichi). The summary (text, or "
+        "--json) gives per configuration its status and per channel the settled RMS and the line amplitudes.",
+    )
     simulate.add_argument(
         "--speed",
         default=None,
@@ -146,8 +151,6 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="initial interval left out of the --json summary [s] (default 0.1)",
     )
-    simulate.add_argument("--formulation", choices=["consistent", "paper"])
-    simulate.add_argument("--waviness-phase", choices=["paper", "geometric"])
     simulate.add_argument("--smooth", action="store_true", help="smooth races and balls (no waviness)")
     simulate.add_argument("-o", "--output", metavar="OUT.nc", help="write the time series dataset as NetCDF")
     simulate.add_argument(
@@ -155,17 +158,6 @@ def _build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add the power spectral densities (Welch) and cumulative RMS of the settled window "
         "to OUT.nc and the summary",
-    )
-    simulate.add_argument(
-        "--json",
-        action="store_true",
-        help="print a summary: status, and per channel the settled RMS and the line amplitudes",
-    )
-    simulate.add_argument(
-        "--allow-contact-loss",
-        action="store_true",
-        help="balls that lose contact are expected: run the configurations whose only fault at the "
-        "physical screen is a lost contact, exit code 0 (default: not run, exit code 1)",
     )
     add_study_commands(sub)
     add_disturbance_command(sub)
@@ -423,7 +415,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         dt=dt,
         sample_rate=args.sample_rate,
         waviness=not args.smooth,
-        progress=True,
+        progress=not args.quiet,
         allow_contact_loss=args.allow_contact_loss,
     )
     params_list = [params.with_values("operation", speed_rpm=float(v)) for v in ds.speed_rpm.values]
@@ -540,13 +532,18 @@ _COMMANDS = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mwa`` console script; returns the exit code (see _cli_checks.py): bad input
     (a usage error, an InputError, a missing, unreadable or unwritable file, a request that does not fit in
-    memory) is one line and exit 2; any
-    other failure is one line and exit 1, its traceback shown with ``--debug``."""
+    memory) is one line and exit 2; any other failure is one line and exit 1, its traceback shown with
+    ``--debug``. ``-q/--quiet`` and ``--verbose`` set how much of Taichi's output gets through
+    (_runtime.set_taichi_output) for the command, and ``--quiet`` leaves out progress and informational
+    lines."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in argv
-    argv = [a for a in argv if a != "--debug"]
+    debug, previous = False, None
     try:
         args = _build_parser().parse_args(argv)
+        debug = args.debug
+        if args.quiet and args.verbose:  # one before the command, the other after it
+            raise UsageError("-q/--quiet and --verbose exclude each other")
+        previous = set_taichi_output("verbose" if args.verbose else "quiet" if args.quiet else "normal")
         return _COMMANDS[args.command](args)
     except (UsageError, InputError, OSError, MemoryError) as exc:
         # OSError: a missing, unreadable or unwritable file (a read-only folder); MemoryError: a request
@@ -561,6 +558,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    finally:
+        if previous is not None:  # main() called in a process that goes on (tests, scripts): as it was
+            set_taichi_output(previous)
 
 
 if __name__ == "__main__":

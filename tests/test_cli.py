@@ -9,29 +9,22 @@ import tomllib
 import pytest
 
 from mwa_kernels import Parameters, parameters_from_toml
-from mwa_kernels.cli import main
 
 BALL_KEYS = {"Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "delta_outer", "film_inner", "film_outer"}
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_config_dump_is_the_complete_default_set(capsys, tmp_path):
-    code, out, _ = run(capsys, "config", "--dump")
+def test_config_dump_is_the_complete_default_set(tmp_path, mwa):
+    code, out, _ = mwa("config", "--dump")
     assert code == 0
     assert parameters_from_toml(out) == Parameters.paper()
     assert "[m]" in out and "[kg]" in out and "[rpm]" in out
     target = tmp_path / "defaults.toml"
-    assert run(capsys, "config", "--dump", str(target))[0] == 0
+    assert mwa("config", "--dump", str(target))[0] == 0
     assert tomllib.loads(target.read_text())["bearing"]["n_balls"] == 12
 
 
-def test_bearing_json_has_the_documented_keys(capsys):
-    code, out, _ = run(capsys, "bearing", "--preload", "50", "--speed", "0", "--json")
+def test_bearing_json_has_the_documented_keys(mwa):
+    code, out, _ = mwa("bearing", "--preload", "50", "--speed", "0", "--json")
     assert code == 0
     report = json.loads(out)
     for key in ("K_inner", "K_outer", "displacement", "balls", "stiffness", "status"):
@@ -43,11 +36,10 @@ def test_bearing_json_has_the_documented_keys(capsys):
     assert 50 == pytest.approx(-report["restoring_force"][2], rel=1e-10)
 
 
-def test_bearing_options_reach_the_solver(capsys):
-    base = json.loads(run(capsys, "bearing", "--speed", "5000", "--json")[1])
+def test_bearing_options_reach_the_solver(mwa):
+    base = json.loads(mwa("bearing", "--speed", "5000", "--json")[1])
     loaded = json.loads(
-        run(
-            capsys,
+        mwa(
             "bearing",
             "--speed",
             "5000",
@@ -70,21 +62,21 @@ def test_bearing_options_reach_the_solver(capsys):
     assert all(k[i][j] == 0 for i in range(5) for j in range(5) if i != j)
 
 
-def test_bearing_table_is_readable(capsys):
-    code, out, _ = run(capsys, "bearing", "--speed", "0")
+def test_bearing_table_is_readable(mwa):
+    code, out, _ = mwa("bearing", "--speed", "0")
     assert code == 0
     for text in ("K_inner", "pre-deflection", "beta_i", "stiffness", "axial", "radial", "tilt"):
         assert text in out
 
 
-def test_config_file_overrides_and_unknown_keys(capsys, tmp_path):
+def test_config_file_overrides_and_unknown_keys(tmp_path, mwa):
     cfg = tmp_path / "wheel.toml"
     cfg.write_text("[bearing]\ncontact_angle_deg = 25.0\n[operation]\npreload = 80.0\n")
-    report = json.loads(run(capsys, "bearing", "--config", str(cfg), "--speed", "0", "--json")[1])
+    report = json.loads(mwa("bearing", "--config", str(cfg), "--speed", "0", "--json")[1])
     assert -report["restoring_force"][2] == pytest.approx(80, rel=1e-10)
     assert report["balls"][0]["beta_outer"] > 0.4
     cfg.write_text("[bearing]\ncontact_angel_deg = 25.0\n")
-    code, out, err = run(capsys, "bearing", "--config", str(cfg))
+    code, out, err = mwa("bearing", "--config", str(cfg))
     assert code == 2 and out == ""
     assert "bearing.contact_angel_deg" in err and len(err.strip().splitlines()) == 1
 
@@ -102,8 +94,8 @@ def test_config_file_overrides_and_unknown_keys(capsys, tmp_path):
         ([], "required"),
     ],
 )
-def test_bad_arguments_give_one_line_and_exit_2(capsys, argv, message):
-    code, out, err = run(capsys, *argv)
+def test_bad_arguments_give_one_line_and_exit_2(argv, message, mwa):
+    code, out, err = mwa(*argv)
     assert code == 2 and out == ""
     assert message in err and len(err.strip().splitlines()) == 1
 

@@ -60,9 +60,10 @@ FAILING = "[[design.config]]\noperation = {speed_rpm = 3000.0}\nwheel = {bracket
 
 
 @pytest.mark.parametrize("configs, code", [(GOOD + GOOD, 0), (GOOD + FAILING, 3), (FAILING, 1)])
-def test_a_study_exits_0_3_or_1_as_all_some_or_none_of_its_configurations_succeed(tmp_path, capsys, configs, code):
-    study = tmp_path / "s.toml"
-    study.write_text(STUDY.replace("{configs}", configs))
+def test_a_study_exits_0_3_or_1_as_all_some_or_none_of_its_configurations_succeed(
+    tmp_path, capsys, configs, code, write_study
+):
+    study = write_study(STUDY.replace("{configs}", configs), "s.toml")
     assert cli.main(["run", str(study), "-o", str(tmp_path / "s.nc"), "--no-progress"]) == code
     out = capsys.readouterr().out
     assert (" x status " in out) == (code != 0)

@@ -179,9 +179,8 @@ def test_small_imbalance_matches_the_linear_harmonic_response():
 def test_simulate_command_writes_netcdf_and_a_json_summary(tmp_path, capsys):
     import json
 
-    import xarray as xr
-
     from mwa_kernels.cli import main
+    from mwa_kernels.io import read_dataset  # the file splits the channels by unit (io/_cf.py)
 
     out = tmp_path / "run.nc"
     code = main(
@@ -218,7 +217,7 @@ def test_simulate_command_writes_netcdf_and_a_json_summary(tmp_path, capsys):
             "interface_My",
         }
         assert c["channels"]["bearing_Fx"]["omega_amplitude"] > 0
-    ds = xr.open_dataset(out)
+    ds = read_dataset(out)
     assert ds.channels.dims == ("config", "time", "channel") and ds.sizes["time"] == 200
     assert "simulate:" in captured.err  # the progress line
     assert main(["simulate", "--settle", "2", "--t-end", "1"]) == 2

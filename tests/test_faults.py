@@ -3,6 +3,7 @@ manifests truncated or corrupted; finished files of other studies and settings; 
 seeds, executor settings and random draws. Every fault is a one-line error naming what to do, or is
 repaired; no finished part is lost."""
 
+import functools
 import json
 import os
 import signal
@@ -18,37 +19,6 @@ import mwa_kernels
 from mwa_kernels.cli import main
 from mwa_kernels.io import read_dataset, write_dataset
 from mwa_kernels.study import _execute, _lock, _store, build_design, parse_study, run_study_to_file
-
-STUDY = """
-[study]
-name = "faults"
-chunk_size = 1
-seed = {seed}
-[base.model]
-waviness_phase = "paper"
-[simulation]
-t_end = 0.02
-settle = 0.01
-[spectrum]
-max_frequency = 600.0
-natural_frequencies = false
-[design]
-kind = "grid"
-[[design.input]]
-path = "operation.speed_rpm"
-values = {speeds}
-"""
-SPEEDS = [3000.0, 4000.0, 5000.0]
-
-
-def _text(seed=0, speeds=SPEEDS):
-    return STUDY.format(seed=seed, speeds=speeds)
-
-
-def _strip(ds):
-    ds = ds.copy()
-    ds.attrs.pop("created", None)
-    return ds
 
 
 def _stopping_after(count):
@@ -74,11 +44,11 @@ def _counting(calls):
     return run
 
 
-def _interrupted(monkeypatch, out, done=2, text=None):
-    """The parts of a run interrupted after ``done`` chunks."""
+def _interrupted(monkeypatch, out, text, done=2):
+    """The parts of a run of the study ``text`` interrupted after ``done`` chunks."""
     monkeypatch.setattr(_execute, "run_serial", _stopping_after(done))
     with pytest.raises(KeyboardInterrupt):
-        run_study_to_file(parse_study(text or _text()), out)
+        run_study_to_file(parse_study(text), out)
     monkeypatch.undo()
     parts = out.with_name(out.name + ".parts")
     assert len(list(parts.glob("part_*.nc"))) == done and not out.exists()
@@ -86,9 +56,16 @@ def _interrupted(monkeypatch, out, done=2, text=None):
     return parts
 
 
+@pytest.fixture(scope="session")
+def faults_text(small_study):
+    """``faults_text(seed=0, speeds=...)``: this module's study, the shared small study (conftest.py)
+    named "faults"."""
+    return functools.partial(small_study, "faults", seed=0)
+
+
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    return read_dataset(run_study_to_file(parse_study(_text()), tmp_path_factory.mktemp("ref") / "ref.nc"))
+def reference(tmp_path_factory, faults_text):
+    return read_dataset(run_study_to_file(parse_study(faults_text()), tmp_path_factory.mktemp("ref") / "ref.nc"))
 
 
 # 1, 13: random designs
@@ -100,25 +77,24 @@ _WAVY = (
 )
 
 
-def test_a_waviness_only_monte_carlo_runs_n_wheels(tmp_path, capsys):
-    spec = parse_study(STUDY.split("[design]")[0].format(seed=0) + _WAVY)
+def test_a_waviness_only_monte_carlo_runs_n_wheels(tmp_path, capsys, faults_text, write_study):
+    spec = parse_study(faults_text().split("[design]")[0] + _WAVY)
     design = build_design(spec)
     assert len(design.params) == 8 and design.harmonics["inner_radial"][1].shape == (8, 1)
     amplitudes = [p.waviness.inner_radial[0].amplitude for p in design.params]
     assert len(set(amplitudes)) == 8 and amplitudes == list(design.harmonics["inner_radial"][1][:, 0])
     assert len(build_design(spec.with_settings(n=5)).params) == 5
-    study = tmp_path / "wavy.toml"
-    study.write_text(STUDY.split("[design]")[0].format(seed=0) + _WAVY)
+    study = write_study(faults_text().split("[design]")[0] + _WAVY, "wavy.toml")
     assert main(["run", str(study), "-o", str(tmp_path / "w.nc"), "--n", "2", "--no-progress"]) == 0
     assert "2 of 2 configurations ok" in capsys.readouterr().out
 
 
-def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_path, capsys):
+def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_path, capsys, faults_text, write_study):
     body = (
         '[design]\nkind = "random"\nn = 6\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 1\n'
         'orders = [2, 6]\namplitude = {kind = "normal", mean = 0.0, std = 5e-9}\n'
     )
-    text = STUDY.split("[design]")[0].format(seed=0) + body
+    text = faults_text().split("[design]")[0] + body
     with pytest.raises(ValueError) as info:
         build_design(parse_study(text))
     design = build_design(parse_study(text), skip_invalid=True)
@@ -132,11 +108,10 @@ def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_p
         '[design]\nkind = "random"\nn = 6\n[[design.input]]\npath = "waviness.inner_radial.amplitude"\n'
         'distribution = {kind = "normal", mean = 0.0, std = 5e-9}\n'
     )
-    inputs = build_design(parse_study(STUDY.split("[design]")[0].format(seed=0) + body), skip_invalid=True)
+    inputs = build_design(parse_study(faults_text().split("[design]")[0] + body), skip_invalid=True)
     assert inputs.invalid and all(r.startswith("waviness.inner_radial.amplitude = -") for r in inputs.invalid.values())
     # and --skip-invalid runs the others
-    study = tmp_path / "draws.toml"
-    study.write_text(text.replace("n = 6", "n = 3"))
+    study = write_study(text.replace("n = 6", "n = 3"), "draws.toml")
     assert main(["run", str(study), "-o", str(tmp_path / "d.nc"), "--no-progress"]) == 2
     assert "configurations are invalid (nothing was run" in capsys.readouterr().err
     # some configurations skipped: the run says how many by reason and exits 3
@@ -151,14 +126,14 @@ def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_p
 
 
 @pytest.mark.parametrize("seed", [2**64 + 1, 2**63, -1, 10**400])
-def test_a_seed_out_of_range_is_refused_when_the_study_is_read(seed):
+def test_a_seed_out_of_range_is_refused_when_the_study_is_read(seed, faults_text):
     with pytest.raises(ValueError, match=rf"^s\.toml: study\.seed: = {seed} is out of range"):
-        parse_study(_text(seed=seed), "s.toml")
+        parse_study(faults_text(seed=seed), "s.toml")
     with pytest.raises(ValueError, match=rf"^--seed: = {seed} is out of range"):
-        parse_study(_text()).with_settings(seed=seed)
+        parse_study(faults_text()).with_settings(seed=seed)
 
 
-def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys):
+def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys, faults_text, write_study):
     largest = 2**63 - 1
     for kind in ("random", "sobol"):
         body = f'[design]\nkind = "{kind}"\nn = 2\n[[design.input]]\npath = "operation.preload"\n' + (
@@ -166,11 +141,10 @@ def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys):
             if kind == "random"
             else 'bounds = [60.0, 90.0]\n[[design.input]]\npath = "operation.speed_rpm"\nbounds = [3000.0, 5000.0]\n'
         )
-        design = build_design(parse_study(STUDY.split("[design]")[0].format(seed=largest) + body))
+        design = build_design(parse_study(faults_text(seed=largest).split("[design]")[0] + body))
         back = read_dataset(write_dataset(xr.Dataset(attrs=design.attrs), tmp_path / f"{kind}.nc"))
         assert back.attrs["seed"] == largest
-    study = tmp_path / "s.toml"
-    study.write_text(_text())
+    study = write_study(faults_text(), "s.toml")
     assert main(["run", str(study), "-o", str(tmp_path / "s.nc"), "--seed", str(2**64 + 1)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--seed: = 18446744073709551617 is out of range" in err
@@ -178,22 +152,21 @@ def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("name", ["../ESCAPED", "/srv/absolute", "a/b", "a\\b", ".hidden", "", "two words", 3])
-def test_a_study_name_is_a_name_not_a_path(name):
-    text = _text().replace('name = "faults"', f"name = {json.dumps(name)}")
+def test_a_study_name_is_a_name_not_a_path(name, faults_text):
+    text = faults_text().replace('name = "faults"', f"name = {json.dumps(name)}")
     with pytest.raises(ValueError, match=r"^s\.toml: study\.name: = .* must be a name \(letters, digits"):
         parse_study(text, "s.toml")
 
 
-def test_names_with_dots_dashes_and_underscores_are_names():
-    assert parse_study(_text().replace('name = "faults"', 'name = "fig_22-23.v2"')).name == "fig_22-23.v2"
+def test_names_with_dots_dashes_and_underscores_are_names(faults_text):
+    assert parse_study(faults_text().replace('name = "faults"', 'name = "fig_22-23.v2"')).name == "fig_22-23.v2"
 
 
 # 10: validation before anything is made
 
 
-def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatch):
-    study = tmp_path / "x.toml"
-    study.write_text(_text())
+def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatch, faults_text, write_study):
+    study = write_study(faults_text(), "x.toml")
     out = tmp_path / "x.nc"
     for option in (
         ["--scheduler", "notaurl"],
@@ -205,7 +178,7 @@ def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatc
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith(f"mwa: error: {option[0]}"), err
     with pytest.raises(ValueError, match="--scheduler 'notaurl' is not a scheduler address"):
-        run_study_to_file(parse_study(_text()), out, scheduler="notaurl")
+        run_study_to_file(parse_study(faults_text()), out, scheduler="notaurl")
 
     def failing(function, tasks):  # an executor that fails as it starts (no cluster), before any chunk
         raise RuntimeError("no cluster")
@@ -213,26 +186,28 @@ def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatc
 
     monkeypatch.setattr(_execute, "run_serial", failing)
     with pytest.raises(RuntimeError, match="no cluster"):
-        run_study_to_file(parse_study(_text()), out)
+        run_study_to_file(parse_study(faults_text()), out)
     with pytest.raises(RuntimeError, match="no cluster"):
-        run_study_to_file(parse_study(_text()), tmp_path / "new" / "folder" / "x.nc")
+        run_study_to_file(parse_study(faults_text()), tmp_path / "new" / "folder" / "x.nc")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.toml"]  # no parts folder, no lock, no file, no folder
 
 
 # 2, 17: a resume is the same computation
 
 
-def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(tmp_path, monkeypatch, reference):
+def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(
+    tmp_path, monkeypatch, reference, faults_text, without_created
+):
     out = tmp_path / "out.nc"
-    run_study_to_file(parse_study(_text()), out)
+    run_study_to_file(parse_study(faults_text()), out)
     stamp = out.stat().st_mtime_ns
-    assert run_study_to_file(parse_study(_text()), out, resume=True) == out and out.stat().st_mtime_ns == stamp
-    xr.testing.assert_identical(_strip(read_dataset(out)), _strip(reference))
+    assert run_study_to_file(parse_study(faults_text()), out, resume=True) == out and out.stat().st_mtime_ns == stamp
+    xr.testing.assert_identical(without_created(read_dataset(out)), without_created(reference))
     assert json.loads(reference.attrs["study_fingerprint_items"])["precision"] == "f64"
     refusals = [
-        (lambda: parse_study(_text()).with_settings(seed=7), "seed 0 there, 7 here"),
-        (lambda: parse_study(_text(speeds=[3000.0, 4000.0, 4500.0])), "the study file's text"),
-        (lambda: parse_study(_text(speeds=[3000.0, 4000.0])), "configurations 3 there, 2 here"),
+        (lambda: parse_study(faults_text()).with_settings(seed=7), "seed 0 there, 7 here"),
+        (lambda: parse_study(faults_text(speeds=[3000.0, 4000.0, 4500.0])), "the study file's text"),
+        (lambda: parse_study(faults_text(speeds=[3000.0, 4000.0])), "configurations 3 there, 2 here"),
     ]
     for spec, what in refusals:
         with pytest.raises(
@@ -244,30 +219,32 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(tmp_path
     with monkeypatch.context() as m:
         m.setattr(_store, "runtime_settings", lambda arch=None: ("cpu", "f32"))
         with pytest.raises(ValueError, match="differs: precision 'f64' there, 'f32' here"):
-            run_study_to_file(parse_study(_text()), out, resume=True)
+            run_study_to_file(parse_study(faults_text()), out, resume=True)
     with monkeypatch.context() as m:
         m.setattr(_store, "runtime_settings", lambda arch=None: ("cuda", "f64"))
         with pytest.raises(ValueError, match="differs: arch 'cpu' there, 'cuda' here"):
-            run_study_to_file(parse_study(_text()), out, resume=True)
+            run_study_to_file(parse_study(faults_text()), out, resume=True)
     with monkeypatch.context() as m:
         m.setattr(mwa_kernels, "__version__", "99.0")
         m.setattr(_store, "_git_commit", lambda: "0123abc")
         with pytest.raises(
             ValueError, match="git_commit '.*' there, '0123abc' here; package_version '0.1.0' there, '99.0' here"
         ):
-            run_study_to_file(parse_study(_text()), out, resume=True)
+            run_study_to_file(parse_study(faults_text()), out, resume=True)
     assert out.stat().st_mtime_ns == stamp  # the finished file is left as it was
     other = write_dataset(xr.Dataset({"x": ("config", [1.0])}), tmp_path / "other.nc")
     with pytest.raises(ValueError, match="it has no study fingerprint"):
-        run_study_to_file(parse_study(_text()), other, resume=True)
+        run_study_to_file(parse_study(faults_text()), other, resume=True)
     (tmp_path / "junk.nc").write_bytes(b"not a netcdf file")
     with pytest.raises(ValueError, match="junk.nc: --resume found a file that cannot be read"):
-        run_study_to_file(parse_study(_text()), tmp_path / "junk.nc", resume=True)
+        run_study_to_file(parse_study(faults_text()), tmp_path / "junk.nc", resume=True)
 
 
-def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(tmp_path, monkeypatch, capsys, reference):
+def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(
+    tmp_path, monkeypatch, capsys, reference, faults_text, without_created, write_study
+):
     out = tmp_path / "out.nc"
-    parts = _interrupted(monkeypatch, out)
+    parts = _interrupted(monkeypatch, out, faults_text())
     with monkeypatch.context() as m:
         m.setattr(_store, "runtime_settings", lambda arch=None: ("cpu", "f32"))
         with pytest.raises(
@@ -275,37 +252,38 @@ def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(tm
             match=rf"^{parts} belongs to another study or settings \(differs: precision "
             r"'f64' there, 'f32' here\)",
         ):
-            run_study_to_file(parse_study(_text()), out, resume=True)
+            run_study_to_file(parse_study(faults_text()), out, resume=True)
     with pytest.raises(ValueError, match=r"differs: chunk_size 1 there, 2 here; chunks 3 there, 2 here"):
-        run_study_to_file(parse_study(_text()).with_settings(chunk_size=2), out, resume=True)
+        run_study_to_file(parse_study(faults_text()).with_settings(chunk_size=2), out, resume=True)
     # Ctrl-C through the command line: one line, the lock released, the parts kept
-    study = tmp_path / "s.toml"
-    study.write_text(_text())
+    study = write_study(faults_text(), "s.toml")
     monkeypatch.setattr(_execute, "run_serial", _stopping_after(0))
     assert main(["run", str(study), "-o", str(out), "--resume", "--no-progress"]) == 130
     assert f"mwa: interrupted: the finished chunks are kept in {parts}, add --resume" in capsys.readouterr().err
     assert len(list(parts.glob("part_*.nc"))) == 2 and not (tmp_path / "out.nc.lock").exists()
     calls = []
     monkeypatch.setattr(_execute, "run_serial", _counting(calls))
-    run_study_to_file(parse_study(_text()), out, resume=True)
+    run_study_to_file(parse_study(faults_text()), out, resume=True)
     assert calls == [2]  # only the chunk that had not finished
-    xr.testing.assert_identical(_strip(read_dataset(out)), _strip(reference))
+    xr.testing.assert_identical(without_created(read_dataset(out)), without_created(reference))
 
 
 # 7, 8: damaged parts and manifests
 
 
-def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(tmp_path, monkeypatch, capsys, reference):
+def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(
+    tmp_path, monkeypatch, capsys, reference, faults_text, without_created
+):
     def resumed(out):
         calls = []
         capsys.readouterr()
         monkeypatch.setattr(_execute, "run_serial", _counting(calls))
-        run_study_to_file(parse_study(_text()), out, resume=True)
-        xr.testing.assert_identical(_strip(read_dataset(out)), _strip(reference))
+        run_study_to_file(parse_study(faults_text()), out, resume=True)
+        xr.testing.assert_identical(without_created(read_dataset(out)), without_created(reference))
         return calls, capsys.readouterr().err
 
     out = tmp_path / "truncated.nc"
-    part = _interrupted(monkeypatch, out) / "part_000000.nc"
+    part = _interrupted(monkeypatch, out, faults_text()) / "part_000000.nc"
     part.write_bytes(part.read_bytes()[: part.stat().st_size // 2])
     calls, err = resumed(out)
     assert calls == [0, 2]  # the damaged one and the missing one; chunk 1 is kept
@@ -315,7 +293,7 @@ def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(tmp_path, mo
     )
 
     out = tmp_path / "corrupted.nc"
-    part = _interrupted(monkeypatch, out) / "part_000001.nc"
+    part = _interrupted(monkeypatch, out, faults_text()) / "part_000001.nc"
     data = bytearray(part.read_bytes())
     data[len(data) // 2 : len(data) // 2 + 64] = b"\xff" * 64  # in place, same size
     part.write_bytes(bytes(data))
@@ -324,7 +302,7 @@ def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(tmp_path, mo
 
     # without checksums (the manifest is gone), reading the parts finds the damage
     out = tmp_path / "unlisted.nc"
-    parts = _interrupted(monkeypatch, out)
+    parts = _interrupted(monkeypatch, out, faults_text())
     (parts / "manifest.json").unlink()
     (parts / "part_000000.nc").write_bytes((parts / "part_000000.nc").read_bytes()[:3000])
     (parts / "part_000001.nc").write_bytes(b"")
@@ -335,9 +313,11 @@ def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(tmp_path, mo
 
 
 @pytest.mark.parametrize("damage", ["missing", "truncated", "malformed", "not a table"])
-def test_a_missing_or_broken_manifest_is_rebuilt_from_the_parts(tmp_path, monkeypatch, capsys, reference, damage):
+def test_a_missing_or_broken_manifest_is_rebuilt_from_the_parts(
+    tmp_path, monkeypatch, capsys, reference, damage, faults_text, without_created
+):
     out = tmp_path / "out.nc"
-    parts = _interrupted(monkeypatch, out)
+    parts = _interrupted(monkeypatch, out, faults_text())
     manifest = parts / "manifest.json"
     if damage == "missing":
         manifest.unlink()
@@ -350,23 +330,23 @@ def test_a_missing_or_broken_manifest_is_rebuilt_from_the_parts(tmp_path, monkey
     capsys.readouterr()
     calls = []
     monkeypatch.setattr(_execute, "run_serial", _counting(calls))
-    run_study_to_file(parse_study(_text()), out, resume=True)
+    run_study_to_file(parse_study(faults_text()), out, resume=True)
     assert calls == [2]  # the verified parts are kept
     err = capsys.readouterr().err
     assert f"{manifest} " in err and "rebuilt from the parts that verify (2 of 3 chunks)" in err
-    xr.testing.assert_identical(_strip(read_dataset(out)), _strip(reference))
+    xr.testing.assert_identical(without_created(read_dataset(out)), without_created(reference))
 
 
-def test_without_a_manifest_the_parts_of_another_study_are_refused(tmp_path, monkeypatch):
+def test_without_a_manifest_the_parts_of_another_study_are_refused(tmp_path, monkeypatch, faults_text):
     out = tmp_path / "out.nc"
-    parts = _interrupted(monkeypatch, out, text=_text(seed=5))
+    parts = _interrupted(monkeypatch, out, faults_text(seed=5))
     (parts / "manifest.json").unlink()
     with pytest.raises(
         ValueError,
         match=rf"manifest.json is missing and {parts}/part_000000.nc belongs to another "
         rf"study or settings: delete {parts} to start again",
     ):
-        run_study_to_file(parse_study(_text()), out, resume=True)
+        run_study_to_file(parse_study(faults_text()), out, resume=True)
     assert len(list(parts.glob("part_*.nc"))) == 2  # nothing of it is deleted
 
 
@@ -395,9 +375,11 @@ def test_a_lock_names_its_owner_and_a_stale_one_is_taken_over(tmp_path):
     assert not lock.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
 
 
-def test_a_second_run_is_refused_while_one_writes_and_a_killed_ones_lock_is_taken_over(tmp_path, capsys, reference):
-    study = tmp_path / "s.toml"
-    study.write_text(_text(speeds=SPEEDS + [3500.0]))  # four chunks: time to catch it mid-way
+def test_a_second_run_is_refused_while_one_writes_and_a_killed_ones_lock_is_taken_over(
+    tmp_path, capsys, reference, faults_text, write_study
+):
+    # four chunks: time to catch it mid-way
+    study = write_study(faults_text(speeds=[3000.0, 4000.0, 5000.0, 3500.0]), "s.toml")
     out, parts, lock = tmp_path / "out.nc", tmp_path / "out.nc.parts", tmp_path / "out.nc.lock"
     command = [sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(out), "--no-progress"]
     run = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

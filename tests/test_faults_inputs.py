@@ -19,7 +19,6 @@ import xarray as xr
 
 import mwa_kernels as mk
 from mwa_kernels import cli
-from mwa_kernels.cli import main
 from mwa_kernels.dynamics import MEMORY_BUDGET, check_time_settings, physical_screen, simulate
 from mwa_kernels.io import read_dataset, write_dataset
 from mwa_kernels.kernels import _layout as L
@@ -31,30 +30,12 @@ from mwa_kernels.study._screen import screen
 P = mk.Parameters.paper()
 LOW = P.with_values("operation", preload=1.5)  # 12 of 24 balls lose contact under the weight
 HUGE_WAVE = "[waviness]\ninner_radial = [{order = 3, amplitude = 0.01, phase = 0.0}]\n"  # larger than the ball
-STUDY = """
-[study]
-name = "inputs"
-chunk_size = 1
-[base.model]
-waviness_phase = "paper"
-[simulation]
-t_end = 0.02
-settle = 0.01
-[spectrum]
-max_frequency = 600.0
-natural_frequencies = false
-[design]
-kind = "grid"
-[[design.input]]
-path = "operation.speed_rpm"
-values = [3000.0, 4000.0, 5000.0]
-"""
 
 
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
+@pytest.fixture(scope="session")
+def inputs_text(small_study):
+    """This module's study: the shared small study (conftest.py) named "inputs"."""
+    return small_study("inputs")
 
 
 def one_line_error(err: str, code: int, expected: str) -> None:
@@ -66,7 +47,7 @@ def one_line_error(err: str, code: int, expected: str) -> None:
 # 3: the step count: 64-bit in the kernel, bounded on the host, an absurd step refused
 
 
-def test_an_absurd_step_or_length_is_refused_before_any_work(capsys):
+def test_an_absurd_step_or_length_is_refused_before_any_work(mwa):
     with pytest.raises(ValueError, match=r"^dt = 1e-12 s is out of range: must be >= 1e-07 s"):
         simulate(dt=1e-12, t_end=0.05)
     with pytest.raises(
@@ -76,9 +57,9 @@ def test_an_absurd_step_or_length_is_refused_before_any_work(capsys):
     ):
         simulate(t_end=1e9)
     started = time.perf_counter()
-    code, out, err = run(capsys, "simulate", "--dt", "1e-12", "--t-end", "0.05", "--settle", "0", "--json")
+    code, out, err = mwa("simulate", "--dt", "1e-12", "--t-end", "0.05", "--settle", "0", "--json")
     one_line_error(err, code, "--dt = 1e-12 s is out of range: must be >= 1e-07 s")
-    code, out, err = run(capsys, "simulate", "--t-end", "1e9")  # was a MemoryError traceback
+    code, out, err = mwa("simulate", "--t-end", "1e9")  # was a MemoryError traceback
     one_line_error(err, code, "--t-end = 1000000000.0 s at --dt = 5e-05 s is 2e+13 RK4 steps")
     assert out == "" and "simulate:" not in err and time.perf_counter() - started < 5  # nothing ran
 
@@ -111,7 +92,8 @@ def test_the_kernel_counts_steps_in_64_bits(monkeypatch):
 
 
 F32_RUN = ["simulate", "--speed", "5000", "--t-end", "0.3", "--settle", "0.1", "--json"]
-# after the run, in the same process (one runtime, compiled once): the study screen of STUDY on stderr
+# after the run, in the same process (one runtime, compiled once): the study screen of the module's study
+# (inputs_text, on stdin) on stderr
 F32_SCREEN = (
     "import sys\nfrom mwa_kernels.cli import main\nfrom mwa_kernels.study import parse_study, prepare_design\n"
     "code = main(sys.argv[1:])\nd = prepare_design(parse_study(sys.stdin.read()), skip_invalid=True)\n"
@@ -119,7 +101,7 @@ F32_SCREEN = (
 )
 
 
-def test_f32_runs_the_paper_case_as_f64_does():
+def test_f32_runs_the_paper_case_as_f64_does(inputs_text):
     # Taichi's runtime is process-wide and this session's is f64: both precisions in fresh processes,
     # side by side. Measured (5000 rpm, 0.3 s, settled after 0.1 s): the Omega lines agree to 4e-5
     # (bearing_Fx 1.60028 N in f32 against 1.60021 N in f64) and every line to 1e-3 of its channel's Omega line
@@ -136,7 +118,7 @@ def test_f32_runs_the_paper_case_as_f64_does():
     runs = {"f32": start("f32", "-c", F32_SCREEN, *F32_RUN), "f64": start("f64", "-m", "mwa_kernels.cli", *F32_RUN)}
     results, errors = {}, {}
     for precision, proc in runs.items():
-        out, errors[precision] = proc.communicate(STUDY, timeout=600)
+        out, errors[precision] = proc.communicate(inputs_text, timeout=600)
         assert proc.returncode == 0, errors[precision]
         results[precision] = json.loads(out)["configs"][0]
     assert "\nscreen 3 0\n" in errors["f32"]  # the study screen passes every configuration in f32 too
@@ -154,7 +136,7 @@ def test_f32_runs_the_paper_case_as_f64_does():
 # 5: a failed configuration's channels are NaN
 
 
-def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, capsys):
+def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, mwa):
     unstable = P.replace(wheel=dataclasses.replace(P.wheel, bracket_mass=1e-6))
     ds = simulate([P, unstable, LOW], t_end=0.005, record_dofs=True)
     assert list(ds.status.values) == [0, L.STATUS_NON_FINITE, L.STATUS_SCREENED]
@@ -164,9 +146,7 @@ def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, cap
     config = tmp_path / "low.toml"
     config.write_text("[operation]\npreload = 1.5\n")
     out = tmp_path / "low.nc"
-    code, text, _ = run(
-        capsys, "simulate", "--config", config, "--t-end", "0.005", "--settle", "0", "--json", "-o", out
-    )
+    code, text, _ = mwa("simulate", "--config", config, "--t-end", "0.005", "--settle", "0", "--json", "-o", out)
     assert code == 1
     summary = json.loads(text)["configs"][0]
     assert summary["channels"]["bearing_Fy"]["rms"] is None and summary["contact_lost"]
@@ -176,7 +156,7 @@ def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, cap
 # 6: one validation, one physical screen, lost contacts said everywhere
 
 
-def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path, capsys):
+def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path, mwa):
     huge = mk.parameters_from_toml(HUGE_WAVE)
     design = Design([P, LOW, huge], {}, {}, {}, None, {})
     found = screen(design)
@@ -197,51 +177,50 @@ def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path,
     wavy, low = tmp_path / "wavy.toml", tmp_path / "low.toml"
     wavy.write_text(HUGE_WAVE)
     low.write_text("[operation]\npreload = 1.5\n")
-    code, out, _ = run(capsys, "bearing", "--config", wavy, "--json")
+    code, out, _ = mwa("bearing", "--config", wavy, "--json")
     report = json.loads(out)
     assert code == 1 and report["screen"] == found[2] and report["status"] == f"fails the physical screen: {found[2]}"
-    code, out, _ = run(capsys, "simulate", "--config", low, "--t-end", "0.005", "--settle", "0")
+    code, out, _ = mwa("simulate", "--config", low, "--t-end", "0.005", "--settle", "0")
     assert code == 1 and f"fails the physical screen: {found[1]}" in out
-    code, out, _ = run(capsys, "campbell", "--config", low, "--speeds", "5000", "--json")
+    code, out, _ = mwa("campbell", "--config", low, "--speeds", "5000", "--json")
     assert code == 1 and json.loads(out)["screen"] == [{"speed_rpm": 5000.0, "reason": found[1], "contact_lost": True}]
-    code, out, _ = run(capsys, "campbell", "--config", low, "--speeds", "5000", "--allow-contact-loss")
+    code, out, _ = mwa("campbell", "--config", low, "--speeds", "5000", "--allow-contact-loss")
     assert code == 0 and f"physical screen at 5000 rpm: {found[1]}" in out
 
 
-def test_lost_contacts_run_when_allowed_and_say_so_in_every_output(tmp_path, capsys):
+def test_lost_contacts_run_when_allowed_and_say_so_in_every_output(tmp_path, mwa):
     low = tmp_path / "low.toml"
     low.write_text("[operation]\npreload = 1.5\n")
     argv = ["simulate", "--config", low, "--t-end", "0.005", "--settle", "0", "--allow-contact-loss"]
-    code, out, err = run(capsys, *argv, "-o", tmp_path / "low.nc")
+    code, out, err = mwa(*argv, "-o", tmp_path / "low.nc")
     assert code == 0 and "balls lost contact during the run" in out and "physical screen (allowed" in out
     ds = read_dataset(tmp_path / "low.nc")
     assert int(ds.status[0]) == 0 and int(ds.balls_lost_contact[0]) == 12 and bool(ds.contact_lost[0])
     assert ds.attrs["allow_contact_loss"] == 1 and ds.attrs["configs_with_contact_loss"] == 1
-    code, out, _ = run(capsys, *argv, "--json")
+    code, out, _ = mwa(*argv, "--json")
     summary = json.loads(out)
     assert code == 0 and summary["allow_contact_loss"] and summary["configs"][0]["balls_lost_contact"] == 12
     assert summary["configs"][0]["contact_lost"] and summary["configs"][0]["screen"].startswith("12 balls lose")
 
 
-def test_dt_zero_is_an_error_not_the_default_step(capsys):
-    code, _, err = run(capsys, "simulate", "--dt", "0")
+def test_dt_zero_is_an_error_not_the_default_step(mwa):
+    code, _, err = mwa("simulate", "--dt", "0")
     one_line_error(err, code, "--dt = 0.0 s is out of range: must be finite and > 0")
-    code, _, err = run(capsys, "simulate", "--dt", "3e-5", "--t-end", "0.01")  # 1/dt = 33 kHz: 10 kHz no divisor
+    code, _, err = mwa("simulate", "--dt", "3e-5", "--t-end", "0.01")  # 1/dt = 33 kHz: 10 kHz no divisor
     one_line_error(err, code, "--sample-rate = 10000.0 Hz must divide 1/dt = 33333.3 Hz")
 
 
 # 11: sizes limited before anything is built
 
 
-def test_sizes_are_limited_before_anything_is_built(tmp_path, capsys):
-    random = STUDY.split("[design]")[0] + (
+def test_sizes_are_limited_before_anything_is_built(tmp_path, inputs_text, mwa, write_study):
+    random = inputs_text.split("[design]")[0] + (
         '[design]\nkind = "random"\nn = 4\n[[design.input]]\npath = '
         '"operation.preload"\ndistribution = {kind = "uniform", low = 60.0, high = 90.0}\n'
     )
-    study = tmp_path / "random.toml"
-    study.write_text(random)
+    study = write_study(random, "random.toml")
     started = time.perf_counter()
-    code, _, err = run(capsys, "run", study, "--n", "100000000", "-o", tmp_path / "r.nc")
+    code, _, err = mwa("run", study, "--n", "100000000", "-o", tmp_path / "r.nc")
     one_line_error(
         err,
         code,
@@ -249,15 +228,15 @@ def test_sizes_are_limited_before_anything_is_built(tmp_path, capsys):
         "limit of 1000000 (MAX_CONFIGS)",
     )
     with pytest.raises(ValueError, match=r"linspace\[2\]: = 100000000 is out of range: must be <= 1000000"):
-        parse_study(STUDY.replace("values = [3000.0, 4000.0, 5000.0]", "linspace = [0.0, 5000.0, 100000000]"))
-    grid = STUDY + '[[design.input]]\npath = "operation.preload"\nlinspace = [60.0, 90.0, 1000000]\n'
+        parse_study(inputs_text.replace("values = [3000.0, 4000.0, 5000.0]", "linspace = [0.0, 5000.0, 100000000]"))
+    grid = inputs_text + '[[design.input]]\npath = "operation.preload"\nlinspace = [60.0, 90.0, 1000000]\n'
     with pytest.raises(ValueError, match=r"design: makes 3000000 configurations: more than the limit of 1000000"):
         parse_study(grid)
-    code, _, err = run(capsys, "campbell", "--speeds", "0:5000:100000000")
+    code, _, err = mwa("campbell", "--speeds", "0:5000:100000000")
     one_line_error(err, code, "--speeds '0:5000:100000000': 100000000 speeds is more than the limit of 10000")
     with pytest.raises(ValueError, match=r"campbell.speeds\[2\]: = 100000000 is out of range: must be <= 10000"):
-        parse_study(STUDY.split("[design]")[0] + "[campbell]\nspeeds = [0.0, 5000.0, 100000000]\n")
-    wavy = STUDY.split("[design]")[0] + (
+        parse_study(inputs_text.split("[design]")[0] + "[campbell]\nspeeds = [0.0, 5000.0, 100000000]\n")
+    wavy = inputs_text.split("[design]")[0] + (
         '[design]\nkind = "random"\nn = 2\n[[design.waviness]]\nsurface = '
         '"inner_radial"\ncount = 1\norders = [2, 1000000000]\n'
         'amplitude = {kind = "uniform", low = 1e-9, high = 1e-8}\n'
@@ -327,7 +306,9 @@ def run_chunk(spec, params, indices, arch=None):
 """
 
 
-def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(tmp_path, capsys, monkeypatch):
+def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
+    tmp_path, monkeypatch, inputs_text, write_study, mwa
+):
     from distributed import LocalCluster
 
     code_path = tmp_path / "code"
@@ -336,8 +317,7 @@ def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
     monkeypatch.syspath_prepend(str(code_path))
     import mwa_dying_chunk
 
-    study = tmp_path / "s.toml"
-    study.write_text(STUDY)
+    study = write_study(inputs_text, "s.toml")
     out = tmp_path / "out.nc"
     monkeypatch.setattr(_run, "run_chunk", mwa_dying_chunk.run_chunk)
     monkeypatch.setattr(_execute, "NO_WORKER_TIMEOUT", 2.0)
@@ -345,9 +325,7 @@ def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
         worker = _start_worker(cluster.scheduler_address, code_path)
         try:
             started = time.perf_counter()
-            code, _, err = run(
-                capsys, "run", study, "-o", out, "--scheduler", cluster.scheduler_address, "--no-progress"
-            )
+            code, _, err = mwa("run", study, "-o", out, "--scheduler", cluster.scheduler_address, "--no-progress")
             elapsed = time.perf_counter() - started
         finally:
             worker.kill()
@@ -405,14 +383,14 @@ def test_a_killed_scheduler_stops_the_run_with_one_line():
 # 15: one line where a traceback was
 
 
-def test_unreadable_datasets_and_unwritable_places_are_one_line(tmp_path, capsys, monkeypatch):
+def test_unreadable_datasets_and_unwritable_places_are_one_line(tmp_path, monkeypatch, mwa):
     text = tmp_path / "notes.nc"
     text.write_text("not a netcdf file\n")
     truncated = tmp_path / "cut.nc"
     whole = write_dataset(xr.Dataset({"x": ("config", np.arange(1000.0))}), tmp_path / "whole.nc")
     truncated.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
     for path in (text, truncated):
-        code, _, err = run(capsys, "info", path)
+        code, _, err = mwa("info", path)
         one_line_error(err, code, f"{path}: not a readable NetCDF dataset (truncated, damaged or another format)")
     read_only = tmp_path / "ro"
     read_only.mkdir()
@@ -436,7 +414,7 @@ def test_unreadable_datasets_and_unwritable_places_are_one_line(tmp_path, capsys
     with pytest.raises(OSError) as info:  # a writer names the file meant, not its temporary name
         write_dataset(xr.Dataset({"x": ("config", [1.0])}), read_only / "x.nc")
     assert cli.error_message(info.value) == f"cannot write {read_only / 'x.nc'} (Read-only file system)"
-    code, _, err = run(capsys, "simulate", "--t-end", "0.01", "--settle", "0", "-o", read_only / "x.nc")
+    code, _, err = mwa("simulate", "--t-end", "0.01", "--settle", "0", "-o", read_only / "x.nc")
     one_line_error(err, code, f"-o {read_only / 'x.nc'}: cannot write there ({read_only}:")
     assert "simulate:" not in err  # refused before the run
     assert (
@@ -448,11 +426,11 @@ def test_unreadable_datasets_and_unwritable_places_are_one_line(tmp_path, capsys
         raise MemoryError("Unable to allocate 8.00 TiB for an array with shape (1099511627776,)")
 
     monkeypatch.setitem(cli._COMMANDS, "config", exhausted)
-    code, _, err = run(capsys, "config", "--dump")
+    code, _, err = mwa("config", "--dump")
     one_line_error(err, code, "out of memory (Unable to allocate")
 
 
-def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path, capsys):
+def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path, inputs_text, mwa, write_study):
     bad, deep, bom, binary = (tmp_path / f"{n}.toml" for n in ("bad", "deep", "bom", "binary"))
     bad.write_text("[operation\npreload = 50.0\n")
     deep.write_text("x = " + "[" * 50_000 + "]" * 50_000 + "\n")
@@ -463,15 +441,14 @@ def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path,
         (deep, "invalid TOML: nested too deeply"),
         (binary, "not a UTF-8 text file"),
     ):
-        code, _, err = run(capsys, "bearing", "--config", path)
+        code, _, err = mwa("bearing", "--config", path)
         one_line_error(err, code, f"{path}: {message}")
     assert mk.load_parameters(bom).operation.preload == 60.0
     study = tmp_path / "study.toml"
-    study.write_bytes(("\ufeff" + STUDY).encode())
+    study.write_bytes(("\ufeff" + inputs_text).encode())
     assert mk.study.load_study(str(study)).name == "inputs"
-    deep_study = tmp_path / "deep_study.toml"
-    deep_study.write_text(STUDY + "x = " + "[" * 50_000 + "]" * 50_000 + "\n")
-    code, _, err = run(capsys, "run", deep_study)
+    deep_study = write_study(inputs_text + "x = " + "[" * 50_000 + "]" * 50_000 + "\n", "deep_study.toml")
+    code, _, err = mwa("run", deep_study)
     one_line_error(err, code, f"{deep_study}: not valid TOML: nested too deeply")
 
 
@@ -484,6 +461,6 @@ def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path,
         (["simulate", "--settle", "0.6"], "--settle = 0.6 s is out of range: must be in [0, --t-end = 0.5 s)"),
     ],
 )
-def test_simulate_errors_name_the_option_given(capsys, argv, message):
-    code, _, err = run(capsys, *argv)
+def test_simulate_errors_name_the_option_given(argv, message, mwa):
+    code, _, err = mwa(*argv)
     one_line_error(err, code, message)

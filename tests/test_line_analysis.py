@@ -166,9 +166,8 @@ def test_a_study_can_ask_for_the_window_that_separates_its_lines_and_is_warned_w
 def test_simulate_command_writes_the_psd_and_its_integral_is_the_variance(tmp_path, capsys):
     import json
 
-    import xarray as xr
-
     from mwa_kernels.cli import main
+    from mwa_kernels.io import read_dataset  # the file splits the channels by unit (io/_cf.py)
 
     out = tmp_path / "run.nc"
     assert (
@@ -180,14 +179,14 @@ def test_simulate_command_writes_the_psd_and_its_integral_is_the_variance(tmp_pa
         # Parseval on the settled window of a real run: the Welch PSD integrates to the variance
         assert channel["rms_from_psd"] == pytest.approx(channel["rms"], rel=0.01), name
         assert channel["omega_amplitude"] > 0 and "Omega" in channel["lines"]
-    with xr.open_dataset(out) as ds:
-        assert ds.psd.dims == ("config", "psd_frequency", "channel")
-        assert ds.psd.attrs["method"].lower().startswith("welch") and "nperseg" in ds.psd.attrs
-        assert ds.cumulative_rms.dims == ds.psd.dims
-        import matplotlib
+    ds = read_dataset(out)
+    assert ds.psd.dims == ("config", "psd_frequency", "channel")
+    assert ds.psd.attrs["method"].lower().startswith("welch") and "nperseg" in ds.psd.attrs
+    assert ds.cumulative_rms.dims == ds.psd.dims
+    import matplotlib
 
-        matplotlib.use("Agg")  # the test's choice; the library never picks a backend
-        from mwa_kernels.plotting import plot_psd
+    matplotlib.use("Agg")  # the test's choice; the library never picks a backend
+    from mwa_kernels.plotting import plot_psd
 
-        figure = plot_psd(ds.load(), 0, "interface_Fy", path=tmp_path / "psd.png")
-        assert len(figure.axes) == 2 and (tmp_path / "psd.png").stat().st_size > 10_000
+    figure = plot_psd(ds, 0, "interface_Fy", path=tmp_path / "psd.png")
+    assert len(figure.axes) == 2 and (tmp_path / "psd.png").stat().st_size > 10_000

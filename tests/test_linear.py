@@ -118,12 +118,35 @@ def test_modes_are_tracked_through_a_crossing_without_swaps():
 def test_critical_speeds_are_where_mode_and_line_meet():
     speeds = np.linspace(0.0, 5000.0, 26)
     campbell = modal_analysis(linearize(P, speeds))
-    found = [c for c in campbell.crossings() if c["mode"] == 0 and c["line"] == "1X"]
+    found = [c for c in campbell.crossings() if c["mode"] == 0 and c["line"] == "Omega"]
     assert len(found) == 1
     c = found[0]
     exact = modal_analysis(linearize(P, [c["speed_rpm"]])).dataset.frequency_hz.values[0, 0]
     assert exact == pytest.approx(c["speed_rpm"] / 60, rel=2e-3)  # linear interpolation on a 200 rpm grid
     assert c["whirl"] == "backward"
+
+
+def test_campbell_lines_are_the_spectra_catalogue_lines_of_the_same_names():
+    """Campbell's excitation lines, the spectra's catalogue and the ball kinematics take IF_n and OF_m
+    from one lattice (bearing.kinematic_lines, docs/model.md section 10) and name them alike."""
+    rpm = 4321.0
+    kin = mk.ball_kinematics(P.bearing, P.material, rpm)
+    hz = 1 / (2 * math.pi)
+    catalogue = mk.spectra.line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz)
+    expected = catalogue.line_frequency.isel(config=0)
+    lines = mk.linear.excitation_lines(P.bearing.gamma, inner_orders=range(1, 13), outer_orders=range(1, 13))
+    assert list(lines) == ["Omega", "2Omega", *(f"IF_{n}" for n in range(1, 13)), *(f"OF_{m}" for m in range(1, 13))]
+    for name, multiple in lines.items():
+        assert multiple * rpm / 60.0 == pytest.approx(float(expected.sel(peak=name)), rel=1e-12), name
+    for n in range(1, 13):
+        assert kin.inner_frequency(n) == pytest.approx(float(expected.sel(peak=f"IF_{n}")), rel=1e-12)
+        assert kin.outer_frequency(n) == pytest.approx(float(expected.sel(peak=f"OF_{n}")), rel=1e-12)
+    default = mk.linear.excitation_lines(P.bearing.gamma)
+    assert list(default) == ["Omega", "2Omega", *(f"IF_{n}" for n in range(1, 8)), "OF_3", "OF_8"]
+    campbell = modal_analysis(linearize(P, [0.0, 2500.0, 5000.0]))
+    assert {c["line"] for c in campbell.crossings()} <= set(catalogue.peak.values)
+    with pytest.raises(ValueError, match="inner_orders"):
+        mk.linear.excitation_lines(P.bearing.gamma, inner_orders=[0, 3])
 
 
 def test_harmonic_response_equals_a_direct_real_solve():

@@ -307,7 +307,7 @@ def test_distribution_marks_percentiles_limit_and_exceedance(tmp_path):
     saved(fig, path)
     ax = fig.axes[0]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert legend[0] == "197 samples (3 NaN skipped)"
+    assert legend[0] == "197 samples (3 NaN left out)"
     assert f"P95 = {p95:.3g} N" in legend and any(t.startswith("P50 = ") for t in legend)
     assert "limit = 0.02 N" in legend
     assert "P(> 0.02 N) = 0.05 [0.03, 0.08]" in legend

@@ -91,17 +91,20 @@ def test_parseval_realistic_multi_line_record_in_mixed_units():
     records = np.stack(
         [wheel_record(n, 3000.0, seed=1), 0.1 * wheel_record(n, 3000.0, seed=3), wheel_record(n, 4500.0, seed=5)]
     )
-    x = signal(records, units="N, N m (see channel_unit)", lead="channel")
+    x = signal(records, lead="channel")
+    x.attrs = {"units_by_channel": "channel_unit"}  # N or N m by channel (io/_cf.py)
     x = x.assign_coords(
         channel=["interface_Fx", "interface_Mx", "interface_Fy"], channel_unit=("channel", ["N", "N m", "N"])
     )
     psd = power_spectral_density(x, segment_s=2.0)
     np.testing.assert_allclose(psd_integral(psd).values, np.var(records, axis=1), rtol=0.01)
     assert list(psd.psd_unit.values) == ["N2 Hz-1", "N2 m2 Hz-1", "N2 Hz-1"]
-    assert psd.attrs["units"] == "see psd_unit" and "channel_unit squared per Hz" in psd.attrs["long_name"]
+    assert psd.attrs["units_by_channel"] == "psd_unit" and "channel_unit squared per Hz" in psd.attrs["long_name"]
+    assert "units" not in psd.attrs  # no one valid unit for all channels
     assert list(psd.channel_unit.values) == ["N", "N m", "N"]
     rms = cumulative_rms(psd)
-    assert rms.attrs["units"] == "see channel_unit" and "psd_unit" not in rms.coords
+    assert rms.attrs["units_by_channel"] == "channel_unit" and "psd_unit" not in rms.coords
+    assert "units" not in rms.attrs
     # the 195 Hz mode is the density maximum between the lines around it
     band = psd.isel(channel=0).sel({PSD_DIM: slice(185.0, 205.0)})
     assert 192.0 < float(band[PSD_DIM][int(np.argmax(band.values))]) < 198.0

@@ -63,7 +63,9 @@ def test_hostile_inputs_are_all_reported_before_anything_runs():
         assert line and message in line[0], (k, message, text)
 
 
-def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_others_do_not_change(tmp_path):
+def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_others_do_not_change(
+    tmp_path, without_created
+):
     mixed = VALID[:1] + [h for h, _ in HOSTILE[:2]] + [UNSTABLE] + [h for h, _ in HOSTILE[5:]] + VALID[1:]
     spec = parse_study(_list_study(mixed))
     ds = run_study(spec, design=prepare_design(spec, skip_invalid=True))
@@ -79,13 +81,7 @@ def test_skipped_and_failing_configurations_are_flagged_and_masked_and_the_other
     path = run_study_to_file(
         spec.with_settings(chunk_size=2), tmp_path / "mixed.nc", design=prepare_design(spec, skip_invalid=True)
     )
-    xr.testing.assert_identical(_strip(read_dataset(path)), _strip(ds))
-
-
-def _strip(ds):
-    ds = ds.copy()
-    ds.attrs.pop("created", None)
-    return ds
+    xr.testing.assert_identical(without_created(read_dataset(path)), without_created(ds))
 
 
 @pytest.fixture(scope="module")
@@ -102,9 +98,10 @@ def uninterrupted(study_text):
     return run_study(parse_study(study_text))
 
 
-def test_a_run_killed_mid_way_resumes_to_the_uninterrupted_result(tmp_path, study_text, uninterrupted):
-    study = tmp_path / "resume.toml"
-    study.write_text(study_text)
+def test_a_run_killed_mid_way_resumes_to_the_uninterrupted_result(
+    tmp_path, study_text, uninterrupted, without_created, write_study
+):
+    study = write_study(study_text, "resume.toml")
     out = tmp_path / "out.nc"
     parts = tmp_path / "out.nc.parts"
     command = [sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(out), "--no-progress"]
@@ -121,7 +118,7 @@ def test_a_run_killed_mid_way_resumes_to_the_uninterrupted_result(tmp_path, stud
     assert again.returncode == 2 and "add --resume to continue it" in again.stderr
     resumed = subprocess.run(command + ["--resume"], capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
-    xr.testing.assert_identical(_strip(read_dataset(out)), _strip(uninterrupted))
+    xr.testing.assert_identical(without_created(read_dataset(out)), without_created(uninterrupted))
     assert not parts.exists()
 
 
@@ -135,10 +132,10 @@ def test_resume_refuses_another_study(tmp_path, study_text):
 
 
 @pytest.mark.slow
-def test_dask_workers_give_the_same_dataset_bit_for_bit(tmp_path, study_text, uninterrupted):
+def test_dask_workers_give_the_same_dataset_bit_for_bit(tmp_path, study_text, uninterrupted, without_created):
     spec = parse_study(study_text).with_settings(chunk_size=4)  # other chunks, on two worker processes
     path = run_study_to_file(spec, tmp_path / "dask.nc", workers=2)
-    xr.testing.assert_identical(_strip(read_dataset(path)), _strip(uninterrupted))
+    xr.testing.assert_identical(without_created(read_dataset(path)), without_created(uninterrupted))
 
 
 def _cuda_available() -> bool:
@@ -149,9 +146,8 @@ def _cuda_available() -> bool:
 
 
 @pytest.mark.skipif(_cuda_available(), reason="a CUDA device is present")
-def test_asking_for_a_missing_gpu_is_an_error_not_a_silent_cpu_run(tmp_path, study_text):
-    study = tmp_path / "gpu.toml"
-    study.write_text(study_text)
+def test_asking_for_a_missing_gpu_is_an_error_not_a_silent_cpu_run(tmp_path, study_text, write_study):
+    study = write_study(study_text, "gpu.toml")
     run = subprocess.run(
         [sys.executable, "-m", "mwa_kernels.cli", "run", str(study), "-o", str(tmp_path / "g.nc"), "--arch", "cuda"],
         capture_output=True,
@@ -162,10 +158,9 @@ def test_asking_for_a_missing_gpu_is_an_error_not_a_silent_cpu_run(tmp_path, stu
 
 @pytest.mark.skipif(not _cuda_available(), reason="no CUDA device on this machine")
 @pytest.mark.parametrize("precision", ["f64", "f32"])
-def test_the_gpu_runs_the_same_kernels(tmp_path, precision, study_text):
+def test_the_gpu_runs_the_same_kernels(tmp_path, precision, study_text, write_study):
     # a fresh process per precision: Taichi's runtime is process-wide
-    study = tmp_path / "gpu.toml"
-    study.write_text(study_text)
+    study = write_study(study_text, "gpu.toml")
     env = dict(os.environ, MWA_PRECISION=precision)
     out = tmp_path / f"gpu_{precision}.nc"
     run = subprocess.run(

@@ -107,12 +107,14 @@ def test_smooth_wheel_gives_the_linear_imbalance_response_and_nothing_else():
     assert vib[others].max() < 1e-2 * vib[s.index(1, 1)]
 
 
-def test_ball_waviness_is_refused_with_a_status():
+def test_ball_waviness_is_solved_on_the_spin_torus():
+    """Ball waviness adds the spin angle (tests/test_steady_ball.py); the batch's other configuration keeps
+    the 2-torus."""
     p = paper().replace(waviness=Waviness(ball=(Harmonic(2, 1e-8, 0.0),)))
-    s = harmonic_balance([p, paper()])
-    assert s.status[0] == L.STATUS_HB_UNSUPPORTED and s.status[1] == 0
-    assert "ball waviness" in L.STATUS_MESSAGES[L.STATUS_HB_UNSUPPORTED]
-    assert np.isnan(s.bearing[0]).all()
+    s = harmonic_balance([p, paper()], harmonics=3, spin_harmonics=4)
+    assert (s.status == 0).all() and s.spin_harmonics == 4
+    assert list(s.config_spin_harmonics) == [4, 0]
+    assert np.abs(s.bearing[0, s.index(0, 0, 2)]).max() > 0 and (s.bearing[1, s.s != 0] == 0).all()
 
 
 def test_not_converged_is_flagged():

@@ -31,7 +31,8 @@ def test_layout_and_units(gains):
     assert g.gain_real.dims == ("speed_rpm", "surface", "order", "peak", "channel")
     assert g.phase_sign.dims == ("speed_rpm", "surface", "order", "peak")
     assert set(np.unique(g.phase_sign.values)) <= {-1.0, 0.0, 1.0}
-    assert "N/m" in g.gain_real.attrs["units"] and g.sizes["channel"] == 10
+    assert g.gain_real.attrs["units_by_channel"] == "gain_unit" and g.sizes["channel"] == 10
+    assert "N/m" in g.gain_unit.values and "N m/m" in g.gain_unit.values
     assert (g.line_frequency.values >= 0).all()
 
 
@@ -100,8 +101,8 @@ def test_many_wheels_per_second(gains):
 
 def test_errors_name_the_argument():
     p = wheel("paper")
-    with pytest.raises(ValueError, match="ball"):
-        first_order_gains(p, [5000.0], surfaces=("ball",))
+    with pytest.raises(ValueError, match="surface = 'cage'"):
+        first_order_gains(p, [5000.0], surfaces=("cage",))
     with pytest.raises(ValueError, match="speeds_rpm"):
         first_order_gains(p, [-1.0])
     with pytest.raises(ValueError, match="orders"):

@@ -68,9 +68,8 @@ def test_netcdf_round_trip_is_identical(result, tmp_path):
     xr.testing.assert_identical(back, result)
 
 
-def test_the_command_line_runs_summarises_and_plots_a_study(tmp_path, capsys):
-    study = tmp_path / "small.toml"
-    study.write_text(STUDY.format(chunk=4))
+def test_the_command_line_runs_summarises_and_plots_a_study(tmp_path, capsys, write_study):
+    study = write_study(STUDY.format(chunk=4), "small.toml")
     out = tmp_path / "small.nc"
     assert main(["run", str(study), "-o", str(out), "--no-progress"]) == 0
     assert "wrote" in capsys.readouterr().out and out.is_file()
@@ -96,9 +95,10 @@ def test_the_command_line_runs_summarises_and_plots_a_study(tmp_path, capsys):
     assert "simulation.t_end: = -1.0 is out of range" in capsys.readouterr().err
 
 
-def test_a_campbell_study(tmp_path, capsys):
-    study = tmp_path / "c.toml"
-    study.write_text('[study]\nname = "c"\nanalysis = "campbell"\n[campbell]\nspeeds = [0.0, 5000.0, 3]\nmodes = 5\n')
+def test_a_campbell_study(tmp_path, capsys, write_study):
+    study = write_study(
+        '[study]\nname = "c"\nanalysis = "campbell"\n[campbell]\nspeeds = [0.0, 5000.0, 3]\nmodes = 5\n', "c.toml"
+    )
     out = tmp_path / "c.nc"
     assert main(["run", str(study), "-o", str(out), "--no-progress"]) == 0
     ds = read_dataset(out)

@@ -258,6 +258,86 @@ def test_verification_hook_corrects_the_answer():
     assert float(ds.tolerance_corrected[0, 0]) == pytest.approx(float(ds.tolerance[0, 0]) / 1.1)
 
 
+def _line_dataset(params, factor, **extra):
+    """peak_amplitude (config, peak, channel): IF_3 on interface_Fz = factor G A_3, OF_3 on interface_Fx
+    = factor G A_3 / 100 (a weak line); ``extra`` variables as given."""
+    amp = np.zeros((len(params), len(PEAKS), len(CHANNELS)))
+    for k, p in enumerate(params):
+        a = sum(h.amplitude for h in p.waviness.inner_radial if h.order == 3)
+        amp[k, PEAKS.index("IF_3"), CHANNELS.index("interface_Fz")] = factor * G * a
+        amp[k, PEAKS.index("OF_3"), CHANNELS.index("interface_Fx")] = factor * G * a / 100
+    return xr.Dataset(
+        {"peak_amplitude": (("config", "peak", "channel"), amp), **extra},
+        coords={"peak": PEAKS, "channel": CHANNELS},
+    )
+
+
+def test_integrator_check_compares_the_lines_the_integrator_measures():
+    spec = parse_tolerance_study(STUDY.replace("verify_wheels = 4", "verify_wheels = 4\nverify_integrator = 2"))
+    assert spec.verify_integrator == 2
+    integrated = []
+
+    def fake_integrator(params):  # HB / integrator = 1.1 on IF_3; OF_3 below its 20 dB, IF_2 not separable
+        integrated.extend(params)
+        floor = np.full((len(params), len(PEAKS), len(CHANNELS)), 1e4)
+        floor[:, PEAKS.index("OF_3")] = 5.0
+        separable = np.ones((len(params), len(PEAKS)), bool)
+        separable[:, PEAKS.index("IF_2")] = False
+        return _line_dataset(
+            params,
+            1.0,
+            peak_above_floor=(("config", "peak", "channel"), floor),
+            peak_separable=(("config", "peak"), separable),
+        )
+
+    ds = design_tolerance(
+        spec,
+        synthetic_gains(ONE_LINE),
+        verify=lambda params: _line_dataset(params, 1.1),
+        integrate=fake_integrator,
+    ).dataset
+    assert len(integrated) == 2  # two wheels at the one speed: the first two the harmonic balance checked
+    a = ds.attrs
+    assert a["integrator_wheels"] == 2 and a["integrator_direction"] == 0
+    # IF_3 compared on its one channel (nonzero amplitude), OF_3 left out (under 20 dB), IF_2 not separable
+    assert a["integrator_lines"] == 2
+    assert a["integrator_deviation"] == pytest.approx(0.1)
+    assert a["integrator_deviation_60dB"] == pytest.approx(0.1)
+    assert a["integrator_binding_deviation"] == pytest.approx(0.1)
+    assert "time integrator on 2 of them" in ToleranceResult(ds).summary()
+    none = design_tolerance(spec, synthetic_gains(ONE_LINE), verify=lambda params: _line_dataset(params, 1.1))
+    assert "integrator_wheels" not in none.dataset.attrs
+
+
+@pytest.mark.slow
+def test_harmonic_balance_and_integrator_verify_a_real_answer():
+    steady = pytest.importorskip("mwa_kernels.steady")
+    from mwa_kernels.tolerance import integrator_verifier, spec_gains, steady_verifier
+
+    text = (
+        STUDY.replace("orders = [3, 3]", "orders = [1, 4]")
+        .replace("wheels = 4000", "wheels = 500")
+        .replace("verify_wheels = 4", "verify_wheels = 1\nverify_integrator = 1")
+        .replace('channel = "interface_Fz", limit = 0.05', 'channel = "interface_radial", limit = 0.5')
+        .replace("[tolerance]", "[simulation]\nt_end = 3.0\nsettle = 2.0\n\n[tolerance]")
+    )
+    spec = parse_tolerance_study(text)
+    assert steady is not None
+    result = design_tolerance(
+        spec,
+        spec_gains(spec),
+        verify=steady_verifier(inner_orders=8, outer_orders=8),
+        integrate=integrator_verifier(spec.study, orders=8),
+    )
+    a = result.dataset.attrs
+    assert str(result.dataset.status.values[0]) == "ok"
+    assert a["integrator_wheels"] == 1 and a["integrator_lines"] > 0
+    # the harmonic balance against the integrator on the lines 60 dB above its floor (docs/validation.md;
+    # settle 2 s: after 0.5 s the start transient of the ~60 Hz rocking mode still leaks 5e-3 into the
+    # Omega - OF_5 line at 51.6 Hz)
+    assert a["integrator_deviation_60dB"] < 5e-3
+
+
 def test_gain_table_is_per_micrometre():
     gains = synthetic_gains(
         {
@@ -274,10 +354,10 @@ def test_gain_table_is_per_micrometre():
     assert "IF_2 0.3" in gains_text(gains)
 
 
-def test_cli_end_to_end_on_injected_gains(capsys, tmp_path):
-    gains_nc, study = tmp_path / "gains.nc", tmp_path / "tol.toml"
+def test_cli_end_to_end_on_injected_gains(capsys, tmp_path, write_study):
+    gains_nc = tmp_path / "gains.nc"
     write_dataset(synthetic_gains(ONE_LINE), gains_nc)
-    study.write_text(STUDY)
+    study = write_study(STUDY, "tol.toml")
     out, fig = tmp_path / "out.nc", tmp_path / "fig.png"
     code = main(
         ["tolerance", str(study), "--gains-from", str(gains_nc), "-o", str(out), "--plot", str(fig), "--no-verify"]

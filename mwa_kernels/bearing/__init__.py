@@ -1,11 +1,22 @@
 """Bearing physics: Hertz contacts, film, kinematics and the batched load distribution."""
 
+from ._batch import DEFAULT_TOLERANCE, pack_batch
 from ._film import film_coefficient
 from ._hertz import HertzContact, contact_radii, hertz_contact, hertz_stiffness
-from ._kinematics import BallKinematics, ball_kinematics, rpm_to_rad_s
+from ._kinematics import (
+    LINE_KINDS,
+    BallKinematics,
+    KinematicLine,
+    ball_kinematics,
+    cage_speed_ratio,
+    kinematic_lines,
+    lattice_frequency,
+    rpm_to_rad_s,
+)
 from ._load_distribution import DOFS, FORCE_COMPONENTS, bearing_force, solve_load_distribution
 from ._loads import OPENED_CONTACT_FRACTION, bearing_load, contact_opened
 from ._profile import ProfileFit, fit_profile
+from ._variation import BALL_GRADES, draw_ball_diameter_deviations, spectrum_law
 
 __all__ = [
     "HertzContact",
@@ -14,8 +25,15 @@ __all__ = [
     "hertz_stiffness",
     "film_coefficient",
     "BallKinematics",
+    "KinematicLine",
+    "LINE_KINDS",
     "ball_kinematics",
+    "cage_speed_ratio",
+    "kinematic_lines",
+    "lattice_frequency",
     "rpm_to_rad_s",
+    "DEFAULT_TOLERANCE",
+    "pack_batch",
     "DOFS",
     "FORCE_COMPONENTS",
     "bearing_force",
@@ -25,4 +43,7 @@ __all__ = [
     "contact_opened",
     "ProfileFit",
     "fit_profile",
+    "BALL_GRADES",
+    "draw_ball_diameter_deviations",
+    "spectrum_law",
 ]

@@ -103,8 +103,32 @@ def pack_batch(
     dtype=np.float64,
     precision: str = "f64",
 ) -> BearingBatch:
-    """Tables for len(params) configurations; ``loads`` (n, 5), ``speeds_rpm``, ``times`` [s] and
-    ``smooth`` (ignore the waviness) per configuration."""
+    """The kernel tables (kernels/_layout.py) of len(params) configurations, with a start for each.
+
+    Parameters
+    ----------
+    params : list of Parameters
+        the configurations.
+    loads : numpy.ndarray
+        (n, 5) the load on each bearing [N, N m] (F_u, F_v, F_w, M_u, M_v).
+    speeds_rpm : numpy.ndarray
+        (n,) wheel speeds [rpm].
+    times : numpy.ndarray
+        (n,) the time [s] at which each configuration's waviness and ball azimuths are frozen.
+    smooth : numpy.ndarray
+        (n,) bool: ignore that configuration's waviness.
+    tolerance : float
+        the relative race residual tolerance (of the load scale).
+    dtype : numpy dtype
+        the tables' float type.
+    precision : str
+        "f64" or "f32" (the ball tolerance's floor).
+
+    Returns
+    -------
+    BearingBatch
+        the tables, the starts and the host constants behind them.
+    """
     n = len(params)
     n_balls_max = max(p.bearing.n_balls for p in params)
     n_harm = max(1, max(0 if s else p.waviness.max_harmonics() for p, s in zip(params, smooth)))
@@ -116,38 +140,12 @@ def pack_batch(
     fallback = np.zeros((n, 5))
     constants = []
     for c, p in enumerate(params):
-        g, mat = p.bearing, p.material
-        inner, outer = _contacts(g, mat, p.model.hertz)
-        kin = ball_kinematics(g, mat, float(speeds_rpm[c]))
-        h_i = film_coefficient(inner, mat, p.lubricant, kin.rolling_speed)
-        h_o = film_coefficient(outer, mat, p.lubricant, kin.rolling_speed)
-        r_o = g.outer_groove_centre_radius
-        scale = load_scale(loads[c], r_o, g.n_balls, kin.centrifugal_force)
-        gyro = kin.gyroscopic_moment / g.ball_diameter
+        g = p.bearing
+        constant = _constant_slots(g, p.material, p.lubricant, p.model.hertz, float(speeds_rpm[c]))
+        inner, outer, kin, h_i, h_o = constant.contacts
+        scale = load_scale(loads[c], g.outer_groove_centre_radius, g.n_balls, kin.centrifugal_force)
         row = table[c]
-        row[L.N_BALLS] = g.n_balls
-        row[L.COS_B0], row[L.SIN_B0] = math.cos(g.contact_angle), math.sin(g.contact_angle)
-        row[L.L_INNER], row[L.L_OUTER], row[L.R_OUTER] = g.inner_groove_offset, g.outer_groove_offset, r_o
-        row[L.K_INNER], row[L.K_OUTER] = inner.stiffness, outer.stiffness
-        # h = H Q^-a = H K^-a delta^-1.5a: the film in terms of the deflection (kernels/_contact.py)
-        row[L.FILM_INNER] = h_i * inner.stiffness**-FILM_LOAD_EXPONENT
-        row[L.FILM_OUTER] = h_o * outer.stiffness**-FILM_LOAD_EXPONENT
-        row[L.FILM_CAP_INNER] = film_cap(h_i, inner, mat)
-        row[L.FILM_CAP_OUTER] = film_cap(h_o, outer, mat)
-        for slot, cap, coeff in (
-            (L.FILM_THIN_INNER, row[L.FILM_CAP_INNER], row[L.FILM_INNER]),
-            (L.FILM_THIN_OUTER, row[L.FILM_CAP_OUTER], row[L.FILM_OUTER]),
-        ):
-            row[slot] = (coeff / cap) ** (1.0 / FILM_DELTA_EXPONENT) if cap > 0 else 0.0
-        row[L.CENTRIFUGAL] = kin.centrifugal_force
-        row[L.FRICTION_INNER] = g.raceway_control_inner * gyro  # lambda_i M_g / d_b (Eqs. 20-21)
-        row[L.FRICTION_OUTER] = g.raceway_control_outer * gyro
-        row[L.TILT_MOMENT] = g.raceway_control_outer * gyro * g.outer_groove_radius  # Q_theta (Eq. 22)
-        row[L.GROOVE_OUTER] = g.outer_groove_radius
-        row[L.TRACTION] = p.lubricant.traction_coefficient  # friction <= mu Q (docs/model.md, Friction)
-        row[L.SATURATION_INNER] = saturation_load(row[L.FRICTION_INNER], row[L.TRACTION])
-        row[L.SATURATION_OUTER] = saturation_load(row[L.FRICTION_OUTER], row[L.TRACTION])
-        row[L.CAGE_SPEED], row[L.SPIN_SPEED], row[L.SPEED] = kin.cage_speed, kin.spin_speed, kin.speed
+        row[:] = constant.row
         row[L.TIME] = times[c]
         row[L.FORMULATION] = L.FORMULATION_CODES[p.model.formulation]
         row[L.WAVINESS_PHASE] = L.WAVINESS_PHASE_CODES[p.model.waviness_phase]
@@ -181,6 +179,50 @@ def pack_batch(
         n_balls_max,
         fallback.astype(dtype),
     )
+
+
+@dataclass(frozen=True)
+class _ConstantSlots:
+    contacts: tuple  # (inner, outer, kinematics, H_i, H_o)
+    row: np.ndarray  # the table row's slots that depend on the bearing and the speed only (read-only)
+
+
+@lru_cache(maxsize=4096)  # a study repeats a handful of (bearing, speed) pairs over thousands of rows
+def _constant_slots(g: BearingGeometry, mat: Material, lubricant, hertz: str, speed_rpm: float) -> _ConstantSlots:
+    """The table slots of a configuration that depend on its bearing, material, lubricant, Hertz method
+    and speed alone (docs/model.md sections 1-2, Friction): computed once per distinct set."""
+    inner, outer = _contacts(g, mat, hertz)
+    kin = ball_kinematics(g, mat, speed_rpm)
+    h_i = film_coefficient(inner, mat, lubricant, kin.rolling_speed)
+    h_o = film_coefficient(outer, mat, lubricant, kin.rolling_speed)
+    gyro = kin.gyroscopic_moment / g.ball_diameter
+    row = np.zeros(L.N_SLOTS)
+    row[L.N_BALLS] = g.n_balls
+    row[L.COS_B0], row[L.SIN_B0] = math.cos(g.contact_angle), math.sin(g.contact_angle)
+    row[L.L_INNER], row[L.L_OUTER] = g.inner_groove_offset, g.outer_groove_offset
+    row[L.R_OUTER] = g.outer_groove_centre_radius
+    row[L.K_INNER], row[L.K_OUTER] = inner.stiffness, outer.stiffness
+    # h = H Q^-a = H K^-a delta^-1.5a: the film in terms of the deflection (kernels/_contact.py)
+    row[L.FILM_INNER] = h_i * inner.stiffness**-FILM_LOAD_EXPONENT
+    row[L.FILM_OUTER] = h_o * outer.stiffness**-FILM_LOAD_EXPONENT
+    row[L.FILM_CAP_INNER] = film_cap(h_i, inner, mat)
+    row[L.FILM_CAP_OUTER] = film_cap(h_o, outer, mat)
+    for slot, cap, coeff in (
+        (L.FILM_THIN_INNER, row[L.FILM_CAP_INNER], row[L.FILM_INNER]),
+        (L.FILM_THIN_OUTER, row[L.FILM_CAP_OUTER], row[L.FILM_OUTER]),
+    ):
+        row[slot] = (coeff / cap) ** (1.0 / FILM_DELTA_EXPONENT) if cap > 0 else 0.0
+    row[L.CENTRIFUGAL] = kin.centrifugal_force
+    row[L.FRICTION_INNER] = g.raceway_control_inner * gyro  # lambda_i M_g / d_b (Eqs. 20-21)
+    row[L.FRICTION_OUTER] = g.raceway_control_outer * gyro
+    row[L.TILT_MOMENT] = g.raceway_control_outer * gyro * g.outer_groove_radius  # Q_theta (Eq. 22)
+    row[L.GROOVE_OUTER] = g.outer_groove_radius
+    row[L.TRACTION] = lubricant.traction_coefficient  # friction <= mu Q (docs/model.md, Friction)
+    row[L.SATURATION_INNER] = saturation_load(row[L.FRICTION_INNER], row[L.TRACTION])
+    row[L.SATURATION_OUTER] = saturation_load(row[L.FRICTION_OUTER], row[L.TRACTION])
+    row[L.CAGE_SPEED], row[L.SPIN_SPEED], row[L.SPEED] = kin.cage_speed, kin.spin_speed, kin.speed
+    row.flags.writeable = False
+    return _ConstantSlots((inner, outer, kin, h_i, h_o), row)
 
 
 def saturation_load(friction: float, traction: float) -> float:

@@ -265,7 +265,7 @@ def bearing_force(
     prep = _prepare(params, None, speed_rpm, waviness_time, formulation, waviness_phase, hertz, None, tolerance, extra)
     n = len(prep.params)
     disp = _per_config("displacement", disp, n, (5,))
-    from ..kernels._load_distribution import load_distribution_kernels
+    from ..kernels import load_distribution_kernels
 
     nb = prep.batch.n_balls_max
     out = _outputs(n, nb, prep.dtype, disp)
@@ -306,7 +306,7 @@ def _outputs(n: int, nb: int, dtype, displacement: np.ndarray) -> dict[str, np.n
 
 
 def _run_kernel(batch, start: np.ndarray, dtype) -> dict[str, np.ndarray]:
-    from ..kernels._load_distribution import load_distribution_kernels
+    from ..kernels import load_distribution_kernels
 
     out = _outputs(batch.table.shape[0], batch.n_balls_max, dtype, start)
     load_distribution_kernels().solve(

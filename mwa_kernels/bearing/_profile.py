@@ -28,7 +28,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._params import Harmonic
-from ..io._profiles import Profile, read_profile
+from ..io import Profile, read_profile
 
 __all__ = ["ProfileFit", "fit_profile", "harmonics_from_profile_table", "DEFAULT_HIGHEST_ORDER", "PROFILE_KEYS"]
 

@@ -43,7 +43,29 @@ def draw_ball_diameter_deviations(
 ) -> np.ndarray:
     """Ball diameter deviations [m], shape ``size`` (wheel, ball), from nominal, of spread ``spread``
     [m] (the lot diameter variation: largest minus smallest at most): ``uniform`` in +-spread/2, or
-    ``normal`` with sigma = spread/4 truncated at +-spread/2 by redrawing (a function of the seed alone)."""
+    ``normal`` with sigma = spread/4 truncated at +-spread/2 by redrawing (a function of the seed alone).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        the random source.
+    size : tuple of int
+        (wheel, ball).
+    spread : float
+        the lot diameter variation [m] (BALL_GRADES).
+    kind : str
+        'uniform' or 'normal'.
+
+    Returns
+    -------
+    numpy.ndarray
+        the deviations [m], shape ``size``.
+
+    Raises
+    ------
+    ValueError
+        an unknown ``kind``.
+    """
     half = 0.5 * float(spread)
     if kind == "uniform":
         return rng.uniform(-half, half, size)
@@ -58,5 +80,22 @@ def draw_ball_diameter_deviations(
 
 
 def spectrum_law(orders: np.ndarray, reference_amplitude: float, reference_order: float, exponent: float) -> np.ndarray:
-    """A_ref (k / k_ref)^(-s) [m] at ``orders`` k: the power law of a waviness spectrum."""
+    """A_ref (k / k_ref)^(-s) [m] at ``orders`` k: the power law of a waviness spectrum.
+
+    Parameters
+    ----------
+    orders : numpy.ndarray
+        the harmonic orders k.
+    reference_amplitude : float
+        A_ref [m], the amplitude at the reference order.
+    reference_order : float
+        k_ref.
+    exponent : float
+        s, the spectrum's slope.
+
+    Returns
+    -------
+    numpy.ndarray
+        the amplitudes [m] at ``orders``.
+    """
     return reference_amplitude * (np.asarray(orders, float) / reference_order) ** (-exponent)

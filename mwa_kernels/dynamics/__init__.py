@@ -1,7 +1,7 @@
 """Nonlinear time response of the wheel (docs/model.md section 7), its settings' validation and the
 physical screen every entry point uses."""
 
-from ._screen import ScreenResult, physical_screen
+from ._screen import SCREEN_INSTANTS, ScreenResult, physical_screen
 from ._settings import MAX_DT, MAX_STEPS, MEMORY_BUDGET, MIN_DT, check_time_settings
 from ._simulate import CHANNELS, DEFAULT_DT, simulate
 from ._start import STATIC_TOLERANCE, solve_static, static_equilibrium, steady_start
@@ -13,6 +13,7 @@ __all__ = [
     "MAX_STEPS",
     "MEMORY_BUDGET",
     "MIN_DT",
+    "SCREEN_INSTANTS",
     "STATIC_TOLERANCE",
     "ScreenResult",
     "check_time_settings",

@@ -5,6 +5,7 @@ under gravity (cheap, batched). One screen for every entry point: a study (study
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -45,6 +46,24 @@ def _instants(p: Parameters, speed_rpm: float) -> np.ndarray:
         return np.zeros(1)
     # over one cage revolution, offset so that the instants do not fall on the ball slots
     return (np.arange(SCREEN_INSTANTS) + 0.37) * (2 * np.pi / cage) / SCREEN_INSTANTS
+
+
+_IMBALANCE = ("static_imbalance", "dynamic_imbalance", "static_imbalance_phase", "dynamic_imbalance_phase")
+
+
+def _distinct_smooth_wheels(plist: list[Parameters], speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first, inverse): the index of the first configuration of each distinct wheel once its waviness
+    and imbalance are set aside (at its speed), and each configuration's position in ``first``."""
+    position: dict = {}
+    first, inverse = [], np.zeros(len(plist), np.int64)
+    for k, (p, speed) in enumerate(zip(plist, speeds)):
+        wheel = tuple(getattr(p.wheel, f.name) for f in dataclasses.fields(p.wheel) if f.name not in _IMBALANCE)
+        key = (p.bearing, p.material, p.lubricant, p.operation, p.model, wheel, float(speed))
+        if key not in position:
+            position[key] = len(first)
+            first.append(k)
+        inverse[k] = position[key]
+    return np.array(first, np.int64), inverse
 
 
 def _largest_amplitude(p: Parameters) -> float:
@@ -89,7 +108,13 @@ def physical_screen(
 
     plist = [params] if isinstance(params, Parameters) else list(params)
     speeds = np.array([p.operation.speed_rpm for p in plist] if speeds_rpm is None else speeds_rpm, float)
-    pre = solve_load_distribution(plist, speed_rpm=speeds)
+    # the preload and the static equilibrium are solved with smooth races and without the imbalance, and
+    # each configuration's solve is independent of the batch: one solve per distinct wheel (a Monte Carlo
+    # over waviness and imbalance has one), the same result for each configuration
+    first, inverse = _distinct_smooth_wheels(plist, speeds)
+    pre = solve_load_distribution([plist[k] for k in first], speed_rpm=speeds[first]).isel(config=inverse)
+    if "config" in pre.coords:
+        pre = pre.assign_coords(config=np.arange(len(plist)))
     found: dict[int, str] = {}
     contact: set[int] = set()
     for k in np.nonzero(pre.status.values != 0)[0]:
@@ -132,8 +157,16 @@ def physical_screen(
                 contact.add(k)
     static = None
     if gravity:
-        systems = [SystemModel.from_parameters(p) for p in plist]
-        static = solve_static(systems, pre.displacement.values, speeds)
+        systems = [SystemModel.from_parameters(plist[k]) for k in first]
+        distinct = solve_static(systems, pre.displacement.values[first], speeds[first])
+        static = dataclasses.replace(
+            distinct,
+            **{
+                f: getattr(distinct, f)[inverse]
+                for f in ("q", "k_lower", "k_upper", "converged", "unloaded", "residual")
+            },
+            reason=[distinct.reason[i] for i in inverse],
+        )
         for k, p in enumerate(plist):
             if k in found:
                 continue

@@ -4,7 +4,6 @@ integrator (kernels/_integrator.py), returning a labelled Dataset (config, time,
 from __future__ import annotations
 
 import math
-import sys
 import time as _time
 from collections.abc import Sequence
 
@@ -13,10 +12,11 @@ import xarray as xr
 
 from .._errors import InputError
 from .._params import Parameters
+from .._progress import progress_bar
 from .._runtime import ensure_runtime
-from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
+from ..bearing import DEFAULT_TOLERANCE, pack_batch
 from ..kernels import _layout as L
-from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, SystemModel
+from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, DOF_UNITS, SystemModel
 from ._screen import physical_screen
 from ._settings import check_time_settings
 from ._start import steady_start
@@ -124,7 +124,7 @@ def simulate(
     chunk_samples : int
         samples per kernel call.
     progress : bool
-        a progress line with an ETA on stderr.
+        a progress bar (simulated time, rate, ETA) on stderr.
     inner_solves : str
         'one-step' (default) or 'converged'.
     allow_contact_loss : bool
@@ -235,6 +235,7 @@ def simulate(
     dofs = np.full((n, n_samples if record_dofs else 1, K.N_RECORD), np.nan)
     started = _time.perf_counter()
     done = 0
+    bar = progress_bar(n_samples * every * dt, "simulate", " s simulated", progress, decimals=4)
     while done < n_samples:
         m = min(chunk_samples, n_samples - done)
         ch = np.zeros((n, m, len(CHANNELS)), dtype)
@@ -270,18 +271,8 @@ def simulate(
         if record_dofs:
             dofs[:, done : done + m] = dq
         done += m
-        if progress:
-            elapsed = _time.perf_counter() - started
-            eta = elapsed / done * (n_samples - done)
-            print(
-                f"\rsimulate: {done * every * dt:8.4f} / {n_samples * every * dt:.4f} s simulated, "
-                f"{elapsed:6.1f} s elapsed, ETA {eta:6.1f} s",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-    if progress:
-        print(file=sys.stderr)
+        bar.update(m * every * dt)
+    bar.close()
     wall_integration = _time.perf_counter() - started
     # reason codes of the configurations that ran to the end but cannot be trusted
     ran = status == L.STATUS_CONVERGED
@@ -324,7 +315,7 @@ def simulate(
 
 def _warm_balls(batch, systems, q0, pre_deflection, dtype):
     """Ball warm starts (v_y, v_z, delta_i, delta_o) of both bearings at the start state."""
-    from ..kernels._load_distribution import load_distribution_kernels
+    from ..kernels import load_distribution_kernels
 
     n, nb = batch.table.shape[0], batch.n_balls_max
     u = np.array([np.concatenate(s.bearing_displacements(q, po)) for s, q, po in zip(systems, q0, pre_deflection)])
@@ -378,7 +369,7 @@ def _dataset(
             {
                 "long_name": "bearing-pair load on the flywheel (f_L + f_U) and interface load on the "
                 "fixed base (moments about interface_reference_z)",
-                "units": "N, N m (see channel_unit)",
+                "units_by_channel": "channel_unit",  # N or N m by channel: no one valid unit (io/_cf.py)
             },
         ),
         "status": (("config",), status, L.status_attrs()),
@@ -403,12 +394,20 @@ def _dataset(
             screen,
             {"long_name": "what the physical screen found before the run (empty: nothing)"},
         ),
-        "q_static": (("config", "dof"), q_static, {"units": "m, rad", "long_name": "static equilibrium under gravity"}),
+        "q_static": (
+            ("config", "dof"),
+            q_static,
+            {"units_by_dof": "dof_unit", "long_name": "static equilibrium under gravity"},
+        ),
     }
     if dofs is not None:
-        data["dofs"] = (("config", "time", "dof"), dofs[..., :13], {"units": "m, rad"})
-        data["velocities"] = (("config", "time", "dof"), dofs[..., 13:26], {"units": "m/s, rad/s"})
-        data["accelerations"] = (("config", "time", "dof"), dofs[..., 26:], {"units": "m/s^2, rad/s^2"})
+        data["dofs"] = (("config", "time", "dof"), dofs[..., :13], {"units_by_dof": "dof_unit"})
+        data["velocities"] = (("config", "time", "dof"), dofs[..., 13:26], {"units_by_dof": "dof_velocity_unit"})
+        data["accelerations"] = (
+            ("config", "time", "dof"),
+            dofs[..., 26:],
+            {"units_by_dof": "dof_acceleration_unit"},
+        )
     w = [p.wheel for p in plist]
     coords = {
         "config": np.arange(n),
@@ -416,6 +415,15 @@ def _dataset(
         "channel": list(CHANNELS),
         "channel_unit": ("channel", list(CHANNEL_UNITS)),
         "dof": list(DOF_NAMES),
+        "dof_unit": ("dof", list(DOF_UNITS)),
+        **(
+            {
+                "dof_velocity_unit": ("dof", [f"{u}/s" for u in DOF_UNITS]),
+                "dof_acceleration_unit": ("dof", [f"{u}/s^2" for u in DOF_UNITS]),
+            }
+            if dofs is not None
+            else {}
+        ),
         "speed_rpm": ("config", speeds, {"units": "rpm"}),
         "preload": ("config", [p.operation.preload for p in plist], {"units": "N"}),
         "gravity": ("config", [p.operation.gravity for p in plist], {"units": "m/s^2"}),

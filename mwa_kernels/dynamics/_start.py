@@ -10,8 +10,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._runtime import ensure_runtime
-from ..bearing import bearing_force, rpm_to_rad_s
-from ..bearing._batch import DEFAULT_TOLERANCE
+from ..bearing import DEFAULT_TOLERANCE, bearing_force, rpm_to_rad_s
 from ..system import SystemModel
 
 _STATIC_ITERATIONS = 30

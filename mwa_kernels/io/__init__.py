@@ -11,3 +11,7 @@ __all__ += ["read_table", "write_table"]
 from ._profiles import Profile, profile_directory, read_profile  # noqa: E402
 
 __all__ += ["Profile", "profile_directory", "read_profile"]
+
+from ._cf import string_widths  # noqa: E402
+
+__all__ += ["string_widths"]

@@ -1,18 +1,20 @@
-"""NetCDF export of result datasets: compressed, written to a temporary name and renamed, so a
-reader never sees half a file; read back to an identical Dataset."""
+"""NetCDF export of result datasets: compressed, CF-1.8 (the file layout and attributes of
+io/_cf.py), written to a temporary name and renamed, so a reader never sees half a file; read back
+to an identical Dataset."""
 
 from __future__ import annotations
 
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .._errors import InputError
+from ._cf import decode, encode
 
 _ENGINE = "netcdf4"
 
@@ -52,11 +54,21 @@ def atomic_output(path: str | os.PathLike) -> Iterator[str]:
 
 
 def write_dataset(
-    ds: xr.Dataset, path: str | os.PathLike, *, compression: int = 4, unlimited: str | None = None, atomic: bool = True
+    ds: xr.Dataset,
+    path: str | os.PathLike,
+    *,
+    compression: int = 4,
+    unlimited: str | None = None,
+    atomic: bool = True,
+    history: str | None = None,
+    string_widths: Mapping[str, int] | None = None,
 ) -> Path:
-    """Write ``ds`` to ``path`` (NetCDF-4, zlib level ``compression`` on numeric variables), under a
-    temporary name renamed at the end unless ``atomic`` is False; ``unlimited``: a dimension that
-    ``append_dataset`` can extend later.
+    """Write ``ds`` to ``path`` as a CF-1.8 NetCDF-4 file (the layout of io/_cf.py: mixed-unit
+    variables split by unit, text as char arrays, booleans as flagged int8; the standard attributes,
+    ``Conventions``, ``source``, ``references`` and ``history`` added), zlib level ``compression`` on
+    numeric variables, under a temporary name renamed at the end unless ``atomic`` is False;
+    ``unlimited``: a dimension that ``append_dataset`` can extend later. ``read_dataset`` gives ``ds``
+    back.
 
     Parameters
     ----------
@@ -70,6 +82,12 @@ def write_dataset(
         a dimension append_dataset can extend.
     atomic : bool
         write under a temporary name and rename.
+    history : str, optional
+        what wrote the file, for its ``history`` line after the UTC time (default: the ``mwa``
+        command line, else the package function that called the writer).
+    string_widths : mapping, optional
+        the least width [bytes] of text variables by name, for a file that append_dataset extends
+        with longer text (text is stored at a fixed width).
 
     Returns
     -------
@@ -79,10 +97,10 @@ def write_dataset(
     if not 0 <= compression <= 9:
         raise InputError(f"compression = {compression} is out of range: must be 0-9")
     path = Path(path)
-    encoding = {}
+    ds, encoding = encode(ds, history=history, string_widths=string_widths)
     for name, var in {**ds.data_vars, **ds.coords}.items():
-        if var.dtype.kind in "fiub" and var.ndim > 0 and compression > 0:
-            encoding[name] = {"zlib": True, "complevel": compression}
+        if var.dtype.kind in "fiubS" and var.ndim > 0 and compression > 0:  # S: text as padded char arrays
+            encoding[name] = {**encoding.get(name, {}), "zlib": True, "complevel": compression}
     unlimited_dims = [unlimited] if unlimited else None
     if not atomic:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -95,8 +113,8 @@ def write_dataset(
 
 def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
     """Append ``ds`` along the unlimited dimension ``dim`` of the file at ``path`` (written by
-    write_dataset(..., unlimited=dim) from a dataset of the same variables), encoded as xarray
-    encodes (booleans, strings, fill values), so that reading the file gives one dataset.
+    write_dataset(..., unlimited=dim) from a dataset of the same variables), in the file's layout
+    (io/_cf.py), so that reading the file gives one dataset.
 
     Parameters
     ----------
@@ -115,23 +133,31 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
     Raises
     ------
     ValueError
-        a variable of ``ds`` along ``dim`` that the file lacks or that does not have ``dim`` first.
+        a variable of ``ds`` along ``dim`` that the file lacks or that does not have ``dim`` first, or
+        text longer than the file's width for it (write_dataset's ``string_widths``).
     """
     import netCDF4
-    from xarray import conventions
 
-    variables, _ = conventions.cf_encoder(dict(ds.variables), dict(ds.attrs))
+    encoded, _ = encode(ds, attributes=False)
     with netCDF4.Dataset(path, "a") as nc:
         start, count = nc.dimensions[dim].size, ds.sizes[dim]
-        for name, var in variables.items():
+        for name, var in encoded.variables.items():
             if dim not in var.dims:
                 continue
             if var.dims[0] != dim or name not in nc.variables:
                 raise InputError(f"{path}: cannot append variable {name!r} {var.dims} along {dim!r}")
+            target = nc.variables[name]
             data = np.asarray(var.values)
-            if data.dtype.kind in "UO":  # variable-length strings
-                data = data.astype(object)
-            nc.variables[name][start : start + count, ...] = data
+            if data.dtype.kind == "S":  # text: the file's char array has a fixed width
+                width = target.shape[-1]
+                if data.dtype.itemsize > width:
+                    raise InputError(
+                        f"{path}: variable {name!r} holds text of {data.dtype.itemsize} bytes, the file's is "
+                        f"{width} wide: give write_dataset the string_widths of every part"
+                    )
+                target.set_auto_chartostring(False)
+                data = data.astype(f"S{width}").view("S1").reshape(*data.shape, width)  # bytes as they are: UTF-8
+            target[start : start + count, ...] = data
 
 
 def read_dataset(path: str | os.PathLike) -> xr.Dataset:
@@ -145,7 +171,7 @@ def read_dataset(path: str | os.PathLike) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        the dataset, identical to the one written.
+        the dataset, identical to the one written (a file of write_dataset: its layout undone, io/_cf.py).
 
     Raises
     ------
@@ -167,10 +193,7 @@ def read_dataset(path: str | os.PathLike) -> xr.Dataset:
         raise InputError(
             f"{path}: not a readable NetCDF dataset (truncated, damaged or another format): {detail}"
         ) from None
-    for name, var in out.variables.items():  # netCDF returns vlen strings as object arrays: keep them so
-        if var.dtype.kind == "O" and var.size and isinstance(var.values.flat[0], bytes):
-            out[name] = var.astype(str)
-    return out
+    return decode(out, str(path))
 
 
 def dataset_summary(ds: xr.Dataset) -> str:

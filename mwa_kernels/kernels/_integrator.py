@@ -33,25 +33,7 @@ def _load_mat5(arr: ti.template(), c):
 
 
 @ti.func
-def _rhs(
-    prm: ti.template(),
-    harm: ti.template(),
-    ball_phase: ti.template(),
-    balls: ti.template(),
-    ball_out: ti.template(),
-    minv: ti.template(),
-    k1: ti.template(),
-    c1: ti.template(),
-    drive: ti.template(),
-    c,
-    tl,
-    tu,
-    q,
-    v,
-    t,
-    clock,
-    one_step: ti.template(),
-):
+def _rhs(model: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template()):
     """(q'', total bearing force on the flywheel [f_L + f_U], balls converged, balls with a lost
     contact in both bearings) at state (q, q') and
     time t (``clock`` its waviness_clock, shared by both bearings): M q'' = F_b + F_e + F_g - (C1 + Omega G) q' - K1 q (Eq. 32); ``c1`` holds C1 + Omega G."""
@@ -59,22 +41,35 @@ def _rhs(
     u_o = vec5(0.0)
     for i in ti.static(range(5)):
         rel[i] = q[i] - q[i + 5]
-        u_o[i] = drive[c, PRE_DEFLECTION + i]
+        u_o[i] = model.drive[c, PRE_DEFLECTION + i]
     fb = vec5(0.0)
     converged = 1
     unloaded = 0
-    nb = ti.cast(prm[c, L.N_BALLS] + 0.5, ti.i32)
+    nb = ti.cast(model.prm[c, L.N_BALLS] + 0.5, ti.i32)
     for b in range(2):  # lower, upper bearing (one call site: the ball solver is inlined once)
         t_b = tl
         if b == 1:
             t_b = tu
         u_b = t_b @ rel + u_o  # Eqs. 25-26
-        state = bearing_state(prm, harm, ball_phase, balls, ball_out, c, b * nb, u_b, clock, 1, False, one_step)
+        state = bearing_state(
+            model.prm,
+            model.harm,
+            model.ball_phase,
+            model.balls,
+            model.ball_out,
+            c,
+            b * nb,
+            u_b,
+            clock,
+            1,
+            False,
+            one_step,
+        )
         fb += t_b.transpose() @ state.force  # Eqs. 28-29
         if state.balls_converged == 0:
             converged = 0
         unloaded += state.unloaded
-    omega = drive[c, OMEGA]
+    omega = model.drive[c, OMEGA]
     force = vec13(0.0)
     for i in ti.static(range(5)):
         force[i] = fb[i]
@@ -82,51 +77,106 @@ def _rhs(
     # imbalance (Eqs. 2-3): Omega^2 U cos(Omega t + phi), Omega^2 U sin(Omega t + phi)
     co, so = ti.cos(omega * t), ti.sin(omega * t)
     w2 = omega * omega
-    force[0] += w2 * (drive[c, STATIC_C] * co - drive[c, STATIC_S] * so)
-    force[1] += w2 * (drive[c, STATIC_S] * co + drive[c, STATIC_C] * so)
-    force[3] += w2 * (drive[c, DYNAMIC_C] * co - drive[c, DYNAMIC_S] * so)
-    force[4] += w2 * (drive[c, DYNAMIC_S] * co + drive[c, DYNAMIC_C] * so)
+    force[0] += w2 * (model.drive[c, STATIC_C] * co - model.drive[c, STATIC_S] * so)
+    force[1] += w2 * (model.drive[c, STATIC_S] * co + model.drive[c, STATIC_C] * so)
+    force[3] += w2 * (model.drive[c, DYNAMIC_C] * co - model.drive[c, DYNAMIC_S] * so)
+    force[4] += w2 * (model.drive[c, DYNAMIC_S] * co + model.drive[c, DYNAMIC_C] * so)
     acc = vec13(0.0)
     for i in ti.static(range(13)):
-        s = force[i] + drive[c, GRAVITY + i]
+        s = force[i] + model.drive[c, GRAVITY + i]
         for k in ti.static(range(13)):
-            s -= k1[c, i, k] * q[k] + c1[c, i, k] * v[k]
-        acc[i] = s * minv[c, i]
+            s -= model.k1[c, i, k] * q[k] + model.c1[c, i, k] * v[k]
+        acc[i] = s * model.minv[c, i]
     return acc, fb, converged, unloaded
+
+
+# Why argument packs (Taichi 1.7.4, measured on the CPU backend with scratch probes; the facts the
+# code relies on are pinned in tests/test_kernel_argpack.py): the stepping kernel took 25 arguments
+# and _rhs 17.
+# The ndarrays are grouped here into three ti.types.argpack's (what the model reads, what a call carries
+# over to the next, what it records), so the kernel takes 9 and _rhs 9. The generated code is the same
+# (results bit-identical to the flat signature: tests/kernel_argpack_reference.npz). What the packs do
+# and do not do in 1.7.4:
+# - ndarray members without a dtype accept f32 and f64 numpy arrays as flat ndarray arguments do; the
+#   pack is handed to ti.funcs as ti.template() (an argpack type as a ti.func annotation is a
+#   TaichiSyntaxError) and its members to the ti.funcs that take arrays (bearing_state, waviness_clock).
+# - A float scalar member must be typed ti.f64 / ti.f32 itself: `float` (or the runtime's default_fp
+#   object) is rejected at pack construction ("Argument type mismatch. Expecting f64, got <class
+#   'float'>"). So dt stays a kernel argument typed `float` (the runtime's precision), with the step
+#   counters; record_dofs (i32) rides in the record pack.
+# - A member's name must not be reused for a local variable of the kernel: Taichi registers member
+#   names as kernel arguments, and `tl = ...` with a member `tl` fails to compile ('Kernel argument
+#   "tl" is immutable in the kernel'). Hence t_lower / q_state rather than tl / q.
+# - The packs do not lift the 64-argument limit: each member and each pack counts as one slot.
+# - Nested packs compiled on the CPU here but Taichi's own test suite skips them ("nested argpacks not
+#   supported currently"), so the packs are flat.
+# - The packs are built per call: building the three costs ~1.6 ms here, against ~0.5 ms for the
+#   launch itself with prebuilt packs (2 configurations, no step). The host calls advance once per
+#   chunk of samples (500 by default), where that is a few per cent of a one-configuration chunk and
+#   nothing at batch sizes. Reusing packs (reassigning members costs ~0.06 ms) would save it, but a
+#   pack still alive at interpreter exit prints an ignored TypeError from ArgPack.__del__.
+# - CUDA: the members are bound as ordinary ndarray arguments at launch (kernel_impl.py sets them
+#   after the top-level arguments, the same code path for every backend), and Taichi's argpack tests
+#   run on every backend; not run on a GPU here.
+_ndarray = ti.types.ndarray
+#: what the model reads (and the ball warm starts it updates in place)
+ModelPack = ti.types.argpack(
+    prm=_ndarray(ndim=2),
+    harm=_ndarray(ndim=4),
+    ball_phase=_ndarray(ndim=2),
+    balls=_ndarray(ndim=3),
+    ball_out=_ndarray(ndim=3),
+    minv=_ndarray(ndim=2),
+    k1=_ndarray(ndim=3),
+    c1=_ndarray(ndim=3),
+    t_lower=_ndarray(ndim=3),
+    t_upper=_ndarray(ndim=3),
+    drive=_ndarray(ndim=2),
+    interface=_ndarray(ndim=3),
+)
+#: what one call carries over to the next: the state, its status and the failure counters
+CarryPack = ti.types.argpack(
+    q_state=_ndarray(ndim=2),
+    v_state=_ndarray(ndim=2),
+    status=_ndarray(ndim=1),
+    ball_failures=_ndarray(ndim=1),
+    lost_contact=_ndarray(ndim=1),
+)
+#: what a call records
+RecordPack = ti.types.argpack(channels=_ndarray(ndim=3), dofs=_ndarray(ndim=3), record_dofs=ti.i32)
 
 
 @ti.data_oriented
 class IntegratorKernels:
     """The stepping kernel; one instance per process (see ``integrator_kernels()``)."""
 
-    @ti.kernel
     def advance(
         self,
-        prm: ti.types.ndarray(ndim=2),
-        harm: ti.types.ndarray(ndim=4),
-        ball_phase: ti.types.ndarray(ndim=2),
-        balls: ti.types.ndarray(ndim=3),
-        ball_out: ti.types.ndarray(ndim=3),
-        minv: ti.types.ndarray(ndim=2),
-        k1: ti.types.ndarray(ndim=3),
-        c1: ti.types.ndarray(ndim=3),
-        tl_all: ti.types.ndarray(ndim=3),
-        tu_all: ti.types.ndarray(ndim=3),
-        drive: ti.types.ndarray(ndim=2),
-        interface: ti.types.ndarray(ndim=3),
-        q_state: ti.types.ndarray(ndim=2),
-        v_state: ti.types.ndarray(ndim=2),
-        dt: float,
-        step0: ti.i64,
-        n_steps: ti.i64,
-        every: ti.i64,
-        channels: ti.types.ndarray(ndim=3),
-        dofs: ti.types.ndarray(ndim=3),
-        record_dofs: ti.i32,
-        status: ti.types.ndarray(ndim=1),
-        ball_failures: ti.types.ndarray(ndim=1),
-        lost_contact: ti.types.ndarray(ndim=1),
-        one_step: ti.template(),
+        prm,
+        harm,
+        ball_phase,
+        balls,
+        ball_out,
+        minv,
+        k1,
+        c1,
+        tl_all,
+        tu_all,
+        drive,
+        interface,
+        q_state,
+        v_state,
+        dt,
+        step0,
+        n_steps,
+        every,
+        channels,
+        dofs,
+        record_dofs,
+        status,
+        ball_failures,
+        lost_contact,
+        one_step,
     ):
         """Advance every configuration by ``n_steps`` RK4 steps of ``dt`` [s] from step ``step0``
         (time = step * dt), recording the channels (and q, q', q'') of the state at the start of every
@@ -135,16 +185,51 @@ class IntegratorKernels:
         ``interface[c] @ [q, q']`` (``SystemModel.interface_matrices``, (5, 26) per configuration).
         A configuration whose state turns non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
         lost contact at any right-hand side. ``one_step`` (compile time): the ball and film solves
-        take a small first Newton step unconfirmed (kernels/_ball.py); False iterates them to tolerance."""
-        for c in range(prm.shape[0]):
-            if status[c] == L.STATUS_CONVERGED:
-                tl = _load_mat5(tl_all, c)
-                tu = _load_mat5(tu_all, c)
+        take a small first Newton step unconfirmed (kernels/_ball.py); False iterates them to tolerance.
+        The arrays are packed into argument packs for ``_advance`` (comment above ``ModelPack``); the
+        call signature is the flat one the host uses (dynamics/_simulate.py)."""
+        model = ModelPack(
+            prm=prm,
+            harm=harm,
+            ball_phase=ball_phase,
+            balls=balls,
+            ball_out=ball_out,
+            minv=minv,
+            k1=k1,
+            c1=c1,
+            t_lower=tl_all,
+            t_upper=tu_all,
+            drive=drive,
+            interface=interface,
+        )
+        carry = CarryPack(
+            q_state=q_state, v_state=v_state, status=status, ball_failures=ball_failures, lost_contact=lost_contact
+        )
+        record = RecordPack(channels=channels, dofs=dofs, record_dofs=int(record_dofs))
+        self._advance(model, carry, record, dt, step0, n_steps, every, one_step)
+
+    @ti.kernel
+    def _advance(
+        self,
+        model: ModelPack,
+        carry: CarryPack,
+        record: RecordPack,
+        dt: float,
+        step0: ti.i64,
+        n_steps: ti.i64,
+        every: ti.i64,
+        one_step: ti.template(),
+    ):
+        """``advance`` on the packed arrays."""
+        for c in range(model.prm.shape[0]):
+            if carry.status[c] == L.STATUS_CONVERGED:
+                tl = _load_mat5(model.t_lower, c)
+                tu = _load_mat5(model.t_upper, c)
                 q = vec13(0.0)
                 v = vec13(0.0)
                 for i in ti.static(range(13)):
-                    q[i] = q_state[c, i]
-                    v[i] = v_state[c, i]
+                    q[i] = carry.q_state[c, i]
+                    v[i] = carry.v_state[c, i]
                 # a while loop: Taichi's range-for casts its bounds to i32, and a long run at a fine step
                 # passes 2**31 steps
                 s = ti.cast(0, ti.i64)
@@ -155,43 +240,25 @@ class IntegratorKernels:
                     clock = WavinessClock()
                     for stage in range(4):
                         if stage != 2:  # stages 1 and 2 share the time t0 + dt / 2
-                            clock = waviness_clock(prm, harm, c, ts)
-                        a, fb, ok, lost = _rhs(
-                            prm,
-                            harm,
-                            ball_phase,
-                            balls,
-                            ball_out,
-                            minv,
-                            k1,
-                            c1,
-                            drive,
-                            c,
-                            tl,
-                            tu,
-                            qs,
-                            vs,
-                            ts,
-                            clock,
-                            one_step,
-                        )
+                            clock = waviness_clock(model.prm, model.harm, c, ts)
+                        a, fb, ok, lost = _rhs(model, c, tl, tu, qs, vs, ts, clock, one_step)
                         if ok == 0:
-                            ball_failures[c] += 1
-                        lost_contact[c] = ti.max(lost_contact[c], lost)
+                            carry.ball_failures[c] += 1
+                        carry.lost_contact[c] = ti.max(carry.lost_contact[c], lost)
                         if stage == 0 and s % every == 0:
                             m = s // every
                             for i in ti.static(range(5)):
-                                channels[c, m, i] = fb[i]
+                                record.channels[c, m, i] = fb[i]
                             for i in ti.static(range(5)):
                                 load = 0.0
                                 for k in ti.static(range(13)):
-                                    load += interface[c, i, k] * q[k] + interface[c, i, 13 + k] * v[k]
-                                channels[c, m, 5 + i] = load
-                            if record_dofs != 0:
+                                    load += model.interface[c, i, k] * q[k] + model.interface[c, i, 13 + k] * v[k]
+                                record.channels[c, m, 5 + i] = load
+                            if record.record_dofs != 0:
                                 for i in ti.static(range(13)):
-                                    dofs[c, m, i] = q[i]
-                                    dofs[c, m, 13 + i] = v[i]
-                                    dofs[c, m, 26 + i] = a[i]
+                                    record.dofs[c, m, i] = q[i]
+                                    record.dofs[c, m, 13 + i] = v[i]
+                                    record.dofs[c, m, 26 + i] = a[i]
                         weight = 1.0 / 3.0
                         if stage == 0 or stage == 3:
                             weight = 1.0 / 6.0
@@ -210,12 +277,12 @@ class IntegratorKernels:
                         if not (ti.abs(q[i]) < 1e30 and ti.abs(v[i]) < 1e30):
                             finite = 0
                     if finite == 0:
-                        status[c] = L.STATUS_NON_FINITE
+                        carry.status[c] = L.STATUS_NON_FINITE
                         break
                     s += 1
                 for i in ti.static(range(13)):
-                    q_state[c, i] = q[i]
-                    v_state[c, i] = v[i]
+                    carry.q_state[c, i] = q[i]
+                    carry.v_state[c, i] = v[i]
 
 
 _instance = None

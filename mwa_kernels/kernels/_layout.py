@@ -96,7 +96,7 @@ STATUS_STATIC_FAILED = 5
 STATUS_CONTACT_LOST = 6
 STATUS_INVALID = 7
 STATUS_HB_NOT_CONVERGED = 8  # mwa_kernels/steady: the harmonic balance's Newton iteration
-STATUS_HB_UNSUPPORTED = 9  # mwa_kernels/steady: a configuration the harmonic balance does not model
+STATUS_HB_UNSUPPORTED = 9  # mwa_kernels/steady: a configuration it does not model (none since ball waviness is)
 STATUS_SCREENED = 10  # dynamics/_screen.py: fails the physical screen, not run
 STATUS_MESSAGES = {
     STATUS_CONVERGED: "converged",
@@ -115,8 +115,7 @@ STATUS_MESSAGES = {
     STATUS_HB_NOT_CONVERGED: "harmonic balance did not converge (contacts opening or a response that is not "
     "quasi-periodic): raise [harmonic_balance] max_iterations or grid/harmonics, lower the waviness, or use "
     'analysis = "response" for this configuration',
-    STATUS_HB_UNSUPPORTED: "harmonic balance does not model ball waviness yet (it needs a third torus angle, the "
-    'ball spin): use analysis = "response"',
+    STATUS_HB_UNSUPPORTED: 'the harmonic balance does not model this configuration: use analysis = "response" for it',
 }
 
 #: One word per status code, for the CF flag attributes of every ``status`` variable.
@@ -137,13 +136,16 @@ STATUS_NAMES = {
 
 def status_attrs() -> dict:
     """The attributes of a ``status`` variable: every code with its name (CF ``flag_values`` and
-    ``flag_meanings``), ``units`` 1, and a long name pointing to ``status_message``."""
+    ``flag_meanings``) and its meaning (``comment``: "code name: message", one per code), ``units``
+    1, and a long name pointing to ``status_message``."""
     import numpy as np
 
     codes = sorted(STATUS_NAMES)
     return {
-        "long_name": "0 ok; otherwise the reason, in words in status_message",
+        "long_name": "status of the configuration: 0 converged, otherwise why it failed (every code in comment; "
+        "the configuration's own message in status_message)",
         "units": "1",
         "flag_values": np.array(codes, dtype=np.int32),
         "flag_meanings": " ".join(STATUS_NAMES[c] for c in codes),
+        "comment": "; ".join(f"{c} {STATUS_NAMES[c]}: {STATUS_MESSAGES[c]}" for c in codes),
     }

@@ -29,6 +29,12 @@ def _unit(k):
     return e
 
 
+# Why these kernels keep flat arguments (12 and 14) where the integrator packs its 25 into argument
+# packs (kernels/_integrator.py, the comment at ModelPack, with the Taichi 1.7.4 facts): a pack is
+# built in Python at every call, ~0.5 ms per pack measured here against a ~0.5 ms launch, and evaluate
+# is called once per residual of the steady-state Newton solve (steady/_torus.py) and solve once per
+# load case, often on a few configurations, where that cost would show. The generated code is the same
+# either way, so the packs would buy only a shorter signature.
 @ti.data_oriented
 class LoadDistributionKernels:
     """Kernels of the batched load distribution; one instance per process (see ``kernels()``)."""

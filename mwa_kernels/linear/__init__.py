@@ -2,12 +2,13 @@
 
 from ._campbell import Campbell, excitation_lines, modal_analysis
 from ._harmonic import harmonic_response, imbalance_response
-from ._linearize import LinearSystem, linearize
+from ._linearize import MAX_SPEEDS, LinearSystem, linearize
 from ._modal import mac, quadratic_eigen
 
 __all__ = [
     "Campbell",
     "LinearSystem",
+    "MAX_SPEEDS",
     "excitation_lines",
     "harmonic_response",
     "imbalance_response",

@@ -10,33 +10,53 @@ import numpy as np
 import xarray as xr
 
 from .._errors import InputError
-from ..system._model import DOF_NAMES, FLYWHEEL
+from ..bearing import cage_speed_ratio, kinematic_lines, lattice_frequency
+from ..system import DOF_NAMES, DOF_UNITS, FLYWHEEL
 from ._linearize import LinearSystem
 from ._modal import circular_pairs, circularity, quadratic_eigen, track_modes, whirl_labels
 
 
 def excitation_lines(gamma: float, inner_orders=range(1, 8), outer_orders=(3, 8)) -> dict[str, float]:
-    """Excitation lines as multiples of the wheel frequency Omega/2pi: 1X, 2X, IF_n = n (1 + gamma)/2,
-    OF_m = m (1 - gamma)/2 (Eqs. 47-48; omega_c = (1 + gamma) Omega / 2).
+    """Excitation lines as multiples of the wheel frequency f = Omega / 2 pi, named as in the spectra:
+    Omega, 2Omega, IF_n = n (1 + gamma) / 2 and OF_m = m (1 - gamma) / 2 (Eqs. 47-48; omega_c =
+    (1 + gamma) Omega / 2), from the package's one line lattice (mwa_kernels.bearing.kinematic_lines,
+    docs/model.md section 10).
 
     Parameters
     ----------
     gamma : float
         d_b cos(beta0) / d_e of the bearing.
     inner_orders : iterable of int
-        the IF_n orders (default 1..7).
+        the IF_n orders (default 1..7), each >= 1.
     outer_orders : iterable of int
-        the OF_m orders (default 3 and 8, the paper's).
+        the OF_m orders (default 3 and 8, the paper's), each >= 1.
 
     Returns
     -------
     dict
-        line name -> multiple of the wheel frequency.
+        line name -> multiple of the wheel frequency: Omega, 2Omega, then the IF_n and OF_m in the
+        order given.
+
+    Raises
+    ------
+    ValueError
+        an order that is not an integer >= 1.
     """
-    lines = {"1X": 1.0, "2X": 2.0}
-    lines.update({f"IF_{n}": n * (1 + gamma) / 2 for n in inner_orders})
-    lines.update({f"OF_{m}": m * (1 - gamma) / 2 for m in outer_orders})
-    return lines
+    orders = {}
+    for key, given in (("inner_orders", list(inner_orders)), ("outer_orders", list(outer_orders))):
+        if not all(isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1 for n in given):
+            raise InputError(f"{key} = {given!r} is out of range: each must be an integer >= 1")
+        orders[key] = [int(n) for n in given]
+    lattice = kinematic_lines(
+        max(orders["inner_orders"], default=0), max(orders["outer_orders"], default=0), 0, combinations=False
+    )
+    by_order = {(line.kind, line.order): line for line in lattice.values()}
+    chosen = [line for line in lattice.values() if line.kind == "rotation"]
+    chosen += [by_order["inner", n] for n in orders["inner_orders"]]
+    chosen += [by_order["outer", m] for m in orders["outer_orders"]]
+    # in units of f: the cage at omega_c / Omega, the outer race relative to the cage at the rest
+    cage = cage_speed_ratio(gamma)
+    return {line.name: float(lattice_frequency(line.point, cage, 1.0 - cage)) for line in chosen}
 
 
 @dataclass(frozen=True)
@@ -100,105 +120,10 @@ class Campbell:
         labelled where they leave the axes (named as in the spectra: Ω, 2Ω, IF₁ ...; of two labels
         that would meet the higher order goes), crossings in view marked. The legend lists only the
         modes that reach into the frequency range shown. ``ax``: the axes to draw on (default a new
-        figure). Returns the Figure; saves it to ``path`` if given."""
-        from ..plotting._study_common import _axes_or_new, _drop_colliding, _finish, _layout, _spread, peak_label
+        figure). Returns the Figure; saves it to ``path`` if given (mwa_kernels.plotting.plot_campbell)."""
+        from ..plotting import plot_campbell  # the figure is the plotting layer's
 
-        if max_frequency_hz is not None and not max_frequency_hz > 0:
-            raise InputError(f"max_frequency_hz = {max_frequency_hz!r} is out of range: must be positive")
-        ds = self.dataset
-        rpm = np.asarray(ds.speed_rpm.values, float)
-        n_modes = n_modes or ds.sizes["mode"]
-        f = ds.frequency_hz.values[:, :n_modes]
-        top = float(max_frequency_hz or 1.15 * float(np.nanmax(f[0])))
-        fig, ax = _axes_or_new(ax, (9.0, 6.5))
-        markers = {"forward": "^", "backward": "v", "none": "o"}
-        step = max(1, len(rpm) // 12)
-        for m in range(n_modes):
-            if not (f[:, m] <= top).any():
-                continue  # above the range shown: neither drawn nor in the legend
-            (line,) = ax.plot(rpm, f[:, m], "-", lw=1.5, label=peak_label(f"mode_{m + 1}"), color=f"C{m % 10}")
-            for k in range(0, len(rpm), step):
-                if f[k, m] <= top:
-                    ax.plot(rpm[k], f[k, m], markers[str(ds.whirl.values[k, m])], color=line.get_color(), ms=5)
-        lines = lines or excitation_lines(float(ds.attrs["gamma"]))
-        # the spectra's names: the catalogue calls 1X, 2X Omega, 2Omega (plotting peak_label)
-        catalogue = {"1X": "Omega", "2X": "2Omega"}
-        x_lo, x_hi = float(rpm[0]), float(rpm[-1])
-        top_labels, side_labels = [], []  # (position, text, priority)
-        for name, multiple in lines.items():
-            y = multiple * rpm / 60.0
-            ax.plot(rpm, y, "k--" if name in ("1X", "2X") else "k:", lw=0.8)
-            text = peak_label(catalogue.get(name, name))
-            priority = (10.0 if name in ("1X", "2X") else 0.0) - multiple  # low orders first
-            if y[-1] > top:  # leaves through the top, at the speed where it reaches top
-                top_labels.append((top * 60.0 / multiple, text, priority))
-            elif y[-1] > 0:
-                side_labels.append((y[-1], text, priority))
-        for c in self.crossings(lines):
-            if c["mode"] < n_modes and c["frequency_hz"] <= top:
-                ax.plot(c["speed_rpm"], c["frequency_hz"], "o", mfc="none", mec="r", ms=7)
-        ax.plot([], [], "^", color="gray", label="forward whirl")
-        ax.plot([], [], "v", color="gray", label="backward whirl")
-        ax.plot([], [], "o", mfc="none", mec="r", label="crossing")
-        ax.set_xlim(x_lo, x_hi)
-        ax.set_ylim(0, top)
-        ax.set_xlabel("wheel speed [rpm]")
-        ax.set_ylabel("damped natural frequency [Hz]")
-        ax.set_title(
-            f"Campbell diagram ({ds.attrs['formulation']} formulation, preload {ds.attrs['preload']:g} N); "
-            f"dotted: excitation lines",
-            fontsize=10,
-            pad=30 if top_labels else 6,
-        )
-        # below the axes: inside it would hide curves, at the right the line labels
-        ax.legend(fontsize=7, ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.11), frameon=False)
-        ax.grid(alpha=0.3)
-        # the labels last: their spacing is set from the axes' final size
-        texts, power = [], []
-        # the side labels first: they widen the right margin, which sets the top labels' spacing
-        if side_labels:
-            yf = np.array([s[0] for s in side_labels]) / top
-            ys = _spread(yf, 9.5 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height, 0.0, 1.0)
-            for (y_line, text, p), y_text in zip(side_labels, ys):
-                t = ax.annotate(
-                    text,
-                    xy=(1.0, y_line / top),
-                    xycoords="axes fraction",
-                    xytext=(1.025, y_text),
-                    textcoords="axes fraction",
-                    ha="left",
-                    va="center",
-                    fontsize=7,
-                    annotation_clip=False,
-                    gid="line-label",
-                    arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0, relpos=(0.0, 0.5)),
-                )  # from the text's middle: clear of its neighbours
-                texts.append(t)
-                power.append(p)
-        if top_labels:
-            xf = (np.array([t[0] for t in top_labels]) - x_lo) / (x_hi - x_lo)
-            xs = _spread(xf, 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).width, 0.0, 1.0)
-            for (x_line, text, p), x_text in zip(top_labels, xs):
-                t = ax.annotate(
-                    text,
-                    xy=((x_line - x_lo) / (x_hi - x_lo), 1.0),
-                    xycoords="axes fraction",
-                    xytext=(x_text, 1.015),
-                    textcoords="axes fraction",
-                    rotation=90,
-                    ha="center",
-                    va="bottom",
-                    fontsize=7,
-                    annotation_clip=False,
-                    gid="line-label",
-                    arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)),
-                )
-                t.set_in_layout(False)  # the title's pad keeps their room
-                texts.append(t)
-                power.append(p)
-        if texts:
-            _drop_colliding(texts, power, _layout(fig))
-        return _finish(fig, path)
+        return plot_campbell(self, path, max_frequency_hz=max_frequency_hz, lines=lines, n_modes=n_modes, ax=ax)
 
 
 def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undamped: bool = False) -> Campbell:
@@ -259,6 +184,7 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
     circ, share = np.array(circ), np.array(share)
     whirl = np.array([whirl_labels(c, sh) for c, sh in zip(circ, share)])
     gamma = linear.system.params.bearing.gamma
+    shape_attrs = {"units_by_dof": "dof_unit", "comment": "unit norm"}
     ds = xr.Dataset(
         {
             "frequency_hz": (("speed", "mode"), freqs, {"units": "Hz", "long_name": "damped natural frequency"}),
@@ -266,8 +192,9 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
             "whirl": (("speed", "mode"), whirl.astype(str), {"long_name": "whirl direction relative to Omega"}),
             "circularity": (("speed", "mode"), circ, {"units": "1", "long_name": "+1 forward circle, -1 backward"}),
             "lateral_share": (("speed", "mode"), share, {"units": "1"}),
-            "mode_shape_real": (("speed", "dof", "mode"), full.real, {"units": "m, rad (unit norm)"}),
-            "mode_shape_imag": (("speed", "dof", "mode"), full.imag, {"units": "m, rad (unit norm)"}),
+            # m or rad by dof: no one valid unit, a pointer to dof_unit instead (io/_cf.py)
+            "mode_shape_real": (("speed", "dof", "mode"), full.real, {**shape_attrs, "long_name": "mode shape, real"}),
+            "mode_shape_imag": (("speed", "dof", "mode"), full.imag, {**shape_attrs, "long_name": "mode shape, imag"}),
             "eigenvalue_real": (("speed", "mode"), lams.real, {"units": "1/s"}),
             "eigenvalue_imag": (("speed", "mode"), lams.imag, {"units": "rad/s"}),
         },
@@ -275,6 +202,7 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
             "speed_rpm": ("speed", linear.speeds_rpm, {"units": "rpm"}),
             "mode": np.arange(n),
             "dof": list(DOF_NAMES),
+            "dof_unit": ("dof", list(DOF_UNITS)),
         },
         attrs={
             "formulation": system.formulation,

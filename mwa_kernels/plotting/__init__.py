@@ -2,6 +2,7 @@
 draws on the axes it is given (``ax=`` / ``axes=``) or on a new ``matplotlib.figure.Figure``."""
 
 from ._bearing import plot_load_distribution
+from ._campbell import plot_campbell
 from ._disturbance import plot_disturbance_model
 from ._figure import KINDS as FIGURE_KINDS
 from ._figure import study_figure
@@ -13,6 +14,7 @@ from ._tolerance import plot_tolerance
 
 __all__ = [
     "FIGURE_KINDS",
+    "plot_campbell",
     "plot_distribution",
     "plot_disturbance_model",
     "plot_effect",

@@ -141,7 +141,7 @@ def study_figure(
         _need(kind, by=by)
         peaks = None if peak is None else [p.strip() for p in str(peak).split(",") if p.strip()]
         return _study.plot_effect(_one_per_value(ds, by), by, channel=channel, peaks=peaks, axes=ax, path=path)
-    from ..study._sensitivity import sensitivity_map, tolerance_statistics
+    from ..study import sensitivity_map, tolerance_statistics
 
     if kind == "map":
         _need(kind, x=x, y=y, peak=peak)
@@ -178,6 +178,15 @@ def study_figure(
         cdf=cdf,
         ax=ax,
         path=path,
-        title=f"{peak_label(peak)} line of the {channel_words(channel)}: {stats['n']} wheels "
-        f"({stats['n_excluded']} failed)",
+        title=f"{peak_label(peak)} line of the {channel_words(channel)}: {stats['n']} wheels"
+        + _excluded_text(ds, stats["n_excluded"]),
     )
+
+
+def _excluded_text(ds, n_excluded: int) -> str:
+    """Why wheels are left out of an mc figure: failed runs (status not 0), and wheels whose sources cannot
+    make the line (a NaN amplitude, spectra.restrict_to_sources) told apart."""
+    failed = int((ds.status.values != 0).sum()) if "status" in ds else 0
+    absent = max(n_excluded - failed, 0)
+    parts = ([f"{failed} failed"] if failed else []) + ([f"{absent} without the line"] if absent else [])
+    return f" ({', '.join(parts)})" if parts else ""

@@ -1,4 +1,4 @@
-"""Shared helpers of the study figures (plotting/_study.py, _study_maps.py, linear Campbell.plot):
+"""Shared helpers of the study figures (plotting/_study.py, _study_maps.py, _campbell.py):
 labels, units, names in words, checks, log ranges, new figures and label placement. matplotlib is
 imported only when a figure is drawn, and the library never chooses a backend: a figure it owns is a
 ``matplotlib.figure.Figure`` with its own Agg canvas, not a pyplot figure."""

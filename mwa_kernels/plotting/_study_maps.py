@@ -213,7 +213,7 @@ def plot_distribution(
     level = f"{float(confidence):.0%}" if confidence is not None else ""
 
     fig, ax = _axes_or_new(ax, (10.0, 5.0))
-    label = f"{good.size} samples" + (f" ({n_skipped} NaN skipped)" if n_skipped else "")
+    label = f"{good.size} samples" + (f" ({n_skipped} NaN left out)" if n_skipped else "")
     if cdf:
         x = np.sort(good)
         frac = np.arange(1, x.size + 1) / x.size
@@ -291,10 +291,10 @@ def plot_distribution(
     ax.grid(alpha=0.3, axis="both" if cdf else "y")
     # beside the axes: inside, it would hide bins, interval bars or the CDF's tail
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    if title is None:
+    if title is None:  # a given title says itself why values are left out (plotting/_figure.py)
         title = str(values.attrs.get("long_name") or values.name or "")
-    if n_skipped:
-        title = (title + " " if title else "") + f"({n_skipped} skipped)"
+        if n_skipped:
+            title = (title + " " if title else "") + f"({n_skipped} skipped)"
     if intervals is not None:
         title += f"\npercentiles with {level} distribution-free confidence intervals (order statistics)"
     import textwrap

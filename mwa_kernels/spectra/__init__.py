@@ -5,7 +5,14 @@ from ._analysis import analyse_lines
 from ._fit import fit_lines, separating_window
 from ._lines import PAPER_LINES, PEAK_KINDS, line_catalogue, paper_lines
 from ._peaks import identify_peaks
-from ._sources import possible_lines, reachable_lines, restrict_to_sources, wheel_line_catalogue
+from ._sources import (
+    pattern_lines,
+    possible_lines,
+    reachable_lines,
+    restrict_to_sources,
+    source_patterns,
+    wheel_line_catalogue,
+)
 from ._spectrum import WINDOWS, WindowInfo, amplitude_spectrum, interpolation_table, waterfall, window_info
 
 __all__ = [
@@ -16,9 +23,11 @@ __all__ = [
     "amplitude_spectrum",
     "analyse_lines",
     "fit_lines",
+    "pattern_lines",
     "possible_lines",
     "reachable_lines",
     "restrict_to_sources",
+    "source_patterns",
     "wheel_line_catalogue",
     "identify_peaks",
     "interpolation_table",

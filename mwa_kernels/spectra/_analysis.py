@@ -68,8 +68,8 @@ def analyse_lines(
         residual = residual.sel(frequency=slice(None, max_frequency))
     floor = identify_peaks(residual, lines.assign(line_frequency=fitted_hz))["peak_floor"]
     amplitude = fit["line_amplitude"]
-    units = settled.attrs.get("units")
-    unit_attrs = {"units": units} if units is not None else {}
+    # the signal's unit, or its pointer to per-channel units (units_by_channel, io/_cf.py)
+    unit_attrs = {k: v for k, v in settled.attrs.items() if k == "units" or k.startswith("units_by_")}
     separable = fit["line_separable"]
     out = xr.Dataset(
         {
@@ -81,7 +81,8 @@ def analyse_lines(
             "peak_phase": fit["line_phase"].assign_attrs(
                 units="rad", long_name="line phase: the line is A cos(2 pi f t + phase), t the simulation time"
             ),
-            "peak_frequency": (fit["line_frequency"] + 0 * amplitude)
+            # the amplitude's shape, not its attrs (its per-channel units pointer is not a frequency's)
+            "peak_frequency": (fit["line_frequency"] + 0 * amplitude.drop_attrs(deep=False))
             .where(fit["line_fitted"])
             .assign_attrs(
                 units="Hz", long_name="line frequency (kinematics, or the linear model for natural frequencies)"
@@ -93,6 +94,7 @@ def analyse_lines(
             ),
             "peak_above_floor": (amplitude / floor)
             .where(floor > 0)
+            .drop_attrs(deep=False)  # a ratio: not the amplitude's per-channel units pointer
             .assign_attrs(units="1", long_name="line amplitude over local floor"),
             "line_frequency": frequency,
             "peak_found": fit["line_fitted"].assign_attrs(units="1", long_name="line present and fitted"),

@@ -264,7 +264,8 @@ def fit_lines(
 
     dims = ("config", "peak", *others)
     full = (n_config, n_peak, *other_shape)
-    units = {"units": signal.attrs["units"]} if "units" in signal.attrs else {}
+    # the signal's unit, or its pointer to per-channel units (units_by_channel, io/_cf.py)
+    units = {k: v for k, v in signal.attrs.items() if k == "units" or k.startswith("units_by_")}
     cp = ("config", "peak")
     data = {
         "line_amplitude": (dims, amp.reshape(full), {**units, "long_name": "fitted single-sided peak amplitude"}),

@@ -15,8 +15,11 @@ import numpy as np
 import xarray as xr
 
 from .._errors import InputError
+from ..bearing import LINE_KINDS, kinematic_lines, lattice_frequency
 
-PEAK_KINDS = ("rotation", "inner", "outer", "spin", "combination", "natural", "extra")
+# the kinematic families (bearing.kinematic_lines, the one definition of the lattice lines) and the
+# lines without a lattice point
+PEAK_KINDS = (*LINE_KINDS, "natural", "extra")
 
 # Lines visible in the paper's nonlinear spectra (docs/model.md section 8, Figs. 15-18); the natural
 # frequencies shown there come on top, as "mode_p" lines when natural_hz is given.
@@ -104,9 +107,10 @@ def line_catalogue(
     Returns a Dataset over (config, peak): ``line_frequency`` [Hz], with peak coordinates ``peak_kind``
     (one of PEAK_KINDS), ``peak_order`` (n, m, k or mode number; 0 for extra lines) and the line's
     lattice point (``peak_cage_order``, ``peak_outer_order``, ``peak_spin_order``: the frequency is
-    |p f_c + q f_o + s f_s|; the one definition of every kinematic line, docs/lines.md). Names: Omega,
-    2Omega, IF_n = n f_c, OF_m = m (f - f_c) (Eqs. 47-48), BS_k = k f_s, and with ``combinations``
-    Omega+IF_n, Omega-IF_n, Omega+OF_m, Omega-OF_m (differences as |.|), mode_p, then the extra names.
+    |p f_c + q f_o + s f_s|, from ``mwa_kernels.bearing.kinematic_lines``, the one definition of every
+    kinematic line, docs/lines.md). Names: Omega, 2Omega, IF_n = n f_c, OF_m = m (f - f_c) (Eqs. 47-48),
+    BS_k = k f_s, and with ``combinations`` Omega+IF_n, Omega-IF_n, Omega+OF_m, Omega-OF_m (differences
+    as |.|), mode_p, then the extra names.
     Zero frequencies (0 rpm) are kept as 0; identify_peaks reports them as not found.
 
     Parameters
@@ -168,26 +172,12 @@ def line_catalogue(
         kinds.append(kind)
         order_list.append(order)
         lattice.append(point or (0, 0, 0))
-        values.append(
-            np.broadcast_to(np.abs(point[0] * fc + point[1] * fo + point[2] * fs) if point else value, (n_config,))
-        )
+        values.append(np.broadcast_to(lattice_frequency(point, fc, fo, fs) if point else value, (n_config,)))
 
-    add("Omega", "rotation", 1, (1, 1, 0))  # Omega = f_c + f_o
-    add("2Omega", "rotation", 2, (2, 2, 0))
-    for n in range(1, orders["inner_orders"] + 1):
-        add(f"IF_{n}", "inner", n, (n, 0, 0))  # Eq. 47
-    for m in range(1, orders["outer_orders"] + 1):
-        add(f"OF_{m}", "outer", m, (0, m, 0))  # Eq. 48
-    for k in range(1, orders["spin_orders"] + 1):
-        add(f"BS_{k}", "spin", k, (0, 0, k))  # ball spin harmonics, docs/lines.md
-    if combinations:
-        # modulation of the rotation line by the race waviness (Figs. 15-18 show Omega + IF_2, Omega + OF_3)
-        for sign, label in ((1, "+"), (-1, "-")):
-            for n in range(1, orders["inner_orders"] + 1):
-                add(f"Omega{label}IF_{n}", "combination", n, (1 + sign * n, 1, 0))
-        for sign, label in ((1, "+"), (-1, "-")):
-            for m in range(1, orders["outer_orders"] + 1):
-                add(f"Omega{label}OF_{m}", "combination", m, (1, 1 + sign * m, 0))
+    # the kinematic lines: names and lattice points from their one definition (Eqs. 47-48,
+    # docs/model.md section 10)
+    for line in kinematic_lines(**orders, combinations=combinations).values():
+        add(line.name, line.kind, line.order, line.point)
     if natural_hz is not None:
         nat = _frequency(natural_hz, "natural_hz", allow_nan=True)
         if nat.ndim != 2 or nat.shape[0] not in (1, n_config):

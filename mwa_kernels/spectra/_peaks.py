@@ -180,8 +180,8 @@ def identify_peaks(
 
     shape = (n_config, n_peak, *[arr.sizes[d] for d in others])
     dims = ("config", "peak", *others)
-    units = spectrum.attrs.get("units")
-    amp_attrs = {"units": units} if units is not None else {}
+    # the spectrum's unit, or its pointer to per-channel units (units_by_channel, io/_cf.py)
+    amp_attrs = {k: v for k, v in spectrum.attrs.items() if k == "units" or k.startswith("units_by_")}
 
     def var(values, long_name, **attrs):
         return xr.Variable(dims, values.reshape(shape), {**attrs, "long_name": long_name})

@@ -78,8 +78,8 @@ def power_spectral_density(
     other dims and the coordinates not along ``dim`` kept. units: the signal's unit squared per Hz in
     UDUNITS form ("N" -> "N2 Hz-1", "N m" -> "N2 m2 Hz-1"); if ``x`` has a per-channel
     ``channel_unit`` coordinate (channels of different units), that coordinate is kept, a
-    ``psd_unit`` coordinate along channel holds each channel's density unit and units reads
-    "see psd_unit". The rectangle-rule integral sum(psd) * bin_hz is the window-weighted mean square of
+    ``psd_unit`` coordinate along channel holds each channel's density unit, and the density has no
+    units attribute but units_by_channel = "psd_unit" (io/_cf.py writes it split by unit). The rectangle-rule integral sum(psd) * bin_hz is the window-weighted mean square of
     the mean-free segments, averaged: the record's variance for a stationary signal (Parseval).
 
     A record (one index of the other dims) with any non-finite value, e.g. a failed configuration,
@@ -184,7 +184,7 @@ def power_spectral_density(
             [_unit_power(str(u), 2, {"Hz": -1}) for u in channel_unit.values],
             {"long_name": "unit of the density: channel_unit squared per Hz"},
         )
-        attrs["units"] = "see psd_unit"
+        attrs["units_by_channel"] = "psd_unit"  # no one valid unit for all channels (io/_cf.py)
         attrs["long_name"] += _PER_CHANNEL
     elif signal_units is not None:
         attrs["units"] = _unit_power(str(signal_units), 2, {"Hz": -1})
@@ -223,8 +223,8 @@ def cumulative_rms(psd: xr.DataArray) -> xr.DataArray:
     the density's integral sum(psd) * bin_hz (the record's variance). ``psd`` is a
     power_spectral_density output; a NaN record (failed configuration) stays NaN.
 
-    units: the signal's (attrs signal_units); with a ``channel_unit`` coordinate, "see channel_unit"
-    (psd_unit is dropped). Welch attrs are carried.
+    units: the signal's (attrs signal_units); with a ``channel_unit`` coordinate none but
+    units_by_channel = "channel_unit" (psd_unit is dropped). Welch attrs are carried.
 
     Parameters
     ----------
@@ -263,13 +263,13 @@ def cumulative_rms(psd: xr.DataArray) -> xr.DataArray:
     values = np.asarray(psd.values, dtype=float)
     # numpy's cumsum, not xarray's: xarray skips NaN, which would turn a failed record into zeros
     rms = np.sqrt(np.cumsum(values, axis=axis) * bin_hz)
-    attrs = {k: v for k, v in psd.attrs.items() if k not in ("units", "long_name")}
+    attrs = {k: v for k, v in psd.attrs.items() if k not in ("units", "long_name") and not k.startswith("units_by_")}
     name = str(psd.attrs.get("long_name", ""))
     name = name.replace(_PER_CHANNEL, "")[len(_PREFIX) :] if name.startswith(_PREFIX) else "the signal"
     attrs["long_name"] = f"cumulative RMS from 0 Hz of {name}"
     coords = {k: v for k, v in psd.coords.items() if k != "psd_unit"}
     if "channel_unit" in psd.coords and psd["channel_unit"].dims == ("channel",):
-        attrs = {"units": "see channel_unit", **attrs}
+        attrs = {"units_by_channel": "channel_unit", **attrs}
     elif "signal_units" in psd.attrs:
         attrs = {"units": str(psd.attrs["signal_units"]), **attrs}
     return xr.DataArray(rms, dims=psd.dims, coords=coords, attrs=attrs, name=psd.name)

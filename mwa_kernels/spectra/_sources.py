@@ -43,9 +43,24 @@ def _canonical(lattice: np.ndarray) -> np.ndarray:
     return lattice * np.where(first < 0, -1, 1)
 
 
-def _patterns(params: Parameters, waviness: bool) -> tuple[np.ndarray, int]:
-    """(rows of (a, p, q, s), symmetry order): the first-order per-ball patterns of the sources, their
-    conjugates included, and N_b (1 when ball-to-ball differences break the symmetry)."""
+def source_patterns(params: Parameters, waviness: bool = True) -> tuple[np.ndarray, int]:
+    """The first-order per-ball patterns of the configuration's sources (module docstring;
+    docs/model.md section 10): each source perturbs ball j like exp(i (a phi_j + nu t)), nu on the
+    lattice (p, q, s).
+
+    Parameters
+    ----------
+    params : Parameters
+        the wheel (its waviness, imbalance, ball sizes and phase convention).
+    waviness : bool
+        False: smooth bearings, the imbalance alone.
+
+    Returns
+    -------
+    tuple
+        (patterns, symmetry): the rows (a, p, q, s) of the patterns, their conjugates included, as an
+        int64 array (rows, 4); and the symmetry order N_b (1 when ball-to-ball differences break it).
+    """
     w, geometric = params.waviness, params.model.waviness_phase == "geometric"
     rows = []
     if params.wheel.static_imbalance > 0 or params.wheel.dynamic_imbalance > 0:
@@ -71,9 +86,24 @@ def _patterns(params: Parameters, waviness: bool) -> tuple[np.ndarray, int]:
     return np.concatenate([patterns, -patterns]), symmetry
 
 
-def _lines_of(patterns: np.ndarray, symmetry: int) -> np.ndarray:
-    """Canonical lattice points (m, 3) of the bearing-force lines of ``patterns`` (radial: a +- 1,
-    axial: a, each a multiple of ``symmetry``)."""
+def pattern_lines(patterns: np.ndarray, symmetry: int) -> np.ndarray:
+    """The lattice points of the bearing-force lines that per-ball ``patterns`` make (module docstring;
+    docs/model.md section 10): the sum over the balls keeps a pattern in the radial force and the tilt
+    moments where a +- 1 is a multiple of ``symmetry``, in the axial force where a is, at
+    nu + (a +- 1) omega_c or nu + a omega_c.
+
+    Parameters
+    ----------
+    patterns : numpy.ndarray
+        (rows, 4) int rows (a, p, q, s), as ``source_patterns`` gives them.
+    symmetry : int
+        the symmetry order (N_b, or 1 when ball-to-ball differences break it).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, 3) canonical lattice points (p, q, s), first non-zero entry positive, the zero point left out.
+    """
     a, nu = patterns[:, 0], patterns[:, 1:]
     out = []
     for shift in (-1, 0, 1):
@@ -90,7 +120,7 @@ def _lines_of(patterns: np.ndarray, symmetry: int) -> np.ndarray:
 def _reachable(patterns_key: bytes, n_rows: int, symmetry: int) -> frozenset:
     patterns = np.frombuffer(patterns_key, dtype=np.int64).reshape(n_rows, 4)
     pairs = (patterns[:, None, :] + patterns[None, :, :]).reshape(-1, 4)
-    points = np.concatenate([_lines_of(patterns, symmetry), _lines_of(np.unique(pairs, axis=0), symmetry)])
+    points = np.concatenate([pattern_lines(patterns, symmetry), pattern_lines(np.unique(pairs, axis=0), symmetry)])
     return frozenset(map(tuple, np.unique(points, axis=0).tolist()))
 
 
@@ -110,7 +140,7 @@ def reachable_lines(params: Parameters, *, waviness: bool = True) -> frozenset:
     frozenset
         the lattice points (p, q, s), first non-zero entry positive.
     """
-    patterns, symmetry = _patterns(params, waviness)
+    patterns, symmetry = source_patterns(params, waviness)
     return _reachable(patterns.tobytes(), patterns.shape[0], symmetry)
 
 

@@ -174,8 +174,8 @@ def amplitude_spectrum(signal: xr.DataArray, *, dim: str = "time", window: str =
         "resolution_hz": info.resolution_bins * bin_hz,
         "duration_s": duration_s,
     }
-    if "units" in signal.attrs:
-        attrs = {"units": signal.attrs["units"], **attrs}
+    # the signal's unit, or its pointer to per-channel units (units_by_channel, io/_cf.py)
+    attrs = {**{k: v for k, v in signal.attrs.items() if k == "units" or k.startswith("units_by_")}, **attrs}
     out = xr.DataArray(amplitude, dims=(*others, "frequency"), coords=coords, attrs=attrs, name=signal.name)
     return out.transpose(*[("frequency" if d == dim else d) for d in signal.dims])
 

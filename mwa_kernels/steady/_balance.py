@@ -1,21 +1,32 @@
-"""Steady quasi-periodic response of the wheel by harmonic balance on the torus (theta_c, theta_o).
+"""Steady quasi-periodic response of the wheel by harmonic balance on the torus (theta_c, theta_o), and
+(theta_c, theta_o, theta_s) with ball waviness.
 
-The unknowns are the torus harmonics q = sum Q_ab e^{i (a theta_c + b theta_o)}, |a|, |b| <= H
-(_lattice.py), real q: Q_{-a,-b} = conj(Q_ab); d/dt = i w_ab with w_ab = a omega_c + b omega_o
-(omega_o = Omega - omega_c). Per harmonic the equations of motion (paper Eq. 32) read
-R_ab = [-w^2 M + i w (C1 + Omega G) + K1] Q_ab - F_ab = 0, with F = F_b + F_e + F_g: the bearing load
+The unknowns are the torus harmonics q = sum Q_abs e^{i (a theta_c + b theta_o + s theta_s)},
+|a|, |b| <= H, |s| <= S (_lattice.py; S = 0 without ball waviness: the 2-torus), real q:
+Q_{-a,-b,-s} = conj(Q_abs); d/dt = i w_abs with w_abs = a omega_c + b omega_o + s omega_s
+(omega_o = Omega - omega_c, omega_s the ball spin of the kinematics, docs/model.md sections 1 and 14).
+Per harmonic the equations of motion (paper Eq. 32) read
+R_abs = [-w^2 M + i w (C1 + Omega G) + K1] Q_abs - F_abs = 0, with F = F_b + F_e + F_g: the bearing load
 F_b (Eqs. 28-31: T_L^T f(u_L) + T_U^T f(u_U) on the flywheel, the opposite on the spindle) sampled on
-the N x N torus grid (_torus.py, one kernel evaluation per grid point and bearing) and 2-D FFT'd, the
-imbalance F_e (Eqs. 2-3, 36) at (1, 1) and (-1, -1), the weight F_g at (0, 0).
+the N x N (x N_s) torus grid (_torus.py, one kernel evaluation per grid point and bearing) and FFT'd,
+the imbalance F_e (Eqs. 2-3, 36) at (1, 1, 0) and (-1, -1, 0), the weight F_g at (0, 0, 0).
 
-Newton with the mean stiffness: the Jacobian is block diagonal per harmonic, J_ab = D_ab + K_B with
+Newton with the mean stiffness: the Jacobian is block diagonal per harmonic, J_abs = D_abs + K_B with
 K_B = bearing_stiffness_blocks(mean K_L, mean K_U) (Eqs. 43-45, the means over the grid of each
-bearing's 5x5 stiffness), and dQ_ab = -J_ab^{-1} R_ab. The start is the static equilibrium under
-gravity plus the linear imbalance response (dynamics.static_equilibrium, steady_start); the first
-step adds the linear response to the blocked waviness force. A configuration stops iterating when
-max |dQ| <= tolerance * max |Q_ab|, both over the kept harmonics and DOFs except the static (0, 0)
-one (the mean deflection is 100-1000 times the vibration and would hide its error), or when
-max |dQ| <= ABSOLUTE_FLOOR (a nearly smooth wheel, whose vibration is at the round-off).
+bearing's 5x5 stiffness), and dQ_abs = -J_abs^{-1} R_abs; by default refined to the exact Newton step
+(_krylov.py). The start is the static equilibrium under gravity plus the linear imbalance response
+(dynamics.static_equilibrium, steady_start); the first step adds the linear response to the blocked
+waviness force. A configuration stops iterating when max |dQ| <= tolerance * max |Q_abs|, both over the
+kept harmonics and DOFs except the static (0, 0, 0) one (the mean deflection is 100-1000 times the
+vibration and would hide its error), or when max |dQ| <= ABSOLUTE_FLOOR (a nearly smooth wheel, whose
+vibration is at the round-off).
+
+A batch is solved in two groups: the configurations without ball waviness on the 2-torus (S = 0, the
+computation of a batch without ball waviness, unchanged), those with it on the 3-torus (their own H, from
+the lines their sources can make, and S); each result is stored in the batch's common harmonic layout
+(the largest H, S), with the harmonics a configuration did not keep at zero (``SteadyState.config_harmonics``
+says which it kept). A configuration without ball waviness has no s != 0 harmonic: nothing in it depends
+on theta_s.
 """
 
 from __future__ import annotations
@@ -31,16 +42,29 @@ from .._runtime import ensure_runtime
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..dynamics import static_equilibrium
 from ..kernels import _layout as L
-from ..system import SystemModel
-from ..system._model import FLYWHEEL, SPINDLE
+from ..system import FLYWHEEL, SPINDLE, SystemModel
 from ._krylov import newton_step
-from ._lattice import choose_grid, choose_harmonics, harmonic_indices
+from ._lattice import (
+    choose_grid,
+    choose_harmonics,
+    choose_spin_grid,
+    choose_spin_harmonics,
+    has_ball_waviness,
+    reachable_part,
+    torus_harmonics,
+)
 from ._torus import TorusBearings
 
 DEFAULT_TOLERANCE = 1e-6
 DEFAULT_MAX_ITERATIONS = 30
 #: Kernel rows (configurations x grid points) per batch: bounds the replicated tables' memory.
 MAX_ROWS = 65536
+#: Largest 3-torus grid N^2 N_s of one configuration: each grid point is a kernel row of both bearings
+#: (~5 kB of tables, warm starts and stiffnesses with 12 balls), so 2^18 points take ~1.5 GB.
+MAX_SPIN_POINTS = 2**18
+#: Largest harmonic count (2H + 1)^2 (2S + 1) of one configuration on the 3-torus: the Newton blocks
+#: D_abs and their inverses are (K, 13, 13) complex each (2^15 harmonics: 90 MB each).
+MAX_SPIN_HARMONICS = 2**15
 #: max |dQ| [m, rad] below which a configuration counts as converged whatever its vibration: the ball
 #: solves' round-off (1e-12 of the load scale over a bearing stiffness ~1e8 N/m is ~1e-18 m).
 ABSOLUTE_FLOOR = 1e-15
@@ -48,14 +72,19 @@ ABSOLUTE_FLOOR = 1e-15
 
 @dataclass
 class SteadyState:
-    """Harmonic-balance result of a batch (two-sided torus harmonics, signal = sum X e^{i(a theta_c + b theta_o)}).
+    """Harmonic-balance result of a batch (two-sided torus harmonics,
+    signal = sum X e^{i(a theta_c + b theta_o + s theta_s)}).
 
-    ``a``, ``b`` (K,): the kept harmonics; ``frequency`` (n, K) w_ab / 2 pi [Hz] (signed);
-    ``dofs`` (n, K, 13) Q_ab [m, rad]; ``bearing`` (n, K, 5) the harmonics of f_L + f_U on the
-    flywheel [N, N m]; ``interface`` (n, K, 5) those of the interface loads [N, N m]; ``floor`` (n, 10)
-    the convergence floor per channel (bearing then interface: the largest change of any harmonic in
-    the last iteration, plus 1e-12 of the largest harmonic); ``status`` (n,) layout codes;
-    ``iterations`` (n,); ``change`` (n,) the last max |dQ| / max |Q|; ``harmonics`` H, ``grid`` N.
+    ``a``, ``b``, ``s`` (K,): the harmonics of the batch's layout, |a|, |b| <= ``harmonics`` H,
+    |s| <= ``spin_harmonics`` S (0 without ball waviness), ascending a, b, s; ``frequency`` (n, K)
+    w_abs / 2 pi [Hz] (signed); ``dofs`` (n, K, 13) Q_abs [m, rad]; ``bearing`` (n, K, 5) the harmonics of
+    f_L + f_U on the flywheel [N, N m]; ``interface`` (n, K, 5) those of the interface loads [N, N m];
+    ``floor`` (n, 10) the convergence floor per channel (bearing then interface: the largest change of any
+    harmonic in the last iteration, plus 1e-12 of the largest harmonic); ``status`` (n,) layout codes;
+    ``iterations`` (n,); ``change`` (n,) the last max |dQ| / max |Q|; ``grid`` N and ``spin_grid`` N_s
+    (1: the 2-torus), the largest of the batch; per configuration the H, N, S and N_s it was solved with
+    (``config_harmonics``, ``config_grid``, ``config_spin_harmonics``, ``config_spin_grid``, (n,) each:
+    its harmonics beyond them are zero, not solved for).
     """
 
     a: np.ndarray
@@ -71,13 +100,31 @@ class SteadyState:
     balls_lost_contact: np.ndarray
     harmonics: int
     grid: int
+    s: np.ndarray
+    spin_harmonics: int
+    spin_grid: int
+    config_harmonics: np.ndarray
+    config_grid: np.ndarray
+    config_spin_harmonics: np.ndarray
+    config_spin_grid: np.ndarray
 
-    def index(self, a: int, b: int) -> int:
-        """Position of harmonic (a, b) in the K axis (ValueError when it is not kept)."""
-        h = self.harmonics
-        if abs(a) > h or abs(b) > h:
-            raise InputError(f"harmonic ({a}, {b}) is not kept: |a|, |b| must be <= harmonics = {h}")
-        return (a + h) * (2 * h + 1) + (b + h)
+    def index(self, a: int, b: int, s: int = 0) -> int:
+        """Position of harmonic (a, b, s) in the K axis (ValueError when it is not kept)."""
+        h, k = self.harmonics, self.spin_harmonics
+        if abs(a) > h or abs(b) > h or abs(s) > k:
+            raise InputError(
+                f"harmonic ({a}, {b}, {s}) is not kept: |a|, |b| must be <= harmonics = {h}, "
+                f"|s| <= spin_harmonics = {k}"
+            )
+        return ((a + h) * (2 * h + 1) + (b + h)) * (2 * k + 1) + (s + k)
+
+    def kept(self, a: int, b: int, s: int = 0) -> np.ndarray:
+        """(n,) True where the configuration solved for harmonic (a, b, s) (within its own H and S)."""
+        return (
+            (abs(a) <= self.config_harmonics)
+            & (abs(b) <= self.config_harmonics)
+            & (abs(s) <= self.config_spin_harmonics)
+        )
 
 
 def _check(name, value, low, kind=int):
@@ -102,6 +149,8 @@ def harmonic_balance(
     speed_rpm=None,
     harmonics: int | None = None,
     grid: int | None = None,
+    spin_harmonics: int | None = None,
+    spin_grid: int | None = None,
     lattice: np.ndarray | None = None,
     tolerance: float = DEFAULT_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
@@ -116,11 +165,17 @@ def harmonic_balance(
     speed_rpm : float or array (n,), optional
         Wheel speeds [rpm]; default each configuration's operation.speed_rpm.
     harmonics : int, optional
-        H, the largest |a|, |b| kept; default ``choose_harmonics`` of the configurations and ``lattice``.
+        H, the largest |a|, |b| kept; default ``choose_harmonics`` of the configurations and ``lattice``
+        (per group: with and without ball waviness, module docstring).
     grid : int, optional
-        N, torus grid points per angle (> 2H); default ``choose_grid(H)`` = 4H + 1 rounded up to even.
+        N, torus grid points per race angle (> 2H); default ``choose_grid(H)`` = 4H + 1 rounded up to even.
+    spin_harmonics : int, optional
+        S, the largest |s| kept where a configuration has ball waviness (>= 1); default
+        ``choose_spin_harmonics``. Without ball waviness S = 0 (nothing depends on the spin angle).
+    spin_grid : int, optional
+        N_s, grid points along the spin angle (> 2S); default ``choose_spin_grid(S)``.
     lattice : array (m, 2 or 3), optional
-        Lattice points (p, q[, s]) of the lines asked for (they set the default H).
+        Lattice points (p, q[, s]) of the lines asked for (they set the default H and S).
     tolerance : float
         Stop when max |dQ| <= tolerance * max |Q| over the vibration harmonics (module docstring).
     max_iterations : int
@@ -133,8 +188,13 @@ def harmonic_balance(
     Returns
     -------
     SteadyState
-        Harmonics of the DOFs and the channels, the status per configuration (0 converged;
-        STATUS_HB_UNSUPPORTED for ball waviness, which needs a third torus angle).
+        Harmonics of the DOFs and the channels, the status per configuration (0 converged).
+
+    Raises
+    ------
+    ValueError
+        a setting out of range, or a 3-torus grid (ball waviness) larger than MAX_SPIN_POINTS or
+        harmonics more than MAX_SPIN_HARMONICS per configuration (checked before any work).
     """
     plist = [params] if isinstance(params, Parameters) else list(params)
     if jacobian not in ("krylov", "mean"):
@@ -147,58 +207,137 @@ def harmonic_balance(
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     _check("tolerance", tolerance, 0.0, float)
     max_iterations = _check("max_iterations", max_iterations, 1)
-    h = _check("harmonics", harmonics, 1) or choose_harmonics(plist, lattice)
-    n_grid = _check("grid", grid, 2 * h + 1) or choose_grid(h)
-    a, b = harmonic_indices(h, n_grid)
-    per_batch = max(1, MAX_ROWS // (n_grid * n_grid))
-    parts = [
-        _solve(
-            plist[k : k + per_batch], speeds[k : k + per_batch], a, b, h, n_grid, tolerance, max_iterations, jacobian
+    h_given = _check("harmonics", harmonics, 1)
+    s_given = _check("spin_harmonics", spin_harmonics, 1)
+    ball = np.array([has_ball_waviness(p) for p in plist])
+    groups = []  # (members, H, N, S, N_s)
+    if not ball.all():
+        flat = np.flatnonzero(~ball)
+        h = h_given or choose_harmonics([plist[i] for i in flat], lattice)
+        groups.append((flat, h, _check("grid", grid, 2 * h + 1) or choose_grid(h), 0, 1))
+    if ball.any():
+        members = np.flatnonzero(ball)
+        group = [plist[i] for i in members]
+        asked = reachable_part(lattice, group)
+        h = h_given or choose_harmonics(group, asked)
+        n_grid = _check("grid", grid, 2 * h + 1) or choose_grid(h)
+        k = s_given or choose_spin_harmonics(group, asked)
+        n_spin = _check("spin_grid", spin_grid, 2 * k + 1) or choose_spin_grid(k)
+        _check_spin_size(h, n_grid, k, n_spin, h_given, grid, s_given, spin_grid)
+        groups.append((members, h, n_grid, k, n_spin))
+    parts = []
+    for members, h, n_grid, k, n_spin in groups:
+        per_batch = max(1, MAX_ROWS // (n_grid * n_grid * n_spin))
+        for first in range(0, members.size, per_batch):
+            chunk = members[first : first + per_batch]
+            solved = _solve(
+                [plist[i] for i in chunk], speeds[chunk], h, n_grid, k, n_spin, tolerance, max_iterations, jacobian
+            )
+            parts.append((chunk, solved))
+    fields = ("frequency", "dofs", "bearing", "interface", "floor", "status", "iterations", "change")
+    fields += ("balls_lost_contact", "config_harmonics", "config_grid", "config_spin_harmonics", "config_spin_grid")
+    if len(groups) == 1:  # one layout: the parts are in the batch's order
+        joined = {f: np.concatenate([getattr(p, f) for _, p in parts]) for f in fields}
+        first = parts[0][1]
+        return SteadyState(
+            a=first.a,
+            b=first.b,
+            s=first.s,
+            harmonics=first.harmonics,
+            grid=first.grid,
+            spin_harmonics=first.spin_harmonics,
+            spin_grid=first.spin_grid,
+            **joined,
         )
-        for k in range(0, len(plist), per_batch)
-    ]
-    joined = {
-        f: np.concatenate([getattr(p, f) for p in parts])
-        for f in (
-            "frequency",
-            "dofs",
-            "bearing",
-            "interface",
-            "floor",
-            "status",
-            "iterations",
-            "change",
-            "balls_lost_contact",
-        )
-    }
-    return SteadyState(a=a, b=b, harmonics=h, grid=n_grid, **joined)
+    return _joined(parts, plist, speeds, max(g[1] for g in groups), max(g[3] for g in groups), fields)
 
 
-def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) -> SteadyState:
+def _check_spin_size(h, n_grid, k, n_spin, h_given, grid, s_given, spin_grid):
+    """InputError before any work where one configuration's 3-torus would not fit (MAX_SPIN_POINTS,
+    MAX_SPIN_HARMONICS), naming the settings that set it."""
+    points, count = n_grid * n_grid * n_spin, (2 * h + 1) ** 2 * (2 * k + 1)
+    if points <= MAX_SPIN_POINTS and count <= MAX_SPIN_HARMONICS:
+        return
+    told = ", ".join(
+        f"{name} = {value}"
+        for name, value, given in (
+            ("harmonics", h, h_given),
+            ("grid", n_grid, grid),
+            ("spin_harmonics", k, s_given),
+            ("spin_grid", n_spin, spin_grid),
+        )
+        if given is not None
+    )
+    raise InputError(
+        f"harmonic balance with ball waviness: harmonics = {h}, grid = {n_grid}, spin_harmonics = {k}, "
+        f"spin_grid = {n_spin} ({'given: ' + told if told else 'the defaults'}) make a 3-torus of {points} grid "
+        f"points and {count} harmonics per configuration: must be <= {MAX_SPIN_POINTS} points and "
+        f"<= {MAX_SPIN_HARMONICS} harmonics. With race waviness as well H follows the race orders "
+        f"(3 N_b + 1 and more): lower [harmonic_balance] harmonics (and grid), or spin_harmonics and "
+        f'spin_grid, or use analysis = "response" for these configurations'
+    )
+
+
+def _frequency(plist, speeds, a, b, s):
+    """w_abs / 2 pi (n, K) [Hz] of harmonics (a, b, s) (module docstring)."""
+    from ..bearing import ball_kinematics
+
+    kin = [ball_kinematics(p.bearing, p.material, v) for p, v in zip(plist, speeds)]
+    omega_c = np.array([k.cage_speed for k in kin])
+    omega = np.array([rpm_to_rad_s(v) for v in speeds])
+    w = a[None, :] * omega_c[:, None] + b[None, :] * (omega - omega_c)[:, None]
+    if np.any(s != 0):
+        w = w + s[None, :] * np.array([k.spin_speed for k in kin])[:, None]
+    return w
+
+
+def _joined(parts, plist, speeds, h, k, fields) -> SteadyState:
+    """The parts' results in the common layout |a|, |b| <= h, |s| <= k (module docstring)."""
+    n = len(plist)
+    a, b, s = torus_harmonics(h, 2 * h + 1, k, 2 * k + 1)
+    out = {"frequency": _frequency(plist, speeds, a, b, s) / (2 * math.pi)}
+    for name, shape in (("dofs", 13), ("bearing", 5), ("interface", 5)):
+        out[name] = np.zeros((n, a.size, shape), complex)
+    for chunk, part in parts:
+        where = ((part.a + h) * (2 * h + 1) + (part.b + h)) * (2 * k + 1) + (part.s + k)
+        for name in ("dofs", "bearing", "interface"):
+            out[name][np.ix_(chunk, where)] = getattr(part, name)
+            out[name][chunk[part.status != 0]] = np.nan
+    for name in fields:
+        if name not in out:
+            first = getattr(parts[0][1], name)
+            out[name] = np.zeros((n,) + first.shape[1:], first.dtype)
+            for chunk, part in parts:
+                out[name][chunk] = getattr(part, name)
+    grid = max(int(p.grid) for _, p in parts)
+    spin_grid = max(int(p.spin_grid) for _, p in parts)
+    return SteadyState(a=a, b=b, s=s, harmonics=h, grid=grid, spin_harmonics=k, spin_grid=spin_grid, **out)
+
+
+def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacobian) -> SteadyState:
     runtime = ensure_runtime()
+    a, b, s_spin = torus_harmonics(h, n_grid, k, n_spin)
     n, k_count = len(plist), a.size
+    shape = (n_grid, n_grid) if n_spin == 1 else (n_grid, n_grid, n_spin)  # the torus grid's axes
+    points = n_grid * n_grid * n_spin
+    axes = tuple(range(1, len(shape) + 1))
     systems = [SystemModel.from_parameters(p) for p in plist]
     status = np.zeros(n, np.int32)
-    status[[bool(p.waviness.ball) for p in plist]] = L.STATUS_HB_UNSUPPORTED
     pre = solve_load_distribution(plist, speed_rpm=speeds)
     status[(status == 0) & (pre.status.values != 0)] = pre.status.values[(status == 0) & (pre.status.values != 0)]
     u_o = pre.displacement.values
     q_static, k_l, k_u, static_ok, _ = static_equilibrium(systems, u_o, speeds)
     status[(status == 0) & ~static_ok] = L.STATUS_STATIC_FAILED
-    from ..bearing import ball_kinematics
-
-    kin = [ball_kinematics(p.bearing, p.material, s) for p, s in zip(plist, speeds)]
-    omega_c = np.array([k.cage_speed for k in kin])
+    w = _frequency(plist, speeds, a, b, s_spin)  # (n, K) [rad/s]
     omega = np.array([rpm_to_rad_s(s) for s in speeds])
-    w = a[None, :] * omega_c[:, None] + b[None, :] * (omega - omega_c)[:, None]  # (n, K) [rad/s]
     mass = np.array([s.mass for s in systems])
     damping = np.array([s.damping + om * s.gyroscopic for s, om in zip(systems, omega)])
     k1 = np.array([s.stiffness for s in systems])
     dynamic = (
         -(w[..., None, None] ** 2) * mass[:, None] + 1j * w[..., None, None] * damping[:, None] + k1[:, None]
-    )  # D_ab (n, K, 13, 13)
+    )  # D_abs (n, K, 13, 13)
     external = np.zeros((n, k_count, 13), complex)
-    zero, one, minus = (int(np.flatnonzero((a == x) & (b == x))[0]) for x in (0, 1, -1))
+    zero, one, minus = (int(np.flatnonzero((a == x) & (b == x) & (s_spin == 0))[0]) for x in (0, 1, -1))
     external[:, zero] = [s.gravity_load() for s in systems]
     for i, (s, om) in enumerate(zip(systems, omega)):
         fe = s.imbalance_amplitude(om)  # F_e = Re(F e^{i Omega t}) = F/2 e^{i..} + conj(F)/2 e^{-i..}
@@ -213,8 +352,8 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
             x = np.linalg.solve(jac, 2 * external[i, one])
             q[i, one], q[i, minus] = x / 2, np.conj(x) / 2
     t_l, t_u = np.array([s.lower for s in systems]), np.array([s.upper for s in systems])
-    torus = TorusBearings(plist, speeds, n_grid, runtime.dtype, runtime.precision)
-    bins = (a % n_grid) * n_grid + (b % n_grid)
+    torus = TorusBearings(plist, speeds, n_grid, runtime.dtype, runtime.precision, spin_grid=n_spin)
+    bins = ((a % n_grid) * n_grid + (b % n_grid)) * n_spin + (s_spin % n_spin)
     vib = np.ones(k_count, bool)
     vib[zero] = False
     active = status == 0
@@ -227,27 +366,27 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
     for it in range(max_iterations):
         if not active.any():
             break
-        spectrum = np.zeros((n, n_grid * n_grid, 13), complex)
-        spectrum[:, bins] = q
-        q_grid = np.fft.ifft2(spectrum.reshape(n, n_grid, n_grid, 13), axes=(1, 2)).real * n_grid**2
-        rel = q_grid.reshape(n, -1, 13)[..., FLYWHEEL] - q_grid.reshape(n, -1, 13)[..., SPINDLE]
-        u_lower = np.einsum("cij,cpj->cpi", t_l, rel) + u_o[:, None]  # Eqs. 25-26
-        u_upper = np.einsum("cij,cpj->cpi", t_u, rel) + u_o[:, None]
+        spectrum = np.zeros((n, points, 5), complex)
+        spectrum[:, bins] = q[..., FLYWHEEL] - q[..., SPINDLE]  # the bearings see the relative motion only
+        rel = (np.fft.ifftn(spectrum.reshape(n, *shape, 5), axes=axes).real * points).reshape(n, -1, 5)
+        # matmul rather than einsum throughout: einsum does not use BLAS for these batched products
+        u_lower = rel @ t_l.transpose(0, 2, 1) + u_o[:, None]  # Eqs. 25-26
+        u_upper = rel @ t_u.transpose(0, 2, 1) + u_o[:, None]
         (f_l, f_u), (kl, ku), bad, lost_now = torus.evaluate(u_lower, u_upper)
         lost = np.maximum(lost, lost_now)
-        fb = np.einsum("cpi,cij->cpj", f_l, t_l) + np.einsum("cpi,cij->cpj", f_u, t_u)  # Eqs. 28-29
-        fb_hat = np.fft.fft2(fb.reshape(n, n_grid, n_grid, 5), axes=(1, 2)).reshape(n, -1, 5)[:, bins] / n_grid**2
+        fb = f_l @ t_l + f_u @ t_u  # Eqs. 28-29
+        fb_hat = np.fft.fftn(fb.reshape(n, *shape, 5), axes=axes).reshape(n, -1, 5)[:, bins] / points
         force = external.copy()
         force[..., FLYWHEEL] += fb_hat
         force[..., SPINDLE] -= fb_hat
-        residual = np.einsum("ckij,ckj->cki", dynamic, q) - force
+        residual = (dynamic @ q[..., None])[..., 0] - force
         k_b = np.array([s.bearing_stiffness_blocks(x, y) for s, x, y in zip(systems, kl.mean(axis=1), ku.mean(axis=1))])
-        mean_jacobian = dynamic + k_b[:, None]
-        dq = -np.linalg.solve(mean_jacobian, residual[..., None])[..., 0]
+        inverse = np.linalg.inv(dynamic + k_b[:, None])  # the mean-stiffness step, and GMRES's preconditioner
+        dq = -(inverse @ residual[..., None])[..., 0]
         if jacobian == "krylov":  # the exact Newton step, from the mean-stiffness one (_krylov.py)
             for i in np.flatnonzero(active & np.isfinite(dq).all(axis=(1, 2))):
                 dq[i], _ = newton_step(
-                    dynamic[i], mean_jacobian[i], kl[i], ku[i], t_l[i], t_u[i], residual[i], bins, n_grid, dq[i]
+                    dynamic[i], inverse[i], kl[i], ku[i], t_l[i], t_u[i], residual[i], bins, n_grid, dq[i], n_spin
                 )
         finite = np.isfinite(dq).all(axis=(1, 2)) & np.isfinite(fb_hat).all(axis=(1, 2))
         status[active & (bad != 0)] = bad[active & (bad != 0)]
@@ -283,6 +422,7 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
     return SteadyState(
         a=a,
         b=b,
+        s=s_spin,
         frequency=w / (2 * math.pi),
         dofs=q,
         bearing=bearing_h,
@@ -294,4 +434,10 @@ def _solve(plist, speeds, a, b, h, n_grid, tolerance, max_iterations, jacobian) 
         balls_lost_contact=lost,
         harmonics=h,
         grid=n_grid,
+        spin_harmonics=k,
+        spin_grid=n_spin,
+        config_harmonics=np.full(n, h),
+        config_grid=np.full(n, n_grid),
+        config_spin_harmonics=np.full(n, k),
+        config_spin_grid=np.full(n, n_spin),
     )

@@ -4,6 +4,15 @@
 catalogue lines; ``first_order_lines`` sums sum_{surface, order} G A e^{i s psi} for many wheels at once
 (one complex matrix product); ``first_order_study_lines`` is the ``method = "first_order"`` lines
 study (plus the imbalance line, the linear response at Omega as in dynamics.steady_start).
+
+Ball waviness: the ``ball`` surface's gains are those of the shared surface (every ball the harmonic,
+same phase). At first order a ball harmonic of order n makes lines at s = +-n only, and of them the
+catalogue names the spin lines BS_n = (0, 0, n), where every ball contributes alike (the cage-order
+pattern a = 0: ball j is ball 0 turned by 2 pi j / N_b in theta_c, which leaves an a = 0 harmonic as it is).
+So ball j's harmonic A_j e^{i psi_j} of order n (its share of the shared surface with its phase offset
+theta_j, A e^{i (psi + theta_j)}, plus its own ``waviness.balls`` harmonic) gives BS_n the gain of the
+shared surface times the mean over the balls of A_j e^{i s psi_j} (``_ball_amplitudes``; exact for balls
+of equal size, the gains' smooth wheel).
 """
 
 from __future__ import annotations
@@ -16,26 +25,32 @@ import xarray as xr
 from .._errors import InputError
 from .._params import Parameters
 from ..system import CHANNEL_UNITS, CHANNELS
-from ._first_order import RACE_SURFACES, gain_grid, harmonic_responses
+from ._first_order import GAIN_SURFACES, RACE_SURFACES, gain_grid, harmonic_responses
 
-#: Gains tables kept per process for the chunks of a first-order lines study (wheel, surfaces, top order).
+#: Gains tables (wheel, surfaces, top order) and imbalance operators (wheel) kept per process for the chunks
+#: of a first-order lines study.
 _GAINS_CACHE: dict = {}
 _GAINS_CACHE_SIZE = 8
+#: Gains tables hold the orders 1 .. a multiple of this (first_order_study_lines).
+ORDER_BLOCK = 8
 #: Relative size (of the largest line of any harmonic at that speed) below which a gain is round-off: 0.
 GAIN_FLOOR = 1e-6
 #: |s| must be within this of 1 (a line from both e^{+i psi} and e^{-i psi} is not a single-sign line).
 SIGN_TOLERANCE = 1e-3
 
 
-def _catalogue(params: Parameters, speed_rpm: float):
+def _catalogue(params: Parameters, speed_rpm: float, spin_orders: int = 0):
+    """The catalogue's lattice lines at ``speed_rpm``: those without a spin order, and with ``spin_orders``
+    the spin lines BS_1 .. BS_spin_orders (the first-order lines of the ball surface)."""
     from ..bearing import ball_kinematics
     from ..spectra import line_catalogue
 
     kin = ball_kinematics(params.bearing, params.material, speed_rpm)
     hz = 1 / (2 * np.pi)
-    lines = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz)
+    lines = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz, spin_orders=max(spin_orders, 2))
+    spin = lines["peak_spin_order"].values
     keep = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (
-        lines["peak_spin_order"].values == 0
+        (spin == 0) | ((spin <= spin_orders) & (lines["peak_kind"].values == "spin"))
     )
     return lines.isel(peak=np.flatnonzero(keep), config=0)
 
@@ -48,7 +63,7 @@ def first_order_gains(
     orders=range(1, 31),
     channels: Sequence[str] | None = None,
 ) -> xr.Dataset:
-    """First-order gains of every catalogue line per unit amplitude of each race harmonic.
+    """First-order gains of every catalogue line per unit amplitude of each race or ball harmonic.
 
     Parameters
     ----------
@@ -58,8 +73,9 @@ def first_order_gains(
     speeds_rpm : float or sequence of float
         Wheel speeds [rpm].
     surfaces : sequence of str
-        Race surfaces among inner_radial, inner_axial, outer_radial, outer_axial (ball waviness is not
-        supported: ValueError).
+        Surfaces among inner_radial, inner_axial, outer_radial, outer_axial and ball (the shared ball
+        surface: every ball the harmonic; its lines are the spin lines BS_n, which the catalogue then
+        holds up to the largest order; module docstring).
     orders : iterable of int
         Waviness orders n >= 1.
     channels : sequence of str, optional
@@ -80,11 +96,8 @@ def first_order_gains(
         raise InputError(f"speeds_rpm = {speeds_rpm!r} is out of range: must be finite speeds > 0 rpm")
     surfaces = tuple(surfaces)
     for s in surfaces:
-        if s not in RACE_SURFACES:
-            raise InputError(
-                f"surface = {s!r} is not valid: must be one of {', '.join(RACE_SURFACES)} "
-                f"(ball waviness needs a third torus angle, not supported)"
-            )
+        if s not in GAIN_SURFACES:
+            raise InputError(f"surface = {s!r} is not valid: must be one of {', '.join(GAIN_SURFACES)}")
     orders = np.array(list(orders), int)
     if orders.size == 0 or orders.min() < 1:
         raise InputError(f"orders = {orders.tolist()} is out of range: must be integers >= 1")
@@ -93,13 +106,14 @@ def first_order_gains(
     if bad:
         raise InputError(f"channels {bad} are not valid: must be among {', '.join(CHANNELS)}")
     pick = [CHANNELS.index(c) for c in channels]
-    catalogue = _catalogue(params, float(speeds[0]))
-    lattice = np.stack([catalogue[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1).astype(int)
+    catalogue = _catalogue(params, float(speeds[0]), int(orders.max()) if "ball" in surfaces else 0)
+    axes = ("peak_cage_order", "peak_outer_order") + (("peak_spin_order",) if "ball" in surfaces else ())
+    lattice = np.stack([catalogue[k].values for k in axes], axis=1).astype(int)
     shape = (speeds.size, len(surfaces), orders.size, lattice.shape[0], len(pick))
     gain, sign = np.zeros(shape, complex), np.zeros(shape[:-1])
     frequency = np.zeros((speeds.size, lattice.shape[0]))
     harmonics = [(s, int(n), ph) for s in surfaces for n in orders for ph in (0.0, np.pi / 2)]
-    grid = gain_grid(np.r_[orders, np.abs(lattice).max()])
+    grid = gain_grid(np.r_[orders, np.abs(lattice[:, :2]).max()])
     for i, speed in enumerate(speeds):
         lines, frequency[i] = harmonic_responses(params, float(speed), harmonics, lattice, grid)
         lines = lines.reshape(len(surfaces), orders.size, 2, lattice.shape[0], len(CHANNELS))[..., pick]
@@ -123,11 +137,11 @@ def first_order_gains(
         sign[i] = np.where(keep, s, 0.0)
         gain[i] = np.where(keep[..., None], g, 0.0)
     dims = ("speed_rpm", "surface", "order", "peak", "channel")
-    units = "N/m, N m/m (see channel_unit)"
+    units = {"units_by_channel": "gain_unit"}  # N/m or N m/m by channel: no one valid unit (io/_cf.py)
     return xr.Dataset(
         {
-            "gain_real": (dims, gain.real, {"units": units, "long_name": "first-order line gain, real part"}),
-            "gain_imag": (dims, gain.imag, {"units": units, "long_name": "first-order line gain, imaginary part"}),
+            "gain_real": (dims, gain.real, {**units, "long_name": "first-order line gain, real part"}),
+            "gain_imag": (dims, gain.imag, {**units, "long_name": "first-order line gain, imaginary part"}),
             "phase_sign": (dims[:-1], sign, {"units": "1", "long_name": "line = G A e^{i s psi}: s"}),
             "line_frequency": (("speed_rpm", "peak"), frequency, {"units": "Hz"}),
         },
@@ -138,6 +152,7 @@ def first_order_gains(
             "peak": catalogue.peak.values,
             "channel": channels,
             "channel_unit": ("channel", [CHANNEL_UNITS[k] for k in pick]),
+            "gain_unit": ("channel", [f"{CHANNEL_UNITS[k]}/m" for k in pick], {"long_name": "unit of each gain"}),
             **{
                 k: ("peak", catalogue[k].values)
                 for k in ("peak_kind", "peak_order", "peak_cage_order", "peak_outer_order", "peak_spin_order")
@@ -182,20 +197,59 @@ def first_order_lines(gains: xr.Dataset, amplitudes, phases) -> xr.DataArray:
     amp, ph = arr(amplitudes, "amplitudes"), arr(phases, "phases")
     if amp.shape != ph.shape:
         raise InputError(f"amplitudes {amp.shape} and phases {ph.shape} must have the same shape")
-    g = gains.gain_real.values + 1j * gains.gain_imag.values  # (v, s, o, k, c)
-    s = np.nan_to_num(gains.phase_sign.values)[..., None]
-    n_w, (n_v, n_s, n_o, n_k, n_c) = amp.shape[0], g.shape
-    out = np.zeros((n_w, n_v, n_k, n_c), complex)
-    for sign in (1.0, -1.0):
-        part = np.where(s == sign, g, 0).transpose(1, 2, 0, 3, 4).reshape(n_s * n_o, -1)
-        c = (amp * np.exp(1j * sign * ph)).reshape(n_w, -1)
-        out += (c @ part).reshape(n_w, n_v, n_k, n_c)
+    out = _sum_lines(_sign_operators(gains), amp, ph)
     return xr.DataArray(
         out,
         dims=("wheel", "speed_rpm", "peak", "channel"),
         coords={k: gains[k] for k in ("speed_rpm", "peak", "channel")},
         attrs={"long_name": "first-order line amplitudes (complex, single-sided peak)"},
     )
+
+
+def _sign_operators(gains: xr.Dataset) -> tuple[tuple[int, int, int, int, int], dict]:
+    """The gains' shape (v, s, o, k, c) and, per phase sign +-1, the (s * o, v * k * c) complex matrix of
+    the gains of the lines with that sign (zero elsewhere): ``_sum_lines`` is then one product each."""
+    g = gains.gain_real.values + 1j * gains.gain_imag.values  # (v, s, o, k, c)
+    s = np.nan_to_num(gains.phase_sign.values)[..., None]
+    n_v, n_s, n_o = g.shape[:3]
+    parts = {sign: np.where(s == sign, g, 0).transpose(1, 2, 0, 3, 4).reshape(n_s * n_o, -1) for sign in (1.0, -1.0)}
+    return g.shape, parts
+
+
+def _sum_lines(operators, amp: np.ndarray, ph: np.ndarray) -> np.ndarray:
+    """(wheel, v, k, c) complex: sum over (surface, order) of G A e^{i s psi} (``first_order_lines``)."""
+    (n_v, _, _, n_k, n_c), parts = operators
+    n_w = amp.shape[0]
+    out = np.zeros((n_w, n_v, n_k, n_c), complex)
+    for sign, part in parts.items():
+        out += ((amp * np.exp(1j * sign * ph)).reshape(n_w, -1) @ part).reshape(n_w, n_v, n_k, n_c)
+    return out
+
+
+def _cached(key, make):
+    """``make()`` kept in _GAINS_CACHE under ``key`` (the oldest entry dropped beyond _GAINS_CACHE_SIZE)."""
+    if key not in _GAINS_CACHE:
+        if len(_GAINS_CACHE) >= _GAINS_CACHE_SIZE:
+            _GAINS_CACHE.pop(next(iter(_GAINS_CACHE)))
+        _GAINS_CACHE[key] = make()
+    return _GAINS_CACHE[key]
+
+
+def _with_operators(gains: xr.Dataset) -> tuple[xr.Dataset, tuple]:
+    return gains, _sign_operators(gains)
+
+
+def _group_key(p: Parameters) -> tuple:
+    """A hashable key of what the gains depend on (``_wheel_key``), without building a Parameters: the
+    sections but the waviness, the wheel's fields but its imbalance (a study's wheels share it)."""
+    import dataclasses
+
+    wheel = tuple(
+        getattr(p.wheel, f.name)
+        for f in dataclasses.fields(p.wheel)
+        if f.name not in ("static_imbalance", "dynamic_imbalance")
+    )
+    return (p.bearing, p.material, p.lubricant, p.operation, p.model, wheel)
 
 
 def _wheel_key(p: Parameters):
@@ -215,8 +269,7 @@ def _imbalance_operator(p: Parameters) -> np.ndarray:
     (dynamics.steady_start): X = (D(Omega) + K_B)^{-1} F_e (Eqs. 2-3, 32, 43-45); the line is Re(X e^{i Omega t})."""
     from ..bearing import rpm_to_rad_s, solve_load_distribution
     from ..dynamics import static_equilibrium
-    from ..system import SystemModel
-    from ..system._model import FLYWHEEL, SPINDLE
+    from ..system import FLYWHEEL, SPINDLE, SystemModel
 
     s = SystemModel.from_parameters(p)
     speed = p.operation.speed_rpm
@@ -230,14 +283,48 @@ def _imbalance_operator(p: Parameters) -> np.ndarray:
     return np.concatenate([bearing, (a_k + 1j * omega * a_c) @ response])
 
 
+def _ball_amplitudes(p: Parameters) -> dict[int, complex]:
+    """Order -> the mean over the balls of each ball's complex harmonic A_j e^{i psi_j} (the shared
+    surface's A e^{i (psi + theta_j)} with the phase offsets theta_j, plus the ball's own harmonic): the
+    equivalent shared-surface harmonic on the spin lines (module docstring)."""
+    w, n_balls = p.waviness, p.bearing.n_balls
+    offsets = np.asarray(w.ball_phase_offsets if w.ball_phase_offsets else np.zeros(n_balls), float)
+    shift = np.mean(np.exp(1j * offsets))
+    out: dict[int, complex] = {}
+    for h in w.ball:
+        out[h.order] = out.get(h.order, 0.0) + h.amplitude * np.exp(1j * h.phase) * shift
+    for own in w.balls:
+        for h in own:
+            out[h.order] = out.get(h.order, 0.0) + h.amplitude * np.exp(1j * h.phase) / n_balls
+    return out
+
+
 def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_frequency: float | None = None):
     """(lines Dataset in steady_lines' layout, status (n,), extra) of a lines study with ``method =
     "first_order"``: the configurations grouped by what the gains depend on (wheel without waviness and
     imbalance, speed), one ``first_order_gains`` per group over the surfaces and orders its wheels carry,
-    ``first_order_lines`` for its wheels, plus the imbalance line. Ball waviness: STATUS_HB_UNSUPPORTED."""
+    ``first_order_lines`` for its wheels, plus the imbalance line. Ball waviness (shared, with per-ball
+    phase offsets, or per ball) through the shared ball surface's gains on the spin lines BS_n (module
+    docstring); the spin lines other than BS_n (cage or outer order != 0) are not first-order lines of any
+    source, and are not reported.
+
+    Parameters
+    ----------
+    params : list of Parameters
+        the chunk's configurations.
+    lines : xarray.Dataset
+        their line catalogue (config, peak), the study's (study_catalogue).
+    max_frequency : float, optional
+        lines above it [Hz] are left out.
+
+    Returns
+    -------
+    tuple
+        (Dataset of the lines in steady_lines' layout, status (n,) int, extra variables dict).
+    """
     from ..bearing import rpm_to_rad_s
-    from ..kernels import _layout as L
     from ..system import SystemModel
+    from ._lattice import has_ball_waviness
     from ._lines import lines_dataset
 
     n, m = len(params), lines.sizes["peak"]
@@ -245,45 +332,60 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
     status = np.zeros(n, np.int32)
     groups: dict = {}
     for c, p in enumerate(params):
-        if p.waviness.ball:
-            status[c] = L.STATUS_HB_UNSUPPORTED
-        else:
-            groups.setdefault(_wheel_key(p), []).append(c)
+        groups.setdefault(_group_key(p), []).append(c)
     names = list(lines.peak.values)
     omega_index = names.index("Omega") if "Omega" in names else None
-    for key, members in groups.items():
+    for members in groups.values():
+        key = _wheel_key(params[members[0]])
         surfaces = [s for s in RACE_SURFACES if any(getattr(params[c].waviness, s) for c in members)]
-        # every order up to the largest: the chunks of a study then share one table (_GAINS_CACHE)
-        top = max([h.order for c in members for s in surfaces for h in getattr(params[c].waviness, s)], default=0)
+        balls = {c: _ball_amplitudes(params[c]) for c in members if has_ball_waviness(params[c])}
+        surfaces += ["ball"] if balls else []
+        # every order up to the largest, rounded up to a multiple of ORDER_BLOCK: the chunks of a study,
+        # whose largest orders differ by chance, then share one table (_GAINS_CACHE)
+        top = max(
+            [h.order for c in members for s in surfaces if s != "ball" for h in getattr(params[c].waviness, s)]
+            + [order for values in balls.values() for order in values],
+            default=0,
+        )
+        top = ORDER_BLOCK * -(-top // ORDER_BLOCK)
         orders = list(range(1, top + 1))
         out = np.zeros((len(members), m, len(CHANNELS)), complex)
         if surfaces:
-            cache_key = (key, tuple(surfaces), top)
-            if cache_key not in _GAINS_CACHE:
-                if len(_GAINS_CACHE) >= _GAINS_CACHE_SIZE:
-                    _GAINS_CACHE.pop(next(iter(_GAINS_CACHE)))
-                _GAINS_CACHE[cache_key] = first_order_gains(
-                    key, key.operation.speed_rpm, surfaces=surfaces, orders=orders
-                )
-            gains = _GAINS_CACHE[cache_key]
+            gains, operators = _cached(
+                ("gains", key, tuple(surfaces), top),
+                lambda: _with_operators(
+                    first_order_gains(key, key.operation.speed_rpm, surfaces=surfaces, orders=orders)
+                ),
+            )
             a = np.zeros((len(members), len(surfaces), len(orders)))
             ph = np.zeros_like(a)
             for w, c in enumerate(members):
                 for i, s in enumerate(surfaces):
-                    for h in getattr(params[c].waviness, s):
-                        a[w, i, orders.index(h.order)] = h.amplitude
-                        ph[w, i, orders.index(h.order)] = h.phase
-            found = first_order_lines(gains, a, ph).values[:, 0]  # (wheel, gain peak, channel)
-            where = [names.index(k) for k in gains.peak.values if k in names]
-            out[:, where] = found[:, [list(gains.peak.values).index(names[k]) for k in where]]
+                    if s == "ball":
+                        for order, value in balls.get(c, {}).items():
+                            a[w, i, order - 1], ph[w, i, order - 1] = abs(value), np.angle(value)
+                        continue
+                    for h in getattr(params[c].waviness, s):  # orders are 1 .. top
+                        a[w, i, h.order - 1] = h.amplitude
+                        ph[w, i, h.order - 1] = h.phase
+            found = _sum_lines(operators, a, ph)[:, 0]  # (wheel, gain peak, channel)
+            position = {k: i for i, k in enumerate(names)}
+            pairs = [(position[k], g) for g, k in enumerate(gains.peak.values) if k in position]
+            if pairs:
+                where, taken = map(list, zip(*pairs))
+                out[:, where] = found[:, taken]
         if omega_index is not None:
-            operator = _imbalance_operator(key)  # the imbalance is linear in F_e: one operator per group
+            # the imbalance is linear in F_e: one operator per group
+            operator = _cached(("imbalance", key), lambda: _imbalance_operator(key))
             for w, c in enumerate(members):
                 system = SystemModel.from_parameters(params[c])
                 out[w, omega_index] += operator @ system.imbalance_amplitude(rpm_to_rad_s(key.operation.speed_rpm))
         amp[members] = out
     kinds = lines["peak_kind"].values
-    on = np.isin(kinds, ("natural", "extra"), invert=True) & (lines["peak_spin_order"].values == 0)
+    race_orders = np.abs(lines["peak_cage_order"].values) + np.abs(lines["peak_outer_order"].values)
+    on = np.isin(kinds, ("natural", "extra"), invert=True) & (
+        (lines["peak_spin_order"].values == 0) | (race_orders == 0)
+    )
     kept = (
         on[None, :] & np.isfinite(lines["line_frequency"].transpose("config", "peak").values) & (status == 0)[:, None]
     )

@@ -6,8 +6,8 @@ mode, that fixed-point iteration contracts slowly or not at all. The exact Jacob
 R_ab = D_ab Q_ab - F_ab(Q) couples the harmonics through the grid stiffness K_L(theta), K_U(theta)
 (the kernels return it with the force): J dQ = D dQ + [G, -G, 0] with G the kept harmonics of
 T_L^T K_L T_L drel + T_U^T K_U T_U drel on the grid, drel = dq_fw - dq_s (Eqs. 25-29, 43-45). It is
-applied matrix-free with two FFTs and solved by GMRES (scipy), preconditioned by the block-diagonal
-mean Jacobian. It is complex-linear and commutes with Q_ab -> conj Q_{-a,-b}, so the step of a real
+applied matrix-free with two FFTs (2-D on the torus (theta_c, theta_o), 3-D with the ball spin theta_s)
+and solved by GMRES (scipy), preconditioned by the block-diagonal mean Jacobian. It is complex-linear and commutes with Q_ab -> conj Q_{-a,-b}, so the step of a real
 response stays real.
 """
 
@@ -25,7 +25,7 @@ KRYLOV_MAXITER = 2
 
 def newton_step(
     dynamic: np.ndarray,
-    mean_jacobian: np.ndarray,
+    inverse: np.ndarray,
     k_lower: np.ndarray,
     k_upper: np.ndarray,
     t_lower: np.ndarray,
@@ -34,40 +34,37 @@ def newton_step(
     bins: np.ndarray,
     grid: int,
     start: np.ndarray,
+    spin_grid: int = 1,
 ) -> tuple[np.ndarray, int]:
     """dQ (K, 13) with J dQ = -R for one configuration, and GMRES's info (0 converged).
 
-    ``dynamic`` (K, 13, 13) D_ab; ``mean_jacobian`` (K, 13, 13) D_ab + K_B (the preconditioner);
-    ``k_lower``, ``k_upper`` (N*N, 5, 5) the grid stiffnesses [N/m, ...]; ``t_lower``, ``t_upper``
-    (5, 5) T_L, T_U; ``residual`` (K, 13) R_ab; ``bins`` (K,) the kept harmonics' flat FFT bins;
-    ``start`` (K, 13) the first guess (the mean-stiffness step).
+    ``dynamic`` (K, 13, 13) D_ab; ``inverse`` (K, 13, 13) (D_ab + K_B)^-1 (the preconditioner);
+    ``k_lower``, ``k_upper`` (P, 5, 5) the grid stiffnesses [N/m, ...] (P = N*N*N_s points);
+    ``t_lower``, ``t_upper`` (5, 5) T_L, T_U; ``residual`` (K, 13) R_ab; ``bins`` (K,) the kept
+    harmonics' flat FFT bins; ``start`` (K, 13) the first guess (the mean-stiffness step); ``grid``,
+    ``spin_grid`` N and N_s (1: the 2-torus).
     """
     k_count = dynamic.shape[0]
-    points = grid * grid
-    # T^T K T per grid point: the relative displacement to the flywheel force, both bearings
-    stiff = np.einsum("ji,pjk,kl->pil", t_lower, k_lower, t_lower) + np.einsum(
-        "ji,pjk,kl->pil", t_upper, k_upper, t_upper
-    )
-    inverse = np.linalg.inv(mean_jacobian)
+    points = grid * grid * spin_grid
+    shape = (grid, grid) if spin_grid == 1 else (grid, grid, spin_grid)
+    axes = tuple(range(len(shape)))
+    # T^T K T per grid point: the relative displacement to the flywheel force, both bearings (matmul,
+    # not einsum: einsum does not use BLAS for these batched products)
+    stiff = t_lower.T @ k_lower @ t_lower + t_upper.T @ k_upper @ t_upper
 
     def matvec(x):
         x = np.asarray(x).reshape(k_count, 13)
         spectrum = np.zeros((points, 5), complex)
         spectrum[bins] = x[:, :5] - x[:, 5:10]
-        rel = np.fft.ifft2(spectrum.reshape(grid, grid, 5), axes=(0, 1)).reshape(points, 5) * points
-        g = (
-            np.fft.fft2(np.einsum("pij,pj->pi", stiff, rel).reshape(grid, grid, 5), axes=(0, 1)).reshape(points, 5)[
-                bins
-            ]
-            / points
-        )
-        out = np.einsum("kij,kj->ki", dynamic, x)
+        rel = np.fft.ifftn(spectrum.reshape(*shape, 5), axes=axes).reshape(points, 5) * points
+        g = np.fft.fftn((stiff @ rel[..., None]).reshape(*shape, 5), axes=axes).reshape(points, 5)[bins] / points
+        out = (dynamic @ x[..., None])[..., 0]
         out[:, :5] += g
         out[:, 5:10] -= g
         return out.ravel()
 
     def precondition(x):
-        return np.einsum("kij,kj->ki", inverse, np.asarray(x).reshape(k_count, 13)).ravel()
+        return (inverse @ np.asarray(x).reshape(k_count, 13, 1)).ravel()
 
     size = 13 * k_count
     a = LinearOperator((size, size), matvec=matvec, dtype=complex)

@@ -1,11 +1,12 @@
 """Catalogue lines from the harmonic-balance harmonics, in the layout of the study's ``response`` analysis.
 
 A kinematic line sits at the lattice point (p, q, s) of its catalogue entry, frequency
-|p f_c + q f_o + s f_s| (spectra/_lines.py): the torus harmonic (a, b) = (p, q) (s = 0: no ball
-waviness here). A real channel x(t) = sum X_ab e^{i w_ab t} carries at that line
-x = 2 |X| cos(2 pi f t + arg X) for w_ab > 0 (the conjugate X_{-a,-b} where w_ab < 0), the
-convention of spectra.analyse_lines: single-sided peak amplitude, phase at the simulation time t = 0
-(the torus angles are zero at t = 0, as the integrator's waviness clock).
+|p f_c + q f_o + s f_s| (spectra/_lines.py): the torus harmonic (a, b, s) = (p, q, s) (docs/model.md
+section 14; s = 0 on the 2-torus of a configuration without ball waviness, which has no line with a spin
+order). A real channel x(t) = sum X_abs e^{i w_abs t} carries at that line x = 2 |X| cos(2 pi f t + arg X)
+for w_abs > 0 (the conjugate X_{-a,-b,-s} where w_abs < 0), the convention of spectra.analyse_lines:
+single-sided peak amplitude, phase at the simulation time t = 0 (the torus angles are zero at t = 0, as
+the integrator's waviness clock).
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from ._balance import SteadyState
 
 def line_harmonics(state: SteadyState, lines: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
     """(complex amplitudes (config, peak, channel) of the positive-frequency lines, A e^{i phase} with
-    A the single-sided peak; kept (config, peak): the line has a lattice point within the kept
-    harmonics, no ball-spin order, and a finite line_frequency).
+    A the single-sided peak; kept (config, peak): the line has a lattice point (p, q, s) within the
+    harmonics the configuration kept (|p|, |q| <= its H, |s| <= its S), and a finite line_frequency).
 
     Parameters
     ----------
@@ -40,21 +41,23 @@ def line_harmonics(state: SteadyState, lines: xr.Dataset) -> tuple[np.ndarray, n
     kinds = lines["peak_kind"].values
     frequency = lines["line_frequency"].transpose("config", "peak").values
     n, m = frequency.shape
-    h = state.harmonics
+    h, k_spin = state.harmonics, state.spin_harmonics
     on = (
         np.isin(kinds, ("natural", "extra"), invert=True)
-        & (lattice[:, 2] == 0)
         & (np.abs(lattice[:, :2]) <= h).all(axis=1)
-        & (np.abs(lattice[:, :2]).sum(axis=1) > 0)
+        & (np.abs(lattice[:, 2]) <= k_spin)
+        & (np.abs(lattice).sum(axis=1) > 0)
     )
     channels = np.concatenate([state.bearing, state.interface], axis=2)  # (n, K, 10)
     out = np.full((n, m, channels.shape[2]), np.nan, complex)
+    kept = np.zeros((n, m), bool)
     for k in np.flatnonzero(on):
-        p, q = int(lattice[k, 0]), int(lattice[k, 1])
-        plus, minus = state.index(p, q), state.index(-p, -q)
+        p, q, s = (int(x) for x in lattice[k])
+        plus, minus = state.index(p, q, s), state.index(-p, -q, -s)
         positive = state.frequency[:, plus] > 0
         out[:, k] = 2 * np.where(positive[:, None], channels[:, plus], channels[:, minus])
-    kept = on[None, :] & np.isfinite(frequency)
+        kept[:, k] = state.kept(p, q, s)
+    kept &= np.isfinite(frequency)
     out[~kept] = np.nan
     return out, kept
 
@@ -80,13 +83,19 @@ def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency: float 
         ``peak_above_floor``, ``line_frequency``, ``peak_found`` (a kept lattice line), ``peak_separable``
         and ``peak_resolved`` (True: the harmonic balance separates every line exactly),
         ``peak_unresolved_with``, ``peak_coincident_with`` (""), ``peak_window_needed`` (0 s),
-        ``peak_variance_inflation`` (1); ``hb_iterations``, ``hb_change``, ``hb_harmonics``, ``hb_grid``.
+        ``peak_variance_inflation`` (1); ``hb_iterations``, ``hb_change``; attributes ``hb_harmonics``,
+        ``hb_grid``, ``hb_spin_harmonics``, ``hb_spin_grid`` (the batch's largest H, N, S, N_s).
     """
     amp, kept = line_harmonics(state, lines)
     out = lines_dataset(amp, kept, state.floor, lines, max_frequency=max_frequency)
     out["hb_iterations"] = (("config",), state.iterations, {"long_name": "harmonic-balance Newton iterations"})
     out["hb_change"] = (("config",), state.change, {"units": "1", "long_name": "last max |dQ| / max |Q|"})
-    out.attrs = {"hb_harmonics": int(state.harmonics), "hb_grid": int(state.grid)}
+    out.attrs = {
+        "hb_harmonics": int(state.harmonics),
+        "hb_grid": int(state.grid),
+        "hb_spin_harmonics": int(state.spin_harmonics),
+        "hb_spin_grid": int(state.spin_grid),
+    }
     return out
 
 
@@ -119,7 +128,7 @@ def lines_dataset(
                 magnitude,
                 {
                     "long_name": "line amplitude, single-sided peak (harmonic balance)",
-                    "units": "N, N m (see channel_unit)",
+                    "units_by_channel": "channel_unit",  # N or N m by channel (io/_cf.py)
                 },
             ),
             "peak_phase": (
@@ -138,7 +147,7 @@ def lines_dataset(
                 {
                     "long_name": "harmonic-balance convergence floor of the channel (largest change "
                     "of a harmonic in the last Newton iteration + 1e-12 of its largest line)",
-                    "units": "N, N m (see channel_unit)",
+                    "units_by_channel": "channel_unit",
                 },
             ),
             "peak_above_floor": (

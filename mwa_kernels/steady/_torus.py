@@ -3,12 +3,13 @@
 With race waviness the bearing force depends on time only through two angles: the cage angle
 theta_c = omega_c t (the ball azimuths phi_j = theta_c + 2 pi j / N_b and the paper convention's inner
 race phase) and the outer race's angle relative to the cage theta_o = (Omega - omega_c) t (docs/model.md
-section 3, paper Eqs. 6-12). The kernels read time and speeds only through ``waviness_clock``
+section 3, paper Eqs. 6-12); ball waviness adds the ball spin theta_s = omega_s t (the ball's contacts
+read n omega_s t + theta_j). The kernels read time and speeds only through ``waviness_clock``
 (kernels/_waviness.py), as the products omega_c t, Omega t and omega_s t. So a torus point
-(theta_c, theta_o) is the configuration's table row with TIME = 1 s, CAGE_SPEED = theta_c,
-SPEED = theta_c + theta_o and SPIN_SPEED = 0 (ball waviness would need a third angle: the harmonic
-balance refuses it, see ``_balance.py``). The centrifugal, gyroscopic and film terms have their own
-precomputed slots, so they keep the configuration's speed.
+(theta_c, theta_o[, theta_s]) is the configuration's table row with TIME = 1 s, CAGE_SPEED = theta_c,
+SPEED = theta_c + theta_o and SPIN_SPEED = theta_s (0 on the 2-torus, without ball waviness). The
+centrifugal, gyroscopic and film terms have their own precomputed slots, so they keep the
+configuration's speed.
 """
 
 from __future__ import annotations
@@ -18,34 +19,42 @@ import math
 import numpy as np
 
 from .._params import Parameters
-from ..bearing._batch import DEFAULT_TOLERANCE, pack_batch
+from ..bearing import DEFAULT_TOLERANCE, pack_batch
 from ..kernels import _layout as L
 
 #: Waviness scales of the continuation that re-solves a failed cold start (``TorusBearings._continuation``).
 CONTINUATION = (0.25, 0.5, 0.75, 1.0)
 
 
-def torus_angles(grid: int) -> tuple[np.ndarray, np.ndarray]:
+def torus_angles(grid: int, spin_grid: int | None = None) -> tuple[np.ndarray, ...]:
     """(theta_c, theta_o) [rad], each (grid * grid,): the N x N grid 2 pi (i, k) / N, theta_c along the
-    first axis (row-major, the layout of ``numpy.fft.fft2`` on a (N, N) array).
+    first axis (row-major, the layout of ``numpy.fft.fft2`` on a (N, N) array); with ``spin_grid``
+    (theta_c, theta_o, theta_s), each (N * N * N_s,), the N x N x N_s grid, theta_s along the last axis
+    (the layout of ``numpy.fft.fftn`` on a (N, N, N_s) array).
 
     Parameters
     ----------
     grid : int
-        N, the grid points per angle.
+        N, the grid points per race angle.
+    spin_grid : int or None
+        N_s, the grid points along the spin angle; None: the 2-torus.
 
     Returns
     -------
-    tuple of (numpy.ndarray, numpy.ndarray)
-        (theta_c, theta_o) [rad], each (N * N,).
+    tuple of numpy.ndarray
+        (theta_c, theta_o) [rad], each (N * N,), or (theta_c, theta_o, theta_s), each (N * N * N_s,).
     """
     theta = 2 * math.pi * np.arange(grid) / grid
-    tc, to = np.meshgrid(theta, theta, indexing="ij")
-    return tc.ravel(), to.ravel()
+    if spin_grid is None:
+        tc, to = np.meshgrid(theta, theta, indexing="ij")
+        return tc.ravel(), to.ravel()
+    spin = 2 * math.pi * np.arange(spin_grid) / spin_grid
+    tc, to, ts = np.meshgrid(theta, theta, spin, indexing="ij")
+    return tc.ravel(), to.ravel(), ts.ravel()
 
 
 class TorusBearings:
-    """Both bearings of a batch of configurations at every point of an N x N torus grid.
+    """Both bearings of a batch of configurations at every point of an N x N (x N_s) torus grid.
 
     One kernel row per (configuration, grid point); each bearing keeps its own ball warm starts
     between calls of ``evaluate`` (the next harmonic-balance iterate is close to the last).
@@ -57,14 +66,29 @@ class TorusBearings:
     speeds_rpm : array (n,)
         Wheel speeds [rpm].
     grid : int
-        N, grid points per torus angle.
+        N, grid points per race angle.
     dtype, precision :
         The runtime's float type and precision name (``mwa_kernels._runtime.ensure_runtime``).
+    spin_grid : int
+        N_s, grid points along the spin angle; 1: the 2-torus (SPIN_SPEED = 0, no ball waviness).
+    angles : tuple of arrays, optional
+        (theta_c, theta_o, theta_s) [rad], each (P,): explicit torus points instead of the grid
+        (the first-order ball gains, whose blocked force does not depend on theta_o).
     """
 
-    def __init__(self, params: list[Parameters], speeds_rpm: np.ndarray, grid: int, dtype, precision: str):
-        n, points = len(params), grid * grid
-        self.n_configs, self.points, self.grid = n, points, grid
+    def __init__(
+        self,
+        params: list[Parameters],
+        speeds_rpm: np.ndarray,
+        grid: int,
+        dtype,
+        precision: str,
+        spin_grid: int = 1,
+        angles: tuple | None = None,
+    ):
+        n = len(params)
+        points = grid * grid * spin_grid if angles is None else int(np.size(angles[0]))
+        self.n_configs, self.points, self.grid, self.spin_grid = n, points, grid, spin_grid
         preloads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in params])
         # the same tables (and tolerances) as the time integrator's (dynamics/_simulate.py)
         batch = pack_batch(
@@ -78,12 +102,20 @@ class TorusBearings:
             precision,
         )
         self.n_balls = batch.n_balls_max
-        tc, to = torus_angles(grid)
+        if angles is not None:
+            tc, to, ts = (np.broadcast_to(np.asarray(x, float), (points,)) for x in angles)
+            ts = np.tile(ts, n)
+        elif spin_grid == 1:
+            tc, to = torus_angles(grid)
+            ts = 0.0
+        else:
+            tc, to, ts = torus_angles(grid, spin_grid)
+            ts = np.tile(ts, n)
         table = np.repeat(batch.table, points, axis=0)
         table[:, L.TIME] = 1.0
         table[:, L.CAGE_SPEED] = np.tile(tc, n)
         table[:, L.SPEED] = np.tile(tc + to, n)
-        table[:, L.SPIN_SPEED] = 0.0
+        table[:, L.SPIN_SPEED] = ts
         self.table = np.ascontiguousarray(table, dtype)
         self.harmonics = np.ascontiguousarray(np.repeat(batch.harmonics, points, axis=0), dtype)
         self.ball_phase = np.ascontiguousarray(np.repeat(batch.ball_phase, points, axis=0), dtype)
@@ -95,10 +127,11 @@ class TorusBearings:
 
     def evaluate(self, u_lower: np.ndarray, u_upper: np.ndarray):
         """Restoring forces and stiffnesses of both bearings at outer-race displacements u_L, u_U
-        (n, N*N, 5) [m, rad] (Eqs. 23, 25-26): returns (f_L, f_U) (n, N*N, 5) [N, N m], (K_L, K_U)
-        (n, N*N, 5, 5) [N/m, ...], status (n,) (STATUS_BALL_FAILED where a ball did not converge at any
-        point) and the most balls with a lost contact (both bearings, any point) (n,)."""
-        from ..kernels._load_distribution import load_distribution_kernels
+        (n, P, 5) [m, rad] (Eqs. 23, 25-26), P = N*N*N_s the grid points: returns (f_L, f_U) (n, P, 5)
+        [N, N m], (K_L, K_U) (n, P, 5, 5) [N/m, ...], status (n,) (STATUS_BALL_FAILED where a ball did
+        not converge at any point) and the most balls with a lost contact (both bearings, any point)
+        (n,)."""
+        from ..kernels import load_distribution_kernels
 
         kernels = load_distribution_kernels()
         rows = self.n_configs * self.points
@@ -139,7 +172,7 @@ class TorusBearings:
     def _continuation(self, b, u_rows, force, stiffness, codes, unloaded):
         """Re-solve the rows whose cold start failed with the waviness raised in steps (a homotopy from
         a quarter of its amplitude): each step warm-starts the balls from the last."""
-        from ..kernels._load_distribution import load_distribution_kernels
+        from ..kernels import load_distribution_kernels
 
         rows = np.flatnonzero(codes != L.STATUS_CONVERGED)
         table, ball_phase, u = self.table[rows], self.ball_phase[rows], u_rows[rows]

@@ -3,15 +3,18 @@ labelled Dataset (inputs as coordinates along ``config``, spectra and peaks as v
 provenance), which the sensitivity functions reduce to maps, indices and tolerance statistics."""
 
 from ._design import Design, apply_inputs, build_design, invalid_report
+from ._execute import ExecutorLost, check_executor
 from ._run import prepare_design, run_chunk, run_study, run_study_to_file
 from ._spec import StudySpec, load_study, parse_study
 from ._window import needed_window, resolve_window
 
 __all__ = [
     "Design",
+    "ExecutorLost",
     "StudySpec",
     "apply_inputs",
     "build_design",
+    "check_executor",
     "invalid_report",
     "load_study",
     "needed_window",
@@ -31,6 +34,15 @@ __all__ += ["rank_correlations", "sensitivity_map", "sobol_indices", "tolerance_
 # The study-file reference (docs/studies.md) and its JSON Schema (docs/study.schema.json).
 from ._keys import KEYS as STUDY_KEYS  # noqa: E402
 from ._keys import StudyKey  # noqa: E402
+from ._keys import allowed as allowed_keys  # noqa: E402
+from ._keys import required as required_keys  # noqa: E402
 from ._reference import study_json_schema, study_reference_markdown  # noqa: E402
 
-__all__ += ["STUDY_KEYS", "StudyKey", "study_json_schema", "study_reference_markdown"]
+__all__ += [
+    "STUDY_KEYS",
+    "StudyKey",
+    "allowed_keys",
+    "required_keys",
+    "study_json_schema",
+    "study_reference_markdown",
+]

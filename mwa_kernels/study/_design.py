@@ -217,7 +217,7 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
         ball_phases = _draw(spec.ball_phases, rng, (n, max(p.bearing.n_balls for p in params)))
     # after the draws above, so that adding these to a study leaves the others' streams as they were
     for sp in spec.waviness_spectra:  # every order of the range, amplitude by the law times a random factor
-        from ..bearing._variation import spectrum_law
+        from ..bearing import spectrum_law
 
         orders = np.broadcast_to(np.arange(sp.orders[0], sp.orders[1] + 1), (n, sp.orders[1] - sp.orders[0] + 1))
         law = spectrum_law(orders, sp.reference_amplitude, sp.reference_order, sp.exponent)
@@ -225,7 +225,7 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
         harmonics[sp.surface] = (orders.copy(), law * factor, _draw(sp.phase, rng, orders.shape))
     ball_sizes = None
     if spec.ball_size is not None:
-        from ..bearing._variation import draw_ball_diameter_deviations
+        from ..bearing import draw_ball_diameter_deviations
 
         ball_sizes = draw_ball_diameter_deviations(
             rng, (n, max(p.bearing.n_balls for p in params)), spec.ball_size.spread, spec.ball_size.distribution

@@ -20,7 +20,24 @@ _ADDRESS = re.compile(r"(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9_.-]+|\[[0-9A
 def check_executor(workers: int | None, scheduler: str | None) -> None:
     """A ValueError naming the option when ``workers`` and ``scheduler`` are not a valid choice of
     executor: at most one of them, a worker count >= 1, a scheduler address ``[tcp://]HOST:PORT``.
-    Cheap, and called before anything is created, so a typo leaves nothing behind."""
+    Cheap, and called before anything is created, so a typo leaves nothing behind.
+
+    Parameters
+    ----------
+    workers : int, optional
+        local Dask workers (``--workers``).
+    scheduler : str, optional
+        the address of a running Dask scheduler (``--scheduler``).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ValueError
+        both given, a worker count < 1 or a malformed address.
+    """
     if workers is not None and scheduler is not None:
         raise InputError("--workers and --scheduler exclude each other: a local cluster or an existing one")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):

@@ -16,6 +16,7 @@ from typing import Any
 
 from .._errors import InputError
 from .._params import Waviness
+from .._toml_checks import SEED_LIMIT
 
 
 class _Required:
@@ -43,7 +44,6 @@ WAVINESS_FIELDS = ("amplitude", "order", "phase")
 #: simulation.window = "separate": the window that separates the study's lines, at most this long [s]
 MAX_SEPARATING_WINDOW = 20.0
 #: Seeds are below 2**63 (stored as a NetCDF int64 attribute).
-SEED_LIMIT = 2**63
 
 
 @dataclass(frozen=True)
@@ -846,6 +846,15 @@ KEYS: tuple[StudyKey, ...] = (
     ),
     _k("tolerance", "verify_wheels", "integer", 8, "wheels verified with the harmonic balance (0: none)", minimum=0),
     _k(
+        "tolerance",
+        "verify_integrator",
+        "integer",
+        2,
+        "of the wheels the harmonic balance verified at the reported answer, how many the time integrator "
+        "runs too (the study's simulation settings; the lines compared one by one; 0: none)",
+        minimum=0,
+    ),
+    _k(
         "tolerance.requirement[]",
         "lines",
         "array",
@@ -965,12 +974,34 @@ def keys_of(table: str) -> tuple[StudyKey, ...]:
 
 
 def allowed(table: str) -> tuple[str, ...]:
-    """Names of the keys ``table`` accepts, in order."""
+    """Names of the keys ``table`` accepts, in order.
+
+    Parameters
+    ----------
+    table : str
+        the table's path in the key table (``simulation``, ``design.input[]``, ``tolerance.surface[]``).
+
+    Returns
+    -------
+    tuple of str
+        the key names.
+    """
     return tuple(k.name for k in keys_of(table))
 
 
 def required(table: str) -> tuple[str, ...]:
-    """Names of the keys ``table`` requires."""
+    """Names of the keys ``table`` requires.
+
+    Parameters
+    ----------
+    table : str
+        the table's path in the key table (``simulation``, ``design.input[]``, ``tolerance.surface[]``).
+
+    Returns
+    -------
+    tuple of str
+        the required key names.
+    """
     return tuple(k.name for k in keys_of(table) if k.required)
 
 

@@ -31,6 +31,7 @@ def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> 
             "long_name": "line spectrum: each line's amplitude in the bin nearest its frequency "
             "(steady-state lines, no floor)",
             "resolution_hz": resolution,
+            "units_by_channel": "channel_unit",  # N or N m by channel (io/_cf.py)
         },
     )
 
@@ -46,11 +47,15 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     lines = study_catalogue(spec, params)
     if not spec.simulation["waviness"]:
         params = [p.replace(waviness=type(p.waviness)()) for p in params]
-    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1)
-    on = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (lines["peak_spin_order"].values == 0)
+    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
+    # the spin lines are harmonics of the 3-torus where a configuration has ball waviness (steady/_lattice.py)
+    spin = any(p.waviness.ball or any(p.waviness.balls) for p in params)
+    on = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (
+        (lines["peak_spin_order"].values == 0) | spin
+    )
     present = np.isfinite(lines["line_frequency"].values).any(axis=0) & on
     if hb["method"] == "first_order":
-        from ..steady._gains import first_order_study_lines
+        from ..steady import first_order_study_lines
 
         out, status, extra = first_order_study_lines(params, lines, max_frequency=sp["max_frequency"])
     else:
@@ -70,7 +75,10 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
     out["spectrum"] = _line_spectrum(out, sp["max_frequency"], 1.0 / window).assign_coords(config=out.config)
     two_sided = out.peak_amplitude.fillna(0.0) ** 2 / 2  # a line A cos(...) has mean square A^2 / 2
     out["rms"] = np.sqrt(two_sided.sum("peak")).where(xr.DataArray(ok, dims="config", coords={"config": out.config}))
-    out["rms"].attrs = {"long_name": "RMS of the catalogue lines (steady state, mean removed)", "units": "N, N m"}
+    out["rms"].attrs = {
+        "long_name": "RMS of the catalogue lines (steady state, mean removed)",
+        "units_by_channel": "channel_unit",
+    }
     out["line_possible"] = lines["line_possible"].assign_coords(config=out.config)
     out["status"] = ("config", status.astype(np.int32), L.status_attrs())
     out["status_message"] = ("config", np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object))

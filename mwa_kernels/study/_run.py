@@ -8,7 +8,6 @@ import dataclasses
 import datetime
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import xarray as xr
 from .. import __version__
 from .._errors import InputError
 from .._params import Parameters
+from .._progress import progress_bar
 from ..kernels import _layout as L
 from ._design import Design, build_design
 from ._spec import StudySpec
@@ -145,7 +145,8 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
         out[name].attrs = attrs
     out["rms"].attrs = {
         "long_name": "RMS of the settled window (mean removed)",
-        "units": response.channels.attrs.get("units", "N, N m"),
+        # the channels' unit, or their pointer to per-channel units (units_by_channel, io/_cf.py)
+        **{k: v for k, v in response.channels.attrs.items() if k == "units" or k.startswith("units_by_")},
     }
     out.attrs.update({f"line_fit_{k}": v for k, v in analysis.attrs.items()})
     if sim["keep_time_series"]:
@@ -258,29 +259,6 @@ def _executor(workers: int | None, scheduler: str | None):
     return lambda function, tasks: _execute.run_dask(function, tasks, workers=workers, scheduler=scheduler)
 
 
-class _Progress:
-    def __init__(self, name: str, total: int, enabled: bool, done: int = 0):
-        self.name, self.total, self.enabled, self.done, self.fresh = name, total, enabled, done, 0
-        self.started = time.perf_counter()
-
-    def advance(self, count: int) -> None:
-        self.done += count
-        self.fresh += count
-        if self.enabled:
-            elapsed = time.perf_counter() - self.started
-            eta = elapsed / self.fresh * (self.total - self.done)
-            print(
-                f"\r{self.name}: {self.done}/{self.total} configurations, {elapsed:7.1f} s elapsed, ETA {eta:7.1f} s",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-
-    def close(self) -> None:
-        if self.enabled:
-            print(file=sys.stderr)
-
-
 def run_study(
     spec: StudySpec,
     *,
@@ -290,8 +268,8 @@ def run_study(
     scheduler: str | None = None,
     arch: str | None = None,
 ) -> xr.Dataset:
-    """Run ``spec`` and return its Dataset, in memory (``progress``: a progress line with an ETA on
-    stderr; ``workers``/``scheduler``: run the chunks on Dask). For studies too large to hold in
+    """Run ``spec`` and return its Dataset, in memory (``progress``: a progress bar with its rate and
+    ETA on stderr; ``workers``/``scheduler``: run the chunks on Dask). For studies too large to hold in
     memory, and for checkpoints, use ``run_study_to_file``.
 
     Parameters
@@ -299,7 +277,7 @@ def run_study(
     spec : StudySpec
         the study.
     progress : bool
-        a progress line with an ETA on stderr.
+        a progress bar (configurations done, rate, ETA) on stderr.
     design : Design, optional
         prepared configurations (default: prepare_design(spec)).
     workers : int, optional
@@ -324,12 +302,13 @@ def run_study(
         spec = resolve_window(spec, design)[0]
     if spec.analysis == "campbell":
         return _run_campbell(spec, design)
-    bar = _Progress(spec.name, len(design.params), progress)
+    members = chunk_members(spec, design)
     parts = {}
-    for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, chunk_members(spec, design), arch)):
-        parts[chunk] = ds
-        bar.advance(ds.sizes["config"])
-    bar.close()
+    # counts the configurations that run: the invalid ones (skip_invalid) never do
+    with progress_bar(sum(map(len, members)), spec.name, " configurations", progress) as bar:
+        for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, members, arch)):
+            parts[chunk] = ds
+            bar.update(ds.sizes["config"])
     ds = xr.concat(
         [parts[k] for k in sorted(parts)],
         "config",
@@ -371,7 +350,7 @@ def run_study_to_file(
     output : str or os.PathLike
         the NetCDF file to write.
     progress : bool
-        a progress line with an ETA on stderr.
+        a progress bar (configurations done, rate, ETA) on stderr.
     design : Design, optional
         prepared configurations.
     resume : bool
@@ -431,11 +410,10 @@ def run_study_to_file(
             yield from _tasks(spec, design, members, arch, missing)
 
         done = sum(len(m) for k, m in enumerate(members) if k not in missing)
-        bar = _Progress(spec.name, sum(len(m) for m in members), progress, done)
-        for chunk, ds in _executor(workers, scheduler)(run_chunk, tasks()):
-            store.write(chunk, ds)
-            bar.advance(ds.sizes["config"])
-        bar.close()
+        with progress_bar(sum(len(m) for m in members), spec.name, " configurations", progress, done) as bar:
+            for chunk, ds in _executor(workers, scheduler)(run_chunk, tasks()):
+                store.write(chunk, ds)
+                bar.update(ds.sizes["config"])
         # part k carries its valid configurations and the invalid ones since the previous part (and, for
         # the last, those after it), so that the file holds every configuration in order
         ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]

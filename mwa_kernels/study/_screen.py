@@ -6,7 +6,7 @@ valid configurations in blocks, its findings reported like an invalid input."""
 from __future__ import annotations
 
 from .._errors import InputError
-from ..dynamics._screen import SCREEN_INSTANTS, physical_screen
+from ..dynamics import SCREEN_INSTANTS, physical_screen
 from ._design import Design
 
 __all__ = ["SCREEN_INSTANTS", "screen"]

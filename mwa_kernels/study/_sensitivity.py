@@ -424,12 +424,14 @@ def sobol_indices(
             )
         for k in keys:
             res[k][:, a, b] = np.asarray(S[k], dtype=float)
-    units = "1" if design == "sobol" else str(ds[_OUT].attrs.get("units", ""))
+    units = {"units": "1" if design == "sobol" else str(ds[_OUT].attrs.get("units", ""))}
     coords = {"input": problem["names"], "peak": peaks, "channel": channels}
     if design == "morris" and "channel_unit" in ds.coords:  # mu, sigma carry the output's units
-        coords["channel_unit"], units = ("channel", [_units(ds, c) for c in channels]), "see channel_unit"
+        # N or N m by channel: no one valid unit, a pointer to channel_unit instead (io/_cf.py)
+        coords["channel_unit"] = ("channel", [_units(ds, c) for c in channels])
+        units = {"units_by_channel": "channel_unit"}
     dims = ("input", "peak", "channel")
-    data = {k: (dims, res[k], {"units": units, "long_name": f"{design} {k}"}) for k in keys}
+    data = {k: (dims, res[k], {**units, "long_name": f"{design} {k}"}) for k in keys}
     data["n_filled"] = (dims[1:], n_fill, {"long_name": f"failed configs filled by fill={fill!r}"})
     return xr.Dataset(
         data,
@@ -452,7 +454,8 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None, co
     [x_(l), x_(u)], whose coverage is F(u-1) - F(l-1) with F the Binomial(n, q) cdf (Hahn & Meeker,
     Statistical Intervals, Wiley 1991, ch. 5); l is the largest rank with F(l-1) <= alpha/2, u the
     smallest with F(u-1) >= 1 - alpha/2. If no such rank exists in 1..n the bound is NaN and a note
-    says the n needed. P(exceed): Wilson score interval (Wilson 1927, JASA 22:209).
+    says the n needed. P(exceed): Wilson score interval (Wilson 1927, JASA 22:209;
+    ``scipy.stats.binomtest(count, n).proportion_ci(method="wilson")``).
     Returns a dict: n, n_excluded (non-finite), confidence, percentiles, value, lower, upper,
     coverage (achieved, NaN if open), exceedance (None or dict) and notes (list of str).
 
@@ -490,6 +493,8 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None, co
     lower, upper, cover = (np.full(pct.size, np.nan) for _ in range(3))
     notes = []
     for i, q in enumerate(pct / 100):
+        # The ranks straight from scipy's cdf, not binom.ppf: the lower rank is the largest with
+        # F <= alpha/2, which ppf (the smallest with F >= alpha/2) misses where F equals alpha/2
         F = stats.binom.cdf(k, n, q)  # F[j] = P(at most j observations below the true quantile)
         lo, hi = np.flatnonzero(F <= alpha / 2), np.flatnonzero(F[:n] >= 1 - alpha / 2)
         for side, ranks, out, rank, tail in (("lower", lo, lower, -1, 1 - q), ("upper", hi, upper, 0, q)):
@@ -507,17 +512,17 @@ def tolerance_statistics(values, *, percentiles=(50, 90, 95, 99), limit=None, co
         if not np.isfinite(limit):
             raise InputError(f"limit={limit!r}; must be a finite number")
         cnt = int((x > limit).sum())
-        p, z2 = cnt / n, stats.norm.ppf(1 - alpha / 2) ** 2
-        centre, half = (
-            (p + z2 / (2 * n)) / (1 + z2 / n),
-            math.sqrt(z2) / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)),
-        )
+        # Wilson score interval without continuity correction (Wilson 1927; Newcombe 1998, Stat. Med.
+        # 17:857, method 3), two-sided at ``confidence``, the bound on P(exceed) of docs/model.md
+        # section 15; scipy's puts the end at a count of 0 or n exactly at 0 or 1, where the score
+        # formula reaches them only to round-off
+        wilson = stats.binomtest(cnt, n).proportion_ci(confidence_level=confidence, method="wilson")
         exceed = {
             "limit": float(limit),
             "count": cnt,
-            "probability": p,
-            "lower": max(0.0, centre - half),
-            "upper": min(1.0, centre + half),
+            "probability": cnt / n,
+            "lower": float(wilson.low),
+            "upper": float(wilson.high),
         }
         if cnt == 0:
             notes.append(

@@ -20,10 +20,16 @@ from typing import Any
 
 from .._errors import InputError
 from .._params import MAX_WAVINESS_ORDER, Parameters, Waviness
-from ..dynamics._settings import check_time_settings
-from ..linear._linearize import MAX_SPEEDS
+from .._toml_checks import boolean as _bool
+from .._toml_checks import choice as _choice
+from .._toml_checks import fail as _fail
+from .._toml_checks import number as _number
+from .._toml_checks import seed as _seed
+from .._toml_checks import table_keys as _keys
+from ..dynamics import check_time_settings
+from ..linear import MAX_SPEEDS
 from . import _keys as K
-from ._keys import ANALYSES, DESIGNS, SEED_LIMIT, SURFACES, WAVINESS_FIELDS
+from ._keys import ANALYSES, DESIGNS, SURFACES, WAVINESS_FIELDS
 
 DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
     "uniform": ("low", "high"),
@@ -35,70 +41,7 @@ DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
 _OPTIONAL = {"normal": ("low", "high")}
 
 
-def _fail(path: str, message: str) -> InputError:
-    return InputError(f"{path}: {message}")
-
-
-def _keys(path: str, table: Any, allowed: tuple[str, ...], required: tuple[str, ...] = ()) -> Mapping[str, Any]:
-    if not isinstance(table, Mapping):
-        raise _fail(path, f"must be a table, got {type(table).__name__}")
-    for key in table:
-        if key not in allowed:
-            raise _fail(f"{path}.{key}" if path else key, f"unknown key (valid: {', '.join(allowed)})")
-    for key in required:
-        if key not in table:
-            raise _fail(f"{path}.{key}" if path else key, "is required")
-    return table
-
-
-def _number(
-    path: str,
-    value: Any,
-    *,
-    low: float | None = None,
-    high: float | None = None,
-    low_open: bool = False,
-    integer: bool = False,
-) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(path, f"must be a number, got {value!r}")
-    if integer and not float(value).is_integer():
-        raise _fail(path, f"must be an integer, got {value!r}")
-    if not math.isfinite(value):
-        raise _fail(path, f"must be finite, got {value!r}")
-    if low is not None and (value < low or (low_open and value == low)):
-        raise _fail(path, f"= {value!r} is out of range: must be {'>' if low_open else '>='} {low}")
-    if high is not None and value > high:
-        raise _fail(path, f"= {value!r} is out of range: must be <= {high}")
-    return int(value) if integer else float(value)
-
-
-# Seeds are below SEED_LIMIT = 2**63: numpy's PCG64 and SALib take any non-negative integer, but the
-# seed is stored as a NetCDF integer attribute, which holds 64 bits (int64 is the portable one).
 _NAME = re.compile(r"[\w.-]+")
-
-
-def _seed(path: str, value: Any) -> int:
-    if isinstance(value, int) and not isinstance(value, bool):  # before _number: float() of a huge int overflows
-        if not 0 <= value < SEED_LIMIT:
-            raise _fail(path, f"= {value!r} is out of range: must be in [0, 2**63 - 1] (stored as a NetCDF int64)")
-        return value
-    seed = _number(path, value, low=0, integer=True)
-    if seed >= SEED_LIMIT:
-        raise _fail(path, f"= {value!r} is out of range: must be in [0, 2**63 - 1] (stored as a NetCDF int64)")
-    return seed
-
-
-def _choice(path: str, value: Any, valid: tuple[str, ...]) -> str:
-    if value not in valid:
-        raise _fail(path, f"= {value!r} is not valid (valid: {', '.join(valid)})")
-    return value
-
-
-def _bool(path: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise _fail(path, f"must be true or false, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -435,7 +378,7 @@ def load_study(path: str) -> StudySpec:
         no file at ``path``.
     """
     from .._config_io import read_toml_text
-    from ..io._profiles import profile_directory
+    from ..io import profile_directory
 
     text = read_toml_text(path)
     with profile_directory(os.path.dirname(os.path.abspath(path))):  # measured profiles: next to the file
@@ -578,7 +521,7 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
 
 
 def _ball_size(path: str, table: Any) -> BallSize:
-    from ..bearing._variation import BALL_GRADES
+    from ..bearing import BALL_GRADES
 
     table = _keys(path, table, K.allowed("design.ball_size"), K.required("design.ball_size"))
     grade = table.get("grade")

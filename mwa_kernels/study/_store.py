@@ -20,7 +20,7 @@ from pathlib import Path
 import xarray as xr
 
 from .._errors import InputError
-from ..io import append_dataset, atomic_output, write_dataset
+from ..io import append_dataset, atomic_output, read_dataset, string_widths, write_dataset
 
 _FORMAT = 2
 _PART_ATTR = "part_fingerprint"  # each part's own copy of the manifest's fingerprint
@@ -278,23 +278,32 @@ class PartStore:
     def assemble(self, transform) -> Path:
         """Write the output file from the parts in chunk order, one part in memory at a time:
         ``transform(k, part)`` gives what part k contributes (labels added); the first creates the
-        file, the others are appended along config; renamed into place when whole."""
+        file, the others are appended along config; renamed into place when whole. The parts are
+        read twice: first for the width of each text variable (a file's text has a fixed width, the
+        first part's is not the longest), then to write."""
         if self.missing():
             raise RuntimeError(f"chunks {self.missing()[:10]} have no part yet")
-        with atomic_output(self.output) as tmp:
+
+        def pieces():
             for k in range(self.n_chunks):
                 path = self.folder / self.parts[k]["file"]
                 try:
-                    with xr.open_dataset(path, engine="netcdf4") as part:
-                        piece = part.load()
-                except OSError as exc:  # damaged since it was verified: the next --resume recomputes it
+                    piece = read_dataset(path)
+                except (OSError, InputError) as exc:  # damaged since it was verified: --resume recomputes it
                     raise InputError(
                         f"{path} cannot be read ({exc}): run again with --resume to recompute it"
                     ) from None
                 piece.attrs.pop(_PART_ATTR, None)
-                piece = transform(k, piece)
+                yield k, transform(k, piece)
+
+        widths: dict[str, int] = {}
+        for _, piece in pieces():
+            for name, width in string_widths(piece).items():
+                widths[name] = max(widths.get(name, 0), width)
+        with atomic_output(self.output) as tmp:
+            for k, piece in pieces():
                 if k == 0:
-                    write_dataset(piece, tmp, unlimited="config", atomic=False)
+                    write_dataset(piece, tmp, unlimited="config", atomic=False, string_widths=widths)
                 else:
                     append_dataset(piece, tmp, "config")
         return self.output

@@ -29,7 +29,7 @@ from ._spec import (
     parse_tolerance,
     parse_tolerance_study,
 )
-from ._verify import Verifier, hb_margins, steady_verifier, verify_answer
+from ._verify import Verifier, hb_margins, integrator_check, integrator_verifier, steady_verifier, verify_answer
 
 __all__ = [
     "CHANNEL_NAMES",
@@ -52,6 +52,8 @@ __all__ = [
     "gains_table",
     "gains_text",
     "hb_margins",
+    "integrator_check",
+    "integrator_verifier",
     "load_tolerance_study",
     "pareto_mask",
     "parse_tolerance",

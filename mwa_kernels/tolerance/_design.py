@@ -10,18 +10,23 @@ import math
 import numpy as np
 import xarray as xr
 
-from ..study._sensitivity import tolerance_statistics
+from ..study import tolerance_statistics
 from ._model import build_line_model, draw_units
 from ._result import ToleranceResult
 from ._search import binding, binomial_interval, bisect_scale, directions, pareto_mask
 from ._spec import COMBINED_CHANNELS, ToleranceSpec
-from ._verify import Verifier, verify_answer
+from ._verify import Verifier, integrator_check, verify_answer
 
 CURVE_POINTS = 81  # half over the whole search range, half within a factor 1.5 of the answer
 
 
 def design_tolerance(
-    spec: ToleranceSpec, gains: xr.Dataset, *, verify: Verifier | None = None, base=None
+    spec: ToleranceSpec,
+    gains: xr.Dataset,
+    *,
+    verify: Verifier | None = None,
+    integrate: Verifier | None = None,
+    base=None,
 ) -> ToleranceResult:
     """The largest tolerances meeting ``spec``'s requirement at first order (see the package docstring).
 
@@ -30,6 +35,9 @@ def design_tolerance(
     spec : the tolerance design (parse_tolerance / load_tolerance_study).
     gains : first-order gains (mwa_kernels.steady.first_order_gains layout) at the requirement's speeds.
     verify : the harmonic-balance hook (Verifier); None skips the verification.
+    integrate : the time-integrator hook (``integrator_verifier``): the first ``spec.verify_integrator``
+        wheels the harmonic balance verified at the reported answer (``ToleranceResult.best``) are run by
+        the integrator and compared line by line with the harmonic balance; None skips it.
     base : the Parameters of the wheel verified (default: the study's base wheel).
 
     Returns
@@ -79,6 +87,7 @@ def design_tolerance(
     texts = {k: [""] * n_dir for k in ("status", "binding_line", "binding_channel")}
     curve = {k: np.full((n_dir, CURVE_POINTS), np.nan) for k in ("curve_probability", "curve_low", "curve_high")}
     traces, notes = [], list(model.notes)
+    checked: dict[int, dict] = {}
     n = spec.wheels
     for d in range(n_dir):
         margins = model.margins(u[d])
@@ -118,6 +127,7 @@ def design_tolerance(
                 notes.append(f"direction {d}: not verified: the upper tolerance bound meets the requirement")
             elif verify is not None and spec.verify_wheels > 0:
                 v = verify_answer(spec, draws, model, margins, t_pass, u[d], verify, base)
+                checked[d] = v
                 scalars["verify_ratio_median"][d], scalars["verify_ratio_max"][d] = v["median"], v["max"]
                 scalars["verify_deviation"][d] = v["deviation"]
                 ints["verify_wheels"][d], ints["verify_exceed_count"][d] = v["wheels"], v["exceed"]
@@ -128,7 +138,14 @@ def design_tolerance(
         notes.append("no harmonic-balance verification (no solver given or verify_wheels = 0)")
     pareto = pareto_mask(out["tolerance"]) if n_var > 1 else np.isfinite(out["tolerance"][:, 0])
     ds = _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto, notes)
-    return ToleranceResult(ds)
+    result = ToleranceResult(ds)
+    best = result.best
+    if integrate is not None and spec.verify_integrator > 0 and best in checked:
+        check = integrator_check(
+            checked[best], spec.verify_integrator, len(model.speeds), integrate, texts["binding_line"][best]
+        )
+        ds.attrs.update({"integrator_direction": best, **{f"integrator_{k}": v for k, v in check.items()}})
+    return result
 
 
 def _curve_scales(t_low: float, t_answer: float) -> np.ndarray:
@@ -150,8 +167,10 @@ def _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto,
         "tolerance_high": "order-statistic confidence interval of tolerance_estimate, high",
         "tolerance_corrected": "tolerance divided by the median harmonic-balance / first-order margin ratio",
     }
-    data = {k: (dv, v, {"units": "see variable_unit", "long_name": longs[k]}) for k, v in out.items()}
-    data["direction_vector"] = (dv, u, {"units": "see variable_unit", "long_name": "tolerances at scale 1"})
+    # m or kg m by variable: no one valid unit, a pointer to variable_unit instead (io/_cf.py)
+    per_variable = {"units_by_variable": "variable_unit"}
+    data = {k: (dv, v, {**per_variable, "long_name": longs[k]}) for k, v in out.items()}
+    data["direction_vector"] = (dv, u, {**per_variable, "long_name": "tolerances at scale 1"})
     one = {
         "exceed_probability": "P(exceed) at tolerance",
         "exceed_low": "interval on P(exceed), low",
@@ -170,7 +189,7 @@ def _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto,
         data[k] = ("direction", np.array(v, dtype=str), {"long_name": k.replace("_", " ")})
     data["pareto"] = ("direction", pareto.astype(np.int8), {"units": "1", "long_name": "1: on the Pareto set"})
     curve_tol = curve_t[:, :, None] * u[:, None, :]
-    data["curve_tolerance"] = (("direction", "point", "variable"), curve_tol, {"units": "see variable_unit"})
+    data["curve_tolerance"] = (("direction", "point", "variable"), curve_tol, per_variable)
     for k, v in curve.items():
         data[k] = (("direction", "point"), v, {"units": "1", "long_name": k.replace("curve_", "P(exceed) ")})
     steps = max(len(t) for t in traces)

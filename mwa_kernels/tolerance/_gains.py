@@ -8,8 +8,9 @@ import pandas as pd
 import xarray as xr
 
 from .._errors import InputError
+from .._params import Waviness
 from ._model import check_gains, semi_major
-from ._spec import COMBINED_CHANNELS, SURFACES, ToleranceSpec, channel_unit, variable_unit
+from ._spec import COMBINED_CHANNELS, ToleranceSpec, channel_unit, variable_unit
 
 #: the table is per micrometre of waviness (per kg m of imbalance)
 PER = 1e-6
@@ -62,7 +63,7 @@ def spec_gains(spec: ToleranceSpec) -> xr.Dataset:
         raise InputError("spec_gains needs a spec read from a study file (its base wheel)")
     # the waviness surfaces only: an imbalance tolerance needs gains with a static_imbalance surface
     # (per kg m, line Omega) merged into the dataset by the caller
-    surfaces = list(dict.fromkeys(v.surface for v in spec.variables if v.surface in SURFACES))
+    surfaces = list(dict.fromkeys(v.surface for v in spec.variables if v.surface in Waviness.SURFACES))
     low, high = min(v.orders[0] for v in spec.variables), max(v.orders[1] for v in spec.variables)
     return compute_gains(spec.study.base, spec.all_speeds, surfaces=surfaces, orders=range(low, high + 1))
 

@@ -95,6 +95,13 @@ class ToleranceResult:
                 f"{float(ds.verify_deviation[d]):.3g}; {int(ds.verify_exceed_count[d])} exceed under the HB"
                 + (f"; {int(ds.verify_failed[d])} did not converge" if int(ds.verify_failed[d]) > 0 else "")
             )
+        if d == self.best and "integrator_wheels" in a and int(a["integrator_wheels"]) > 0:
+            lines.append(
+                f"  time integrator on {int(a['integrator_wheels'])} of them: largest |HB / integrator - 1| "
+                f"{float(a['integrator_deviation']):.3g} over {int(a['integrator_lines'])} line-channels >= 20 dB "
+                f"above its floor ({float(a['integrator_deviation_60dB']):.3g} over those >= 60 dB), "
+                f"{float(a['integrator_binding_deviation']):.3g} on the binding line"
+            )
         if ds.sizes["direction"] > 1:
             lines += [
                 "",
@@ -116,7 +123,7 @@ class ToleranceResult:
         """Draw into ``ax`` (default: a new Figure's axes). kind "exceedance": P(exceed) with its band
         against the tolerance of ``variable`` along ``direction`` (default best), the requirement marked;
         "pareto": the Pareto set of the first two variables. Returns the Axes."""
-        from ..plotting._tolerance import plot_tolerance
+        from ..plotting import plot_tolerance
 
         return plot_tolerance(
             self, ax=ax, kind=kind, direction=self.best if direction is None else direction, variable=variable

@@ -17,7 +17,7 @@ import numpy as np
 from scipy import stats
 
 from .._errors import InputError
-from ..study._sensitivity import tolerance_statistics
+from ..study import tolerance_statistics
 from ._model import LineModel
 from ._spec import ToleranceSpec
 

@@ -16,6 +16,7 @@ Layout::
     ratio_points = 9                  # several tolerances: ratio grid points per tolerance (Pareto set)
     rtol = 1e-3                       # bisection stops when the bracket's relative width is below this
     verify_wheels = 8                 # wheels checked with the harmonic balance (0: none)
+    verify_integrator = 2             # of those, wheels also run by the time integrator (0: none)
     requirement = [{lines = ["IF_*", "OF_*"], channel = "interface_radial", limit = 0.05}]
 
     [[tolerance.surface]]             # one decision variable: the amplitude tolerance T of a surface
@@ -34,8 +35,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from .._errors import InputError
-from ..study import _keys as K
-from ..study._spec import SURFACES, StudySpec, _choice, _fail, _keys, _number, _seed, parse_study
+from .._params import Waviness
+from .._toml_checks import choice as _choice
+from .._toml_checks import fail as _fail
+from .._toml_checks import number as _number
+from .._toml_checks import seed as _seed
+from .._toml_checks import table_keys as _keys
+from ..study import StudySpec, allowed_keys, parse_study, required_keys
 from ..system import CHANNELS
 
 #: Radial (and tilt) channels: the semi-major axis of the ellipse the two components trace,
@@ -50,7 +56,7 @@ BASE_CHANNELS = CHANNELS
 CHANNEL_NAMES = BASE_CHANNELS + tuple(COMBINED_CHANNELS)
 #: Decision variables besides the waviness surfaces: the static imbalance U_s [kg m] (its line is Omega).
 OTHER_VARIABLES = {"static_imbalance": "kg m"}
-VARIABLES = SURFACES + tuple(OTHER_VARIABLES)
+VARIABLES = Waviness.SURFACES + tuple(OTHER_VARIABLES)
 DRAWS = ("uniform", "fixed")
 INTERVALS = ("wilson", "clopper-pearson")
 _LINE = re.compile(r"[\w+\-*?\[\]]+")
@@ -111,6 +117,7 @@ class ToleranceSpec:
     rtol: float
     verify_wheels: int
     study: StudySpec | None = None
+    verify_integrator: int = 0
 
     def with_settings(self, *, wheels: int | None = None, seed: int | None = None) -> "ToleranceSpec":
         """A copy with the command line's ``--wheels`` and ``--seed`` applied (validated as the keys are)."""
@@ -129,7 +136,7 @@ class ToleranceSpec:
 
 # the keys each table takes are those of the study key table (study/_keys.py): the reference and the
 # JSON Schema are generated from it
-_TOP = K.allowed("tolerance")
+_TOP = allowed_keys("tolerance")
 
 
 def _speeds(path: str, value: Any) -> tuple[float, ...]:
@@ -139,7 +146,7 @@ def _speeds(path: str, value: Any) -> tuple[float, ...]:
 
 
 def _requirement(path: str, table: Any, speeds: tuple[float, ...] | None) -> Requirement:
-    table = _keys(path, table, K.allowed("tolerance.requirement[]"), K.required("tolerance.requirement[]"))
+    table = _keys(path, table, allowed_keys("tolerance.requirement[]"), required_keys("tolerance.requirement[]"))
     lines = table["lines"]
     if isinstance(lines, str):
         lines = [lines]
@@ -158,7 +165,7 @@ def _requirement(path: str, table: Any, speeds: tuple[float, ...] | None) -> Req
 
 
 def _variable(path: str, table: Any) -> ToleranceVariable:
-    table = _keys(path, table, K.allowed("tolerance.surface[]"), K.required("tolerance.surface[]"))
+    table = _keys(path, table, allowed_keys("tolerance.surface[]"), required_keys("tolerance.surface[]"))
     surface = _choice(f"{path}.surface", table["surface"], VARIABLES)
     if surface in OTHER_VARIABLES:
         orders = table.get("orders", [1, 1])
@@ -226,7 +233,7 @@ def parse_tolerance(
     -------
     ToleranceSpec
     """
-    table = _keys(path, table, _TOP, K.required("tolerance"))
+    table = _keys(path, table, _TOP, required_keys("tolerance"))
     speeds = _speeds(f"{path}.speeds_rpm", table["speeds_rpm"]) if "speeds_rpm" in table else None
     raw = table["requirement"]
     if not isinstance(raw, list) or not raw:
@@ -266,6 +273,7 @@ def parse_tolerance(
         _number(f"{path}.rtol", table.get("rtol", 1e-3), low=1e-9, high=0.5),
         _number(f"{path}.verify_wheels", table.get("verify_wheels", 8), low=0, integer=True),
         study,
+        _number(f"{path}.verify_integrator", table.get("verify_integrator", 2), low=0, integer=True),
     )
 
 

@@ -89,7 +89,9 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
     dict
         wheels (verified), failed (those whose harmonic balance failed), median and max of the ratio
         of HB to first-order margin, deviation (the largest abs(ratio - 1)) and exceed (wheels above
-        1 under the HB; -1 where no wheel could be compared).
+        1 under the HB; -1 where no wheel could be compared); params (the verified wheels' Parameters,
+        wheel by wheel, each at every speed, nearest margin 1 first) and result (the verifier's
+        Dataset for them), for ``integrator_check``.
 
     Raises
     ------
@@ -115,6 +117,7 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
             wheel = wheel.with_values("wheel", static_imbalance=amount, static_imbalance_phase=phase)
         params += [wheel.with_values("operation", speed_rpm=s) for s in speeds]
     result = verify(params)
+    checked = {"params": params, "result": result}
     first = model.margins(t_pass * u, wheels)
     hb = hb_margins(result, model, len(wheels))
     ok = np.isfinite(hb) & (first > 0)  # a wheel with no first-order line has no ratio to compare
@@ -127,8 +130,10 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
             "max": np.nan,
             "deviation": np.nan,
             "exceed": -1,
+            **checked,
         }
     return {
+        **checked,
         "wheels": len(wheels),
         "failed": int(np.count_nonzero(~ok)),
         "median": float(np.median(ratio)),
@@ -185,3 +190,99 @@ def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarra
         s = [model.speeds.index(x) for x in item.speeds]
         out = np.maximum(out, np.nan_to_num(a[:, s], nan=0.0).reshape(n_wheels, -1).max(axis=1) / item.limit)
     return np.where(failed, np.nan, out)
+
+
+def integrator_verifier(study, *, orders: int = 30) -> Verifier:
+    """A Verifier from the time integrator: the ``study``'s ``response`` analysis (mwa_kernels.study
+    run_chunk: its simulation settings, its line fit) of the wheels, with the line catalogue extended
+    to ``orders`` inner and outer orders (the tolerance's lines). Its output carries the fit's
+    peak_above_floor and peak_separable, which ``integrator_check`` uses to compare only the lines the
+    integrator measures.
+
+    Parameters
+    ----------
+    study : StudySpec
+        the tolerance's study (its base wheel, simulation and spectrum settings).
+    orders : int
+        the inner- and outer-race orders of the line catalogue.
+
+    Returns
+    -------
+    Verifier
+        integrate(params) -> the response analysis' Dataset (config, peak, channel), one config per
+        Parameters.
+    """
+    from ..study import run_chunk
+
+    spectrum = dict(study.spectrum)
+    spectrum["inner_orders"] = max(int(spectrum["inner_orders"]), orders)
+    spectrum["outer_orders"] = max(int(spectrum["outer_orders"]), orders)
+    response = dataclasses.replace(study, analysis="response", spectrum=spectrum)
+
+    def integrate(params: Sequence) -> xr.Dataset:
+        return run_chunk(response, list(params), list(range(len(params))))
+
+    return integrate
+
+
+#: Lines the integrator check compares: at least this far above the integrator's floor [1] (20 dB) and
+#: separable in its window; 1000 (60 dB) for the figure its own floor no longer blurs (study/_lines.py).
+INTEGRATOR_ABOVE_FLOOR = 10.0
+INTEGRATOR_CLEAR = 1000.0
+
+
+def integrator_check(checked: dict, count: int, n_speeds: int, integrate: Verifier, binding: str = "") -> dict:
+    """The time integrator on the first ``count`` wheels a harmonic-balance check verified (those whose
+    first-order margin is nearest 1), line by line against the harmonic balance.
+
+    Parameters
+    ----------
+    checked : dict
+        ``verify_answer``'s params and result.
+    count : int
+        the wheels to integrate (each at its ``n_speeds`` speeds).
+    n_speeds : int
+        the speeds per wheel.
+    integrate : Verifier
+        the integrator hook (``integrator_verifier``).
+    binding : str
+        the binding line's name: its own largest deviation is reported too.
+
+    Returns
+    -------
+    dict
+        wheels (integrated), lines (line-channels compared, >= 20 dB above the integrator's floor and
+        separable), deviation (the largest abs(HB / integrator - 1) over them), deviation_60dB (over
+        those >= 60 dB above the floor), binding_deviation (over the binding line's channels; NaN if
+        it is not compared) [1].
+    """
+    k = min(count, len(checked["params"]) // max(n_speeds, 1))
+    if k <= 0:
+        return {"wheels": 0, "lines": 0, "deviation": np.nan, "deviation_60dB": np.nan, "binding_deviation": np.nan}
+    ref = integrate(checked["params"][: k * n_speeds])
+    mine = checked["result"].isel(config=slice(0, k * n_speeds))
+    common = [p for p in mine.peak.values if p in set(ref.peak.values)]
+    order = ("config", "peak", "channel")
+    r_amp = ref.peak_amplitude.sel(peak=common).transpose(*order).values
+    floor = ref.peak_above_floor.sel(peak=common).transpose(*order).values
+    separable = ref.peak_separable.sel(peak=common).transpose("config", "peak").values[..., None]
+    channels = list(ref.channel.values)
+    m_amp = mine.peak_amplitude.sel(peak=common, channel=channels).transpose(*order).values
+    ok = np.isfinite(m_amp) & np.isfinite(r_amp) & (r_amp > 0)
+    if "status" in mine:
+        ok &= (mine.status.values == 0)[:, None, None]
+    with np.errstate(all="ignore"):
+        dev = np.abs(m_amp / r_amp - 1)
+
+    def largest(mask):
+        return float(dev[mask].max()) if mask.any() else float("nan")
+
+    strong = ok & separable & (floor >= INTEGRATOR_ABOVE_FLOOR)
+    at_binding = strong & (np.asarray(common) == binding)[None, :, None]
+    return {
+        "wheels": k,
+        "lines": int(strong.sum()),
+        "deviation": largest(strong),
+        "deviation_60dB": largest(strong & (floor >= INTEGRATOR_CLEAR)),
+        "binding_deviation": largest(at_binding),
+    }
