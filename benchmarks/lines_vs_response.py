@@ -2,11 +2,11 @@
 first order) on the waviness Monte Carlo (studies/waviness_monte_carlo.toml: 1000 wheels at 5000 rpm, 1 s
 each), end to end through ``run_study``; and the lines' agreement with the response on the wheels both ran.
 
-    python benchmarks/lines_vs_response.py --response-n 64 --lines-n 1000 --first-order-n 1000
+    python benchmarks/lines_vs_response.py --response-n 64 --lines-n 1000 --first-order-n 10000
 
 The response runs on --response-n wheels (its per-wheel time extrapolates to the 1000), each lines method on
 its own N wheels for the timing and, for the agreement, on the response's wheels (a random design of
-another size draws other wheels).
+another size draws other wheels). Chunks of 64 configurations, FIRST_ORDER_CHUNK for the first order.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).parents[1]
+#: Chunk size of the first-order runs (the study key chunk_size; 256 by default).
+FIRST_ORDER_CHUNK = 1000
 
 
 def _spec(analysis: str, n: int, method: str = "harmonic_balance", harmonics: int = 0):
@@ -28,7 +30,10 @@ def _spec(analysis: str, n: int, method: str = "harmonic_balance", harmonics: in
     if analysis == "lines":
         text = text.replace("seed = 2017", 'seed = 2017\nanalysis = "lines"')
         text += f'\n[harmonic_balance]\nmethod = "{method}"\nharmonics = {harmonics}\n'
-    return parse_study(text).with_settings(n=n, chunk_size=max(1, min(n, 64)))
+    # a first-order chunk is array work over its wheels: large chunks keep the per-chunk overhead
+    # (catalogue, datasets) small; the response and the harmonic balance fill the cores with 64
+    chunk = FIRST_ORDER_CHUNK if method == "first_order" else 64
+    return parse_study(text).with_settings(n=n, chunk_size=max(1, min(n, chunk)))
 
 
 def timed(analysis: str, n: int, **kw):
@@ -44,7 +49,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--response-n", type=int, default=64)
     ap.add_argument("--lines-n", type=int, default=1000)
-    ap.add_argument("--first-order-n", type=int, default=1000)
+    ap.add_argument("--first-order-n", type=int, default=10000)
     ap.add_argument("--harmonics", type=int, default=0, help="[harmonic_balance] harmonics (0: automatic)")
     ap.add_argument("--output", default=None, help="JSON file for the figures")
     args = ap.parse_args(argv)

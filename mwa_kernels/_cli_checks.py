@@ -52,67 +52,50 @@ def global_options(subcommand: bool) -> argparse.ArgumentParser:
     return parent
 
 
-def _parent() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(add_help=False)
-
-
-def _config_option() -> argparse.ArgumentParser:
-    parent = _parent()
-    parent.add_argument("--config", metavar="FILE.toml", help="parameter overrides (see 'mwa config --dump')")
-    return parent
-
-
-def _formulation_option() -> argparse.ArgumentParser:
-    parent = _parent()
-    parent.add_argument(
-        "--formulation",
-        choices=["consistent", "paper"],
-        help="bearing formulation (docs/model.md sections 4-6; default model.formulation)",
-    )
-    return parent
-
-
-def _waviness_phase_option() -> argparse.ArgumentParser:
-    parent = _parent()
-    parent.add_argument(
-        "--waviness-phase",
-        choices=["paper", "geometric"],
-        help="waviness phase convention (docs/model.md section 3; default model.waviness_phase)",
-    )
-    return parent
-
-
-def _json_option() -> argparse.ArgumentParser:
-    parent = _parent()
-    parent.add_argument(
-        "--json",
-        action="store_true",
-        help="print one JSON object instead of the text (SI units, angles in rad, unless a key names "
-        "its unit: speed_rpm, frequency_hz)",
-    )
-    return parent
-
-
-def _allow_contact_loss_option() -> argparse.ArgumentParser:
-    parent = _parent()
-    parent.add_argument(
-        "--allow-contact-loss",
-        action="store_true",
-        help="balls that lose contact (at the physical screen or during a run) are expected: exit code 0, "
-        "and simulate runs the configurations whose only fault is a lost contact (default: exit code 1, "
-        "and simulate does not run them; the outputs say so)",
-    )
-    return parent
-
-
-#: The options several commands take, by the name ``add_command`` knows them by.
-SHARED_OPTIONS = {
-    "config": _config_option,
-    "formulation": _formulation_option,
-    "waviness_phase": _waviness_phase_option,
-    "json": _json_option,
-    "allow_contact_loss": _allow_contact_loss_option,
+#: The options several commands take, by the name ``add_command`` knows them by: (flags, add_argument
+#: keywords), declared once, each command's parser inheriting them as an argparse parent.
+SHARED_OPTIONS: dict[str, tuple[tuple[str, ...], dict]] = {
+    "config": (("--config",), {"metavar": "FILE.toml", "help": "parameter overrides (see 'mwa config --dump')"}),
+    "formulation": (
+        ("--formulation",),
+        {
+            "choices": ["consistent", "paper"],
+            "help": "bearing formulation (docs/model.md sections 4-6; default model.formulation)",
+        },
+    ),
+    "waviness_phase": (
+        ("--waviness-phase",),
+        {
+            "choices": ["paper", "geometric"],
+            "help": "waviness phase convention (docs/model.md section 3; default model.waviness_phase)",
+        },
+    ),
+    "json": (
+        ("--json",),
+        {
+            "action": "store_true",
+            "help": "print one JSON object instead of the text (SI units, angles in rad, unless a key names "
+            "its unit: speed_rpm, frequency_hz)",
+        },
+    ),
+    "allow_contact_loss": (
+        ("--allow-contact-loss",),
+        {
+            "action": "store_true",
+            "help": "balls that lose contact (at the physical screen or during a run) are expected: exit code "
+            "0, and simulate runs the configurations whose only fault is a lost contact (default: exit code 1, "
+            "and simulate does not run them; the outputs say so)",
+        },
+    ),
 }
+
+
+def _shared_option(key: str) -> argparse.ArgumentParser:
+    """An argparse parent declaring the shared option ``key`` of SHARED_OPTIONS."""
+    flags, keywords = SHARED_OPTIONS[key]
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument(*flags, **keywords)
+    return parent
 
 
 def add_command(sub, name: str, help: str, shared: tuple[str, ...] = (), **kwargs) -> argparse.ArgumentParser:
@@ -121,7 +104,7 @@ def add_command(sub, name: str, help: str, shared: tuple[str, ...] = (), **kwarg
     unknown = [key for key in shared if key not in SHARED_OPTIONS]
     if unknown:  # a programming error of a command's declaration, not the user's input
         raise KeyError(f"shared options {unknown} are not among {sorted(SHARED_OPTIONS)}")
-    parents = [SHARED_OPTIONS[key]() for key in shared] + [global_options(subcommand=True)]
+    parents = [_shared_option(key) for key in shared] + [global_options(subcommand=True)]
     return sub.add_parser(name, help=help, parents=parents, **kwargs)
 
 

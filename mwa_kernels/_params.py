@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import numbers
 import operator
@@ -101,24 +102,39 @@ def _check_range(
     )
 
 
+@functools.lru_cache(maxsize=None)
+def _field_checks(cls: type) -> tuple:
+    """(name, kind, label, unit, metadata, bounds) of each checked field of the class ``cls``, once."""
+    section = getattr(cls, "_SECTION", "")
+    checks = []
+    for f in dataclasses.fields(cls):
+        meta, kind = f.metadata, f.metadata.get("kind")
+        if kind not in ("float", "int", "optional", "choice"):
+            continue  # composite fields are checked by their class
+        bounds = tuple((_RULES[k][1], meta[k]) for k in _RULES if k in meta)
+        checks.append((f.name, kind, f"{section}.{f.name}" if section else f.name, meta.get("unit", "-"), meta, bounds))
+    return tuple(checks)
+
+
 def _validate_fields(obj: Any) -> None:
     """Type-convert and range-check every float / int / choice field of ``obj`` in place."""
-    section = getattr(type(obj), "_SECTION", "")
-    for f in dataclasses.fields(obj):
-        meta, value, kind = f.metadata, getattr(obj, f.name), f.metadata.get("kind")
-        label, unit = f"{section}.{f.name}" if section else f.name, meta.get("unit", "-")
-        if kind == "optional" and value is None:
-            continue  # not given: the class decides what stands in for it
-        if kind in ("float", "int", "optional"):
-            value = _as_number(label, value, unit, integer=kind == "int")
-            _check_range(label, value, unit, meta, integer=kind == "int")
-        elif kind == "choice":
+    for name, kind, label, unit, meta, bounds in _field_checks(type(obj)):
+        value = getattr(obj, name)
+        if kind == "choice":
             if not isinstance(value, str) or value not in meta["choices"]:
                 allowed = ", ".join(repr(c) for c in meta["choices"])
                 raise InputError(f"{label} = {value!r} is not valid: must be one of {allowed}")
-        else:
-            continue  # composite fields are checked by their class
-        object.__setattr__(obj, f.name, value)  # frozen: store the normalised value
+            continue
+        if kind == "optional" and value is None:
+            continue  # not given: the class decides what stands in for it
+        # a study builds thousands of configurations a second: a value already of its type, finite and
+        # in range needs no conversion (the messages come from the full check below)
+        if type(value) is (int if kind == "int" else float) and math.isfinite(value):
+            if all(test(value, b) for test, b in bounds):
+                continue
+        value = _as_number(label, value, unit, integer=kind == "int")
+        _check_range(label, value, unit, meta, integer=kind == "int")
+        object.__setattr__(obj, name, value)  # frozen: store the normalised value
 
 
 def _check_keys(path: str, given: Any, allowed: list[str]) -> None:
@@ -662,6 +678,31 @@ class Parameters:
     def paper(cls) -> Parameters:
         """The paper's parameters (with the calibrated preload, see :class:`Operation`)."""
         return cls()
+
+    #: The wheel's fields that describe its imbalance, a source like the waviness.
+    IMBALANCE_FIELDS: ClassVar[tuple[str, ...]] = (
+        "static_imbalance",
+        "dynamic_imbalance",
+        "static_imbalance_phase",
+        "dynamic_imbalance_phase",
+    )
+
+    def smooth_key(self) -> tuple:
+        """A hashable key of everything but the excitation sources (the waviness and the imbalance):
+        configurations with the same key share the preload, the static equilibrium under gravity and the
+        first-order gains (a Monte Carlo over waviness and imbalance has one), without building
+        ``smooth_wheel`` for each."""
+        wheel = tuple(
+            getattr(self.wheel, f.name) for f in dataclasses.fields(self.wheel) if f.name not in self.IMBALANCE_FIELDS
+        )
+        return (self.bearing, self.material, self.lubricant, self.operation, self.model, wheel)
+
+    def smooth_wheel(self) -> Parameters:
+        """These parameters without waviness and imbalance: the wheel that ``smooth_key`` stands for."""
+        return self.replace(
+            waviness=Waviness(),
+            wheel=dataclasses.replace(self.wheel, **{f: 0.0 for f in self.IMBALANCE_FIELDS}),
+        )
 
     def replace(self, **changes: Any) -> Parameters:
         """A copy with whole sections replaced, re-validated."""

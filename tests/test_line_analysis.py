@@ -64,6 +64,35 @@ def test_ball_waviness_makes_spin_lines_and_ball_to_ball_differences_break_the_s
     assert "IF_1" in _possible(varied)  # a once-per-cage pattern survives the sum over unequal balls
 
 
+def test_the_catalogue_keeps_exactly_the_lines_reachable_lines_lists_on_random_wheels():
+    """possible_lines compares integer keys of the lattice points; reachable_lines keeps them as tuples."""
+    from mwa_kernels.spectra import reachable_lines
+
+    rng = np.random.default_rng(5)
+    wheels = []
+    for k in range(12):
+        surfaces = {
+            s: [mk.Harmonic(int(o), 1e-7, 0.3) for o in rng.choice(np.arange(1, 40), 4, replace=False)]
+            for s in ("inner_radial", "outer_radial", "inner_axial", "ball")
+        }
+        if k % 3 == 2:  # ball-to-ball differences: every per-ball order counts
+            surfaces["ball_phase_offsets"] = list(rng.uniform(0, 6, P.bearing.n_balls))
+        wheels.append(
+            P.replace(waviness=mk.Waviness(**surfaces)).with_values(
+                "model", waviness_phase=("paper", "geometric")[k % 2]
+            )
+        )
+    lines = wheel_line_catalogue(wheels, inner_orders=60, outer_orders=60, spin_orders=8)
+    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], 1)
+    kinematic = np.isin(lines.peak_kind.values, ("natural", "extra"), invert=True)
+    for c, p in enumerate(wheels):
+        reach = reachable_lines(p)
+        canonical = [tuple(x if x[np.flatnonzero(x)[0]] > 0 else -x) for x in lattice[kinematic]]
+        expected = np.array([x in reach for x in canonical])
+        assert 5 < expected.sum() < expected.size - 5  # both kinds of line are tested
+        np.testing.assert_array_equal(lines.line_possible.values[c][kinematic], expected)
+
+
 @pytest.fixture(scope="module")
 def smooth_600():
     """Smooth bearings at 600 rpm, a 1.5 s window after 0.5 s settling (the run-up case where the

@@ -336,3 +336,21 @@ def test_bad_toml_rejected(text, message):
     with pytest.raises(ValueError) as info:
         parameters_from_toml(text)
     assert message in str(info.value)
+
+
+def test_smooth_key_sets_aside_the_waviness_and_the_imbalance_only():
+    import dataclasses as dc
+
+    from mwa_kernels import Parameters, Waviness
+
+    p = Parameters.paper()
+    other = p.replace(
+        waviness=Waviness.smooth(),
+        wheel=dc.replace(p.wheel, static_imbalance=1e-5, dynamic_imbalance_phase=0.4),
+    )
+    assert p.smooth_key() == other.smooth_key() and hash(p.smooth_key()) == hash(other.smooth_key())
+    assert p.with_values("operation", preload=90.0).smooth_key() != p.smooth_key()
+    assert p.with_values("wheel", flywheel_mass=5.0).smooth_key() != p.smooth_key()
+    smooth = p.smooth_wheel()
+    assert smooth.waviness.is_smooth and smooth.smooth_key() == p.smooth_key()
+    assert all(getattr(smooth.wheel, f) == 0.0 for f in Parameters.IMBALANCE_FIELDS)

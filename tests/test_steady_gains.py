@@ -2,7 +2,6 @@
 (the harmonic balance), linearity, the phase sign, the sum over many wheels, errors."""
 
 import dataclasses
-import time
 
 import numpy as np
 import pytest
@@ -90,13 +89,17 @@ def test_linearity_and_superposition(gains):
     assert shifted.shape == one.shape
 
 
-def test_many_wheels_per_second(gains):
+def test_a_batch_of_wheels_is_each_wheel_alone(gains):
+    """Batch independence of the sum over gains (the speed is benchmarks/lines_vs_response.py's)."""
     _, g = gains
     rng = np.random.default_rng(2)
-    a = rng.uniform(0, 1e-7, (10_000, g.sizes["surface"], g.sizes["order"]))
-    started = time.perf_counter()
-    first_order_lines(g, a, rng.uniform(0, 2 * np.pi, a.shape))
-    assert 10_000 / (time.perf_counter() - started) > 1000
+    a = rng.uniform(0, 1e-7, (2_000, g.sizes["surface"], g.sizes["order"]))
+    ph = rng.uniform(0, 2 * np.pi, a.shape)
+    batch = first_order_lines(g, a, ph)
+    for w in (0, 917, 1999):
+        alone = first_order_lines(g, a[w : w + 1], ph[w : w + 1])
+        np.testing.assert_allclose(batch.values[w], alone.values[0], rtol=1e-12, atol=1e-30)
+    assert np.abs(batch.values).max() > 0
 
 
 def test_errors_name_the_argument():
@@ -107,3 +110,25 @@ def test_errors_name_the_argument():
         first_order_gains(p, [-1.0])
     with pytest.raises(ValueError, match="orders"):
         first_order_gains(p, [5000.0], orders=[0])
+
+
+@pytest.mark.parametrize("convention", ["paper", "geometric"])
+def test_each_order_on_its_own_grid_is_the_full_grid_answer(convention):
+    """A race order n reaches only the lattice points |p|, |q| <= n + 1 (every ball alike): sampling each
+    order on its own grid (gain_grid([n])) gives what the full grid does, to round-off."""
+    from mwa_kernels.steady._first_order import gain_grid, harmonic_responses
+    from mwa_kernels.steady._gains import _catalogue
+
+    p = wheel(convention)
+    catalogue = _catalogue(p, 3000.0)
+    lattice = np.stack([catalogue[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1).astype(int)
+    harmonics = [(s, n, ph) for s in ("inner_radial", "outer_radial") for n in (2, 11, 13, 14) for ph in (0.0, 1.0)]
+    grid = gain_grid(np.r_[14, np.abs(lattice).max()])
+    own, _ = harmonic_responses(p, 3000.0, harmonics, lattice, grid)
+    full, _ = harmonic_responses(p, 3000.0, harmonics, lattice, grid, per_order_grids=False)
+    big = np.abs(full).max()
+    assert big > 1e6  # N/m: the lines are there
+    np.testing.assert_allclose(own, full, rtol=0, atol=1e-9 * big)
+    strong = np.abs(full) > 1e-3 * big
+    assert strong.sum() > 20
+    np.testing.assert_allclose(own[strong], full[strong], rtol=1e-8)

@@ -102,6 +102,8 @@ def pack_batch(
     tolerance: float,
     dtype=np.float64,
     precision: str = "f64",
+    *,
+    starts: bool = True,
 ) -> BearingBatch:
     """The kernel tables (kernels/_layout.py) of len(params) configurations, with a start for each.
 
@@ -123,6 +125,8 @@ def pack_batch(
         the tables' float type.
     precision : str
         "f64" or "f32" (the ball tolerance's floor).
+    starts : bool
+        False: no race starts (zeros, no fallback), for a batch whose races are held (bearing_force).
 
     Returns
     -------
@@ -131,8 +135,9 @@ def pack_batch(
     """
     n = len(params)
     n_balls_max = max(p.bearing.n_balls for p in params)
-    n_harm = max(1, max(0 if s else p.waviness.max_harmonics() for p, s in zip(params, smooth)))
-    own = any(p.waviness.balls for p, s in zip(params, smooth) if not s)  # any ball with its own waviness
+    wavy = {id(p): p for p, s in zip(params, smooth) if not s}.values()  # a configuration's rows share it
+    n_harm = max(1, max((p.waviness.max_harmonics() for p in wavy), default=0))
+    own = any(p.waviness.balls for p in wavy)  # any ball with its own waviness
     table = np.zeros((n, L.N_SLOTS))
     harm = np.zeros((n, L.BALL_OWN + (n_balls_max if own else 0), n_harm, 3))
     ball_phase = np.zeros((n, n_balls_max * L.N_PER_BALL))
@@ -141,6 +146,24 @@ def pack_batch(
     constants = []
     for c, p in enumerate(params):
         g = p.bearing
+        if c and p is params[c - 1] and smooth[c] == smooth[c - 1] and speeds_rpm[c] == speeds_rpm[c - 1]:
+            if np.array_equal(loads[c], loads[c - 1]):
+                # the same configuration frozen at another instant (the screen's instants, a torus grid):
+                # only the time and the start that follows the cage differ from the row before
+                table[c], harm[c], ball_phase[c] = table[c - 1], harm[c - 1], ball_phase[c - 1]
+                table[c, L.TIME] = times[c]
+                previous = constants[-1]
+                if starts:
+                    start[c], fallback[c] = load_starts(
+                        g,
+                        previous.inner,
+                        previous.outer,
+                        loads[c],
+                        previous.load_scale,
+                        previous.kinematics.cage_speed * times[c],
+                    )
+                constants.append(previous)
+                continue
         constant = _constant_slots(g, p.material, p.lubricant, p.model.hertz, float(speeds_rpm[c]))
         inner, outer, kin, h_i, h_o = constant.contacts
         scale = load_scale(loads[c], g.outer_groove_centre_radius, g.n_balls, kin.centrifugal_force)
@@ -168,7 +191,8 @@ def pack_batch(
                 row[L.BALL_OWN_HARMONICS] = max(len(b) for b in p.waviness.balls)
                 for j, surface in enumerate(p.waviness.balls):
                     _pack_surface(harm[c, L.BALL_OWN + j], sorted(surface, key=lambda hm: hm.order))
-        start[c], fallback[c] = load_starts(g, inner, outer, loads[c], scale, kin.cage_speed * times[c])
+        if starts:
+            start[c], fallback[c] = load_starts(g, inner, outer, loads[c], scale, kin.cage_speed * times[c])
         constants.append(ConfigConstants(inner, outer, kin, h_i, h_o, scale))
     return BearingBatch(
         table.astype(dtype),
@@ -177,7 +201,7 @@ def pack_batch(
         start.astype(dtype),
         constants,
         n_balls_max,
-        fallback.astype(dtype),
+        fallback.astype(dtype) if starts else None,
     )
 
 

@@ -69,9 +69,20 @@ class _Prepared:
 
 
 def _prepare(
-    params, load, speed_rpm, waviness_time, formulation, waviness_phase, hertz, n_configs, tolerance, extra_sizes=()
+    params,
+    load,
+    speed_rpm,
+    waviness_time,
+    formulation,
+    waviness_phase,
+    hertz,
+    n_configs,
+    tolerance,
+    extra_sizes=(),
+    starts=True,
 ) -> _Prepared:
-    """Validate and broadcast the inputs of a batch, then pack the kernel tables."""
+    """Validate and broadcast the inputs of a batch, then pack the kernel tables (with race starts
+    unless ``starts`` is False: races held)."""
     if params is None:
         params = Parameters.paper()
     plist = [params] if isinstance(params, Parameters) else list(params)
@@ -109,7 +120,7 @@ def _prepare(
         raise InputError(f"tolerance = {tolerance} is out of range: must be in (0, 0.01)")
     runtime = ensure_runtime()
     tol = DEFAULT_TOLERANCE[runtime.precision] if tolerance is None else float(tolerance)
-    batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype, runtime.precision)
+    batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype, runtime.precision, starts=starts)
     return _Prepared(plist, loads, speeds, times, smooth, batch, runtime.dtype)
 
 
@@ -262,7 +273,9 @@ def bearing_force(
     """
     disp = np.asarray(displacement, dtype=float)
     extra = (len(disp),) if disp.ndim == 2 else ()
-    prep = _prepare(params, None, speed_rpm, waviness_time, formulation, waviness_phase, hertz, None, tolerance, extra)
+    prep = _prepare(
+        params, None, speed_rpm, waviness_time, formulation, waviness_phase, hertz, None, tolerance, extra, starts=False
+    )
     n = len(prep.params)
     disp = _per_config("displacement", disp, n, (5,))
     from ..kernels import load_distribution_kernels

@@ -48,17 +48,14 @@ def _instants(p: Parameters, speed_rpm: float) -> np.ndarray:
     return (np.arange(SCREEN_INSTANTS) + 0.37) * (2 * np.pi / cage) / SCREEN_INSTANTS
 
 
-_IMBALANCE = ("static_imbalance", "dynamic_imbalance", "static_imbalance_phase", "dynamic_imbalance_phase")
-
-
 def _distinct_smooth_wheels(plist: list[Parameters], speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(first, inverse): the index of the first configuration of each distinct wheel once its waviness
-    and imbalance are set aside (at its speed), and each configuration's position in ``first``."""
+    and imbalance are set aside (Parameters.smooth_key, at its speed), and each configuration's position
+    in ``first``."""
     position: dict = {}
     first, inverse = [], np.zeros(len(plist), np.int64)
     for k, (p, speed) in enumerate(zip(plist, speeds)):
-        wheel = tuple(getattr(p.wheel, f.name) for f in dataclasses.fields(p.wheel) if f.name not in _IMBALANCE)
-        key = (p.bearing, p.material, p.lubricant, p.operation, p.model, wheel, float(speed))
+        key = (p.smooth_key(), float(speed))
         if key not in position:
             position[key] = len(first)
             first.append(k)
@@ -134,23 +131,25 @@ def physical_screen(
         nominal = np.nanmean(np.minimum(pre.Q_inner.values, pre.Q_outer.values), axis=1)
         least = np.nanmin(np.minimum(frozen.Q_inner.values, frozen.Q_outer.values), axis=1)
         scale = np.asarray(frozen.load_scale.values, float)
-        for (k, t), status, message, q_min, f_s in zip(
-            rows, frozen.status.values, frozen.status_message.values, least, scale
-        ):
+        failed, opened = frozen.status.values != 0, contact_opened(least, scale)
+        # the first failing instant of each configuration gives its reason (a solve failure first)
+        for r in np.flatnonzero(failed | opened):
+            k, t = rows[r]
             if k in found:
                 continue
             p = plist[k]
-            if status != 0:
+            if failed[r]:
                 found[k] = (
                     f"the waviness is too large for the contacts: with the races held at the preload and the "
-                    f"waviness frozen at t = {t:.4g} s the ball equilibria fail ({str(message).split(':')[0]}); "
+                    f"waviness frozen at t = {t:.4g} s the ball equilibria fail "
+                    f"({str(frozen.status_message.values[r]).split(':')[0]}); "
                     f"its largest amplitude is {_largest_amplitude(p):.3g} m; lower the waviness or raise "
                     f"operation.preload (= {p.operation.preload:g} N)"
                 )
-            elif contact_opened(q_min, f_s):
+            else:
                 found[k] = (
                     f"the waviness opens contacts under the preload: with the races held at the preload "
-                    f"and the waviness frozen at t = {t:.4g} s the least contact load is {q_min:.3g} N "
+                    f"and the waviness frozen at t = {t:.4g} s the least contact load is {least[r]:.3g} N "
                     f"(smooth: {nominal[k]:.3g} N); lower the waviness or raise operation.preload "
                     f"(= {p.operation.preload:g} N)"
                 )

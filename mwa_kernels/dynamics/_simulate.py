@@ -201,6 +201,7 @@ def simulate(
         DEFAULT_TOLERANCE[runtime.precision],
         dtype,
         runtime.precision,
+        starts=False,  # the races move with the integrated state
     )
     nb = batch.n_balls_max
     from ..kernels import _integrator as K

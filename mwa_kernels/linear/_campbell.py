@@ -107,23 +107,12 @@ class Campbell:
             "crossings": self.crossings(),
         }
 
-    def plot(
-        self,
-        path=None,
-        max_frequency_hz: float | None = None,
-        lines: dict[str, float] | None = None,
-        n_modes: int | None = None,
-        ax=None,
-    ):
-        """Frequencies against rpm up to ``max_frequency_hz`` (default 1.15 x the highest of the first
-        ``n_modes`` modes at the first speed), forward (^) / backward (v) markers, excitation lines
-        labelled where they leave the axes (named as in the spectra: Ω, 2Ω, IF₁ ...; of two labels
-        that would meet the higher order goes), crossings in view marked. The legend lists only the
-        modes that reach into the frequency range shown. ``ax``: the axes to draw on (default a new
-        figure). Returns the Figure; saves it to ``path`` if given (mwa_kernels.plotting.plot_campbell)."""
+    def plot(self, path=None, **options):
+        """The Campbell diagram of these modes: ``mwa_kernels.plotting.plot_campbell(self, path, **options)``
+        (its keywords, max_frequency_hz, lines, n_modes and ax, are documented there). Returns the Figure."""
         from ..plotting import plot_campbell  # the figure is the plotting layer's
 
-        return plot_campbell(self, path, max_frequency_hz=max_frequency_hz, lines=lines, n_modes=n_modes, ax=ax)
+        return plot_campbell(self, path, **options)
 
 
 def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undamped: bool = False) -> Campbell:

@@ -104,24 +104,67 @@ def pattern_lines(patterns: np.ndarray, symmetry: int) -> np.ndarray:
     numpy.ndarray
         (m, 3) canonical lattice points (p, q, s), first non-zero entry positive, the zero point left out.
     """
+    points = _canonical(_pattern_points(patterns, np.full(patterns.shape[0], symmetry))[1])
+    return points[np.any(points != 0, axis=1)]
+
+
+def _pattern_points(patterns: np.ndarray, symmetry: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(row, point): the lattice points (k, 3) that pattern rows (rows, 4) keep (``pattern_lines``), each
+    row with its own symmetry order (rows,), and the row each point comes from; not yet canonical."""
     a, nu = patterns[:, 0], patterns[:, 1:]
-    out = []
+    rows, points = [], []
     for shift in (-1, 0, 1):
         ball_sum = a + shift  # the per-ball order that the sum over the balls keeps
-        keep = ball_sum % symmetry == 0
+        keep = np.flatnonzero(ball_sum % symmetry == 0)
         point = nu[keep].copy()
         point[:, 0] += ball_sum[keep]
-        out.append(point)
-    points = _canonical(np.concatenate(out))
-    return points[np.any(points != 0, axis=1)]
+        rows.append(keep)
+        points.append(point)
+    return np.concatenate(rows), np.concatenate(points)
+
+
+#: Offset of a lattice coordinate in its point's integer key (``_point_keys``): orders of practice and
+#: their second-order sums lie far inside +-2^19, and three 20-bit fields fit an int64.
+_KEY_BITS = 20
+
+
+def _point_keys(points: np.ndarray) -> np.ndarray:
+    """One int64 per lattice point (..., 3), so that sets of points compare by np.isin."""
+    shifted = points.astype(np.int64) + (1 << (_KEY_BITS - 1))
+    return (shifted[..., 0] << (2 * _KEY_BITS)) | (shifted[..., 1] << _KEY_BITS) | shifted[..., 2]
+
+
+def _reachable_points(patterns: np.ndarray, symmetry: int) -> np.ndarray:
+    """The lattice points (m, 3) of the first- and second-order lines of ``patterns`` (repeats kept)."""
+    pairs = (patterns[:, None, :] + patterns[None, :, :]).reshape(-1, 4)
+    return np.concatenate([pattern_lines(patterns, symmetry), pattern_lines(pairs, symmetry)])
 
 
 @functools.lru_cache(maxsize=4096)
 def _reachable(patterns_key: bytes, n_rows: int, symmetry: int) -> frozenset:
     patterns = np.frombuffer(patterns_key, dtype=np.int64).reshape(n_rows, 4)
-    pairs = (patterns[:, None, :] + patterns[None, :, :]).reshape(-1, 4)
-    points = np.concatenate([pattern_lines(patterns, symmetry), pattern_lines(np.unique(pairs, axis=0), symmetry)])
-    return frozenset(map(tuple, np.unique(points, axis=0).tolist()))
+    return frozenset(map(tuple, np.unique(_reachable_points(patterns, symmetry), axis=0).tolist()))
+
+
+def _batch_reachable_keys(params: Sequence[Parameters], waviness: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(config, key): the integer keys of the lattice points each configuration reaches (``reachable_lines``,
+    repeats kept), for the whole batch in array operations: a set of tuples per configuration costs ~1 ms,
+    and a study builds thousands of catalogues a second."""
+    found = [source_patterns(p, waviness) for p in params]
+    width = max(patterns.shape[0] for patterns, _ in found)
+    table = np.zeros((len(params), width, 4), np.int64)
+    valid = np.zeros((len(params), width), bool)
+    for c, (patterns, _) in enumerate(found):
+        table[c, : patterns.shape[0]], valid[c, : patterns.shape[0]] = patterns, True
+    pairs = (table[:, :, None] + table[:, None, :]).reshape(len(params), -1, 4)
+    both = (valid[:, :, None] & valid[:, None, :]).reshape(len(params), -1)
+    rows = np.concatenate([table, pairs], axis=1)
+    config, column = np.nonzero(np.concatenate([valid, both], axis=1))
+    symmetry = np.array([s for _, s in found], np.int64)[config]
+    origin, points = _pattern_points(rows[config, column], symmetry)
+    points = _canonical(points)
+    nonzero = np.any(points != 0, axis=1)
+    return config[origin[nonzero]], _point_keys(points[nonzero])
 
 
 def reachable_lines(params: Parameters, *, waviness: bool = True) -> frozenset:
@@ -176,10 +219,13 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
     lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
     lattice = _canonical(lattice.astype(np.int64))
     on_lattice = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)
-    out = np.ones((len(params), lattice.shape[0]), bool)
-    for c, p in enumerate(params):
-        reach = reachable_lines(p, waviness=waviness)
-        out[c] = ~on_lattice | np.array([tuple(x) in reach for x in lattice.tolist()])
+    unique, where = np.unique(_point_keys(lattice), return_inverse=True)
+    reach = np.zeros((len(params), unique.size), bool)
+    config, keys = _batch_reachable_keys(params, waviness) if unique.size else (np.zeros(0, int), unique)
+    position = np.minimum(np.searchsorted(unique, keys), unique.size - 1)
+    hit = unique[position] == keys
+    reach[config[hit], position[hit]] = True
+    out = reach[:, where.ravel()] | ~on_lattice
     return xr.DataArray(
         out,
         dims=("config", "peak"),

@@ -75,14 +75,22 @@ def _blocked(smooth, speed_rpm, cases, u_lower, u_upper, system, angles, shape, 
 
 
 def harmonic_responses(
-    params: Parameters, speed_rpm: float, harmonics: list[tuple[str, int, float]], lattice: np.ndarray, grid: int
+    params: Parameters,
+    speed_rpm: float,
+    harmonics: list[tuple[str, int, float]],
+    lattice: np.ndarray,
+    grid: int,
+    *,
+    per_order_grids: bool = True,
 ):
     """Complex channel amplitudes (H, m, 10) of the positive-frequency lines at the ``lattice`` points
     (m, 2 or 3: (p, q[, s])) for each harmonic (surface, order, phase [rad]) of unit amplitude [per m], at
     first order about the static equilibrium of ``params`` (without its waviness) at ``speed_rpm``; and
     the line frequencies (m,) [Hz] (>= 0). A race harmonic reaches the lines without a spin order, a ball
-    harmonic those with b = 0 (module docstring). ``grid`` N per race angle and cage angle; the spin
-    angle's grid holds the ball orders and the lattice's spin orders (``gain_grid``)."""
+    harmonic those with b = 0 (module docstring). ``grid`` N per race angle and cage angle, which must
+    tell the lattice's points apart; where the balls are alike a race order n is sampled on its own
+    smaller grid (gain_grid([n]), the lines beyond its reach set to 0), unless ``per_order_grids`` is
+    False; the spin angle's grid holds the ball orders and the lattice's spin orders (``gain_grid``)."""
     runtime = ensure_runtime()
     smooth = params.replace(waviness=Waviness()).with_values("operation", speed_rpm=float(speed_rpm))
     system = SystemModel.from_parameters(smooth)
@@ -118,24 +126,35 @@ def harmonic_responses(
     blocked = np.zeros((len(cases), lattice.shape[0], 5), complex)
     race = [i for i, c in enumerate(cases) if c[0] != "ball"]
     ball = [i for i, c in enumerate(cases) if c[0] == "ball"]
-    theta = 2 * math.pi * np.arange(grid) / grid
-    if race:
+    # With every ball alike the held races' load distribution is axisymmetric (gravity is axial) and a
+    # race harmonic of order n reaches only |p|, |q| <= n + 1: each order is sampled on its own grid
+    # (gain_grid([n]); on the paper's wheel the lines beyond are 1e-11 of the largest on the full grid),
+    # ~3x fewer points for orders 1-24. Balls of different sizes break the symmetry: one grid for all.
+    alike = per_order_grids and len(set(smooth.bearing.ball_diameter_deviations)) <= 1
+    groups = {}
+    for i in race:
+        groups.setdefault(min(grid, gain_grid([cases[i][1]])) if alike else grid, []).append(i)
+    for n_grid, members in groups.items():
+        theta = 2 * math.pi * np.arange(n_grid) / n_grid
         tc, to = np.meshgrid(theta, theta, indexing="ij")
-        bins = (lattice[:, 0] % grid, lattice[:, 1] % grid)
         part = _blocked(
             smooth,
             speed_rpm,
-            [cases[i] for i in race],
+            [cases[i] for i in members],
             u_lower,
             u_upper,
             system,
             (tc.ravel(), to.ravel(), 0.0),
-            (grid, grid),
-            bins,
+            (n_grid, n_grid),
+            (lattice[:, 0] % n_grid, lattice[:, 1] % n_grid),
             runtime,
         )
-        blocked[race] = np.where((lattice[:, 2] == 0)[None, :, None], part, 0.0)
+        if n_grid < grid:  # the lattice points this grid cannot tell apart are beyond the order's reach
+            reach = np.array([cases[i][1] + 1 for i in members])[:, None]
+            part = np.where((np.abs(lattice[None, :, :2]).max(axis=2) <= reach)[..., None], part, 0.0)
+        blocked[members] = np.where((lattice[:, 2] == 0)[None, :, None], part, 0.0)
     if ball:
+        theta = 2 * math.pi * np.arange(grid) / grid
         n_spin = gain_grid(np.r_[[cases[i][1] for i in ball], np.abs(lattice[:, 2])])
         tc, ts = np.meshgrid(theta, 2 * math.pi * np.arange(n_spin) / n_spin, indexing="ij")
         bins = (lattice[:, 0] % grid, lattice[:, 2] % n_spin)

@@ -239,33 +239,9 @@ def _with_operators(gains: xr.Dataset) -> tuple[xr.Dataset, tuple]:
     return gains, _sign_operators(gains)
 
 
-def _group_key(p: Parameters) -> tuple:
-    """A hashable key of what the gains depend on (``_wheel_key``), without building a Parameters: the
-    sections but the waviness, the wheel's fields but its imbalance (a study's wheels share it)."""
-    import dataclasses
-
-    wheel = tuple(
-        getattr(p.wheel, f.name)
-        for f in dataclasses.fields(p.wheel)
-        if f.name not in ("static_imbalance", "dynamic_imbalance")
-    )
-    return (p.bearing, p.material, p.lubricant, p.operation, p.model, wheel)
-
-
-def _wheel_key(p: Parameters):
-    """What the gains depend on: the wheel without its waviness and imbalance."""
-    import dataclasses
-
-    from .._params import Waviness
-
-    return p.replace(
-        waviness=Waviness(), wheel=dataclasses.replace(p.wheel, static_imbalance=0.0, dynamic_imbalance=0.0)
-    )
-
-
 def _imbalance_operator(p: Parameters) -> np.ndarray:
     """(10, 13) complex: the Omega line (lattice (1, 1)) of every channel per unit imbalance load amplitude
-    F_e (SystemModel.imbalance_amplitude), for the wheel linearised at its static equilibrium
+    F_e (system.imbalance_load), for the wheel linearised at its static equilibrium
     (dynamics.steady_start): X = (D(Omega) + K_B)^{-1} F_e (Eqs. 2-3, 32, 43-45); the line is Re(X e^{i Omega t})."""
     from ..bearing import rpm_to_rad_s, solve_load_distribution
     from ..dynamics import static_equilibrium
@@ -323,7 +299,7 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
         (Dataset of the lines in steady_lines' layout, status (n,) int, extra variables dict).
     """
     from ..bearing import rpm_to_rad_s
-    from ..system import SystemModel
+    from ..system import imbalance_load
     from ._lattice import has_ball_waviness
     from ._lines import lines_dataset
 
@@ -332,11 +308,11 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
     status = np.zeros(n, np.int32)
     groups: dict = {}
     for c, p in enumerate(params):
-        groups.setdefault(_group_key(p), []).append(c)
+        groups.setdefault(p.smooth_key(), []).append(c)
     names = list(lines.peak.values)
     omega_index = names.index("Omega") if "Omega" in names else None
     for members in groups.values():
-        key = _wheel_key(params[members[0]])
+        key = params[members[0]].smooth_wheel()
         surfaces = [s for s in RACE_SURFACES if any(getattr(params[c].waviness, s) for c in members)]
         balls = {c: _ball_amplitudes(params[c]) for c in members if has_ball_waviness(params[c])}
         surfaces += ["ball"] if balls else []
@@ -377,9 +353,9 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
         if omega_index is not None:
             # the imbalance is linear in F_e: one operator per group
             operator = _cached(("imbalance", key), lambda: _imbalance_operator(key))
-            for w, c in enumerate(members):
-                system = SystemModel.from_parameters(params[c])
-                out[w, omega_index] += operator @ system.imbalance_amplitude(rpm_to_rad_s(key.operation.speed_rpm))
+            omega = rpm_to_rad_s(key.operation.speed_rpm)
+            loads = np.array([imbalance_load(params[c].wheel, omega) for c in members])
+            out[:, omega_index] += loads @ operator.T
         amp[members] = out
     kinds = lines["peak_kind"].values
     race_orders = np.abs(lines["peak_cage_order"].values) + np.abs(lines["peak_outer_order"].values)

@@ -100,6 +100,7 @@ class TorusBearings:
             DEFAULT_TOLERANCE[precision],
             np.float64,
             precision,
+            starts=False,  # the races are held at the torus's displacements
         )
         self.n_balls = batch.n_balls_max
         if angles is not None:

@@ -173,7 +173,8 @@ KEYS: tuple[StudyKey, ...] = (
         "chunk_size",
         "integer",
         256,
-        "configurations per batched kernel run and per checkpoint part; `mwa run --chunk-size` overrides it",
+        "configurations per batched kernel run and per checkpoint part; `mwa run --chunk-size` overrides it "
+        "(a `first_order` lines study is array work per chunk: 1000 or more keeps its overhead small)",
         minimum=1,
     ),
     # ------------------------------------------------------------------ [simulation]

@@ -18,11 +18,11 @@ def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> 
     bins = np.arange(0.0, max_frequency + resolution / 2, resolution)
     amp = np.nan_to_num(out.peak_amplitude.transpose("config", "peak", "channel").values)
     hz = out.line_frequency.transpose("config", "peak").values
-    spectrum = np.zeros((amp.shape[0], bins.size, amp.shape[2]))
-    for c in range(amp.shape[0]):
-        ok = np.isfinite(hz[c]) & (hz[c] <= bins[-1] + resolution / 2)
-        index = np.clip(np.round(hz[c][ok] / resolution).astype(int), 0, bins.size - 1)
-        np.maximum.at(spectrum[c], index, amp[c][ok])
+    spectrum = np.zeros((amp.shape[0] * bins.size, amp.shape[2]))
+    config, peak = np.nonzero(np.isfinite(hz) & (hz <= bins[-1] + resolution / 2))
+    index = np.clip(np.round(hz[config, peak] / resolution).astype(int), 0, bins.size - 1)
+    np.maximum.at(spectrum, config * bins.size + index, amp[config, peak])  # one call for the chunk
+    spectrum = spectrum.reshape(amp.shape[0], bins.size, amp.shape[2])
     return xr.DataArray(
         spectrum,
         dims=("config", "frequency", "channel"),

@@ -179,12 +179,14 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
         invalid configurations (all of them listed), unless ``skip_invalid``.
     """
     from ._design import invalid_report
-    from ._screen import screen
+    from ._screen import SCREEN_BLOCK, screen
     from ._store import fingerprint_attrs
 
     design = build_design(spec, skip_invalid=True)
     if spec.analysis in ("response", "lines"):
-        design.invalid.update(screen(design, block=max(spec.chunk_size, 256), waviness=spec.simulation["waviness"]))
+        design.invalid.update(
+            screen(design, block=max(spec.chunk_size, SCREEN_BLOCK), waviness=spec.simulation["waviness"])
+        )
     if design.invalid and not skip_invalid:
         raise InputError(invalid_report(design, nothing_ran=True))
     design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed))

@@ -9,10 +9,14 @@ from .._errors import InputError
 from ..dynamics import SCREEN_INSTANTS, physical_screen
 from ._design import Design
 
-__all__ = ["SCREEN_INSTANTS", "screen"]
+__all__ = ["SCREEN_BLOCK", "SCREEN_INSTANTS", "screen"]
+
+#: Configurations screened together: SCREEN_INSTANTS kernel rows each (~33,000, a few MB), and the fewer
+#: the blocks, the fewer the repeats of the preload and static solves that a block's wheels share.
+SCREEN_BLOCK = 4096
 
 
-def screen(design: Design, *, block: int = 512, waviness: bool = True) -> dict[int, str]:
+def screen(design: Design, *, block: int = SCREEN_BLOCK, waviness: bool = True) -> dict[int, str]:
     """config -> reason for every configuration (not already invalid) that fails the physical screen
     (``physical_screen``; ``waviness``: the study runs with its waviness), in blocks of ``block``
     configurations so that memory stays bounded for any study size."""

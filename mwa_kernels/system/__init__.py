@@ -12,6 +12,7 @@ from ._model import (
     SPINDLE,
     SystemModel,
     bearing_transforms,
+    imbalance_load,
     rigid_body_modes,
 )
 
@@ -26,5 +27,6 @@ __all__ = [
     "SPINDLE",
     "SystemModel",
     "bearing_transforms",
+    "imbalance_load",
     "rigid_body_modes",
 ]

@@ -258,12 +258,17 @@ class SystemModel:
         return f
 
     def imbalance_amplitude(self, speed: float) -> np.ndarray:
-        """Complex amplitude F of the imbalance load F_e(t) = Re(F e^{i Omega t}) at ``speed`` Omega
-        [rad/s] (Eqs. 2-3, 36): Omega^2 [U_s e^{i phi_s}, -i U_s e^{i phi_s}, 0, U_d e^{i phi_d},
-        -i U_d e^{i phi_d}, 0, ...] [N, N m]."""
-        w = self.params.wheel
-        f = np.zeros(N_DOF, complex)
-        s = w.static_imbalance * np.exp(1j * w.static_imbalance_phase)
-        d = w.dynamic_imbalance * np.exp(1j * w.dynamic_imbalance_phase)
-        f[0], f[1], f[3], f[4] = s, -1j * s, d, -1j * d
-        return speed**2 * f
+        """Complex amplitude F of the imbalance load at ``speed`` Omega [rad/s] (``imbalance_load``)."""
+        return imbalance_load(self.params.wheel, speed)
+
+
+def imbalance_load(wheel, speed: float) -> np.ndarray:
+    """Complex amplitude F (13,) of the imbalance load F_e(t) = Re(F e^{i Omega t}) of ``wheel``
+    (Parameters.wheel) at ``speed`` Omega [rad/s] (Eqs. 2-3, 36; docs/model.md section 5): Omega^2 [U_s
+    e^{i phi_s}, -i U_s e^{i phi_s}, 0, U_d e^{i phi_d}, -i U_d e^{i phi_d}, 0, ...] [N, N m]. It needs the
+    wheel's imbalance alone, not a SystemModel (a first-order study sums it over thousands of wheels)."""
+    f = np.zeros(N_DOF, complex)
+    s = wheel.static_imbalance * np.exp(1j * wheel.static_imbalance_phase)
+    d = wheel.dynamic_imbalance * np.exp(1j * wheel.dynamic_imbalance_phase)
+    f[0], f[1], f[3], f[4] = s, -1j * s, d, -1j * d
+    return speed**2 * f
