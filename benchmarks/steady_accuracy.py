@@ -9,6 +9,8 @@ separable; writes the table and the integrator's line amplitudes (the reference 
 tests/test_steady_accuracy.py) to a JSON file.
 
     python benchmarks/steady_accuracy.py --random 8 --output tests/steady_reference.json
+    python benchmarks/steady_accuracy.py --random 32 --settle 4 --window 8 --dt 2.5e-5 \
+        --inner-solves converged --output benchmarks/steady_accuracy_long.json   (~28 min)
 """
 
 from __future__ import annotations
@@ -121,6 +123,20 @@ def compare(params, settle: float, window: float, dt: float = 5e-5, inner_solves
     )
 
 
+def summary(record: dict) -> None:
+    """Print the share of the compared lines within 0.5 % of the integrator, by height above its floor."""
+    compared = [line for case in record["cases"] for line in case["lines"] if line["deviation"] is not None]
+    above = np.array([line["above_floor"] for line in compared])
+    deviation = np.abs([line["deviation"] for line in compared])
+    for low, high in ((10, 100), (100, 1000), (1000, 1e4), (1e4, np.inf), (10, np.inf), (1000, np.inf)):
+        band = (above >= low) & (above < high)
+        if band.any():
+            print(
+                f"lines {20 * np.log10(low):.0f}-{20 * np.log10(high):.0f} dB above the integrator's floor: "
+                f"{band.sum()}, within 0.5 %: {np.mean(deviation[band] < 5e-3):.4f}, largest {deviation[band].max():.2e}"
+            )
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--random", type=int, default=8, help="random wheels (default 8)")
@@ -130,12 +146,13 @@ def main(argv=None):
     ap.add_argument("--no-paper", action="store_true")
     ap.add_argument("--dt", type=float, default=5e-5, help="integrator step [s]")
     ap.add_argument("--inner-solves", default="one-step", choices=("one-step", "converged"))
+    ap.add_argument("--harmonics", type=int, default=0, help="the harmonic balance's H (0: its default)")
     ap.add_argument("--output", default=None)
     args = ap.parse_args(argv)
     from mwa_kernels.system import CHANNELS
 
     params = ([] if args.no_paper else paper_cases()) + random_wheels(args.random, args.seed)
-    r = compare(params, args.settle, args.window, args.dt, args.inner_solves)
+    r = compare(params, args.settle, args.window, args.dt, args.inner_solves, harmonics=args.harmonics or None)
     record = {
         "settle_s": args.settle,
         "window_s": args.window,
@@ -188,6 +205,7 @@ def main(argv=None):
                 }
             )
         record["cases"].append(case)
+    summary(record)
     if args.output:
         with open(args.output, "w") as fh:
             json.dump(record, fh, indent=1)

@@ -83,6 +83,12 @@ def test_default_harmonics_and_grid_follow_the_catalogue_and_the_sources():
     lattice = np.array([[33, 1, 0]])
     assert choose_harmonics([p], lattice) == 33 + 8
     assert choose_harmonics([p.replace(waviness=Waviness())]) == 1 + 8  # the imbalance alone
+    # high orders: their second-order lines (the sum of two orders in the geometric convention) two ball
+    # passes out (SOURCE_BALL_PASSES)
+    high = Waviness(inner_radial=[Harmonic(25, 1e-7)], outer_radial=[Harmonic(30, 1e-7), Harmonic(29, 1e-7)])
+    assert choose_harmonics([p.replace(waviness=high)]) == 31 + 24  # paper convention: they reach 31
+    geometric = p.replace(waviness=high).with_values("model", waviness_phase="geometric")
+    assert choose_harmonics([geometric]) == 60 + 24  # outer 30 with itself at q = -60
     assert choose_grid(13) == 54 and choose_grid(10) == 42
 
 

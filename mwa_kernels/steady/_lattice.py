@@ -56,6 +56,17 @@ HARMONIC_MARGIN = 8
 #: geometric convention, against H = 48: H = 21, 26, 32 leave 7.1e-3 on the lines > 1 % of the channel's
 #: largest, H = 39 (> 3 N_b) 9.7e-5.
 BALL_PASS_MULTIPLES = 3
+#: With race waviness, H also holds every first- and second-order line of the sources (spectra
+#: reachable_lines: the products of two patterns, which in the geometric convention reach the sum of two
+#: orders) shifted by this many ball passes (N_b in the cage order): the ball-pass modulation of the
+#: bearing's stiffness mixes each line into its neighbours k N_b away, and the lines asked for converge
+#: only with those kept. Measured (benchmarks/steady_accuracy.py: the paper case and 32 random wheels of
+#: 12-24 harmonics per race, orders 1-30, up to 0.3 um, 1000-5000 rpm; against 12 s integrations settled
+#: 4 s), the share of the lines >= 20 dB / >= 60 dB above the integrator's floor within 0.5 % with every
+#: wheel at H = 39 (the first-order lines + 8 alone), 56, 72, 88: 80.1 / 95.6, 89.0 / 98.5, 92.8 / 99.55,
+#: 94.9 / 99.75 % (the geometric wheels, whose second-order lines reach order 60: 55.8 / 78.6, 79.0 / 93.0,
+#: 90.3 / 98.1, 95.0 / 99.2 %); the paper case is the same from H = 39.
+SOURCE_BALL_PASSES = 2
 #: HARMONIC_MARGIN where the batch has ball waviness and no race waviness: the (a, b) harmonics then carry
 #: the imbalance and, where ball-to-ball differences break the N_b-fold symmetry, the cage-order patterns of
 #: the balls. Measured at 4000 rpm, ball orders 2-6 of 0.05-0.1 um, geometric convention (S = 14), against
@@ -109,6 +120,13 @@ def source_extent(params: Parameters) -> int:
     return int(np.abs(points[:, :2]).max()) if points.size else 0
 
 
+def reach_extent(params: Parameters) -> int:
+    """Largest |a|, |b| of the first- and second-order lines of the configuration's waviness and imbalance
+    (spectra.reachable_lines)."""
+    reach = reachable_lines(params)
+    return max((max(abs(p), abs(q)) for p, q, _ in reach), default=0)
+
+
 def spin_extent(params: Parameters) -> int:
     """Largest ball waviness order of the configuration (shared and per-ball surfaces): the largest |s|
     of its first-order lines (spectra/_sources.py, pattern (0, n omega_s)); 0 without ball waviness."""
@@ -120,7 +138,8 @@ def choose_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = 
     """H for a batch: the largest |p|, |q| of the ``lattice`` points (m, 2 or 3) of the lines asked for
     and of every configuration's first-order source lines (``source_extent``), plus HARMONIC_MARGIN
     (BALL_HARMONIC_MARGIN where the batch has ball waviness and no race waviness); with race waviness at
-    least BALL_PASS_MULTIPLES N_b + 1; at least MIN_HARMONICS.
+    least BALL_PASS_MULTIPLES N_b + 1 and the extent of the first- and second-order source lines
+    (``reach_extent``) plus SOURCE_BALL_PASSES N_b; at least MIN_HARMONICS.
 
     Parameters
     ----------
@@ -137,7 +156,11 @@ def choose_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = 
     extent = [0] + [source_extent(p) for p in params]
     if lattice is not None and np.size(lattice):
         extent.append(int(np.abs(np.asarray(lattice)[:, :2]).max()))
-    ball_pass = [BALL_PASS_MULTIPLES * p.bearing.n_balls + 1 for p in params if _has_race_waviness(p)]
+    ball_pass = [
+        max(BALL_PASS_MULTIPLES * p.bearing.n_balls + 1, reach_extent(p) + SOURCE_BALL_PASSES * p.bearing.n_balls)
+        for p in params
+        if _has_race_waviness(p)
+    ]
     ball_only = not ball_pass and any(has_ball_waviness(p) for p in params)
     return max([MIN_HARMONICS, max(extent) + (BALL_HARMONIC_MARGIN if ball_only else HARMONIC_MARGIN)] + ball_pass)
 

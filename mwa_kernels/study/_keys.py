@@ -356,8 +356,9 @@ KEYS: tuple[StudyKey, ...] = (
         "integer",
         0,
         "largest kept torus order H (|a|, |b| <= H); 0: the largest "
-        "lattice order of the catalogue lines and of the waviness's first-order lines, plus 8, and at least "
-        "3 N_b + 1 with waviness",
+        "lattice order of the catalogue lines and of the waviness's first-order lines, plus 8, and with race "
+        "waviness at least 3 N_b + 1 and the largest order of its first- and second-order lines plus 2 N_b "
+        "(docs/model.md section 14)",
         minimum=0,
     ),
     _k(
