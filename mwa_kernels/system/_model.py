@@ -263,10 +263,23 @@ class SystemModel:
 
 
 def imbalance_load(wheel, speed: float) -> np.ndarray:
-    """Complex amplitude F (13,) of the imbalance load F_e(t) = Re(F e^{i Omega t}) of ``wheel``
-    (Parameters.wheel) at ``speed`` Omega [rad/s] (Eqs. 2-3, 36; docs/model.md section 5): Omega^2 [U_s
-    e^{i phi_s}, -i U_s e^{i phi_s}, 0, U_d e^{i phi_d}, -i U_d e^{i phi_d}, 0, ...] [N, N m]. It needs the
-    wheel's imbalance alone, not a SystemModel (a first-order study sums it over thousands of wheels)."""
+    """Complex amplitude F of the imbalance load F_e(t) = Re(F e^{i Omega t}) (Eqs. 2-3, 36; docs/model.md
+    section 5): Omega^2 [U_s e^{i phi_s}, -i U_s e^{i phi_s}, 0, U_d e^{i phi_d}, -i U_d e^{i phi_d}, 0, ...].
+    It needs the wheel's imbalance alone, not a SystemModel (a first-order study sums it over thousands
+    of wheels).
+
+    Parameters
+    ----------
+    wheel : Wheel
+        the wheel section of the Parameters (its imbalances U_s [kg m], U_d [kg m^2] and phases [rad]).
+    speed : float
+        the wheel speed Omega [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray
+        (13,) complex, per DOF [N, N m].
+    """
     f = np.zeros(N_DOF, complex)
     s = wheel.static_imbalance * np.exp(1j * wheel.static_imbalance_phase)
     d = wheel.dynamic_imbalance * np.exp(1j * wheel.dynamic_imbalance_phase)
