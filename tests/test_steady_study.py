@@ -100,3 +100,28 @@ def test_harmonic_balance_table_is_checked():
                 'analysis = "lines"', 'analysis = "response"'
             )
         )
+
+
+def test_line_spectrum_keeps_the_largest_line_of_each_bin():
+    """study/_lines.py's line spectrum against a plain loop over configurations and lines."""
+    import xarray as xr
+
+    from mwa_kernels.study._lines import _line_spectrum
+
+    rng = np.random.default_rng(1)
+    amp = rng.uniform(0, 1, (7, 40, 10))
+    amp[rng.uniform(size=amp.shape) < 0.2] = np.nan
+    hz = rng.uniform(0, 1200, (7, 40))
+    hz[rng.uniform(size=hz.shape) < 0.3] = np.nan
+    hz[:, :5] = hz[:, 5:10]  # lines that share a bin
+    ds = xr.Dataset(
+        {"peak_amplitude": (("config", "peak", "channel"), amp), "line_frequency": (("config", "peak"), hz)}
+    )
+    got = _line_spectrum(ds, 1000.0, 2.0)
+    expected = np.zeros(got.shape)
+    for c in range(7):
+        for k in range(40):
+            if np.isfinite(hz[c, k]) and hz[c, k] <= 1001.0:
+                b = min(int(np.round(hz[c, k] / 2.0)), got.sizes["frequency"] - 1)
+                expected[c, b] = np.maximum(expected[c, b], np.nan_to_num(amp[c, k]))
+    np.testing.assert_array_equal(got.values, expected)

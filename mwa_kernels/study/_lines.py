@@ -21,7 +21,13 @@ def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> 
     spectrum = np.zeros((amp.shape[0] * bins.size, amp.shape[2]))
     config, peak = np.nonzero(np.isfinite(hz) & (hz <= bins[-1] + resolution / 2))
     index = np.clip(np.round(hz[config, peak] / resolution).astype(int), 0, bins.size - 1)
-    np.maximum.at(spectrum, config * bins.size + index, amp[config, peak])  # one call for the chunk
+    flat = config * bins.size + index
+    # the largest line per bin: sorted by bin, one maximum.reduceat (ufunc.at is ~100 ns per element)
+    order = np.argsort(flat, kind="stable")
+    flat = flat[order]
+    first = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]]) if flat.size else np.zeros(0, int)
+    if flat.size:
+        spectrum[flat[first]] = np.maximum.reduceat(amp[config, peak][order], first, axis=0)
     spectrum = spectrum.reshape(amp.shape[0], bins.size, amp.shape[2])
     return xr.DataArray(
         spectrum,
