@@ -14,7 +14,7 @@ import functools
 import math
 import numbers
 import operator
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -103,6 +103,12 @@ def _check_range(
 
 
 @functools.lru_cache(maxsize=None)
+def _field_names(cls: type) -> tuple[str, ...]:
+    """The field names of the dataclass ``cls``, once (a study builds thousands of Parameters a second)."""
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+@functools.lru_cache(maxsize=None)
 def _field_checks(cls: type) -> tuple:
     """(name, kind, label, unit, metadata, bounds) of each checked field of the class ``cls``, once."""
     section = getattr(cls, "_SECTION", "")
@@ -137,7 +143,7 @@ def _validate_fields(obj: Any) -> None:
         object.__setattr__(obj, name, value)  # frozen: store the normalised value
 
 
-def _check_keys(path: str, given: Any, allowed: list[str]) -> None:
+def _check_keys(path: str, given: Any, allowed: Sequence[str]) -> None:
     """Reject keys not in ``allowed``, naming the full key path and the closest match."""
     prefix = f"{path}." if path else ""
     for key in given:
@@ -718,20 +724,21 @@ class Parameters:
     def with_overrides(self, mapping: Mapping[str, Any]) -> Parameters:
         """A copy with the keys of a nested mapping, e.g. ``{"bearing": {"n_balls": 10}}``,
         overridden and re-validated. A waviness surface given replaces that whole surface."""
-        sections = {f.name: f.metadata["type"] for f in dataclasses.fields(self)}
+        sections = _SECTION_TYPES
         changes: dict[str, Any] = {}
         for name, sub in mapping.items():
-            owner = [f"{s}.{name}" for s, c in sections.items() if name in [g.name for g in dataclasses.fields(c)]]
-            if name not in sections and owner:  # a key given outside its table
-                raise InputError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
-            _check_keys("", [name], list(sections))
+            if name not in sections:
+                owner = [f"{s}.{name}" for s, c in sections.items() if name in _field_names(c)]
+                if owner:  # a key given outside its table
+                    raise InputError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
+                _check_keys("", [name], list(sections))
             current = getattr(self, name)
             if isinstance(sub, sections[name]):
                 changes[name] = sub
                 continue
             if not isinstance(sub, Mapping):
                 raise _wrong_type(name, sub, "a table of keys")
-            _check_keys(name, sub, [f.name for f in dataclasses.fields(current)])
+            _check_keys(name, sub, _field_names(type(current)))
             sub = dict(sub)
             if name == "bearing":
                 # the contact angle and the clearance are alternatives: the one given replaces the other
@@ -745,3 +752,7 @@ class Parameters:
                 sub["profile_surfaces"] = tuple(n for n in current.profile_surfaces if n not in sub)
             changes[name] = dataclasses.replace(current, **sub)
         return dataclasses.replace(self, **changes)
+
+
+#: Section name -> its class, for with_overrides.
+_SECTION_TYPES = {f.name: f.metadata["type"] for f in dataclasses.fields(Parameters)}

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..bearing import kinematic_lines
-from ._study_common import _axes_or_new, _drop_colliding, _finish, _layout, _spread, peak_label
+from ._study_common import _axes_or_new, _drop_colliding, _edge_label, _finish, _layout, _spread, peak_label
 
 
 def plot_campbell(
@@ -113,39 +113,14 @@ def plot_campbell(
         yf = np.array([s[0] for s in side_labels]) / top
         ys = _spread(yf, 9.5 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height, 0.0, 1.0)
         for (y_line, text, p), y_text in zip(side_labels, ys):
-            t = ax.annotate(
-                text,
-                xy=(1.0, y_line / top),
-                xycoords="axes fraction",
-                xytext=(1.025, y_text),
-                textcoords="axes fraction",
-                ha="left",
-                va="center",
-                fontsize=7,
-                annotation_clip=False,
-                gid="line-label",
-                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0, relpos=(0.0, 0.5)),
-            )  # from the text's middle: clear of its neighbours
+            t = _edge_label(ax, text, (1.0, y_line / top), (1.025, y_text), top=False)
             texts.append(t)
             power.append(p)
     if top_labels:
         xf = (np.array([t[0] for t in top_labels]) - x_lo) / (x_hi - x_lo)
         xs = _spread(xf, 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).width, 0.0, 1.0)
         for (x_line, text, p), x_text in zip(top_labels, xs):
-            t = ax.annotate(
-                text,
-                xy=((x_line - x_lo) / (x_hi - x_lo), 1.0),
-                xycoords="axes fraction",
-                xytext=(x_text, 1.015),
-                textcoords="axes fraction",
-                rotation=90,
-                ha="center",
-                va="bottom",
-                fontsize=7,
-                annotation_clip=False,
-                gid="line-label",
-                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.5", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)),
-            )
+            t = _edge_label(ax, text, ((x_line - x_lo) / (x_hi - x_lo), 1.0), (x_text, 1.015), top=True)
             t.set_in_layout(False)  # the title's pad keeps their room
             texts.append(t)
             power.append(p)

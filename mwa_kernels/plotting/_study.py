@@ -27,6 +27,7 @@ from ._study_common import (
     _check_input,
     _check_peaks,
     _drop_colliding,
+    _edge_label,
     _edges,
     _finish,
     _fmt,
@@ -201,20 +202,15 @@ def plot_waterfall(
         gap = 9.5 * fig.dpi / 72.0 / frame.width  # one rotated line of 7-pt text, in axes fractions
         xs = _spread(xf, gap, 0.0, 1.0)
         for (x_line, text, p, colour, is_mode), x_text in zip(top, xs):
-            t = ax.annotate(
+            t = _edge_label(
+                ax,
                 text,
-                xy=((x_line - x_lo) / (x_hi - x_lo), 1.0),
-                xycoords="axes fraction",
-                xytext=(x_text, 1.02),
-                textcoords="axes fraction",
-                rotation=90,
-                ha="center",
-                va="bottom",
-                fontsize=7,
+                ((x_line - x_lo) / (x_hi - x_lo), 1.0),
+                (x_text, 1.02),
+                top=True,
                 color=colour,
-                annotation_clip=False,
+                line_color="0.4",
                 gid="mode-label" if is_mode else "line-label",
-                arrowprops=dict(arrowstyle="-", lw=0.5, color="0.4", shrinkA=2, shrinkB=0, relpos=(0.5, 0.0)),
             )
             t.set_in_layout(False)  # the title's pad keeps their room
             texts.append(t)

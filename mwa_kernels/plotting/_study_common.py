@@ -275,6 +275,29 @@ def _spread(pos, min_gap, low=-np.inf, high=np.inf):
     return out
 
 
+def _edge_label(ax, text, xy, xytext, *, top: bool, color=None, line_color="0.5", gid="line-label"):
+    """A 7-pt label of a curve where it leaves the axes, ``xy`` -> ``xytext`` in axes fractions, tied to
+    it by a thin leader: above the axes rotated (``top``), else at its right, the leader from the text's
+    middle (clear of its neighbours). Returns the Annotation."""
+    return ax.annotate(
+        text,
+        xy=xy,
+        xycoords="axes fraction",
+        xytext=xytext,
+        textcoords="axes fraction",
+        rotation=90 if top else 0,
+        ha="center" if top else "left",
+        va="bottom" if top else "center",
+        fontsize=7,
+        color=color,
+        annotation_clip=False,
+        gid=gid,
+        arrowprops=dict(
+            arrowstyle="-", lw=0.5, color=line_color, shrinkA=2, shrinkB=0, relpos=(0.5, 0.0) if top else (0.0, 0.5)
+        ),
+    )
+
+
 def _stagger(xfrac, widths, n_levels=3, pad=0.004):
     """A level (0, 1, ...) per label so labels on one level do not overlap horizontally (axes fractions)."""
     levels = np.zeros(len(xfrac), int)

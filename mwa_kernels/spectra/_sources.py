@@ -134,37 +134,33 @@ def _point_keys(points: np.ndarray) -> np.ndarray:
     return (shifted[..., 0] << (2 * _KEY_BITS)) | (shifted[..., 1] << _KEY_BITS) | shifted[..., 2]
 
 
-def _reachable_points(patterns: np.ndarray, symmetry: int) -> np.ndarray:
-    """The lattice points (m, 3) of the first- and second-order lines of ``patterns`` (repeats kept)."""
-    pairs = (patterns[:, None, :] + patterns[None, :, :]).reshape(-1, 4)
-    return np.concatenate([pattern_lines(patterns, symmetry), pattern_lines(pairs, symmetry)])
-
-
-@functools.lru_cache(maxsize=4096)
-def _reachable(patterns_key: bytes, n_rows: int, symmetry: int) -> frozenset:
-    patterns = np.frombuffer(patterns_key, dtype=np.int64).reshape(n_rows, 4)
-    return frozenset(map(tuple, np.unique(_reachable_points(patterns, symmetry), axis=0).tolist()))
-
-
-def _batch_reachable_keys(params: Sequence[Parameters], waviness: bool) -> tuple[np.ndarray, np.ndarray]:
-    """(config, key): the integer keys of the lattice points each configuration reaches (``reachable_lines``,
-    repeats kept), for the whole batch in array operations: a set of tuples per configuration costs ~1 ms,
-    and a study builds thousands of catalogues a second."""
-    found = [source_patterns(p, waviness) for p in params]
-    width = max(patterns.shape[0] for patterns, _ in found)
-    table = np.zeros((len(params), width, 4), np.int64)
-    valid = np.zeros((len(params), width), bool)
+def _reachable_points(found: Sequence[tuple[np.ndarray, int]]) -> tuple[np.ndarray, np.ndarray]:
+    """(config, points): the canonical lattice points (m, 3) of the first- and second-order lines (the
+    patterns and their pairwise sums, ``pattern_lines``; repeats kept, the zero point left out) of each
+    configuration's (patterns, symmetry) in ``found`` (``source_patterns``), for a whole batch in array
+    operations: a set of tuples per configuration costs ~1 ms, and a study builds thousands of catalogues
+    a second."""
+    width = max((patterns.shape[0] for patterns, _ in found), default=0)
+    table = np.zeros((len(found), width, 4), np.int64)
+    valid = np.zeros((len(found), width), bool)
     for c, (patterns, _) in enumerate(found):
         table[c, : patterns.shape[0]], valid[c, : patterns.shape[0]] = patterns, True
-    pairs = (table[:, :, None] + table[:, None, :]).reshape(len(params), -1, 4)
-    both = (valid[:, :, None] & valid[:, None, :]).reshape(len(params), -1)
+    pairs = (table[:, :, None] + table[:, None, :]).reshape(len(found), -1, 4)
+    both = (valid[:, :, None] & valid[:, None, :]).reshape(len(found), -1)
     rows = np.concatenate([table, pairs], axis=1)
     config, column = np.nonzero(np.concatenate([valid, both], axis=1))
     symmetry = np.array([s for _, s in found], np.int64)[config]
     origin, points = _pattern_points(rows[config, column], symmetry)
     points = _canonical(points)
     nonzero = np.any(points != 0, axis=1)
-    return config[origin[nonzero]], _point_keys(points[nonzero])
+    return config[origin[nonzero]], points[nonzero]
+
+
+@functools.lru_cache(maxsize=4096)
+def _reachable(patterns_key: bytes, n_rows: int, symmetry: int) -> frozenset:
+    patterns = np.frombuffer(patterns_key, dtype=np.int64).reshape(n_rows, 4)
+    _, points = _reachable_points([(patterns, symmetry)])
+    return frozenset(map(tuple, np.unique(points, axis=0).tolist()))
 
 
 def reachable_lines(params: Parameters, *, waviness: bool = True) -> frozenset:
@@ -221,7 +217,10 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
     on_lattice = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)
     unique, where = np.unique(_point_keys(lattice), return_inverse=True)
     reach = np.zeros((len(params), unique.size), bool)
-    config, keys = _batch_reachable_keys(params, waviness) if unique.size else (np.zeros(0, int), unique)
+    config, keys = np.zeros(0, int), unique
+    if unique.size:
+        config, points = _reachable_points([source_patterns(p, waviness) for p in params])
+        keys = _point_keys(points)
     position = np.minimum(np.searchsorted(unique, keys), unique.size - 1)
     hit = unique[position] == keys
     reach[config[hit], position[hit]] = True

@@ -102,12 +102,7 @@ def apply_inputs(base: Parameters, values: dict[str, float | str], inputs: tuple
             overrides.setdefault("wheel", {})["static_imbalance"] = base.wheel.flywheel_mass * float(value)
         else:
             overrides.setdefault(parts[0], {})[parts[1]] = int(value) if parts[1] == "n_balls" else value
-    params = base
-    for section, fields in overrides.items():
-        if section in ("bearing", "waviness"):  # with_overrides resolves their alternative keys
-            params = params.with_overrides({section: fields})
-        else:  # the keys were checked with the study's inputs; the section validates the values
-            params = dataclasses.replace(params, **{section: dataclasses.replace(getattr(params, section), **fields)})
+    params = base.with_overrides(overrides) if overrides else base
     if surfaces:
         changes = {}
         for surface, fields in surfaces.items():
