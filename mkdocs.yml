@@ -15,6 +15,7 @@ hooks:
   - docs/hooks.py
 exclude_docs: |
   hooks.py
+  figures/
 
 nav:
   - Home: index.md
@@ -48,6 +49,15 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.highlight
+  # the equations of docs/model.md, $...$ and $$...$$: written as \( \) and \[ \] for MathJax
+  - pymdownx.arithmatex:
+      generic: true
+
+# MathJax typesets them in the reader's browser, loaded from its CDN when a page is viewed: the site
+# builds offline (nothing is fetched at build time); without the network a page shows the TeX source
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
 
 plugins:
   - search

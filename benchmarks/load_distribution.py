@@ -20,10 +20,7 @@ import mwa_kernels as mk
 
 def batch(n: int, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
-    params = [
-        mk.Parameters.paper().replace(model=mk.ModelOptions(formulation=f))
-        for f in rng.choice(["consistent", "paper"], n)
-    ]
+    params = [mk.Parameters.paper().with_values("model", formulation=f) for f in rng.choice(["consistent", "paper"], n)]
     loads = np.column_stack(
         [
             rng.uniform(-20, 20, n),

@@ -22,6 +22,7 @@ STUDY = """
 [study]
 name = "scaling"
 seed = 1
+wheel = "paper"  # the paper's case with its inner race drawn, as docs/performance.md measured it
 [base.operation]
 speed_rpm = 5000.0
 [simulation]

@@ -32,7 +32,7 @@ def main() -> None:
     sizes = [int(s) for s in args.sizes.split(",")]
 
     start = time.perf_counter()
-    simulate(t_end=2 * DEFAULT_DT * 5, sample_rate=1 / (2 * DEFAULT_DT))
+    simulate(mk.Parameters.paper(), t_end=2 * DEFAULT_DT * 5, sample_rate=1 / (2 * DEFAULT_DT))
     print(
         f"first call (Taichi init, compile or cache load of both kernels, a 10-step run): {time.perf_counter() - start:.2f} s"
     )
@@ -50,7 +50,7 @@ def main() -> None:
     for n in sizes:
         speeds = np.linspace(1000.0, 5000.0, n)
         t0 = time.perf_counter()
-        ds = simulate(speed_rpm=speeds, t_end=args.t_end, sample_rate=1000.0)
+        ds = simulate(mk.Parameters.paper(), speed_rpm=speeds, t_end=args.t_end, sample_rate=1000.0)
         wall = time.perf_counter() - t0
         integration = ds.attrs["wall_time_integration_s"]
         rhs = 4 * round(args.t_end / DEFAULT_DT) * n

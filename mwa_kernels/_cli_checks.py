@@ -4,10 +4,14 @@ informational lines that ``--quiet`` silences, and the exit code of a result in 
 
 Exit codes: 0 everything ran and can be trusted; 1 it ran, but a configuration failed, failed the
 physical screen (dynamics/_screen.py) or lost a ball contact (unless ``--allow-contact-loss`` says a
-lost contact is expected), every configuration of a study failed, or an internal failure (one line;
-``mwa --debug ...`` shows its traceback); 2 a bad argument or input, nothing ran (or, for a run cut
-short, the parts written are kept); 3 a study in which some configurations failed (counted by reason);
-130 interrupted.
+lost contact is expected), every configuration of a study failed, an output that did not fit on the disk
+(one line naming the file, no partial file left), or an internal failure (one line; ``mwa --debug ...``
+shows its traceback); 2 a bad argument or input, nothing ran (or, for a run cut short, the parts written
+are kept); 3 a study in which some configurations failed (counted by reason); 130 interrupted.
+
+Outputs: a command writes only the files it is named (each output its own option), never one of its
+own inputs, and nothing that is not a regular file (check_output, before any work; io.atomic_output, at
+the write).
 """
 
 from __future__ import annotations
@@ -17,11 +21,14 @@ import math
 import os
 import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from ._errors import InputError
+from ._params import Parameters
+from .io import check_target, no_space
 
 #: Highest speed [rpm] a command accepts (as the bearing solve does).
 MAX_RPM = 1e5
@@ -55,7 +62,23 @@ def global_options(subcommand: bool) -> argparse.ArgumentParser:
 #: The options several commands take, by the name ``add_command`` knows them by: (flags, add_argument
 #: keywords), declared once, each command's parser inheriting them as an argparse parent.
 SHARED_OPTIONS: dict[str, tuple[tuple[str, ...], dict]] = {
-    "config": (("--config",), {"metavar": "FILE.toml", "help": "parameter overrides (see 'mwa config --dump')"}),
+    "config": (
+        ("--config",),
+        {
+            "metavar": "FILE.toml",
+            "help": "parameter overrides of the base wheel (see 'mwa config --dump'; default: the default wheel, "
+            "the paper's Tables 1-2 without waviness, geometric phase convention)",
+        },
+    ),
+    "paper": (
+        ("--paper",),
+        {
+            "action": "store_true",
+            "help": "start from the paper's case (its section 4.1 waviness, 0.1 um on the orders 1-12 of both races, "
+            "and its printed phase convention, Parameters.paper()) instead of the default wheel; --config applies "
+            "on top",
+        },
+    ),
     "formulation": (
         ("--formulation",),
         {
@@ -108,6 +131,16 @@ def add_command(sub, name: str, help: str, shared: tuple[str, ...] = (), **kwarg
     return sub.add_parser(name, help=help, parents=parents, **kwargs)
 
 
+def base_wheel(args: argparse.Namespace) -> Parameters:
+    """The command's wheel: the default wheel (``Parameters()``), or the paper's case with ``--paper``,
+    with the overrides of ``--config FILE.toml`` applied on it."""
+    from ._config_io import load_parameters
+
+    base = Parameters.paper() if getattr(args, "paper", False) else Parameters()
+    config = getattr(args, "config", None)
+    return load_parameters(config, base=base) if config else base
+
+
 def note(args: argparse.Namespace, message: str) -> None:
     """An informational line on stderr (what was written, what runs), left out under ``--quiet``."""
     if not getattr(args, "quiet", False):
@@ -139,14 +172,35 @@ def speed_list(option: str, text: str) -> list[float]:
     return [float(x) for x in np.linspace(values[0], values[1], count)] if ":" in text else values
 
 
-def check_output(option: str, path: str | os.PathLike | None) -> None:
-    """A ValueError naming ``option`` when ``path`` cannot be written (a folder, or in a read-only or
-    unwritable place), before any work: a long run is not lost at its end for want of a place to write."""
+PathLike = str | os.PathLike
+
+
+def _same_file(a: PathLike, b: PathLike) -> bool:
+    """True when ``a`` and ``b`` are one file: the same inode when both exist (links, ``./x``, hard links),
+    else the same absolute path with links resolved."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet)
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_output(option: str, path: PathLike | None, inputs: Mapping[str, PathLike | None] | None = None) -> None:
+    """An InputError naming ``option`` and ``path``, before any work, when the command must not or cannot
+    write there: something other than a regular file (a directory, a device such as /dev/null, a FIFO:
+    io.check_target, the rule atomic_output applies at the write), a read-only file, one of the
+    command's own ``inputs`` (option or argument name -> path), or a read-only or unwritable place: a long
+    run is not lost at its end for want of a place to write, and no input is overwritten."""
     if path is None:
         return
+    check_target(path, option)
+    for name, source in (inputs or {}).items():
+        if source is not None and _same_file(path, source):
+            what = f"{name} {source}" if name.startswith("-") else str(source)  # an option, or an argument
+            raise InputError(
+                f"{option} {path}: is {what}, an input of this command: name another file, so that it is "
+                "not overwritten"
+            )
     target = Path(path)
-    if target.is_dir():
-        raise InputError(f"{option} {path}: is a directory")
     parent = target.parent if str(target.parent) else Path(".")
     while not parent.exists() and parent != parent.parent:  # the folders it would create
         parent = parent.parent
@@ -157,17 +211,38 @@ def check_output(option: str, path: str | os.PathLike | None) -> None:
         raise InputError(f"{option} {path}: cannot write there ({parent}: {exc.strerror or exc})") from None
 
 
+def check_outputs(outputs: Mapping[str, PathLike | None], inputs: Mapping[str, PathLike | None] | None = None) -> None:
+    """check_output for each of a command's ``outputs`` (option -> path, None: not asked for), and two
+    options naming one file refused (the second write would replace the first)."""
+    named = [(option, path) for option, path in outputs.items() if path is not None]
+    for k, (option, path) in enumerate(named):
+        check_output(option, path, inputs)
+        for other, earlier in named[:k]:
+            if _same_file(path, earlier):
+                raise InputError(f"{other} {earlier} and {option} {path} name the same file: give each its own")
+
+
 def error_message(exc: BaseException) -> str:
-    """One line for an error of a command: its message, an OSError as ``file: reason``, a MemoryError
-    with what to do."""
+    """One line for an error of a command: its message, an OSError as ``file: reason``, a full disk as
+    such (error_exit_code: 1), a MemoryError with what to do."""
     if isinstance(exc, MemoryError):
         detail = f" ({exc})" if str(exc) else ""
         return (
             f"out of memory{detail}: ask for less (fewer configurations or speeds, a shorter --t-end, a "
             "lower --sample-rate)"
         )
+    if no_space(exc):  # io.atomic_output: the partial file is removed, the file named is the one meant
+        where = f"{exc.filename}: " if exc.filename else ""
+        return f"{where}{os.strerror(exc.errno).lower()}: the file was not written (no partial file left)"
     if (
         isinstance(exc, OSError) and exc.strerror
     ):  # "[Errno 30] Read-only file system: 'x'" -> "x: Read-only file system"
         return f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
     return str(exc) if str(exc) else type(exc).__name__
+
+
+def error_exit_code(exc: BaseException) -> int:
+    """The exit code of an error that ``error_message`` reports: 1 for a full disk (the input was good,
+    the run did not fit), 2 for bad input (a usage error, an InputError, a missing, unreadable or
+    unwritable file, a request larger than the memory)."""
+    return 1 if no_space(exc) else 2

@@ -1,6 +1,6 @@
 """``mwa disturbance``: fit the empirical harmonic disturbance model (Masterson et al. 2002) to a run-up
-result, print its table, optionally write it (CSV and NetCDF) and plot it. Bad input gives one line on
-stderr and exit code 2."""
+result, print its table, optionally write it (the table as CSV with -o, the model dataset as NetCDF with
+--dataset) and plot it. Bad input gives one line on stderr and exit code 2."""
 
 from __future__ import annotations
 
@@ -8,28 +8,37 @@ import argparse
 import math
 from pathlib import Path
 
-from ._cli_checks import add_command, note
+from ._cli_checks import add_command, check_outputs, note
 from ._errors import InputError
 from .disturbance import FAMILIES
-
-_DPI = 120
 
 
 def add_disturbance_command(sub) -> None:
     """Add the ``disturbance`` subcommand to the subparsers ``sub`` (run it with run_disturbance)."""
     p = add_command(sub, "disturbance", "fit the empirical disturbance model A_i = C_i Omega^2 to a run-up result")
-    p.add_argument("runup", metavar="RUNUP.nc", help="run-up study result (one configuration per speed)")
+    p.add_argument(
+        "runup", metavar="RUNUP.nc", help="run-up study result (one configuration per speed; several wheels one by one)"
+    )
     p.add_argument(
         "-o",
         "--output",
         metavar="TABLE.csv",
-        help="write the table as CSV and the model dataset next to it as TABLE.nc",
+        help="write the table as CSV (only this file: the model dataset is --dataset)",
     )
+    p.add_argument("--dataset", metavar="OUT.nc", help="write the model dataset (C_i, h_i, the fits) as NetCDF")
     p.add_argument(
         "--family", choices=list(FAMILIES), help="fit, print and plot this load family only (default: all three)"
     )
     p.add_argument("--plot", metavar="FIG.png", help="save the figure of the model (the --family, or radial_force)")
     p.add_argument("--top", type=int, default=6, metavar="K", help="lines drawn over speed in the figure (default 6)")
+    p.add_argument(
+        "--wheel",
+        type=int,
+        default=0,
+        metavar="K",
+        help="the wheel --plot draws when the run-up holds several (each fitted on its own, the table lists them; "
+        "default 0)",
+    )
 
 
 def _read_runup(path: str):
@@ -45,6 +54,11 @@ def _text(value: float, spec: str) -> str:
 def disturbance_table_text(model, family: str | None = None) -> str:
     """The model's table as fixed-width text: family, line, h, C with unit, residual, speed range,
     configurations used, amplified and attenuated ranges; then the lines skipped and ignored."""
+    if model.n_wheels > 1:  # each wheel's table under its inputs
+        return "\n\n".join(
+            f"{model.wheel(k).dataset.attrs['wheel']}\n{disturbance_table_text(model.wheel(k), family)}"
+            for k in range(model.n_wheels)
+        )
     table = model.table(family)
     attrs = model.dataset.attrs
     factor = float(attrs.get("amplification_factor", 2.0))
@@ -104,11 +118,12 @@ def _save_figure(model, family: str, top: int, path: Path) -> None:
     # renders the PNG with the Agg canvas on its own
     from matplotlib.figure import Figure
 
+    from .plotting._figure import save_figure
+
     fig = Figure(figsize=(12.0, 4.8), layout="constrained")
     axes = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.0, 1.25]})
     model.plot(family=family, top=top, axes=axes)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
+    save_figure(fig, path)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -117,26 +132,32 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.top < 1:
         raise InputError(f"--top = {args.top} is out of range: must be >= 1")
-    csv = nc = None
-    if args.output:
-        csv = Path(args.output)
-        if csv.suffix.lower() == ".nc":
-            raise InputError(f"-o {csv}: must name the CSV table (the NetCDF is written next to it as .nc)")
-        if csv.is_dir():
-            raise IsADirectoryError(f"-o {csv}: is a directory")
-        nc = csv.with_suffix(".nc")
+    if args.wheel < 0:
+        raise InputError(f"--wheel = {args.wheel} is out of range: must be >= 0")
+    csv, nc = args.output, args.dataset
+    if csv is not None and Path(csv).suffix.lower() == ".nc":
+        raise InputError(f"-o {csv}: names the CSV table: the model dataset (NetCDF) is --dataset {csv}")
+    if nc is not None and Path(nc).suffix.lower() == ".csv":
+        raise InputError(f"--dataset {nc}: names the NetCDF dataset: the table (CSV) is -o {nc}")
+    check_outputs({"-o": csv, "--dataset": nc, "--plot": args.plot}, {"RUNUP.nc": args.runup})
     runup = _read_runup(args.runup)
     families = (args.family,) if args.family else tuple(FAMILIES)
     model = fit_disturbance_model(runup, families=families)
+    if args.plot and args.wheel >= model.n_wheels:
+        raise InputError(
+            f"--wheel = {args.wheel} is out of range: the run-up holds {model.n_wheels} wheel"
+            f"{'s' if model.n_wheels > 1 else ''} (0 .. {model.n_wheels - 1})"
+        )
     print(disturbance_table_text(model))
     if csv is not None:
         write_table(model.table(), csv)
-        write_dataset(model.dataset, nc)
         note(args, f"wrote {csv}")
+    if nc is not None:
+        write_dataset(model.dataset, nc)
         note(args, f"wrote {nc}")
     if args.plot:
         family = args.family or ("radial_force" if "radial_force" in model.families else model.families[0])
-        _save_figure(model, family, args.top, Path(args.plot))
+        _save_figure(model.wheel(args.wheel), family, args.top, Path(args.plot))
         note(args, f"wrote {args.plot}")
     return 0
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._cli_checks import add_command, note
+from ._cli_checks import add_command, check_output, note
+from .plotting import DEFAULT_CHANNEL  # the channel a figure shows unless told
 from .plotting import FIGURE_KINDS as PLOT_KINDS  # the kinds study_figure draws (matplotlib not imported)
 
 
@@ -52,7 +53,9 @@ def add_study_commands(sub) -> None:
     plot.add_argument("dataset", metavar="OUT.nc")
     plot.add_argument("--kind", required=True, choices=PLOT_KINDS)
     plot.add_argument("-o", "--output", metavar="FIG.png", help="figure file (default OUT.<kind>.png)")
-    plot.add_argument("--channel", default="bearing_Fy", help="channel (default bearing_Fy)")
+    plot.add_argument(
+        "--channel", default=DEFAULT_CHANNEL, help=f"channel (default {DEFAULT_CHANNEL}, the lateral force on the base)"
+    )
     plot.add_argument("--config", type=int, default=0, help="configuration of a spectrum plot (default 0)")
     plot.add_argument(
         "--peak",
@@ -91,10 +94,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_executor(args.workers, args.scheduler)  # before the study is read and the runtime started
     spec = load_study(args.study).with_settings(n=args.n, seed=args.seed, chunk_size=args.chunk_size)
     output = Path(args.output) if args.output else Path("datasets") / f"{spec.name}.nc"
-    if output.exists() and output.is_dir():
-        raise IsADirectoryError(f"-o {output}: is a directory")
+    check_output("-o", output, {"STUDY.toml": args.study})
     ensure_runtime(args.arch)
-    design = prepare_design(spec, skip_invalid=args.skip_invalid)  # everything validated before any run
+    progress = not (args.no_progress or args.quiet)
+    # everything validated before any run; the compile phase named (progress) before the screen's solves
+    design = prepare_design(spec, skip_invalid=args.skip_invalid, progress=progress)
     spec, warnings = resolve_window(spec, design)
     for warning in warnings:
         print(f"warning: {warning}", file=sys.stderr)
@@ -106,7 +110,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             spec,
             output,
             design=design,
-            progress=not (args.no_progress or args.quiet),
+            progress=progress,
             resume=args.resume,
             workers=args.workers,
             scheduler=args.scheduler,
@@ -310,8 +314,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from .io import read_dataset
     from .plotting import study_figure
 
-    ds = read_dataset(args.dataset)
     output = Path(args.output) if args.output else Path(args.dataset).with_suffix(f".{args.kind}.png")
+    check_output("-o", output, {"OUT.nc": args.dataset})
+    ds = read_dataset(args.dataset)
     study_figure(
         ds,
         args.kind,

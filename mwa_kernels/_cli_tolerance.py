@@ -9,10 +9,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from ._cli_checks import add_command, note
+from ._cli_checks import add_command, base_wheel, check_outputs, note
 from ._errors import InputError
 
-_DPI = 120
 _SURFACES = ("inner_radial", "outer_radial")
 
 
@@ -29,15 +28,22 @@ def add_tolerance_command(sub) -> None:
         "-o",
         "--output",
         metavar="OUT.nc | GAINS.csv",
-        help="write the result dataset (NetCDF); with --gains the gain table as CSV and the gains "
-        "dataset next to it as GAINS.nc",
+        help="write the result dataset (NetCDF); with --gains the gain table as CSV (only this file: the "
+        "gains dataset is --dataset)",
     )
+    p.add_argument("--dataset", metavar="GAINS.nc", help="with --gains: write the gains dataset (NetCDF)")
     p.add_argument(
         "--plot", metavar="FIG.png", help="save P(exceed) against the tolerance (two tolerances: and the Pareto set)"
     )
     p.add_argument("--gains", action="store_true", help="print (and with -o write) the first-order gain table")
     p.add_argument("--gains-from", metavar="GAINS.nc", help="use this gains dataset instead of computing it")
     p.add_argument("--config", metavar="FILE.toml", help="--gains without a study: parameter overrides")
+    p.add_argument(
+        "--paper",
+        action="store_true",
+        help="--gains without a study: start from the paper's case (Parameters.paper()) instead of the "
+        "default wheel; --config applies on top",
+    )
     p.add_argument("--speeds", metavar="S1,S2,...", help="--gains without a study: speeds [rpm]")
     p.add_argument(
         "--surfaces", metavar="A,B", help=f"--gains without a study: surfaces (default {','.join(_SURFACES)})"
@@ -104,28 +110,32 @@ def _run_gains(args) -> int:
     from .io import write_dataset, write_table
     from .tolerance import compute_gains, gains_table, gains_text, spec_gains
 
-    csv = Path(args.output) if args.output else None
-    if csv is not None and csv.suffix.lower() == ".nc":
-        raise InputError(f"-o {csv}: must name the CSV table (the gains dataset is written next to it as .nc)")
+    csv, nc = args.output, args.dataset
+    if csv is not None and Path(csv).suffix.lower() == ".nc":
+        raise InputError(f"-o {csv}: names the CSV gain table with --gains: the gains dataset is --dataset {csv}")
+    if nc is not None and Path(nc).suffix.lower() == ".csv":
+        raise InputError(f"--dataset {nc}: names the NetCDF gains dataset: the table (CSV) is -o {nc}")
+    check_outputs(
+        {"-o": csv, "--dataset": nc},
+        {"STUDY.toml": args.study, "--gains-from": args.gains_from, "--config": args.config},
+    )
     if args.gains_from:
         gains = _read_gains(args.gains_from)
     elif args.study:
         gains = spec_gains(_spec(args))
     else:
-        from ._config_io import load_parameters
-        from ._params import Parameters
-
         if not args.speeds:
             raise InputError("--gains needs STUDY.toml, --gains-from GAINS.nc or --speeds S1,S2,...")
-        params = load_parameters(args.config) if args.config else Parameters.paper()
+        params = base_wheel(args)
         surfaces = _list("--surfaces", args.surfaces, str) if args.surfaces else list(_SURFACES)
         gains = compute_gains(params, _list("--speeds", args.speeds), surfaces=surfaces, orders=_orders(args.orders))
     print(gains_text(gains))
     if csv is not None:
         write_table(gains_table(gains), csv)
-        write_dataset(gains, csv.with_suffix(".nc"))
         note(args, f"wrote {csv}")
-        note(args, f"wrote {csv.with_suffix('.nc')}")
+    if nc is not None:
+        write_dataset(gains, nc)
+        note(args, f"wrote {nc}")
     return 0
 
 
@@ -139,11 +149,17 @@ def _save_figure(result, path: Path) -> None:
     result.plot(ax=axes[0] if two else axes)
     if two:
         result.plot(ax=axes[1], kind="pareto")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
+    from .plotting._figure import save_figure
+
+    save_figure(fig, path)
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.paper and (args.study or args.gains_from):
+        # a study names its own wheel; a gains dataset was computed for one
+        raise InputError(
+            '--paper applies to --gains without a study: a study file names its wheel ([study] wheel = "paper")'
+        )
     if args.gains:
         return _run_gains(args)
     from .io import write_dataset
@@ -151,8 +167,12 @@ def _run(args: argparse.Namespace) -> int:
 
     if not args.study:
         raise InputError("mwa tolerance needs STUDY.toml (or --gains for the gain table)")
-    if args.output and Path(args.output).is_dir():
-        raise IsADirectoryError(f"-o {args.output}: is a directory")
+    if args.dataset:
+        raise InputError(f"--dataset {args.dataset} is the gains dataset of --gains: the result dataset is -o OUT.nc")
+    check_outputs(
+        {"-o": args.output, "--plot": args.plot},
+        {"STUDY.toml": args.study, "--gains-from": args.gains_from, "--config": args.config},
+    )
     spec = _spec(args)
     gains = _read_gains(args.gains_from) if args.gains_from else spec_gains(spec)
     verify = _verifier(args) if spec.verify_wheels else None

@@ -9,11 +9,10 @@ import json
 import math
 from pathlib import Path
 
-from ._cli_checks import add_command, note
+from ._cli_checks import add_command, check_output, note
 from ._errors import InputError
 from ._params import Waviness
 
-_DPI = 120
 _SURFACES = Waviness.SURFACES
 
 
@@ -68,6 +67,8 @@ def _orders(text: str | None) -> tuple[int, int] | None:
         low, high = (int(x) for x in text.split(":"))
     except ValueError:
         raise InputError(f"--orders {text!r} is invalid: must be LOW:HIGH, two integers (e.g. 2:60)") from None
+    if not 1 <= low <= high:
+        raise InputError(f"--orders {text!r} is out of range: must have 1 <= LOW <= HIGH (e.g. 2:60)")
     return low, high
 
 
@@ -103,8 +104,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.threshold) and args.threshold >= 0):
         raise InputError(f"--threshold = {args.threshold} m is out of range: must be >= 0 m")
-    if args.plot and Path(args.plot).is_dir():
-        raise IsADirectoryError(f"--plot {args.plot}: is a directory")
+    orders = _orders(args.orders)
+    check_output("--plot", args.plot, {"PROFILE": args.profile})
     profile = read_profile(
         args.profile,
         angle_unit=args.angle_unit,
@@ -112,7 +113,7 @@ def _run(args: argparse.Namespace) -> int:
         angle_column=args.angle_column,
         deviation_column=args.deviation_column,
     )
-    fit = fit_profile(profile, _orders(args.orders), args.threshold)
+    fit = fit_profile(profile, orders, args.threshold)
     harmonics = fit.harmonics(args.convention, args.surface)
     if args.json:
         report = fit.summary()
@@ -126,10 +127,9 @@ def _run(args: argparse.Namespace) -> int:
         print(waviness_table_text(fit, harmonics, args.surface, args.convention))
     if args.plot:
         from .plotting import plot_profile
+        from .plotting._figure import save_figure
 
-        fig = plot_profile(profile, fit, title=Path(profile.source).name)
-        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(args.plot, dpi=_DPI)
+        save_figure(plot_profile(profile, fit, title=Path(profile.source).name), args.plot)
         note(args, f"wrote {args.plot}")
     return 0
 

@@ -31,10 +31,13 @@ __all__ = [
 
 _HEADER = """\
 # mwa_kernels parameters: moment wheel on nonlinear ball bearings
-# (Wang, Han, Luo, Qing, J. Sound Vib. 406 (2017) 124-145; defaults = Tables 1-2,
-# restated in docs/model.md section 1). SI units unless a comment says otherwise.
-# Any subset of these keys may be given: the rest keep their defaults. A waviness
-# surface given replaces that surface's whole list of harmonics.
+# (Wang, Han, Luo, Qing, J. Sound Vib. 406 (2017) 124-145; docs/model.md section 1).
+# SI units unless a comment says otherwise. The default wheel is the paper's (Tables 1-2,
+# calibrated preload) with smooth races and balls and the geometric phase convention;
+# `mwa config --dump --paper` writes the paper's case (its section 4.1 waviness and
+# phase convention). Any subset of these keys may be given (`--config FILE`): the rest
+# keep the defaults (with `--paper`, the paper's case). A waviness surface given
+# replaces that surface's whole list of harmonics.
 """
 
 
@@ -62,11 +65,11 @@ def parameters_to_dict(params: Parameters) -> dict[str, dict[str, Any]]:
 
 
 def parameters_from_dict(data: Mapping[str, Any], base: Parameters | None = None) -> Parameters:
-    """``base`` (default :meth:`Parameters.paper`) with the keys of ``data`` overridden.
+    """``base`` (default ``Parameters()``, the default wheel) with the keys of ``data`` overridden.
 
     Unknown sections or keys raise ValueError naming the full key path.
     """
-    return (Parameters.paper() if base is None else base).with_overrides(data)
+    return (Parameters() if base is None else base).with_overrides(data)
 
 
 def _toml_value(value: Any) -> str:
@@ -133,7 +136,7 @@ def parameters_to_toml(params: Parameters) -> str:
 
 
 def parameters_from_toml(text: str, base: Parameters | None = None) -> Parameters:
-    """Parse TOML ``text`` and override ``base`` (default :meth:`Parameters.paper`) with it.
+    """Parse TOML ``text`` and override ``base`` (default ``Parameters()``, the default wheel) with it.
 
     A TOML syntax error raises ValueError carrying tomllib's message.
 
@@ -142,7 +145,8 @@ def parameters_from_toml(text: str, base: Parameters | None = None) -> Parameter
     text : str
         TOML text with any subset of the parameter tables.
     base : Parameters, optional
-        the parameters the text overrides (default: the paper's).
+        the parameters the text overrides (default: ``Parameters()``; :meth:`Parameters.paper` for
+        the paper's case).
 
     Returns
     -------
@@ -176,14 +180,16 @@ def read_toml_text(path: str | os.PathLike[str]) -> str:
 
 def load_parameters(path: str | os.PathLike[str], *, base: Parameters | None = None) -> Parameters:
     """Read a TOML parameter file (UTF-8, a byte-order mark accepted); missing keys keep ``base``'s
-    (the paper's) values. An error in the file is a ValueError naming it.
+    values (the default wheel, ``Parameters()``, unless given). An error in the file is a ValueError
+    naming it.
 
     Parameters
     ----------
     path : str or os.PathLike
         a TOML file with any subset of the tables of `mwa config --dump`.
     base : Parameters, optional
-        the parameters the file overrides (default: the paper's).
+        the parameters the file overrides (default: ``Parameters()``; :meth:`Parameters.paper` for
+        the paper's case).
 
     Returns
     -------
@@ -221,5 +227,7 @@ def dump_parameters(params: Parameters, path: str | os.PathLike[str]) -> None:
     None
         the file is written (replaced where it exists).
     """
-    with open(path, "w", encoding="utf-8") as fh:
+    from .io import atomic_output  # as every file the package writes: whole or not at all, no device replaced
+
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(parameters_to_toml(params))

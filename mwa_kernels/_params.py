@@ -168,6 +168,35 @@ MAX_DIAMETER_DEVIATION = 0.01
 #: Default traction coefficient mu of a lubricated contact, the friction it can carry per unit normal load:
 #: the order of the limiting traction of bearing oils in EHL contacts, 0.05-0.1 (docs/model.md, Friction).
 DEFAULT_TRACTION_COEFFICIENT = 0.1
+#: Largest ball diameter [m] taken as a ball: the largest balls of standard ball bearings are a few tens of mm
+#: (a moment wheel's 3-15 mm), so 0.1 m is beyond any, and a diameter typed in mm (1000 times too large) of
+#: any ball above 0.1 mm lands above it.
+MAX_BALL_DIAMETER = 0.1
+#: Largest pitch diameter [m]: ten times a large moment wheel's bearing (d_e ~ 0.1 m); a pitch typed in mm of
+#: any bearing above 1 mm lands above it.
+MAX_PITCH_DIAMETER = 1.0
+#: Largest groove curvature ratio r_g / d_b: bearings have 0.505-0.6 (a groove barely wider than the ball);
+#: above 1 the groove is flatter than a plane twice the ball's size, and a radius typed in mm gives ~500.
+MAX_GROOVE_CONFORMITY = 1.0
+#: Largest imbalance as a fraction of what the flywheel's size allows: the static imbalance U_s = m_fw e at
+#: most this fraction of m_fw r (the mass centre e off the axis by at most r / 1000), the dynamic one U_d at
+#: most this fraction of m_fw r^2 (a correction mass at the rim, its lever at most r); r = sqrt(2 I_p / m_fw),
+#: the radius of a disc of the flywheel's mass and polar inertia. For the paper's wheel (r = 0.164 m) the
+#: bounds are 8.5e-4 kg m and 1.4e-4 kg m^2, 170 and 35 times its 5e-6 kg m and 4e-6 kg m^2; e = r / 1000 =
+#: 0.16 mm is a balance far coarser than any moment wheel's (ISO 21940-11 G6.3, general machinery, is
+#: e = 12 um at 5000 rpm), while a value typed in g mm or g cm (10^6 or 10^5 too large) lands far above it.
+MAX_IMBALANCE_FRACTION = 1e-3
+
+
+def _too_large(label: str, value: float, unit: str, limit: float, why: str, slip: str) -> InputError:
+    """The error of a value beyond its plausible size: the parameter, its value, the bound and why, and the
+    likely slip (``slip``: a unit typed in place of ``unit``) where the value in that unit would be plausible."""
+    return InputError(f"{label} = {_fmt(value)} {unit} is out of range: {why} (at most {_fmt(limit)} {unit}); {slip}")
+
+
+def _mm_slip(value: float, limit: float) -> str:
+    """The likely slip of a length [m] beyond ``limit``: given in mm, when the value read as mm is plausible."""
+    return "did you give mm? the unit is m" if value / 1000.0 <= limit else "the unit is m"
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,14 +252,19 @@ class BearingGeometry:
             tuple(_as_number(f"{label}[{j}]", v, "m") for j, v in enumerate(deviations)),
         )
         d_b = self.ball_diameter
-        _check_range(
-            "bearing.pitch_diameter", self.pitch_diameter, "m", {"min_exclusive": d_b}, bound_name="ball_diameter"
-        )
+        self._check_sizes()
         for name in ("inner_groove_radius", "outer_groove_radius"):
             # r_g <= r_b would give a conformal or negative groove offset L0 = r_g - r_b.
             _check_range(
                 f"bearing.{name}", getattr(self, name), "m", {"min_exclusive": d_b / 2}, bound_name="ball_diameter/2"
             )
+            r_g = getattr(self, name)
+            if r_g > MAX_GROOVE_CONFORMITY * d_b:
+                raise InputError(
+                    f"bearing.{name} = {_fmt(r_g)} m is out of range: must be <= ball_diameter = {_fmt(d_b)} m (a "
+                    f"groove curvature r_g / d_b of {r_g / d_b:.4g}; bearings have 0.505-0.6, at most "
+                    f"{_fmt(MAX_GROOVE_CONFORMITY)}); {_mm_slip(r_g, MAX_GROOVE_CONFORMITY * d_b)}"
+                )
         self._check_clearance()
         n_dev = len(self.ball_diameter_deviations)
         if n_dev not in (0, self.n_balls):
@@ -247,6 +281,35 @@ class BearingGeometry:
                     f"must be in [-{_fmt(MAX_DIAMETER_DEVIATION * d_b)}, "
                     f"{_fmt(MAX_DIAMETER_DEVIATION * d_b)}] m (ball_diameter / 100)"
                 )
+
+    def _check_sizes(self) -> None:
+        """The ball and the pitch circle of a ball bearing's size (MAX_BALL_DIAMETER, MAX_PITCH_DIAMETER), the
+        ball smaller than the pitch circle, each message naming the likely slip (a length in mm)."""
+        d_b, d_e = self.ball_diameter, self.pitch_diameter
+        if d_b > MAX_BALL_DIAMETER:
+            where = f"larger than the pitch diameter ({_fmt(d_e)} m) and than" if d_b >= d_e else "larger than"
+            raise _too_large(
+                "bearing.ball_diameter",
+                d_b,
+                "m",
+                MAX_BALL_DIAMETER,
+                f"{where} any ball bearing's ball",
+                _mm_slip(d_b, MAX_BALL_DIAMETER),
+            )
+        if d_e > MAX_PITCH_DIAMETER:
+            raise _too_large(
+                "bearing.pitch_diameter",
+                d_e,
+                "m",
+                MAX_PITCH_DIAMETER,
+                "larger than the pitch circle of any moment wheel's bearing",
+                _mm_slip(d_e, MAX_PITCH_DIAMETER),
+            )
+        if d_b >= d_e:  # the ball would not fit between the races: d_ri = d_e - d_b cos(beta0) <= 0
+            raise InputError(
+                f"bearing.pitch_diameter = {_fmt(d_e)} m is out of range: must be > ball_diameter = {_fmt(d_b)} m, "
+                "the ball inside the races"
+            )
 
     def _check_clearance(self) -> None:
         """The contact angle, or the free contact angle from the clearance (docs/model.md, Clearance)."""
@@ -600,6 +663,34 @@ class Wheel:
 
     def __post_init__(self) -> None:
         _validate_fields(self)
+        self._check_imbalance()
+
+    @property
+    def flywheel_radius(self) -> float:
+        """r = sqrt(2 I_p / m_fw) [m]: the radius of a disc of the flywheel's mass and polar inertia."""
+        return math.sqrt(2.0 * self.flywheel_polar_inertia / self.flywheel_mass)
+
+    def _check_imbalance(self) -> None:
+        """Each imbalance small against the flywheel (MAX_IMBALANCE_FRACTION of m_fw r, m_fw r^2), the message
+        naming the likely slip (a value in g mm, g cm^2)."""
+        m, r = self.flywheel_mass, self.flywheel_radius
+        for name, unit, size, slips in (
+            ("static_imbalance", "kg m", m * r, "did you give g mm or g cm? the unit is kg m (1 g mm = 1e-6 kg m)"),
+            (
+                "dynamic_imbalance",
+                "kg m^2",
+                m * r * r,
+                "did you give g cm^2 or g mm^2? the unit is kg m^2 (1 g cm^2 = 1e-7 kg m^2)",
+            ),
+        ):
+            value, limit = getattr(self, name), MAX_IMBALANCE_FRACTION * size
+            if value > limit:
+                what = "m_fw r" if unit == "kg m" else "m_fw r^2"
+                raise InputError(
+                    f"wheel.{name} = {_fmt(value)} {unit} is out of range: must be <= {_fmt(MAX_IMBALANCE_FRACTION)} "
+                    f"{what} = {limit:.3g} {unit} for this flywheel (m_fw = {_fmt(m)} kg, r = sqrt(2 I_p / m_fw) = "
+                    f"{r:.3g} m: an imbalance far beyond any balanced rotor's); {slips}"
+                )
 
 
 @dataclass(frozen=True, slots=True)
@@ -625,7 +716,9 @@ class Operation:
 
 @dataclass(frozen=True, slots=True)
 class ModelOptions:
-    """Modelling choices that docs/model.md leaves open (sections 2-6)."""
+    """Modelling choices that docs/model.md leaves open (sections 2-6). The waviness phase convention is
+    the physical one (``geometric``) unless asked for; the paper's printed phases are
+    ``waviness_phase="paper"`` (:meth:`Parameters.paper`)."""
 
     _SECTION: ClassVar[str] = "model"
 
@@ -637,7 +730,13 @@ class ModelOptions:
         choices=("consistent", "paper"),
     )
     waviness_phase: str = _p(
-        "paper", "-", "waviness phase convention 'paper' or 'geometric'", kind="choice", choices=("paper", "geometric")
+        "geometric",
+        "-",
+        "waviness phase convention: 'geometric' (each surface's profile read where the ball touches it: "
+        "the physical selection rules) or 'paper' (the phases as printed in the paper's Eqs. 6-11, "
+        "Parameters.paper())",
+        kind="choice",
+        choices=("geometric", "paper"),
     )
     hertz: str = _p(
         "exact",
@@ -657,12 +756,18 @@ def _section(cls: type, doc: str, factory: Any = None) -> Any:
 
 @dataclass(frozen=True, slots=True)
 class Parameters:
-    """All parameters of one run; defaults are the paper's (Tables 1-2, docs/model.md section 1)."""
+    """All parameters of one run (docs/model.md section 1).
+
+    ``Parameters()`` is the default wheel: the paper's geometry, materials, masses, stiffnesses and
+    imbalance (Tables 1-2) with the calibrated preload, smooth races and balls (the waviness is what the
+    user gives) and the geometric phase convention. :meth:`paper` is the paper's case: that wheel with
+    its section 4.1 waviness and its printed phase convention.
+    """
 
     bearing: BearingGeometry = _section(BearingGeometry, "bearing geometry")
     material: Material = _section(Material, "ball and race material")
     lubricant: Lubricant = _section(Lubricant, "lubricant")
-    waviness: Waviness = _section(Waviness, "surface waviness", Waviness.paper_case)
+    waviness: Waviness = _section(Waviness, "surface waviness")
     wheel: Wheel = _section(Wheel, "moment wheel")
     operation: Operation = _section(Operation, "operating point")
     model: ModelOptions = _section(ModelOptions, "model options")
@@ -682,8 +787,17 @@ class Parameters:
 
     @classmethod
     def paper(cls) -> Parameters:
-        """The paper's parameters (with the calibrated preload, see :class:`Operation`)."""
-        return cls()
+        """The paper's case (its section 4.1): the default wheel with 0.1 um of radial waviness on the
+        orders 1-12 of both races (:meth:`Waviness.paper_case`) and the paper's printed phase convention
+        (``model.waviness_phase = "paper"``, docs/model.md section 3), the calibrated preload (see
+        :class:`Operation`).
+
+        Returns
+        -------
+        Parameters
+            the paper's case.
+        """
+        return cls(waviness=Waviness.paper_case(), model=ModelOptions(waviness_phase="paper"))
 
     #: The wheel's fields that describe its imbalance, a source like the waviness.
     IMBALANCE_FIELDS: ClassVar[tuple[str, ...]] = (

@@ -8,26 +8,39 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
+import stat
 import sys
 from collections.abc import Sequence
 
 import numpy as np
 
 from . import __version__
-from ._cli_checks import add_command, check_output, error_message, global_options, speed_list
+from ._cli_checks import (
+    add_command,
+    base_wheel,
+    check_output,
+    error_exit_code,
+    error_message,
+    global_options,
+    speed_list,
+)
 from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
+from ._cli_lines import COMMANDS as LINES_COMMANDS
+from ._cli_lines import add_lines_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
 from ._cli_study import add_study_commands
 from ._cli_tolerance import COMMANDS as TOLERANCE_COMMANDS
 from ._cli_tolerance import add_tolerance_command
 from ._cli_waviness import COMMANDS as WAVINESS_COMMANDS
 from ._cli_waviness import add_waviness_command
-from ._config_io import load_parameters, parameters_to_toml
+from ._config_io import parameters_to_toml
 from ._errors import InputError
 from ._params import Parameters
 from ._runtime import set_taichi_output
-from .io import write_dataset
+from .io import atomic_output, write_dataset
 
 
 class UsageError(Exception):
@@ -35,6 +48,14 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # a value that starts with "-" and a digit ("--orders -3:5", "--speeds -5,3") is the option's
+        # value, refused by the option's own range message, not "expected one argument": argparse before
+        # Python 3.13 takes only "-3" and "-.5" for negative numbers (3.13 takes this same pattern); no
+        # option of mwa looks like a negative number
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
     def error(self, message: str) -> None:  # one line instead of argparse's usage block
         raise UsageError(message)
 
@@ -51,17 +72,24 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     config = add_command(
-        sub, "config", "write the default parameter set (paper Tables 1-2) as commented TOML", ("config",)
+        sub,
+        "config",
+        "write the parameter set as commented TOML: the default wheel (the paper's Tables 1-2, no waviness, "
+        "geometric phase convention), or with --paper the paper's case",
+        ("config", "paper"),
     )
     config.add_argument(
         "--dump", nargs="?", const="-", metavar="FILE", required=True, help="write to FILE (stdout without FILE)"
+    )
+    config.add_argument(
+        "file", nargs="?", metavar="FILE", help="the file of --dump, given after other options (--dump --paper FILE)"
     )
 
     bearing = add_command(
         sub,
         "bearing",
         "solve one bearing's load distribution and stiffness",
-        ("config", "formulation", "waviness_phase", "json", "allow_contact_loss"),
+        ("config", "paper", "formulation", "waviness_phase", "json", "allow_contact_loss"),
     )
     bearing.add_argument(
         "--preload",
@@ -105,7 +133,7 @@ def _build_parser() -> argparse.ArgumentParser:
         sub,
         "campbell",
         "Campbell diagram of the linearised wheel",
-        ("config", "formulation", "json", "allow_contact_loss"),
+        ("config", "paper", "formulation", "json", "allow_contact_loss"),
     )
     campbell.add_argument(
         "--speeds",
@@ -119,6 +147,13 @@ def _build_parser() -> argparse.ArgumentParser:
     campbell.add_argument("--modes", type=int, default=8, metavar="K", help="modes to report and plot (default 8)")
     campbell.add_argument("--plot", metavar="FILE.png", help="save the Campbell diagram")
     campbell.add_argument(
+        "--lines",
+        metavar="NAME[,NAME...]",
+        help="excitation lines drawn and crossed, named as in the spectra (e.g. Omega,IF_10,OF_10,Omega-OF_10; "
+        "default: the wheel's own: Omega, 2Omega, the ball-pass lines IF_kNb, OF_kNb and Omega +- them, k = 1, 2, "
+        "and the lines its waviness and imbalance make)",
+    )
+    campbell.add_argument(
         "--max-frequency",
         type=float,
         metavar="HZ",
@@ -129,9 +164,13 @@ def _build_parser() -> argparse.ArgumentParser:
         sub,
         "simulate",
         "nonlinear time response of the wheel (batched RK4 in Taichi)",
-        ("config", "formulation", "waviness_phase", "json", "allow_contact_loss"),
+        ("config", "paper", "formulation", "waviness_phase", "json", "allow_contact_loss"),
         description="Nonlinear time response of the wheel (batched RK4 in Taichi). The summary (text, or "
-        "--json) gives per configuration its status and per channel the settled RMS and the line amplitudes.",
+        "--json) gives per configuration its status and per channel the settled RMS and the line amplitudes "
+        "(the catalogue lines and the linear model's natural frequencies fitted over the window after --settle). "
+        "A line the window cannot separate from a neighbour, or near a mode whose start transient has not "
+        "decayed below the line's floor, is flagged (resolved, settled in --json) and left out of the lines "
+        "reported, and a warning names the window and the settling time every line needs.",
     )
     simulate.add_argument(
         "--speed",
@@ -149,7 +188,8 @@ def _build_parser() -> argparse.ArgumentParser:
         type=float,
         default=0.1,
         metavar="S",
-        help="initial interval left out of the --json summary [s] (default 0.1)",
+        help="initial interval left out of the line analysis and the RMS [s] (default 0.1): the start "
+        "transient's; a warning says when the lines need more",
     )
     simulate.add_argument("--smooth", action="store_true", help="smooth races and balls (no waviness)")
     simulate.add_argument("-o", "--output", metavar="OUT.nc", help="write the time series dataset as NetCDF")
@@ -163,24 +203,31 @@ def _build_parser() -> argparse.ArgumentParser:
     add_disturbance_command(sub)
     add_waviness_command(sub)
     add_tolerance_command(sub)
+    add_lines_command(sub)
     return parser
 
 
 def _parameters(args: argparse.Namespace, speed: float | None = None, preload: float | None = None) -> Parameters:
-    """The configured parameters with the command's model options, ``speed`` [rpm] and ``preload`` [N]."""
-    params = load_parameters(args.config) if args.config else Parameters.paper()
+    """The command's wheel (base_wheel: the default wheel or, with --paper, the paper's case; --config on
+    it) with the command's model options, ``speed`` [rpm] and ``preload`` [N]."""
+    params = base_wheel(args)
     options = {k: getattr(args, k, None) for k in ("formulation", "waviness_phase", "hertz")}
     # validated like any parameter: a bad value is a ValueError naming the option's field
     return params.with_values("model", **options).with_values("operation", speed_rpm=speed, preload=preload)
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
-    params = load_parameters(args.config) if args.config else Parameters.paper()
-    text = parameters_to_toml(params)
+    if args.file is not None:  # `mwa config --dump --paper FILE`: --dump took no value, FILE came after
+        if args.dump != "-":
+            raise InputError(f"--dump {args.dump} and {args.file}: name one file to write")
+        args.dump = args.file
+    if args.dump != "-":
+        check_output("--dump", args.dump, {"--config": args.config})
+    text = parameters_to_toml(base_wheel(args))
     if args.dump == "-":
         sys.stdout.write(text)
     else:
-        with open(args.dump, "w", encoding="utf-8") as fh:
+        with atomic_output(args.dump) as tmp, open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
     return 0
 
@@ -196,7 +243,7 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None:
             _finite(name.replace("_", "-"), value)
-    check_output("--plot", args.plot)
+    check_output("--plot", args.plot, {"--config": args.config})
     # the bearing's own load case: any load, no axial load included (the wheel's preload rule,
     # operation.preload > 0, is not for it)
     params = _parameters(args, speed=args.speed)
@@ -342,12 +389,20 @@ def _cmd_campbell(args: argparse.Namespace) -> int:
             raise InputError(
                 f"--max-frequency = {args.max_frequency:g} is out of range: must be a positive frequency [Hz]"
             )
-    check_output("--plot", args.plot)
+    check_output("--plot", args.plot, {"--config": args.config})
     params = _parameters(args, preload=args.preload)
     from .dynamics import physical_screen
     from .linear import linearize, modal_analysis
 
-    campbell = modal_analysis(linearize(params, speeds))
+    lines = None if args.lines is None else [n for n in args.lines.split(",") if n.strip()]
+    if lines is not None:
+        from .linear import wheel_excitation_lines
+
+        try:  # refused before the linearisation, under the option's name
+            wheel_excitation_lines(params, lines)
+        except InputError as exc:
+            raise InputError(f"--lines {args.lines}: {exc}") from None
+    campbell = modal_analysis(linearize(params, speeds), lines=lines)
     # the wheel as configured at each speed (its preload under its weight; the waviness does not enter)
     screened = physical_screen([params.with_values("operation", speed_rpm=float(v)) for v in speeds], waviness=False)
     failed = screened.failures(args.allow_contact_loss)
@@ -384,9 +439,10 @@ def _campbell_table(r: dict) -> str:
     for speed, freqs, whirls in zip(r["speed_rpm"], r["frequency_hz"], r["whirl"]):
         lines.append(f"  {speed:11.1f}  " + "  ".join(f"{f:8.2f} {short[w]}" for f, w in zip(freqs, whirls)))
     lines += ["", "  frequencies in Hz; F forward, B backward whirl, - none (axial or planar)", "", "  crossings:"]
+    width = max([5] + [len(c["line"]) for c in r["crossings"]])  # Omega-OF_20 as aligned as IF_1
     for c in r["crossings"]:
         lines.append(
-            f"    mode {c['mode'] + 1} x {c['line']:>5} at {c['speed_rpm']:8.1f} rpm, {c['frequency_hz']:7.2f} Hz ({c['whirl']})"
+            f"    mode {c['mode'] + 1} x {c['line']:>{width}} at {c['speed_rpm']:8.1f} rpm, {c['frequency_hz']:7.2f} Hz ({c['whirl']})"
         )
     return "\n".join(lines)
 
@@ -406,7 +462,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if not (math.isfinite(args.settle) and 0 <= args.settle < args.t_end):
         raise InputError(f"--settle = {args.settle} s is out of range: must be in [0, --t-end = {args.t_end:g} s)")
-    check_output("-o", args.output)
+    check_output("-o", args.output, {"--config": args.config})
     params = _parameters(args)
     ds = simulate(
         params,
@@ -427,6 +483,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     for c, row in enumerate(summary["configs"]):
         row["contact_lost"] = bool(ds.contact_lost[c])
         row["screen"] = str(ds.screen.values[c]) or None
+    for c in summary["configs"]:  # warnings on stderr, as mwa run's; --json has them in the summary too
+        for warning in c["warnings"]:
+            print(f"warning: config {c['config']}, {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -439,12 +498,19 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                 )
             if c["screen"] and c["status"] == "converged":
                 print(f"  physical screen (allowed: --allow-contact-loss): {c['screen']}")
+            omega = c["lines"].get("Omega")
+            marks = (
+                []
+                if omega is None
+                else ["not resolved"] * (not omega["resolved"]) + ["not settled"] * (not omega["settled"])
+            )
+            flag = f" ({', '.join(marks)})" if marks else ""
             for name, value in c["channels"].items():
                 if value["rms"] is None:
                     continue
                 print(
                     f"  {name:12s} RMS {value['rms']:.5g} {value['unit']}  Omega line {value['omega_amplitude']:.5g} "
-                    f"{value['unit']}  ({len(value['lines'])} lines >= 10 x floor)"
+                    f"{value['unit']}{flag}  ({len(value['lines'])} resolved, settled lines >= 10 x floor)"
                 )
     ok = all(
         c["status"] == "converged" and (args.allow_contact_loss or not c["contact_lost"]) for c in summary["configs"]
@@ -453,57 +519,145 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bool):
-    """The line analysis (spectra.analyse_lines: the catalogue lines fitted at their kinematic
-    frequencies) of the settled window of a time response, and its PSD if asked."""
-    import xarray as xr
+    """The line analysis of the settled window (study/_window.py ``settled_analysis``, the study's spectrum
+    defaults: the catalogue lines and the linear model's natural-frequency lines, which take up what is left
+    of the start transient, fitted up to 0.8 x Nyquist) and its PSD if asked, with the checks of the
+    record: ``window_needed`` (config) [s], the window that separates every kinematic line from its
+    neighbours (the natural-frequency lines included); ``line_settle_needed`` (config, peak) [s], the
+    settling time each line needs in this window (``settling_time``); ``settle_needed`` (config) [s], the
+    settling time the lines need in a window of window_needed (at most MAX_SEPARATING_WINDOW) if longer."""
+    from .spectra import wheel_line_catalogue
+    from .study._keys import MAX_SEPARATING_WINDOW, defaults
+    from .study._window import linear_modes, settled_analysis, settling_time
 
-    from .spectra import analyse_lines, cumulative_rms, power_spectral_density, wheel_line_catalogue
-
-    ok = xr.DataArray(ds.status.values == 0, dims="config")
-    settled = ds.channels.sel(time=slice(settle - 1e-12, None)).where(ok, 0.0)  # failed: masked below
-    settled.attrs = ds.channels.attrs
-    lines = wheel_line_catalogue(params_list, waviness=waviness).assign_coords(config=ds.config.values)
-    nyquist = 0.5 / float(ds.time.values[1] - ds.time.values[0])
-    out = analyse_lines(settled, lines, max_frequency=0.8 * nyquist)
-    if psd:
-        density = power_spectral_density(settled, dim="time")
-        out["psd"], out["cumulative_rms"] = density.where(ok), cumulative_rms(density).where(ok)
+    sp = defaults("spectrum")
+    mode_hz, decay = linear_modes(params_list, ds.speed_rpm.values, int(defaults("campbell")["modes"]))
+    orders = {k: sp[k] for k in ("inner_orders", "outer_orders", "spin_orders", "combinations")}
+    lines = wheel_line_catalogue(params_list, waviness=waviness, natural_hz=mode_hz, **orders)
+    dt = float(ds.time.values[1] - ds.time.values[0])
+    fit = {k: sp[k] for k in ("window", "fit_window", "separation")}
+    out = settled_analysis(ds, lines, settle, max_frequency=0.4 / dt, psd=psd, **fit)
+    kinematic = out.peak_found.values & ~np.isin(out.peak_kind.values, ("natural", "extra"))[None]
+    needed = np.where(kinematic & np.isfinite(out.peak_window_needed.values), out.peak_window_needed.values, -np.inf)
+    needed = np.where(needed.max(axis=1) > 0, needed.max(axis=1), np.nan)  # NaN: fewer than two lines
+    out["window_needed"] = ("config", needed, {"units": "s", "long_name": "window that separates every line"})
+    check = {"fit_window": sp["fit_window"], "separation": sp["separation"]}
+    record = ds.time.values[ds.time.values >= settle - 1e-12]
+    out["line_settle_needed"] = settling_time(out, decay, settle=settle, time=record, **check)
+    window = float(out.attrs["line_fit_record_length_s"])
+    longest = np.nan_to_num(out.line_settle_needed.values).max(axis=1, initial=0.0)
+    # in the window the lines need (the ringing as measured in this one), for the converged configurations
+    for c in np.flatnonzero(np.isfinite(needed) & (needed > window) & (ds.status.values == 0)):
+        wide = min(float(needed[c]), MAX_SEPARATING_WINDOW)
+        # sampled only as finely as the fitted lines need (a long record stays small)
+        top = np.nanmax(np.where(out.peak_found.values[c], out.line_frequency.values[c], np.nan))
+        step = max(dt, 1.0 / (2.5 * top))
+        times = settling_time(
+            out.isel(config=[c]),
+            decay[[c]],
+            settle=settle,
+            time=settle + np.arange(math.ceil(wide / step)) * step,
+            **check,
+        )
+        longest[c] = np.nan_to_num(times.values).max(initial=0.0)
+    out["settle_needed"] = ("config", longest, {"units": "s", "long_name": "settling time the lines need"})
     return out
 
 
+def _round_up(value: float) -> float:
+    """``value`` rounded up to two significant digits (a setting to suggest that is enough)."""
+    if not (math.isfinite(value) and value > 0):
+        return value
+    step = 10.0 ** (math.floor(math.log10(value)) - 1)
+    return math.ceil(value / step * (1 - 1e-12)) * step
+
+
+def _record_warning(speed: float, record: dict, settle: float) -> str | None:
+    """The warning of a configuration whose window cannot separate its lines or whose start transient has
+    not decayed below their floor: how many lines are flagged and why, and the window and settling time
+    every line needs; None if no line is flagged. The settling time is a lower bound where the window is
+    too short: there the floors are high (what the fit does not separate), and a longer window lowers them."""
+    lines = record["lines"]
+    unresolved = [n for n, v in lines.items() if not v["resolved"]]
+    unsettled = [n for n, v in lines.items() if not v["settled"]]
+    if not (unresolved or unsettled):
+        return None
+    window = record["window_s"]
+    needed = _round_up(max(window, record["window_needed_s"] or window))
+    reasons = []
+    if unresolved:
+        reasons.append(
+            f"the {window:.3g} s window after settling cannot separate {len(unresolved)} of them from their neighbours"
+        )
+    if unsettled:
+        reasons.append(f"the start transient near {len(unsettled)} of them has not decayed below their floor")
+    new_settle = _round_up(max(settle, record["settle_needed_s"]))
+    flagged = [n for n in lines if n in unresolved or n in unsettled]
+    named = "Omega among them" if "Omega" in flagged else ", ".join(flagged[:3]) + (", ..." if len(flagged) > 3 else "")
+    verb = "is" if len(flagged) == 1 else "are"
+    return (
+        f"{speed:g} rpm: {len(flagged)} of its {len(lines)} lines {verb} flagged ({named}): "
+        + "; ".join(reasons)
+        + f". It needs a window of {needed:.3g} s after {new_settle:.3g} s of settling at least: "
+        f"--settle {new_settle:.3g} --t-end {_round_up(new_settle + needed):.3g}"
+    )
+
+
 def _simulation_summary(ds, analysis, settle: float) -> dict:
-    """Per configuration: status, balls that lost contact, and per channel the settled mean and RMS, the
-    Omega-line amplitude and the lines measured at least 10 x above their floor (fitted amplitudes);
-    a configuration that failed has null values (nothing it computed can be trusted)."""
+    """Per configuration: status, balls that lost contact, the checks of the record (``window_s``,
+    ``window_needed_s``, ``settle_needed_s``, per kinematic line its frequency and whether it is resolved and
+    settled, ``warnings``) and per channel the settled mean and RMS, the Omega-line amplitude and the lines
+    measured at least 10 x above their floor, resolved and settled (fitted amplitudes); a configuration
+    that failed has null values (nothing it computed can be trusted)."""
     time = ds.time.values
     keep = time >= settle
+    window = float(analysis.attrs["line_fit_record_length_s"])
+    kinematic = ~np.isin(analysis.peak_kind.values, ("natural", "extra"))
     out = []
     for c in range(ds.sizes["config"]):
         channels = {}
-        for name in ds.channel.values:
-            if int(ds.status[c]) != 0:
-                channels[str(name)] = {
-                    "rms": None,
-                    "mean": None,
-                    "omega_amplitude": None,
-                    "lines": {},
-                    "unit": str(ds.channel_unit.sel(channel=name).values),
+        failed = int(ds.status[c]) != 0
+        record = {"window_s": window, "window_needed_s": None, "settle_needed_s": None, "lines": {}, "warnings": []}
+        row = analysis.isel(config=c)
+        if not failed:
+            needed = float(row.window_needed)
+            record["window_needed_s"] = needed if math.isfinite(needed) else None
+            record["settle_needed_s"] = float(row.settle_needed)
+            for k in np.flatnonzero(kinematic & row.peak_found.values):
+                line = row.isel(peak=k)
+                time_needed = float(line.line_settle_needed)
+                record["lines"][str(line.peak.values)] = {
+                    "frequency_hz": float(line.line_frequency),
+                    "resolved": bool(line.peak_separable),
+                    "unresolved_with": str(line.peak_unresolved_with.values) or None,
+                    "settled": bool(settle >= time_needed * (1 - 1e-9)),
+                    "settle_needed_s": time_needed,
                 }
+            warning = _record_warning(float(ds.speed_rpm[c]), record, settle)
+            record["warnings"] = [warning] if warning else []
+        trusted = [n for n, v in record["lines"].items() if v["resolved"] and v["settled"]]
+        for name in ds.channel.values:
+            unit = str(ds.channel_unit.sel(channel=name).values)
+            if failed:
+                channels[str(name)] = {"rms": None, "mean": None, "omega_amplitude": None, "lines": {}, "unit": unit}
                 continue
             x = ds.channels.sel(channel=name).values[c][keep]
-            row = analysis.isel(config=c).sel(channel=name)
-            amplitude = row.peak_amplitude.values
-            strong = (row.peak_above_floor.values >= 10) & row.peak_separable.values
-            omega = float(row.peak_amplitude.sel(peak="Omega")) if "Omega" in row.peak.values else math.nan
+            lines = row.sel(channel=name, peak=trusted)
+            strong = lines.peak_above_floor.values >= 10
+            omega = (
+                float(row.peak_amplitude.sel(channel=name, peak="Omega")) if "Omega" in row.peak.values else math.nan
+            )
             channels[str(name)] = {
                 "rms": float(np.std(x)),
                 "mean": float(x.mean()),
                 "omega_amplitude": omega if math.isfinite(omega) else 0.0,
-                "lines": {str(p): float(a) for p, a, s in zip(row.peak.values, amplitude, strong) if s},
-                "unit": str(ds.channel_unit.sel(channel=name).values),
+                "lines": {
+                    str(p): float(a) for p, a, s in zip(lines.peak.values, lines.peak_amplitude.values, strong) if s
+                },
+                "unit": unit,
             }
             if "psd" in analysis:
-                channels[str(name)]["rms_from_psd"] = float(row.cumulative_rms.values[-1])
+                channels[str(name)]["rms_from_psd"] = float(row.cumulative_rms.sel(channel=name).values[-1])
         out.append(
             {
                 "config": c,
@@ -511,6 +665,7 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
                 "status": str(ds.status_message.values[c]),
                 "ball_failures": int(ds.ball_failures[c]),
                 "balls_lost_contact": int(ds.balls_lost_contact[c]),
+                **record,
                 "channels": channels,
             }
         )
@@ -526,14 +681,17 @@ _COMMANDS = {
     **DISTURBANCE_COMMANDS,
     **WAVINESS_COMMANDS,
     **TOLERANCE_COMMANDS,
+    **LINES_COMMANDS,
 }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mwa`` console script; returns the exit code (see _cli_checks.py): bad input
     (a usage error, an InputError, a missing, unreadable or unwritable file, a request that does not fit in
-    memory) is one line and exit 2; any other failure is one line and exit 1, its traceback shown with
-    ``--debug``. ``-q/--quiet`` and ``--verbose`` set how much of Taichi's output gets through
+    memory) is one line and exit 2; a full disk is one line naming the file and exit 1; any other failure
+    is one line and exit 1, its traceback shown with ``--debug``; a reader of stdout that has gone
+    (``mwa info ... | head``) ends the command quietly, exit 1; Ctrl-C is one line, exit 130.
+    ``-q/--quiet`` and ``--verbose`` set how much of Taichi's output gets through
     (_runtime.set_taichi_output) for the command, and ``--quiet`` leaves out progress and informational
     lines."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -544,12 +702,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.quiet and args.verbose:  # one before the command, the other after it
             raise UsageError("-q/--quiet and --verbose exclude each other")
         previous = set_taichi_output("verbose" if args.verbose else "quiet" if args.quiet else "normal")
-        return _COMMANDS[args.command](args)
+        code = _COMMANDS[args.command](args)
+        sys.stdout.flush()  # here, not at exit: a reader that has gone (mwa info | head) is seen below
+        return code
+    except BrokenPipeError as exc:
+        if not _stdout_is_pipe():  # a pipe of something else: an error like any other
+            print(f"mwa: error: {error_message(exc)}", file=sys.stderr)
+            return 1
+        # docs.python.org, "Note on SIGPIPE": the reader of stdout has gone (head); the rest of the
+        # output goes nowhere, without a message, and Python's own flush at exit does not fail again
+        _stdout_to_devnull()
+        return 1
+    except KeyboardInterrupt:  # Ctrl-C: one line, the shell's code for SIGINT (mwa run says what it kept)
+        print("\nmwa: interrupted", file=sys.stderr)
+        return 130
     except (UsageError, InputError, OSError, MemoryError) as exc:
         # OSError: a missing, unreadable or unwritable file (a read-only folder); MemoryError: a request
-        # larger than the machine, like the size limits the inputs are checked against; one line
+        # larger than the machine, like the size limits the inputs are checked against; one line, exit 2
+        # (a full disk: exit 1, error_exit_code)
         print(f"mwa: error: {error_message(exc)}", file=sys.stderr)
-        return 2
+        return error_exit_code(exc)
     except Exception as exc:  # a failure that is not the input's: say so, the traceback on request
         if debug:
             raise
@@ -561,6 +733,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:  # main() called in a process that goes on (tests, scripts): as it was
             set_taichi_output(previous)
+
+
+def _stdout_is_pipe() -> bool:
+    try:
+        return stat.S_ISFIFO(os.fstat(sys.stdout.fileno()).st_mode)
+    except (OSError, ValueError):  # no file descriptor (a test's captured stdout): not a pipe
+        return False
+
+
+def _stdout_to_devnull() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

@@ -18,9 +18,8 @@ _SMALL_STUDY = """
 [study]
 name = "{name}"
 chunk_size = 1
-{seed}[base.model]
-waviness_phase = "paper"
-[simulation]
+wheel = "paper"
+{seed}[simulation]
 t_end = 0.02
 settle = 0.01
 [spectrum]
@@ -50,7 +49,7 @@ def mwa(capsys):
 @pytest.fixture(scope="session")
 def small_study():
     """``small_study(name, seed=None, speeds=SMALL_SPEEDS)``: the TOML text of a grid study over
-    ``speeds`` [rpm] (paper phase convention, spectra to 600 Hz, no natural frequencies); without a
+    ``speeds`` [rpm] (the paper's case, spectra to 600 Hz, no natural frequencies); without a
     ``seed`` the text has no seed line (the default seed)."""
 
     def text(name: str, seed: int | None = None, speeds=SMALL_SPEEDS) -> str:

@@ -21,9 +21,8 @@ from mwa_kernels.study import parse_study, run_study
 STUDY = """
 [study]
 name = "cf"
+wheel = "paper"
 chunk_size = 1
-[base.model]
-waviness_phase = "paper"
 [simulation]
 t_end = 0.02
 settle = 0.01
@@ -96,9 +95,9 @@ def outputs(tmp_path_factory):
     study.write_text(STUDY)
     out = {"study": folder / "cf.nc", "simulate": folder / "sim.nc", "campbell": folder / "c.nc"}
     assert main(["run", str(study), "-o", str(out["study"]), "--no-progress", "--skip-invalid"]) == 3
-    assert main(["disturbance", str(out["study"]), "-o", str(folder / "d.csv")]) == 0
+    assert main(["disturbance", str(out["study"]), "-o", str(folder / "d.csv"), "--dataset", str(folder / "d.nc")]) == 0
     out["disturbance"] = folder / "d.nc"
-    simulate = ["simulate", "--speed", "3000,5000", "--t-end", "0.02", "--settle", "0.005", "--psd"]
+    simulate = ["simulate", "--paper", "--speed", "3000,5000", "--t-end", "0.02", "--settle", "0.005", "--psd"]
     assert main([*simulate, "-o", str(out["simulate"])]) == 0
     campbell = folder / "c.toml"
     campbell.write_text(

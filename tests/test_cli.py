@@ -16,11 +16,46 @@ BALL_KEYS = {"Q_inner", "Q_outer", "beta_inner", "beta_outer", "delta_inner", "d
 def test_config_dump_is_the_complete_default_set(tmp_path, mwa):
     code, out, _ = mwa("config", "--dump")
     assert code == 0
-    assert parameters_from_toml(out) == Parameters.paper()
+    assert parameters_from_toml(out) == Parameters()
     assert "[m]" in out and "[kg]" in out and "[rpm]" in out
     target = tmp_path / "defaults.toml"
     assert mwa("config", "--dump", str(target))[0] == 0
     assert tomllib.loads(target.read_text())["bearing"]["n_balls"] == 12
+
+
+def test_config_dump_paper_is_the_papers_case_and_config_applies_on_it(tmp_path, mwa):
+    default = tomllib.loads(mwa("config", "--dump")[1])
+    assert default["waviness"]["inner_radial"] == default["waviness"]["outer_radial"] == []
+    assert default["model"]["waviness_phase"] == "geometric"
+    code, out, _ = mwa("config", "--dump", "--paper")
+    assert code == 0 and parameters_from_toml(out) == Parameters.paper()
+    paper = tomllib.loads(out)
+    assert [h["order"] for h in paper["waviness"]["inner_radial"]] == list(range(1, 13))
+    assert paper["model"]["waviness_phase"] == "paper"
+    cfg = tmp_path / "wheel.toml"
+    cfg.write_text("[bearing]\nn_balls = 10\n")
+    target = tmp_path / "paper10.toml"
+    assert mwa("config", "--paper", "--config", str(cfg), "--dump", str(target))[0] == 0
+    assert parameters_from_toml(target.read_text()) == Parameters.paper().with_values("bearing", n_balls=10)
+    # the file after the other options, and the complete dump of the paper's case, given back as --config,
+    # is the paper's case on the default wheel
+    assert mwa("config", "--dump", "--paper", str(tmp_path / "paper.toml"))[0] == 0
+    again = mwa("config", "--config", str(tmp_path / "paper.toml"), "--dump")[1]
+    assert parameters_from_toml(again) == Parameters.paper()
+    code, _, err = mwa("config", "--dump", str(tmp_path / "a.toml"), str(tmp_path / "b.toml"))
+    assert code == 2 and "name one file to write" in err and not (tmp_path / "a.toml").exists()
+
+
+def test_paper_option_starts_a_command_from_the_papers_case(mwa):
+    args = ("bearing", "--speed", "5000", "--radial", "40", "--json")
+    smooth = json.loads(mwa(*args)[1])
+    default = json.loads(mwa(*args, "--waviness-at", "0.01")[1])
+    paper = json.loads(mwa(*args, "--waviness-at", "0.01", "--paper")[1])
+    assert default["waviness_phase"] == "geometric" and paper["waviness_phase"] == "paper"
+    # the default wheel has no waviness to freeze (the frozen ball azimuths move the race by 1e-11 m, rad); the
+    # paper's case moves it by 4e-8 m across the radial load
+    assert default["displacement"] == pytest.approx(smooth["displacement"], abs=1e-10)
+    assert abs(paper["displacement"][1] - smooth["displacement"][1]) > 3e-8
 
 
 def test_bearing_json_has_the_documented_keys(mwa):
@@ -37,10 +72,11 @@ def test_bearing_json_has_the_documented_keys(mwa):
 
 
 def test_bearing_options_reach_the_solver(mwa):
-    base = json.loads(mwa("bearing", "--speed", "5000", "--json")[1])
+    base = json.loads(mwa("bearing", "--paper", "--speed", "5000", "--json")[1])
     loaded = json.loads(
         mwa(
             "bearing",
+            "--paper",
             "--speed",
             "5000",
             "--radial",

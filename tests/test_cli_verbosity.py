@@ -62,7 +62,8 @@ def test_the_taichi_output_level_is_checked():
     assert set_taichi_output("normal") == "normal"  # and it is left as it was
 
 
-SIMULATE = ["simulate", "--speed", "3000", "--t-end", "0.02", "--settle", "0.005", "--smooth", "--json"]
+# a record that separates its lines and has settled (no warning: under -q warnings are all that is left)
+SIMULATE = ["simulate", "--speed", "5000", "--t-end", "0.1", "--settle", "0.02", "--smooth", "--json"]
 
 
 def test_simulate_progress_into_a_file_has_no_carriage_return_and_quiet_has_none(capsys):
@@ -107,6 +108,7 @@ def test_the_progress_bar_redraws_on_a_terminal_and_writes_lines_into_a_file(mon
 STUDY = """
 [study]
 name = "verbosity"
+wheel = "paper"
 [simulation]
 t_end = 0.02
 settle = 0.01
@@ -212,6 +214,7 @@ def test_shared_options_are_declared_once_and_the_global_ones_go_anywhere(capsys
     commands = parser._subparsers._group_actions[0].choices
     for option, users in (
         ("--config", ("config", "bearing", "campbell", "simulate")),
+        ("--paper", ("config", "bearing", "campbell", "simulate")),
         ("--formulation", ("bearing", "campbell", "simulate")),
         ("--waviness-phase", ("bearing", "simulate")),
         ("--json", ("bearing", "campbell", "simulate", "waviness")),
@@ -219,7 +222,7 @@ def test_shared_options_are_declared_once_and_the_global_ones_go_anywhere(capsys
     ):
         helps = {next(a.help for a in commands[c]._actions if option in a.option_strings) for c in users}
         assert len(helps) == 1, option  # one declaration (SHARED_OPTIONS), the same help everywhere
-    assert set(SHARED_OPTIONS) == {"config", "formulation", "waviness_phase", "json", "allow_contact_loss"}
+    assert set(SHARED_OPTIONS) == {"config", "paper", "formulation", "waviness_phase", "json", "allow_contact_loss"}
     for name, command in commands.items():  # every command takes the global options
         flags = {s for a in command._actions for s in a.option_strings}
         assert {"-q", "--quiet", "--verbose", "--debug"} <= flags, name

@@ -300,6 +300,8 @@ def test_cli_prints_the_table_and_writes_csv_netcdf_and_figure(data, tmp_path, c
             str(source),
             "-o",
             str(tmp_path / "out" / "model.csv"),
+            "--dataset",
+            str(tmp_path / "out" / "model.nc"),
             "--plot",
             str(tmp_path / "model.png"),
             "--top",
@@ -336,7 +338,7 @@ def test_cli_prints_the_table_and_writes_csv_netcdf_and_figure(data, tmp_path, c
             "no interface channel",
         ),
         (lambda p, ds: (p / "text.nc").write_text("not netcdf") and p / "text.nc", [], "not a readable NetCDF"),
-        (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["-o", "table.nc"], "must name the CSV table"),
+        (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["-o", "table.nc"], "names the CSV table"),
         (lambda p, ds: write_dataset(ds, p / "ok.nc"), ["--top", "0"], "--top = 0 is out of range"),
     ],
 )

@@ -52,11 +52,11 @@ def test_axial_sag_under_gravity_matches_the_series_stiffness():
 def test_batch_independence_and_determinism():
     # one configuration alone or among 1000 others (their own speeds) gives the same trajectory, bit for bit
     speeds = np.linspace(500.0, 6000.0, 1001)
-    many = simulate(speed_rpm=speeds, t_end=1e-3, sample_rate=5000.0)
+    many = simulate(P, speed_rpm=speeds, t_end=1e-3, sample_rate=5000.0)
     for c in (0, 600):
-        alone = simulate(speed_rpm=speeds[c], t_end=1e-3, sample_rate=5000.0)
+        alone = simulate(P, speed_rpm=speeds[c], t_end=1e-3, sample_rate=5000.0)
         np.testing.assert_array_equal(alone.channels.values[0], many.channels.values[c])
-    again = simulate(speed_rpm=speeds[:4], t_end=1e-3, sample_rate=5000.0)
+    again = simulate(P, speed_rpm=speeds[:4], t_end=1e-3, sample_rate=5000.0)
     np.testing.assert_array_equal(again.channels.values, many.channels.values[:4])
 
 
@@ -135,7 +135,7 @@ def test_energy_is_conserved_without_damping_speed_gravity_or_excitation():
 def test_halving_the_step_cuts_the_error_sixteen_fold():
     finals = {}
     for dt in (2e-5, 1e-5, 5e-6, 2.5e-6):
-        ds = simulate(speed_rpm=5000.0, t_end=0.004, dt=dt, sample_rate=2500.0, record_dofs=True)
+        ds = simulate(P, speed_rpm=5000.0, t_end=0.004, dt=dt, sample_rate=2500.0, record_dofs=True)
         finals[dt] = ds.dofs.values[0, -1]
     # successive differences q(h) - q(h/2) ~ C h^4 (15/16): their ratio is 2^4 = 16 for a fourth-order
     # scheme (8 for third, 32 for fifth order); measured 17-18, higher-order terms included

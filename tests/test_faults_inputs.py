@@ -91,7 +91,7 @@ def test_the_kernel_counts_steps_in_64_bits(monkeypatch):
 # 4: f32 runs, its tolerances follow the precision
 
 
-F32_RUN = ["simulate", "--speed", "5000", "--t-end", "0.3", "--settle", "0.1", "--json"]
+F32_RUN = ["simulate", "--paper", "--speed", "5000", "--t-end", "0.3", "--settle", "0.1", "--json"]
 # after the run, in the same process (one runtime, compiled once): the study screen of the module's study
 # (inputs_text, on stdin) on stderr
 F32_SCREEN = (
@@ -146,7 +146,9 @@ def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, mwa
     config = tmp_path / "low.toml"
     config.write_text("[operation]\npreload = 1.5\n")
     out = tmp_path / "low.nc"
-    code, text, _ = mwa("simulate", "--config", config, "--t-end", "0.005", "--settle", "0", "--json", "-o", out)
+    code, text, _ = mwa(
+        "simulate", "--paper", "--config", config, "--t-end", "0.005", "--settle", "0", "--json", "-o", out
+    )
     assert code == 1
     summary = json.loads(text)["configs"][0]
     assert summary["channels"]["bearing_Fy"]["rms"] is None and summary["contact_lost"]
@@ -157,7 +159,7 @@ def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, mwa
 
 
 def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path, mwa):
-    huge = mk.parameters_from_toml(HUGE_WAVE)
+    huge = mk.parameters_from_toml(HUGE_WAVE, base=P)
     design = Design([P, LOW, huge], {}, {}, {}, None, {})
     found = screen(design)
     direct = physical_screen([P, LOW, huge])
@@ -173,25 +175,25 @@ def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path,
     assert [str(s) for s in ds.screen.values] == ["", found[1], found[2]]
     assert str(ds.status_message.values[1]) == f"fails the physical screen: {found[1]} (allow_contact_loss runs it)"
     assert list(ds.contact_lost.values) == [False, True, False] and ds.attrs["configs_with_contact_loss"] == 1
-    # mwa bearing, mwa simulate, mwa campbell: the same screen, exit code 1
+    # mwa bearing, mwa simulate, mwa campbell: the same screen, exit code 1 (the same wheels: the paper's case)
     wavy, low = tmp_path / "wavy.toml", tmp_path / "low.toml"
     wavy.write_text(HUGE_WAVE)
     low.write_text("[operation]\npreload = 1.5\n")
-    code, out, _ = mwa("bearing", "--config", wavy, "--json")
+    code, out, _ = mwa("bearing", "--paper", "--config", wavy, "--json")
     report = json.loads(out)
     assert code == 1 and report["screen"] == found[2] and report["status"] == f"fails the physical screen: {found[2]}"
-    code, out, _ = mwa("simulate", "--config", low, "--t-end", "0.005", "--settle", "0")
+    code, out, _ = mwa("simulate", "--paper", "--config", low, "--t-end", "0.005", "--settle", "0")
     assert code == 1 and f"fails the physical screen: {found[1]}" in out
-    code, out, _ = mwa("campbell", "--config", low, "--speeds", "5000", "--json")
+    code, out, _ = mwa("campbell", "--paper", "--config", low, "--speeds", "5000", "--json")
     assert code == 1 and json.loads(out)["screen"] == [{"speed_rpm": 5000.0, "reason": found[1], "contact_lost": True}]
-    code, out, _ = mwa("campbell", "--config", low, "--speeds", "5000", "--allow-contact-loss")
+    code, out, _ = mwa("campbell", "--paper", "--config", low, "--speeds", "5000", "--allow-contact-loss")
     assert code == 0 and f"physical screen at 5000 rpm: {found[1]}" in out
 
 
 def test_lost_contacts_run_when_allowed_and_say_so_in_every_output(tmp_path, mwa):
     low = tmp_path / "low.toml"
     low.write_text("[operation]\npreload = 1.5\n")
-    argv = ["simulate", "--config", low, "--t-end", "0.005", "--settle", "0", "--allow-contact-loss"]
+    argv = ["simulate", "--paper", "--config", low, "--t-end", "0.005", "--settle", "0", "--allow-contact-loss"]
     code, out, err = mwa(*argv, "-o", tmp_path / "low.nc")
     assert code == 0 and "balls lost contact during the run" in out and "physical screen (allowed" in out
     ds = read_dataset(tmp_path / "low.nc")

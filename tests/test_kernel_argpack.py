@@ -43,7 +43,10 @@ def test_packed_integrator_reproduces_the_flat_argument_kernel():
 
     ref = np.load(REFERENCE)
     dt = 1e-5
+    from mwa_kernels import Parameters
+
     ds = simulate(
+        Parameters.paper(),  # the wheel the reference was made with
         speed_rpm=[1500.0, 4200.0],
         t_end=200 * dt,
         dt=dt,
@@ -55,8 +58,15 @@ def test_packed_integrator_reproduces_the_flat_argument_kernel():
     np.testing.assert_array_equal(ds.ball_failures.values, ref["ball_failures"])
     np.testing.assert_array_equal(ds.balls_lost_contact.values, ref["balls_lost_contact"])
     # Taichi compiles for the host CPU with fast math, so another CPU model or Taichi version may round
-    # differently: bit for bit where the reference was made, to round-off elsewhere
-    same_build = str(ref["cpu"]) == _cpu_model() and str(ref["taichi"]) == ".".join(map(str, ti.__version__))
+    # differently, and so may another numpy (the start, the static equilibrium, is solved by its LAPACK):
+    # bit for bit where the reference was made, to round-off elsewhere (a reference without the numpy
+    # it was made with, as this one, counts as made elsewhere)
+    same_build = (
+        str(ref["cpu"]) == _cpu_model()
+        and str(ref["taichi"]) == ".".join(map(str, ti.__version__))
+        and "numpy" in ref.files
+        and str(ref["numpy"]) == np.__version__
+    )
     for name in ("channels", "dofs", "velocities", "accelerations"):
         got = ds[name].values[:, 9::10]
         if same_build and ensure_runtime().precision == "f64":

@@ -163,6 +163,7 @@ def test_paper_case_line_amplitudes_do_not_depend_on_the_window_once_it_separate
 STUDY = """
 [study]
 name = "window"
+wheel = "paper"
 [base.operation]
 speed_rpm = 3000.0
 [simulation]
@@ -199,10 +200,8 @@ def test_simulate_command_writes_the_psd_and_its_integral_is_the_variance(tmp_pa
     from mwa_kernels.io import read_dataset  # the file splits the channels by unit (io/_cf.py)
 
     out = tmp_path / "run.nc"
-    assert (
-        main(["simulate", "--speed", "4000", "--t-end", "1.2", "--settle", "0.2", "--psd", "-o", str(out), "--json"])
-        == 0
-    )
+    argv = ["simulate", "--paper", "--speed", "4000", "--t-end", "1.2", "--settle", "0.2", "--psd", "-o", str(out)]
+    assert main([*argv, "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)["configs"][0]
     for name, channel in summary["channels"].items():
         # Parseval on the settled window of a real run: the Welch PSD integrates to the variance

@@ -144,9 +144,60 @@ def test_campbell_lines_are_the_spectra_catalogue_lines_of_the_same_names():
     default = mk.linear.excitation_lines(P.bearing.gamma)
     assert list(default) == ["Omega", "2Omega", *(f"IF_{n}" for n in range(1, 8)), "OF_3", "OF_8"]
     campbell = modal_analysis(linearize(P, [0.0, 2500.0, 5000.0]))
-    assert {c["line"] for c in campbell.crossings()} <= set(catalogue.peak.values)
+    # the wheel's own lines (ball-pass lines up to 2 N_b = 24 included) are catalogue lines, at their frequencies
+    wide = mk.spectra.line_catalogue(
+        kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz, inner_orders=24, outer_orders=24
+    ).line_frequency.isel(config=0)
+    assert {c["line"] for c in campbell.crossings()} <= set(campbell.lines()) <= set(wide.peak.values)
+    for name, multiple in campbell.lines().items():
+        assert multiple * rpm / 60.0 == pytest.approx(float(wide.sel(peak=name)), rel=1e-12), name
     with pytest.raises(ValueError, match="inner_orders"):
         mk.linear.excitation_lines(P.bearing.gamma, inner_orders=[0, 3])
+
+
+def test_campbell_lines_are_the_wheels_own_bearing_and_sources():
+    """Issue 20: a 10-ball bearing's Campbell draws and crosses its ball-pass line BPFI = IF_10 (the paper's
+    fixed IF_1..7, OF_3, OF_8 did not), and the lines of its own waviness (spectra.source_patterns): a ball
+    order 2 makes BS_2 in the axial force; an inner order 8 makes IF_7 in the paper's phase convention
+    only (its a = 1, nu = 7 omega_c), the geometric one putting it on the ball-pass lines."""
+    wavy = mk.Waviness(ball=[{"order": 2, "amplitude": 1e-7}], inner_radial=[{"order": 8, "amplitude": 1e-7}])
+    ten = variant(n_balls=10).replace(waviness=wavy).with_values("model", waviness_phase="geometric")
+    names = mk.linear.wheel_line_names(ten)
+    ball_pass = [f"{side}_{k}" for k in (10, 20) for side in ("IF", "OF")]
+    assert {"Omega", "2Omega", *ball_pass, "Omega+IF_10", "Omega-OF_20", "BS_2"} <= set(names)
+    assert "IF_7" not in names and "IF_12" not in names  # no line of a 12-ball bearing
+    assert "IF_7" in mk.linear.wheel_line_names(ten.with_values("model", waviness_phase="paper"))
+    speeds = np.linspace(0.0, 5000.0, 26)
+    campbell = modal_analysis(linearize(ten, speeds))
+    bpfi = [c for c in campbell.crossings() if c["line"] == "IF_10"]
+    assert bpfi, "the ball-pass line IF_10 crosses no mode"
+    multiple = campbell.lines()["IF_10"]  # IF_10 = 10 (1 + gamma) / 2 of the wheel frequency
+    assert multiple == pytest.approx(10 * (1 + ten.bearing.gamma) / 2, rel=1e-12)
+    f = campbell.dataset.frequency_hz.values
+    for c in bpfi:  # each where the mode's frequency meets the line, between two grid speeds
+        k = np.searchsorted(speeds, c["speed_rpm"])
+        gap = f[k - 1 : k + 1, c["mode"]] - multiple * speeds[k - 1 : k + 1] / 60.0
+        assert gap[0] * gap[1] <= 0 and c["frequency_hz"] == pytest.approx(multiple * c["speed_rpm"] / 60.0)
+    # the lines travel with a result written and read back (a study's campbell dataset)
+    assert mk.linear.Campbell(campbell.dataset.copy()).lines() == campbell.lines()
+    # a result written before the lines were recorded keeps the paper's set
+    old = campbell.dataset.copy()
+    old.attrs.pop("excitation_lines")
+    assert mk.linear.Campbell(old).lines() == mk.linear.excitation_lines(ten.bearing.gamma)
+
+
+def test_campbell_lines_option_chooses_the_lines_and_their_crossings(mwa):
+    chosen = modal_analysis(linearize(variant(n_balls=10), [0.0, 2500.0, 5000.0]), lines=["IF_10", "OF_10"])
+    assert list(chosen.lines()) == ["IF_10", "OF_10"]
+    assert {c["line"] for c in chosen.crossings()} == {"IF_10", "OF_10"}
+    with pytest.raises(ValueError, match="IF_x.*not valid"):
+        modal_analysis(linearize(P, [0.0]), lines=["IF_x"])
+    code, out, _ = mwa("campbell", "--speeds", "0:5000:11", "--lines", "IF_12,Omega", "--json")
+    report = json.loads(out)
+    assert code == 0 and list(report["excitation_lines"]) == ["IF_12", "Omega"]
+    assert report["crossings"] and {c["line"] for c in report["crossings"]} <= {"IF_12", "Omega"}
+    code, out, err = mwa("campbell", "--speeds", "0:5000:11", "--lines", "IF_12,XF_3")
+    assert code == 2 and out == "" and "--lines IF_12,XF_3" in err and "XF_3" in err
 
 
 def test_harmonic_response_equals_a_direct_real_solve():

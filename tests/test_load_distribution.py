@@ -121,7 +121,7 @@ def _finite_difference_stiffness(u, **kwargs):
 @pytest.mark.parametrize("formulation", ["consistent", "paper"])
 @pytest.mark.parametrize("speed", [0.0, 3000.0])
 def test_stiffness_matrix_is_the_derivative_of_the_force(formulation, speed):
-    kwargs = dict(speed_rpm=speed, waviness_time=0.0123, formulation=formulation)
+    kwargs = dict(params=P, speed_rpm=speed, waviness_time=0.0123, formulation=formulation)
     ds = solve_load_distribution(load=[20, 30, 50, 0.3, -0.2], **kwargs).isel(config=0)
     assert int(ds.status) == 0
     k = ds.stiffness.values
@@ -139,7 +139,7 @@ def test_stiffness_matrix_is_the_derivative_of_the_force(formulation, speed):
 
 
 def test_stiffness_is_symmetric_at_rest_and_not_at_speed():
-    ds = solve_load_distribution(load=[20, 30, 50, 0.3, -0.2], speed_rpm=[0.0, 5000.0], waviness_time=0.01)
+    ds = solve_load_distribution(P, load=[20, 30, 50, 0.3, -0.2], speed_rpm=[0.0, 5000.0], waviness_time=0.01)
     for c, symmetric in ((0, True), (1, False)):
         k = ds.stiffness.values[c]
         scale = np.sqrt(np.outer(np.abs(np.diag(k)), np.abs(np.diag(k))))

@@ -36,8 +36,7 @@ NAN, INF = float("nan"), float("inf")
 
 
 def test_defaults_match_model_tables():
-    p = Parameters.paper()
-    assert p == Parameters()
+    p = Parameters()
     b, m, w = p.bearing, p.material, p.wheel
     assert (b.n_balls, b.ball_diameter, b.pitch_diameter) == (12, 6e-3, 31e-3)
     assert (b.contact_angle_deg, b.inner_groove_radius, b.outer_groove_radius) == (15.0, 3.1e-3, 3.1e-3)
@@ -50,7 +49,20 @@ def test_defaults_match_model_tables():
     assert (w.spindle_stiffness_x1, w.spindle_stiffness_x2, w.spindle_axial_stiffness) == (1e7, 6e6, 1e8)
     assert (w.bracket_mass, w.bracket_stiffness_x, w.bracket_stiffness_z) == (1.5, 1e8, 1e9)
     assert (p.operation.speed_rpm, p.operation.preload, p.operation.gravity) == (5000.0, 82.8, 9.81)
-    assert p.model == ModelOptions("consistent", "paper", "exact")
+    assert p.model == ModelOptions("consistent", "geometric", "exact")
+
+
+def test_the_default_wheel_has_no_waviness_and_the_geometric_convention():
+    p = Parameters()
+    assert p.waviness == Waviness() and p.waviness.is_smooth
+    assert p.model.waviness_phase == ModelOptions().waviness_phase == "geometric"
+
+
+def test_paper_is_the_default_wheel_with_the_papers_waviness_and_phase_convention():
+    paper = Parameters.paper()
+    assert paper.waviness == Waviness.paper_case() and paper.model.waviness_phase == "paper"
+    # everything else is the default wheel's: geometry, materials, masses, imbalance, preload
+    assert paper.replace(waviness=Waviness(), model=ModelOptions()) == Parameters()
 
 
 def test_derived_geometry():
@@ -266,8 +278,8 @@ def _modified() -> Parameters:
 
 @pytest.mark.parametrize(
     "params",
-    [Parameters.paper(), _modified(), Parameters(waviness=Waviness.smooth())],
-    ids=["paper", "modified", "smooth"],
+    [Parameters.paper(), _modified(), Parameters()],
+    ids=["paper", "modified", "default"],
 )
 def test_toml_round_trip(params, tmp_path):
     text = parameters_to_toml(params)
@@ -306,14 +318,14 @@ def test_partial_toml_overrides_only_its_keys():
     [waviness]
     outer_radial = [{order = 3, amplitude = 2e-7}]
     """
-    p = parameters_from_toml(text)
     base = Parameters.paper()
+    p = parameters_from_toml(text, base=base)
     assert p.bearing == dataclasses.replace(base.bearing, n_balls=10)
     assert p.operation == dataclasses.replace(base.operation, preload=80.0)
     assert p.waviness.outer_radial == (Harmonic(3, 2e-7, 0.0),)
     assert p.waviness.inner_radial == base.waviness.inner_radial  # untouched surface kept
     assert (p.material, p.lubricant, p.wheel, p.model) == (base.material, base.lubricant, base.wheel, base.model)
-    assert parameters_from_toml("") == base
+    assert parameters_from_toml("", base=base) == base and parameters_from_toml("") == Parameters()
     custom = base.with_overrides({"operation": {"gravity": 0.0}})
     assert parameters_from_toml("[bearing]\nn_balls = 9\n", base=custom).operation.gravity == 0.0
 

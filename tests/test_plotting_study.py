@@ -14,7 +14,7 @@ from mwa_kernels.plotting import plot_distribution, plot_effect, plot_map, plot_
 from mwa_kernels.plotting._study_common import peak_label  # noqa: E402
 from mwa_kernels.spectra import PAPER_LINES  # noqa: E402
 
-CHANNELS = ("bearing_Fy", "bearing_Mx", "ground_Fz")
+CHANNELS = ("bearing_Fy", "bearing_Mx", "interface_Fy")  # the last the figures' default channel
 UNITS = ("N", "N m", "N")
 # name, kind, order, multiple of the rotation frequency (None: a fixed natural frequency [Hz])
 PEAKS = (
@@ -132,7 +132,8 @@ def test_waterfall_draws_and_labels_the_papers_lines(runup, tmp_path):
     assert [ln.get_linestyle() for ln in ax.lines if ln.get_gid() == "mode-curve"] == ["--"]
     assert "1 failed config skipped" in ax.get_title()
     assert "single-sided peak amplitude" in fig.axes[1].get_ylabel()
-    assert ax.get_title().startswith("lateral force Y of the bearings on the flywheel (bearing_Fy)")
+    # the default channel is the interface's lateral force, the load on the user's structure
+    assert ax.get_title().startswith("lateral force Y on the base (interface_Fy)")
     assert ax.get_ylim()[1] > 5000.0 and ax.get_ylim()[0] < 250.0
 
 
@@ -169,7 +170,7 @@ def test_spectrum_marks_the_identified_peaks(runup, tmp_path):
     assert "5000 rpm" in legend and "identified peak" in legend
     assert any(t.startswith("unresolved") for t in legend)
     assert "5000 rpm" in ax.get_title()
-    assert ax.get_title().startswith("lateral force Y of the bearings on the flywheel (bearing_Fy): 5000 rpm")
+    assert ax.get_title() == "lateral force Y on the base (interface_Fy): 5000 rpm"  # words, not "config 19"
 
 
 def test_spectrum_threshold_and_band_select_the_peaks(runup):
@@ -185,8 +186,9 @@ def test_spectrum_title_names_the_varied_inputs():
     ds = study([3000.0, 3000.0], static_imbalance=[5e-6, 1e-5], failed=())
     fig = plot_spectrum(ds, config=1)
     title = fig.axes[0].get_title()
-    assert "3000 rpm" in title and "static_imbalance = 1e-05 kg m" in title
-    assert "inner_order" not in title  # not varied
+    # the input in words, its value readable in a readable unit (not "static_imbalance = 1e-05 kg m")
+    assert "3000 rpm" in title and "static imbalance 10 g mm" in title
+    assert "inner" not in title and "config" not in title  # not varied; no index
 
 
 def test_spectrum_rejects_bad_input(runup):
@@ -206,10 +208,11 @@ def test_effect_compares_one_config_per_value(tmp_path):
     bars, spectra = fig.axes[:2]
     assert bars.get_yscale() == "log" and spectra.get_yscale() == "log"
     ticks = [t.get_text() for t in bars.get_xticklabels()]
-    assert ticks == [peak_label(n) for n in ("Omega", "2Omega", "IF_1", "IF_2", "OF_3", "Omega+IF_2")]
+    # the result's strongest kinematic lines (every one here), not the natural-frequency line mode_1
+    assert ticks == [peak_label(n) for n in ("Omega", "2Omega", "IF_1", "IF_2", "OF_3", "Omega+IF_2", "BS_1")]
     assert len(bars.patches) == 2 * len(ticks)  # two values survive, the failed third is skipped
     legend = [t.get_text() for t in bars.get_legend().get_texts()]
-    assert legend == ["static_imbalance = 5e-06 kg m", "static_imbalance = 1e-05 kg m"]
+    assert legend == ["static imbalance 5 g mm", "static imbalance 10 g mm"]
     assert len(spectra.get_legend().get_texts()) == 2
     assert bars.get_ylabel() == "lateral force Y: single-sided peak amplitude [N]"
     assert spectra.get_xlabel() == "frequency [Hz]"
@@ -260,7 +263,8 @@ def test_map_labels_axes_and_annotates_small_grids(tmp_path):
     saved(fig, path)
     ax, cbar = fig.axes
     assert ax.get_xlabel() == "inner waviness order"  # units "1" are dimensionless: not shown
-    assert ax.get_ylabel() == "inner waviness amplitude [m]"
+    assert ax.get_ylabel() == "inner waviness amplitude [um]"  # 0.05-0.3 um, not 5e-08-3e-07 m
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0.05", "0.175", "0.3"]
     assert cbar.get_ylabel() == "IF_2 peak of bearing_Fy [N]"
     assert ax.get_title() == "IF_2 peak of bearing_Fy"
     cells = labels(fig, "cell-value")

@@ -49,7 +49,8 @@ def test_f32_runtime_solves_to_its_own_precision(tmp_path):
     script.write_text(
         textwrap.dedent("""
         import mwa_kernels, numpy as np
-        ds = mwa_kernels.solve_load_distribution(speed_rpm=[0.0, 5000.0], waviness_time=0.01)
+        paper = mwa_kernels.Parameters.paper()
+        ds = mwa_kernels.solve_load_distribution(paper, speed_rpm=[0.0, 5000.0], waviness_time=0.01)
         print(int(ds.status.max()), float(ds.displacement[0, 2]), ds.displacement.dtype)
     """)
     )
@@ -57,5 +58,7 @@ def test_f32_runtime_solves_to_its_own_precision(tmp_path):
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300)
     status, w, _ = done.stdout.split()
     assert done.returncode == 0 and status == "0"
-    reference = float(mk.solve_load_distribution(speed_rpm=0.0, waviness_time=0.01).displacement[0, 2])
+    reference = float(
+        mk.solve_load_distribution(mk.Parameters.paper(), speed_rpm=0.0, waviness_time=0.01).displacement[0, 2]
+    )
     assert float(w) == pytest.approx(reference, rel=1e-4)

@@ -18,9 +18,8 @@ from mwa_kernels.study import parse_study, prepare_design, run_study, run_study_
 SETTINGS = """
 [study]
 name = "{name}"
+wheel = "paper"
 chunk_size = {chunk}
-[base.model]
-waviness_phase = "paper"
 [simulation]
 t_end = {t_end}
 settle = 0.05
@@ -127,6 +126,8 @@ def test_resume_refuses_another_study(tmp_path, study_text):
     out = tmp_path / "x.nc"
     (tmp_path / "x.nc.parts").mkdir()
     (tmp_path / "x.nc.parts" / "manifest.json").write_text('{"fingerprint": "other", "n_chunks": 6, "parts": {}}')
+    # a finished part of that study: a folder with none holds nothing to keep (tests/test_faults_study.py)
+    (tmp_path / "x.nc.parts" / "part_00000.nc").write_bytes(b"a part of the other study")
     with pytest.raises(ValueError, match="belongs to another study"):
         run_study_to_file(spec, out, resume=True)
 

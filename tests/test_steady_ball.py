@@ -118,7 +118,10 @@ def test_two_torus_results_unchanged():
         ],
     }
     for (c, ab), value in stored.items():
-        np.testing.assert_allclose(state.bearing[c, state.index(*ab), :2], value, rtol=1e-12)
+        # round-off is relative to the configuration's largest harmonic: another numpy's LAPACK (the
+        # static start) moves a harmonic 1e-4 of it by 1e-14 of it, 2e-10 of its own size
+        largest = np.abs(state.bearing[c, :, :2]).max()
+        np.testing.assert_allclose(state.bearing[c, state.index(*ab), :2], value, rtol=1e-12, atol=1e-13 * largest)
     ball = wheel("geometric", 4000.0, ball=BALL[:2])
     mixed = harmonic_balance([race, ball], harmonics=3, spin_harmonics=4)
     alone = harmonic_balance(race, harmonics=3)

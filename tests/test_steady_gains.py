@@ -116,11 +116,11 @@ def test_errors_name_the_argument():
 def test_each_order_on_its_own_grid_is_the_full_grid_answer(convention):
     """A race order n reaches only the lattice points |p|, |q| <= n + 1 (every ball alike): sampling each
     order on its own grid (gain_grid([n])) gives what the full grid does, to round-off."""
+    from mwa_kernels.spectra import line_catalogue
     from mwa_kernels.steady._first_order import gain_grid, harmonic_responses
-    from mwa_kernels.steady._gains import _catalogue
 
     p = wheel(convention)
-    catalogue = _catalogue(p, 3000.0)
+    catalogue = line_catalogue(50.0, 23.0, 200.0)
     lattice = np.stack([catalogue[k].values for k in ("peak_cage_order", "peak_outer_order")], axis=1).astype(int)
     harmonics = [(s, n, ph) for s in ("inner_radial", "outer_radial") for n in (2, 11, 13, 14) for ph in (0.0, 1.0)]
     grid = gain_grid(np.r_[14, np.abs(lattice).max()])

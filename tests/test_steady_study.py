@@ -9,9 +9,8 @@ from mwa_kernels.study import parse_study, run_study
 STUDY = """
 [study]
 name = "lines_small"
+wheel = "paper"
 analysis = "lines"
-[base.model]
-waviness_phase = "paper"
 [simulation]
 t_end = 1.5
 settle = 0.5

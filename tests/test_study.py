@@ -5,9 +5,12 @@ import json
 import numpy as np
 import pytest
 
+from mwa_kernels import Parameters
 from mwa_kernels.study import build_design, parse_study
 
 HEAD = '[study]\nname = "t"\n'
+#: the paper's case as the base wheel: the designs that set its harmonics' amplitudes need them
+PAPER_HEAD = '[study]\nname = "t"\nwheel = "paper"\n'
 
 
 def _design(body: str, head: str = HEAD):
@@ -102,7 +105,8 @@ def test_an_impossible_configuration_is_rejected_before_anything_runs():
 def test_grid_and_zip_designs():
     grid = _design(
         '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed_rpm"\nvalues = [1000.0, 2000.0]\n'
-        '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nlinspace = [0.0, 2e-7, 3]\n'
+        '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nlinspace = [0.0, 2e-7, 3]\n',
+        PAPER_HEAD,
     )
     assert len(grid.params) == 6 and grid.units == {"speed_rpm": "rpm", "amp": "m"}
     assert [p.operation.speed_rpm for p in grid.params] == [1000.0] * 3 + [2000.0] * 3
@@ -110,7 +114,8 @@ def test_grid_and_zip_designs():
     assert all(len(p.waviness.inner_radial) == 12 for p in grid.params)  # every harmonic's amplitude set
     order = _design(
         '[design]\nkind = "zip"\n[[design.input]]\nname = "n"\npath = "waviness.inner_radial.order"\n'
-        "values = [2.0, 5.0]\n"
+        "values = [2.0, 5.0]\n",
+        PAPER_HEAD,
     )
     assert [p.waviness.inner_radial for p in order.params][1][0].order == 5
     assert len(order.params[1].waviness.inner_radial) == 1
@@ -157,14 +162,50 @@ def test_sobol_and_morris_designs_follow_salib():
         '[design]\nkind = "sobol"\nn = 8\n[[design.input]]\npath = "operation.preload"\nbounds = [60.0, 100.0]\n'
         '[[design.input]]\nname = "amp"\npath = "waviness.inner_radial.amplitude"\nbounds = [5e-8, 2e-7]\n'
     )
-    d = _design(body)
+    d = _design(body, PAPER_HEAD)
     problem = json.loads(d.attrs["salib_problem"])
     assert problem["names"] == ["preload", "amp"] and d.attrs["design"] == "sobol"
     x = sobol.sample(problem, 8, calc_second_order=False, seed=0)
     np.testing.assert_array_equal(d.inputs["preload"], x[:, 0])
     assert len(d.params) == 8 * (2 + 2)
-    m = _design(body.replace('"sobol"', '"morris"'))
+    m = _design(body.replace('"sobol"', '"morris"'), PAPER_HEAD)
     assert m.attrs["morris_levels"] == 4 and len(m.params) == 8 * 3
+
+
+def test_the_study_wheel_is_the_default_wheel_or_the_papers_case_with_base_applied_on_it():
+    assert parse_study(HEAD).base == Parameters() and parse_study(HEAD).wheel == "default"
+    assert parse_study(HEAD + 'wheel = "default"\n').base == Parameters()
+    paper = parse_study(PAPER_HEAD)
+    assert paper.wheel == "paper" and paper.base == Parameters.paper()
+    body = "[base.operation]\nspeed_rpm = 3000.0\n[base.waviness]\nouter_radial = []\n"
+    on_paper = parse_study(PAPER_HEAD + body).base
+    assert on_paper == Parameters.paper().with_overrides(
+        {"operation": {"speed_rpm": 3000.0}, "waviness": {"outer_radial": []}}
+    )
+    assert len(on_paper.waviness.inner_radial) == 12 and on_paper.model.waviness_phase == "paper"
+    on_default = parse_study(HEAD + body).base
+    assert on_default == Parameters().with_values("operation", speed_rpm=3000.0)
+    with pytest.raises(
+        ValueError, match=r"^study.toml: study.wheel: = 'papers' is not valid \(valid: default, paper\)"
+    ):
+        parse_study(HEAD + 'wheel = "papers"\n', "study.toml")
+
+
+@pytest.mark.parametrize("field", ["amplitude", "phase"])
+def test_an_input_setting_the_harmonics_of_a_smooth_base_surface_is_refused(field):
+    body = f'[design]\nkind = "grid"\n[[design.input]]\npath = "waviness.inner_radial.{field}"\nvalues = [1e-7, 2e-7]\n'
+    with pytest.raises(ValueError) as info:
+        parse_study(HEAD + body, "s.toml")
+    message = str(info.value)
+    assert message.startswith(f"s.toml: design.input[0].path: = 'waviness.inner_radial.{field}' sets the {field}")
+    assert "[base.waviness]" in message and 'study.wheel = "paper"' in message
+    # with harmonics to set (the paper's case, or given in [base.waviness]), or with the order varied too, it runs
+    assert len(_design(body, PAPER_HEAD).params) == 2
+    given = "[base.waviness]\ninner_radial = [{order = 5, amplitude = 1e-7}]\n"
+    assert [p.waviness.inner_radial[0].order for p in _design(given + body).params] == [5, 5]
+    order = '[[design.input]]\npath = "waviness.inner_radial.order"\nvalues = [3]\n'
+    if field == "amplitude":
+        assert [p.waviness.inner_radial[0].amplitude for p in _design(body + order).params] == [1e-7, 2e-7]
 
 
 def test_command_line_overrides_are_checked():

@@ -12,9 +12,8 @@ from mwa_kernels.study import parse_study, run_study
 STUDY = """
 [study]
 name = "small"
+wheel = "paper"
 chunk_size = {chunk}
-[base.model]
-waviness_phase = "paper"
 [simulation]
 t_end = 0.25
 settle = 0.05

@@ -26,8 +26,9 @@ CHANNELS = ["interface_Fx", "interface_Fy", "interface_Fz", "interface_Mx", "int
 
 
 def synthetic_gains(entries, speeds=(3000.0, 5000.0), orders=range(1, 11)):
-    """A gains dataset of first_order_gains' layout: zero but for ``entries``
-    {(speed, surface, order, peak, channel): complex gain [N/m]}; phase_sign +1."""
+    """A gains dataset of spec_gains' layout: zero but for ``entries``
+    {(speed, surface, order, peak, channel): complex gain [N/m]}; phase_sign +1; a line is reachable
+    where it has a gain; a base wheel without lines of its own."""
     surfaces = ["inner_radial", "outer_radial"]
     shape = (len(speeds), len(surfaces), len(orders), len(PEAKS), len(CHANNELS))
     g = np.zeros(shape, complex)
@@ -41,6 +42,9 @@ def synthetic_gains(entries, speeds=(3000.0, 5000.0), orders=range(1, 11)):
             "gain_real": (dims, g.real, {"units": "N/m"}),
             "gain_imag": (dims, g.imag, {"units": "N/m"}),
             "phase_sign": (dims, np.ones(shape), {"units": "1"}),
+            "line_reachable": (dims[1:4], (np.abs(g) > 0).any(axis=(0, 4)).astype(np.int8)),
+            "base_real": (("speed_rpm", "peak", "channel"), np.full((shape[0], *shape[3:]), np.nan)),
+            "base_imag": (("speed_rpm", "peak", "channel"), np.full((shape[0], *shape[3:]), np.nan)),
         },
         coords={
             "speed_rpm": list(speeds),
@@ -320,6 +324,9 @@ def test_harmonic_balance_and_integrator_verify_a_real_answer():
         .replace("verify_wheels = 4", "verify_wheels = 1\nverify_integrator = 1")
         .replace('channel = "interface_Fz", limit = 0.05', 'channel = "interface_radial", limit = 0.5')
         .replace("[tolerance]", "[simulation]\nt_end = 3.0\nsettle = 2.0\n\n[tolerance]")
+        # the paper's case (its phase convention, in which low inner orders make IF lines, and its outer
+        # waviness, which the toleranced inner waviness leaves as it is: the integrator sees its lines)
+        .replace("seed = 5", 'seed = 5\nwheel = "paper"')
     )
     spec = parse_tolerance_study(text)
     assert steady is not None
@@ -394,8 +401,11 @@ def test_end_to_end_with_the_steady_gains():
     steady = pytest.importorskip("mwa_kernels.steady")
     if not hasattr(steady, "first_order_gains"):
         pytest.skip("mwa_kernels.steady.first_order_gains is not there yet")
+    # the paper's case: its phase convention puts inner orders 1-4 on IF lines
     spec = parse_tolerance_study(
-        STUDY.replace("orders = [3, 3]", "orders = [1, 4]").replace("wheels = 4000", "wheels = 500")
+        STUDY.replace("orders = [3, 3]", "orders = [1, 4]")
+        .replace("wheels = 4000", "wheels = 500")
+        .replace("seed = 5", 'seed = 5\nwheel = "paper"')
     )
     from mwa_kernels.tolerance import spec_gains
 
@@ -489,6 +499,24 @@ def test_cli_gains_without_a_gains_source_is_one_line(capsys):
     assert "--speeds" in capsys.readouterr().err
 
 
+def test_cli_gains_start_from_the_default_wheel_or_with_paper_from_the_papers_case(capsys, write_study):
+    pytest.importorskip("mwa_kernels.steady")
+    argv = ["tolerance", "--gains", "--speeds", "3000", "--orders", "2:2", "--surfaces", "inner_radial"]
+    assert main(argv) == 0
+    default = capsys.readouterr().out
+    assert main([*argv, "--paper"]) == 0
+    paper = capsys.readouterr().out
+
+    def row(text):
+        return next(line for line in text.splitlines() if "inner_radial" in line)
+
+    # the geometric convention: inner order 2 moves no line of 12 balls; the paper's printed phases put it on IF_1
+    assert "IF_1" not in row(default) and row(paper).count("IF_1") == 3
+    # a study names its own wheel
+    assert main(["tolerance", str(write_study(STUDY, "tol.toml")), "--paper"]) == 2
+    assert "--paper applies to --gains without a study" in capsys.readouterr().err
+
+
 def test_bands_of_one_surface_are_separate_tolerances_and_one_wheel_in_the_check():
     gains = synthetic_gains({**ONE_LINE, (3000.0, "inner_radial", 1, "IF_1", "interface_Fz"): G})
     spec = parse_tolerance(
@@ -518,4 +546,6 @@ def test_bands_of_one_surface_are_separate_tolerances_and_one_wheel_in_the_check
     ds = design_tolerance(spec, gains, verify=check, base=Parameters.paper()).dataset
     assert list(ds.variable.values) == ["low", "high"] and ds.sizes["direction"] == 5
     assert seen and all(orders == [1, 2, 3] for orders in seen)
-    assert np.all(ds.verify_ratio_median.values == 0.0)  # the fake sees no line at all
+    on_front = ds.pareto.values.astype(bool)
+    assert on_front.any() and np.all(ds.verify_ratio_median.values[on_front] == 0.0)  # the fake sees no line
+    assert np.all(np.isnan(ds.verify_ratio_median.values[~on_front]))  # a dominated ratio is never an answer

@@ -84,7 +84,7 @@ def _prepare(
     """Validate and broadcast the inputs of a batch, then pack the kernel tables (with race starts
     unless ``starts`` is False: races held)."""
     if params is None:
-        params = Parameters.paper()
+        params = Parameters()
     plist = [params] if isinstance(params, Parameters) else list(params)
     for i, p in enumerate(plist):
         if not isinstance(p, Parameters):
@@ -139,9 +139,9 @@ def solve_load_distribution(
 ) -> xr.Dataset:
     """Solve the load distribution (Eq. 24) of a batch of single bearings in one kernel launch.
 
-    ``params``: one Parameters (default: the paper's) or one per configuration. ``load``: the external
-    load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m], shape (5,) or (n, 5); default the
-    preload [0, 0, F_a, 0, 0]. ``speed_rpm``: scalar or (n,), default each configuration's
+    ``params``: one Parameters (default: ``Parameters()``, the paper's wheel without waviness) or one
+    per configuration. ``load``: the external load [F_u, F_v, F_w, M_u, M_v] on the outer race
+    [N, N m], shape (5,) or (n, 5); default the preload [0, 0, F_a, 0, 0]. ``speed_rpm``: scalar or (n,), default each configuration's
     operation.speed_rpm. ``waviness_time`` [s]: None for smooth races and balls, else the time at
     which the configured waviness (and the ball azimuths) are frozen. ``formulation``,
     ``waviness_phase``, ``hertz`` override the configurations' model options. ``n_configs`` sets the
@@ -153,7 +153,8 @@ def solve_load_distribution(
     Parameters
     ----------
     params : Parameters or sequence of Parameters, optional
-        one configuration for all, or one per configuration (default: the paper's).
+        one configuration for all, or one per configuration (default: ``Parameters()``, the paper's
+        wheel without waviness).
     load : array_like, optional
         external load [F_u, F_v, F_w, M_u, M_v] on the outer race [N, N m], (5,) or (n, 5); default
         the preload [0, 0, F_a, 0, 0].
@@ -246,7 +247,7 @@ def bearing_force(
         outer-race displacement [u, v, w, theta_u, theta_v] relative to the inner race [m, rad],
         (5,) or (n, 5).
     params : Parameters or sequence of Parameters, optional
-        default the paper's.
+        default ``Parameters()``, the paper's wheel without waviness.
     speed_rpm : float or array_like, optional
         wheel speed [rpm]; default operation.speed_rpm.
     waviness_time : float or array_like, optional
@@ -341,6 +342,36 @@ def _run_kernel(batch, start: np.ndarray, dtype) -> dict[str, np.ndarray]:
     return out
 
 
+#: Largest magnitude of a loaded contact's angle at a solution [rad]: beyond 90 deg the contact normal points
+#: away from the groove, the ball would be out of it (a geometry out of scale, e.g. in mm, solves to such
+#: angles, -176 deg). The sign is the flank: a reversed axial load puts the balls on the other one (beta < 0),
+#: a radial load on a deep-groove bearing at its bottom (beta = 0), both solutions of a real bearing.
+MAX_CONTACT_ANGLE = 0.5 * math.pi
+
+
+def _flag_implausible_angles(r: dict[str, np.ndarray], ball_valid: np.ndarray, threshold: np.ndarray) -> np.ndarray:
+    """Set the status of every converged configuration with a loaded contact at an angle of at least
+    MAX_CONTACT_ANGLE (or not finite) to STATUS_ANGLE_IMPLAUSIBLE; returns each configuration's message,
+    the worst angle named there."""
+    messages = np.array([L.STATUS_MESSAGES[int(s)] for s in r["status"]], dtype=object)
+    out = r["ball_out"].astype(float)
+    worst = np.zeros(r["status"].shape, float)
+    where = np.full(r["status"].shape, "", dtype=object)
+    for side in ("inner", "outer"):
+        load, beta = (L.BALL_OUTPUTS.index(f"{q}_{side}") for q in ("Q", "beta"))
+        loaded = ball_valid & (out[:, :, load] > threshold)
+        angle = np.where(loaded, out[:, :, beta], 0.0)
+        size = np.where(np.isfinite(angle), np.abs(angle), np.inf)
+        for c in np.flatnonzero(size.max(axis=1) > worst):
+            j = int(np.argmax(size[c]))
+            worst[c], where[c] = size[c, j], f"ball {j}: beta_{side[0]} = {math.degrees(angle[c, j]):.4g} deg"
+    bad = (r["status"] == L.STATUS_CONVERGED) & (worst >= MAX_CONTACT_ANGLE)
+    r["status"][bad] = L.STATUS_ANGLE_IMPLAUSIBLE
+    for c in np.flatnonzero(bad):
+        messages[c] = f"{L.STATUS_MESSAGES[L.STATUS_ANGLE_IMPLAUSIBLE]} ({where[c]})"
+    return messages
+
+
 def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
     plist, batch, loads, speeds, times, smooth = (
         prep.params,
@@ -352,8 +383,11 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
     )
     n, nb = batch.table.shape[0], batch.n_balls_max
     n_balls = np.array([p.bearing.n_balls for p in plist])
-    ok = r["status"] == L.STATUS_CONVERGED
     ball_valid = np.arange(nb)[None, :] < n_balls[:, None]
+    scale = np.array([c.load_scale for c in batch.constants])
+    threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
+    messages = _flag_implausible_angles(r, ball_valid, threshold)  # a result only where a bearing can have it
+    ok = r["status"] == L.STATUS_CONVERGED
     data = {}
     for k, name in enumerate(L.BALL_OUTPUTS):
         values = np.where(ball_valid, r["ball_out"][:, :, k], np.nan).astype(float)
@@ -365,8 +399,6 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
             np.where(ball_valid, r["balls"][:, :, k], np.nan).astype(float),
             {"units": "m", "long_name": f"ball-centre displacement {name[-3:]} (docs/model.md section 4)"},
         )
-    scale = np.array([c.load_scale for c in batch.constants])
-    threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
     for side in ("inner", "outer"):
         lost = ball_valid & ~(r["ball_out"][:, :, 0 if side == "inner" else 1] > threshold)
         data[f"contact_lost_{side}"] = (
@@ -437,7 +469,7 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         },
     )
     data["status"] = (("config",), r["status"], L.status_attrs())
-    data["status_message"] = (("config",), np.array([L.STATUS_MESSAGES[int(s)] for s in r["status"]], dtype=object))
+    data["status_message"] = (("config",), messages)
     data["iterations"] = (("config",), r["iterations"], {"long_name": "Newton iterations of the race equilibrium"})
     data["balls_unloaded"] = (("config",), r["unloaded"], {"long_name": "balls with a lost contact"})
     data["residual_race"] = (

@@ -7,8 +7,10 @@ the user starts at 2, the eccentricity, order 1, which on a roundness instrument
 part) are estimated with the others, so that on unequally spaced points they do not leak into them, and
 reported as removed. Each kept order is one harmonic A cos(n theta + psi), A = hypot(a, b),
 psi = atan2(-b, a) (as docs/model.md writes them), in the surface's own angle; below an amplitude threshold it
-is dropped. Equally and unequally spaced points alike: the least-squares problem is solved as it stands
-(for equally spaced points it is the discrete Fourier transform).
+is dropped. Equally and unequally spaced points alike: the least-squares problem is solved as it stands,
+in memory bounded whatever the number of points (``_least_squares``: for equally spaced points it is the
+discrete Fourier transform, computed as one; otherwise a QR factorisation built a block of rows at a
+time).
 
 Angle: for a race, the angle around the race from its own reference mark in the sense of the ball
 azimuth phi (the wheel's rotation); for a ball, along the great circle through its contacts in the sense
@@ -39,6 +41,13 @@ PROFILE_KEYS = ("profile", "orders", "threshold", "angle_unit", "deviation_unit"
 #: Largest condition number of the scaled least-squares matrix: beyond it the points (too few, or a
 #: gap too wide) do not determine the orders asked for.
 MAX_CONDITION = 1e8
+#: Rows of the least-squares matrix made at a time for unequally spaced points: its memory is
+#: _CHUNK x (2 N + 2) x 8 bytes (16 MB at N = 60) whatever the number of points (the whole matrix of
+#: 10^7 points was 10 GB).
+_CHUNK = 1 << 14
+#: Largest distance [rad] of equally spaced angles from their grid for the FFT: the FFT takes the points
+#: at the grid, and a phase error n x 1e-12 rad is below the round-off of the amplitudes.
+_GRID_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -124,6 +133,52 @@ def _design_matrix(angle: np.ndarray, highest: int) -> np.ndarray:
     return out
 
 
+def _least_squares(angle: np.ndarray, deviation: np.ndarray, highest: int) -> tuple[np.ndarray, float, float]:
+    """(coefficients [c_0, a_1, b_1, ..., a_N, b_N], condition number of the column-scaled matrix,
+    residual RMS) of the least-squares fit of the series up to ``highest`` (module docstring), in memory
+    bounded by the number of points times a few, not times the 2 N + 1 orders.
+
+    Equally spaced points (to _GRID_TOLERANCE): the least-squares solution is the discrete Fourier
+    transform (the columns are orthogonal there, 2 N < points), so the FFT gives it in N log N and the
+    condition number is 1 (the scaled columns are orthonormal); the fit's residual at the points is the
+    inverse FFT of the orders above N. Otherwise: the QR factorisation of [A | deviation], one block of
+    _CHUNK rows at a time (stacked on the R of the rows before), which keeps lstsq's accuracy; the
+    normal equations A^T A would square the condition number, up to 1e16 at MAX_CONDITION."""
+    n_points, p = angle.size, 2 * highest + 1
+    order = np.argsort(angle, kind="stable")
+    theta, y = angle[order], deviation[order]
+    start = theta[0]
+    grid = start + (2.0 * math.pi / n_points) * np.arange(n_points)
+    if np.max(np.abs(theta - grid)) <= _GRID_TOLERANCE:
+        del grid
+        spectrum = np.fft.rfft(y)  # Y_m = sum_k y_k exp(-2 pi i m k / K)
+        m = np.arange(highest + 1)
+        c = spectrum[: highest + 1] * np.exp(-1j * m * start)  # sum_k y_k exp(-i m theta_k)
+        coefficients = np.empty(p)
+        coefficients[0] = c[0].real / n_points
+        coefficients[1::2] = 2.0 * c[1:].real / n_points
+        coefficients[2::2] = -2.0 * c[1:].imag / n_points
+        spectrum[highest + 1 :] = 0.0
+        residual = y - np.fft.irfft(spectrum, n_points)
+        return coefficients, 1.0, float(np.sqrt(np.mean(residual**2)))
+    del grid, theta, y, order
+    r = np.zeros((0, p + 1))
+    for first in range(0, n_points, _CHUNK):
+        block = np.empty((min(_CHUNK, n_points - first), p + 1))
+        block[:, :p] = _design_matrix(angle[first : first + _CHUNK], highest)
+        block[:, p] = deviation[first : first + _CHUNK]
+        r = np.linalg.qr(np.vstack([r, block]), mode="r")
+    upper, qty = r[:p, :p], r[:p, p]
+    residual_sum = float(r[p, p] ** 2) if r.shape[0] > p else 0.0
+    # the columns of A have the norms of R's (Q is orthonormal): scaled to unit norm, so that the
+    # condition number measures the geometry of the points
+    norms = np.linalg.norm(upper, axis=0)
+    norms[norms == 0.0] = 1.0  # a column that is zero at every point: a zero singular value, refused
+    scaled, _, _, singular = np.linalg.lstsq(upper / norms, qty, rcond=None)
+    condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+    return scaled / norms, condition, math.sqrt(residual_sum / n_points)
+
+
 def default_orders(n_points: int) -> tuple[int, int]:
     """(1, min(DEFAULT_HIGHEST_ORDER, (n_points - 1) // 2)): every order the points determine, up to 60."""
     return 1, max(1, min(DEFAULT_HIGHEST_ORDER, (n_points - 1) // 2))
@@ -169,25 +224,21 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
             f"{profile.source}: {n_points} points cannot determine orders up to {hi}: that takes at least "
             f"{2 * hi + 1} (2 n + 1); lower the highest order to {(n_points - 1) // 2}"
         )
-    matrix = _design_matrix(profile.angle, hi)
-    # columns scaled to unit norm, so that the condition number measures the geometry of the points
-    norms = np.linalg.norm(matrix, axis=0)
-    coefficients, _, _, singular = np.linalg.lstsq(matrix / norms, profile.deviation, rcond=None)
-    condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+    coefficients, condition, residual_rms = _least_squares(
+        np.asarray(profile.angle, float), np.asarray(profile.deviation, float), hi
+    )
     if not condition <= MAX_CONDITION:
         raise InputError(
             f"{profile.source}: the angles of the {n_points} points do not determine the orders up to {hi} "
             f"(condition number {condition:.3g}): a gap in the profile is too wide for that order; "
             "lower the highest order"
         )
-    coefficients = coefficients / norms
     a, b = coefficients[1::2], coefficients[2::2]
     amplitude = np.hypot(a, b)
     phase = np.arctan2(-b, a)  # a cos n theta + b sin n theta = A cos(n theta + psi)
     n = np.arange(1, hi + 1)
     in_range = n >= lo
     keep = in_range & (amplitude >= threshold)
-    residual = profile.deviation - matrix @ coefficients
     removed = tuple((int(k), float(amplitude[k - 1]), float(phase[k - 1])) for k in range(1, lo))
     return ProfileFit(
         orders=n[keep],
@@ -198,7 +249,7 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
         dropped=int((in_range & ~keep).sum()),
         mean=float(coefficients[0]),
         removed=removed,
-        residual_rms=float(np.sqrt(np.mean(residual**2))),
+        residual_rms=residual_rms,
         profile_rms=float(np.std(profile.deviation)),
         n_points=int(n_points),
         equally_spaced=profile.equally_spaced,

@@ -7,7 +7,8 @@ speed, A_i = C_i Omega^2 (Omega in rad/s; C_i in kg m for a force, kg m2 for a m
 (h_i, C_i) per load family: radial force, axial force, radial moment. docs/model.md section
 "Disturbance model" (and docs/disturbance.md) describes the model and how it is read off a run-up here.
 
-The run-up is a study result with one configuration per speed (``config`` dim): the catalogue lines'
+The run-up is a study result with one configuration per speed (``config`` dim), or several wheels at
+their speeds (a speed x imbalance grid), each fitted on its own (a ``wheel`` dimension): the lines'
 single-sided amplitudes ``peak_amplitude`` (config, peak, channel) and phases ``peak_phase`` (the line
 is A cos(2 pi f t + phi)) in the interface channels, the loads the wheel puts into the spacecraft.
 Pure numpy/xarray; no file I/O (mwa_kernels.io writes the results).
@@ -138,6 +139,114 @@ def _check_runup(runup, families, min_speeds) -> None:
             )
 
 
+# ----------------------------------------------------------------------------- wheels
+
+#: The dimension of a run-up's design variables that are not along ``config`` alone: the drawn waviness
+#: (``<surface>_harmonic``, study/_run.py) and the balls' phases and sizes (``ball``).
+_INPUT_DIMS = ("ball",)
+
+
+def _wheels(runup: xr.Dataset) -> tuple[np.ndarray, list[str]]:
+    """(wheel (config,) int, the inputs that tell the wheels apart): configurations are one wheel where
+    every input but the speed is the same. Inputs: the coordinates along config (a study labels each
+    configuration by its inputs and the parameters it records, study/_run.py) and the drawn waviness and
+    ball variables (along config and a ``*_harmonic`` or ``ball`` dimension); not the speed, under
+    any name. Wheels are numbered in the order of their first configuration."""
+    speed = np.asarray(runup["speed_rpm"].values)
+    n = speed.size
+    keys: list[list] = [[] for _ in range(n)]
+    varying = []
+    for name, var in runup.variables.items():
+        if name in ("config", "speed_rpm") or not var.dims or var.dims[0] != "config":
+            continue
+        if name in runup.data_vars and not (
+            len(var.dims) == 2 and (var.dims[1].endswith("_harmonic") or var.dims[1] in _INPUT_DIMS)
+        ):
+            continue  # an output of the run
+        values = np.asarray(var.values).reshape(n, -1)
+        if var.dims == ("config",) and values.dtype.kind in "fiu" and np.array_equal(values[:, 0], speed):
+            continue  # the speed under the design's name for it
+        rows = [tuple(str(x) for x in row) if values.dtype.kind in "OUS" else row.tobytes() for row in values]
+        for key, row in zip(keys, rows):
+            key.append(row)
+        if len(set(rows)) > 1:
+            varying.append(name)
+    first: dict[tuple, int] = {}
+    wheel = np.array([first.setdefault(tuple(key), len(first)) for key in keys], np.int64)
+    return wheel, varying
+
+
+def _wheel_label(runup: xr.Dataset, inputs: list[str], config: int) -> str:
+    """'static_imbalance = 2e-05 kg m' for the wheel of configuration ``config`` (its 1-D inputs that
+    vary between the wheels; the others, drawn waviness, by name)."""
+    parts = []
+    for name in inputs:
+        var = runup[name]
+        if var.dims == ("config",):
+            unit = var.attrs.get("units", "")
+            value = var.values[config]
+            text = f"{value:.4g}" if np.asarray(value).dtype.kind in "fiu" else str(value)
+            parts.append(f"{name} = {text}" + (f" {unit}" if unit and unit != "1" else ""))
+        else:
+            parts.append(f"its own {name}")
+    return ", ".join(parts) or "(no input varies)"
+
+
+def _check_wheel_speeds(runup: xr.Dataset, wheel: np.ndarray, inputs: list[str], min_speeds: int) -> None:
+    """A ValueError when a wheel of ``runup`` has fewer than ``min_speeds`` distinct positive speeds: the
+    model is one wheel's, fitted over its speeds (pooling wheels would average their coefficients)."""
+    speed = np.asarray(runup["speed_rpm"].values, dtype=float)
+    short = []
+    for k in range(int(wheel.max()) + 1):
+        mine = speed[wheel == k]
+        distinct = np.unique(mine[np.isfinite(mine) & (mine > 0)])
+        if distinct.size < min_speeds:
+            short.append((k, distinct))
+    if not short:
+        return
+    k, distinct = short[0]
+    count = int(wheel.max()) + 1
+    listed = ", ".join(f"{v:g}" for v in distinct[:6]) + (", ..." if distinct.size > 6 else "")
+    raise InputError(
+        f"runup holds {count} wheels (configurations that differ in {', '.join(inputs)}, not only in the speed) "
+        f"and the model is fitted per wheel: wheel {k} ({_wheel_label(runup, inputs, int(np.argmax(wheel == k)))}) "
+        f"has {distinct.size} distinct positive speed{'s' if distinct.size != 1 else ''} ({listed or 'none'} rpm)"
+        + (f", as do {len(short) - 1} other wheels" if len(short) > 1 else "")
+        + f": must have >= min_speeds = {min_speeds} (a run-up of each wheel)"
+    )
+
+
+def _joined(parts: list[xr.Dataset], rows: list[np.ndarray], wheel: np.ndarray, inputs: list[str], runup) -> xr.Dataset:
+    """The wheels' datasets ``parts`` (``_fit_wheel`` of the configurations ``rows`` each) as one: what is
+    along config once, in the run-up's order; everything else along a new ``wheel`` dimension, with the
+    wheels' inputs as coordinates along it and ``config_wheel`` (config) the wheel of each configuration."""
+    order = np.argsort(np.concatenate(rows), kind="stable")
+    data = {}
+    for name in parts[0].data_vars:
+        if "config" in parts[0][name].dims:
+            data[name] = xr.concat([p[name] for p in parts], "config").isel(config=order)
+        else:
+            data[name] = xr.concat([p[name] for p in parts], "wheel")
+    out = xr.Dataset(data, attrs=parts[0].attrs)
+    firsts = [int(r[0]) for r in rows]
+    coords = {
+        "wheel": ("wheel", np.arange(len(parts)), {"long_name": "wheel: configurations alike but for the speed"}),
+        "wheel_label": ("wheel", [_wheel_label(runup, inputs, c) for c in firsts], {"long_name": "the wheel's inputs"}),
+        "config_wheel": ("config", wheel, {"long_name": "the wheel of each configuration"}),
+    }
+    for name in inputs:
+        if runup[name].dims == ("config",):
+            coords[name] = ("wheel", np.asarray(runup[name].values)[firsts], dict(runup[name].attrs))
+    out.attrs["wheel_inputs"] = ", ".join(inputs)
+    return out.assign_coords(coords)
+
+
+def _distinct_speeds(speed: np.ndarray, usable: np.ndarray) -> np.ndarray:
+    """(line,) the distinct speeds among the usable configurations (config, line) of each line: a speed
+    repeated counts once toward min_speeds."""
+    return np.array([np.unique(speed[usable[:, k]]).size for k in range(usable.shape[1])], np.int64)
+
+
 # ----------------------------------------------------------------------------- fit
 
 
@@ -225,11 +334,18 @@ def fit_disturbance_model(
     Fit: over the usable configurations (status 0, line present, separable, finite amplitude, speed
     > 0, and at least ``min_above_floor`` times its floor, ``peak_above_floor``, in one of the family's
     channels where the run-up has it: a line at the floor is no disturbance to model), least squares C = sum(A Omega^2) / sum(Omega^4); a line with fewer than ``min_speeds`` of them
-    is skipped. fit_residual = ||A - C Omega^2|| / ||A|| over them. The usable configurations sorted by
+    is skipped (a speed repeated counts once). fit_residual = ||A - C Omega^2|| / ||A|| over them. The
+    usable configurations sorted by
     speed where A / (C Omega^2) > amplification_factor form the amplified ranges (resonances the model
     misses), those below 1 / amplification_factor the attenuated ones, each written
     "2400-2600 rpm (x3.1)" with its extreme ratio; a configuration that is not usable neither joins nor
     splits a run.
+
+    Wheels: configurations alike in every input but the speed (the coordinates along config and the
+    drawn waviness, ``_wheels``) are one wheel, and each wheel is fitted on its own: a speed x imbalance
+    grid gives one C_i table per imbalance (the result's ``wheel`` dimension, its inputs as coordinates
+    along it; ``DisturbanceModel.wheel(k)`` one wheel's model), never an average of wheels. Every wheel
+    needs ``min_speeds`` distinct positive speeds.
 
     Returns a DisturbanceModel; ValueError for input that is not a run-up with interface channels.
 
@@ -254,24 +370,42 @@ def fit_disturbance_model(
     Raises
     ------
     ValueError
-        input that is not a run-up with interface channels, or bad settings.
+        input that is not a run-up with interface channels, a wheel with fewer than ``min_speeds``
+        distinct speeds, or bad settings.
     """
     families = _check_families(families)
     _check_settings(amplification_factor, min_speeds, min_above_floor)
     _check_runup(runup, families, min_speeds)
-    speed = np.asarray(runup["speed_rpm"].values, dtype=float)
-    f_omega = speed / 60.0
-    omega = 2.0 * np.pi * f_omega  # rad/s: the unit the empirical coefficients are defined in
-    n_config = speed.size
+    wheel, inputs = _wheels(runup)
+    _check_wheel_speeds(runup, wheel, inputs, min_speeds)
     names = np.asarray(
         runup.indexes["peak"] if "peak" in runup.indexes else [f"peak_{p}" for p in range(runup.sizes["peak"])]
     ).astype(str)
     kinds = np.asarray(runup["peak_kind"].values).astype(str)
     keep = kinds != "natural"
     ignored = names[~keep].tolist()
-    aliases = _coincident_aliases(runup, names, keep)
-    names, kinds = names[keep], kinds[keep]
-    peaks = np.nonzero(keep)[0]
+    aliases = _coincident_aliases(runup, names, keep)  # over every wheel: the same lines in each
+    lines = (names[keep], kinds[keep], np.nonzero(keep)[0], ignored, aliases)
+    settings = (families, amplification_factor, min_speeds, min_above_floor)
+    if wheel.max() == 0:
+        return DisturbanceModel(_fit_wheel(runup, settings, lines))
+    if "config" not in runup.indexes:
+        runup = runup.assign_coords(config=np.arange(runup.sizes["config"]))
+    rows = [np.flatnonzero(wheel == k) for k in range(int(wheel.max()) + 1)]
+    parts = [_fit_wheel(runup.isel(config=r), settings, lines) for r in rows]
+    return DisturbanceModel(_joined(parts, rows, wheel, inputs, runup))
+
+
+def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
+    """The model's dataset (fit_disturbance_model) of one wheel's configurations ``runup``; ``settings``
+    (families, amplification_factor, min_speeds, min_above_floor) checked, ``lines`` (names, kinds,
+    their peak positions, the ignored lines, the aliases) those of the whole run-up."""
+    families, amplification_factor, min_speeds, min_above_floor = settings
+    names, kinds, peaks, ignored, aliases = lines
+    speed = np.asarray(runup["speed_rpm"].values, dtype=float)
+    f_omega = speed / 60.0
+    omega = 2.0 * np.pi * f_omega  # rad/s: the unit the empirical coefficients are defined in
+    n_config = speed.size
     n_line = names.size
 
     line_hz = np.asarray(runup["line_frequency"].transpose("config", "peak").values, dtype=float)[:, peaks]
@@ -336,7 +470,7 @@ def fit_disturbance_model(
             usable &= np.nanmax(np.where(np.isfinite(above), above, -np.inf), axis=-1) >= min_above_floor
         if forward is not None:
             usable &= np.isfinite(forward) & np.isfinite(backward)
-        n = usable.sum(axis=0)
+        n = _distinct_speeds(speed, usable)
         fit = n >= min_speeds
         au = np.where(usable, a, 0.0)
         wu = np.where(usable, w, 0.0)
@@ -415,7 +549,7 @@ def fit_disturbance_model(
             ),
             "speed_min_rpm": (dims2, speed_min, {"units": "rpm", "long_name": "lowest speed used in the fit"}),
             "speed_max_rpm": (dims2, speed_max, {"units": "rpm", "long_name": "highest speed used in the fit"}),
-            "n_speeds": (dims2, n_speeds, {"units": "1", "long_name": "configurations used in the fit"}),
+            "n_speeds": (dims2, n_speeds, {"units": "1", "long_name": "distinct speeds used in the fit"}),
             "amplified_ranges": (
                 dims2,
                 amplified.astype(str),
@@ -493,7 +627,7 @@ def fit_disturbance_model(
         "radial_amplitude": "semi-major axis |a+| + |a-| of the line's ellipse, a+- = (X +- iY) / 2 with "
         "X = A_x e^(i phi_x), Y = A_y e^(i phi_y): the largest radial load over a period",
     }
-    return DisturbanceModel(xr.Dataset(data, coords=coords, attrs=attrs))
+    return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 # ----------------------------------------------------------------------------- result
@@ -523,6 +657,58 @@ class DisturbanceModel:
     @property
     def families(self) -> tuple[str, ...]:
         return tuple(str(f) for f in self.dataset["family"].values)
+
+    @property
+    def n_wheels(self) -> int:
+        """How many wheels the model holds: 1, or the size of its ``wheel`` dimension (a run-up of several
+        wheels, e.g. a speed x imbalance grid, is fitted per wheel)."""
+        return int(self.dataset.sizes.get("wheel", 1))
+
+    def wheel(self, index: int) -> DisturbanceModel:
+        """The model of wheel ``index`` alone (its coefficients and its configurations), as a run-up of
+        that wheel alone would give it; the model itself when it holds one wheel.
+
+        Parameters
+        ----------
+        index : int
+            the wheel, 0 .. n_wheels - 1 (``wheel_label`` says what each is).
+
+        Returns
+        -------
+        DisturbanceModel
+            the wheel's model (its inputs in the attribute ``wheel``).
+
+        Raises
+        ------
+        ValueError
+            an index out of range.
+        """
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < self.n_wheels:
+            raise InputError(f"wheel = {index!r} is out of range: must be an integer in [0, {self.n_wheels - 1}]")
+        ds = self.dataset
+        if "wheel" not in ds.dims:
+            return self
+        inputs = [n for n in str(ds.attrs.get("wheel_inputs", "")).split(", ") if n in ds.coords]
+        one = ds.isel(wheel=int(index)).isel(config=np.flatnonzero(ds["config_wheel"].values == index))
+        label = str(one["wheel_label"].values)
+        one = one.drop_vars(["wheel", "wheel_label", "config_wheel", *inputs])
+        one.attrs = {k: v for k, v in one.attrs.items() if k != "wheel_inputs"}
+        one.attrs["wheel"] = f"wheel {int(index)} of {self.n_wheels}: {label}"
+        return DisturbanceModel(one)
+
+    def _wheel_columns(self, index: int) -> dict:
+        """The columns that name wheel ``index`` in a table of several wheels: its number and its inputs
+        (``name [unit]``)."""
+        ds = self.dataset
+        columns = {"wheel": int(index)}
+        for name in str(ds.attrs.get("wheel_inputs", "")).split(", "):
+            if name in ds.coords and ds[name].dims == ("wheel",):
+                unit = ds[name].attrs.get("units", "")
+                value = ds[name].values[index]
+                columns[f"{name} [{unit}]" if unit and unit != "1" else name] = (
+                    value.item() if hasattr(value, "item") else value
+                )
+        return columns
 
     def _family(self, family) -> str:
         if family not in self.families:
@@ -587,7 +773,11 @@ class DisturbanceModel:
     def table(self, family: str | None = None) -> pd.DataFrame:
         """The fitted lines as a DataFrame (TABLE_COLUMNS): family, line, h, C, unit, fit_residual,
         speed_min_rpm, speed_max_rpm, n_speeds, amplified_ranges, attenuated_ranges; the families in
-        the model's order, then C descending. ``family``: only that one."""
+        the model's order, then C descending. ``family``: only that one. A model of several wheels: each
+        wheel's table in turn, its rows led by the columns ``wheel`` and the wheel's inputs
+        (``static_imbalance [kg m]``, ...)."""
+        if self.n_wheels > 1:
+            return self._per_wheel(lambda model: model.table(family))
         families = self.families if family is None else (self._family(family),)
         ds, coefficient = self.dataset, self.coefficient
         rows = []
@@ -617,7 +807,9 @@ class DisturbanceModel:
 
     def skipped(self, family: str | None = None) -> pd.DataFrame:
         """The lines not fitted: columns family, line, reason (natural lines are listed in
-        dataset.attrs['ignored_lines'] instead)."""
+        dataset.attrs['ignored_lines'] instead); with several wheels led by the wheel's columns, as ``table``."""
+        if self.n_wheels > 1:
+            return self._per_wheel(lambda model: model.skipped(family))
         families = self.families if family is None else (self._family(family),)
         reason = self.dataset["skip_reason"]
         rows = [
@@ -628,8 +820,23 @@ class DisturbanceModel:
         ]
         return pd.DataFrame(rows, columns=["family", "line", "reason"])
 
-    def plot(self, *, family: str = "radial_force", top: int = 6, axes=None):
-        """plot_disturbance_model(self, ...): C_i against h_i and the ``top`` largest lines over speed."""
+    def _per_wheel(self, table) -> pd.DataFrame:
+        """``table(model)`` of each wheel's model, led by its wheel columns, one after the other."""
+        frames = []
+        for k in range(self.n_wheels):
+            frame = table(self.wheel(k))
+            for position, (name, value) in enumerate(self._wheel_columns(k).items()):
+                frame.insert(position, name, [value] * len(frame))
+            frames.append(frame)
+        return pd.concat(frames, ignore_index=True)
+
+    def plot(self, *, family: str = "radial_force", top: int = 6, axes=None, wheel: int | None = None):
+        """plot_disturbance_model(self, ...): C_i against h_i and the ``top`` largest lines over speed, of
+        ``wheel`` (needed when the model holds several: ``n_wheels``)."""
         from ..plotting import plot_disturbance_model
 
-        return plot_disturbance_model(self, family=family, top=top, axes=axes)
+        if wheel is None and self.n_wheels > 1:
+            raise InputError(
+                f"the model holds {self.n_wheels} wheels: name the one to plot (wheel = 0 .. {self.n_wheels - 1})"
+            )
+        return plot_disturbance_model(self.wheel(wheel or 0), family=family, top=top, axes=axes)

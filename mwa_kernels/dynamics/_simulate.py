@@ -12,7 +12,7 @@ import xarray as xr
 
 from .._errors import InputError
 from .._params import Parameters
-from .._progress import progress_bar
+from .._progress import compile_phase, kernels_ready, progress_bar, report_progress
 from .._runtime import ensure_runtime
 from ..bearing import DEFAULT_TOLERANCE, pack_batch
 from ..kernels import _layout as L
@@ -98,7 +98,8 @@ def simulate(
     Parameters
     ----------
     params : Parameters or sequence of Parameters, optional
-        one wheel for all, or one per configuration (default: the paper's).
+        one wheel for all, or one per configuration (default: ``Parameters()``, the paper's wheel
+        without waviness; :meth:`Parameters.paper` is the paper's case).
     speed_rpm : float or sequence of float, optional
         wheel speed(s) [rpm]; a list runs as one batch; default each configuration's
         operation.speed_rpm.
@@ -124,7 +125,8 @@ def simulate(
     chunk_samples : int
         samples per kernel call.
     progress : bool
-        a progress bar (simulated time, rate, ETA) on stderr.
+        a progress bar (simulated time, rate, ETA) on stderr, after the compile phase: the kernels' first
+        launch in this process, named on stderr (_progress.compile_phase).
     inner_solves : str
         'one-step' (default) or 'converged'.
     allow_contact_loss : bool
@@ -144,7 +146,7 @@ def simulate(
         shorter than one sample, an unknown inner_solves, ...); a configuration that fails is not an
         error: it is flagged and the others go on.
     """
-    plist = [params or Parameters.paper()] if not isinstance(params, (list, tuple)) else list(params)
+    plist = [params or Parameters()] if not isinstance(params, (list, tuple)) else list(params)
     for i, p in enumerate(plist):
         if not isinstance(p, Parameters):
             raise InputError(f"params[{i}] is a {type(p).__name__}: must be mwa_kernels.Parameters")
@@ -162,6 +164,8 @@ def simulate(
     start_state = None if initial_state is None else _initial_state(initial_state, n)
 
     runtime = ensure_runtime()
+    kernel_sets = ("load_distribution", f"integrator {inner_solves}")
+    compile_phase(kernel_sets, progress)  # Taichi's compilation named, before the bar that measures the work
     wall_start = _time.perf_counter()
     # 1. quasi-static preload of one bearing at each configuration's speed (docs/model.md section 4), the
     # waviness check and 2. the static equilibrium under gravity: the physical screen computes them
@@ -273,7 +277,9 @@ def simulate(
             dofs[:, done : done + m] = dq
         done += m
         bar.update(m * every * dt)
+        report_progress(m / n_samples)  # a study's chunk, counted configuration by configuration (_progress.Bar)
     bar.close()
+    kernels_ready(kernel_sets)
     wall_integration = _time.perf_counter() - started
     # reason codes of the configurations that ran to the end but cannot be trusted
     ran = status == L.STATUS_CONVERGED

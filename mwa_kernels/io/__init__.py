@@ -1,8 +1,24 @@
 """Reading and writing result datasets (NetCDF); no physics here."""
 
-from ._netcdf import append_dataset, atomic_output, dataset_summary, read_dataset, write_dataset
+from ._netcdf import (
+    append_dataset,
+    atomic_output,
+    check_target,
+    dataset_summary,
+    no_space,
+    read_dataset,
+    write_dataset,
+)
 
-__all__ = ["append_dataset", "atomic_output", "dataset_summary", "read_dataset", "write_dataset"]
+__all__ = [
+    "append_dataset",
+    "atomic_output",
+    "check_target",
+    "dataset_summary",
+    "no_space",
+    "read_dataset",
+    "write_dataset",
+]
 
 from ._tables import read_table, write_table  # noqa: E402
 

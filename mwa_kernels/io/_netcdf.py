@@ -1,11 +1,15 @@
 """NetCDF export of result datasets: compressed, CF-1.8 (the file layout and attributes of
 io/_cf.py), written to a temporary name and renamed, so a reader never sees half a file; read back
-to an identical Dataset."""
+to an identical Dataset. ``atomic_output`` is the one way the package writes a file (datasets, tables,
+figures, parameter files): it refuses a target that is not a regular file and says a full disk is one."""
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import shutil
+import stat
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -19,11 +23,98 @@ from ._cf import decode, encode
 _ENGINE = "netcdf4"
 
 
+#: errno values of a write that failed for want of space: the disk, or the user's quota.
+_NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def check_target(path: str | os.PathLike, option: str | None = None) -> None:
+    """Refuse to write to ``path`` when something other than a regular file is there (a directory, a
+    device such as /dev/null or /dev/full, a FIFO, a socket; a link is followed), or a regular file
+    that is read-only: the rename of atomic_output would replace it with a regular file (as root, a
+    system device), or an open would write into whatever it is.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        the file to be written.
+    option : str, optional
+        the option that named it (``-o``, ``--plot``), for the message.
+
+    Returns
+    -------
+    None
+        nothing is there, or a writable regular file.
+
+    Raises
+    ------
+    ValueError
+        (InputError) naming the option, the path and what is there.
+    """
+    named = f"{option} {path}" if option else str(path)
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as exc:  # e.g. a folder above it that cannot be searched
+        raise InputError(f"{named}: cannot write there ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(mode):
+        kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+        raise InputError(f"{named}: is {kind}, not a regular file: name a file to write")
+    # the rename would replace it all the same, and root may write anything: a file without a write bit
+    # was made read-only on purpose, and is kept
+    if not mode & 0o222 or not os.access(path, os.W_OK):
+        raise InputError(f"{named}: is read-only: name another file, or make it writable")
+
+
+def no_space(exc: BaseException) -> bool:
+    """True when ``exc`` says a write ran out of space (ENOSPC, or the user's quota: EDQUOT).
+
+    Parameters
+    ----------
+    exc : BaseException
+        the exception of a write.
+
+    Returns
+    -------
+    bool
+        whether it is a full disk.
+    """
+    return isinstance(exc, OSError) and exc.errno in _NO_SPACE
+
+
+@contextlib.contextmanager
+def _hdf_space_errors(path: Path, needed: int) -> Iterator[None]:
+    """netCDF4 reports a full disk as ``RuntimeError: NetCDF: HDF error``, without an errno: when the
+    folder of ``path`` has less free space than the ``needed`` bytes (at least 1 MiB) at that point,
+    that is the cause, said as an OSError(ENOSPC) naming ``path``."""
+    try:
+        yield
+    except RuntimeError as exc:
+        if "HDF error" not in str(exc):
+            raise
+        try:
+            free = shutil.disk_usage(path.parent if str(path.parent) else ".").free
+        except OSError:
+            raise exc from None
+        if free >= max(needed, 1 << 20):
+            raise
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path)) from None
+
+
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike) -> Iterator[str]:
     """A temporary path next to ``path`` to write to; renamed to ``path`` when the block succeeds
     (an ordinary file, the umask's permissions), removed when it fails: a reader never sees half a
-    file, and a run killed mid-write leaves at most a hidden ``.*.tmp``.
+    file, and a run killed mid-write leaves at most a hidden ``.*.tmp``. A link at ``path`` is followed
+    (its target is written); anything there but a writable regular file is refused (check_target), and
+    a full disk is an OSError(ENOSPC) naming ``path``, nothing left behind.
 
     Parameters
     ----------
@@ -34,8 +125,16 @@ def atomic_output(path: str | os.PathLike) -> Iterator[str]:
     -------
     str
         the temporary path to write to (yielded).
+
+    Raises
+    ------
+    ValueError
+        (InputError) something other than a writable regular file at ``path``.
+    OSError
+        a folder that cannot be written, or no space left (errno ENOSPC, filename ``path``).
     """
-    path = Path(path)
+    check_target(path)
+    path = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -48,6 +147,11 @@ def atomic_output(path: str | os.PathLike) -> Iterator[str]:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private
         os.replace(tmp, path)
+    except OSError as exc:
+        if not no_space(exc):
+            raise
+        # the writer names the temporary file, if any: the user named the final one
+        raise OSError(exc.errno, os.strerror(exc.errno), str(path)) from None
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -104,9 +208,10 @@ def write_dataset(
     unlimited_dims = [unlimited] if unlimited else None
     if not atomic:
         path.parent.mkdir(parents=True, exist_ok=True)
-        ds.to_netcdf(path, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
+        with _hdf_space_errors(path, ds.nbytes):
+            ds.to_netcdf(path, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
         return path
-    with atomic_output(path) as tmp:
+    with atomic_output(path) as tmp, _hdf_space_errors(path, ds.nbytes):
         ds.to_netcdf(tmp, engine=_ENGINE, encoding=encoding, unlimited_dims=unlimited_dims)
     return path
 
@@ -139,7 +244,7 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
     import netCDF4
 
     encoded, _ = encode(ds, attributes=False)
-    with netCDF4.Dataset(path, "a") as nc:
+    with _hdf_space_errors(Path(path), ds.nbytes), netCDF4.Dataset(path, "a") as nc:
         start, count = nc.dimensions[dim].size, ds.sizes[dim]
         for name, var in encoded.variables.items():
             if dim not in var.dims:

@@ -2,8 +2,8 @@
 around it, from a CSV or NetCDF file (docs/model.md, Measured waviness). File formats only: the
 Fourier fit that turns a profile into harmonics is bearing/_profile.py.
 
-CSV: ``#`` comment lines and blank lines anywhere; the first other line is the header, then one point per
-line. Delimiter: comma, else semicolon, else whitespace. The angle column is the one named ``angle``
+CSV (UTF-8, with or without the byte-order mark of Excel's "CSV UTF-8"): ``#`` comment lines and blank
+lines anywhere; the first other line is the header, then one point per line. Delimiter: comma, else semicolon, else whitespace. The angle column is the one named ``angle``
 (or ``theta``), the deviation column the one named ``deviation`` (or ``radius``), unless named by
 option; each carries its unit in the header (``angle [deg]``, ``angle (rad)``, ``deviation_um``) or as
 an option. NetCDF: a variable ``deviation`` (or the only data variable) along one dimension, the angle
@@ -11,19 +11,21 @@ its coordinate (or a variable ``angle``), each with a ``units`` attribute or the
 
 Angles may be equally or unequally spaced, in any order and any number of turns (they are taken modulo
 one turn); a closing point at 360 deg repeating the first is dropped. Angle units: rad, deg; length
-units: m, mm, um (µm, micron), nm. Every error names the file and the line (CSV) or the variable and
-index (NetCDF).
+units: m, mm, um (µm, micron), nm; angles that cannot be in the unit given (a profile in degrees declared
+in rad, or the reverse) are refused. At most MAX_PROFILE_POINTS points. Every error names the file and the
+line (CSV) or the variable and index (NetCDF).
 """
 
 from __future__ import annotations
 
+import array
 import contextlib
 import contextvars
 import csv
 import math
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,7 +33,15 @@ import numpy as np
 
 from .._errors import InputError
 
-__all__ = ["Profile", "read_profile", "resolve_profile_path", "profile_directory", "ANGLE_UNITS", "LENGTH_UNITS"]
+__all__ = [
+    "Profile",
+    "read_profile",
+    "resolve_profile_path",
+    "profile_directory",
+    "ANGLE_UNITS",
+    "LENGTH_UNITS",
+    "MAX_PROFILE_POINTS",
+]
 
 #: Angle units [rad per unit].
 ANGLE_UNITS = {
@@ -49,6 +59,10 @@ _ANGLE_NAMES = ("angle", "theta")
 _DEVIATION_NAMES = ("deviation", "radius")
 _UNIT_IN_NAME = re.compile(r"^\s*(?P<name>[^\[\(]*?)\s*(?:[\[\(]\s*(?P<unit>[^\]\)]*?)\s*[\]\)])\s*$")
 _TURN = 2.0 * math.pi
+#: Most points a profile may have: a roundness instrument gives 10^3-10^5 a turn; reading 10^7 takes
+#: a few hundred MB and the fit (bearing/_profile.py) is memory-bounded, beyond that a file is not a
+#: profile of one surface (or takes minutes to read).
+MAX_PROFILE_POINTS = 10_000_000
 
 # Directory that relative profile paths are resolved against (a TOML or study file's own directory).
 _DIRECTORY: contextvars.ContextVar[str | None] = contextvars.ContextVar("mwa_profile_directory", default=None)
@@ -84,6 +98,26 @@ def resolve_profile_path(path: str | os.PathLike) -> Path:
     return path if path.is_absolute() or base is None else Path(base) / path
 
 
+class _Where(Sequence):
+    """Where each point of a profile is in its file (``line 12``, ``deviation[3]``), each text made when
+    a message asks for it: a tuple of 10^7 strings would take 0.7 GB."""
+
+    def __init__(self, prefix: str, index: np.ndarray, suffix: str = ""):
+        self._prefix, self._index, self._suffix = prefix, np.asarray(index, np.int64), suffix
+
+    def __len__(self) -> int:
+        return int(self._index.size)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        return f"{self._prefix}{int(self._index[k])}{self._suffix}"
+
+    def subset(self, keep: np.ndarray) -> _Where:
+        """The points where ``keep`` (a boolean mask) is true."""
+        return _Where(self._prefix, self._index[keep], self._suffix)
+
+
 @dataclass(frozen=True)
 class Profile:
     """A measured profile: ``angle`` [rad] in [0, 2 pi), ``deviation`` [m] at each, in the file's order;
@@ -92,7 +126,7 @@ class Profile:
     angle: np.ndarray
     deviation: np.ndarray
     source: str
-    where: tuple[str, ...]
+    where: Sequence[str]
 
     @property
     def equally_spaced(self) -> bool:
@@ -145,6 +179,39 @@ def _unit_factor(
     return units[unit]
 
 
+def _check_angle_unit(
+    source: str,
+    where: str,
+    column: str,
+    header_unit: str | None,
+    option_unit: str | None,
+    raw: np.ndarray,
+    netcdf: bool = False,
+) -> None:
+    """Refuse angles that cannot be in their unit: a profile in degrees taken as rad spans some hundred
+    "radians" (fitted, its points would scatter over 50 turns and the fit explain almost nothing of it),
+    one in rad taken as degrees spans a few "degrees"."""
+    if raw.size < 3:
+        return
+    unit = header_unit if header_unit is not None else option_unit
+    declared = "its units attribute" if netcdf else "its header"
+    given = f"is in {unit!r} by {declared}" if header_unit is not None else f"is taken as {unit!r} (angle_unit)"
+    low, high = float(np.min(raw)), float(np.max(raw))
+    span, factor = high - low, ANGLE_UNITS[unit]
+    if factor == 1.0 and 180.0 <= span <= 1.01 * 360.0:
+        slip, other = f"{span / _TURN:.0f} turns in rad, one turn in degrees", "deg"
+    elif factor != 1.0 and span <= 1.01 * _TURN:
+        slip, other = f"{span:.3g} degrees, one turn in rad", "rad"
+    else:
+        return
+    raise InputError(
+        f"{source}: {where}: column {column!r} {given}, but its values span {low:g} .. {high:g} ({slip}): "
+        f"likely a profile in {other}; "
+        + (f"give it units = {other!r}" if netcdf else f"declare it '{column} [{other}]' in the header")
+        + f" (or angle_unit = {other!r})"
+    )
+
+
 def _find_column(
     source: str, where: str, names: list[str], wanted: str | None, defaults: tuple[str, ...], what: str, option: str
 ) -> int:
@@ -165,57 +232,65 @@ def _delimiter(header: str) -> str | None:
 
 def _read_csv(path: Path, angle_unit, deviation_unit, angle_column, deviation_column):
     source = str(path)
-    with open(path, encoding="utf-8", newline="") as fh:
-        lines = fh.read().splitlines()
-    rows: list[tuple[int, list[str]]] = []
-    for number, text in enumerate(lines, start=1):
-        if not text.strip() or text.lstrip().startswith("#"):
-            continue
-        rows.append((number, text))
-    if not rows:
-        raise InputError(
-            f"{source}: no header and no data (expected a header line such as 'angle [deg], deviation [um]')"
+    # utf-8-sig: Excel's "CSV UTF-8" starts the file with a byte-order mark, which is not part of the
+    # header; read line by line, into arrays of numbers (a list of 10^7 lines or floats takes GBs)
+    with open(path, encoding="utf-8-sig", newline="") as fh:
+        lines = ((n, text.rstrip("\r\n")) for n, text in enumerate(fh, start=1))
+        rows = ((n, text) for n, text in lines if text.strip() and not text.lstrip().startswith("#"))
+        first = next(rows, None)
+        if first is None:
+            raise InputError(
+                f"{source}: no header and no data (expected a header line such as 'angle [deg], deviation [um]')"
+            )
+        header_line, header = first
+        delimiter = _delimiter(header)
+
+        def split(text: str) -> list[str]:
+            if delimiter is None:
+                return text.split()
+            if '"' not in text:  # the csv module only for quoted fields: it is slow line by line
+                return text.split(delimiter)
+            return next(csv.reader([text], delimiter=delimiter, skipinitialspace=True))
+
+        cells = [_split_unit(c) for c in split(header)]
+        names = [c[0] for c in cells]
+        where = f"line {header_line}"
+        ia = _find_column(source, where, names, angle_column, _ANGLE_NAMES, "angle", "angle_column")
+        idev = _find_column(source, where, names, deviation_column, _DEVIATION_NAMES, "deviation", "deviation_column")
+        fa = _unit_factor(source, where, names[ia], cells[ia][1], angle_unit, ANGLE_UNITS, "angle", "angle_unit")
+        fd = _unit_factor(
+            source, where, names[idev], cells[idev][1], deviation_unit, LENGTH_UNITS, "length", "deviation_unit"
         )
-    header_line, header = rows[0]
-    delimiter = _delimiter(header)
-
-    def split(text: str) -> list[str]:
-        if delimiter is None:
-            return text.split()
-        return next(csv.reader([text], delimiter=delimiter, skipinitialspace=True))
-
-    cells = [_split_unit(c) for c in split(header)]
-    names = [c[0] for c in cells]
-    where = f"line {header_line}"
-    ia = _find_column(source, where, names, angle_column, _ANGLE_NAMES, "angle", "angle_column")
-    idev = _find_column(source, where, names, deviation_column, _DEVIATION_NAMES, "deviation", "deviation_column")
-    fa = _unit_factor(source, where, names[ia], cells[ia][1], angle_unit, ANGLE_UNITS, "angle", "angle_unit")
-    fd = _unit_factor(
-        source, where, names[idev], cells[idev][1], deviation_unit, LENGTH_UNITS, "length", "deviation_unit"
-    )
-    angle, deviation, at = [], [], []
-    for number, text in rows[1:]:
-        fields = split(text)
-        values = []
-        for index, column in ((ia, names[ia]), (idev, names[idev])):
-            if index >= len(fields) or not fields[index].strip():
+        angle, deviation, at = array.array("d"), array.array("d"), array.array("q")
+        for number, text in rows:
+            if len(at) >= MAX_PROFILE_POINTS:
                 raise InputError(
-                    f"{source}: line {number}: missing the {column!r} value "
-                    f"(the header at line {header_line} has {len(names)} columns, this line {len(fields)})"
+                    f"{source}: line {number}: more than {MAX_PROFILE_POINTS} points (MAX_PROFILE_POINTS): "
+                    "a profile of one surface has fewer; resample it"
                 )
-            try:
-                value = float(fields[index])
-            except ValueError:
-                raise InputError(
-                    f"{source}: line {number}: {column} = {fields[index].strip()!r} is not a number"
-                ) from None
-            if not math.isfinite(value):
-                raise InputError(f"{source}: line {number}: {column} = {fields[index].strip()} is not finite")
-            values.append(value)
-        angle.append(values[0] * fa)
-        deviation.append(values[1] * fd)
-        at.append(f"line {number}")
-    return np.array(angle), np.array(deviation), tuple(at)
+            fields = split(text)
+            values = []
+            for index, column in ((ia, names[ia]), (idev, names[idev])):
+                if index >= len(fields) or not fields[index].strip():
+                    raise InputError(
+                        f"{source}: line {number}: missing the {column!r} value "
+                        f"(the header at line {header_line} has {len(names)} columns, this line {len(fields)})"
+                    )
+                try:
+                    value = float(fields[index])
+                except ValueError:
+                    raise InputError(
+                        f"{source}: line {number}: {column} = {fields[index].strip()!r} is not a number"
+                    ) from None
+                if not math.isfinite(value):
+                    raise InputError(f"{source}: line {number}: {column} = {fields[index].strip()} is not finite")
+                values.append(value)
+            angle.append(values[0])
+            deviation.append(values[1])
+            at.append(number)
+    raw = np.frombuffer(angle, dtype=float)
+    _check_angle_unit(source, where, names[ia], cells[ia][1], angle_unit, raw)
+    return raw * fa, np.frombuffer(deviation, dtype=float) * fd, _Where("line ", np.frombuffer(at, dtype=np.int64))
 
 
 def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation_column):
@@ -248,6 +323,11 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
             raise InputError(
                 f"{source}: variable {angle_name!r} has shape {ang.shape}, {name!r} {dev.shape}: must match"
             )
+        if dev.size > MAX_PROFILE_POINTS:
+            raise InputError(
+                f"{source}: variable {name!r} has {dev.size} points, more than {MAX_PROFILE_POINTS} "
+                "(MAX_PROFILE_POINTS): a profile of one surface has fewer; resample it"
+            )
         fa = _unit_factor(
             source,
             f"variable {angle_name!r}",
@@ -269,12 +349,14 @@ def _read_netcdf(path: Path, angle_unit, deviation_unit, angle_column, deviation
             "deviation_unit",
         )
         a, d = np.asarray(ang.values, float), np.asarray(dev.values, float)
+        header_unit = ang.attrs.get("units")
     for values, label in ((a, angle_name), (d, name)):
         bad = ~np.isfinite(values)
         if bad.any():
             i = int(np.argmax(bad))
             raise InputError(f"{source}: variable {label!r}[{i}] = {values[i]} is not finite")
-    return a * fa, d * fd, tuple(f"{name}[{i}]" for i in range(a.size))
+    _check_angle_unit(source, f"variable {angle_name!r}", angle_name, header_unit, angle_unit, a, netcdf=True)
+    return a * fa, d * fd, _Where(f"{name}[", np.arange(a.size), "]")
 
 
 def read_profile(
@@ -314,8 +396,9 @@ def read_profile(
     FileNotFoundError
         no file at ``path``.
     ValueError
-        a file that cannot be read as a profile (named with the line), fewer than 3 points or an angle
-        repeated modulo one turn.
+        a file that cannot be read as a profile (named with the line), fewer than 3 or more than
+        MAX_PROFILE_POINTS points, an angle repeated modulo one turn, or angles that cannot be in their
+        unit (a span of some hundred rad: degrees; of a few degrees: rad).
     """
     path = resolve_profile_path(path)
     if not path.is_file():
@@ -347,4 +430,4 @@ def read_profile(
             f"{source}: {where[second]}: the angle {angle[second]:.9g} rad repeats that of {where[first]} "
             "(modulo one turn): each angle once"
         )
-    return Profile(wrapped[keep], deviation[keep], source, tuple(w for w, k in zip(where, keep) if k))
+    return Profile(wrapped[keep], deviation[keep], source, where.subset(keep))

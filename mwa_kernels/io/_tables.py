@@ -1,5 +1,6 @@
 """CSV export of result tables (pandas DataFrames): written to a temporary name and renamed, like the
-NetCDF files; read back to an equal DataFrame."""
+NetCDF files (io/_netcdf.py, atomic_output: no special file replaced, a full disk said); read back to an
+equal DataFrame."""
 
 from __future__ import annotations
 
@@ -29,12 +30,17 @@ def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
     -------
     pathlib.Path
         the path written.
+
+    Raises
+    ------
+    ValueError
+        not a DataFrame, or something other than a writable regular file at ``path`` (atomic_output).
+    OSError
+        a folder that cannot be written, or a full disk (errno ENOSPC, naming ``path``).
     """
     if not isinstance(table, pd.DataFrame):
         raise InputError(f"table is a {type(table).__name__}: must be a pandas.DataFrame")
     path = Path(path)
-    if path.is_dir():
-        raise IsADirectoryError(f"{path}: is a directory")
     with atomic_output(path) as tmp:
         table.to_csv(tmp, index=False, na_rep=_NAN)
     return path

@@ -98,6 +98,7 @@ STATUS_INVALID = 7
 STATUS_HB_NOT_CONVERGED = 8  # mwa_kernels/steady: the harmonic balance's Newton iteration
 STATUS_HB_UNSUPPORTED = 9  # mwa_kernels/steady: a configuration it does not model (none since ball waviness is)
 STATUS_SCREENED = 10  # dynamics/_screen.py: fails the physical screen, not run
+STATUS_ANGLE_IMPLAUSIBLE = 11  # bearing/_load_distribution.py: a solved contact angle the groove cannot have
 STATUS_MESSAGES = {
     STATUS_CONVERGED: "converged",
     STATUS_MAX_ITERATIONS: "load distribution did not converge within the iteration limit: "
@@ -112,6 +113,8 @@ STATUS_MESSAGES = {
     STATUS_CONTACT_LOST: "every ball lost contact: the bearing let the wheel go (raise the preload)",
     STATUS_INVALID: "invalid configuration, skipped (see the study's invalid report)",
     STATUS_SCREENED: "fails the physical screen (dynamics/_screen.py), not run",
+    STATUS_ANGLE_IMPLAUSIBLE: "a loaded contact's solved angle is at or beyond 90 deg (the ball out of its groove): "
+    "not a bearing's solution; check the geometry's units (m) and the load",
     STATUS_HB_NOT_CONVERGED: "harmonic balance did not converge (contacts opening or a response that is not "
     "quasi-periodic): raise [harmonic_balance] max_iterations or grid/harmonics, lower the waviness, or use "
     'analysis = "response" for this configuration',
@@ -131,6 +134,7 @@ STATUS_NAMES = {
     STATUS_HB_NOT_CONVERGED: "harmonic_balance_not_converged",
     STATUS_HB_UNSUPPORTED: "harmonic_balance_unsupported",
     STATUS_SCREENED: "fails_physical_screen",
+    STATUS_ANGLE_IMPLAUSIBLE: "contact_angle_implausible",
 }
 
 

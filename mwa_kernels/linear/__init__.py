@@ -1,6 +1,13 @@
 """Linearised wheel: Campbell diagram, whirl, critical speeds, harmonic response (docs/model.md section 6)."""
 
-from ._campbell import Campbell, excitation_lines, modal_analysis
+from ._campbell import (
+    Campbell,
+    excitation_lines,
+    line_multiples,
+    modal_analysis,
+    wheel_excitation_lines,
+    wheel_line_names,
+)
 from ._harmonic import harmonic_response, imbalance_response
 from ._linearize import MAX_SPEEDS, LinearSystem, linearize
 from ._modal import mac, quadratic_eigen
@@ -12,8 +19,11 @@ __all__ = [
     "excitation_lines",
     "harmonic_response",
     "imbalance_response",
+    "line_multiples",
     "linearize",
     "mac",
     "modal_analysis",
     "quadratic_eigen",
+    "wheel_excitation_lines",
+    "wheel_line_names",
 ]

@@ -4,13 +4,17 @@ and their crossings (docs/model.md sections 1 and 6; the paper's Fig. 14)."""
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
 from .._errors import InputError
-from ..bearing import cage_speed_ratio, kinematic_lines, lattice_frequency
+from .._params import MAX_WAVINESS_ORDER, Parameters
+from ..bearing import ball_kinematics, cage_speed_ratio, kinematic_lines, lattice_frequency
+from ..spectra._sources import _canonical  # the spectra's one sign rule of a line's lattice point
 from ..system import DOF_NAMES, DOF_UNITS, FLYWHEEL
 from ._linearize import LinearSystem
 from ._modal import circular_pairs, circularity, quadratic_eigen, track_modes, whirl_labels
@@ -20,7 +24,8 @@ def excitation_lines(gamma: float, inner_orders=range(1, 8), outer_orders=(3, 8)
     """Excitation lines as multiples of the wheel frequency f = Omega / 2 pi, named as in the spectra:
     Omega, 2Omega, IF_n = n (1 + gamma) / 2 and OF_m = m (1 - gamma) / 2 (Eqs. 47-48; omega_c =
     (1 + gamma) Omega / 2), from the package's one line lattice (mwa_kernels.bearing.kinematic_lines,
-    docs/model.md section 10).
+    docs/model.md section 10). The default orders are the paper's Fig. 14; the lines of a given wheel
+    are ``wheel_excitation_lines``.
 
     Parameters
     ----------
@@ -59,21 +64,169 @@ def excitation_lines(gamma: float, inner_orders=range(1, 8), outer_orders=(3, 8)
     return {line.name: float(lattice_frequency(line.point, cage, 1.0 - cage)) for line in chosen}
 
 
+#: The ball-pass harmonics k of a wheel's default excitation lines: IF_{k N_b} (BPFI), OF_{k N_b} (BPFO) and
+#: Omega +- each, the lines the balls' passage makes even on smooth races (the stiffness varies at N_b f_c
+#: over the inner race, at N_b f_o over the outer one); k = 2 as the first harmonic of the varying compliance.
+BALL_PASS_HARMONICS = (1, 2)
+#: Highest order a line name given by the user may carry (IF_n, OF_m, BS_k): the sum of two waviness orders
+#: of the highest, the most the second-order lines of the spectra reach (spectra/_sources.py).
+MAX_LINE_ORDER = 2 * MAX_WAVINESS_ORDER
+_ORDER = re.compile(r"_(\d+)$")
+
+
+def _named_lattice(max_order: int) -> tuple[dict, dict]:
+    """(name -> KinematicLine, canonical point -> first name) of the line lattice up to ``max_order`` in each
+    family: a point with several names (IF_1 = Omega-OF_1) under the first of the spectra's catalogue."""
+    lattice = kinematic_lines(max_order, max_order, max_order)
+    points = _canonical(np.array([line.point for line in lattice.values()], np.int64))
+    first: dict[tuple, str] = {}
+    for name, point in zip(lattice, map(tuple, points.tolist())):
+        first.setdefault(point, name)
+    return lattice, first
+
+
+def _spin_ratio(params: Parameters) -> float:
+    """omega_s / Omega [1] of the bearing, from the ball kinematics (bearing/_kinematics.py)."""
+    kin = ball_kinematics(params.bearing, params.material, 60.0)  # Omega = 2 pi rad/s: the rates are multiples
+    return kin.spin_speed / kin.speed
+
+
+def line_multiples(names: Sequence[str], gamma: float, spin_ratio: float) -> dict[str, float]:
+    """The named kinematic lines as multiples of the wheel frequency f = Omega / 2 pi, from the package's
+    one line lattice (mwa_kernels.bearing.kinematic_lines, docs/model.md section 10): the cage at
+    omega_c / Omega = (1 + gamma) / 2, the outer race relative to the cage at the rest, the ball spin at
+    ``spin_ratio``.
+
+    Parameters
+    ----------
+    names : sequence of str
+        line names as the spectra's catalogue writes them (Omega, 2Omega, IF_n, OF_m, BS_k, Omega+IF_n,
+        Omega-IF_n, Omega+OF_m, Omega-OF_m), orders at most MAX_LINE_ORDER.
+    gamma : float
+        d_b cos(beta0) / d_e of the bearing.
+    spin_ratio : float
+        omega_s / Omega of the bearing [1].
+
+    Returns
+    -------
+    dict
+        name -> multiple of the wheel frequency [1], in the order given (repeats once).
+
+    Raises
+    ------
+    ValueError
+        a name that is not a kinematic line, or an order above MAX_LINE_ORDER.
+    """
+    names = list(dict.fromkeys(str(n).strip() for n in names))
+    orders = [int(m.group(1)) for m in map(_ORDER.search, names) if m]
+    too_high = [n for n in names if (m := _ORDER.search(n)) and int(m.group(1)) > MAX_LINE_ORDER]
+    if too_high:
+        raise InputError(f"lines {too_high} are out of range: line orders must be <= {MAX_LINE_ORDER} (MAX_LINE_ORDER)")
+    lattice, _ = _named_lattice(max(orders, default=0))
+    unknown = [n for n in names if n not in lattice]
+    if unknown or not names:
+        raise InputError(
+            f"lines {unknown or names} are not valid: name kinematic lines as the spectra do (e.g. Omega, 2Omega, "
+            "IF_10, OF_10, BS_1, Omega+IF_10, Omega-OF_10)"
+        )
+    cage = cage_speed_ratio(gamma)
+    return {n: float(lattice_frequency(lattice[n].point, cage, 1.0 - cage, spin_ratio)) for n in names}
+
+
+def wheel_line_names(params: Parameters) -> list[str]:
+    """The excitation lines the wheel of ``params`` makes, in the order of the spectra's catalogue: Omega,
+    2Omega, the ball-pass lines IF_{k N_b}, OF_{k N_b} and Omega +- each (k in BALL_PASS_HARMONICS), and the
+    lines its waviness and imbalance make in the bearing forces (spectra.pattern_lines of
+    spectra.source_patterns, docs/lines.md); each line once, under its first catalogue name. These are the
+    first-order lines, those a linear response carries, which is what a Campbell diagram is about; the
+    second-order ones (products of two sources, spectra.reachable_lines) lie far below them at the waviness
+    and imbalance of practice, and would bury the diagram (69 named lines in the paper's case): choose them by
+    name where they matter.
+
+    Parameters
+    ----------
+    params : Parameters
+        the wheel (bearing, waviness, imbalance, phase convention).
+
+    Returns
+    -------
+    list of str
+        the line names.
+    """
+    from ..spectra import pattern_lines, source_patterns
+
+    n = params.bearing.n_balls
+    wanted = ["Omega", "2Omega"]
+    for k in BALL_PASS_HARMONICS:
+        wanted += [f"{side}_{k * n}" for side in ("IF", "OF")]
+        wanted += [f"Omega{sign}{side}_{k * n}" for side in ("IF", "OF") for sign in "+-"]
+    points = set(map(tuple, pattern_lines(*source_patterns(params)).tolist()))
+    # one order beyond the largest coordinate: Omega+OF_m sits at (1, 1 + m, 0)
+    top = max([max(BALL_PASS_HARMONICS) * n] + [abs(c) + 1 for point in points for c in point])
+    lattice, first = _named_lattice(top)
+    for name in wanted:
+        points.add(tuple(_canonical(np.array([lattice[name].point], np.int64))[0].tolist()))
+    return [name for point, name in first.items() if point in points]
+
+
+def wheel_excitation_lines(params: Parameters, lines: Sequence[str] | None = None) -> dict[str, float]:
+    """Excitation lines of the wheel of ``params`` as multiples of the wheel frequency f = Omega / 2 pi:
+    ``lines`` by name, or by default the lines the wheel makes (``wheel_line_names``).
+
+    Parameters
+    ----------
+    params : Parameters
+        the wheel.
+    lines : sequence of str, optional
+        line names (as ``line_multiples`` takes them); default ``wheel_line_names(params)``.
+
+    Returns
+    -------
+    dict
+        name -> multiple of the wheel frequency [1].
+
+    Raises
+    ------
+    ValueError
+        a name that is not a kinematic line.
+    """
+    names = wheel_line_names(params) if lines is None else list(lines)
+    return line_multiples(names, params.bearing.gamma, _spin_ratio(params))
+
+
 @dataclass(frozen=True)
 class Campbell:
     """Result of a modal analysis over speed: ``dataset`` with dims (speed, mode[, dof]):
     frequency_hz, damping_ratio, whirl, circularity, mode_shape_real/imag; modes sorted by frequency
-    at the first speed and tracked by MAC after it."""
+    at the first speed and tracked by MAC after it. Its attrs ``excitation_lines`` (names, comma-separated)
+    and ``spin_speed_ratio`` hold the excitation lines that ``crossings`` and ``plot`` use by default."""
 
     dataset: xr.Dataset
+
+    def lines(self) -> dict[str, float]:
+        """The excitation lines of this result: name -> multiple of the wheel frequency [1] (the wheel's
+        own, or those chosen in modal_analysis); a result written before it recorded them gets the
+        paper's Fig. 14 set (excitation_lines).
+
+        Returns
+        -------
+        dict
+            name -> multiple of the wheel frequency [1].
+        """
+        ds = self.dataset
+        gamma = float(ds.attrs["gamma"])
+        if not ds.attrs.get("excitation_lines"):
+            return excitation_lines(gamma)
+        names = str(ds.attrs["excitation_lines"]).split(",")
+        return line_multiples(names, gamma, float(ds.attrs["spin_speed_ratio"]))
 
     def crossings(self, lines: dict[str, float] | None = None) -> list[dict]:
         """Where each mode's frequency crosses each excitation line (linear interpolation between
         grid speeds): dicts with mode, line, speed_rpm, frequency_hz, whirl. Lines default to
-        excitation_lines() of the bearing."""
+        this result's (``lines()``)."""
         ds = self.dataset
         if lines is None:
-            lines = excitation_lines(float(ds.attrs["gamma"]))
+            lines = self.lines()
         rpm = ds.speed_rpm.values
         found = []
         for name, multiple in lines.items():
@@ -104,6 +257,7 @@ class Campbell:
             "whirl": ds.whirl.values.tolist(),
             "formulation": ds.attrs["formulation"],
             "preload": ds.attrs["preload"],
+            "excitation_lines": self.lines(),
             "crossings": self.crossings(),
         }
 
@@ -115,11 +269,15 @@ class Campbell:
         return plot_campbell(self, path, **options)
 
 
-def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undamped: bool = False) -> Campbell:
+def modal_analysis(
+    linear: LinearSystem, *, rigid_spindle: bool = False, undamped: bool = False, lines: Sequence[str] | None = None
+) -> Campbell:
     """Modes of ``linear`` at each of its speeds, tracked across speeds by MAC.
 
     ``rigid_spindle`` clamps spindle and bracket (flywheel DOFs only); ``undamped`` drops C1.
     Frequencies are the damped ones, Im(lambda)/2pi [Hz]; damping ratio -Re(lambda)/|lambda|.
+    ``lines`` are the excitation lines its crossings and plot use (default the wheel's own,
+    ``wheel_line_names``).
 
     Parameters
     ----------
@@ -129,6 +287,8 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
         clamp spindle and bracket (flywheel DOFs only).
     undamped : bool
         drop C1 (the paper's Eq. 46).
+    lines : sequence of str, optional
+        excitation line names (Omega, IF_10, Omega-OF_10 ...); default the lines the wheel makes.
 
     Returns
     -------
@@ -137,10 +297,13 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
 
     Raises
     ------
+    ValueError
+        a line name that is not a kinematic line.
     RuntimeError
         a speed at which the system does not have 13 oscillating modes (overdamped or unstable).
     """
     system = linear.system
+    chosen = wheel_excitation_lines(system.params, lines)  # a bad name is refused before the eigenproblems
     keep = np.arange(FLYWHEEL.stop) if rigid_spindle else np.arange(len(DOF_NAMES))
     mass = system.mass[np.ix_(keep, keep)]
     n = len(keep)
@@ -197,6 +360,8 @@ def modal_analysis(linear: LinearSystem, *, rigid_spindle: bool = False, undampe
             "formulation": system.formulation,
             "preload": float(system.params.operation.preload),
             "gamma": gamma,
+            "excitation_lines": ",".join(chosen),
+            "spin_speed_ratio": _spin_ratio(system.params),
             "rigid_spindle": int(rigid_spindle),
             "title": "mwa_kernels Campbell diagram",
             "model": "docs/model.md section 6",

@@ -58,7 +58,7 @@ def linearize(
     Parameters
     ----------
     params : Parameters, optional
-        the wheel (default: the paper's).
+        the wheel (default: ``Parameters()``, the paper's wheel; waviness does not enter the linear model).
     speeds_rpm : sequence of float
         the speeds [rpm] to linearise at.
     preload : float, optional
@@ -79,7 +79,7 @@ def linearize(
     RuntimeError
         a bearing load distribution that does not converge at some speed.
     """
-    params = params or Parameters.paper()
+    params = params or Parameters()
     params = params.with_values("model", formulation=formulation).with_values("operation", preload=preload)
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or speeds.size == 0:

@@ -9,10 +9,12 @@ from ._figure import study_figure
 from ._profile import plot_profile
 from ._psd import plot_psd
 from ._study import plot_effect, plot_spectrum, plot_waterfall
+from ._study_common import DEFAULT_CHANNEL
 from ._study_maps import plot_distribution, plot_map
 from ._tolerance import plot_tolerance
 
 __all__ = [
+    "DEFAULT_CHANNEL",
     "FIGURE_KINDS",
     "plot_campbell",
     "plot_distribution",

@@ -35,8 +35,8 @@ def plot_campbell(
     max_frequency_hz : float, optional
         top of the frequency axis [Hz], > 0.
     lines : dict, optional
-        line name -> multiple of the wheel frequency (default the bearing's
-        ``mwa_kernels.linear.excitation_lines``).
+        line name -> multiple of the wheel frequency (default the result's, ``campbell.lines()``: the
+        wheel's own or those chosen in ``mwa_kernels.linear.modal_analysis``).
     n_modes : int, optional
         the lowest modes drawn (default all).
     ax : matplotlib Axes, optional
@@ -52,8 +52,6 @@ def plot_campbell(
     ValueError
         not a Campbell result, or a ``max_frequency_hz`` that is not positive.
     """
-    from ..linear import excitation_lines
-
     if not hasattr(campbell, "dataset") or not hasattr(campbell, "crossings"):
         raise InputError(f"campbell is a {type(campbell).__name__}: must be a Campbell (linear.modal_analysis)")
     if max_frequency_hz is not None and not max_frequency_hz > 0:
@@ -73,7 +71,7 @@ def plot_campbell(
         for k in range(0, len(rpm), step):
             if f[k, m] <= top:
                 ax.plot(rpm[k], f[k, m], markers[str(ds.whirl.values[k, m])], color=line.get_color(), ms=5)
-    lines = lines or excitation_lines(float(ds.attrs["gamma"]))
+    lines = lines or campbell.lines()
     # the once- and twice-per-revolution lines (Omega, 2Omega) dashed and labelled first
     rotation = {line.name for line in kinematic_lines(0, 0, 0, combinations=False).values() if line.kind == "rotation"}
     x_lo, x_hi = float(rpm[0]), float(rpm[-1])

@@ -15,6 +15,10 @@ _STRIP = 0.03  # axes fraction per line of the amplified-range strip
 def _check(model, family, top, axes):
     if not hasattr(model, "dataset") or not hasattr(model, "table") or not hasattr(model, "amplitudes"):
         raise InputError(f"model is a {type(model).__name__}: must be a DisturbanceModel (fit_disturbance_model)")
+    if getattr(model, "n_wheels", 1) > 1:  # one wheel's lines per figure
+        raise InputError(
+            f"model holds {model.n_wheels} wheels: plot one of them, model.wheel(k) or model.plot(wheel=k)"
+        )
     if family not in model.families:
         raise InputError(f"family = {family!r} is not in this model: must be one of {list(model.families)}")
     if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or top < 1:

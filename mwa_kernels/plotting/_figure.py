@@ -1,10 +1,34 @@
-"""One figure of a result dataset by kind (``mwa plot``): picks the plot and the reduction it needs."""
+"""One figure of a result dataset by kind (``mwa plot``): picks the plot and the reduction it needs; and
+the one way a figure is saved (save_figure)."""
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import numpy as np
 
 from .._errors import InputError
+from ._study_common import DEFAULT_CHANNEL
+
+_DPI = 120
+
+
+def save_figure(fig, path: str | os.PathLike, dpi: int = _DPI) -> Path:
+    """Save ``fig`` (a Figure, or a SubFigure: through its parent) to ``path`` as every file of the package
+    is written (io.atomic_output: under a temporary name renamed at the end, nothing but a regular file
+    replaced, a full disk said and no partial file left); the format is the extension's (PNG without
+    one), since the temporary name has none."""
+    from matplotlib import rcParams
+
+    from ..io import atomic_output
+
+    path = Path(path)
+    fmt = path.suffix[1:].lower() or rcParams["savefig.format"]
+    with atomic_output(path) as tmp:
+        getattr(fig, "figure", fig).savefig(tmp, dpi=dpi, format=fmt)
+    return path
+
 
 KINDS = ("campbell", "waterfall", "spectrum", "psd", "effect", "map", "mc")
 
@@ -52,7 +76,7 @@ def study_figure(
     kind: str,
     path,
     *,
-    channel: str = "bearing_Fy",
+    channel: str = DEFAULT_CHANNEL,
     config: int = 0,
     peak: str | None = None,
     by: str | None = None,
@@ -145,7 +169,10 @@ def study_figure(
 
     if kind == "map":
         _need(kind, x=x, y=y, peak=peak)
-        return _study_maps.plot_map(sensitivity_map(ds, x, y, peak, channel), ax=ax, path=path)
+        grid = sensitivity_map(ds, x, y, peak, channel)
+        grid.attrs["long_name"] = f"{peak_label(peak)} line, {channel_quantity(channel)}: single-sided peak amplitude"
+        title = f"{peak_label(peak)} line of the {channel_words(channel)}"
+        return _study_maps.plot_map(grid, ax=ax, path=path, title=title)
     _need(kind, peak=peak)
     if peak not in ds.peak.values:
         raise InputError(f"--peak {peak!r} is not in this dataset's catalogue (e.g. {', '.join(ds.peak.values[:6])})")

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from .._errors import InputError
-from ._study_common import _axes_or_new, _finish
+from ._study_common import DEFAULT_CHANNEL, _axes_or_new, _finish, channel_words
 
 
 def plot_psd(
-    ds, config: int = 0, channel: str = "interface_Fy", *, max_frequency_hz: float | None = None, ax=None, path=None
+    ds, config: int = 0, channel: str = DEFAULT_CHANNEL, *, max_frequency_hz: float | None = None, ax=None, path=None
 ):
     """One-sided PSD (log scale, left axis) and cumulative RMS over frequency (right axis) of ``channel``
     for configuration ``config`` of a dataset with ``psd`` and ``cumulative_rms`` (a study with
@@ -68,7 +68,7 @@ def plot_psd(
     speed = float(one.speed_rpm) if "speed_rpm" in one.coords else float("nan")
     attrs = ds.psd.attrs
     ax.set_title(
-        f"{channel} at {speed:g} rpm: Welch PSD ({attrs.get('window', '')} window, "
+        f"{channel_words(channel)} at {speed:g} rpm: Welch PSD ({attrs.get('window', '')} window, "
         f"{attrs.get('bin_hz', float('nan')):.3g} Hz bins) and cumulative RMS"
     )
     return _finish(fig, path)

@@ -20,12 +20,13 @@ import numpy as np
 from .._errors import InputError
 from ..spectra import PAPER_LINES  # the lines the paper's waterfalls and spectra show (Figs. 15-18)
 from ._study_common import (
-    EFFECT_PEAKS,
+    DEFAULT_CHANNEL,
     _amplitude_label,
     _axes_or_new,
     _check_channel,
     _check_input,
     _check_peaks,
+    _display_unit,
     _drop_colliding,
     _edge_label,
     _edges,
@@ -36,12 +37,14 @@ from ._study_common import (
     _layout,
     _log_range,
     _note_below,
+    _number,
     _ok,
     _place_above,
     _pool_max,
     _require,
     _skipped_text,
     _spread,
+    _units,
     _value_text,
     _varied_inputs,
     _words,
@@ -53,7 +56,7 @@ from ._study_common import (
 
 
 def plot_waterfall(
-    ds, channel="bearing_Fy", *, by="speed_rpm", lines=None, max_frequency_hz=None, modes=True, ax=None, path=None
+    ds, channel=DEFAULT_CHANNEL, *, by="speed_rpm", lines=None, max_frequency_hz=None, modes=True, ax=None, path=None
 ):
     """Waterfall of a sweep: frequency [Hz] (x) against input ``by`` (y), colour the single-sided peak
     amplitude of ``channel`` on a log scale, with the catalogue lines (``line_frequency`` against
@@ -258,7 +261,8 @@ def plot_waterfall(
 
 
 def _spectrum_title(ds, config, channel) -> str:
-    """The channel in words, then the configuration: speed, formulation, the other varied inputs."""
+    """The channel in words, then the configuration in words: speed, formulation, the other varied inputs
+    with readable values and units (not its index)."""
     one = ds.isel(config=config)
     parts = []
     if "speed_rpm" in ds.coords:
@@ -268,11 +272,19 @@ def _spectrum_title(ds, config, channel) -> str:
     elif "," not in str(ds.attrs.get("formulation", ",")):
         parts.append(f"{ds.attrs['formulation']} formulation")
     parts += [_value_text(ds, name, one[name].values.item()) for name in _varied_inputs(ds) if name != "formulation"]
-    return f"{channel_words(channel)}: " + ", ".join(parts + [f"config {config}"])
+    return f"{channel_words(channel)}: " + ", ".join(parts)
 
 
 def plot_spectrum(
-    ds, config=0, channel="bearing_Fy", *, label=None, min_above_floor=10.0, max_frequency_hz=None, ax=None, path=None
+    ds,
+    config=0,
+    channel=DEFAULT_CHANNEL,
+    *,
+    label=None,
+    min_above_floor=10.0,
+    max_frequency_hz=None,
+    ax=None,
+    path=None,
 ):
     """Log-amplitude spectrum of configuration ``config`` (position along ``config``) in ``channel``, with
     its identified peaks marked: the paper's lines (PAPER_LINES) and every catalogue line at least
@@ -437,13 +449,51 @@ def _label_peaks(ax, marks, legend):
 # ----------------------------------------------------------------------------- before / after
 
 
-def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, path=None):
+#: Lines an effect figure shows by default: the strongest of the compared configurations (_strongest_lines).
+EFFECT_LINES = 9
+#: How far above its floor a line must stand in one compared configuration to be among them [1] (20 dB, as
+#: plot_spectrum marks lines).
+EFFECT_MIN_ABOVE_FLOOR = 10.0
+
+
+def _strongest_lines(ds, channel, picks, count=EFFECT_LINES) -> list[str]:
+    """The ``count`` strongest lines of ``channel`` in the configurations ``picks``: the kinematic lines
+    (not the natural-frequency ones) at least EFFECT_MIN_ABOVE_FLOOR above their floor in one of them,
+    ranked by their largest amplitude, a line that is one with a stronger one (the same frequency in every
+    compared configuration: IF_1 = Omega-OF_1) left out; in catalogue order."""
+    names = [str(p) for p in ds.peak.values]
+    amp = np.asarray(ds.peak_amplitude.sel(channel=channel).transpose("config", "peak").values, float)[picks]
+    with np.errstate(invalid="ignore"):
+        strength = np.where(np.isfinite(amp) & (amp > 0), amp, -np.inf).max(axis=0)
+    keep = np.isfinite(strength)
+    if "peak_kind" in ds.coords:
+        keep &= ~np.isin(np.asarray(ds.peak_kind.values).astype(str), ("natural", "extra"))
+    if "peak_above_floor" in ds.variables:
+        above = np.asarray(ds.peak_above_floor.sel(channel=channel).transpose("config", "peak").values, float)[picks]
+        keep &= (np.nan_to_num(above, nan=0.0) >= EFFECT_MIN_ABOVE_FLOOR).any(axis=0)
+    hz = (
+        np.asarray(ds.line_frequency.transpose("config", "peak").values, float)[picks]
+        if "line_frequency" in ds.variables
+        else None
+    )
+    chosen: list[int] = []
+    for k in sorted(np.flatnonzero(keep), key=lambda k: -strength[k]):
+        if hz is not None and any(np.allclose(hz[:, k], hz[:, j], rtol=1e-9, atol=0.0) for j in chosen):
+            continue
+        chosen.append(int(k))
+        if len(chosen) == count:
+            break
+    return [names[k] for k in sorted(chosen)]
+
+
+def plot_effect(ds, by: str, *, channel=DEFAULT_CHANNEL, peaks=None, axes=None, path=None):
     """Effect of input ``by`` (the paper's Figs. 20-23): for each of its values, grouped bars of the
     chosen peaks' amplitudes in ``channel`` (log scale, top panel) and the spectra of those
-    configurations overlaid (bottom panel). ``peaks`` (a name or a list) defaults to EFFECT_PEAKS
-    (those the dataset has). Each value of ``by`` must pick exactly one (non-failed) configuration:
-    select one speed and one value of the other inputs first. ``axes``: two Axes (bars, spectra) to
-    draw on.
+    configurations overlaid (bottom panel). ``peaks`` (a name or a list) defaults to the result's
+    strongest lines: the EFFECT_LINES strongest kinematic lines of the compared configurations, each at
+    least EFFECT_MIN_ABOVE_FLOOR above its floor in one of them. Each value of ``by`` must pick exactly one
+    (non-failed) configuration: select one speed and one value of the other inputs first. ``axes``: two
+    Axes (bars, spectra) to draw on.
 
     Parameters
     ----------
@@ -473,9 +523,8 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
     _require(ds, ("spectrum", "frequency", "peak_amplitude"))
     _check_channel(ds, channel)
     _check_input(ds, by)
-    names = _check_peaks(ds, peaks, EFFECT_PEAKS)
-    if not names:
-        raise InputError(f"none of the default peaks {list(EFFECT_PEAKS)} is in the dataset; name them with peaks=")
+    if peaks is not None:
+        names = _check_peaks(ds, peaks, ())
 
     ok = _ok(ds)
     if not ok.any():
@@ -497,6 +546,13 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
                 f"per value; select one speed and one value of the other inputs first"
             )
         picks.append(int(hit[0]))
+    if peaks is None:
+        names = _strongest_lines(ds, channel, picks)
+        if not names:
+            raise InputError(
+                f"no line of {channel} stands {EFFECT_MIN_ABOVE_FLOOR:g} x above its floor in the compared "
+                "configurations: name the lines with peaks= (--peak)"
+            )
 
     amp = np.asarray(ds.peak_amplitude.sel(channel=channel, peak=names).transpose("config", "peak").values, float)
     amp = amp[picks]
@@ -524,12 +580,15 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
         colours = [colormaps["viridis"](v) for v in np.linspace(0.0, 0.92, n)]
     else:
         colours = [f"C{k}" for k in range(n)]
+    numeric = np.issubdtype(ds[by].dtype, np.number)
+    factor, by_unit = _display_unit(_units(ds[by]), ds[by].values[picks]) if numeric else (1.0, "")
     for k, c in enumerate(picks):
         a = amp[k]
         shown = np.isfinite(a) & (a > 0)
         heights = np.where(shown, np.maximum(a, bar_low) - bar_low, 0.0)
         # many values: the legend's title names the input once, each entry gives the value
-        text = _value_text(ds, by, ds[by].values[c]) if n <= 4 else _fmt(ds[by].values[c])
+        value = ds[by].values[c]
+        text = _value_text(ds, by, value) if n <= 4 else _number(value * factor) if numeric else str(value)
         ax_b.bar(x + (k - (n - 1) / 2) * width, heights, width * 0.95, bottom=bar_low, color=colours[k], label=text)
         ax_s.semilogy(
             freq[band], np.clip(spectra[k][band], low, None), lw=0.8, color=colours[k], alpha=0.85, label=text
@@ -551,7 +610,7 @@ def plot_effect(ds, by: str, *, channel="bearing_Fy", peaks=None, axes=None, pat
         fontsize=7,
         loc="upper left",
         bbox_to_anchor=(1.01, 1.0),
-        title=None if n <= 4 else _input_label(ds, by),
+        title=None if n <= 4 else _input_label(ds, by, unit=by_unit),
         title_fontsize=7,
     )
     ax_s.set_xlim(0.0 if freq[0] >= 0 else freq[0], f_top)

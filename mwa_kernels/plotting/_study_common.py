@@ -9,8 +9,10 @@ import numpy as np
 
 from .._errors import InputError
 
-# the peaks the paper's before/after figures compare (Figs. 20-23)
-EFFECT_PEAKS = ("Omega", "2Omega", "IF_1", "IF_2", "IF_3", "IF_4", "OF_3", "OF_8", "Omega+IF_2")
+#: The channel a figure shows unless told (``mwa plot --channel``, every plotting function's ``channel``): the
+#: lateral force the wheel puts on its base, the interface load a user of the wheel designs for (the paper's
+#: figures show the bearing load on the flywheel, bearing_Fy).
+DEFAULT_CHANNEL = "interface_Fy"
 
 _SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 _DPI = 120
@@ -59,7 +61,9 @@ def _layout(fig):
 
 def _finish(fig, path):
     if path is not None:
-        getattr(fig, "figure", fig).savefig(path, dpi=_DPI)  # a SubFigure saves through its parent
+        from ._figure import save_figure  # atomic, as every file the package writes
+
+        save_figure(fig, path, dpi=_DPI)
     return fig
 
 
@@ -122,9 +126,9 @@ def _words(name, long_name=None) -> str:
     return _INPUT_WORDS.get(key, _INPUT_WORDS.get(str(name), key.replace("_", " ")))
 
 
-def _input_label(ds, name) -> str:
-    """Axis label of input ``name``: its words and units, e.g. ``wheel speed [rpm]``."""
-    u = _units(ds[name])
+def _input_label(ds, name, unit=None) -> str:
+    """Axis label of input ``name``: its words and units (``unit``, else its own), e.g. ``wheel speed [rpm]``."""
+    u = unit if unit is not None else _units(ds[name])
     words = _words(name, ds[name].attrs.get("long_name"))
     return f"{words} [{u}]" if u else words
 
@@ -148,16 +152,64 @@ def _units(obj) -> str:
     return "" if u in (None, "1", "-") else str(u)
 
 
-def _axis_label(obj, name=None) -> str:
+def _axis_label(obj, name=None, unit=None) -> str:
+    """``words [unit]`` of a coordinate or array: its long_name (or its name in words) and ``unit`` (default
+    its own)."""
     long_name = obj.attrs.get("long_name")
     name = _words(name or obj.name, long_name) if (long_name is None or "." in str(long_name)) else long_name
-    u = _units(obj)
+    u = _units(obj) if unit is None else unit
     return f"{name} [{u}]" if u else str(name)
 
 
+# the units a figure writes a quantity in, by its SI unit: (factor, unit) from the largest, each used when
+# the largest magnitude shown is at least 0.1 of it ("0.1 um", not "1e-07 m"; "5 g mm", not "5e-06 kg m")
+_DISPLAY_UNITS = {
+    "m": ((1.0, "m"), (1e3, "mm"), (1e6, "um"), (1e9, "nm")),
+    "kg m": ((1.0, "kg m"), (1e6, "g mm")),
+    "kg m^2": ((1.0, "kg m^2"), (1e7, "g cm^2")),
+    "kg m2": ((1.0, "kg m2"), (1e7, "g cm^2")),
+}
+
+
+def _display_unit(unit: str, values) -> tuple[float, str]:
+    """(factor, unit) to show ``values`` of SI ``unit`` in: the largest unit of _DISPLAY_UNITS in which the
+    largest finite magnitude is at least 0.1 (the SI unit itself for units not listed)."""
+    choices = _DISPLAY_UNITS.get(str(unit))
+    if not choices:
+        return 1.0, str(unit)
+    v = np.abs(np.asarray(values, float).ravel())
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        return choices[0]
+    top = float(v.max())
+    return next(((f, u) for f, u in choices if top * f >= 0.1 * (1 - 1e-9)), choices[-1])  # 1e-7 * 1e6 < 0.1
+
+
+def _number(value) -> str:
+    """A number as a reader writes it: an integer as one ("5000", not "5e+03"), else 3 significant digits."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return str(value)
+    x = float(value)
+    if np.isfinite(x) and x == round(x) and abs(x) < 1e6:
+        return str(int(round(x)))
+    return f"{x:.3g}"
+
+
+def _quantity_text(value, unit: str) -> str:
+    """``value`` [``unit``] in words for a title or legend: a readable number in a readable unit
+    (1e-07 m -> "0.1 um")."""
+    if not unit or isinstance(value, (str, bool, np.str_, np.bool_)):
+        return _number(value) + (f" {unit}" if unit else "")
+    factor, shown = _display_unit(unit, [value])
+    return f"{_number(float(value) * factor)} {shown}"
+
+
 def _value_text(ds, name, value) -> str:
+    """An input's value in words: ``inner waviness amplitude 0.1 um``, ``5000 rpm``."""
     u = _units(ds[name])
-    return f"{name} = {_fmt(value)}" + (f" {u}" if u else "")
+    if name == "speed_rpm":
+        return _quantity_text(value, u or "rpm")
+    return f"{_words(name, ds[name].attrs.get('long_name'))} {_quantity_text(value, u)}"
 
 
 def _require(ds, names):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._errors import InputError
-from ._study_common import _TINY, _axes_or_new, _axis_label, _finish, _fmt, _log_range, _units
+from ._study_common import _TINY, _axes_or_new, _axis_label, _display_unit, _finish, _fmt, _log_range, _number, _units
 
 # ----------------------------------------------------------------------------- 2-D map
 
@@ -82,11 +82,19 @@ def plot_map(amplitude_map, *, ax=None, path=None, title=None):
         step = max(1, int(np.ceil(n / 12)))
         return np.arange(0, n, step)
 
+    def labelled(c, d, values, positions):
+        """(tick labels, axis label) of one axis: readable numbers in a readable unit (0.1 um, not 1e-07 m)."""
+        if c is None:
+            return [_fmt(v) for v in values[positions]], d
+        factor, unit = _display_unit(_units(c), values)
+        return [_number(v * factor) for v in values[positions]], _axis_label(c, d, unit=unit)
+
     tx, ty = ticks(nx), ticks(ny)
-    ax.set_xticks(tx, [_fmt(v) for v in vx[tx]])
-    ax.set_yticks(ty, [_fmt(v) for v in vy[ty]])
-    ax.set_xlabel(_axis_label(cx, dim_x) if cx is not None else dim_x)
-    ax.set_ylabel(_axis_label(cy, dim_y) if cy is not None else dim_y)
+    (x_ticks, x_label), (y_ticks, y_label) = labelled(cx, dim_x, vx, tx), labelled(cy, dim_y, vy, ty)
+    ax.set_xticks(tx, x_ticks)
+    ax.set_yticks(ty, y_ticks)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
     if nx <= 12 and ny <= 12:
         log_mid = 0.5 * (np.log10(norm.vmin) + np.log10(norm.vmax))
         for i in range(ny):

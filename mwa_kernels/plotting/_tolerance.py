@@ -22,7 +22,33 @@ def _axes(ax):
 
 
 def _scale(unit: str) -> tuple[float, str]:
-    return (1e6, "um") if unit == "m" else (1.0, unit)
+    return (1e9, "nm") if unit == "m" else (1.0, unit)
+
+
+_SURFACE_WORDS = {
+    "inner_radial": "inner-race radial waviness",
+    "inner_axial": "inner-race axial waviness",
+    "outer_radial": "outer-race radial waviness",
+    "outer_axial": "outer-race axial waviness",
+    "ball": "ball waviness",
+    "static_imbalance": "static imbalance",
+}
+
+
+def variable_labels(ds) -> list[str]:
+    """Each tolerance variable of a tolerance dataset in words (surface and order band)."""
+    import json
+
+    out = []
+    for v in json.loads(ds.attrs["variables"]):
+        words = _SURFACE_WORDS.get(v["surface"], v["surface"].replace("_", " "))
+        low, high = v["orders"]
+        if v["surface"] != "static_imbalance":
+            words += f", order {low}" if low == high else f", orders {low}-{high}"
+            if v.get("count"):
+                words += f" ({v['count']} random per wheel)"
+        out.append(words)
+    return out
 
 
 def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int = 0, variable: int = 0):
@@ -50,7 +76,7 @@ def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int 
     if not 0 <= variable < ds.sizes["variable"]:
         raise InputError(f"variable = {variable} is out of range: must be in [0, {ds.sizes['variable'] - 1}]")
     ax = _axes(ax)
-    names, units = [str(v) for v in ds.variable.values], [str(u) for u in ds.variable_unit.values]
+    names, units = variable_labels(ds), [str(u) for u in ds.variable_unit.values]
     if kind == "pareto":
         if ds.sizes["variable"] < 2:
             raise InputError("kind = 'pareto' needs a design of at least two tolerances")
@@ -61,7 +87,13 @@ def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int 
         ax.plot(tol[ok, 0] * fx, tol[ok, 1] * fy, "o", mfc="none", color="0.6", label="answer per ratio")
         order = np.argsort(tol[front, 0])
         ax.plot(tol[front, 0][order] * fx, tol[front, 1][order] * fy, "o-", color="C0", label="Pareto set")
-        ax.set(xscale="log", yscale="log", xlabel=f"{names[0]} tolerance [{ux}]", ylabel=f"{names[1]} tolerance [{uy}]")
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel=f"tolerance on {names[0]} [{ux}]",
+            ylabel=f"tolerance on {names[1]} [{uy}]",
+            title="the largest tolerances per ratio, and the Pareto set",
+        )
         ax.legend(loc="best")
         return ax
     f, unit = _scale(units[variable])
@@ -89,13 +121,21 @@ def plot_tolerance(result, *, ax=None, kind: str = "exceedance", direction: int 
             ax.axvspan(lo, hi, color="0.5", alpha=0.15, lw=0, label="estimate CI (P = 1 - p)")
     if np.isfinite(fail):
         ax.axvline(fail, color="k", lw=0.8, ls=":")
-    title = f"{names[variable]}" + (f", direction {direction}" if ds.sizes["direction"] > 1 else "")
+    title = []
+    others = [k for k in range(ds.sizes["variable"]) if k != variable]
+    if others and np.isfinite(ds.tolerance.values[direction]).all():
+        for k in others:
+            fk, uk = _scale(units[k])
+            title.append(f"{names[k].split(',')[0]} at {float(ds.tolerance.values[direction, k]) * fk:.3g} {uk}")
     if str(ds.binding_line.values[direction]):
-        title += f"; binding {ds.binding_line.values[direction]} @ {float(ds.binding_speed_rpm[direction]):g} rpm"
+        title.append(
+            f"binding line {ds.binding_line.values[direction]} at {float(ds.binding_speed_rpm[direction]):g} rpm"
+        )
+    title = "\n".join(title)
     ax.set(
         xscale="log",
         yscale="log",
-        xlabel=f"{names[variable]} tolerance [{unit}]",
+        xlabel=f"tolerance on {names[variable]} [{unit}]",
         ylabel="P(exceed)",
         ylim=(floor, 1.05),
         title=title,

@@ -8,7 +8,15 @@ equilibrium, and their sum over many wheels (tolerance design).
 """
 
 from ._balance import DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, SteadyState, harmonic_balance
-from ._gains import first_order_gains, first_order_lines, first_order_study_lines
+from ._gains import (
+    first_order_gains,
+    first_order_lattice,
+    first_order_lines,
+    first_order_study_lines,
+    lines_named,
+    named_points,
+    wheel_first_order_lines,
+)
 from ._lattice import (
     choose_grid,
     choose_harmonics,
@@ -29,6 +37,10 @@ __all__ = [
     "choose_spin_grid",
     "choose_spin_harmonics",
     "first_order_gains",
+    "first_order_lattice",
+    "lines_named",
+    "named_points",
+    "wheel_first_order_lines",
     "first_order_lines",
     "first_order_study_lines",
     "choose_harmonics",

@@ -40,10 +40,10 @@ from .._errors import InputError
 from .._params import Parameters
 from .._runtime import ensure_runtime
 from ..bearing import rpm_to_rad_s, solve_load_distribution
-from ..dynamics import static_equilibrium
+from ..dynamics import MEMORY_BUDGET, static_equilibrium
 from ..kernels import _layout as L
 from ..system import FLYWHEEL, SPINDLE, SystemModel
-from ._krylov import newton_step
+from ._krylov import KRYLOV_RESTART, newton_step
 from ._lattice import (
     choose_grid,
     choose_harmonics,
@@ -51,11 +51,19 @@ from ._lattice import (
     choose_spin_harmonics,
     has_ball_waviness,
     reachable_part,
+    required_harmonics,
     torus_harmonics,
 )
 from ._torus import TorusBearings
 
 DEFAULT_TOLERANCE = 1e-6
+#: Largest ``tolerance``: the iteration stops when the last change is at most tolerance x the largest
+#: vibration harmonic, and that change bounds what is still wrong in every line, the weak ones included.
+#: Lines are read down to 60 dB below the largest (1e-3 of it, the verification's threshold): at 1e-4
+#: such a line is known to ~10 % at worst when the iteration stops, and Newton's contraction makes it
+#: far better; at 1e-2 a line 40 dB down may be all error, and from 1 up a first step is taken as the
+#: solution whatever it is (tolerance = 10 stops after one Newton step, lines 43 x off).
+MAX_TOLERANCE = 1e-4
 DEFAULT_MAX_ITERATIONS = 30
 #: Kernel rows (configurations x grid points) per batch: bounds the replicated tables' memory.
 MAX_ROWS = 65536
@@ -65,6 +73,16 @@ MAX_SPIN_POINTS = 2**18
 #: Largest harmonic count (2H + 1)^2 (2S + 1) of one configuration on the 3-torus: the Newton blocks
 #: D_abs and their inverses are (K, 13, 13) complex each (2^15 harmonics: 90 MB each).
 MAX_SPIN_HARMONICS = 2**15
+#: Bytes per torus grid point and configuration beyond the kernel tables (``balance_memory``): the bearing
+#: loads, stiffnesses and relative motions on the grid and their FFTs in the iteration and in the Krylov
+#: step (_krylov.py), ~2 kB counted from the arrays they allocate.
+POINT_WORK_BYTES = 2048
+#: Bytes per kept harmonic and configuration: D_abs, its inverse and their sum with K_B (13 x 13 complex,
+#: 2.7 kB each), the harmonics of the DOFs, loads and residuals (~1.8 kB).
+HARMONIC_BYTES = 3 * 13 * 13 * 16 + 1840
+#: Bytes per kept harmonic of the one configuration in its Krylov step: GMRES's basis of KRYLOV_RESTART
+#: vectors of 13 K complex unknowns and its work vectors.
+KRYLOV_BYTES = (KRYLOV_RESTART + 5) * 13 * 16
 #: max |dQ| [m, rad] below which a configuration counts as converged whatever its vibration: the ball
 #: solves' round-off (1e-12 of the load scale over a bearing stiffness ~1e8 N/m is ~1e-18 m).
 ABSOLUTE_FLOOR = 1e-15
@@ -206,25 +224,15 @@ def harmonic_balance(
     ).copy()
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     _check("tolerance", tolerance, 0.0, float)
+    if tolerance > MAX_TOLERANCE:
+        raise InputError(
+            f"tolerance = {tolerance!r} is out of range: must be <= {MAX_TOLERANCE:g} (MAX_TOLERANCE: the last "
+            "change, relative to the largest harmonic, bounds the error of the weak lines)"
+        )
     max_iterations = _check("max_iterations", max_iterations, 1)
-    h_given = _check("harmonics", harmonics, 1)
-    s_given = _check("spin_harmonics", spin_harmonics, 1)
-    ball = np.array([has_ball_waviness(p) for p in plist])
-    groups = []  # (members, H, N, S, N_s)
-    if not ball.all():
-        flat = np.flatnonzero(~ball)
-        h = h_given or choose_harmonics([plist[i] for i in flat], lattice)
-        groups.append((flat, h, _check("grid", grid, 2 * h + 1) or choose_grid(h), 0, 1))
-    if ball.any():
-        members = np.flatnonzero(ball)
-        group = [plist[i] for i in members]
-        asked = reachable_part(lattice, group)
-        h = h_given or choose_harmonics(group, asked)
-        n_grid = _check("grid", grid, 2 * h + 1) or choose_grid(h)
-        k = s_given or choose_spin_harmonics(group, asked)
-        n_spin = _check("spin_grid", spin_grid, 2 * k + 1) or choose_spin_grid(k)
-        _check_spin_size(h, n_grid, k, n_spin, h_given, grid, s_given, spin_grid)
-        groups.append((members, h, n_grid, k, n_spin))
+    groups = balance_plan(
+        plist, harmonics=harmonics, grid=grid, spin_harmonics=spin_harmonics, spin_grid=spin_grid, lattice=lattice
+    )
     parts = []
     for members, h, n_grid, k, n_spin in groups:
         per_batch = max(1, MAX_ROWS // (n_grid * n_grid * n_spin))
@@ -250,6 +258,125 @@ def harmonic_balance(
             **joined,
         )
     return _joined(parts, plist, speeds, max(g[1] for g in groups), max(g[3] for g in groups), fields)
+
+
+def balance_plan(
+    params: list[Parameters],
+    *,
+    harmonics: int | None = None,
+    grid: int | None = None,
+    spin_harmonics: int | None = None,
+    spin_grid: int | None = None,
+    lattice: np.ndarray | None = None,
+) -> list[tuple[np.ndarray, int, int, int, int]]:
+    """How ``harmonic_balance`` solves the configurations ``params`` (its arguments as there), every
+    setting checked before any work: the groups (members, H, N, S, N_s), one without ball waviness
+    (2-torus) and one with it (3-torus, module docstring).
+
+    Parameters
+    ----------
+    params : list of Parameters
+        the configurations, each at its speed.
+    harmonics, grid, spin_harmonics, spin_grid : int, optional
+        H, N, S, N_s as given to ``harmonic_balance`` (None: the default rule).
+    lattice : numpy.ndarray, optional
+        (m, 2 or 3) lattice points of the lines asked for.
+
+    Returns
+    -------
+    list of tuple
+        (members (indices into ``params``), H, N, S, N_s) per group.
+
+    Raises
+    ------
+    ValueError
+        a setting out of range; a given H below the extent of the lines asked for and of the sources'
+        first-order lines (``required_harmonics``: those would not be solved for, or their force left
+        out); a 3-torus beyond MAX_SPIN_POINTS or MAX_SPIN_HARMONICS; a batch whose memory
+        (``balance_memory``) exceeds MEMORY_BUDGET. Each message names the settings and their values.
+    """
+    h_given = _check("harmonics", harmonics, 1)
+    s_given = _check("spin_harmonics", spin_harmonics, 1)
+    ball = np.array([has_ball_waviness(p) for p in params])
+    groups = []  # (members, H, N, S, N_s)
+    for members in (np.flatnonzero(~ball), np.flatnonzero(ball)):
+        if not members.size:
+            continue
+        group = [params[i] for i in members]
+        spin = bool(ball[members[0]])
+        asked = reachable_part(lattice, group) if spin else lattice
+        if h_given is not None and lattice is not None:
+            need = required_harmonics(group, asked)
+            if h_given < need:
+                raise InputError(
+                    f"harmonics = {h_given} is out of range: must be >= {need}, the largest torus order |a|, |b| "
+                    "of the lines asked for and of the configurations' first-order source lines (below it those "
+                    "lines are not solved for and the sources' force is left out); the default rule (harmonics "
+                    f"not given) takes {choose_harmonics(group, asked)}"
+                )
+        h = h_given or choose_harmonics(group, asked)
+        n_grid = _check("grid", grid, 2 * h + 1) or choose_grid(h)
+        k, n_spin = 0, 1
+        if spin:
+            k = s_given or choose_spin_harmonics(group, asked)
+            n_spin = _check("spin_grid", spin_grid, 2 * k + 1) or choose_spin_grid(k)
+            _check_spin_size(h, n_grid, k, n_spin, h_given, grid, s_given, spin_grid)
+        batch = min(members.size, max(1, MAX_ROWS // (n_grid * n_grid * n_spin)))
+        need = balance_memory(group, batch, h, n_grid, k, n_spin)
+        if need > MEMORY_BUDGET:
+            told = _told(
+                (("harmonics", h, h_given), ("grid", n_grid, grid))
+                + ((("spin_harmonics", k, s_given), ("spin_grid", n_spin, spin_grid)) if spin else ())
+            )
+            raise InputError(
+                f"harmonic balance: {told} need about {need / 2**30:.3g} GiB for a batch of {batch} "
+                f"configuration{'s' if batch > 1 else ''} ({n_grid * n_grid * n_spin} torus grid points and "
+                f"{(2 * h + 1) ** 2 * (2 * k + 1)} harmonics each): more than the memory budget of "
+                f"{MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); lower harmonics or grid"
+            )
+        groups.append((members, h, n_grid, k, n_spin))
+    return groups
+
+
+def _told(settings) -> str:
+    """'harmonics = 40, grid = 162 (the default rule)': each setting, and which were given."""
+    return ", ".join(
+        f"{name} = {value}" + ("" if given is not None else " (the default rule)") for name, value, given in settings
+    )
+
+
+def balance_memory(
+    params: list[Parameters], batch: int, harmonics: int, grid: int, spin_harmonics: int = 0, spin_grid: int = 1
+) -> int:
+    """Estimated peak memory [bytes] of one batch of ``batch`` configurations like ``params`` in the harmonic
+    balance at H, N, S, N_s: the kernel tables of both bearings at every grid point (TorusBearings: one
+    row per configuration and point, sized by the balls and the most harmonics on a surface) and the work
+    on the grid (POINT_WORK_BYTES), the Newton blocks per kept harmonic (HARMONIC_BYTES) and one
+    configuration's Krylov step (KRYLOV_BYTES).
+
+    Parameters
+    ----------
+    params : list of Parameters
+        configurations of the batch (their largest ball count and harmonic count size the tables).
+    batch : int
+        configurations solved together.
+    harmonics, grid, spin_harmonics, spin_grid : int
+        H, N, S, N_s.
+
+    Returns
+    -------
+    int
+        bytes.
+    """
+    n_balls = max(p.bearing.n_balls for p in params)
+    n_harm = max(1, max(p.waviness.max_harmonics() for p in params))
+    own = n_balls if any(any(p.waviness.balls) for p in params) else 0
+    # TorusBearings (_torus.py): the table row, the harmonic table, the ball phases, two bearings' warm
+    # starts and the ball outputs, 8 bytes each
+    row = 8 * (L.N_SLOTS + (L.BALL_OWN + own) * n_harm * 3 + n_balls * (L.N_PER_BALL + 2 * L.N_WARM + L.N_BALL_OUTPUTS))
+    points = grid * grid * spin_grid
+    count = (2 * harmonics + 1) ** 2 * (2 * spin_harmonics + 1)
+    return int(batch * points * (row + POINT_WORK_BYTES) + batch * count * HARMONIC_BYTES + count * KRYLOV_BYTES)
 
 
 def _check_spin_size(h, n_grid, k, n_spin, h_given, grid, s_given, spin_grid):

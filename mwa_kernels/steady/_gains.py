@@ -1,7 +1,8 @@
 """First-order gains as a labelled Dataset, their sum over many wheels, and a lines study from them.
 
-``first_order_gains`` tabulates G and s of _first_order.py over speeds, surfaces and orders for the
-catalogue lines; ``first_order_lines`` sums sum_{surface, order} G A e^{i s psi} for many wheels at once
+``first_order_gains`` tabulates G and s of _first_order.py over speeds, surfaces and orders for every
+line the harmonics make at first order (``first_order_lattice``, the selection rules of docs/model.md
+section 10); ``first_order_lines`` sums sum_{surface, order} G A e^{i s psi} for many wheels at once
 (one complex matrix product); ``first_order_study_lines`` is the ``method = "first_order"`` lines
 study (plus the imbalance line, the linear response at Omega as in dynamics.steady_start).
 
@@ -17,15 +18,16 @@ of equal size, the gains' smooth wheel).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
 import xarray as xr
 
 from .._errors import InputError
-from .._params import Parameters
+from .._params import Harmonic, Parameters, Waviness
 from ..system import CHANNEL_UNITS, CHANNELS
-from ._first_order import GAIN_SURFACES, RACE_SURFACES, gain_grid, harmonic_responses
+from ._first_order import DIFFERENCE_AMPLITUDE, GAIN_SURFACES, RACE_SURFACES, gain_grid, harmonic_responses
 
 #: Gains tables (wheel, surfaces, top order) and imbalance operators (wheel) kept per process for the chunks
 #: of a first-order lines study.
@@ -39,20 +41,145 @@ GAIN_FLOOR = 1e-6
 SIGN_TOLERANCE = 1e-3
 
 
-def _catalogue(params: Parameters, speed_rpm: float, spin_orders: int = 0):
-    """The catalogue's lattice lines at ``speed_rpm``: those without a spin order, and with ``spin_orders``
-    the spin lines BS_1 .. BS_spin_orders (the first-order lines of the ball surface)."""
-    from ..bearing import ball_kinematics
-    from ..spectra import line_catalogue
+def _single_harmonic(smooth: Parameters, surface: str, order: int) -> Parameters:
+    """``smooth`` (no sources) with one harmonic of ``order`` on ``surface`` (the shared ball surface
+    for "ball"), for the selection rules of spectra.source_patterns."""
+    return smooth.replace(waviness=Waviness(**{surface: (Harmonic(int(order), DIFFERENCE_AMPLITUDE, 0.0),)}))
 
-    kin = ball_kinematics(params.bearing, params.material, speed_rpm)
-    hz = 1 / (2 * np.pi)
-    lines = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz, spin_orders=max(spin_orders, 2))
-    spin = lines["peak_spin_order"].values
-    keep = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (
-        (spin == 0) | ((spin <= spin_orders) & (lines["peak_kind"].values == "spin"))
-    )
-    return lines.isel(peak=np.flatnonzero(keep), config=0)
+
+def first_order_lattice(params: Parameters, surfaces: Sequence[str], orders) -> tuple[np.ndarray, np.ndarray]:
+    """The lattice points (p, q, s) of every line that one harmonic of any of ``orders`` on any of
+    ``surfaces`` makes at first order about the smooth wheel (the selection rules of docs/model.md
+    section 10, spectra.source_patterns and pattern_lines: the one definition), and which harmonic
+    reaches which.
+
+    Parameters
+    ----------
+    params : Parameters
+        the wheel (its ball sizes and phase convention; its sources are ignored).
+    surfaces : sequence of str
+        among GAIN_SURFACES.
+    orders : iterable of int
+        waviness orders >= 1.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (lattice (m, 3) int, canonical points, first non-zero entry positive, in the catalogue's order of
+        their names; reach (surface, order, m) bool: the harmonic makes the line at first order).
+    """
+    from ..spectra import pattern_lines, source_patterns
+
+    smooth, orders = params.smooth_wheel(), [int(n) for n in orders]
+    found: dict[tuple[int, int, int], None] = {}
+    per_harmonic = []
+    for surface in surfaces:
+        for n in orders:
+            patterns, symmetry = source_patterns(_single_harmonic(smooth, surface, n))
+            # the harmonic's own rows: a pattern of ball sizes (a = 0, nu = 0, all zero) is the smooth
+            # wheel's, not the harmonic's, and its own lines are no waviness line
+            patterns = patterns[np.any(patterns != 0, axis=1)]
+            points = {tuple(int(x) for x in pt) for pt in pattern_lines(patterns, symmetry)}
+            per_harmonic.append(points)
+            found.update(dict.fromkeys(sorted(points)))
+    lattice = _in_catalogue_order(list(found))
+    index = {pt: k for k, pt in enumerate(map(tuple, lattice.tolist()))}
+    reach = np.zeros((len(surfaces) * len(orders), lattice.shape[0]), bool)
+    for h, points in enumerate(per_harmonic):
+        reach[h, [index[pt] for pt in points]] = True
+    return lattice, reach.reshape(len(surfaces), len(orders), -1)
+
+
+def _in_catalogue_order(points: list) -> np.ndarray:
+    """Canonical lattice points (m, 3) sorted as the line catalogue lists their names (lines_named)."""
+    names = lines_named(np.array(points, int).reshape(-1, 3))
+    from ..bearing import kinematic_lines
+
+    top = max((abs(x) for pt in points for x in pt), default=0) + 1
+    rank = {n: k for k, n in enumerate(kinematic_lines(top, top, top))}
+    order = sorted(range(len(points)), key=lambda k: (rank.get(names[k], len(rank)), points[k]))
+    return np.array([points[k] for k in order], int).reshape(-1, 3)
+
+
+def lines_named(lattice: np.ndarray) -> list[str]:
+    """The catalogue's name of each canonical lattice point (m, 3) (bearing.kinematic_lines: Omega,
+    IF_n, OF_m, BS_k, Omega+-IF_n, Omega+-OF_m ...); a point no family names is called
+    ``[p,q,s]`` after its multiples of f_c, f_o and f_s.
+
+    Parameters
+    ----------
+    lattice : numpy.ndarray
+        (m, 3) int canonical points (first non-zero entry positive).
+
+    Returns
+    -------
+    list of str
+        one name per point.
+    """
+    from ..bearing import kinematic_lines
+
+    lattice = np.asarray(lattice, int).reshape(-1, 3)
+    top = int(np.abs(lattice).max(initial=0)) + 1
+    named = {}
+    for line in kinematic_lines(top, top, top).values():
+        point = np.array(line.point)
+        first = point[np.flatnonzero(point)[0]]
+        named.setdefault(tuple(int(x) for x in (point if first > 0 else -point)), line.name)
+    return [named.get(tuple(int(x) for x in pt), "[{},{},{}]".format(*pt)) for pt in lattice]
+
+
+def named_points(names: Sequence[str]) -> list[tuple[int, int, int]]:
+    """The canonical lattice points (p, q, s) of catalogue line names (bearing.kinematic_lines).
+
+    Parameters
+    ----------
+    names : sequence of str
+        line names (Omega, 2Omega, IF_n, OF_m, BS_k, Omega+-IF_n, Omega+-OF_m).
+
+    Returns
+    -------
+    list of tuple
+        one point per name, first non-zero entry positive.
+
+    Raises
+    ------
+    ValueError
+        a name that is not a catalogue line.
+    """
+    import re
+
+    from ..bearing import kinematic_lines
+
+    names = [str(n) for n in names]
+    top = max([int(x) for n in names for x in re.findall(r"\d+", n)] + [2])
+    known = kinematic_lines(top, top, top)
+    out = []
+    for n in names:
+        if n not in known:
+            raise InputError(
+                f"line {n!r} is not a catalogue line name (Omega, 2Omega, IF_n, OF_m, BS_k, Omega+-IF_n ...)"
+            )
+        point = np.array(known[n].point)
+        out.append(tuple(int(x) for x in (point if point[np.flatnonzero(point)[0]] > 0 else -point)))
+    return out
+
+
+def _peak_coords(lattice: np.ndarray, names: list[str]) -> dict:
+    """The line catalogue's peak coordinates (peak_kind, peak_order and the lattice point) of named
+    lattice points (spectra.line_catalogue's layout)."""
+    from ..bearing import kinematic_lines
+
+    top = int(np.abs(lattice).max(initial=0)) + 1
+    known = kinematic_lines(top, top, top)
+    kinds = [known[n].kind if n in known else "combination" for n in names]
+    orders = [known[n].order if n in known else 0 for n in names]
+    return {
+        "peak_kind": ("peak", np.array(kinds)),
+        "peak_order": ("peak", np.array(orders, np.int64)),
+        **{
+            f"peak_{k}_order": ("peak", lattice[:, i].astype(np.int64)) for i, k in enumerate(("cage", "outer", "spin"))
+        },
+    }
 
 
 def first_order_gains(
@@ -62,8 +189,11 @@ def first_order_gains(
     surfaces: Sequence[str] = RACE_SURFACES,
     orders=range(1, 31),
     channels: Sequence[str] | None = None,
+    lines: Sequence[str] = (),
 ) -> xr.Dataset:
-    """First-order gains of every catalogue line per unit amplitude of each race or ball harmonic.
+    """First-order gains per unit amplitude of each race or ball harmonic, on every line that any of
+    the harmonics makes at first order (``first_order_lattice``: all of them, at any frequency; a line
+    that no harmonic of ``orders`` reaches is not in the table, whatever its name).
 
     Parameters
     ----------
@@ -80,6 +210,10 @@ def first_order_gains(
         Waviness orders n >= 1.
     channels : sequence of str, optional
         Channel names (default all: bearing_* and interface_*).
+    lines : sequence of str
+        Catalogue names of lines to hold besides the reachable ones (e.g. "Omega", the imbalance's
+        line, for a wheel's own lines: ``wheel_first_order_lines``); their gains are computed alike
+        (0 where no harmonic reaches them).
 
     Returns
     -------
@@ -89,7 +223,8 @@ def first_order_gains(
         at that speed, then G = 0 too), NaN where the line mixes both signs):
         a harmonic A cos(... + psi) gives the line (single-sided peak, phase at t = 0, the convention of
         spectra.analyse_lines) G A e^{i s psi}, G = gain_real + i gain_imag. ``line_frequency``
-        (speed_rpm, peak) [Hz]; the catalogue's peak coordinates (peak_kind, peak_cage_order, ...).
+        (speed_rpm, peak) [Hz]; ``line_reachable`` (surface, order, peak) [1]: 1 where the harmonic makes
+        the line by the selection rules; the catalogue's peak coordinates (peak_kind, peak_cage_order, ...).
     """
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
@@ -106,15 +241,20 @@ def first_order_gains(
     if bad:
         raise InputError(f"channels {bad} are not valid: must be among {', '.join(CHANNELS)}")
     pick = [CHANNELS.index(c) for c in channels]
-    catalogue = _catalogue(params, float(speeds[0]), int(orders.max()) if "ball" in surfaces else 0)
-    axes = ("peak_cage_order", "peak_outer_order") + (("peak_spin_order",) if "ball" in surfaces else ())
-    lattice = np.stack([catalogue[k].values for k in axes], axis=1).astype(int)
+    lattice, reach = first_order_lattice(params, surfaces, orders)
+    extra = [pt for pt in named_points(lines) if not (lattice == pt).all(axis=1).any()]
+    if extra:
+        lattice = np.concatenate([lattice, np.array(extra, int)])
+        reach = np.concatenate([reach, np.zeros(reach.shape[:2] + (len(extra),), bool)], axis=2)
+    names = lines_named(lattice)
     shape = (speeds.size, len(surfaces), orders.size, lattice.shape[0], len(pick))
     gain, sign = np.zeros(shape, complex), np.zeros(shape[:-1])
     frequency = np.zeros((speeds.size, lattice.shape[0]))
     harmonics = [(s, int(n), ph) for s in surfaces for n in orders for ph in (0.0, np.pi / 2)]
-    grid = gain_grid(np.r_[orders, np.abs(lattice[:, :2]).max()])
+    grid = gain_grid(np.r_[orders, np.abs(lattice[:, :2]).max(initial=0)])
     for i, speed in enumerate(speeds):
+        if not lattice.shape[0]:  # no harmonic makes a line (none can: a smooth wheel's symmetry)
+            continue
         lines, frequency[i] = harmonic_responses(params, float(speed), harmonics, lattice, grid)
         lines = lines.reshape(len(surfaces), orders.size, 2, lattice.shape[0], len(CHANNELS))[..., pick]
         g, g_quarter = lines[:, :, 0], lines[:, :, 1]
@@ -144,19 +284,25 @@ def first_order_gains(
             "gain_imag": (dims, gain.imag, {**units, "long_name": "first-order line gain, imaginary part"}),
             "phase_sign": (dims[:-1], sign, {"units": "1", "long_name": "line = G A e^{i s psi}: s"}),
             "line_frequency": (("speed_rpm", "peak"), frequency, {"units": "Hz"}),
+            "line_reachable": (
+                ("surface", "order", "peak"),
+                reach.astype(np.int8),
+                {
+                    "units": "1",
+                    "long_name": "1: the harmonic makes the line at first order (docs/model.md section 10); "
+                    "0: it cannot, its gain is 0 by the selection rules",
+                },
+            ),
         },
         coords={
             "speed_rpm": ("speed_rpm", speeds, {"units": "rpm"}),
             "surface": list(surfaces),
             "order": orders,
-            "peak": catalogue.peak.values,
+            "peak": ("peak", np.array(names), {"long_name": "line name"}),
             "channel": channels,
             "channel_unit": ("channel", [CHANNEL_UNITS[k] for k in pick]),
             "gain_unit": ("channel", [f"{CHANNEL_UNITS[k]}/m" for k in pick], {"long_name": "unit of each gain"}),
-            **{
-                k: ("peak", catalogue[k].values)
-                for k in ("peak_kind", "peak_order", "peak_cage_order", "peak_outer_order", "peak_spin_order")
-            },
+            **_peak_coords(lattice, names),
         },
         attrs={
             "model": "mwa_kernels/steady/_first_order.py: linearised wheel at the static equilibrium under "
@@ -212,7 +358,10 @@ def _sign_operators(gains: xr.Dataset) -> tuple[tuple[int, int, int, int, int], 
     g = gains.gain_real.values + 1j * gains.gain_imag.values  # (v, s, o, k, c)
     s = np.nan_to_num(gains.phase_sign.values)[..., None]
     n_v, n_s, n_o = g.shape[:3]
-    parts = {sign: np.where(s == sign, g, 0).transpose(1, 2, 0, 3, 4).reshape(n_s * n_o, -1) for sign in (1.0, -1.0)}
+    columns = int(np.prod(g.shape)) // max(n_s * n_o, 1)  # explicit: a table without lines has none
+    parts = {
+        sign: np.where(s == sign, g, 0).transpose(1, 2, 0, 3, 4).reshape(n_s * n_o, columns) for sign in (1.0, -1.0)
+    }
     return g.shape, parts
 
 
@@ -275,14 +424,126 @@ def _ball_amplitudes(p: Parameters) -> dict[int, complex]:
     return out
 
 
+def _source_arrays(params: Sequence[Parameters], gains: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """(amplitudes, phases) (wheel, surface, order) [m], [rad] of each wheel's waviness on the gains'
+    surfaces and orders (the ball surface: the equivalent shared harmonic, ``_ball_amplitudes``);
+    zero where a wheel has none. ValueError for a harmonic outside the gains' orders."""
+    from ._lattice import has_ball_waviness
+
+    surfaces = [str(x) for x in gains.surface.values]
+    position = {int(o): k for k, o in enumerate(gains.order.values)}
+    a = np.zeros((len(params), len(surfaces), len(position)))
+    ph = np.zeros_like(a)
+    for w, p in enumerate(params):
+        for i, surface in enumerate(surfaces):
+            if surface == "ball":
+                harmonics = (
+                    [(o, abs(v), np.angle(v)) for o, v in _ball_amplitudes(p).items()] if has_ball_waviness(p) else []
+                )
+            else:
+                harmonics = [(h.order, h.amplitude, h.phase) for h in getattr(p.waviness, surface)]
+            for order, amplitude, phase in harmonics:
+                if order not in position:
+                    raise InputError(
+                        f"waviness.{surface} order {order} is not in the gains' orders (they hold {min(position)}-{max(position)})"
+                    )
+                a[w, i, position[order]], ph[w, i, position[order]] = amplitude, phase
+    return a, ph
+
+
+def _computed(gains: xr.Dataset, amplitudes: np.ndarray) -> np.ndarray:
+    """(wheel, peak) True where one of the wheel's harmonics (``amplitudes`` (wheel, surface, order) > 0)
+    makes the line at first order (``line_reachable``): the lines the first order computes."""
+    reach = gains.line_reachable.transpose("surface", "order", "peak").values.astype(bool)
+    rows = reach.shape[0] * reach.shape[1]
+    present = amplitudes.reshape(amplitudes.shape[0], rows) > 0
+    return (present.astype(np.int64) @ reach.reshape(rows, reach.shape[2]).astype(np.int64)) > 0
+
+
+def _imbalance_lines(p: Parameters, speeds_rpm) -> np.ndarray:
+    """(speed, 10) complex: the Omega line of every channel from the imbalance of ``p``'s wheel at each
+    speed (``_imbalance_operator``: linear in the imbalance load, system.imbalance_load)."""
+    from ..bearing import rpm_to_rad_s
+    from ..system import imbalance_load
+
+    out = []
+    for speed in np.atleast_1d(speeds_rpm):
+        key = p.smooth_wheel().with_values("operation", speed_rpm=float(speed))
+        operator = _cached(("imbalance", key.smooth_key()), lambda: _imbalance_operator(key))
+        out.append(operator @ imbalance_load(p.wheel, rpm_to_rad_s(float(speed))))
+    return np.array(out)
+
+
+def wheel_first_order_lines(params: Parameters, gains: xr.Dataset, *, exclude: Sequence[str] = ()) -> xr.DataArray:
+    """A wheel's own lines at first order: its waviness on the gains' surfaces (but those in
+    ``exclude``) through the gains, and its imbalance on the Omega line (where the gains hold it), at the
+    gains' speeds (docs/model.md sections 5 and 15).
+
+    Parameters
+    ----------
+    params : Parameters
+        the wheel (its waviness and imbalance; the rest must be the gains' wheel).
+    gains : xarray.Dataset
+        ``first_order_gains`` of that wheel on (at least) the surfaces and orders it carries.
+    exclude : sequence of str
+        surfaces whose harmonics are left out (the ones a tolerance design replaces); "static_imbalance"
+        leaves out the static imbalance.
+
+    Returns
+    -------
+    xarray.DataArray
+        (speed_rpm, peak, channel) complex line amplitudes A e^{i phase} [N or N m] on the gains' lines
+        and channels; NaN on a line none of the wheel's sources makes at first order (not computed).
+
+    Raises
+    ------
+    ValueError
+        a harmonic on a surface or order the gains lack, or an imbalance without an Omega line in the gains.
+    """
+    exclude = set(exclude)
+    carried = [s for s in Waviness.SURFACES if s not in exclude and s in GAIN_SURFACES]
+    lacking = [s for s in carried if s not in gains.surface.values and getattr(params.waviness, s)]
+    if lacking or ("ball" not in exclude and "ball" not in gains.surface.values and params.waviness.balls):
+        raise InputError(f"the wheel has waviness on {lacking or ['balls']}, which the gains lack: compute them on it")
+    kept = [s for s in gains.surface.values if s not in exclude and s in GAIN_SURFACES]
+    sub = gains.sel(surface=kept)
+    a, ph = _source_arrays([params], sub)
+    shape = (sub.sizes["speed_rpm"], sub.sizes["peak"], sub.sizes["channel"])
+    lines, computed = np.zeros(shape, complex), np.zeros(shape, bool)
+    if kept:
+        lines = _sum_lines(_sign_operators(sub), a, ph)[0]  # (speed, peak, channel)
+        computed[:] = _computed(sub, a)[0][None, :, None]
+    wheel = params.wheel
+    if "static_imbalance" in exclude:
+        wheel = dataclasses.replace(wheel, static_imbalance=0.0)
+    if wheel.static_imbalance > 0 or wheel.dynamic_imbalance > 0:
+        names = list(gains.peak.values)
+        if "Omega" not in names:
+            raise InputError(
+                "the wheel has an imbalance, whose line Omega the gains lack: compute them with lines=['Omega']"
+            )
+        pick = [CHANNELS.index(str(c)) for c in gains.channel.values]
+        k = names.index("Omega")
+        lines[:, k] += _imbalance_lines(params.replace(wheel=wheel), gains.speed_rpm.values)[:, pick]
+        computed[:, k] = True
+    return xr.DataArray(
+        np.where(computed, lines, np.nan),
+        dims=("speed_rpm", "peak", "channel"),
+        coords={k: gains[k] for k in ("speed_rpm", "peak", "channel")},
+        attrs={
+            "long_name": "the wheel's own first-order lines (complex, single-sided peak); NaN: not a first-order line of its sources"
+        },
+    )
+
+
 def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_frequency: float | None = None):
     """(lines Dataset in steady_lines' layout, status (n,), extra) of a lines study with ``method =
     "first_order"``: the configurations grouped by what the gains depend on (wheel without waviness and
     imbalance, speed), one ``first_order_gains`` per group over the surfaces and orders its wheels carry,
     ``first_order_lines`` for its wheels, plus the imbalance line. Ball waviness (shared, with per-ball
     phase offsets, or per ball) through the shared ball surface's gains on the spin lines BS_n (module
-    docstring); the spin lines other than BS_n (cage or outer order != 0) are not first-order lines of any
-    source, and are not reported.
+    docstring). A catalogue line that none of a wheel's sources makes at first order (a second-order
+    product, or a spin line with a cage or outer order) is not computed: NaN, ``peak_found`` False.
 
     Parameters
     ----------
@@ -305,6 +566,7 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
 
     n, m = len(params), lines.sizes["peak"]
     amp = np.full((n, m, len(CHANNELS)), np.nan, complex)
+    computed = np.zeros((n, m), bool)
     status = np.zeros(n, np.int32)
     groups: dict = {}
     for c, p in enumerate(params):
@@ -314,13 +576,12 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
     for members in groups.values():
         key = params[members[0]].smooth_wheel()
         surfaces = [s for s in RACE_SURFACES if any(getattr(params[c].waviness, s) for c in members)]
-        balls = {c: _ball_amplitudes(params[c]) for c in members if has_ball_waviness(params[c])}
-        surfaces += ["ball"] if balls else []
+        surfaces += ["ball"] if any(has_ball_waviness(params[c]) for c in members) else []
         # every order up to the largest, rounded up to a multiple of ORDER_BLOCK: the chunks of a study,
         # whose largest orders differ by chance, then share one table (_GAINS_CACHE)
         top = max(
             [h.order for c in members for s in surfaces if s != "ball" for h in getattr(params[c].waviness, s)]
-            + [order for values in balls.values() for order in values],
+            + [order for c in members if "ball" in surfaces for order in _ball_amplitudes(params[c])],
             default=0,
         )
         top = ORDER_BLOCK * -(-top // ORDER_BLOCK)
@@ -333,40 +594,35 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
                     first_order_gains(key, key.operation.speed_rpm, surfaces=surfaces, orders=orders)
                 ),
             )
-            a = np.zeros((len(members), len(surfaces), len(orders)))
-            ph = np.zeros_like(a)
-            for w, c in enumerate(members):
-                for i, s in enumerate(surfaces):
-                    if s == "ball":
-                        for order, value in balls.get(c, {}).items():
-                            a[w, i, order - 1], ph[w, i, order - 1] = abs(value), np.angle(value)
-                        continue
-                    for h in getattr(params[c].waviness, s):  # orders are 1 .. top
-                        a[w, i, h.order - 1] = h.amplitude
-                        ph[w, i, h.order - 1] = h.phase
+            a, ph = _source_arrays([params[c] for c in members], gains)
             found = _sum_lines(operators, a, ph)[:, 0]  # (wheel, gain peak, channel)
+            reached = _computed(gains, a)
             position = {k: i for i, k in enumerate(names)}
             pairs = [(position[k], g) for g, k in enumerate(gains.peak.values) if k in position]
             if pairs:
                 where, taken = map(list, zip(*pairs))
                 out[:, where] = found[:, taken]
+                computed[np.ix_(members, where)] = reached[:, taken]
         if omega_index is not None:
             # the imbalance is linear in F_e: one operator per group
-            operator = _cached(("imbalance", key), lambda: _imbalance_operator(key))
+            operator = _cached(("imbalance", key.smooth_key()), lambda: _imbalance_operator(key))
             omega = rpm_to_rad_s(key.operation.speed_rpm)
             loads = np.array([imbalance_load(params[c].wheel, omega) for c in members])
             out[:, omega_index] += loads @ operator.T
+            computed[members, omega_index] |= np.abs(loads).max(axis=1) > 0
         amp[members] = out
-    kinds = lines["peak_kind"].values
-    race_orders = np.abs(lines["peak_cage_order"].values) + np.abs(lines["peak_outer_order"].values)
-    on = np.isin(kinds, ("natural", "extra"), invert=True) & (
-        (lines["peak_spin_order"].values == 0) | (race_orders == 0)
-    )
     kept = (
-        on[None, :] & np.isfinite(lines["line_frequency"].transpose("config", "peak").values) & (status == 0)[:, None]
+        computed
+        & np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)[None, :]
+        & np.isfinite(lines["line_frequency"].transpose("config", "peak").values)
+        & (status == 0)[:, None]
     )
     floor = np.zeros((n, len(CHANNELS)))
     out = lines_dataset(amp, kept, floor, lines, max_frequency=max_frequency)
     out["peak_floor"].attrs["long_name"] = "0: the first-order lines have no numerical floor"
     out["peak_above_floor"] = out["peak_above_floor"].where(~kept[..., None], np.inf).where(kept[..., None])
+    out["peak_found"].attrs["long_name"] = (
+        "a first-order line of the configuration's sources (False: not computed, e.g. a second-order "
+        "product of two sources: NaN amplitude)"
+    )
     return out, status, {}

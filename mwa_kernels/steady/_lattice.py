@@ -134,6 +134,31 @@ def spin_extent(params: Parameters) -> int:
     return max([h.order for h in w.ball] + [h.order for own in w.balls for h in own], default=0)
 
 
+def required_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = None) -> int:
+    """The least H that can resolve the lines: the largest |p|, |q| of the ``lattice`` points (m, 2 or 3)
+    of the lines asked for and of every configuration's first-order source lines (``source_extent``).
+    Below it a line asked for is no kept harmonic (not solved for) and a source's first-order force is
+    left out of the balance, which changes the lines that are kept (harmonics = 1 on the paper's wheel
+    doubles IF_1). ``choose_harmonics`` adds the margins that make the kept lines converge.
+
+    Parameters
+    ----------
+    params : sequence of Parameters
+        the configurations.
+    lattice : numpy.ndarray or None
+        (m, 2 or 3) lattice points of the lines asked for; None: none.
+
+    Returns
+    -------
+    int
+        the least H.
+    """
+    extent = [0] + [source_extent(p) for p in params]
+    if lattice is not None and np.size(lattice):
+        extent.append(int(np.abs(np.asarray(lattice)[:, :2]).max()))
+    return max(extent)
+
+
 def choose_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = None) -> int:
     """H for a batch: the largest |p|, |q| of the ``lattice`` points (m, 2 or 3) of the lines asked for
     and of every configuration's first-order source lines (``source_extent``), plus HARMONIC_MARGIN
@@ -153,16 +178,14 @@ def choose_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = 
     int
         H, the harmonics kept per angle.
     """
-    extent = [0] + [source_extent(p) for p in params]
-    if lattice is not None and np.size(lattice):
-        extent.append(int(np.abs(np.asarray(lattice)[:, :2]).max()))
+    least = required_harmonics(params, lattice)
     ball_pass = [
         max(BALL_PASS_MULTIPLES * p.bearing.n_balls + 1, reach_extent(p) + SOURCE_BALL_PASSES * p.bearing.n_balls)
         for p in params
         if _has_race_waviness(p)
     ]
     ball_only = not ball_pass and any(has_ball_waviness(p) for p in params)
-    return max([MIN_HARMONICS, max(extent) + (BALL_HARMONIC_MARGIN if ball_only else HARMONIC_MARGIN)] + ball_pass)
+    return max([MIN_HARMONICS, least + (BALL_HARMONIC_MARGIN if ball_only else HARMONIC_MARGIN)] + ball_pass)
 
 
 def choose_spin_harmonics(params: Sequence[Parameters], lattice: np.ndarray | None = None) -> int:

@@ -17,6 +17,8 @@ from typing import Any
 from .._errors import InputError
 from .._params import Waviness
 from .._toml_checks import SEED_LIMIT
+from ..dynamics import MEMORY_BUDGET
+from ..steady._balance import MAX_TOLERANCE
 
 
 class _Required:
@@ -37,6 +39,8 @@ REQUIRED = _Required()
 DERIVED = _Derived()
 
 ANALYSES = ("response", "campbell", "lines")
+#: study.wheel: the wheel that [base] overrides, Parameters() or Parameters.paper()
+WHEELS = ("default", "paper")
 DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris", "list")
 DISTRIBUTION_KINDS = ("uniform", "normal", "lognormal", "choice", "integers")
 SURFACES = Waviness.SURFACES
@@ -100,8 +104,9 @@ KEYS: tuple[StudyKey, ...] = (
         "base",
         "table",
         {},
-        "the base wheel: overrides of the default parameters (the paper's), the same "
-        "tables and keys as `mwa config --dump` (see Parameters below); what is not given keeps its default",
+        "the base wheel: overrides of the wheel that `study.wheel` names (the default wheel, or the paper's "
+        "case), the same tables and keys as `mwa config --dump` (see Parameters below); what is not given keeps "
+        "that wheel's value",
         contains="parameters",
     ),
     _k("", "simulation", "table", {}, "the time integration of a response study", contains="simulation"),
@@ -148,6 +153,18 @@ KEYS: tuple[StudyKey, ...] = (
         allowed="letters, digits, `_`, `-`, `.`; not starting with a dot; no path separators",
     ),
     _k("study", "description", "string", "", "free text, stored in the result's attributes"),
+    _k(
+        "study",
+        "wheel",
+        "string",
+        "default",
+        "the wheel that [base] overrides: `default`, the default wheel (the paper's Tables 1-2 with the "
+        "calibrated preload, smooth races and balls, the geometric phase convention: `Parameters()`, "
+        "`mwa config --dump`); `paper`, the paper's case (that wheel with its section 4.1 waviness, 0.1 um on "
+        "the orders 1-12 of both races, and its printed phase convention: `Parameters.paper()`, "
+        "`mwa config --dump --paper`)",
+        choices=WHEELS,
+    ),
     _k(
         "study",
         "analysis",
@@ -349,6 +366,7 @@ KEYS: tuple[StudyKey, ...] = (
         "torus grid points per angle N; 0: 4 H + 1 rounded up to even "
         "(no aliasing of products of up to three kept harmonics)",
         minimum=0,
+        allowed=f"> 2 H; a batch's memory within MEMORY_BUDGET ({MEMORY_BUDGET / 2**30:g} GiB), checked before the run",
     ),
     _k(
         "harmonic_balance",
@@ -360,6 +378,8 @@ KEYS: tuple[StudyKey, ...] = (
         "waviness at least 3 N_b + 1 and the largest order of its first- and second-order lines plus 2 N_b "
         "(docs/model.md section 14)",
         minimum=0,
+        allowed="0, or >= the largest lattice order of the lines asked for and of the waviness's first-order "
+        f"lines; a batch's memory within MEMORY_BUDGET ({MEMORY_BUDGET / 2**30:g} GiB); checked before the run",
     ),
     _k(
         "harmonic_balance",
@@ -370,6 +390,8 @@ KEYS: tuple[StudyKey, ...] = (
         unit="1",
         minimum=0.0,
         exclusive_minimum=True,
+        maximum=MAX_TOLERANCE,
+        allowed="the last change bounds the weak lines' error (MAX_TOLERANCE)",
     ),
     _k(
         "harmonic_balance",
@@ -429,6 +451,8 @@ KEYS: tuple[StudyKey, ...] = (
         "sobol design (N (D + 2) configurations, N (2 D + 2) with second_order, D inputs); trajectories of a "
         "morris design (N (D + 1) configurations); `mwa run --n` overrides it",
         minimum=1,
+        allowed=f"the configurations' memory (a few kB each, with their drawn harmonics) within MEMORY_BUDGET "
+        f"({MEMORY_BUDGET / 2**30:g} GiB), checked before the design is built",
     ),
     _k("design", "levels", "integer", 4, "grid levels of a morris design", minimum=2),
     _k("design", "second_order", "boolean", False, "sobol design: sample for second-order indices too"),
@@ -860,9 +884,39 @@ KEYS: tuple[StudyKey, ...] = (
         "tolerance.requirement[]",
         "lines",
         "array",
-        REQUIRED,
-        "line names or shell-style patterns of the line catalogue (`IF_*`, `OF_3`, `Omega`)",
+        DERIVED,
+        "line names or shell-style patterns of the line catalogue (`IF_*`, `OF_3`, `Omega-OF_*`, `Omega`). "
+        "Default: none (then `driven_by` names the lines); a name the toleranced and base sources do not "
+        "make at first order is an error",
         items="string",
+    ),
+    _k(
+        "tolerance.requirement[]",
+        "driven_by",
+        "array",
+        DERIVED,
+        "source families whose every first-order line the requirement covers, at any frequency: "
+        "`inner_race`, `outer_race` (both surfaces, radial and axial), `ball`, `imbalance` (its line Omega). "
+        "Default: none (then `lines` names them); `mwa tolerance` prints the lines covered",
+        items="string",
+    ),
+    _k(
+        "tolerance.requirement[]",
+        "exclude",
+        "array",
+        DERIVED,
+        "line names or patterns left out of `lines` and `driven_by` (e.g. `Omega`, the imbalance's line). Default: none",
+        items="string",
+    ),
+    _k(
+        "tolerance.requirement[]",
+        "frequency_hz",
+        "array",
+        DERIVED,
+        "[low, high]: only the lines in this band at each speed. Default: every line, whatever its frequency",
+        unit="Hz",
+        items="number",
+        length=2,
     ),
     _k(
         "tolerance.requirement[]",

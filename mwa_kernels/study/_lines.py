@@ -42,6 +42,62 @@ def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> 
     )
 
 
+def _solved(spec, params: list[Parameters], lines: xr.Dataset) -> tuple[list[Parameters], np.ndarray]:
+    """The configurations as the steady solvers take them (smooth where simulation.waviness is off) and
+    the lattice points (m, 3: cage, outer, spin orders) of the catalogue ``lines`` they are asked for:
+    present in some configuration, no natural or extra line, spin lines only where a configuration has
+    ball waviness (they are harmonics of the 3-torus there, steady/_lattice.py)."""
+    if not spec.simulation["waviness"]:
+        params = [p.replace(waviness=type(p.waviness)()) for p in params]
+    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
+    spin = any(p.waviness.ball or any(p.waviness.balls) for p in params)
+    on = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (
+        (lines["peak_spin_order"].values == 0) | spin
+    )
+    present = np.isfinite(lines["line_frequency"].values).any(axis=0) & on
+    return params, lattice[present]
+
+
+def check_lines_settings(spec, design) -> None:
+    """The [harmonic_balance] settings of every chunk of a lines study (steady ``balance_plan``: a given
+    harmonics against the extent of the chunk's lines and sources, the 3-torus size, the memory of a
+    batch), before anything runs: a chunk refused at run time would stop the study there.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        a lines study.
+    design : Design
+        its configurations (study/_design.py).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ValueError
+        a chunk the harmonic balance refuses, naming [harmonic_balance], the setting, its value, the valid
+        range (or the memory it would need) and the chunk's configurations.
+    """
+    from .._errors import InputError
+    from ..steady._balance import balance_plan
+    from ._run import chunk_members, study_catalogue
+
+    hb = spec.harmonic_balance
+    if spec.analysis != "lines" or hb["method"] != "harmonic_balance":
+        return
+    for members in chunk_members(spec, design):
+        params = [design.params[c] for c in members]
+        params, asked = _solved(spec, params, study_catalogue(spec, params, natural=False))
+        try:
+            balance_plan(params, harmonics=hb["harmonics"] or None, grid=hb["grid"] or None, lattice=asked)
+        except ValueError as exc:
+            where = f"configuration {members[0]}" if len(members) == 1 else f"configurations {members[0]}-{members[-1]}"
+            what = str(exc).removeprefix("harmonic balance: ")  # the table says it
+            raise InputError(f"{spec.name}: [harmonic_balance] {what} ({where}); nothing was run") from None
+
+
 def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Dataset:
     """One chunk of a lines study: the catalogue lines of every configuration from the harmonic balance
     (or, with ``method = "first_order"``, the first-order gains), as study/_run.py's ``_reduce_chunk``
@@ -51,15 +107,7 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
 
     hb, sp = spec.harmonic_balance, spec.spectrum
     lines = study_catalogue(spec, params)
-    if not spec.simulation["waviness"]:
-        params = [p.replace(waviness=type(p.waviness)()) for p in params]
-    lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
-    # the spin lines are harmonics of the 3-torus where a configuration has ball waviness (steady/_lattice.py)
-    spin = any(p.waviness.ball or any(p.waviness.balls) for p in params)
-    on = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True) & (
-        (lines["peak_spin_order"].values == 0) | spin
-    )
-    present = np.isfinite(lines["line_frequency"].values).any(axis=0) & on
+    params, asked = _solved(spec, params, lines)
     if hb["method"] == "first_order":
         from ..steady import first_order_study_lines
 
@@ -69,7 +117,7 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
             params,
             harmonics=hb["harmonics"] or None,
             grid=hb["grid"] or None,
-            lattice=lattice[present],
+            lattice=asked,
             tolerance=hb["tolerance"],
             max_iterations=hb["max_iterations"],
         )

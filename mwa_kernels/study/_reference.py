@@ -114,12 +114,20 @@ def _type_text(key: K.StudyKey) -> str:
     return key.type
 
 
+def _paper_text(kind: str, value) -> str:
+    """A parameter value of the paper's case as the reference shows it (harmonics summarised)."""
+    if kind == "harmonics":
+        return f"orders {value[0].order}-{value[-1].order}, {value[0].amplitude:g} m, phase 0"
+    return f"`{_literal(value)}`"
+
+
 def _parameter_rows() -> list[tuple[str, str, str, str, str, str]]:
-    """(key, type, unit, default, allowed, description) of every parameter, as [base] takes them."""
-    paper = Parameters.paper()
+    """(key, type, unit, default, allowed, description) of every parameter, as [base] takes them: the
+    default wheel's value, and the paper's case's where it differs (study.wheel = "paper")."""
+    default_wheel, paper = Parameters(), Parameters.paper()
     rows = []
     for section in dataclasses.fields(Parameters):
-        current = getattr(paper, section.name)
+        current, paper_section = getattr(default_wheel, section.name), getattr(paper, section.name)
         for f in dataclasses.fields(section.metadata["type"]):
             meta, value = f.metadata, getattr(current, f.name)
             kind, path = meta.get("kind", "float"), f"{section.name}.{f.name}"
@@ -131,11 +139,7 @@ def _parameter_rows() -> list[tuple[str, str, str, str, str, str]]:
                 rules.append(_PARAMETER_RULES[path])
             if kind == "harmonics":
                 type_ = _COMPOSITE[kind][0]
-                default = (
-                    (f"orders {value[0].order}-{value[-1].order}, {value[0].amplitude:g} m, phase 0 (the paper's case)")
-                    if value
-                    else "`[]`"
-                )
+                default = _paper_text(kind, value) if value else "`[]`"
                 rules.append("order an integer >= 1, amplitude >= 0 [m], phase [rad] (default 0)")
             elif kind in _COMPOSITE:
                 type_, default = _COMPOSITE[kind][0], f"`{_literal(list(value))}`" if not value else "see description"
@@ -145,6 +149,9 @@ def _parameter_rows() -> list[tuple[str, str, str, str, str, str]]:
             else:
                 type_ = {"float": "number", "int": "integer", "choice": "string"}.get(kind, kind)
                 default = f"`{_literal(value)}`"
+            paper_value = getattr(paper_section, f.name)
+            if paper_value != value:
+                default += ' (`wheel = "paper"`: ' + _paper_text(kind, paper_value) + ")"
             rows.append((path, type_, unit, default, "; ".join(rules), meta.get("doc", "")))
     return rows
 
@@ -188,7 +195,8 @@ def study_reference_markdown() -> str:
     out += [
         "### Parameters (`[base.<section>]` and `[[design.config]]`)",
         "",
-        "The tables of `mwa config --dump`; a key given replaces that value of the paper's defaults, "
+        "The tables of `mwa config --dump`; a key given replaces that value of the study's wheel "
+        "(`study.wheel`: the default wheel, or the paper's case where the default column says so), "
         "a waviness surface given replaces that whole surface. An input path `section.key` of "
         "`[[design.input]]` names one of these.",
         "",

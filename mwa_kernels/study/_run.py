@@ -16,11 +16,11 @@ import xarray as xr
 from .. import __version__
 from .._errors import InputError
 from .._params import Parameters
-from .._progress import progress_bar
+from .._progress import compile_phase, progress_bar
 from ..kernels import _layout as L
 from ._design import Design, build_design
 from ._spec import StudySpec
-from ._window import resolve_window
+from ._window import linear_modes, resolve_window, settled_analysis
 
 
 def _provenance(spec: StudySpec, design: Design) -> dict:
@@ -50,37 +50,9 @@ def _provenance(spec: StudySpec, design: Design) -> dict:
 
 
 def _natural_frequencies(params: list[Parameters], speeds: np.ndarray, modes: int) -> np.ndarray:
-    """(config, mode) damped natural frequencies [Hz] of the linearised wheel at each config's speed;
-    computed once per distinct linear model (waviness and imbalance do not enter it); NaN where the
-    linearisation fails."""
-    from ..linear import linearize, modal_analysis
-
-    out = np.full((len(params), modes), np.nan)
-    cache: dict = {}
-    for c, (p, speed) in enumerate(zip(params, speeds)):
-        key = (
-            p.replace(
-                waviness=dataclasses.replace(
-                    p.waviness,
-                    inner_radial=(),
-                    inner_axial=(),
-                    outer_radial=(),
-                    outer_axial=(),
-                    ball=(),
-                    ball_phase_offsets=(),
-                ),
-                wheel=dataclasses.replace(p.wheel, static_imbalance=0.0, dynamic_imbalance=0.0),
-            ),
-            float(speed),
-        )
-        if key not in cache:
-            try:
-                f = modal_analysis(linearize(key[0], [speed])).dataset.frequency_hz.values[0]
-                cache[key] = np.pad(f[:modes], (0, max(0, modes - f.size)), constant_values=np.nan)
-            except (RuntimeError, ValueError, np.linalg.LinAlgError):
-                cache[key] = np.full(modes, np.nan)
-        out[c] = cache[key]
-    return out
+    """(config, mode) damped natural frequencies [Hz] of the linearised wheel at each config's speed
+    (``linear_modes``, study/_window.py); NaN where the linearisation fails."""
+    return linear_modes(params, speeds, modes)[0]
 
 
 def study_catalogue(spec: StudySpec, params: list[Parameters], *, natural: bool = True) -> xr.Dataset:
@@ -107,59 +79,34 @@ def study_catalogue(spec: StudySpec, params: list[Parameters], *, natural: bool 
 
 
 def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpec) -> xr.Dataset:
-    """The line analysis of the settled window (spectra/_analysis.py: the lines the configuration's
-    sources can make, fitted at their kinematic frequencies; the flat-top spectrum), the RMS and, if
-    asked, the power spectral densities."""
-    from ..spectra import analyse_lines, cumulative_rms, power_spectral_density
-
+    """The line analysis of the settled window (``settled_analysis``, study/_window.py: the lines the
+    configuration's sources can make, fitted at their kinematic frequencies; the flat-top spectrum), the
+    RMS and, if asked, the power spectral densities."""
     sim, sp = spec.simulation, spec.spectrum
-    ok = response.status.values == L.STATUS_CONVERGED
-    settled = response.channels.sel(time=slice(sim["settle"] - 1e-12, None))
-    # failed (frozen) configurations are masked after the analysis, not fed to it as NaN
-    settled = settled.where(xr.DataArray(ok, dims="config"), 0.0)
-    settled.attrs = response.channels.attrs
-    lines = study_catalogue(spec, params).assign_coords(config=response.config.values)
-    analysis = analyse_lines(
-        settled,
-        lines,
+    out = settled_analysis(
+        response,
+        study_catalogue(spec, params),
+        sim["settle"],
         window=sp["window"],
         fit_window=sp["fit_window"],
         separation=sp["separation"],
         max_frequency=sp["max_frequency"],
+        psd=sp["psd"],
+        psd_segment=sp["psd_segment"] or None,
+        psd_max_frequency=sp["max_frequency"],
     )
-    rms = settled.std("time")
-    out = analysis.assign(rms=rms, line_possible=lines["line_possible"])
-    out.attrs = {}
-    masked = ["spectrum", "rms", "peak_amplitude", "peak_phase", "peak_frequency", "peak_floor", "peak_above_floor"]
-    if sp["psd"]:
-        psd = power_spectral_density(settled, dim="time", segment_s=sp["psd_segment"] or None)
-        psd = psd.sel(psd_frequency=slice(None, sp["max_frequency"]))
-        out["psd"], out["cumulative_rms"] = psd, cumulative_rms(psd)
-        masked += ["psd", "cumulative_rms"]
-    keep = ["status", "status_message", "ball_failures", "balls_lost_contact"]
-    out = out.assign({k: response[k] for k in keep})
-    mask = xr.DataArray(ok, dims="config", coords={"config": response.config.values})
-    for name in masked:
-        attrs = out[name].attrs
-        out[name] = out[name].where(mask)
-        out[name].attrs = attrs
-    out["rms"].attrs = {
-        "long_name": "RMS of the settled window (mean removed)",
-        # the channels' unit, or their pointer to per-channel units (units_by_channel, io/_cf.py)
-        **{k: v for k, v in response.channels.attrs.items() if k == "units" or k.startswith("units_by_")},
-    }
-    out.attrs.update({f"line_fit_{k}": v for k, v in analysis.attrs.items()})
     if sim["keep_time_series"]:
         out["channels"] = response.channels
     return out
 
 
-def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
+def prepare_design(spec: StudySpec, *, skip_invalid: bool = False, progress: bool = False) -> Design:
     """The study's configurations, every one validated (parameters, then the physical screen of
     study/_screen.py) before anything runs: invalid ones are an error listing them all, or with
     ``skip_invalid`` flagged in ``Design.invalid`` (they are reported and masked in the result).
     ``Design.attrs`` gets the result's fingerprint (study/_store.py: study, size, seed, software,
-    precision and arch), which a resume checks.
+    precision and arch), which a resume checks. With ``progress`` the kernels the run needs are
+    compiled first, named on stderr (the compile phase, _progress.py), once the parameters are valid.
 
     Parameters
     ----------
@@ -167,6 +114,8 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
         the study.
     skip_invalid : bool
         flag invalid configurations instead of raising.
+    progress : bool
+        show the compile phase on stderr (the first kernel launches of this process).
 
     Returns
     -------
@@ -183,14 +132,28 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     from ._store import fingerprint_attrs
 
     design = build_design(spec, skip_invalid=True)
+    compile_phase(_kernel_sets(spec), progress)  # before the screen: its solves are the first launches
     if spec.analysis in ("response", "lines"):
         design.invalid.update(
             screen(design, block=max(spec.chunk_size, SCREEN_BLOCK), waviness=spec.simulation["waviness"])
         )
     if design.invalid and not skip_invalid:
         raise InputError(invalid_report(design, nothing_ran=True))
-    design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed))
+    if spec.analysis == "lines":  # every chunk's [harmonic_balance] settings, before anything runs
+        from ._lines import check_lines_settings
+
+        check_lines_settings(spec, design)
+    design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed, files=spec.files))
     return design
+
+
+def _kernel_sets(spec: StudySpec) -> tuple[str, ...]:
+    """The kernel sets (_progress.KERNEL_SETS) a run of ``spec`` launches in this process: the load
+    distribution (screen, preload, harmonic balance, linear model) and, for time responses (a response
+    study, a lines study's verification), the integrator."""
+    if spec.analysis == "response" or (spec.analysis == "lines" and spec.harmonic_balance["verify"]):
+        return ("load_distribution", f"integrator {spec.simulation['inner_solves']}")
+    return ("load_distribution",)
 
 
 def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arch: str | None = None) -> xr.Dataset:
@@ -240,6 +203,32 @@ def response_chunk(spec: StudySpec, params: list[Parameters], indices) -> xr.Dat
     return _reduce_chunk(response.assign_coords(config=np.asarray(indices)), params, spec)
 
 
+def out_of_memory(spec: StudySpec, exc: MemoryError) -> str:
+    """What a chunk that ran out of memory was asked for: the settings that size a chunk's work in this
+    analysis (a response chunk's time series, a lines chunk's torus), with their values, and numpy's
+    request (``exc``)."""
+    settings = [f"study.chunk_size = {spec.chunk_size}"]
+    if spec.analysis == "lines" and spec.harmonic_balance["method"] == "harmonic_balance":
+        hb = spec.harmonic_balance
+        settings += [
+            f"harmonic_balance.{k} = {hb[k]}" + (" (the default rule)" if not hb[k] else "")
+            for k in ("harmonics", "grid")
+        ]
+    elif spec.analysis == "response":
+        sim = spec.simulation
+        settings += [f"simulation.t_end = {sim['t_end']:g} s", f"simulation.sample_rate = {sim['sample_rate']:g} Hz"]
+        settings += [
+            f"{k} = true"
+            for k, on in (
+                ("simulation.keep_time_series", sim["keep_time_series"]),
+                ("spectrum.psd", spec.spectrum["psd"]),
+            )
+            if on
+        ]
+    detail = f"; {' '.join(str(exc).split())}" if str(exc) else ""
+    return f"{spec.name}: a chunk with {', '.join(settings)}{detail}: lower them"
+
+
 def chunk_members(spec: StudySpec, design: Design) -> list[list[int]]:
     """The study indices of the valid configurations in each chunk, ``spec.chunk_size`` at a time."""
     valid = [c for c in range(len(design.params)) if c not in design.invalid]
@@ -253,11 +242,24 @@ def _tasks(spec: StudySpec, design: Design, members: list[list[int]], arch: str 
             yield chunk, (spec, [design.params[c] for c in indices], indices, arch)
 
 
-def _executor(workers: int | None, scheduler: str | None):
+def _executor(workers: int | None, scheduler: str | None, bar=None):
+    """The executor of the chunks: in this process (serial), or on Dask. ``bar`` (a _progress.Bar): a
+    chunk run in this process moves it configuration by configuration as its integration goes (its
+    ``part``); a chunk from Dask counts when it comes back."""
     from . import _execute
 
     if workers is None and scheduler is None:
-        return _execute.run_serial
+        if bar is None or bar.disable:
+            return _execute.run_serial
+
+        def serial(function, tasks):
+            def counted(*args):  # args of run_chunk: spec, params, indices, arch
+                with bar.part(len(args[2])):
+                    return function(*args)
+
+            return _execute.run_serial(counted, tasks)
+
+        return serial
     return lambda function, tasks: _execute.run_dask(function, tasks, workers=workers, scheduler=scheduler)
 
 
@@ -279,9 +281,10 @@ def run_study(
     spec : StudySpec
         the study.
     progress : bool
-        a progress bar (configurations done, rate, ETA) on stderr.
+        a progress bar (configurations done, rate, ETA) on stderr, a chunk counted configuration by
+        configuration as it runs in this process, after the compile phase (prepare_design).
     design : Design, optional
-        prepared configurations (default: prepare_design(spec)).
+        prepared configurations (default: prepare_design(spec, progress=progress)).
     workers : int, optional
         run the chunks on a local Dask cluster of this many workers.
     scheduler : str, optional
@@ -299,7 +302,7 @@ def run_study(
     ValueError
         invalid configurations or settings, before anything runs.
     """
-    design = design or prepare_design(spec)
+    design = design or prepare_design(spec, progress=progress)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
     if spec.analysis == "campbell":
@@ -308,9 +311,12 @@ def run_study(
     parts = {}
     # counts the configurations that run: the invalid ones (skip_invalid) never do
     with progress_bar(sum(map(len, members)), spec.name, " configurations", progress) as bar:
-        for chunk, ds in _executor(workers, scheduler)(run_chunk, _tasks(spec, design, members, arch)):
-            parts[chunk] = ds
-            bar.update(ds.sizes["config"])
+        try:
+            for chunk, ds in _executor(workers, scheduler, bar)(run_chunk, _tasks(spec, design, members, arch)):
+                parts[chunk] = ds
+                bar.update(ds.sizes["config"])
+        except MemoryError as exc:
+            raise MemoryError(out_of_memory(spec, exc)) from None
     ds = xr.concat(
         [parts[k] for k in sorted(parts)],
         "config",
@@ -352,7 +358,8 @@ def run_study_to_file(
     output : str or os.PathLike
         the NetCDF file to write.
     progress : bool
-        a progress bar (configurations done, rate, ETA) on stderr.
+        a progress bar (configurations done, rate, ETA) on stderr, a chunk counted configuration by
+        configuration as it runs in this process, after the compile phase (prepare_design).
     design : Design, optional
         prepared configurations.
     resume : bool
@@ -383,12 +390,13 @@ def run_study_to_file(
     from ._store import PartStore, check_finished, fingerprint_attrs
 
     check_executor(workers, scheduler)
-    design = design or prepare_design(spec)
+    design = design or prepare_design(spec, progress=progress)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
     # the fingerprint under this run's arch (a design may have been prepared before it was chosen)
     design = dataclasses.replace(
-        design, attrs={**design.attrs, **fingerprint_attrs(spec.text, len(design.params), spec.seed, arch)}
+        design,
+        attrs={**design.attrs, **fingerprint_attrs(spec.text, len(design.params), spec.seed, arch, spec.files)},
     )
     output = Path(output)
     if spec.analysis in ("response", "lines") and len(design.invalid) == len(design.params):
@@ -412,10 +420,16 @@ def run_study_to_file(
             yield from _tasks(spec, design, members, arch, missing)
 
         done = sum(len(m) for k, m in enumerate(members) if k not in missing)
-        with progress_bar(sum(len(m) for m in members), spec.name, " configurations", progress, done) as bar:
-            for chunk, ds in _executor(workers, scheduler)(run_chunk, tasks()):
-                store.write(chunk, ds)
-                bar.update(ds.sizes["config"])
+        try:
+            with progress_bar(sum(len(m) for m in members), spec.name, " configurations", progress, done) as bar:
+                for chunk, ds in _executor(workers, scheduler, bar)(run_chunk, tasks()):
+                    store.write(chunk, ds)
+                    bar.update(ds.sizes["config"])
+        except BaseException as exc:
+            store.discard_if_empty()  # no chunk finished: nothing to resume, nothing to block the next run
+            if isinstance(exc, MemoryError):
+                raise MemoryError(out_of_memory(spec, exc)) from None
+            raise
         # part k carries its valid configurations and the invalid ones since the previous part (and, for
         # the last, those after it), so that the file holds every configuration in order
         ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]

@@ -29,7 +29,7 @@ from .._toml_checks import table_keys as _keys
 from ..dynamics import check_time_settings
 from ..linear import MAX_SPEEDS
 from . import _keys as K
-from ._keys import ANALYSES, DESIGNS, SURFACES, WAVINESS_FIELDS
+from ._keys import ANALYSES, DESIGNS, SURFACES, WAVINESS_FIELDS, WHEELS
 
 DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
     "uniform": ("low", "high"),
@@ -159,6 +159,10 @@ class StudySpec:
     harmonic_balance: Mapping[str, Any] = field(default_factory=lambda: dict(_HARMONIC_BALANCE))
     ball_size: BallSize | None = None
     waviness_spectra: tuple[WavinessSpectrum, ...] = ()
+    #: the measured-profile files the study's parameter tables name (absolute paths; study/_store.py puts
+    #: their contents in the result's fingerprint)
+    files: tuple[str, ...] = ()
+    wheel: str = "default"  # study.wheel, what [base] overrides: Parameters() or ("paper") Parameters.paper()
 
     def with_settings(
         self, *, n: int | None = None, seed: int | None = None, chunk_size: int | None = None
@@ -182,7 +186,10 @@ class StudySpec:
                 )
         if seed is not None:
             changes["seed"] = _seed("--seed", seed)
-        return dataclasses.replace(self, **changes)
+        spec = dataclasses.replace(self, **changes)
+        if n is not None:
+            _check_design_memory(spec, f"--n {n}")
+        return spec
 
 
 #: Most configurations of a study: each one's Parameters (~1 kB) and its row of the design table are
@@ -190,6 +197,49 @@ class StudySpec:
 #: configurations is ~1 GB and ~40 min before the first run, then ~1e6 config-s per simulated second
 #: at ~11 config-s/s on 2 cores. Larger designs are several studies.
 MAX_CONFIGS = 1_000_000
+
+
+#: Bytes a configuration of a design holds until the study ends (its Parameters, its row of the design
+#: table, what the screen keeps), besides its drawn harmonics: measured ~1.5 kB (tracemalloc, 2000 wheels).
+DESIGN_CONFIG_BYTES = 2048
+#: Bytes per drawn harmonic or ball value of a configuration (a Harmonic in its Parameters, its order,
+#: amplitude and phase in the design table): measured 140-150 B.
+DESIGN_HARMONIC_BYTES = 160
+
+
+def design_memory(spec: StudySpec) -> int:
+    """Estimated memory [bytes] that the study's configurations hold from the design's build to the end of
+    the run (``DESIGN_CONFIG_BYTES`` each, ``DESIGN_HARMONIC_BYTES`` per harmonic or ball value drawn).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+
+    Returns
+    -------
+    int
+        bytes.
+    """
+    drawn = sum(w.count for w in spec.waviness) + sum(w.orders[1] - w.orders[0] + 1 for w in spec.waviness_spectra)
+    drawn += spec.base.bearing.n_balls * ((spec.ball_size is not None) + (spec.ball_phases is not None))
+    size = design_size(spec.design, spec.inputs, spec.n, spec.second_order, spec.configs)
+    return size * (DESIGN_CONFIG_BYTES + DESIGN_HARMONIC_BYTES * drawn)
+
+
+def _check_design_memory(spec: StudySpec, where: str) -> None:
+    """A ValueError naming ``where`` (the setting that sets the size) when the design's memory
+    (``design_memory``) exceeds MEMORY_BUDGET: refused before the configurations are built."""
+    from ..dynamics import MEMORY_BUDGET
+
+    need = design_memory(spec)
+    if need > MEMORY_BUDGET:
+        size = design_size(spec.design, spec.inputs, spec.n, spec.second_order, spec.configs)
+        raise InputError(
+            f"{where}: the {spec.design} design's {size} configurations would hold about {need / 2**30:.3g} GiB "
+            f"({need / size / 1024:.3g} kB each, with their drawn harmonics) before anything runs: more than the "
+            f"memory budget of {MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); lower it or split the study"
+        )
 
 
 def design_size(design: str, inputs: tuple[Input, ...], n: int, second_order: bool = False, configs: tuple = ()) -> int:
@@ -303,6 +353,26 @@ def _check_target(path: str, target: str, base: Parameters) -> None:
         raise _fail(path, f"= {target!r}: unknown key (valid in [{parts[0]}]: {', '.join(names)})")
 
 
+def _check_waviness_inputs(inputs: tuple[Input, ...], base: Parameters) -> None:
+    """An amplitude or phase input sets that of the base surface's harmonics: on a surface without any
+    (the default wheel is smooth) it would vary nothing, and every configuration be the same wheel."""
+    varied: dict[str, list[tuple[int, str]]] = {}
+    for k, spec in enumerate(inputs):
+        parts = spec.path.split(".")
+        if parts[0] == "waviness":
+            varied.setdefault(parts[1], []).append((k, parts[2]))
+    for surface, fields in varied.items():
+        if getattr(base.waviness, surface) or any(name == "order" for _, name in fields):
+            continue
+        k, name = fields[0]
+        raise _fail(
+            f"design.input[{k}].path",
+            f"= 'waviness.{surface}.{name}' sets the {name} of the base wheel's {surface} harmonics, and it has "
+            f"none: give them in [base.waviness] ({surface} = [{{order = ..., amplitude = ...}}, ...]), vary "
+            f'waviness.{surface}.order too, or start from the paper\'s case (study.wheel = "paper")',
+        )
+
+
 def _random_waviness(path: str, table: Any) -> RandomWaviness:
     table = _keys(path, table, K.allowed("design.waviness[]"), K.required("design.waviness[]"))
     surface = _choice(f"{path}.surface", table["surface"], SURFACES)
@@ -352,7 +422,9 @@ def parse_study(text: str, source: str = "study") -> StudySpec:
     except RecursionError:  # tomllib recurses once per nesting level of arrays and inline tables
         raise InputError(f"{source}: not valid TOML: nested too deeply (arrays or inline tables)") from None
     try:
-        return _with_variation(_parse(data, text), data)
+        spec = _with_variation(_parse(data, text), data)
+        _check_design_memory(spec, f"design.n = {spec.n}" if spec.design in ("random", "sobol", "morris") else "design")
+        return spec
     except ValueError as exc:
         raise InputError(f"{source}: {exc}") from None
 
@@ -385,6 +457,27 @@ def load_study(path: str) -> StudySpec:
         return parse_study(text, path)
 
 
+def _absolute_profiles(value: Any) -> tuple[Any, list[str]]:
+    """``value`` (a parameter table: [base], [[design.config]]) with every measured-profile path
+    (``{profile = "file.csv", ...}``, bearing/_profile.py) made absolute (relative ones are taken from the
+    current profile_directory: the study file's folder), and those paths."""
+    from ..io._profiles import resolve_profile_path
+
+    found: list[str] = []
+
+    def walk(item: Any) -> Any:
+        if isinstance(item, Mapping):
+            if isinstance(item.get("profile"), str) and item["profile"]:
+                found.append(os.path.abspath(resolve_profile_path(item["profile"])))
+                return {**item, "profile": found[-1]}
+            return {k: walk(v) for k, v in item.items()}
+        if isinstance(item, list):
+            return [walk(v) for v in item]
+        return item
+
+    return walk(value), found
+
+
 def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     _keys("", data, K.allowed(""), K.required(""))
     study = _keys("study", data["study"], K.allowed("study"), K.required("study"))
@@ -399,8 +492,9 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     analysis = _choice("study.analysis", study["analysis"], ANALYSES)
     seed = _seed("study.seed", study["seed"])
     chunk = _number("study.chunk_size", study["chunk_size"], low=1, integer=True)
+    wheel = _choice("study.wheel", study["wheel"], WHEELS)
     try:
-        base = Parameters.paper().with_overrides(data.get("base", {}))
+        base = (Parameters.paper() if wheel == "paper" else Parameters()).with_overrides(data.get("base", {}))
     except (ValueError, TypeError) as exc:
         raise _fail("base", str(exc)) from None
     design_table = _keys("design", data.get("design", K.key("", "design").default), K.allowed("design"))
@@ -410,12 +504,16 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     if not isinstance(raw_inputs, list):
         raise _fail("design.input", "must be an array of tables ([[design.input]])")
     inputs = tuple(_input(f"design.input[{i}]", t, design, base) for i, t in enumerate(raw_inputs))
+    _check_waviness_inputs(inputs, base)
     names = [i.name for i in inputs]
     if len(set(names)) != len(names):
         raise _fail("design.input", f"input names must be unique, got {names}")
     if design == "zip" and len({len(i.values) for i in inputs}) > 1:
         raise _fail("design.input", "a zip design needs the same number of values for every input")
     configs = design_table.get("config", [])
+    # relative profile paths of [[design.config]] are the study file's (its designs are built later, anywhere)
+    configs, files = _absolute_profiles(configs) if isinstance(configs, list) else (configs, [])
+    files += _absolute_profiles(data.get("base", {}))[1]
     if design == "list":
         if not isinstance(configs, list) or not configs or not all(isinstance(c, Mapping) for c in configs):
             raise _fail("design.config", "a list design needs [[design.config]] tables (overrides, like [base])")
@@ -497,6 +595,7 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
             f"= {harmonic_balance['grid']} is out of range: must be > 2 harmonics "
             f"= {2 * harmonic_balance['harmonics']}",
         )
+    _check_balance_settings(harmonic_balance, base)
     return StudySpec(
         name,
         str(study.get("description", "")),
@@ -517,7 +616,39 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
         tuple(configs),
         text,
         harmonic_balance,
+        wheel=wheel,
+        files=tuple(sorted(set(files))),
     )
+
+
+def _check_balance_settings(settings: Mapping[str, Any], base: Parameters) -> None:
+    """[harmonic_balance]'s upper bounds (the key table's maxima), and a given harmonics or grid against the
+    memory that one configuration of the base wheel would take at them (steady ``balance_memory``; H not
+    given counts as MIN_HARMONICS, N not given as 4 H + 2): refused here, before the design is built. The
+    design's own configurations, whose H and N the default rule may make larger, are checked before they
+    run (study/_lines.py ``check_lines_settings``)."""
+    from ..dynamics import MEMORY_BUDGET
+    from ..steady._balance import balance_memory
+    from ..steady._lattice import MIN_HARMONICS, choose_grid
+
+    for key in K.keys_of("harmonic_balance"):
+        if key.maximum is not None:
+            _number(f"harmonic_balance.{key.name}", settings[key.name], high=key.maximum)
+    harmonics, grid = settings["harmonics"], settings["grid"]
+    if settings["method"] != "harmonic_balance" or not (harmonics or grid):
+        return
+    h = harmonics or MIN_HARMONICS
+    n = grid or choose_grid(h)
+    need = balance_memory([base], 1, h, n)
+    if need > MEMORY_BUDGET:
+        name, value = ("harmonics", harmonics) if harmonics else ("grid", grid)
+        other = f"grid = {n}" + ("" if grid else " (4 H + 2)") if harmonics else f"harmonics >= {h}"
+        raise _fail(
+            f"harmonic_balance.{name}",
+            f"= {value} (with {other}) needs about {need / 2**30:.3g} GiB for one configuration of the base "
+            f"wheel ({n * n} torus grid points, {(2 * h + 1) ** 2} harmonics): more than the memory budget of "
+            f"{MEMORY_BUDGET / 2**30:g} GiB (MEMORY_BUDGET); lower it (0: the default rule)",
+        )
 
 
 def _ball_size(path: str, table: Any) -> BallSize:

@@ -4,9 +4,12 @@ included) leaves only whole parts; ``--resume`` verifies the parts it finds and 
 chunks that are missing or damaged. The final file is assembled by appending one part after another
 (one part in memory at a time) and renamed into place when whole.
 
-A resume must be the same computation: the study's text, size and seed, the package version, git
-commit, precision and arch (``fingerprint_attrs``, stored in the final file's attributes), and for
-the parts the chunking too. (``OUT.nc.lock``, study/_lock.py, keeps a second run off the output.)"""
+A resume must be the same computation: the study's text, the contents of every file it names (its
+measured profiles), its size and seed, the package version, git commit, precision and arch
+(``fingerprint_attrs``, stored in the final file's attributes), and for the parts the chunking too.
+A parts folder without a finished part (a run that failed or was stopped before its first chunk
+finished) holds nothing to resume: the run that made it removes it, and one that finds it starts
+clean. (``OUT.nc.lock``, study/_lock.py, keeps a second run off the output.)"""
 
 from __future__ import annotations
 
@@ -74,10 +77,14 @@ def runtime_settings(arch: str | None = None) -> tuple[str, str]:
     )
 
 
-def fingerprint_attrs(spec_text: str, n_configs: int, seed: int, arch: str | None = None) -> dict[str, str]:
+def fingerprint_attrs(
+    spec_text: str, n_configs: int, seed: int, arch: str | None = None, files: tuple[str, ...] = ()
+) -> dict[str, str]:
     """The result's fingerprint as dataset attributes: ``study_fingerprint`` (a sha256) of
-    ``study_fingerprint_items`` (JSON: the study text's sha256, the size, seed, package version, git
-    commit, precision and arch), so that a refusal can say what differs."""
+    ``study_fingerprint_items`` (JSON: the study text's sha256, the sha256 of each file of ``files``
+    (the measured profiles the study names, StudySpec.files), the size, seed, package version, git
+    commit, precision and arch), so that a refusal can say what differs; and the precision and arch
+    on their own (``precision``: f64 or f32, MWA_PRECISION; ``arch``), for whoever reads the result."""
     from .. import __version__
 
     arch_name, precision = runtime_settings(arch)
@@ -90,7 +97,28 @@ def fingerprint_attrs(spec_text: str, n_configs: int, seed: int, arch: str | Non
         "precision": precision,
         "arch": arch_name,
     }
-    return {FINGERPRINT: _digest(items), FINGERPRINT_ITEMS: json.dumps(items, sort_keys=True)}
+    if files:  # a study without files keeps the fingerprint it had before files were recorded
+        items["files"] = {}
+        for path in files:
+            try:
+                items["files"][path] = _file_sha256(Path(path))
+            except OSError as exc:
+                raise InputError(f"{path}: a file the study names cannot be read ({exc.strerror or exc})") from None
+    return {
+        FINGERPRINT: _digest(items),
+        FINGERPRINT_ITEMS: json.dumps(items, sort_keys=True),
+        "precision": precision,
+        "arch": arch_name,
+    }
+
+
+def _file_differences(mine: dict, theirs) -> list[str]:
+    """The files whose contents differ between two fingerprints' ``files`` items (path -> sha256)."""
+    theirs = theirs if isinstance(theirs, dict) else {}
+    found = [f"the contents of {path}" for path in sorted(mine) if path in theirs and theirs[path] != mine[path]]
+    found += [f"{path} is read here, not there" for path in sorted(mine) if path not in theirs]
+    found += [f"{path} was read there, not here" for path in sorted(theirs) if path not in mine]
+    return found
 
 
 def _differences(mine: dict, theirs) -> str:
@@ -103,11 +131,16 @@ def _differences(mine: dict, theirs) -> str:
     if not isinstance(theirs, dict):
         return "its settings are not recorded"
     found = []
-    for key, value in mine.items():
-        if theirs.get(key) != value:
-            found.append(
-                "the study file's text" if key == "study_sha256" else f"{key} {theirs.get(key)!r} there, {value!r} here"
-            )
+    for key in sorted(set(mine) | {"files"} & set(theirs)):
+        value = mine.get(key)
+        if theirs.get(key) == value:
+            continue
+        if key == "files":
+            found += _file_differences(value or {}, theirs.get(key))
+        elif key == "study_sha256":
+            found.append("the study file's text")
+        else:
+            found.append(f"{key} {theirs.get(key)!r} there, {value!r} here")
     return "differs: " + "; ".join(found) if found else "its fingerprint differs"
 
 
@@ -149,7 +182,10 @@ class PartStore:
     refused (saying what differs), and every part found is verified (``_verify``): a damaged one is
     removed, to be recomputed; a missing or unreadable manifest is rebuilt from the parts that verify.
     ``notes`` says what was repaired. The folder is made by ``create``, when the first chunk is about
-    to run, so that a run that fails before leaves nothing."""
+    to run, so that a run that fails before leaves nothing; one that fails before its first chunk
+    finished removes it (``discard_if_empty``), and a folder found without a finished part (that run
+    killed) is removed, saying so: there is nothing in it to resume, and it would block every later run
+    to this output, the corrected study's included."""
 
     def __init__(
         self, output: str | os.PathLike, attrs: dict, chunk_size: int, members: list[list[int]], *, resume: bool
@@ -162,6 +198,12 @@ class PartStore:
         self.fingerprint = _digest(self.items)
         self.parts: dict[int, dict[str, str]] = {}  # chunk -> {"file": name, "sha256": of the file}
         self.notes: list[str] = []
+        if self._holds_no_part():
+            shutil.rmtree(self.folder)
+            self.notes.append(
+                f"{self.folder} held no finished chunk (a run that stopped before its first chunk finished): "
+                "removed, starting clean"
+            )
         if self.folder.exists():
             if not resume:
                 raise FileExistsError(
@@ -171,6 +213,22 @@ class PartStore:
             if not self.folder.is_dir():
                 raise InputError(f"{self.folder} is not a folder: delete it to run this study")
             self._resume()
+
+    def _holds_no_part(self) -> bool:
+        """True when the folder exists and holds only what a run writes before its first part: the
+        manifest and temporary files (anything else, a part or not, is left to the checks)."""
+        if not self.folder.is_dir():
+            return False
+        return all(
+            p.name == self.manifest_path.name or (p.name.startswith(".") and p.name.endswith(".tmp"))
+            for p in self.folder.iterdir()
+        )
+
+    def discard_if_empty(self) -> None:
+        """Remove the folder if no chunk has finished (this run's or an earlier one's): what a run that
+        failed before its first chunk leaves would only block the next run."""
+        if not self.parts and self._holds_no_part():
+            shutil.rmtree(self.folder)
 
     def _read_manifest(self) -> tuple[dict[int, dict[str, str]], str | None]:
         """(recorded parts, None), or ({}, what is wrong with the manifest); another fingerprint is an error."""

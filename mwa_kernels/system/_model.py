@@ -172,9 +172,9 @@ class SystemModel:
     def from_parameters(
         cls, params: Parameters | None = None, *, gravity: float | None = None, formulation: str | None = None
     ) -> "SystemModel":
-        """The model of ``params`` (default: the paper's); ``gravity`` [m/s^2] defaults to
-        operation.gravity (9.81 ground test, 0 in orbit), ``formulation`` to model.formulation."""
-        params = params or Parameters.paper()
+        """The model of ``params`` (default: ``Parameters()``, the paper's wheel); ``gravity`` [m/s^2]
+        defaults to operation.gravity (9.81 ground test, 0 in orbit), ``formulation`` to model.formulation."""
+        params = params or Parameters()
         w = params.wheel
         g = params.operation.gravity if gravity is None else float(gravity)
         if not (np.isfinite(g) and g >= 0):

@@ -11,7 +11,7 @@ import numpy as np
 import xarray as xr
 
 from ..study import tolerance_statistics
-from ._model import build_line_model, draw_units
+from ._model import build_line_model
 from ._result import ToleranceResult
 from ._search import binding, binomial_interval, bisect_scale, directions, pareto_mask
 from ._spec import COMBINED_CHANNELS, ToleranceSpec
@@ -44,8 +44,8 @@ def design_tolerance(
     -------
     ToleranceResult
     """
-    draws = draw_units(spec)
-    model = build_line_model(spec, gains, draws)
+    model = build_line_model(spec, gains)  # refuses a search too large for memory before drawing
+    draws = model.draws
     u, t_low = directions(spec)
     n_dir, n_var = u.shape
     curve_t = np.zeros((n_dir, CURVE_POINTS))
@@ -89,29 +89,39 @@ def design_tolerance(
     traces, notes = [], list(model.notes)
     checked: dict[int, dict] = {}
     n = spec.wheels
+    base_margin, base_where = model.base_margin()
+    if base_margin > 1.0:
+        notes.append(
+            "the base wheel alone breaks the requirement: {line} on {channel} at {speed_rpm:g} rpm is "
+            "{amplitude:.4g} against {limit:g} with every tolerance at 0 (its imbalance or the waviness no "
+            "tolerance replaces): no tolerance can meet it".format(**base_where)
+        )
+    linear = model.linear
+    scale_at = {}
     for d in range(n_dir):
-        margins = model.margins(u[d])
-        t_pass, t_fail, status, trace = bisect_scale(margins, spec, t_low)
+        margins_at = _margin_function(model, u[d], linear)
+        scale_at[d] = margins_at
+        t_pass, t_fail, status, trace = bisect_scale(margins_at, spec, t_low)
+        if base_margin > 1.0:
+            t_pass, t_fail, status = math.nan, t_low, "infeasible"
         traces.append(trace)
         texts["status"][d] = status
         out["tolerance"][d], out["tolerance_fail"][d] = t_pass * u[d], t_fail * u[d]
-        # the point estimate: the scale where the sample P(exceed) is 1 - p, i.e. 1 / the p-quantile
-        # of the margins, with its distribution-free (order-statistic) interval
-        st = tolerance_statistics(margins, percentiles=(100 * spec.probability,), confidence=spec.confidence)
-        q, q_lo, q_hi = (float(st[k][0]) for k in ("value", "lower", "upper"))
-        out["tolerance_estimate"][d] = u[d] / q if q > 0 else np.inf
-        out["tolerance_low"][d] = u[d] / q_hi if q_hi > 0 else np.nan
-        out["tolerance_high"][d] = u[d] / q_lo if q_lo > 0 else np.nan
-        notes += [f"direction {d}: {x}" for x in st["notes"]]
+        # the point estimate: the scale where the sample P(exceed) is 1 - p (the p-quantile of the
+        # margins is 1), with its distribution-free (order-statistic) interval
+        est, est_low, est_high, st_notes = _estimates(margins_at, spec, t_low, linear)
+        out["tolerance_estimate"][d] = est * u[d]
+        out["tolerance_low"][d], out["tolerance_high"][d] = est_low * u[d], est_high * u[d]
+        notes += [f"direction {d}: {x}" for x in st_notes]
         curve_t[d] = _curve_scales(t_low, t_pass if math.isfinite(t_pass) else t_fail)
-        counts = np.count_nonzero(curve_t[d][:, None] * margins[None, :] > 1.0, axis=1)
+        counts = np.array([np.count_nonzero(margins_at(t) > 1.0) for t in curve_t[d]])
         curve["curve_probability"][d] = counts / n
         for j, c in enumerate(counts):
             curve["curve_low"][d, j], curve["curve_high"][d, j] = binomial_interval(
                 c, n, spec.confidence, spec.interval
             )
         if math.isfinite(t_pass):
-            count = int(np.count_nonzero(t_pass * margins > 1.0))
+            count = int(np.count_nonzero(margins_at(t_pass) > 1.0))
             ints["exceed_count"][d] = count
             scalars["exceed_probability"][d] = count / n
             scalars["exceed_low"][d], scalars["exceed_high"][d] = binomial_interval(
@@ -121,23 +131,40 @@ def design_tolerance(
             ints["binding_requirement"][d], ints["binding_count"][d] = b["requirement"], b["count"]
             scalars["binding_speed_rpm"][d], scalars["binding_quantile_ratio"][d] = b["speed_rpm"], b["quantile_ratio"]
             texts["binding_line"][d], texts["binding_channel"][d] = b["line"], b["channel"]
-            if verify is not None and spec.verify_wheels > 0 and status == "upper_bound":
-                # the answer is the search's bound, not the requirement's: widen the bounds first (a
-                # harmonic balance at the largest amplitudes searched is also the slowest to converge)
-                notes.append(f"direction {d}: not verified: the upper tolerance bound meets the requirement")
-            elif verify is not None and spec.verify_wheels > 0:
-                v = verify_answer(spec, draws, model, margins, t_pass, u[d], verify, base)
-                checked[d] = v
-                scalars["verify_ratio_median"][d], scalars["verify_ratio_max"][d] = v["median"], v["max"]
-                scalars["verify_deviation"][d] = v["deviation"]
-                ints["verify_wheels"][d], ints["verify_exceed_count"][d] = v["wheels"], v["exceed"]
-                ints["verify_failed"][d] = v["failed"]
-                if v["median"] > 0:  # 0: the harmonic balance shows none of the lines, nothing to scale by
-                    out["tolerance_corrected"][d] = out["tolerance"][d] / v["median"]
+    pareto = pareto_mask(out["tolerance"]) if n_var > 1 else np.isfinite(out["tolerance"][:, 0])
+    # the harmonic balance checks the Pareto set only: a dominated direction is never an answer
+    for d in np.flatnonzero(pareto) if verify is not None and spec.verify_wheels > 0 else ():
+        t_pass = float(out["tolerance"][d][0] / u[d][0])
+        if texts["status"][d] == "upper_bound":
+            # the answer is the search's bound, not the requirement's: widen the bounds first (a
+            # harmonic balance at the largest amplitudes searched is also the slowest to converge)
+            notes.append(f"direction {d}: not verified: the upper tolerance bound meets the requirement")
+            continue
+        v = verify_answer(spec, draws, model, scale_at[d](t_pass), t_pass, u[d], verify, base)
+        checked[d] = v
+        scalars["verify_ratio_median"][d], scalars["verify_ratio_max"][d] = v["median"], v["max"]
+        scalars["verify_deviation"][d] = v["deviation"]
+        ints["verify_wheels"][d], ints["verify_exceed_count"][d] = v["wheels"], v["exceed"]
+        ints["verify_failed"][d] = v["failed"]
+        if v["median"] > 0:  # 0: the harmonic balance shows none of the lines, nothing to scale by
+            out["tolerance_corrected"][d] = out["tolerance"][d] / v["median"]
     if verify is None or spec.verify_wheels == 0:
         notes.append("no harmonic-balance verification (no solver given or verify_wheels = 0)")
-    pareto = pareto_mask(out["tolerance"]) if n_var > 1 else np.isfinite(out["tolerance"][:, 0])
     ds = _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto, notes)
+    ds.attrs["base_margin"] = base_margin
+    if base_where:
+        ds.attrs["base_binding"] = "{line} on {channel} at {speed_rpm:g} rpm: {amplitude:.6g}".format(**base_where)
+    ds.attrs["coverage"] = json.dumps(
+        [
+            {
+                "requirement": item.index,
+                "lines": list(item.peaks),
+                "speeds_rpm": list(item.speeds),
+                "frequency_range_hz": list(item.frequency_range_hz),
+            }
+            for item in model.items
+        ]
+    )
     result = ToleranceResult(ds)
     best = result.best
     if integrate is not None and spec.verify_integrator > 0 and best in checked:
@@ -146,6 +173,46 @@ def design_tolerance(
         )
         ds.attrs.update({"integrator_direction": best, **{f"integrator_{k}": v for k, v in check.items()}})
     return result
+
+
+def _margin_function(model, direction: np.ndarray, linear: bool):
+    """t -> the wheels' margins at the tolerances t ``direction``: with no base line on a requirement
+    they are t times those at scale 1 (computed once), else the model's at each t."""
+    if linear:
+        at_one = model.margins(direction)
+        return lambda t: t * at_one
+    return lambda t: model.margins(t * direction)
+
+
+def _estimates(margins_at, spec, t_low: float, linear: bool) -> tuple[float, float, float, list]:
+    """(estimate, low, high, notes): the scales [1] where the p-quantile of the margins, and the ends of
+    its order-statistic interval (study.tolerance_statistics), reach 1. Linear margins: 1 / the
+    quantile at scale 1, exactly; else a bisection on log t of each (the quantiles grow with t: the base
+    lines are fixed, the toleranced ones scale)."""
+
+    def quantiles(t):
+        st = tolerance_statistics(margins_at(t), percentiles=(100 * spec.probability,), confidence=spec.confidence)
+        return [float(st[k][0]) for k in ("value", "upper", "lower")], st["notes"]
+
+    (q, q_hi, q_lo), notes = quantiles(1.0)
+    if linear:
+        return tuple(1.0 / x if x > 0 else (np.inf if k == 0 else np.nan) for k, x in enumerate((q, q_hi, q_lo))) + (
+            notes,
+        )
+    out = []
+    for k in range(3):
+        lo, hi = t_low * 1e-3, 1e3
+        if quantiles(lo)[0][k] > 1 or not math.isfinite(quantiles(hi)[0][k]):
+            out.append(math.nan)
+            continue
+        if quantiles(hi)[0][k] <= 1:
+            out.append(np.inf if k == 0 else math.nan)
+            continue
+        while hi / lo - 1 > spec.rtol:
+            mid = math.sqrt(lo * hi)
+            lo, hi = (mid, hi) if quantiles(mid)[0][k] <= 1 else (lo, mid)
+        out.append(lo)
+    return out[0], out[1], out[2], notes
 
 
 def _curve_scales(t_low: float, t_answer: float) -> np.ndarray:

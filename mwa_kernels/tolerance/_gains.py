@@ -10,14 +10,15 @@ import xarray as xr
 from .._errors import InputError
 from .._params import Waviness
 from ._model import check_gains, semi_major
-from ._spec import COMBINED_CHANNELS, ToleranceSpec, channel_unit, variable_unit
+from ._spec import COMBINED_CHANNELS, IMBALANCE_LINES, ToleranceSpec, channel_unit, variable_unit
 
 #: the table is per micrometre of waviness (per kg m of imbalance)
 PER = 1e-6
 
 
-def compute_gains(params, speeds_rpm, *, surfaces, orders) -> xr.Dataset:
-    """First-order gains of ``params`` from the harmonic balance of ``mwa_kernels.steady``.
+def compute_gains(params, speeds_rpm, *, surfaces, orders, lines=()) -> xr.Dataset:
+    """First-order gains of ``params`` (``mwa_kernels.steady.first_order_gains``): every line the
+    harmonics of ``orders`` on ``surfaces`` make at first order, plus the named ``lines``.
 
     Parameters
     ----------
@@ -25,6 +26,7 @@ def compute_gains(params, speeds_rpm, *, surfaces, orders) -> xr.Dataset:
     speeds_rpm : speeds [rpm].
     surfaces : surface names.
     orders : waviness orders.
+    lines : further line names to hold (e.g. "Omega" for an imbalance).
 
     Returns
     -------
@@ -37,11 +39,63 @@ def compute_gains(params, speeds_rpm, *, surfaces, orders) -> xr.Dataset:
             "mwa_kernels.steady (first_order_gains) is not available in this installation: "
             "give a gains dataset instead (--gains-from GAINS.nc)"
         ) from None
-    return first_order_gains(params, list(speeds_rpm), surfaces=tuple(surfaces), orders=orders)
+    return first_order_gains(params, list(speeds_rpm), surfaces=tuple(surfaces), orders=orders, lines=tuple(lines))
+
+
+def _carried_surfaces(wheel) -> list[str]:
+    """The waviness surfaces on which ``wheel`` carries harmonics (the ball surface: shared or per ball)."""
+    w = wheel.waviness
+    return [s for s in Waviness.SURFACES if getattr(w, s) or (s == "ball" and any(w.balls))]
+
+
+def gain_plan(spec: ToleranceSpec) -> dict:
+    """What the gains of a tolerance study must hold: the surfaces (the toleranced ones and the base
+    wheel's other waviness), the orders (one range over all of them) and the extra lines (the
+    imbalance's, where the base or a variable has an imbalance).
+
+    Parameters
+    ----------
+    spec : ToleranceSpec
+        a tolerance study read from a study file.
+
+    Returns
+    -------
+    dict
+        surfaces (list of str), orders (range), lines (tuple of str), toleranced (set of the surfaces and
+        variables a tolerance replaces: their base harmonics do not count).
+
+    Raises
+    ------
+    ValueError
+        ``spec`` not read from a study file.
+    """
+    if spec.study is None:
+        raise InputError("spec_gains needs a spec read from a study file (its base wheel)")
+    base = spec.study.base
+    toleranced = {v.surface for v in spec.variables}
+    surfaces = list(dict.fromkeys(v.surface for v in spec.variables if v.surface in Waviness.SURFACES))
+    surfaces += [s for s in _carried_surfaces(base) if s not in toleranced]
+    base_orders = [h.order for s in surfaces if s not in toleranced for h in getattr(base.waviness, s)]
+    base_orders += [
+        h.order for s in surfaces if s == "ball" and s not in toleranced for b in base.waviness.balls for h in b
+    ]
+    low = min([v.orders[0] for v in spec.variables if v.surface in Waviness.SURFACES] + base_orders, default=1)
+    high = max([v.orders[1] for v in spec.variables if v.surface in Waviness.SURFACES] + base_orders, default=1)
+    wheel = base.wheel
+    imbalance = "static_imbalance" in toleranced or wheel.static_imbalance > 0 or wheel.dynamic_imbalance > 0
+    return {
+        "surfaces": surfaces,
+        "orders": range(low, high + 1),
+        "lines": IMBALANCE_LINES if imbalance else (),
+        "toleranced": toleranced,
+    }
 
 
 def spec_gains(spec: ToleranceSpec) -> xr.Dataset:
-    """compute_gains for a tolerance study: its base wheel, speeds, surfaces and order range.
+    """The gains of a tolerance study (``gain_plan``): its base wheel at all its speeds, with the base
+    wheel's own first-order lines (``base_real``, ``base_imag``: its imbalance and the waviness on the
+    surfaces no tolerance replaces), which enter every margin, and a ``static_imbalance`` surface
+    (per kg m of static imbalance, on Omega) where a variable tolerances it.
 
     Parameters
     ----------
@@ -51,21 +105,90 @@ def spec_gains(spec: ToleranceSpec) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        the first-order gains of its base wheel at all its speeds, on the waviness surfaces of its
-        variables, orders from the lowest to the highest of them.
+        the first-order gains (speed_rpm, surface, order, peak, channel) and the base lines (speed_rpm,
+        peak, channel) [N or N m] (NaN: a line the base's sources do not make at first order).
 
     Raises
     ------
     ValueError
         ``spec`` not read from a study file.
     """
-    if spec.study is None:
-        raise InputError("spec_gains needs a spec read from a study file (its base wheel)")
-    # the waviness surfaces only: an imbalance tolerance needs gains with a static_imbalance surface
-    # (per kg m, line Omega) merged into the dataset by the caller
-    surfaces = list(dict.fromkeys(v.surface for v in spec.variables if v.surface in Waviness.SURFACES))
-    low, high = min(v.orders[0] for v in spec.variables), max(v.orders[1] for v in spec.variables)
-    return compute_gains(spec.study.base, spec.all_speeds, surfaces=surfaces, orders=range(low, high + 1))
+    plan = gain_plan(spec)
+    base = spec.study.base
+    if plan["surfaces"]:
+        gains = compute_gains(
+            base, spec.all_speeds, surfaces=plan["surfaces"], orders=plan["orders"], lines=plan["lines"]
+        )
+    else:
+        gains = compute_gains(base, spec.all_speeds, surfaces=["inner_radial"], orders=[1], lines=plan["lines"])
+        gains = gains.isel(surface=slice(0, 0))
+    if "static_imbalance" in plan["toleranced"]:
+        gains = _with_imbalance_surface(gains, base)
+    return with_base_lines(gains, base, plan["toleranced"])
+
+
+def with_base_lines(gains: xr.Dataset, base, toleranced) -> xr.Dataset:
+    """``gains`` with the first-order lines of the ``base`` wheel's own sources but the ``toleranced``
+    surfaces (and static imbalance) as ``base_real``, ``base_imag`` (speed_rpm, peak, channel) [N or N m]
+    (steady.wheel_first_order_lines).
+
+    Parameters
+    ----------
+    gains : xarray.Dataset
+        first-order gains of the base wheel.
+    base : Parameters
+        the base wheel.
+    toleranced : collection of str
+        the surfaces (and "static_imbalance") a tolerance replaces.
+
+    Returns
+    -------
+    xarray.Dataset
+        the gains with the base lines.
+    """
+    from ..steady import wheel_first_order_lines
+
+    lines = wheel_first_order_lines(
+        base, gains.sel(surface=[s for s in gains.surface.values if s in Waviness.SURFACES]), exclude=tuple(toleranced)
+    )
+    units = {"units_by_channel": "channel_unit"}
+    return gains.assign(
+        base_real=(
+            lines.dims,
+            lines.values.real,
+            {**units, "long_name": "the base wheel's own first-order line, real part (NaN: none)"},
+        ),
+        base_imag=(
+            lines.dims,
+            lines.values.imag,
+            {**units, "long_name": "the base wheel's own first-order line, imaginary part"},
+        ),
+    )
+
+
+def _with_imbalance_surface(gains: xr.Dataset, base) -> xr.Dataset:
+    """``gains`` with a ``static_imbalance`` surface of order 1: the Omega line per kg m of static
+    imbalance at phase 0 (its phase phi_s turns the line by e^{+i phi_s}: phase sign +1)."""
+    import dataclasses
+
+    from ..steady import wheel_first_order_lines
+
+    # the first order is linear in U_s: the line of a small imbalance over it (the wheel refuses one of 1 kg m,
+    # _params.MAX_IMBALANCE_FRACTION)
+    per = 1e-6
+    unit = base.smooth_wheel()
+    unit = unit.replace(wheel=dataclasses.replace(unit.wheel, static_imbalance=per, static_imbalance_phase=0.0))
+    omega = wheel_first_order_lines(unit, gains.isel(surface=slice(0, 0))) / per  # the Omega line alone
+    extra = xr.zeros_like(gains.isel(surface=slice(0, 1), order=slice(0, 1)))
+    extra = extra.assign_coords(surface=["static_imbalance"], order=[int(gains.order.values[0])])
+    g = np.nan_to_num(omega.values)  # (speed, peak, channel)
+    extra["gain_real"].values[:, 0, 0] = g.real
+    extra["gain_imag"].values[:, 0, 0] = g.imag
+    extra["phase_sign"].values[:, 0, 0] = np.where(np.abs(g).max(axis=-1) > 0, 1.0, 0.0)
+    extra["line_reachable"].values[0, 0] = np.isfinite(omega.values).any(axis=(0, 2))
+    surface_vars = [k for k, v in gains.data_vars.items() if "surface" in v.dims]
+    out = xr.concat([gains[surface_vars], extra[surface_vars]], dim="surface", join="outer", fill_value=0)
+    return out.merge(gains.drop_vars(surface_vars), join="left").assign_attrs(gains.attrs)
 
 
 def _with_combined(gains: xr.Dataset) -> tuple[xr.DataArray, list[str]]:
@@ -143,9 +266,11 @@ def gains_text(gains: xr.Dataset, *, channels=("interface_radial", "interface_Fz
                 cells = []
                 for c in shown:
                     row = amp.sel(speed_rpm=speed, surface=surface, order=order, channel=c).values * PER
-                    k = int(np.argmax(row))
+                    k = int(np.argmax(row)) if row.size else 0  # no line at all: the order makes none
                     cells.append(
-                        f"{str(amp.peak.values[k]) + ' ' + format(row[k], '.4g'):<24}" if row[k] > 0 else f"{'-':<24}"
+                        f"{str(amp.peak.values[k]) + ' ' + format(row[k], '.4g'):<24}"
+                        if row.size and row[k] > 0
+                        else f"{'-':<24}"
                     )
                 lines.append((f"{float(speed):11g} {str(surface):<14} {int(order):5d}  " + "  ".join(cells)).rstrip())
     return "\n".join(lines)

@@ -9,13 +9,35 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+#: Waviness amplitudes [m] below which a tolerance cannot be manufactured or inspected: super-finished
+#: races of precision bearings show race waviness of the order of 0.01-0.1 um per harmonic, and
+#: roundness instruments resolve a few nanometres (a rule of thumb, not a standard: ISO 492 and ABMA
+#: tolerance run-out, not waviness). The summary says when an answer lies below it.
+FINEST_WAVINESS_M = 10e-9
+
 
 def _fmt(value: float, unit: str) -> str:
     if not math.isfinite(value):
         return "-"
     if unit == "m":
-        return f"{value * 1e6:.4g} um"
+        return f"{value * 1e9:.4g} nm"
     return f"{value:.4g} {unit}"
+
+
+def _describe(r: dict) -> str:
+    """A requirement's lines in words, from its attrs record (Requirement.describe)."""
+    from ._spec import Requirement
+
+    band = r.get("frequency_hz")
+    return Requirement(
+        tuple(r["lines"]),
+        r["channel"],
+        r["limit"],
+        tuple(r["speeds_rpm"]),
+        tuple(r.get("driven_by", ())),
+        tuple(r.get("exclude", ())),
+        tuple(band) if band else None,
+    ).describe()
 
 
 @dataclass(frozen=True)
@@ -54,15 +76,27 @@ class ToleranceResult:
             f"{a['confidence']:g} confidence ({a['interval']} bound on P(exceed) <= {a['allowed_exceedance']:.3g}), "
             f"{a['wheels']} wheels, seed {a['seed']}, speeds {', '.join(f'{s:g}' for s in np.atleast_1d(a['speeds_rpm']))} rpm"
         ]
-        for r in json.loads(a["requirement"]):
+        coverage = {c["requirement"]: c for c in json.loads(a.get("coverage", "[]"))}
+        for k, r in enumerate(json.loads(a["requirement"])):
             unit = "N m" if r["channel"].endswith(("_Mx", "_My", "_tilt")) else "N"
             lines.append(
-                f"  requirement: {', '.join(r['lines'])} on {r['channel']} <= {r['limit']:g} {unit} "
+                f"  requirement: {_describe(r)} on {r['channel']} <= {r['limit']:g} {unit} "
                 f"at {', '.join(f'{s:g}' for s in r['speeds_rpm'])} rpm"
             )
+            if k in coverage:
+                c = coverage[k]
+                low, high = c["frequency_range_hz"]
+                band = f", {low:.4g}-{high:.4g} Hz" if math.isfinite(low) else ""
+                lines.append(f"    covers {len(c['lines'])} lines{band}: {', '.join(c['lines'])}")
         status = str(ds.status.values[d])
         lines.append("")
-        if status == "infeasible":
+        if status == "infeasible" and float(a.get("base_margin", 0.0)) > 1.0:
+            lines.append(
+                f"  infeasible: the base wheel alone breaks the requirement ({a['base_binding']}, "
+                f"{float(a['base_margin']):.3g} x the limit, with every tolerance at 0): reduce what no "
+                "tolerance covers (its imbalance, its other waviness) or tolerance it too"
+            )
+        elif status == "infeasible":
             lines.append("  no tolerance within the bounds meets the requirement (the lowest fails)")
         for k, (name, unit) in enumerate(zip(names, units)):
             g = lambda key: float(ds[key].values[d, k])  # noqa: E731
@@ -73,6 +107,11 @@ class ToleranceResult:
             )
             if math.isfinite(g("tolerance_corrected")):
                 lines.append(f"  {'':<22} corrected by the harmonic balance: {_fmt(g('tolerance_corrected'), unit)}")
+            if unit == "m" and 0 < g("tolerance") < FINEST_WAVINESS_M:
+                lines.append(
+                    f"  {'':<22} below the ~{FINEST_WAVINESS_M * 1e9:g} nm that race finishing can make and "
+                    "roundness instruments resolve: not a tolerance a bearing can be built to"
+                )
         if status == "upper_bound":
             lines.append(
                 "  the upper tolerance bound meets the requirement: the answer may be larger (widen "
@@ -105,14 +144,14 @@ class ToleranceResult:
         if ds.sizes["direction"] > 1:
             lines += [
                 "",
-                "  Pareto set (" + ", ".join(f"{n} [{'um' if u == 'm' else u}]" for n, u in zip(names, units)) + "):",
+                "  Pareto set (" + ", ".join(f"{n} [{'nm' if u == 'm' else u}]" for n, u in zip(names, units)) + "):",
             ]
             front = np.flatnonzero(ds.pareto.values)
             for k in front[np.argsort(ds.tolerance.values[front, 0])]:
                 row = ds.tolerance.values[k]
                 lines.append(
                     "    "
-                    + "  ".join(f"{x * 1e6 if u == 'm' else x:10.4g}" for x, u in zip(row, units))
+                    + "  ".join(f"{x * 1e9 if u == 'm' else x:10.4g}" for x, u in zip(row, units))
                     + f"   binding {ds.binding_line.values[k]} @ {float(ds.binding_speed_rpm[k]):g} rpm"
                 )
         if a.get("notes", "none") != "none":

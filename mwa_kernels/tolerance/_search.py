@@ -81,12 +81,13 @@ def upper_bound(count: int, n: int, confidence: float, method: str = "wilson") -
     return binomial_interval(count, n, confidence, method)[1]
 
 
-def bisect_scale(margins: np.ndarray, spec: ToleranceSpec, t_low: float, t_high: float = 1.0):
-    """Bisection on log t in [t_low, t_high] of ``meets(t)``: upper bound on P(t margins > 1) <= 1 - p.
+def bisect_scale(margins, spec: ToleranceSpec, t_low: float, t_high: float = 1.0):
+    """Bisection on log t in [t_low, t_high] of ``meets(t)``: upper bound on P(margins(t) > 1) <= 1 - p.
 
     Parameters
     ----------
-    margins : (wheel,) margins [1] at scale 1.
+    margins : (wheel,) margins [1] at scale 1 (margins(t) = t margins), or a function t -> (wheel,)
+        margins (a base wheel's own lines make them affine in the toleranced amplitudes, not linear).
     spec : probability, confidence, interval, rtol.
     t_low, t_high : the search range of the scale [1].
 
@@ -96,11 +97,12 @@ def bisect_scale(margins: np.ndarray, spec: ToleranceSpec, t_low: float, t_high:
     none), status "ok" | "upper_bound" (t_high passes) | "infeasible" (t_low fails), trace a list of
     (t, exceed count, meets).
     """
-    n, allowed = margins.size, 1 - spec.probability
+    margins_at = margins if callable(margins) else (lambda t, m=np.asarray(margins): t * m)
+    n, allowed = margins_at(t_high).size, 1 - spec.probability
     trace = []
 
     def meets(t: float) -> bool:
-        count = int(np.count_nonzero(t * margins > 1.0))
+        count = int(np.count_nonzero(margins_at(t) > 1.0))
         ok = upper_bound(count, n, spec.confidence, spec.interval) <= allowed
         trace.append((t, count, ok))
         return ok

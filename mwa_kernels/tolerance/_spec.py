@@ -17,7 +17,11 @@ Layout::
     rtol = 1e-3                       # bisection stops when the bracket's relative width is below this
     verify_wheels = 8                 # wheels checked with the harmonic balance (0: none)
     verify_integrator = 2             # of those, wheels also run by the time integrator (0: none)
-    requirement = [{lines = ["IF_*", "OF_*"], channel = "interface_radial", limit = 0.05}]
+    requirement = [{driven_by = ["inner_race", "outer_race"], exclude = ["Omega"],
+                    channel = "interface_radial", limit = 0.05}]
+    # lines: names or shell-style patterns (IF_*, Omega-OF_*); driven_by: every line a source family
+    # makes at first order (DRIVERS); exclude: patterns left out; frequency_hz = [low, high]: only the
+    # lines in that band at each speed (default: every line, whatever its frequency)
 
     [[tolerance.surface]]             # one decision variable: the amplitude tolerance T of a surface
     surface = "inner_radial"          # (or a band of its orders; "static_imbalance" [kg m] too)
@@ -58,6 +62,16 @@ CHANNEL_NAMES = BASE_CHANNELS + tuple(COMBINED_CHANNELS)
 OTHER_VARIABLES = {"static_imbalance": "kg m"}
 VARIABLES = Waviness.SURFACES + tuple(OTHER_VARIABLES)
 DRAWS = ("uniform", "fixed")
+#: Source families a requirement can name (``driven_by``): every line that a harmonic of one of the
+#: family's surfaces makes at first order (the gains' line_reachable), or for the imbalance its line.
+DRIVERS = {
+    "inner_race": ("inner_radial", "inner_axial"),
+    "outer_race": ("outer_radial", "outer_axial"),
+    "ball": ("ball",),
+    "imbalance": ("static_imbalance",),
+}
+#: The line of the imbalance (docs/lines.md): the one line an imbalance makes at first order.
+IMBALANCE_LINES = ("Omega",)
 INTERVALS = ("wilson", "clopper-pearson")
 _LINE = re.compile(r"[\w+\-*?\[\]]+")
 
@@ -74,13 +88,29 @@ def variable_unit(surface: str) -> str:
 
 @dataclass(frozen=True)
 class Requirement:
-    """One limit: every line matching a pattern of ``lines`` (shell-style, ``IF_*``) on ``channel``
-    stays at or below ``limit`` [N or N m] at each of ``speeds_rpm`` [rpm]."""
+    """One limit: every line matching a pattern of ``lines`` (shell-style, ``IF_*``) or made by a source
+    family of ``driven_by`` (DRIVERS), but those matching ``exclude``, with a frequency in
+    ``frequency_hz`` [Hz] (None: any), on ``channel`` stays at or below ``limit`` [N or N m] at each of
+    ``speeds_rpm`` [rpm]."""
 
     lines: tuple[str, ...]
     channel: str
     limit: float
     speeds_rpm: tuple[float, ...]
+    driven_by: tuple[str, ...] = ()
+    exclude: tuple[str, ...] = ()
+    frequency_hz: tuple[float, float] | None = None
+
+    def describe(self) -> str:
+        """The requirement's lines in words (patterns, families, exclusions, band)."""
+        parts = [", ".join(self.lines)] if self.lines else []
+        parts += [f"every line of the {d.replace('_', ' ')}" for d in self.driven_by]
+        text = " and ".join(parts)
+        if self.exclude:
+            text += f" except {', '.join(self.exclude)}"
+        if self.frequency_hz is not None:
+            text += f" within {self.frequency_hz[0]:g}-{self.frequency_hz[1]:g} Hz"
+        return text
 
 
 @dataclass(frozen=True)
@@ -145,23 +175,52 @@ def _speeds(path: str, value: Any) -> tuple[float, ...]:
     return tuple(_number(f"{path}[{i}]", v, low=0.0, low_open=True, high=1e5) for i, v in enumerate(value))
 
 
+def _patterns(path: str, value: Any, what: str) -> tuple[str, ...]:
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise _fail(path, f"must be a non-empty list of {what}")
+    for i, name in enumerate(value):
+        if not isinstance(name, str) or not _LINE.fullmatch(name):
+            raise _fail(f"{path}[{i}]", f"= {name!r} is not a line name or shell-style pattern")
+    return tuple(value)
+
+
 def _requirement(path: str, table: Any, speeds: tuple[float, ...] | None) -> Requirement:
     table = _keys(path, table, allowed_keys("tolerance.requirement[]"), required_keys("tolerance.requirement[]"))
-    lines = table["lines"]
-    if isinstance(lines, str):
-        lines = [lines]
-    if not isinstance(lines, list) or not lines:
-        raise _fail(f"{path}.lines", "must be a non-empty list of line names or patterns (IF_*, OF_3, Omega)")
-    for i, name in enumerate(lines):
-        if not isinstance(name, str) or not _LINE.fullmatch(name):
-            raise _fail(f"{path}.lines[{i}]", f"= {name!r} is not a line name or shell-style pattern")
+    if "lines" not in table and "driven_by" not in table:
+        raise _fail(
+            path,
+            "needs lines (names or patterns: IF_*, OF_3, Omega) or driven_by (source families: "
+            f"{', '.join(DRIVERS)}), or both",
+        )
+    lines = (
+        _patterns(f"{path}.lines", table["lines"], "line names or patterns (IF_*, OF_3, Omega)")
+        if "lines" in table
+        else ()
+    )
+    driven = table.get("driven_by", [])
+    if isinstance(driven, str):
+        driven = [driven]
+    if "driven_by" in table and (not isinstance(driven, list) or not driven):
+        raise _fail(f"{path}.driven_by", f"must be a non-empty list of source families ({', '.join(DRIVERS)})")
+    driven = tuple(_choice(f"{path}.driven_by[{i}]", d, tuple(DRIVERS)) for i, d in enumerate(driven))
+    exclude = _patterns(f"{path}.exclude", table["exclude"], "line names or patterns") if "exclude" in table else ()
+    band = None
+    if "frequency_hz" in table:
+        value = table["frequency_hz"]
+        if not (isinstance(value, list) and len(value) == 2):
+            raise _fail(f"{path}.frequency_hz", "must be [low, high] [Hz]")
+        low = _number(f"{path}.frequency_hz[0]", value[0], low=0.0)
+        high = _number(f"{path}.frequency_hz[1]", value[1], low=low, low_open=True)
+        band = (low, high)
     channel = _choice(f"{path}.channel", table["channel"], CHANNEL_NAMES)
     limit = _number(f"{path}.limit", table["limit"], low=0.0, low_open=True)
     if "speeds_rpm" in table:
         speeds = _speeds(f"{path}.speeds_rpm", table["speeds_rpm"])
     elif speeds is None:
         raise _fail(f"{path}.speeds_rpm", "is required when tolerance.speeds_rpm is not given")
-    return Requirement(tuple(lines), channel, limit, speeds)
+    return Requirement(lines, channel, limit, speeds, driven, exclude, band)
 
 
 def _variable(path: str, table: Any) -> ToleranceVariable:
@@ -334,6 +393,7 @@ def load_tolerance_study(path: str) -> ToleranceSpec:
 __all__ = [
     "COMBINED_CHANNELS",
     "CHANNEL_NAMES",
+    "DRIVERS",
     "Requirement",
     "ToleranceSpec",
     "ToleranceVariable",

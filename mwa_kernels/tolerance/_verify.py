@@ -17,16 +17,17 @@ from ._model import LineModel, semi_major, wheel_harmonics
 Verifier = Callable[[Sequence], xr.Dataset]
 
 
-def steady_verifier(*, inner_orders: int = 30, outer_orders: int = 30) -> Verifier:
+def steady_verifier(*, inner_orders: int | None = None, outer_orders: int | None = None) -> Verifier:
     """A Verifier from mwa_kernels.steady: harmonic_balance of the wheels, steady_lines on their line
     catalogue (spectra.wheel_line_catalogue with ``inner_orders``, ``outer_orders``).
 
     Parameters
     ----------
-    inner_orders : int
-        the inner-race orders of the line catalogue (IF_1 .. IF_n).
-    outer_orders : int
-        the outer-race orders of the line catalogue (OF_1 .. OF_m).
+    inner_orders : int, optional
+        the inner-race orders of the line catalogue (IF_1 .. IF_n); default: enough for every
+        first-order line of the wheels' harmonics (their largest order plus one, at least 30).
+    outer_orders : int, optional
+        the outer-race orders of the line catalogue (OF_1 .. OF_m); default as ``inner_orders``.
 
     Returns
     -------
@@ -46,8 +47,21 @@ def steady_verifier(*, inner_orders: int = 30, outer_orders: int = 30) -> Verifi
     from ..spectra import wheel_line_catalogue
 
     def verify(params: Sequence) -> xr.Dataset:
+        # a race harmonic of order n makes its first-order lines up to order n + 1 (IF_{n+1}, Omega+OF_{n+1})
+        top = max(
+            [30]
+            + [
+                h.order + 1
+                for p in params
+                for s in ("inner_radial", "inner_axial", "outer_radial", "outer_axial")
+                for h in getattr(p.waviness, s)
+            ]
+        )
         lines = wheel_line_catalogue(
-            list(params), inner_orders=inner_orders, outer_orders=outer_orders, natural_hz=None
+            list(params),
+            inner_orders=inner_orders or top,
+            outer_orders=outer_orders or top,
+            natural_hz=None,
         )
         lattice = np.stack([lines[f"peak_{k}_order"].values for k in ("cage", "outer", "spin")], axis=1)
         state = harmonic_balance(list(params), lattice=lattice)
@@ -74,7 +88,7 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
     model : LineModel
         the first-order line model of the search.
     margins : numpy.ndarray
-        (wheel,) first-order margins [1] along ``u`` at scale 1.
+        (wheel,) first-order margins [1] at the answer, the tolerances ``t_pass u``.
     t_pass : float
         the answer's scale [1].
     u : numpy.ndarray
@@ -104,7 +118,7 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
     if base is None:
         raise InputError("verify needs the wheel's Parameters: pass base= or a spec read from a study file")
     m = min(spec.verify_wheels, spec.wheels)
-    wheels = np.argsort(np.abs(t_pass * margins - 1.0), kind="stable")[:m]
+    wheels = np.argsort(np.abs(np.asarray(margins) - 1.0), kind="stable")[:m]
     params, speeds = [], list(model.speeds)
     for w in wheels:
         harmonics = wheel_harmonics(spec, draws, t_pass * u, int(w))
@@ -178,17 +192,24 @@ def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarra
     failed = np.zeros(n_wheels, bool)
     if "status" in result and result.status.dims == ("config",):
         failed = (result.status.values != 0).reshape(n_wheels, n_speed).any(axis=1)
+    missing = sorted({p for item in model.items for p in item.peaks} - set(map(str, result.peak.values)))
+    if missing:
+        # a line the check cannot see would count as 0: the comparison would miss it silently
+        raise InputError(f"the verifier's catalogue lacks the requirement's lines {missing[:8]}: build it with them")
     for item in model.items:
-        amp = result.peak_amplitude.reindex(peak=list(item.peaks)).sel(channel=list(item.channels))
+        amp = result.peak_amplitude.sel(peak=list(item.peaks)).sel(channel=list(item.channels))
         a = amp.transpose("config", "peak", "channel").values.reshape(n_wheels, n_speed, len(item.peaks), -1)
         if len(item.channels) == 2 and "peak_phase" in result:
-            ph = result.peak_phase.reindex(peak=list(item.peaks)).sel(channel=list(item.channels))
+            ph = result.peak_phase.sel(peak=list(item.peaks)).sel(channel=list(item.channels))
             z = a * np.exp(1j * ph.transpose("config", "peak", "channel").values.reshape(a.shape))
             a = semi_major(z[..., 0], z[..., 1])
         else:
             a = a.max(axis=-1)
         s = [model.speeds.index(x) for x in item.speeds]
-        out = np.maximum(out, np.nan_to_num(a[:, s], nan=0.0).reshape(n_wheels, -1).max(axis=1) / item.limit)
+        a = np.nan_to_num(a[:, s], nan=0.0)  # NaN: a line the wheel's sources cannot make
+        if item.within is not None:
+            a = np.where(item.within[None], a, 0.0)
+        out = np.maximum(out, a.reshape(n_wheels, -1).max(axis=1, initial=0.0) / item.limit)
     return np.where(failed, np.nan, out)
 
 
