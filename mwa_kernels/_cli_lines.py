@@ -20,7 +20,7 @@ from .plotting import DEFAULT_CHANNEL  # the channel a figure shows unless told:
 #: height from which the response analysis's amplitudes agree with the harmonic balance, study/_lines.py).
 DEFAULT_MIN_DB = 20.0
 #: The table's columns, in order (the CSV's header).
-COLUMNS = ("speed_rpm", "config", "line", "frequency_hz", "amplitude", "unit", "above_floor_db", "resolved")
+COLUMNS = ("speed_rpm", "config", "line", "frequency_hz", "amplitude", "unit", "above_floor_db", "resolved", "settled")
 _NEEDED = ("peak_amplitude", "line_frequency")
 
 
@@ -166,6 +166,7 @@ def line_table(ds, *, speeds=None, channel=DEFAULT_CHANNEL, lines=None, min_db=N
     amp, hz = values("peak_amplitude", np.nan).astype(float), values("line_frequency", np.nan).astype(float)
     fitted_hz = values("peak_frequency", np.nan).astype(float)
     above, resolved = values("peak_above_floor", np.nan).astype(float), values("peak_resolved", True).astype(bool)
+    settled = values("peak_settled", True).astype(bool)  # a result without the check: nothing flagged
     status = np.asarray(ds.status.values) if "status" in ds else np.zeros(ds.sizes["config"], int)
     messages = ds.status_message.values if "status_message" in ds else None
     index = {n: k for k, n in enumerate(names)}
@@ -207,6 +208,7 @@ def line_table(ds, *, speeds=None, channel=DEFAULT_CHANNEL, lines=None, min_db=N
                     "unit": unit,
                     "above_floor_db": _db(above[c, k]),
                     "resolved": bool(resolved[c, k]),
+                    "settled": bool(settled[c, k]),
                 }
             )
     table = pd.DataFrame(rows, columns=list(COLUMNS))
@@ -231,18 +233,23 @@ def _text(table, channel: str, floor_db, n_configs_per_speed: int) -> str:
         out += [
             where,
             f"    {'line':<{width}}  {'frequency [Hz]':>14}  {f'amplitude [{unit}]':>15}  {'above floor [dB]':>16}  "
-            "resolved",
+            "resolved  settled",
         ]
         for row in block.itertuples():
             db = "-" if not math.isfinite(row.above_floor_db) else f"{row.above_floor_db:.1f}"
             out.append(
                 f"    {row.line:<{width}}  {row.frequency_hz:14.3f}  {row.amplitude:15.4g}  {db:>16}  "
-                f"{'yes' if row.resolved else 'no'}"
+                f"{'yes' if row.resolved else 'no':<8}  {'yes' if row.settled else 'no'}"
             )
     if not table.resolved.all():
         out.append(
             "  resolved no: the analysis window cannot separate the line from a neighbour; its amplitude is "
             "the group's (peak_resolved)"
+        )
+    if not table.settled.all():
+        out.append(
+            "  settled no: the start transient of a mode still biases the line above its floor at "
+            "simulation.settle (peak_settle_needed says how long it needs)"
         )
     return "\n".join(out)
 

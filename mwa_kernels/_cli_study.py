@@ -87,6 +87,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         invalid_report,
         load_study,
         prepare_design,
+        resolve_catalogue,
         resolve_window,
         run_study_to_file,
     )
@@ -99,7 +100,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     progress = not (args.no_progress or args.quiet)
     # everything validated before any run; the compile phase named (progress) before the screen's solves
     design = prepare_design(spec, skip_invalid=args.skip_invalid, progress=progress)
-    spec, warnings = resolve_window(spec, design)
+    spec, warnings = resolve_window(resolve_catalogue(spec, design), design)
     for warning in warnings:
         print(f"warning: {warning}", file=sys.stderr)
     note(args, f"{spec.name}: {len(design.params)} configurations ({spec.design} design, {spec.analysis})")

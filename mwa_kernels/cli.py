@@ -526,14 +526,17 @@ def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bo
     neighbours (the natural-frequency lines included); ``line_settle_needed`` (config, peak) [s], the
     settling time each line needs in this window (``settling_time``); ``settle_needed`` (config) [s], the
     settling time the lines need in a window of window_needed (at most MAX_SEPARATING_WINDOW) if longer."""
-    from .spectra import wheel_line_catalogue
+    from .spectra import catalogue_orders, wheel_line_catalogue
     from .study._keys import MAX_SEPARATING_WINDOW, defaults
     from .study._window import linear_modes, settled_analysis, settling_time
 
     sp = defaults("spectrum")
     mode_hz, decay = linear_modes(params_list, ds.speed_rpm.values, int(defaults("campbell")["modes"]))
-    orders = {k: sp[k] for k in ("inner_orders", "outer_orders", "spin_orders", "combinations")}
-    lines = wheel_line_catalogue(params_list, waviness=waviness, natural_hz=mode_hz, **orders)
+    # every first-order line of the wheels' sources: one left out biases its neighbours' fits
+    orders = catalogue_orders(params_list, sp["inner_orders"], sp["outer_orders"], sp["spin_orders"])
+    lines = wheel_line_catalogue(
+        params_list, waviness=waviness, natural_hz=mode_hz, combinations=sp["combinations"], **orders
+    )
     dt = float(ds.time.values[1] - ds.time.values[0])
     fit = {k: sp[k] for k in ("window", "fit_window", "separation")}
     out = settled_analysis(ds, lines, settle, max_frequency=0.4 / dt, psd=psd, **fit)

@@ -198,7 +198,7 @@ def test_harmonic_balance_settings_that_cannot_resolve_the_lines_are_refused():
     # harmonics = 1 leaves the catalogue's lines and the waviness's first-order force out: refused before a run
     with pytest.raises(
         ValueError,
-        match=r"^faults_study: \[harmonic_balance\] harmonics = 1 is out of range: must be >= 12, the largest "
+        match=r"^faults_study: \[harmonic_balance\] harmonics = 1 is out of range: must be >= 13, the largest "
         r"torus order .* the default rule \(harmonics not given\) takes \d+ \(configuration 0\); nothing was run",
     ):
         prepare_design(parse_study(_LINES + "[harmonic_balance]\nharmonics = 1\n"))

@@ -192,12 +192,13 @@ def _dying_chunk(marker, *args):
 def test_a_worker_that_dies_loses_only_its_chunk_which_is_retried(tmp_path, study_text, uninterrupted):
     import cloudpickle
 
-    from mwa_kernels.study import build_design
+    from mwa_kernels.study import build_design, resolve_catalogue
     from mwa_kernels.study._execute import run_dask
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import the tests
     spec = parse_study(study_text)
     design = build_design(spec)
+    spec = resolve_catalogue(spec, design)  # the study-wide catalogue a run's chunks share
     marker = str(tmp_path / "died-once")
     tasks = [(k, (marker, spec, [design.params[k]], [k], None)) for k in range(len(design.params))]
     results = dict(run_dask(_dying_chunk, tasks, workers=1))

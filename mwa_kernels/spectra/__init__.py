@@ -6,6 +6,7 @@ from ._fit import fit_lines, separating_window
 from ._lines import PAPER_LINES, PEAK_KINDS, line_catalogue, paper_lines
 from ._peaks import identify_peaks
 from ._sources import (
+    catalogue_orders,
     pattern_lines,
     possible_lines,
     reachable_lines,
@@ -28,6 +29,7 @@ __all__ = [
     "reachable_lines",
     "restrict_to_sources",
     "source_patterns",
+    "catalogue_orders",
     "wheel_line_catalogue",
     "identify_peaks",
     "interpolation_table",

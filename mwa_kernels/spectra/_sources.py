@@ -260,6 +260,37 @@ def restrict_to_sources(lines: xr.Dataset, params: Sequence[Parameters], *, wavi
     return out
 
 
+def catalogue_orders(params: Sequence[Parameters], inner_orders: int, outer_orders: int, spin_orders: int) -> dict:
+    """The catalogue's orders, raised where the configurations' sources make first-order lines beyond them:
+    a race harmonic of order n makes lines up to order n + 1 (IF_{n+1}, Omega +- OF_{n+1}; module docstring),
+    a ball harmonic of order n the spin line BS_n. A line the catalogue leaves out is not fitted, and one
+    that lies near a catalogued line biases that line's fit (its leakage is fitted as the neighbour's
+    amplitude), so every line the sources make must be in it.
+
+    Parameters
+    ----------
+    params : sequence of Parameters
+        the configurations (all of a study: one catalogue for all its chunks).
+    inner_orders, outer_orders, spin_orders : int
+        the orders asked for (spectrum.inner_orders, outer_orders, spin_orders).
+
+    Returns
+    -------
+    dict
+        inner_orders, outer_orders, spin_orders: at least those asked for.
+    """
+    races = [h.order for p in params for s in (*_INNER, *_OUTER) for h in getattr(p.waviness, s)]
+    balls = [h.order for p in params for h in p.waviness.ball] + [
+        h.order for p in params for own in p.waviness.balls for h in own
+    ]
+    race_top = max(races, default=0) + 1 if races else 0
+    return {
+        "inner_orders": max(int(inner_orders), race_top),
+        "outer_orders": max(int(outer_orders), race_top),
+        "spin_orders": max(int(spin_orders), max(balls, default=0)),
+    }
+
+
 def wheel_line_catalogue(
     params: Sequence[Parameters],
     *,

@@ -4,7 +4,7 @@ provenance), which the sensitivity functions reduce to maps, indices and toleran
 
 from ._design import Design, apply_inputs, build_design, invalid_report
 from ._execute import ExecutorLost, check_executor
-from ._run import prepare_design, run_chunk, run_study, run_study_to_file
+from ._run import prepare_design, resolve_catalogue, run_chunk, run_study, run_study_to_file
 from ._spec import StudySpec, load_study, parse_study
 from ._window import needed_window, resolve_window
 
@@ -20,6 +20,7 @@ __all__ = [
     "needed_window",
     "parse_study",
     "prepare_design",
+    "resolve_catalogue",
     "resolve_window",
     "run_chunk",
     "run_study",

@@ -20,7 +20,7 @@ from .._progress import compile_phase, progress_bar
 from ..kernels import _layout as L
 from ._design import Design, build_design
 from ._spec import StudySpec
-from ._window import linear_modes, resolve_window, settled_analysis
+from ._window import linear_modes, resolve_window, settled_analysis, settling_time
 
 
 def _provenance(spec: StudySpec, design: Design) -> dict:
@@ -55,16 +55,20 @@ def _natural_frequencies(params: list[Parameters], speeds: np.ndarray, modes: in
     return linear_modes(params, speeds, modes)[0]
 
 
-def study_catalogue(spec: StudySpec, params: list[Parameters], *, natural: bool = True) -> xr.Dataset:
+def study_catalogue(
+    spec: StudySpec, params: list[Parameters], *, natural: bool = True, natural_hz: np.ndarray | None = None
+) -> xr.Dataset:
     """The line catalogue of the configurations ``params`` under the study's spectrum settings (the lines
     their sources can make, spectra.wheel_line_catalogue), with the linear model's natural frequencies
-    when ``natural`` and spectrum.natural_frequencies ask for them. The one catalogue of the response and
-    lines analyses and of the window a study needs."""
+    when ``natural`` and spectrum.natural_frequencies ask for them (``natural_hz`` (config, mode) [Hz]:
+    already computed). The one catalogue of the response and lines analyses and of the window a study needs."""
     from ..spectra import wheel_line_catalogue
 
     sp = spec.spectrum
     modes = None
-    if natural and sp["natural_frequencies"]:
+    if natural and sp["natural_frequencies"] and natural_hz is not None:
+        modes = natural_hz
+    elif natural and sp["natural_frequencies"]:
         speeds = np.array([p.operation.speed_rpm for p in params])
         modes = _natural_frequencies(params, speeds, int(spec.campbell["modes"]))
     return wheel_line_catalogue(
@@ -78,14 +82,45 @@ def study_catalogue(spec: StudySpec, params: list[Parameters], *, natural: bool 
     )
 
 
+def resolve_catalogue(spec: StudySpec, design: Design) -> StudySpec:
+    """``spec`` with its catalogue's orders raised to hold every first-order line of the design's sources
+    (spectra.catalogue_orders over all its configurations: one catalogue for every chunk, the same on a
+    resume). Derived from the study file and its design alone, so the fingerprint holds it.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        the study.
+    design : Design
+        its configurations.
+
+    Returns
+    -------
+    StudySpec
+        the study with spectrum.inner_orders, outer_orders and spin_orders at least what its sources need.
+    """
+    from ..spectra import catalogue_orders
+
+    sp = spec.spectrum
+    valid = [p for c, p in enumerate(design.params) if c not in design.invalid]
+    orders = catalogue_orders(valid, sp["inner_orders"], sp["outer_orders"], sp["spin_orders"])
+    if all(orders[k] == sp[k] for k in orders):
+        return spec
+    return dataclasses.replace(spec, spectrum={**sp, **orders})
+
+
 def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpec) -> xr.Dataset:
     """The line analysis of the settled window (``settled_analysis``, study/_window.py: the lines the
     configuration's sources can make, fitted at their kinematic frequencies; the flat-top spectrum), the
     RMS and, if asked, the power spectral densities."""
     sim, sp = spec.simulation, spec.spectrum
+    mode_hz = decay = None
+    if sp["natural_frequencies"]:
+        speeds = np.array([p.operation.speed_rpm for p in params])
+        mode_hz, decay = linear_modes(params, speeds, int(spec.campbell["modes"]))
     out = settled_analysis(
         response,
-        study_catalogue(spec, params),
+        study_catalogue(spec, params, natural_hz=mode_hz),
         sim["settle"],
         window=sp["window"],
         fit_window=sp["fit_window"],
@@ -95,6 +130,24 @@ def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpe
         psd_segment=sp["psd_segment"] or None,
         psd_max_frequency=sp["max_frequency"],
     )
+    if decay is not None:
+        # the start transient the window still holds (the fitted mode_p lines measure it): a line it biases
+        # above the line's floor is flagged, not only said, as mwa simulate does (one settling_time)
+        time = response.time.values
+        needed = settling_time(
+            out,
+            decay,
+            settle=sim["settle"],
+            time=time[time >= sim["settle"] - 1e-12],
+            fit_window=sp["fit_window"],
+            separation=sp["separation"],
+        )
+        out["peak_settle_needed"] = needed
+        out["peak_settled"] = (
+            ("config", "peak"),
+            (needed.values <= sim["settle"] * (1 + 1e-9)) & np.isfinite(needed.values),
+            {"units": "1", "long_name": "the start transient has fallen below the line's floor by simulation.settle"},
+        )
     if sim["keep_time_series"]:
         out["channels"] = response.channels
     return out
@@ -142,7 +195,7 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False, progress: boo
     if spec.analysis == "lines":  # every chunk's [harmonic_balance] settings, before anything runs
         from ._lines import check_lines_settings
 
-        check_lines_settings(spec, design)
+        check_lines_settings(resolve_catalogue(spec, design), design)
     design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed, files=spec.files))
     return design
 
@@ -163,7 +216,8 @@ def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arc
     Parameters
     ----------
     spec : StudySpec
-        the study.
+        the study, as run_study resolves it (``resolve_catalogue``: the catalogue every chunk of the
+        study shares; an unresolved spec gives this chunk the spectrum's orders as written).
     params : list of Parameters
         the chunk's wheels.
     indices : list of int
@@ -303,6 +357,7 @@ def run_study(
         invalid configurations or settings, before anything runs.
     """
     design = design or prepare_design(spec, progress=progress)
+    spec = resolve_catalogue(spec, design)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
     if spec.analysis == "campbell":
@@ -391,6 +446,7 @@ def run_study_to_file(
 
     check_executor(workers, scheduler)
     design = design or prepare_design(spec, progress=progress)
+    spec = resolve_catalogue(spec, design)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
     # the fingerprint under this run's arch (a design may have been prepared before it was chosen)

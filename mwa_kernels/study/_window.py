@@ -80,7 +80,9 @@ def resolve_window(spec: StudySpec, design: Design) -> tuple[StudySpec, list[str
     sim = spec.simulation
     if spec.analysis != "response":
         return spec, []
-    window, config = needed_window(spec, design)
+    from ._run import resolve_catalogue
+
+    window, config = needed_window(resolve_catalogue(spec, design), design)
     settle = sim["settle"]
     if sim["window"] == "separate":
         if not math.isfinite(window):
