@@ -58,9 +58,9 @@ def rows(text):
         if line.startswith("  ") and line.strip().endswith("rpm"):
             speed = line.strip()
         elif line.startswith("    ") and not line.strip().startswith("line "):
-            fields = line.split()
-            name = " ".join(fields[:-4])
-            found[speed, name] = [name, *fields[-4:]]
+            fields = line.split()  # ... frequency, amplitude, dB, resolved, settled
+            name = " ".join(fields[:-5])
+            found[speed, name] = [name, *fields[-5:]]
     return found
 
 
@@ -80,6 +80,9 @@ def test_the_table_gives_each_line_at_the_chosen_speeds(results, mwa):
         assert float(fields[2]) == pytest.approx(float(one.peak_amplitude), rel=1e-3)
         assert float(fields[3]) == pytest.approx(20 * np.log10(float(one.peak_above_floor)), abs=0.05)
         assert float(fields[3]) >= 20.0 and fields[4] == ("yes" if bool(one.peak_resolved) else "no")
+        # the start transient's check (a study without natural-frequency lines has none: nothing flagged)
+        settled = bool(one.peak_settled) if "peak_settled" in one else True
+        assert fields[5] == ("yes" if settled else "no")
     assert ("5000 rpm", "Omega") in table and ("5000 rpm", "IF_2") in table
     # chosen lines by name and pattern, the floor not applied unless asked
     code, out, _ = mwa("lines", path, "--speeds", "5000", "--lines", "IF_*", "--channel", "bearing_Fy")
