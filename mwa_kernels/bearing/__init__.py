@@ -9,8 +9,10 @@ from ._kinematics import (
     KinematicLine,
     ball_kinematics,
     cage_speed_ratio,
+    canonical_points,
     kinematic_lines,
     lattice_frequency,
+    point_names,
     rpm_to_rad_s,
 )
 from ._load_distribution import DOFS, FORCE_COMPONENTS, bearing_force, solve_load_distribution
@@ -29,7 +31,9 @@ __all__ = [
     "LINE_KINDS",
     "ball_kinematics",
     "cage_speed_ratio",
+    "canonical_points",
     "kinematic_lines",
+    "point_names",
     "lattice_frequency",
     "rpm_to_rad_s",
     "DEFAULT_TOLERANCE",

@@ -136,6 +136,48 @@ def kinematic_lines(
     return lines
 
 
+def canonical_points(points) -> np.ndarray:
+    """Lattice points (..., 3) with the sign that makes the first non-zero entry positive: a line is
+    |p f_c + q f_o + s f_s|, so (p, q, s) and (-p, -q, -s) are one line (docs/model.md section 10).
+
+    Parameters
+    ----------
+    points : array_like
+        (..., 3) integer lattice points.
+
+    Returns
+    -------
+    numpy.ndarray
+        the points (int64), each with its first non-zero entry positive (the zero point as it is).
+    """
+    points = np.asarray(points, np.int64)
+    first = np.take_along_axis(points, np.argmax(points != 0, axis=-1)[..., None], axis=-1)
+    return points * np.where(first < 0, -1, 1)
+
+
+def point_names(max_order: int) -> dict[tuple[int, int, int], str]:
+    """Canonical lattice point -> its catalogue name, for every kinematic line up to ``max_order`` in each
+    family (``kinematic_lines``); a point with several names (IF_1 = Omega-OF_1, Omega-IF_2 = Omega-OF_2)
+    under the first the catalogue lists.
+
+    Parameters
+    ----------
+    max_order : int
+        the largest n, m, k of IF_n, OF_m, BS_k and their combinations.
+
+    Returns
+    -------
+    dict
+        (p, q, s) -> name.
+    """
+    lines = kinematic_lines(max_order, max_order, max_order)
+    points = canonical_points([line.point for line in lines.values()]).reshape(-1, 3)
+    out: dict[tuple[int, int, int], str] = {}
+    for name, point in zip(lines, map(tuple, points.tolist())):
+        out.setdefault(point, name)
+    return out
+
+
 def cage_speed_ratio(gamma: float) -> float:
     """omega_c / Omega = (1 + gamma) / 2: the cage's speed over the wheel's, the inner race fixed and the
     outer race turning (docs/model.md section 1; paper section 2.2.1).

@@ -13,8 +13,14 @@ import xarray as xr
 
 from .._errors import InputError
 from .._params import MAX_WAVINESS_ORDER, Parameters
-from ..bearing import ball_kinematics, cage_speed_ratio, kinematic_lines, lattice_frequency
-from ..spectra._sources import _canonical  # the spectra's one sign rule of a line's lattice point
+from ..bearing import (
+    ball_kinematics,
+    cage_speed_ratio,
+    canonical_points,
+    kinematic_lines,
+    lattice_frequency,
+    point_names,
+)
 from ..system import DOF_NAMES, DOF_UNITS, FLYWHEEL
 from ._linearize import LinearSystem
 from ._modal import circular_pairs, circularity, quadratic_eigen, track_modes, whirl_labels
@@ -77,12 +83,7 @@ _ORDER = re.compile(r"_(\d+)$")
 def _named_lattice(max_order: int) -> tuple[dict, dict]:
     """(name -> KinematicLine, canonical point -> first name) of the line lattice up to ``max_order`` in each
     family: a point with several names (IF_1 = Omega-OF_1) under the first of the spectra's catalogue."""
-    lattice = kinematic_lines(max_order, max_order, max_order)
-    points = _canonical(np.array([line.point for line in lattice.values()], np.int64))
-    first: dict[tuple, str] = {}
-    for name, point in zip(lattice, map(tuple, points.tolist())):
-        first.setdefault(point, name)
-    return lattice, first
+    return kinematic_lines(max_order, max_order, max_order), point_names(max_order)
 
 
 def _spin_ratio(params: Parameters) -> float:
@@ -165,7 +166,7 @@ def wheel_line_names(params: Parameters) -> list[str]:
     top = max([max(BALL_PASS_HARMONICS) * n] + [abs(c) + 1 for point in points for c in point])
     lattice, first = _named_lattice(top)
     for name in wanted:
-        points.add(tuple(_canonical(np.array([lattice[name].point], np.int64))[0].tolist()))
+        points.add(tuple(canonical_points(np.array([lattice[name].point], np.int64))[0].tolist()))
     return [name for point, name in first.items() if point in points]
 
 

@@ -32,15 +32,10 @@ import xarray as xr
 
 from .._errors import InputError
 from .._params import Parameters
+from ..bearing import canonical_points
 
 _INNER = ("inner_radial", "inner_axial")
 _OUTER = ("outer_radial", "outer_axial")
-
-
-def _canonical(lattice: np.ndarray) -> np.ndarray:
-    """Lattice points (..., 3) with the sign that makes the first nonzero entry positive (|frequency|)."""
-    first = np.take_along_axis(lattice, np.argmax(lattice != 0, axis=-1)[..., None], axis=-1)
-    return lattice * np.where(first < 0, -1, 1)
 
 
 def source_patterns(params: Parameters, waviness: bool = True) -> tuple[np.ndarray, int]:
@@ -104,7 +99,7 @@ def pattern_lines(patterns: np.ndarray, symmetry: int) -> np.ndarray:
     numpy.ndarray
         (m, 3) canonical lattice points (p, q, s), first non-zero entry positive, the zero point left out.
     """
-    points = _canonical(_pattern_points(patterns, np.full(patterns.shape[0], symmetry))[1])
+    points = canonical_points(_pattern_points(patterns, np.full(patterns.shape[0], symmetry))[1])
     return points[np.any(points != 0, axis=1)]
 
 
@@ -151,7 +146,7 @@ def _reachable_points(found: Sequence[tuple[np.ndarray, int]]) -> tuple[np.ndarr
     config, column = np.nonzero(np.concatenate([valid, both], axis=1))
     symmetry = np.array([s for _, s in found], np.int64)[config]
     origin, points = _pattern_points(rows[config, column], symmetry)
-    points = _canonical(points)
+    points = canonical_points(points)
     nonzero = np.any(points != 0, axis=1)
     return config[origin[nonzero]], points[nonzero]
 
@@ -213,7 +208,7 @@ def possible_lines(lines: xr.Dataset, params: Sequence[Parameters], *, waviness:
             f"must be one Parameters per configuration"
         )
     lattice = np.stack([lines[k].values for k in ("peak_cage_order", "peak_outer_order", "peak_spin_order")], axis=1)
-    lattice = _canonical(lattice.astype(np.int64))
+    lattice = canonical_points(lattice.astype(np.int64))
     on_lattice = np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)
     unique, where = np.unique(_point_keys(lattice), return_inverse=True)
     reach = np.zeros((len(params), unique.size), bool)

@@ -102,9 +102,9 @@ def _in_catalogue_order(points: list) -> np.ndarray:
 
 
 def lines_named(lattice: np.ndarray) -> list[str]:
-    """The catalogue's name of each canonical lattice point (m, 3) (bearing.kinematic_lines: Omega,
-    IF_n, OF_m, BS_k, Omega+-IF_n, Omega+-OF_m ...); a point no family names is called
-    ``[p,q,s]`` after its multiples of f_c, f_o and f_s.
+    """The catalogue's name of each canonical lattice point (m, 3) (bearing.point_names: Omega, IF_n, OF_m,
+    BS_k, Omega+-IF_n, Omega+-OF_m ...); a point no family names is called ``[p,q,s]`` after its
+    multiples of f_c, f_o and f_s.
 
     Parameters
     ----------
@@ -116,15 +116,10 @@ def lines_named(lattice: np.ndarray) -> list[str]:
     list of str
         one name per point.
     """
-    from ..bearing import kinematic_lines
+    from ..bearing import point_names
 
     lattice = np.asarray(lattice, int).reshape(-1, 3)
-    top = int(np.abs(lattice).max(initial=0)) + 1
-    named = {}
-    for line in kinematic_lines(top, top, top).values():
-        point = np.array(line.point)
-        first = point[np.flatnonzero(point)[0]]
-        named.setdefault(tuple(int(x) for x in (point if first > 0 else -point)), line.name)
+    named = point_names(int(np.abs(lattice).max(initial=0)) + 1)
     return [named.get(tuple(int(x) for x in pt), "[{},{},{}]".format(*pt)) for pt in lattice]
 
 
@@ -148,7 +143,7 @@ def named_points(names: Sequence[str]) -> list[tuple[int, int, int]]:
     """
     import re
 
-    from ..bearing import kinematic_lines
+    from ..bearing import canonical_points, kinematic_lines
 
     names = [str(n) for n in names]
     top = max([int(x) for n in names for x in re.findall(r"\d+", n)] + [2])
@@ -159,8 +154,7 @@ def named_points(names: Sequence[str]) -> list[tuple[int, int, int]]:
             raise InputError(
                 f"line {n!r} is not a catalogue line name (Omega, 2Omega, IF_n, OF_m, BS_k, Omega+-IF_n ...)"
             )
-        point = np.array(known[n].point)
-        out.append(tuple(int(x) for x in (point if point[np.flatnonzero(point)[0]] > 0 else -point)))
+        out.append(tuple(int(x) for x in canonical_points(known[n].point)))
     return out
 
 

@@ -41,6 +41,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._params import Parameters
+from ..bearing import canonical_points
 from ..spectra import pattern_lines, reachable_lines, source_patterns
 
 #: Smallest H: the imbalance's second harmonic (2 Omega = lattice (2, 2)) and its neighbours.
@@ -318,12 +319,6 @@ def torus_harmonics(
     return np.repeat(a, r.size), np.repeat(b, r.size), np.tile(r, a.size)
 
 
-def _canonical(points: np.ndarray) -> np.ndarray:
-    """Lattice points (m, 3) with the sign that makes the first nonzero entry positive (one line)."""
-    first = np.take_along_axis(points, np.argmax(points != 0, axis=1)[:, None], axis=1)
-    return points * np.where(first < 0, -1, 1)
-
-
 def reachable_part(lattice: np.ndarray | None, params: Sequence[Parameters]) -> np.ndarray | None:
     """The rows of ``lattice`` (m, 2 or 3) that the sources of some configuration of ``params`` can make
     (spectra.reachable_lines, up to second order): the lines a configuration's catalogue keeps
@@ -348,5 +343,5 @@ def reachable_part(lattice: np.ndarray | None, params: Sequence[Parameters]) -> 
     full = np.zeros((points.shape[0], 3), np.int64)
     full[:, : points.shape[1]] = points
     reach = set().union(*(reachable_lines(p) for p in params))
-    keep = np.array([tuple(x) in reach for x in _canonical(full).tolist()], bool)
+    keep = np.array([tuple(x) in reach for x in canonical_points(full).tolist()], bool)
     return points[keep]
