@@ -212,3 +212,21 @@ def test_a_first_order_study_of_orders_that_make_no_line_runs():
     amp = out.peak_amplitude.sel(channel="interface_Fx").isel(config=0)
     assert float(amp.sel(peak="Omega")) > 0
     assert int(out.peak_found.isel(config=0).sum()) == 1
+
+
+def test_an_imbalance_tolerance_alone_gets_its_gains_and_a_design():
+    """No waviness surface toleranced or carried: the gains are the static imbalance's own, on Omega (its
+    dynamic imbalance, the base's, stays in every margin)."""
+    text = (
+        STUDY.replace("REQUIREMENT", '{lines = ["Omega"], channel = "interface_radial", limit = 2.0}').split(
+            "[[tolerance.surface]]"
+        )[0]
+        + '[[tolerance.surface]]\nsurface = "static_imbalance"\ntolerance_bounds = [1e-7, 1e-4]\n'
+    )
+    spec = parse_tolerance_study(text)
+    gains = spec_gains(spec)
+    assert list(gains.surface.values) == ["static_imbalance"] and "Omega" in gains.peak.values
+    result = design_tolerance(spec, gains)
+    assert float(result.dataset.attrs["base_margin"]) > 0  # the dynamic imbalance's Omega line
+    # the Omega line grows with U_s: the answer lies inside the bounds and meets the 2 N limit
+    assert 1e-7 < result.answer()["static_imbalance"] < 1e-4

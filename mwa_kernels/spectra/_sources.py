@@ -258,7 +258,8 @@ def restrict_to_sources(lines: xr.Dataset, params: Sequence[Parameters], *, wavi
 def catalogue_orders(params: Sequence[Parameters], inner_orders: int, outer_orders: int, spin_orders: int) -> dict:
     """The catalogue's orders, raised where the configurations' sources make first-order lines beyond them:
     a race harmonic of order n makes lines up to order n + 1 (IF_{n+1}, Omega +- OF_{n+1}; module docstring),
-    a ball harmonic of order n the spin line BS_n. A line the catalogue leaves out is not fitted, and one
+    a ball harmonic of order n the spin line BS_n (docs/model.md section 10, docs/lines.md). A line the
+    catalogue leaves out is not fitted, and one
     that lies near a catalogued line biases that line's fit (its leakage is fitted as the neighbour's
     amplitude), so every line the sources make must be in it.
 

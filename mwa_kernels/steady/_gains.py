@@ -385,7 +385,13 @@ def _with_operators(gains: xr.Dataset) -> tuple[xr.Dataset, tuple]:
 def _imbalance_operator(p: Parameters) -> np.ndarray:
     """(10, 13) complex: the Omega line (lattice (1, 1)) of every channel per unit imbalance load amplitude
     F_e (system.imbalance_load), for the wheel linearised at its static equilibrium
-    (dynamics.steady_start): X = (D(Omega) + K_B)^{-1} F_e (Eqs. 2-3, 32, 43-45); the line is Re(X e^{i Omega t})."""
+    (dynamics.steady_start): X = (D(Omega) + K_B)^{-1} F_e (Eqs. 2-3, 32, 43-45; docs/model.md sections 5-6);
+    the line is Re(X e^{i Omega t}). Kept per wheel without its sources and speed (_GAINS_CACHE)."""
+    return _cached(("imbalance", p.smooth_key()), lambda: _imbalance_operator_uncached(p))
+
+
+def _imbalance_operator_uncached(p: Parameters) -> np.ndarray:
+    """``_imbalance_operator`` computed."""
     from ..bearing import rpm_to_rad_s, solve_load_distribution
     from ..dynamics import static_equilibrium
     from ..system import FLYWHEEL, SPINDLE, SystemModel
@@ -463,8 +469,7 @@ def _imbalance_lines(p: Parameters, speeds_rpm) -> np.ndarray:
     out = []
     for speed in np.atleast_1d(speeds_rpm):
         key = p.smooth_wheel().with_values("operation", speed_rpm=float(speed))
-        operator = _cached(("imbalance", key.smooth_key()), lambda: _imbalance_operator(key))
-        out.append(operator @ imbalance_load(p.wheel, rpm_to_rad_s(float(speed))))
+        out.append(_imbalance_operator(key) @ imbalance_load(p.wheel, rpm_to_rad_s(float(speed))))
     return np.array(out)
 
 
@@ -599,7 +604,7 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
                 computed[np.ix_(members, where)] = reached[:, taken]
         if omega_index is not None:
             # the imbalance is linear in F_e: one operator per group
-            operator = _cached(("imbalance", key.smooth_key()), lambda: _imbalance_operator(key))
+            operator = _imbalance_operator(key)
             omega = rpm_to_rad_s(key.operation.speed_rpm)
             loads = np.array([imbalance_load(params[c].wheel, omega) for c in members])
             out[:, omega_index] += loads @ operator.T

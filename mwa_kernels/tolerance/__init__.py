@@ -6,8 +6,11 @@ of a range, or on a count of random orders, random phases). At first order (the 
 ``mwa_kernels.steady.first_order_gains``) every line is linear in the amplitudes, so with one set of
 unit draws scaled by T (common random numbers) the exceedance probability is monotone in a common
 scale of the tolerances, and bisection finds exactly the largest scale whose upper confidence bound
-on P(exceed) is <= 1 - p. Several tolerances give a Pareto set over a grid of tolerance ratios. A
-harmonic-balance hook verifies and corrects the answer on a sample of wheels.
+on P(exceed) is <= 1 - p. The base wheel's own lines (its imbalance, the waviness no tolerance
+replaces) add to every wheel's, which makes the margins affine in the scale: they are then evaluated
+at each scale of the search (docs/model.md section 15). Several tolerances give a Pareto set over a
+grid of tolerance ratios. A harmonic-balance hook verifies and corrects the answer of each Pareto point
+on a sample of wheels.
 
 ``design_tolerance(spec, gains, verify=...)`` -> ToleranceResult (``.dataset``, ``.summary()``,
 ``.plot(ax=)``); ``load_tolerance_study(path)`` reads the ``[tolerance]`` table of a study file;

@@ -200,12 +200,13 @@ def _estimates(margins_at, spec, t_low: float, linear: bool) -> tuple[float, flo
             notes,
         )
     out = []
+    at_low, at_high = quantiles(t_low * 1e-3)[0], quantiles(1e3)[0]
     for k in range(3):
         lo, hi = t_low * 1e-3, 1e3
-        if quantiles(lo)[0][k] > 1 or not math.isfinite(quantiles(hi)[0][k]):
+        if at_low[k] > 1 or not math.isfinite(at_high[k]):
             out.append(math.nan)
             continue
-        if quantiles(hi)[0][k] <= 1:
+        if at_high[k] <= 1:
             out.append(np.inf if k == 0 else math.nan)
             continue
         while hi / lo - 1 > spec.rtol:

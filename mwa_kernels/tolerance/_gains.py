@@ -115,15 +115,14 @@ def spec_gains(spec: ToleranceSpec) -> xr.Dataset:
     """
     plan = gain_plan(spec)
     base = spec.study.base
-    if plan["surfaces"]:
-        gains = compute_gains(
-            base, spec.all_speeds, surfaces=plan["surfaces"], orders=plan["orders"], lines=plan["lines"]
-        )
-    else:
-        gains = compute_gains(base, spec.all_speeds, surfaces=["inner_radial"], orders=[1], lines=plan["lines"])
-        gains = gains.isel(surface=slice(0, 0))
+    # no waviness surface at all (an imbalance tolerance alone): a one-harmonic table holds the layout
+    # (speeds, lines, channels) the imbalance surface is added to, and is dropped after
+    surfaces, orders = (plan["surfaces"], plan["orders"]) if plan["surfaces"] else (["inner_radial"], [1])
+    gains = compute_gains(base, spec.all_speeds, surfaces=surfaces, orders=orders, lines=plan["lines"])
     if "static_imbalance" in plan["toleranced"]:
         gains = _with_imbalance_surface(gains, base)
+    if not plan["surfaces"]:
+        gains = gains.sel(surface=[s for s in gains.surface.values if s != "inner_radial"])
     return with_base_lines(gains, base, plan["toleranced"])
 
 
@@ -148,9 +147,7 @@ def with_base_lines(gains: xr.Dataset, base, toleranced) -> xr.Dataset:
     """
     from ..steady import wheel_first_order_lines
 
-    lines = wheel_first_order_lines(
-        base, gains.sel(surface=[s for s in gains.surface.values if s in Waviness.SURFACES]), exclude=tuple(toleranced)
-    )
+    lines = wheel_first_order_lines(base, gains, exclude=tuple(toleranced))  # its waviness surfaces only
     units = {"units_by_channel": "channel_unit"}
     return gains.assign(
         base_real=(

@@ -5,7 +5,10 @@ peak, channel) and variables gain_real, gain_imag [N/m or N m/m] and phase_sign 
 A cos(order ... + psi) on ``surface`` gives the line complex amplitude G A exp(i s psi), and
 harmonics add as complex numbers. A wheel built to tolerances T_j draws A = T_j U with unit draws U
 (uniform on [0, 1] or 1) and phases psi uniform on [0, 2 pi), so every line is linear in the T_j:
-the unit contributions Z_j (T_j = 1) are computed once and a tolerance vector only weights them.
+the unit contributions Z_j (T_j = 1) are computed once and a tolerance vector only weights them. The
+base wheel's own line b (``base_real``, ``base_imag``: its imbalance and the waviness no tolerance
+replaces) adds to every wheel's: b + sum T_j Z_j (docs/model.md section 15). Which lines a requirement
+covers (patterns, source families, band) is ``requirement_lines``.
 """
 
 from __future__ import annotations

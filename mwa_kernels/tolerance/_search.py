@@ -4,7 +4,9 @@ At first order every line is linear in the waviness amplitudes, and the wheels r
 draws scaled by the tolerances (common random numbers): at scale t a wheel's margin (largest line
 amplitude / limit) is t times its margin at scale 1. The count of wheels that exceed is therefore a
 non-decreasing step function of t, and bisection on log t brackets exactly the largest t whose upper
-confidence bound on P(exceed) is <= 1 - p, reproducibly for a seed.
+confidence bound on P(exceed) is <= 1 - p, reproducibly for a seed. Where the base wheel's own lines b
+touch the requirement a margin is |b + t z| / limit, affine in t: the bisection evaluates the margins
+at each scale (a margin function), and brackets a passing and a failing scale as before.
 """
 
 from __future__ import annotations
