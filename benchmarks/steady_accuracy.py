@@ -81,7 +81,7 @@ def integrator_lines(params, settle: float, window: float, dt: float = 5e-5, inn
     lines = catalogue(params, natural)
     response = simulate(params, t_end=settle + window, sample_rate=5000.0, dt=dt, inner_solves=inner_solves)
     settled = response.channels.sel(time=slice(settle - 1e-12, None))
-    out = analyse_lines(settled, lines.assign_coords(config=response.config.values), max_frequency=1000.0)
+    out = analyse_lines(settled, lines.assign_coords(config=response.config.values), max_frequency_hz=1000.0)
     return out, response.status.values
 
 
@@ -99,7 +99,7 @@ def compare(params, settle: float, window: float, dt: float = 5e-5, inner_solves
     )
     state = harmonic_balance(params, lattice=lattice[asked], **hb)
     wall_hb = time.perf_counter() - started
-    mine = steady_lines(state, lines, max_frequency=1000.0)
+    mine = steady_lines(state, lines, max_frequency_hz=1000.0)
     names = [str(x) for x in ref.peak.values]
     kinematic = np.isin(ref.peak.values, mine.peak.values)
     ref_k = ref.sel(peak=ref.peak.values[kinematic])

@@ -101,7 +101,10 @@ def strong_harmonics(state, c: int = 0) -> set:
     vibration[state.index(0, 0, 0)] = False
     relative = (np.abs(channels) / np.abs(channels[vibration]).max(axis=0)).max(axis=1)
     keep = (f > 0) & (f <= MAX_FREQUENCY) & (relative > STRONG) & vibration
-    return {(int(state.a[i]), int(state.b[i]), int(state.s[i])) for i in np.flatnonzero(keep)}
+    return {
+        (int(state.cage_harmonic[i]), int(state.race_harmonic[i]), int(state.spin_harmonic[i]))
+        for i in np.flatnonzero(keep)
+    }
 
 
 def catalogue(params, states, natural=None):
@@ -115,7 +118,9 @@ def catalogue(params, states, natural=None):
     axes = ("peak_cage_order", "peak_outer_order", "peak_spin_order")
     kin = [ball_kinematics(p.bearing, p.material, p.operation.speed_rpm) for p in params]
     hz = 1 / (2 * np.pi)
-    f, fc, fs = (np.array([getattr(k, x) for k in kin]) * hz for x in ("speed", "cage_speed", "spin_speed"))
+    f, fc, fs = (
+        np.array([getattr(k, x) for k in kin]) * hz for x in ("speed_rad_s", "cage_speed_rad_s", "spin_speed_rad_s")
+    )
     known = line_catalogue(f, fc, fs, spin_orders=SPIN_ORDERS)
     named = {tuple(int(known[k].values[i]) for k in axes) for i in range(known.sizes["peak"])}
     named |= {tuple(-x for x in point) for point in named}
@@ -158,7 +163,7 @@ def integrator_lines(params, states, settle: float, window: float, dt: float, in
     lines = catalogue(params, states, _natural_frequencies(params, speeds, 8))
     response = simulate(params, t_end=settle + window, sample_rate=sample_rate, dt=dt, inner_solves=inner_solves)
     settled = response.channels.sel(time=slice(settle - 1e-12, None))
-    out = analyse_lines(settled, lines.assign_coords(config=response.config.values), max_frequency=MAX_FREQUENCY)
+    out = analyse_lines(settled, lines.assign_coords(config=response.config.values), max_frequency_hz=MAX_FREQUENCY)
     return out, response.status.values
 
 
@@ -186,7 +191,9 @@ def hb_lines(lines, states):
     """steady_lines (config, peak, channel) of each configuration's state on the catalogue ``lines``."""
     from mwa_kernels.steady import steady_lines
 
-    out = [steady_lines(state, lines.isel(config=[c]), max_frequency=MAX_FREQUENCY) for c, state in enumerate(states)]
+    out = [
+        steady_lines(state, lines.isel(config=[c]), max_frequency_hz=MAX_FREQUENCY) for c, state in enumerate(states)
+    ]
     return xr.concat(out, "config", data_vars="all", coords="minimal", compat="override")
 
 

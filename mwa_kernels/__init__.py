@@ -28,9 +28,9 @@ from ._params import (
     Wheel,
 )
 from ._runtime import ensure_runtime, runtime_info
+from ._status import Status
+from ._version import __version__
 from .bearing import ball_kinematics, bearing_force, film_coefficient, hertz_contact, solve_load_distribution
-
-__version__ = "0.1.0"
 
 #: The public subpackages, imported lazily on first attribute access (``mk.linear``).
 SUBPACKAGES = (
@@ -69,6 +69,7 @@ __all__ = [
     "hertz_contact",
     "solve_load_distribution",
     "bearing_force",
+    "Status",
     "__version__",
     *SUBPACKAGES,  # imported at first use
 ]

@@ -17,7 +17,6 @@ the write).
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import tempfile
@@ -26,12 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import as_number, bounds, check_range
 from ._errors import InputError
-from ._params import Parameters
+from ._params import MAX_SPEED_RPM, Parameters
 from .io import check_target, no_space
-
-#: Highest speed [rpm] a command accepts (as the bearing solve does).
-MAX_RPM = 1e5
 
 
 def global_options(subcommand: bool) -> argparse.ArgumentParser:
@@ -149,7 +146,7 @@ def note(args: argparse.Namespace, message: str) -> None:
 
 def speed_list(option: str, text: str) -> list[float]:
     """The speeds [rpm] of ``option``'s value ``text``: ``A:B:N`` (N points from A to B) or
-    ``S1,S2,...``; each in [0, MAX_RPM], at most MAX_SPEEDS of them (linear/_linearize.py), counted
+    ``S1,S2,...``; each in [0, MAX_SPEED_RPM], at most MAX_SPEEDS of them (linear/_linearize.py), counted
     before any array is made."""
     from .linear import MAX_SPEEDS
 
@@ -167,8 +164,8 @@ def speed_list(option: str, text: str) -> list[float]:
         raise InputError(usage)
     if count > MAX_SPEEDS:
         raise InputError(f"{option} {text!r}: {count} speeds is more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
-    if any(not math.isfinite(x) or not 0 <= x <= MAX_RPM for x in values):
-        raise InputError(f"{option} {text!r}: every speed must be in [0, {MAX_RPM:.0f}] rpm")
+    for x in values:
+        check_range(option, as_number(option, x, "rpm"), "rpm", bounds(0.0, MAX_SPEED_RPM))
     return [float(x) for x in np.linspace(values[0], values[1], count)] if ":" in text else values
 
 

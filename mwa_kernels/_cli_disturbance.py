@@ -128,16 +128,16 @@ def _save_figure(model, family: str, top: int, path: Path) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from .disturbance import fit_disturbance_model
-    from .io import write_dataset, write_table
+    from .io import write_dataset, write_table, writer, writer_for
 
     if args.top < 1:
         raise InputError(f"--top = {args.top} is out of range: must be >= 1")
     if args.wheel < 0:
         raise InputError(f"--wheel = {args.wheel} is out of range: must be >= 0")
     csv, nc = args.output, args.dataset
-    if csv is not None and Path(csv).suffix.lower() == ".nc":
+    if csv is not None and writer_for(csv) is writer("netcdf"):
         raise InputError(f"-o {csv}: names the CSV table: the model dataset (NetCDF) is --dataset {csv}")
-    if nc is not None and Path(nc).suffix.lower() == ".csv":
+    if nc is not None and writer_for(nc) is writer("csv"):
         raise InputError(f"--dataset {nc}: names the NetCDF dataset: the table (CSV) is -o {nc}")
     check_outputs({"-o": csv, "--dataset": nc, "--plot": args.plot}, {"RUNUP.nc": args.runup})
     runup = _read_runup(args.runup)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ._cli_checks import add_command, check_output, note, speed_list
 from ._errors import InputError
+from ._status import Status
 from .plotting import DEFAULT_CHANNEL  # the channel a figure shows unless told: the same here
 
 #: Lines shown without ``--lines``: those at least this far above their floor [dB] (10 x in amplitude, the
@@ -115,7 +116,7 @@ def _db(ratio: float) -> float:
     return 20.0 * math.log10(ratio) if math.isfinite(ratio) and ratio > 0 else math.nan
 
 
-def line_table(ds, *, speeds=None, channel=DEFAULT_CHANNEL, lines=None, min_db=None):
+def line_table(ds, *, speeds_rpm=None, channel=DEFAULT_CHANNEL, lines=None, min_db=None):
     """The line table of a study result (``mwa lines``): one row per line and configuration at the chosen
     speeds (COLUMNS), lines at one frequency merged into one row named ``A = B``, sorted by speed,
     configuration and frequency; and the notes on the configurations left out (failed).
@@ -124,7 +125,7 @@ def line_table(ds, *, speeds=None, channel=DEFAULT_CHANNEL, lines=None, min_db=N
     ----------
     ds : xarray.Dataset
         a study result with ``peak_amplitude`` (config, peak, channel) and ``line_frequency``.
-    speeds : list of float, optional
+    speeds_rpm : list of float, optional
         wheel speeds [rpm], each within the result's; default every speed of the result.
     channel : str
         the channel.
@@ -154,7 +155,7 @@ def line_table(ds, *, speeds=None, channel=DEFAULT_CHANNEL, lines=None, min_db=N
     names = [str(p) for p in ds.peak.values]
     chosen = _chosen_lines(names, lines)
     floor_db = (DEFAULT_MIN_DB if chosen is None else None) if min_db is None else float(min_db)
-    configs = _chosen_configs(ds, speeds)
+    configs = _chosen_configs(ds, speeds_rpm)
     one = ds.sel(channel=channel)
     unit = str(ds.channel_unit.sel(channel=channel).values) if "channel_unit" in ds.coords else ""
 
@@ -167,13 +168,13 @@ def line_table(ds, *, speeds=None, channel=DEFAULT_CHANNEL, lines=None, min_db=N
     fitted_hz = values("peak_frequency", np.nan).astype(float)
     above, resolved = values("peak_above_floor", np.nan).astype(float), values("peak_resolved", True).astype(bool)
     settled = values("peak_settled", True).astype(bool)  # a result without the check: nothing flagged
-    status = np.asarray(ds.status.values) if "status" in ds else np.zeros(ds.sizes["config"], int)
+    status = np.asarray(ds.status.values) if "status" in ds else np.full(ds.sizes["config"], Status.CONVERGED)
     messages = ds.status_message.values if "status_message" in ds else None
     index = {n: k for k, n in enumerate(names)}
     rows, notes = [], []
     for c in configs:
         speed = float(ds.speed_rpm.values[c])
-        if status[c] != 0:
+        if status[c] != Status.CONVERGED:
             why = f": {messages[c]}" if messages is not None else ""
             notes.append(f"{speed:g} rpm (configuration {c}) failed (status {int(status[c])}){why}; left out")
             continue
@@ -262,7 +263,7 @@ def run(args: argparse.Namespace) -> int:
     speeds = None if args.speeds is None else speed_list("--speeds", args.speeds)
     ds = read_dataset(args.dataset)
     _check_result(ds, args.dataset)
-    table, notes = line_table(ds, speeds=speeds, channel=args.channel, lines=args.lines, min_db=args.min_db)
+    table, notes = line_table(ds, speeds_rpm=speeds, channel=args.channel, lines=args.lines, min_db=args.min_db)
     floor_db = (DEFAULT_MIN_DB if args.lines is None else None) if args.min_db is None else args.min_db
     if args.csv:
         write_table(table, args.csv)

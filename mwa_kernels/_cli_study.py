@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from ._cli_checks import add_command, check_output, note
+from ._cli_plot import PLOT_KINDS  # the kinds study_figure draws (matplotlib not imported)
+from ._status import Status
 from .plotting import DEFAULT_CHANNEL  # the channel a figure shows unless told
-from .plotting import FIGURE_KINDS as PLOT_KINDS  # the kinds study_figure draws (matplotlib not imported)
 
 
 def add_study_commands(sub) -> None:
@@ -92,8 +93,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         run_study_to_file,
     )
 
-    check_executor(args.workers, args.scheduler)  # before the study is read and the runtime started
-    spec = load_study(args.study).with_settings(n=args.n, seed=args.seed, chunk_size=args.chunk_size)
+    flags = {"workers": "--workers", "scheduler": "--scheduler", "output": "-o", "resume": "--resume"}
+    check_executor(args.workers, args.scheduler, flags)  # before the study is read and the runtime started
+    spec = load_study(args.study).with_settings(
+        n=args.n,
+        seed=args.seed,
+        chunk_size=args.chunk_size,
+        names={"n": "--n", "seed": "--seed", "chunk_size": "--chunk-size"},
+    )
     output = Path(args.output) if args.output else Path("datasets") / f"{spec.name}.nc"
     check_output("-o", output, {"STUDY.toml": args.study})
     ensure_runtime(args.arch)
@@ -116,6 +123,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             arch=args.arch,
+            names=flags,
         )
     except KeyboardInterrupt:  # the lock is released, the finished parts are kept: say how to go on
         parts = output.with_name(output.name + ".parts")
@@ -125,7 +133,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     except ExecutorLost as exc:  # the Dask cluster went away: one line, the finished parts kept as above
         parts = output.with_name(output.name + ".parts")
         kept = f"; the finished chunks are kept in {parts}, add --resume to continue" if parts.is_dir() else ""
-        print(f"\nmwa: error: {exc}{kept}", file=sys.stderr)
+        where = f"--scheduler {args.scheduler}" if args.scheduler else f"--workers {args.workers}"
+        print(f"\nmwa: error: {where}: {exc.what}{kept}", file=sys.stderr)
         return 2
     import numpy as np
     import xarray as xr
@@ -134,19 +143,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         if "status" not in ds:
             print(f"wrote {output}")
             return 0
-        status, messages = ds.status.values, ds.status_message.values
+        status = ds.status.values
         lost = ds.balls_lost_contact.values if "balls_lost_contact" in ds else np.zeros(status.size)
-    print(f"wrote {output}: {int((status == 0).sum())} of {status.size} configurations ok")
-    for code in sorted(set(status[status != 0].tolist())):
-        message = str(messages[status == code][0]).split(":")[0]
-        print(f"  {int((status == code).sum())} x status {code}: {message}")
-    if ((status == 0) & (lost > 0)).any():  # ran and can be trusted, but say so (balls_lost_contact)
+    print(f"wrote {output}: {int((status == Status.CONVERGED).sum())} of {status.size} configurations ok")
+    for code in sorted(set(status[status != Status.CONVERGED].tolist())):
+        print(f"  {int((status == code).sum())} x status {Status.describe(code)}")
+    if ((status == Status.CONVERGED) & (lost > 0)).any():  # ran and can be trusted, but say so (balls_lost_contact)
         print(
-            f"  {int(((status == 0) & (lost > 0)).sum())} of the ok configurations lost ball contacts during "
+            f"  {int(((status == Status.CONVERGED) & (lost > 0)).sum())} of the ok configurations lost ball contacts during "
             "the run (balls_lost_contact)"
         )
     # 0 every configuration succeeded, 3 some failed (counted by reason above), 1 none succeeded
-    ok = int((status == 0).sum())
+    ok = int((status == Status.CONVERGED).sum())
     return 0 if ok == status.size else (1 if ok == 0 else 3)
 
 
@@ -312,8 +320,8 @@ def _lines_text(ds) -> list[str]:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    from ._cli_plot import study_figure
     from .io import read_dataset
-    from .plotting import study_figure
 
     output = Path(args.output) if args.output else Path(args.dataset).with_suffix(f".{args.kind}.png")
     check_output("-o", output, {"OUT.nc": args.dataset})

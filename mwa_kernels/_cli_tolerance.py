@@ -90,7 +90,9 @@ def _read_gains(path: str):
 def _spec(args):
     from .tolerance import load_tolerance_study
 
-    return load_tolerance_study(args.study).with_settings(wheels=args.wheels, seed=args.seed)
+    return load_tolerance_study(args.study).with_settings(
+        wheels=args.wheels, seed=args.seed, names={"wheels": "--wheels", "seed": "--seed"}
+    )
 
 
 def _verifier(args):
@@ -107,13 +109,13 @@ def _verifier(args):
 
 
 def _run_gains(args) -> int:
-    from .io import write_dataset, write_table
+    from .io import write_dataset, write_table, writer, writer_for
     from .tolerance import compute_gains, gains_table, gains_text, spec_gains
 
     csv, nc = args.output, args.dataset
-    if csv is not None and Path(csv).suffix.lower() == ".nc":
+    if csv is not None and writer_for(csv) is writer("netcdf"):
         raise InputError(f"-o {csv}: names the CSV gain table with --gains: the gains dataset is --dataset {csv}")
-    if nc is not None and Path(nc).suffix.lower() == ".csv":
+    if nc is not None and writer_for(nc) is writer("csv"):
         raise InputError(f"--dataset {nc}: names the NetCDF gains dataset: the table (CSV) is -o {nc}")
     check_outputs(
         {"-o": csv, "--dataset": nc},

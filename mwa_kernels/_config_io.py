@@ -18,6 +18,7 @@ from typing import Any
 
 from ._errors import InputError
 from ._params import Harmonic, Parameters, Waviness
+from .bearing._profile import harmonics_from_profile_table
 from .io import profile_directory
 
 __all__ = [
@@ -64,12 +65,60 @@ def parameters_to_dict(params: Parameters) -> dict[str, dict[str, Any]]:
     return out
 
 
-def parameters_from_dict(data: Mapping[str, Any], base: Parameters | None = None) -> Parameters:
-    """``base`` (default ``Parameters()``, the default wheel) with the keys of ``data`` overridden.
+def _fit_profile_tables(data: Mapping[str, Any], current: Waviness) -> Mapping[str, Any]:
+    """``data`` with each measured-profile table of its waviness (``inner_radial = {profile = "file.csv",
+    ...}``, an entry of ``balls`` too) replaced by the harmonics fitted to the file (bearing/_profile.py),
+    and those surfaces listed in ``waviness.profile_surfaces`` after the ones of ``current`` (the base's
+    waviness) that the table does not replace. Here and not in :class:`Waviness`: the parameter objects
+    read no files, the readers of parameter and study files do."""
+    table = data.get("waviness") if isinstance(data, Mapping) else None
+    if not isinstance(table, Mapping):
+        return data
+    table = dict(table)
+    measured = [name for name in Waviness.SURFACES if isinstance(table.get(name), Mapping)]
+    for name in measured:
+        table[name] = harmonics_from_profile_table(f"waviness.{name}", table[name])
+    balls = table.get("balls")
+    if isinstance(balls, (list, tuple)) and any(isinstance(b, Mapping) for b in balls):
+        table["balls"] = [
+            harmonics_from_profile_table(f"waviness.balls[{j}]", b) if isinstance(b, Mapping) else b
+            for j, b in enumerate(balls)
+        ]
+    if measured:
+        # as Parameters.with_overrides: a surface given replaces the base's, measured or not
+        listed = table.get("profile_surfaces", [n for n in current.profile_surfaces if n not in table])
+        if isinstance(listed, (list, tuple)):  # anything else: Waviness names the bad value
+            table["profile_surfaces"] = [*listed, *measured]
+    return {**data, "waviness": table}
 
-    Unknown sections or keys raise ValueError naming the full key path.
+
+def parameters_from_dict(data: Mapping[str, Any], base: Parameters | None = None) -> Parameters:
+    """``base`` with the keys of ``data`` overridden; a waviness surface given as a measured-profile table
+    (``{"profile": "file.csv", "orders": [2, 60], ...}``, relative paths from the current
+    ``io.profile_directory``) is fitted to its file here and listed in ``waviness.profile_surfaces``.
+
+    Parameters
+    ----------
+    data : Mapping
+        section -> key -> value, the shape of a parameter file (any subset of its keys).
+    base : Parameters, optional
+        the parameters ``data`` overrides (default: ``Parameters()``, the default wheel).
+
+    Returns
+    -------
+    Parameters
+        ``base`` with the values of ``data``, validated.
+
+    Raises
+    ------
+    ValueError
+        an unknown section or key (naming the full key path), an invalid value, or a profile that
+        cannot be read or fitted (naming the key path and the file).
+    FileNotFoundError
+        a profile table naming no file.
     """
-    return (Parameters() if base is None else base).with_overrides(data)
+    base = Parameters() if base is None else base
+    return base.with_overrides(_fit_profile_tables(data, base.waviness))
 
 
 def _toml_value(value: Any) -> str:

@@ -9,15 +9,19 @@ that metadata by one small set of helpers, plus a few explicit cross-field check
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import functools
 import math
-import numbers
-import operator
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from ._checks import RULES as _RULES
+from ._checks import as_number as _as_number
+from ._checks import check_choice as _check_choice
+from ._checks import check_range as _check_range
+from ._checks import fmt as _fmt
+from ._checks import unknown_key as _unknown_key
+from ._checks import wrong_type as _wrong_type
 from ._errors import InputError
 
 __all__ = [
@@ -41,65 +45,11 @@ def _p(default: Any = dataclasses.MISSING, unit: str = "-", doc: str = "", *, ki
     return field(default=default, metadata={"unit": unit, "doc": doc, "kind": kind, **rules})
 
 
-def _fmt(x: Any) -> str:
-    """Short, exact text for a value in a message (50.0 -> '50', 0.003 -> '0.003')."""
-    if isinstance(x, float) and math.isfinite(x) and x.is_integer() and abs(x) < 1e16:
-        return str(int(x))
-    return str(int(x)) if isinstance(x, int) and not isinstance(x, bool) else repr(x)
-
-
-def _u(unit: str) -> str:
-    return "" if unit == "-" else f" {unit}"
-
-
-def _wrong_type(label: str, value: Any, expected: str) -> InputError:
-    return InputError(f"{label} = {value!r} has the wrong type {type(value).__name__}: expected {expected}")
-
-
-def _as_number(label: str, value: Any, unit: str, integer: bool = False) -> Any:
-    """``value`` as a finite float (or an int); bool is refused, being a mistake as a number."""
-    want = numbers.Integral if integer else numbers.Real
-    if isinstance(value, bool) or not isinstance(value, want):
-        raise _wrong_type(label, value, "an integer" if integer else f"a real number [{unit}]")
-    if integer:
-        return int(value)
-    if not math.isfinite(value := float(value)):
-        raise InputError(f"{label} = {_fmt(value)}{_u(unit)} is not finite")
-    return value
-
-
 def _as_list(label: str, value: Any, expected: str) -> list[Any]:
     # A str or dict is iterable too, but never what a list-valued field means.
     if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
         raise _wrong_type(label, value, expected)
     return list(value)
-
-
-_RULES = {
-    "min": (">=", operator.ge, "["),
-    "min_exclusive": (">", operator.gt, "("),
-    "max": ("<=", operator.le, "]"),
-    "max_exclusive": ("<", operator.lt, ")"),
-}
-
-
-def _check_range(
-    label: str, value: float, unit: str, rules: Mapping[str, Any], integer: bool = False, bound_name: str | None = None
-) -> None:
-    """Raise unless ``value`` meets the min/max ``rules``; ``bound_name`` names a bound that
-    comes from another field (e.g. 'ball_diameter/2')."""
-    bounds = [(_RULES[k], rules[k]) for k in _RULES if k in rules]
-    if all(test(value, b) for (_, test, _), b in bounds):
-        return
-    if len(bounds) == 2:  # an interval: "in [0, 45) deg"
-        (lo, hi) = bounds
-        text = f"in {lo[0][2]}{_fmt(lo[1])}, {_fmt(hi[1])}{hi[0][2]}{_u(unit)}"
-    else:
-        (op, _, _), b = bounds[0]
-        text = f"{op} {bound_name + ' = ' if bound_name else ''}{_fmt(b)}{_u(unit)}"
-    raise InputError(
-        f"{label} = {_fmt(value)}{_u(unit)} is out of range: must be {'an integer ' if integer else ''}{text}"
-    )
 
 
 @functools.lru_cache(maxsize=None)
@@ -127,9 +77,7 @@ def _validate_fields(obj: Any) -> None:
     for name, kind, label, unit, meta, bounds in _field_checks(type(obj)):
         value = getattr(obj, name)
         if kind == "choice":
-            if not isinstance(value, str) or value not in meta["choices"]:
-                allowed = ", ".join(repr(c) for c in meta["choices"])
-                raise InputError(f"{label} = {value!r} is not valid: must be one of {allowed}")
+            _check_choice(label, value, meta["choices"])
             continue
         if kind == "optional" and value is None:
             continue  # not given: the class decides what stands in for it
@@ -144,13 +92,10 @@ def _validate_fields(obj: Any) -> None:
 
 
 def _check_keys(path: str, given: Any, allowed: Sequence[str]) -> None:
-    """Reject keys not in ``allowed``, naming the full key path and the closest match."""
-    prefix = f"{path}." if path else ""
+    """Reject keys not in ``allowed``, naming the full key path, the closest match and the valid keys."""
     for key in given:
         if key not in allowed:
-            close = difflib.get_close_matches(str(key), allowed, n=1)
-            hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
-            raise InputError(f"unknown key '{prefix}{key}'{hint}")
+            raise _unknown_key(path, key, allowed)
 
 
 # --------------------------------------------------------------------------- sections
@@ -186,6 +131,10 @@ MAX_GROOVE_CONFORMITY = 1.0
 #: 0.16 mm is a balance far coarser than any moment wheel's (ISO 21940-11 G6.3, general machinery, is
 #: e = 12 um at 5000 rpm), while a value typed in g mm or g cm (10^6 or 10^5 too large) lands far above it.
 MAX_IMBALANCE_FRACTION = 1e-3
+#: Highest wheel speed [rpm]: every speed the package takes (operation.speed_rpm, the bearing solve's
+#: speeds, the command lines' speed lists, a tolerance's speeds) is in [0, MAX_SPEED_RPM]. A moment wheel runs
+#: below ~10,000 rpm: the limit refuses a speed far beyond any wheel's (a unit slip), not a fast wheel.
+MAX_SPEED_RPM = 100_000.0
 
 
 def _too_large(label: str, value: float, unit: str, limit: float, why: str, slip: str) -> InputError:
@@ -497,12 +446,15 @@ class Waviness:
     [rad] is empty or one extra phase per ball (ball-to-ball variation). ``balls`` is empty or one
     surface per ball, that ball's own waviness on top of ``ball``.
 
-    A surface (or a ball's) may instead be a measured profile, ``{profile = "file.csv", orders =
-    [2, 60], threshold = 1e-9, ...}`` (bearing/_profile.py: a least-squares Fourier fit; a relative
-    path is taken from the TOML file's directory): its harmonics are fitted here, in the surface's own
-    angle, and the surface is listed in ``profile_surfaces``, so that the phases are turned into the
-    configuration's convention where they are used (``surface_harmonics``; docs/model.md, Measured
-    waviness).
+    A surface fitted to a measured profile carries the fit's harmonics in the surface's own angle and is
+    listed in ``profile_surfaces``, so that the phases are turned into the configuration's convention
+    where they are used (``surface_harmonics``; docs/model.md, Measured waviness). The parameter objects
+    read no files: a parameter or study file's profile table, ``{profile = "file.csv", orders = [2, 60],
+    threshold = 1e-9, ...}``, is fitted where the file is read (``load_parameters``, _config_io.py); from
+    Python, fit the profile with :func:`mwa_kernels.bearing.fit_profile` and give its harmonics::
+
+        fit = mk.bearing.fit_profile(mk.io.read_profile("inner_race.csv"), orders=(2, 60))
+        waviness = mk.Waviness(inner_radial=fit.harmonics(), profile_surfaces=("inner_radial",))
     """
 
     _SECTION: ClassVar[str] = "waviness"
@@ -541,8 +493,6 @@ class Waviness:
         measured = set(_as_list(label, self.profile_surfaces, "a list of surface names"))
         for name in _SURFACES:
             value = getattr(self, name)
-            if isinstance(value, Mapping):  # a measured profile, fitted here (surface sense)
-                measured.add(name)
             object.__setattr__(self, name, _to_harmonics(f"waviness.{name}", value))
         for name in measured:
             if name not in _SURFACES:
@@ -591,18 +541,20 @@ class Waviness:
         return harmonics
 
     def with_surfaces(self, **surfaces: Any) -> Waviness:
-        """A copy with the given surfaces replaced (harmonic lists, or profile tables); a surface
-        given as harmonics is no longer a measured one."""
+        """A copy with the given surfaces replaced (harmonic lists); a surface given is no longer a
+        measured one (``profile_surfaces``)."""
         _check_keys("waviness", surfaces, list(_SURFACES) + ["balls", "ball_phase_offsets"])
         kept = tuple(n for n in self.profile_surfaces if n not in surfaces)
         return dataclasses.replace(self, profile_surfaces=kept, **surfaces)
 
 
 def _to_harmonics(label: str, value: Any) -> tuple[Harmonic, ...]:
-    if isinstance(value, Mapping):  # {profile = "file.csv", orders = [2, 60], ...}: a measured profile
-        from .bearing._profile import harmonics_from_profile_table
-
-        return harmonics_from_profile_table(label, value)
+    if isinstance(value, Mapping):  # a profile table, which only the file readers fit (they read its file)
+        raise InputError(
+            f"{label} is a table (a measured profile?): the parameter objects read no files; fit the profile with "
+            "mwa_kernels.bearing.fit_profile and give its harmonics (and the surface in waviness.profile_surfaces), "
+            "or name it in a parameter file (load_parameters)"
+        )
     out = []
     for i, item in enumerate(_as_list(label, value, "a list of {order, amplitude, phase}")):
         where = f"{label}[{i}]"
@@ -704,7 +656,7 @@ class Operation:
 
     _SECTION: ClassVar[str] = "operation"
 
-    speed_rpm: float = _p(5000.0, "rpm", "wheel speed Omega", min=0.0, max=100000.0)
+    speed_rpm: float = _p(5000.0, "rpm", "wheel speed Omega", min=0.0, max=MAX_SPEED_RPM)
     preload: float = _p(
         82.8, "N", "axial preload F_a of each bearing (not in the paper: calibrated against Fig. 14)", **_POS
     )
@@ -844,7 +796,7 @@ class Parameters:
             if name not in sections:
                 owner = [f"{s}.{name}" for s, c in sections.items() if name in _field_names(c)]
                 if owner:  # a key given outside its table
-                    raise InputError(f"unknown key '{name}' (did you mean '{owner[0]}'?)")
+                    raise _unknown_key("", name, list(sections), suggestion=owner[0])
                 _check_keys("", [name], list(sections))
             current = getattr(self, name)
             if isinstance(sub, sections[name]):

@@ -141,26 +141,28 @@ COMPILING = "compiling kernels (a minute or two on a first run; later runs load 
 _ready: set[str] = set()
 
 
-def _warm_load_distribution() -> None:
-    from .bearing import bearing_force, solve_load_distribution
-
-    solved = solve_load_distribution(load=[0.0, 0.0, 50.0, 0.0, 0.0])  # the solve kernel
-    bearing_force(solved.displacement.values[0])  # the evaluate kernel
-
-
-def _warm_integrator(inner_solves: str) -> None:
-    from .dynamics import simulate
-
-    # one sample of the default wheel: the screen's and the integrator's kernels
-    simulate(t_end=1e-4, sample_rate=1e4, steady_start_state=False, inner_solves=inner_solves)
+#: The kernel sets a run may need, each with the tiny case that makes Taichi compile (or load) it. The
+#: layers that own the kernels register them (``register_kernel_set``: bearing's load distribution,
+#: dynamics' integrator), so that this module, which they import for their progress, imports none of them.
+KERNEL_SETS: dict[str, Callable[[], None]] = {}
 
 
-#: The kernel sets a run may need, and the tiny case that makes Taichi compile (or load) each.
-KERNEL_SETS: dict[str, Callable[[], None]] = {
-    "load_distribution": _warm_load_distribution,
-    "integrator one-step": lambda: _warm_integrator("one-step"),
-    "integrator converged": lambda: _warm_integrator("converged"),
-}
+def register_kernel_set(name: str, warm_up: Callable[[], None]) -> None:
+    """Make the kernel set ``name`` known to ``compile_phase``: ``warm_up`` launches its kernels on a tiny
+    case (a fraction of a second once they are compiled).
+
+    Parameters
+    ----------
+    name : str
+        the kernel set's name (what a run's ``kernel_sets`` list).
+    warm_up : callable
+        takes no argument; launches the set's kernels once.
+
+    Returns
+    -------
+    None
+    """
+    KERNEL_SETS[name] = warm_up
 
 
 def kernels_ready(names: Iterable[str]) -> None:
@@ -196,6 +198,9 @@ def compile_phase(names: Iterable[str], enabled: bool) -> None:
     None
     """
     missing = [name for name in dict.fromkeys(names) if name not in _ready]
+    unknown = [name for name in missing if name not in KERNEL_SETS]
+    if unknown:  # a run names a set whose layer has not registered it: a bug, not an input
+        raise KeyError(f"kernel sets {unknown} are not registered (registered: {sorted(KERNEL_SETS)})")
     if not enabled or not missing:
         return
     print(COMPILING, file=sys.stderr, flush=True)

@@ -16,7 +16,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import __version__
 from ._cli_checks import (
     add_command,
     base_wheel,
@@ -40,6 +39,8 @@ from ._config_io import parameters_to_toml
 from ._errors import InputError
 from ._params import Parameters
 from ._runtime import set_taichi_output
+from ._status import Status
+from ._version import __version__
 from .io import atomic_output, write_dataset
 
 
@@ -251,7 +252,6 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
         params = params.with_overrides({"bearing": {"diametral_clearance": args.clearance}})
     from .bearing import bearing_load, solve_load_distribution
     from .dynamics import physical_screen
-    from .kernels import _layout as L
 
     load = bearing_load(
         args.load,
@@ -259,6 +259,7 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
         radial=args.radial,
         moment=args.moment,
         default_preload=params.operation.preload,
+        names={"text": "--load", "preload": "--preload/--axial", "radial": "--radial", "moment": "--moment"},
     )
     ds = solve_load_distribution(params, load=load, waviness_time=args.waviness_at).isel(config=0)
     report = _bearing_report(ds, params)
@@ -269,8 +270,8 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
     report["screen"] = reason
     report["allow_contact_loss"] = bool(args.allow_contact_loss)
     report["contact_lost"] = report["balls_unloaded"] > 0 or 0 in screened.contact_lost
-    if 0 in failed and report["status"] == "converged":
-        report["status"], report["status_code"] = f"fails the physical screen: {reason}", L.STATUS_SCREENED
+    if 0 in failed and report["status_code"] == Status.CONVERGED:
+        report["status"], report["status_code"] = f"fails the physical screen: {reason}", int(Status.SCREENED)
     if args.plot:
         from .plotting import plot_load_distribution
 
@@ -291,7 +292,7 @@ def _cmd_bearing(args: argparse.Namespace) -> int:
     # balls that carry no load under the given load are the answer of a bearing load case (a radial load
     # on a deep-groove bearing unloads half of them), not a failure: they are reported, the exit is 0;
     # the screen's contact loss (the configuration's own preload or waviness opens contacts) is not
-    return 0 if report["status"] == "converged" else 1
+    return 0 if report["status_code"] == Status.CONVERGED else 1
 
 
 def _bearing_report(ds, params: Parameters) -> dict:
@@ -496,7 +497,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                     f"  {c['balls_lost_contact']} balls lost contact during the run"
                     + ("" if args.allow_contact_loss else " (--allow-contact-loss if expected)")
                 )
-            if c["screen"] and c["status"] == "converged":
+            if c["screen"] and c["status_code"] == Status.CONVERGED:
                 print(f"  physical screen (allowed: --allow-contact-loss): {c['screen']}")
             omega = c["lines"].get("Omega")
             marks = (
@@ -513,44 +514,42 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                     f"{value['unit']}{flag}  ({len(value['lines'])} resolved, settled lines >= 10 x floor)"
                 )
     ok = all(
-        c["status"] == "converged" and (args.allow_contact_loss or not c["contact_lost"]) for c in summary["configs"]
+        c["status_code"] == Status.CONVERGED and (args.allow_contact_loss or not c["contact_lost"])
+        for c in summary["configs"]
     )
     return 0 if ok else 1
 
 
 def _settled_analysis(ds, params_list, settle: float, *, waviness: bool, psd: bool):
-    """The line analysis of the settled window (study/_window.py ``settled_analysis``, the study's spectrum
-    defaults: the catalogue lines and the linear model's natural-frequency lines, which take up what is left
-    of the start transient, fitted up to 0.8 x Nyquist) and its PSD if asked, with the checks of the
-    record: ``window_needed`` (config) [s], the window that separates every kinematic line from its
-    neighbours (the natural-frequency lines included); ``line_settle_needed`` (config, peak) [s], the
-    settling time each line needs in this window (``settling_time``); ``settle_needed`` (config) [s], the
-    settling time the lines need in a window of window_needed (at most MAX_SEPARATING_WINDOW) if longer."""
-    from .spectra import catalogue_orders, wheel_line_catalogue
+    """The line analysis of the settled window (study/_window.py ``settled_lines``, a study's response
+    analysis under the spectrum defaults: the catalogue lines and the linear model's natural-frequency
+    lines, which take up what is left of the start transient, fitted up to 0.8 x Nyquist; its settling
+    time per line ``peak_settle_needed`` (config, peak) [s] in this window) and its PSD up to Nyquist if
+    asked, with the checks of the record: ``window_needed`` (config) [s], the window that separates every
+    kinematic line from its neighbours (the natural-frequency lines included); ``settle_needed`` (config)
+    [s], the settling time the lines need in a window of window_needed (at most MAX_SEPARATING_WINDOW) if
+    longer."""
+    from .spectra import catalogue_orders
     from .study._keys import MAX_SEPARATING_WINDOW, defaults
-    from .study._window import linear_modes, settled_analysis, settling_time
+    from .study._window import linear_modes, settled_lines, settling_time
 
-    sp = defaults("spectrum")
-    mode_hz, decay = linear_modes(params_list, ds.speed_rpm.values, int(defaults("campbell")["modes"]))
+    sp, modes = defaults("spectrum"), int(defaults("campbell")["modes"])
+    linear = linear_modes(params_list, ds.speed_rpm.values, modes)
+    decay = linear[1]
     # every first-order line of the wheels' sources: one left out biases its neighbours' fits
     orders = catalogue_orders(params_list, sp["inner_orders"], sp["outer_orders"], sp["spin_orders"])
-    lines = wheel_line_catalogue(
-        params_list, waviness=waviness, natural_hz=mode_hz, combinations=sp["combinations"], **orders
-    )
     dt = float(ds.time.values[1] - ds.time.values[0])
-    fit = {k: sp[k] for k in ("window", "fit_window", "separation")}
-    out = settled_analysis(ds, lines, settle, max_frequency=0.4 / dt, psd=psd, **fit)
+    spectrum = {**sp, **orders, "max_frequency": 0.4 / dt, "psd": psd}
+    out = settled_lines(ds, params_list, spectrum, settle=settle, modes=modes, waviness=waviness, linear=linear)
     kinematic = out.peak_found.values & ~np.isin(out.peak_kind.values, ("natural", "extra"))[None]
     needed = np.where(kinematic & np.isfinite(out.peak_window_needed.values), out.peak_window_needed.values, -np.inf)
     needed = np.where(needed.max(axis=1) > 0, needed.max(axis=1), np.nan)  # NaN: fewer than two lines
     out["window_needed"] = ("config", needed, {"units": "s", "long_name": "window that separates every line"})
     check = {"fit_window": sp["fit_window"], "separation": sp["separation"]}
-    record = ds.time.values[ds.time.values >= settle - 1e-12]
-    out["line_settle_needed"] = settling_time(out, decay, settle=settle, time=record, **check)
     window = float(out.attrs["line_fit_record_length_s"])
-    longest = np.nan_to_num(out.line_settle_needed.values).max(axis=1, initial=0.0)
+    longest = np.nan_to_num(out.peak_settle_needed.values).max(axis=1, initial=0.0)
     # in the window the lines need (the ringing as measured in this one), for the converged configurations
-    for c in np.flatnonzero(np.isfinite(needed) & (needed > window) & (ds.status.values == 0)):
+    for c in np.flatnonzero(np.isfinite(needed) & (needed > window) & (ds.status.values == Status.CONVERGED)):
         wide = min(float(needed[c]), MAX_SEPARATING_WINDOW)
         # sampled only as finely as the fitted lines need (a long record stays small)
         top = np.nanmax(np.where(out.peak_found.values[c], out.line_frequency.values[c], np.nan))
@@ -619,7 +618,7 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
     out = []
     for c in range(ds.sizes["config"]):
         channels = {}
-        failed = int(ds.status[c]) != 0
+        failed = int(ds.status[c]) != Status.CONVERGED
         record = {"window_s": window, "window_needed_s": None, "settle_needed_s": None, "lines": {}, "warnings": []}
         row = analysis.isel(config=c)
         if not failed:
@@ -628,7 +627,7 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
             record["settle_needed_s"] = float(row.settle_needed)
             for k in np.flatnonzero(kinematic & row.peak_found.values):
                 line = row.isel(peak=k)
-                time_needed = float(line.line_settle_needed)
+                time_needed = float(line.peak_settle_needed)
                 record["lines"][str(line.peak.values)] = {
                     "frequency_hz": float(line.line_frequency),
                     "resolved": bool(line.peak_separable),
@@ -666,6 +665,7 @@ def _simulation_summary(ds, analysis, settle: float) -> dict:
                 "config": c,
                 "speed_rpm": float(ds.speed_rpm[c]),
                 "status": str(ds.status_message.values[c]),
+                "status_code": int(ds.status[c]),
                 "ball_failures": int(ds.ball_failures[c]),
                 "balls_lost_contact": int(ds.balls_lost_contact[c]),
                 **record,

@@ -4,33 +4,72 @@
 ``small_study``: the text of the small three-speed grid study the fault tests run (test_faults.py,
 test_faults_inputs.py); ``write_study``: a study file under the test's tmp_path; ``without_created``:
 a result without its creation time, to compare two runs of one study.
+
+The study files that several tests share live in tests/data/ (each says who reads it); ``study_toml(name,
+changes)`` gives one's text with some keys changed (a module that needs the text at import time imports
+it: ``from conftest import study_toml``). A study only one test runs stays inline in that test.
 """
+
+import json
+import tomllib
+from pathlib import Path
 
 import pytest
 
 from mwa_kernels.cli import main
 
+DATA = Path(__file__).resolve().parent / "data"
 SMALL_SPEEDS = (3000.0, 4000.0, 5000.0)
 
-# 20 ms runs after 10 ms of settling, one configuration per chunk: each chunk is cheap and a run has
-# several chunks to interrupt, damage or resume
-_SMALL_STUDY = """
-[study]
-name = "{name}"
-chunk_size = 1
-wheel = "paper"
-{seed}[simulation]
-t_end = 0.02
-settle = 0.01
-[spectrum]
-max_frequency = 600.0
-natural_frequencies = false
-[design]
-kind = "grid"
-[[design.input]]
-path = "operation.speed_rpm"
-values = {speeds}
-"""
+
+def study_toml(name: str, changes: dict | None = None) -> str:
+    """The TOML text of tests/data/``name``.toml; with ``changes``, ``{"table.key": value}`` sets each key
+    (a new key goes to the end of its table, a new table to the end of the file) and a value None removes
+    the key, and the text is written anew from the parsed file (its comments dropped)."""
+    text = (DATA / f"{name}.toml").read_text(encoding="utf-8")
+    if not changes:
+        return text
+    data = tomllib.loads(text)
+    for dotted, value in changes.items():
+        *tables, key = dotted.split(".")
+        table = data
+        for t in tables:
+            table = table.setdefault(t, {})
+        if value is None:
+            table.pop(key, None)
+        else:
+            table[key] = value
+    return "\n".join(_toml_lines(data, "")) + "\n"
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a TOML basic string
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
+    raise TypeError(f"{value!r} has no TOML form here")
+
+
+def _toml_lines(table: dict, prefix: str) -> list[str]:
+    def is_array_of_tables(v):
+        return isinstance(v, list) and v and all(isinstance(x, dict) for x in v)
+
+    lines = [
+        f"{k} = {_toml_value(v)}" for k, v in table.items() if not isinstance(v, dict) and not is_array_of_tables(v)
+    ]
+    for k, v in table.items():
+        if isinstance(v, dict):
+            lines += [f"[{prefix}{k}]", *_toml_lines(v, f"{prefix}{k}.")]
+        elif is_array_of_tables(v):
+            for item in v:
+                lines += [f"[[{prefix}{k}]]", *_toml_lines(item, f"{prefix}{k}.")]
+    return lines
 
 
 @pytest.fixture
@@ -48,13 +87,13 @@ def mwa(capsys):
 
 @pytest.fixture(scope="session")
 def small_study():
-    """``small_study(name, seed=None, speeds=SMALL_SPEEDS)``: the TOML text of a grid study over
-    ``speeds`` [rpm] (the paper's case, spectra to 600 Hz, no natural frequencies); without a
-    ``seed`` the text has no seed line (the default seed)."""
+    """``small_study(name, seed=None, speeds=SMALL_SPEEDS)``: the TOML text of tests/data/small_grid_study.toml
+    (the paper's case, spectra to 600 Hz, no natural frequencies) named ``name``, over ``speeds`` [rpm];
+    without a ``seed`` the text has no seed line (the default seed)."""
 
     def text(name: str, seed: int | None = None, speeds=SMALL_SPEEDS) -> str:
-        seed_line = "" if seed is None else f"seed = {seed}\n"
-        return _SMALL_STUDY.format(name=name, seed=seed_line, speeds=[float(s) for s in speeds])
+        inputs = [{"path": "operation.speed_rpm", "values": [float(s) for s in speeds]}]
+        return study_toml("small_grid_study", {"study.name": name, "study.seed": seed, "design.input": inputs})
 
     return text
 

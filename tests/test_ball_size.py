@@ -34,6 +34,7 @@ def test_deviations_are_validated_and_round_trip():
     assert p.bearing.ball_radius_deviations[3] == pytest.approx(PATTERN[3] * 0.5e-7)
 
 
+@pytest.mark.slow
 def test_a_larger_ball_is_an_interference_at_both_contacts():
     # at rest, pure preload: one ball 0.2 um larger carries more, by its interference of 0.1 um per contact
     dev = np.zeros(N_B)
@@ -49,13 +50,14 @@ def test_a_larger_ball_is_an_interference_at_both_contacts():
 
 
 def _force_over_a_cage_turn(params, u, speed=3000.0, samples=48):
-    cage = mk.ball_kinematics(params.bearing, params.material, speed).cage_speed
+    cage = mk.ball_kinematics(params.bearing, params.material, speed).cage_speed_rad_s
     times = np.arange(samples) * (2 * np.pi / cage) / samples
     ds = bearing_force(np.tile(u, (samples, 1)), params, speed_rpm=speed, waviness_time=times)
     assert (ds.status == 0).all()
     return ds.restoring_force.values  # (time, component)
 
 
+@pytest.mark.slow
 def test_ball_size_variation_makes_lines_at_multiples_of_the_cage_frequency():
     # the classic result: a ball set of unequal balls turns with the cage, so a bearing under a load
     # fixed in space feels a pattern that repeats once per cage turn: lines at k f_c, where a set of
@@ -93,6 +95,7 @@ def test_under_a_pure_preload_the_unequal_set_turns_a_radial_force_with_the_cage
     assert (1, 0, 0) in reachable_lines(with_deviations(quiet, 50e-9 * PATTERN))
 
 
+@pytest.mark.slow
 def test_size_variation_and_own_ball_waviness_match_the_reference():
     rng = np.random.default_rng(1313)
     cases = []
@@ -190,7 +193,7 @@ exponent = 1.5
 @pytest.mark.parametrize(
     "extra, message",
     [
-        ('ball_size = {grade = "G7"}', "design.ball_size.grade: = 'G7' is not valid"),
+        ('ball_size = {grade = "G7"}', "design.ball_size.grade = 'G7' is not valid"),
         ("ball_size = {}", "design.ball_size: give grade"),
         ("ball_size = {spread = -1e-7}", "design.ball_size.spread"),
         (
@@ -200,7 +203,7 @@ exponent = 1.5
         (
             '[[design.waviness]]\nsurface = "ball"\ncount = 1\norders = [1, 3]\namplitude = {kind = "uniform", low = 0, high = 1e-8}\n'
             '[[design.waviness_spectrum]]\nsurface = "ball"\norders = [2, 9]\nreference_amplitude = 1e-8\nexponent = 1.0',
-            "design.waviness_spectrum[0].surface: = 'ball' already gets random harmonics",
+            "design.waviness_spectrum[0].surface = 'ball' already gets random harmonics",
         ),
     ],
 )

@@ -9,37 +9,29 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import study_toml
 
+from mwa_kernels import Status
 from mwa_kernels.cli import main
-from mwa_kernels.io import append_dataset, read_dataset, write_dataset
+from mwa_kernels.io import append_dataset, append_file, read_dataset, write_dataset
 from mwa_kernels.io._cf import CONVENTIONS, RECORD, REFERENCES
-from mwa_kernels.kernels import _layout as L
 from mwa_kernels.study import parse_study, run_study
 
-# three speeds (a run-up for mwa disturbance), one invalid preload per speed (a status message longer
-# than "converged" in the parts), the time series and the PSD kept: every kind of variable a study writes
-STUDY = """
-[study]
-name = "cf"
-wheel = "paper"
-chunk_size = 1
-[simulation]
-t_end = 0.02
-settle = 0.01
-keep_time_series = true
-[spectrum]
-max_frequency = 600.0
-natural_frequencies = false
-psd = true
-[design]
-kind = "grid"
-[[design.input]]
-path = "operation.speed_rpm"
-values = [3000.0, 4000.0, 5000.0]
-[[design.input]]
-path = "operation.preload"
-values = [82.8, -5.0]
-"""
+# the small study's three speeds (a run-up for mwa disturbance), one invalid preload per speed (a status
+# message longer than "converged" in the parts), the time series and the PSD kept: every kind of variable a
+# study writes
+STUDY = study_toml(
+    "small_grid_study",
+    {
+        "study.name": "cf",
+        "simulation.keep_time_series": True,
+        "spectrum.psd": True,
+        "design.input": [
+            {"path": "operation.speed_rpm", "values": [3000.0, 4000.0, 5000.0]},
+            {"path": "operation.preload", "values": [82.8, -5.0]},
+        ],
+    },
+)
 
 
 def _checker():
@@ -100,9 +92,7 @@ def outputs(tmp_path_factory):
     simulate = ["simulate", "--paper", "--speed", "3000,5000", "--t-end", "0.02", "--settle", "0.005", "--psd"]
     assert main([*simulate, "-o", str(out["simulate"])]) == 0
     campbell = folder / "c.toml"
-    campbell.write_text(
-        '[study]\nname = "c"\nanalysis = "campbell"\n[campbell]\nspeeds = [0.0, 5000.0, 3]\nmodes = 5\n'
-    )
+    campbell.write_text(study_toml("campbell_study"))
     assert main(["run", str(campbell), "-o", str(out["campbell"]), "--no-progress"]) == 0
     return out
 
@@ -150,9 +140,9 @@ def test_a_study_file_splits_the_mixed_variables_by_unit(outputs):
         for name in ("channel_label", "status_message", "config", "speed_rpm", "preload", "formulation"):
             assert v[name].long_name, name
         status = v["status"]
-        assert list(status.flag_values) == sorted(L.STATUS_NAMES)
-        for code, name in L.STATUS_NAMES.items():  # the description covers every code
-            assert f"{code} {name}: {L.STATUS_MESSAGES[code]}" in status.comment
+        assert list(status.flag_values) == sorted(Status)
+        for code in Status:  # the description covers every code
+            assert f"{int(code)} {code.flag_name}: {code.message}" in status.comment
         messages = list(v["status_message"][:])  # longer in a later part than in the first
         assert messages[0] == "converged" and messages[-1].startswith(
             "invalid configuration, skipped: operation.preload"
@@ -237,6 +227,26 @@ def test_appended_parts_keep_text_longer_than_the_first_parts(tmp_path):
     write_dataset(first, path, unlimited="config", string_widths=widths)
     append_dataset(second, path, "config")
     xr.testing.assert_identical(read_dataset(path), whole)
+
+
+def test_a_file_appended_as_stored_reads_back_as_the_appended_dataset(tmp_path):
+    """append_file copies the stored (encoded) variables of a file: booleans, split units, text padded to
+    the file's width, NaN; the appended file has chunks of many configurations, not one each."""
+    first = _mixed(2).isel(config=slice(0, 2))
+    second = _mixed(3, messages=("é, non-ASCII", "ok", "a much longer message, non-finite")).isel(config=[1, 2])
+    second = second.assign_coords(config=[2, 3]).copy(deep=True)
+    second.peak_amplitude.values[0, 1, :] = np.nan  # as stored, fill values and all
+    source = write_dataset(second, tmp_path / "second.nc", compression=1)
+    path = tmp_path / "whole.nc"
+    with pytest.raises(ValueError, match="string_widths"):  # the first part's width is too short
+        write_dataset(first, path, unlimited="config")
+        append_file(source, path, "config")
+    widths = {"status_message": len("a much longer message, non-finite"), "note": 8}
+    write_dataset(first, path, unlimited="config", string_widths=widths)
+    append_file(source, path, "config")
+    xr.testing.assert_identical(read_dataset(path), xr.concat([first, second], "config"))
+    with netCDF4.Dataset(path) as nc:
+        assert nc.variables["status_message"].chunking()[0] > 1
 
 
 def test_the_writer_refuses_a_file_layout_it_would_garble(tmp_path):

@@ -149,6 +149,7 @@ def test_deep_groove_with_clearance_converges_under_every_kind_of_load(speed):
         assert np.all(contact_opened(ds.Q_outer.values, scale)[free])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("speed", [0.0, 4000.0])
 @pytest.mark.parametrize("load", [[-1000, 0, 0, 0, 0], [600, 0, 800, 0, 0], [0, 0, 0, 0, 1.0]])
 def test_clearance_bearing_matches_the_reference(load, speed):

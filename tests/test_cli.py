@@ -136,6 +136,7 @@ def test_bad_arguments_give_one_line_and_exit_2(argv, message, mwa):
     assert message in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_console_script_prints_pure_json(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "mwa")
     done = subprocess.run([exe, "bearing", "--speed", "1000", "--json"], capture_output=True, text=True, timeout=300)

@@ -11,6 +11,7 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import study_toml
 
 from mwa_kernels import _progress
 from mwa_kernels._cli_checks import SHARED_OPTIONS
@@ -40,6 +41,7 @@ def test_the_library_starts_taichi_without_a_word():
     assert done.stdout == "" and done.stderr == ""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("verbose", [False, True])
 def test_taichi_start_up_lines_only_with_verbose_and_never_on_stdout(verbose):
     argv = [MWA, *(["--verbose"] if verbose else []), "bearing", "--speed", "0", "--json"]
@@ -105,22 +107,7 @@ def test_the_progress_bar_redraws_on_a_terminal_and_writes_lines_into_a_file(mon
     assert quiet.getvalue() == ""
 
 
-STUDY = """
-[study]
-name = "verbosity"
-wheel = "paper"
-[simulation]
-t_end = 0.02
-settle = 0.01
-[spectrum]
-natural_frequencies = false
-[design]
-kind = "list"
-[[design.config]]
-operation = {speed_rpm = 3000.0}
-[[design.config]]
-operation = {speed_rpm = 3500.0}
-"""
+STUDY = study_toml("two_speed_list_study", {"study.name": "verbosity"})
 
 
 @pytest.fixture(scope="module")

@@ -69,13 +69,13 @@ def test_contact_radii_reject_unknown_race():
 
 def test_kinematics_at_working_speed():
     kin = ball_kinematics(P.bearing, P.material, 5000.0)
-    assert kin.speed / (2 * math.pi) == pytest.approx(83.333, rel=1e-4)
+    assert kin.speed_rad_s / (2 * math.pi) == pytest.approx(83.333, rel=1e-4)
     assert kin.inner_frequency(1) == pytest.approx(49.46, rel=1e-3)
     assert kin.outer_frequency(1) == pytest.approx(33.88, rel=1e-3)
-    assert kin.spin_speed / (2 * math.pi) == pytest.approx(207.8, rel=1e-3)
+    assert kin.spin_speed_rad_s / (2 * math.pi) == pytest.approx(207.8, rel=1e-3)
     # F_c = m_b d_e omega_c^2 / 2 with m_b = rho pi d_b^3 / 6
     m_b = 7800 * math.pi * 6e-3**3 / 6
-    assert kin.centrifugal_force == pytest.approx(0.5 * m_b * 31e-3 * kin.cage_speed**2, rel=1e-14)
+    assert kin.centrifugal_force == pytest.approx(0.5 * m_b * 31e-3 * kin.cage_speed_rad_s**2, rel=1e-14)
     assert kin.ball_inertia == pytest.approx(m_b * 36e-6 / 10, rel=1e-14)
 
 

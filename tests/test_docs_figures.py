@@ -2,8 +2,10 @@
 in a clone: only files that git ignores."""
 
 import importlib.util
+import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -37,3 +39,46 @@ def test_what_the_quick_start_and_a_docs_build_write_is_ignored_by_git():
     assert sorted(done.stdout.split()) == sorted(written), done.stdout + done.stderr
     kept = subprocess.run(["git", "check-ignore", "--no-index", "datasets/.gitkeep"], cwd=ROOT, capture_output=True)
     assert kept.returncode == 1  # the folder itself stays in the clone
+
+
+def _make_figures():
+    spec = importlib.util.spec_from_file_location("make_figures", ROOT / "docs" / "make_figures.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclass looks its module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def _images_the_documents_show() -> dict[str, str]:
+    """Every png that README.md and docs/*.md link or show, as a path from the root -> the page that does."""
+    shown = {}
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        for target in re.findall(r"\]\(([^)\s#]+\.png)\)", page.read_text(encoding="utf-8")):
+            shown[(page.parent / target).resolve().relative_to(ROOT).as_posix()] = page.name
+    return shown
+
+
+def test_make_figures_has_a_producer_for_every_image_of_the_readme_and_the_docs():
+    catalogue = _make_figures().figures()
+    shown = _images_the_documents_show()
+    assert {"docs/paper_5000rpm_spectrum.png", "docs/runup_waterfall_Mx.png", "docs/campbell.png"} <= set(shown)
+    missing = {image: page for image, page in shown.items() if image not in catalogue}
+    assert not missing, f"images without a producer in docs/make_figures.py: {missing}"
+    unshown = catalogue - set(shown)
+    assert not unshown, f"docs/make_figures.py draws figures no page shows: {sorted(unshown)}"
+    stray = {p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").glob("*.png")} - catalogue
+    assert not stray, f"figures in docs/ that nothing regenerates: {sorted(stray)}"
+
+
+def test_make_figures_runs_only_scripts_and_studies_that_exist_and_plans_what_a_producer_reads():
+    module = _make_figures()
+    for producer in module.CATALOGUE:
+        assert producer.commands and producer.minutes > 0, producer.name
+        for command in producer.commands:
+            assert command[0] in ("{python}", "{mwa}"), command
+            files = [t for t in command if t.endswith((".py", ".toml")) or t.startswith("studies/")]
+            assert all((ROOT / f).is_file() for f in files), command
+    names = [p.name for p in module.plan(["paper_comparison"])]
+    assert names == ["main_job", "paper_studies", "paper_comparison"]
+    with pytest.raises(ValueError, match="nonsense: not in the catalogue"):
+        module.plan(["nonsense"])

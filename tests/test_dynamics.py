@@ -49,6 +49,7 @@ def test_axial_sag_under_gravity_matches_the_series_stiffness():
     assert q[2] - q[7] == pytest.approx(-abs(sag), rel=1e-6)
 
 
+@pytest.mark.slow
 def test_batch_independence_and_determinism():
     # one configuration alone or among 1000 others (their own speeds) gives the same trajectory, bit for bit
     speeds = np.linspace(500.0, 6000.0, 1001)
@@ -252,6 +253,7 @@ def test_a_failing_configuration_is_flagged_and_frozen_and_the_others_go_on():
     assert np.all(np.isfinite(ds.channels.values[[0, 2]]))
 
 
+@pytest.mark.slow
 def test_unconfirmed_first_steps_of_the_inner_solves_stay_below_a_millinewton():
     # the default ("one-step") lets each ball and film take a small first Newton step from its warm
     # start without confirming it; against iterating every solve to tolerance, on the paper's wavy

@@ -127,9 +127,9 @@ def test_an_invalid_random_draw_is_an_invalid_configuration_like_any_other(tmp_p
 
 @pytest.mark.parametrize("seed", [2**64 + 1, 2**63, -1, 10**400])
 def test_a_seed_out_of_range_is_refused_when_the_study_is_read(seed, faults_text):
-    with pytest.raises(ValueError, match=rf"^s\.toml: study\.seed: = {seed} is out of range"):
+    with pytest.raises(ValueError, match=rf"^s\.toml: study\.seed = {seed} is out of range"):
         parse_study(faults_text(seed=seed), "s.toml")
-    with pytest.raises(ValueError, match=rf"^--seed: = {seed} is out of range"):
+    with pytest.raises(ValueError, match=rf"^seed = {seed} is out of range"):
         parse_study(faults_text()).with_settings(seed=seed)
 
 
@@ -147,14 +147,14 @@ def test_the_largest_seed_is_drawn_and_stored(tmp_path, capsys, faults_text, wri
     study = write_study(faults_text(), "s.toml")
     assert main(["run", str(study), "-o", str(tmp_path / "s.nc"), "--seed", str(2**64 + 1)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--seed: = 18446744073709551617 is out of range" in err
+    assert err.count("\n") == 1 and "--seed = 18446744073709551617 is out of range" in err
     assert not list(tmp_path.glob("s.nc*"))
 
 
 @pytest.mark.parametrize("name", ["../ESCAPED", "/srv/absolute", "a/b", "a\\b", ".hidden", "", "two words", 3])
 def test_a_study_name_is_a_name_not_a_path(name, faults_text):
     text = faults_text().replace('name = "faults"', f"name = {json.dumps(name)}")
-    with pytest.raises(ValueError, match=r"^s\.toml: study\.name: = .* must be a name \(letters, digits"):
+    with pytest.raises(ValueError, match=r"^s\.toml: study\.name = .* must be a name \(letters, digits"):
         parse_study(text, "s.toml")
 
 
@@ -177,7 +177,7 @@ def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatc
         assert main(["run", str(study), "-o", str(out), *option]) == 2, option
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith(f"mwa: error: {option[0]}"), err
-    with pytest.raises(ValueError, match="--scheduler 'notaurl' is not a scheduler address"):
+    with pytest.raises(ValueError, match="scheduler = 'notaurl' is not a scheduler address"):
         run_study_to_file(parse_study(faults_text()), out, scheduler="notaurl")
 
     def failing(function, tasks):  # an executor that fails as it starts (no cluster), before any chunk
@@ -196,7 +196,7 @@ def test_bad_executor_settings_leave_nothing_behind(tmp_path, capsys, monkeypatc
 
 
 def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(
-    tmp_path, monkeypatch, reference, faults_text, without_created
+    tmp_path, monkeypatch, capsys, reference, faults_text, without_created, write_study
 ):
     out = tmp_path / "out.nc"
     run_study_to_file(parse_study(faults_text()), out)
@@ -212,10 +212,16 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(
     for spec, what in refusals:
         with pytest.raises(
             ValueError,
-            match=rf"^-o {out}: --resume found the finished result of another study or "
-            rf"settings \(differs: .*{what}.*\): choose another -o",
+            match=rf"^output {out}: resume=True found the finished result of another study or "
+            rf"settings \(differs: .*{what}.*\): choose another output,",
         ):
             run_study_to_file(spec(), out, resume=True)
+    # the command line names its flags
+    study = write_study(faults_text(), "s.toml")
+    assert main(["run", str(study), "-o", str(out), "--resume", "--seed", "7", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"-o {out}: --resume found the finished result of another study or settings (differs: " in err
+    assert "seed 0 there, 7 here): choose another -o, or delete the file" in err
     with monkeypatch.context() as m:
         m.setattr(_store, "runtime_settings", lambda arch=None: ("cpu", "f32"))
         with pytest.raises(ValueError, match="differs: precision 'f64' there, 'f32' here"):
@@ -225,7 +231,7 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(
         with pytest.raises(ValueError, match="differs: arch 'cpu' there, 'cuda' here"):
             run_study_to_file(parse_study(faults_text()), out, resume=True)
     with monkeypatch.context() as m:
-        m.setattr(mwa_kernels, "__version__", "99.0")
+        m.setattr(mwa_kernels._version, "__version__", "99.0")
         m.setattr(_store, "_git_commit", lambda: "0123abc")
         with pytest.raises(
             ValueError, match="git_commit '.*' there, '0123abc' here; package_version '0.1.0' there, '99.0' here"
@@ -236,8 +242,12 @@ def test_resume_keeps_a_finished_file_only_when_it_is_this_computations(
     with pytest.raises(ValueError, match="it has no study fingerprint"):
         run_study_to_file(parse_study(faults_text()), other, resume=True)
     (tmp_path / "junk.nc").write_bytes(b"not a netcdf file")
-    with pytest.raises(ValueError, match="junk.nc: --resume found a file that cannot be read"):
+    with pytest.raises(
+        ValueError, match=rf"^output {tmp_path / 'junk.nc'}: resume=True found a file that cannot be read"
+    ):
         run_study_to_file(parse_study(faults_text()), tmp_path / "junk.nc", resume=True)
+    assert main(["run", str(study), "-o", str(tmp_path / "junk.nc"), "--resume", "--no-progress"]) == 2
+    assert f"-o {tmp_path / 'junk.nc'}: --resume found a file that cannot be read" in capsys.readouterr().err
 
 
 def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(
@@ -255,8 +265,12 @@ def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(
             run_study_to_file(parse_study(faults_text()), out, resume=True)
     with pytest.raises(ValueError, match=r"differs: chunk_size 1 there, 2 here; chunks 3 there, 2 here"):
         run_study_to_file(parse_study(faults_text()).with_settings(chunk_size=2), out, resume=True)
-    # Ctrl-C through the command line: one line, the lock released, the parts kept
+    with pytest.raises(FileExistsError, match="holds the parts of an interrupted run: add resume=True to continue it"):
+        run_study_to_file(parse_study(faults_text()), out)
     study = write_study(faults_text(), "s.toml")
+    assert main(["run", str(study), "-o", str(out), "--no-progress"]) == 2
+    assert "holds the parts of an interrupted run: add --resume to continue it" in capsys.readouterr().err
+    # Ctrl-C through the command line: one line, the lock released, the parts kept
     monkeypatch.setattr(_execute, "run_serial", _stopping_after(0))
     assert main(["run", str(study), "-o", str(out), "--resume", "--no-progress"]) == 130
     assert f"mwa: interrupted: the finished chunks are kept in {parts}, add --resume" in capsys.readouterr().err
@@ -271,6 +285,7 @@ def test_resume_refuses_parts_of_other_settings_and_interrupts_keep_the_parts(
 # 7, 8: damaged parts and manifests
 
 
+@pytest.mark.slow
 def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(
     tmp_path, monkeypatch, capsys, reference, faults_text, without_created
 ):
@@ -312,6 +327,7 @@ def test_damaged_parts_are_found_and_recomputed_and_the_others_kept(
     assert len(err.splitlines()) == 3  # one line each
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["missing", "truncated", "malformed", "not a table"])
 def test_a_missing_or_broken_manifest_is_rebuilt_from_the_parts(
     tmp_path, monkeypatch, capsys, reference, damage, faults_text, without_created
@@ -375,6 +391,7 @@ def test_a_lock_names_its_owner_and_a_stale_one_is_taken_over(tmp_path):
     assert not lock.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_second_run_is_refused_while_one_writes_and_a_killed_ones_lock_is_taken_over(
     tmp_path, capsys, reference, faults_text, write_study
 ):

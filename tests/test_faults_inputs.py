@@ -21,7 +21,6 @@ import mwa_kernels as mk
 from mwa_kernels import cli
 from mwa_kernels.dynamics import MEMORY_BUDGET, check_time_settings, physical_screen, simulate
 from mwa_kernels.io import read_dataset, write_dataset
-from mwa_kernels.kernels import _layout as L
 from mwa_kernels.study import _execute, _run, parse_study
 from mwa_kernels.study._design import Design
 from mwa_kernels.study._execute import ExecutorLost, run_dask
@@ -85,7 +84,7 @@ def test_the_kernel_counts_steps_in_64_bits(monkeypatch):
 
     monkeypatch.setattr(K, "integrator_kernels", lambda: Spy())
     ds = simulate(unstable, t_end=5e-4, sample_rate=20_000.0, chunk_samples=1, waviness=False)
-    assert seen[0] == L.STATUS_NON_FINITE and int(ds.status[0]) == L.STATUS_NON_FINITE
+    assert seen[0] == mk.Status.NON_FINITE and int(ds.status[0]) == mk.Status.NON_FINITE
 
 
 # 4: f32 runs, its tolerances follow the precision
@@ -101,6 +100,7 @@ F32_SCREEN = (
 )
 
 
+@pytest.mark.slow
 def test_f32_runs_the_paper_case_as_f64_does(inputs_text):
     # Taichi's runtime is process-wide and this session's is f64: both precisions in fresh processes,
     # side by side. Measured (5000 rpm, 0.3 s, settled after 0.1 s): the Omega lines agree to 4e-5
@@ -139,7 +139,7 @@ def test_f32_runs_the_paper_case_as_f64_does(inputs_text):
 def test_failed_configurations_are_nan_in_the_dataset_and_the_file(tmp_path, mwa):
     unstable = P.replace(wheel=dataclasses.replace(P.wheel, bracket_mass=1e-6))
     ds = simulate([P, unstable, LOW], t_end=0.005, record_dofs=True)
-    assert list(ds.status.values) == [0, L.STATUS_NON_FINITE, L.STATUS_SCREENED]
+    assert list(ds.status.values) == [mk.Status.CONVERGED, mk.Status.NON_FINITE, mk.Status.SCREENED]
     assert np.isfinite(ds.channels.values[0]).all()
     for name in ("channels", "dofs", "velocities", "accelerations"):
         assert np.isnan(ds[name].values[1:]).all(), name  # frozen mid-way and never run: no zeros left
@@ -171,7 +171,7 @@ def test_one_physical_screen_serves_the_study_the_api_and_the_commands(tmp_path,
     assert found[2].startswith("the waviness is too large for the contacts")
     # simulate(): the same reasons, the configurations not run
     ds = simulate([P, LOW, huge], t_end=0.002)
-    assert list(ds.status.values) == [0, L.STATUS_SCREENED, L.STATUS_SCREENED]
+    assert list(ds.status.values) == [mk.Status.CONVERGED, mk.Status.SCREENED, mk.Status.SCREENED]
     assert [str(s) for s in ds.screen.values] == ["", found[1], found[2]]
     assert str(ds.status_message.values[1]) == f"fails the physical screen: {found[1]} (allow_contact_loss runs it)"
     assert list(ds.contact_lost.values) == [False, True, False] and ds.attrs["configs_with_contact_loss"] == 1
@@ -226,24 +226,28 @@ def test_sizes_are_limited_before_anything_is_built(tmp_path, inputs_text, mwa, 
     one_line_error(
         err,
         code,
-        "--n 100000000: the random design would have 100000000 configurations, more than the "
+        "--n = 100000000: the random design would have 100000000 configurations, more than the "
         "limit of 1000000 (MAX_CONFIGS)",
     )
-    with pytest.raises(ValueError, match=r"linspace\[2\]: = 100000000 is out of range: must be <= 1000000"):
+    with pytest.raises(
+        ValueError, match=r"linspace\[2\] = 100000000 is out of range: must be an integer in \[1, 1000000\]"
+    ):
         parse_study(inputs_text.replace("values = [3000.0, 4000.0, 5000.0]", "linspace = [0.0, 5000.0, 100000000]"))
     grid = inputs_text + '[[design.input]]\npath = "operation.preload"\nlinspace = [60.0, 90.0, 1000000]\n'
     with pytest.raises(ValueError, match=r"design: makes 3000000 configurations: more than the limit of 1000000"):
         parse_study(grid)
     code, _, err = mwa("campbell", "--speeds", "0:5000:100000000")
     one_line_error(err, code, "--speeds '0:5000:100000000': 100000000 speeds is more than the limit of 10000")
-    with pytest.raises(ValueError, match=r"campbell.speeds\[2\]: = 100000000 is out of range: must be <= 10000"):
+    with pytest.raises(
+        ValueError, match=r"campbell.speeds\[2\] = 100000000 is out of range: must be an integer in \[2, 10000\]"
+    ):
         parse_study(inputs_text.split("[design]")[0] + "[campbell]\nspeeds = [0.0, 5000.0, 100000000]\n")
     wavy = inputs_text.split("[design]")[0] + (
         '[design]\nkind = "random"\nn = 2\n[[design.waviness]]\nsurface = '
         '"inner_radial"\ncount = 1\norders = [2, 1000000000]\n'
         'amplitude = {kind = "uniform", low = 1e-9, high = 1e-8}\n'
     )
-    with pytest.raises(ValueError, match=r"orders\[1\]: = 1000000000 is out of range: must be <= 500"):
+    with pytest.raises(ValueError, match=r"orders\[1\] = 1000000000 is out of range: must be an integer in \[2, 500\]"):
         parse_study(wavy)
     with pytest.raises(ValueError, match=r"order = 1000000000 is out of range: must be <= 500 \(MAX_WAVINESS_ORDER"):
         mk.Harmonic(10**9, 1e-8)
@@ -308,6 +312,7 @@ def run_chunk(spec, params, indices, arch=None):
 """
 
 
+@pytest.mark.slow
 def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
     tmp_path, monkeypatch, inputs_text, write_study, mwa
 ):
@@ -344,6 +349,7 @@ def test_when_every_worker_dies_the_run_stops_with_one_line_and_keeps_its_parts(
     assert not out.exists() and not (tmp_path / "out.nc.lock").exists()
 
 
+@pytest.mark.slow
 def test_a_killed_scheduler_stops_the_run_with_one_line():
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
@@ -377,7 +383,7 @@ def test_a_killed_scheduler_stops_the_run_with_one_line():
             proc.kill()
             proc.wait()
     assert str(info.value) == (
-        f"--scheduler {address}: lost the connection to the scheduler (killed, or the network): 4 of 6 chunks not run"
+        f"scheduler {address}: lost the connection to the scheduler (killed, or the network): 4 of 6 chunks not run"
     )
     assert len(got) == 2 and elapsed < 30
 
@@ -458,7 +464,7 @@ def test_toml_files_errors_name_the_file_and_a_byte_order_mark_is_read(tmp_path,
     "argv, message",
     [
         (["simulate", "--t-end", "0"], "--t-end = 0.0 s is out of range: must be finite and > 0"),
-        (["simulate", "--speed", "1,-5"], "--speed '1,-5': every speed must be in [0, 100000] rpm"),
+        (["simulate", "--speed", "1,-5"], "--speed = -5 rpm is out of range: must be in [0, 100000] rpm"),
         (["simulate", "--speed", "0:5000"], "--speed '0:5000' is invalid: use A:B:N"),
         (["simulate", "--settle", "0.6"], "--settle = 0.6 s is out of range: must be in [0, --t-end = 0.5 s)"),
     ],

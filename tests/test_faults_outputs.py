@@ -306,6 +306,7 @@ def test_the_fit_gives_the_harmonics_of_lstsq(monkeypatch, spacing, chunk):
     assert fit.residual_rms == pytest.approx(math.sqrt(np.mean(residual**2)), rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spacing, n, limit_mb", [("equal", 1_000_000, 150), ("unequal", 100_000, 100)])
 def test_the_fit_of_many_points_is_memory_bounded(spacing, n, limit_mb):
     # the whole least-squares matrix was n x 121 x 8 bytes, twice (scaled) and lstsq's copy: 2.9 GB for

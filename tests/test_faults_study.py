@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+from conftest import study_toml
 from test_faults import _stopping_after  # the interrupted serial executor, one definition
 
 from mwa_kernels.disturbance import TABLE_COLUMNS, DisturbanceModel, fit_disturbance_model
@@ -19,23 +20,7 @@ from mwa_kernels.steady._balance import balance_plan
 from mwa_kernels.study import _execute, _store, parse_study, prepare_design, run_study_to_file
 
 # one configuration per chunk, 20 ms runs: a chunk is cheap and a run has chunks to interrupt
-_STUDY = """
-[study]
-name = "faults_study"
-chunk_size = 1
-wheel = "paper"
-[simulation]
-t_end = 0.02
-settle = 0.01
-[spectrum]
-max_frequency = 600.0
-natural_frequencies = false
-[design]
-kind = "grid"
-[[design.input]]
-path = "operation.speed_rpm"
-values = [3000.0, 4000.0, 5000.0]
-"""
+_STUDY = study_toml("small_grid_study", {"study.name": "faults_study"})
 _PROFILE = '[base.waviness]\ninner_radial = {profile = "inner.csv", orders = [1, 6]}\n'
 _LINES = _STUDY.replace('wheel = "paper"', 'wheel = "paper"\nanalysis = "lines"')
 
@@ -82,7 +67,9 @@ def test_a_resume_with_a_changed_profile_is_refused_naming_the_file(tmp_path, mo
     items = json.loads(read_dataset(out).attrs["study_fingerprint_items"])
     assert list(items["files"]) == [str(profile)]
     _write_profile(profile, 1.0)
-    with pytest.raises(ValueError, match=rf"--resume found the finished result of another .*the contents of {profile}"):
+    with pytest.raises(
+        ValueError, match=rf"resume=True found the finished result of another .*the contents of {profile}"
+    ):
         run_study_to_file(load_study(str(study)), out, resume=True)
     _write_profile(profile, 0.1)
     # a [[design.config]]'s profile is the study file's too, wherever the design is built
@@ -203,7 +190,7 @@ def test_harmonic_balance_settings_that_cannot_resolve_the_lines_are_refused():
     ):
         prepare_design(parse_study(_LINES + "[harmonic_balance]\nharmonics = 1\n"))
     # tolerance = 10 "converges" after one Newton step: out of range, in the study and in the library
-    with pytest.raises(ValueError, match=r"harmonic_balance\.tolerance: = 10\.0 is out of range: must be <= 0\.0001"):
+    with pytest.raises(ValueError, match=r"harmonic_balance\.tolerance = 10 is out of range: must be <= 0\.0001"):
         parse_study(_LINES + "[harmonic_balance]\ntolerance = 10\n")
     from mwa_kernels import Parameters
 
@@ -217,11 +204,11 @@ def test_harmonic_balance_settings_that_cannot_resolve_the_lines_are_refused():
 def test_oversized_settings_are_refused_before_any_work_with_the_memory_named(tmp_path, mwa):
     with pytest.raises(
         ValueError,
-        match=r"harmonic_balance\.harmonics: = 400 \(with grid = 1602 \(4 H \+ 2\)\) needs about \d+(\.\d+)? GiB "
+        match=r"harmonic_balance\.harmonics = 400 \(with grid = 1602 \(4 H \+ 2\)\) needs about \d+(\.\d+)? GiB "
         r"for one configuration of the base wheel .*: more than the memory budget of 4 GiB",
     ):
         parse_study(_LINES + "[harmonic_balance]\nharmonics = 400\n")
-    with pytest.raises(ValueError, match=r"harmonic_balance\.grid: = 3000 \(with harmonics >= 3\) needs about \d+"):
+    with pytest.raises(ValueError, match=r"harmonic_balance\.grid = 3000 \(with harmonics >= 3\) needs about \d+"):
         parse_study(_LINES + "[harmonic_balance]\ngrid = 3000\n")
     from mwa_kernels import Parameters
 
@@ -233,7 +220,7 @@ def test_oversized_settings_are_refused_before_any_work_with_the_memory_named(tm
         "orders = [1, 60]\nreference_amplitude = 1e-8\nexponent = 1.0\n"
     )
     spec = parse_study(random)
-    with pytest.raises(ValueError, match=r"^--n 1000000: the random design's 1000000 configurations would hold about"):
+    with pytest.raises(ValueError, match=r"^n = 1000000: the random design's 1000000 configurations would hold about"):
         spec.with_settings(n=1_000_000)
     with pytest.raises(ValueError, match=r"design\.n = 1000000: the random design's .* GiB .*MEMORY_BUDGET"):
         parse_study(random.replace("n = 10", "n = 1000000"))

@@ -11,6 +11,7 @@ import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 from test_plotting_study import study  # noqa: E402
 
+from mwa_kernels._cli_plot import study_figure  # noqa: E402
 from mwa_kernels.cli import main  # noqa: E402
 from mwa_kernels.io import write_dataset  # noqa: E402
 from mwa_kernels.plotting import (  # noqa: E402
@@ -19,7 +20,6 @@ from mwa_kernels.plotting import (  # noqa: E402
     plot_load_distribution,
     plot_spectrum,
     plot_waterfall,
-    study_figure,
 )
 from mwa_kernels.plotting._study import _strongest_lines  # noqa: E402
 from mwa_kernels.plotting._study_common import _quantity_text, peak_label  # noqa: E402

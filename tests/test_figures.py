@@ -15,10 +15,10 @@ from matplotlib.figure import Figure
 from matplotlib.text import Text
 from test_plotting_study import amplitude_grid, monte_carlo, study
 
+from mwa_kernels._cli_plot import _one_per_value, study_figure
 from mwa_kernels.cli import main
 from mwa_kernels.io import write_dataset
-from mwa_kernels.plotting import plot_distribution, plot_effect, plot_map, plot_spectrum, plot_waterfall, study_figure
-from mwa_kernels.plotting._figure import _one_per_value
+from mwa_kernels.plotting import plot_distribution, plot_effect, plot_map, plot_spectrum, plot_waterfall
 from mwa_kernels.plotting._study_common import peak_label
 
 M_FW = 4.5  # kg: the flywheel mass of the derived coordinate static_imbalance = m_fw e
@@ -125,6 +125,7 @@ def test_the_library_never_chooses_a_backend_nor_uses_pyplot():
         assert not forbidden.search(source.read_text()), f"{source} chooses a backend or uses pyplot"
 
 
+@pytest.mark.slow
 def test_drawing_and_saving_keeps_the_callers_backend(tmp_path):
     source = write_dataset(study([1000.0, 2000.0, 3000.0], failed=()), tmp_path / "s.nc")
     code = f"""

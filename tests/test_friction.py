@@ -59,7 +59,7 @@ def test_the_paper_case_line_amplitudes_are_unchanged():
     sim = simulate(P, t_end=0.3, sample_rate=5000.0)
     settled = sim.channels.sel(time=slice(0.1 - 1e-12, None))
     settled.attrs = sim.channels.attrs
-    lines = analyse_lines(settled, wheel_line_catalogue([P]), max_frequency=1000.0).peak_amplitude.isel(config=0)
+    lines = analyse_lines(settled, wheel_line_catalogue([P]), max_frequency_hz=1000.0).peak_amplitude.isel(config=0)
     for channel, expected in LINES_BEFORE.items():
         for line, amplitude in expected.items():
             assert float(lines.sel(channel=channel, peak=line)) == pytest.approx(amplitude, rel=1e-6), (channel, line)

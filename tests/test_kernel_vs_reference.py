@@ -120,6 +120,7 @@ def compare(kernel, ref, scale, label):
         np.testing.assert_allclose(k, r, rtol=1e-8, atol=1e-9 * np.abs(r).max() + floor, err_msg=f"{label}: {name}")
 
 
+@pytest.mark.slow
 def test_kernel_matches_reference_on_random_configurations(cases):
     cases, ds = cases
     assert int((ds.status != 0).sum()) == 0, ds.status_message.values[ds.status.values != 0]
@@ -151,6 +152,6 @@ def test_hertz_constants_agree(cases):
     assert float(ds.K_inner[0]) == pytest.approx(ref["K_inner"], rel=1e-12)
     assert float(ds.K_outer[0]) == pytest.approx(ref["K_outer"], rel=1e-12)
     kin = mk.ball_kinematics(params.bearing, params.material, speed)
-    assert kin.cage_speed == pytest.approx(ref["omega_cage"], rel=1e-14)
+    assert kin.cage_speed_rad_s == pytest.approx(ref["omega_cage"], rel=1e-14)
     assert kin.centrifugal_force == pytest.approx(ref["F_c"], rel=1e-14)
     assert math.isclose(kin.gyroscopic_moment, ref["M_g"], rel_tol=1e-14, abs_tol=1e-300)

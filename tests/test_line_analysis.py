@@ -102,13 +102,16 @@ def smooth_600():
     return ds.channels.sel(time=slice(0.5 - 1e-12, None))
 
 
+@pytest.mark.slow
 def test_a_smooth_bearing_run_shows_no_waviness_line_above_the_floor_even_if_asked_for(smooth_600):
     kin = mk.ball_kinematics(P.bearing, P.material, 600.0)
     hz = 1 / (2 * np.pi)
     # every race and spin line, the sources ignored (the combinations left out: Omega - OF_5 lies 3 % from
     # Omega, which no window of this length separates)
-    full = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz, combinations=False)
-    analysis = analyse_lines(smooth_600, full, max_frequency=1000.0).sel(channel="interface_Fy").isel(config=0)
+    full = line_catalogue(
+        kin.speed_rad_s * hz, kin.cage_speed_rad_s * hz, kin.spin_speed_rad_s * hz, combinations=False
+    )
+    analysis = analyse_lines(smooth_600, full, max_frequency_hz=1000.0).sel(channel="interface_Fy").isel(config=0)
     assert float(analysis.peak_amplitude.sel(peak="Omega")) == pytest.approx(
         SMOOTH.wheel.static_imbalance * (2 * np.pi * 10) ** 2, rel=0.01
     )
@@ -128,9 +131,10 @@ def test_a_smooth_bearing_run_shows_no_waviness_line_above_the_floor_even_if_ask
     assert float(read.peak_amplitude.sel(peak="IF_2")) > 0.1 * omega
 
 
+@pytest.mark.slow
 def test_with_the_sources_catalogue_omega_is_never_unresolved_with_a_line_that_cannot_exist(smooth_600):
     lines = wheel_line_catalogue([SMOOTH.with_values("operation", speed_rpm=600.0)], waviness=False)
-    analysis = analyse_lines(smooth_600, lines, max_frequency=1000.0).isel(config=0)
+    analysis = analyse_lines(smooth_600, lines, max_frequency_hz=1000.0).isel(config=0)
     assert (
         bool(analysis.peak_separable.sel(peak="Omega"))
         and str(analysis.peak_unresolved_with.sel(peak="Omega").values) == ""
@@ -142,11 +146,12 @@ def test_with_the_sources_catalogue_omega_is_never_unresolved_with_a_line_that_c
     # the full catalogue would tie Omega to Omega-OF_5, 3 % away, a line smooth bearings cannot make
     kin = mk.ball_kinematics(P.bearing, P.material, 600.0)
     hz = 1 / (2 * np.pi)
-    full = line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz)
-    tied = analyse_lines(smooth_600, full, max_frequency=1000.0).isel(config=0)
+    full = line_catalogue(kin.speed_rad_s * hz, kin.cage_speed_rad_s * hz, kin.spin_speed_rad_s * hz)
+    tied = analyse_lines(smooth_600, full, max_frequency_hz=1000.0).isel(config=0)
     assert not bool(tied.peak_separable.sel(peak="Omega"))
 
 
+@pytest.mark.slow
 def test_paper_case_line_amplitudes_do_not_depend_on_the_window_once_it_separates_them():
     ds = simulate(P, speed_rpm=[5000.0], t_end=4.5)
     lines = wheel_line_catalogue([P])
@@ -154,7 +159,7 @@ def test_paper_case_line_amplitudes_do_not_depend_on_the_window_once_it_separate
     results = []
     for start, stop in ((1.5, 2.5), (2.5, 4.5)):
         window = ds.channels.sel(time=slice(start - 1e-12, stop - 1e-9))
-        a = analyse_lines(window, lines, max_frequency=1000.0).isel(config=0).sel(peak=strong)
+        a = analyse_lines(window, lines, max_frequency_hz=1000.0).isel(config=0).sel(peak=strong)
         assert a.peak_separable.all()
         results.append(a.peak_amplitude.sel(channel=["bearing_Fy", "interface_Fy", "interface_Mx"]).values)
     np.testing.assert_allclose(results[0], results[1], rtol=2e-3)
@@ -183,7 +188,7 @@ def test_a_study_can_ask_for_the_window_that_separates_its_lines_and_is_warned_w
     # the closest distinct lines of the paper case are |2 f_c - 3 f_o| = 0.0326 f apart: at 1000 rpm
     # 0.544 Hz, so 1 / 0.544 Hz = 1.84 s
     kin = mk.ball_kinematics(P.bearing, P.material, 1000.0)
-    gap = abs(2 * kin.cage_speed - 3 * (kin.speed - kin.cage_speed)) / (2 * np.pi)
+    gap = abs(2 * kin.cage_speed_rad_s - 3 * (kin.speed_rad_s - kin.cage_speed_rad_s)) / (2 * np.pi)
     assert resolved.simulation["window"] == pytest.approx(1 / gap, abs=2 / 5000.0) and not warnings
     assert resolved.simulation["t_end"] == pytest.approx(0.2 + resolved.simulation["window"])
     short = parse_study(STUDY.format(window="t_end = 1.0"))
@@ -193,6 +198,7 @@ def test_a_study_can_ask_for_the_window_that_separates_its_lines_and_is_warned_w
         parse_study(STUDY.format(window='window = "separate"\nt_end = 2.0'))
 
 
+@pytest.mark.slow
 def test_simulate_command_writes_the_psd_and_its_integral_is_the_variance(tmp_path, capsys):
     import json
 

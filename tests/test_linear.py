@@ -132,7 +132,7 @@ def test_campbell_lines_are_the_spectra_catalogue_lines_of_the_same_names():
     rpm = 4321.0
     kin = mk.ball_kinematics(P.bearing, P.material, rpm)
     hz = 1 / (2 * math.pi)
-    catalogue = mk.spectra.line_catalogue(kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz)
+    catalogue = mk.spectra.line_catalogue(kin.speed_rad_s * hz, kin.cage_speed_rad_s * hz, kin.spin_speed_rad_s * hz)
     expected = catalogue.line_frequency.isel(config=0)
     lines = mk.linear.excitation_lines(P.bearing.gamma, inner_orders=range(1, 13), outer_orders=range(1, 13))
     assert list(lines) == ["Omega", "2Omega", *(f"IF_{n}" for n in range(1, 13)), *(f"OF_{m}" for m in range(1, 13))]
@@ -146,7 +146,7 @@ def test_campbell_lines_are_the_spectra_catalogue_lines_of_the_same_names():
     campbell = modal_analysis(linearize(P, [0.0, 2500.0, 5000.0]))
     # the wheel's own lines (ball-pass lines up to 2 N_b = 24 included) are catalogue lines, at their frequencies
     wide = mk.spectra.line_catalogue(
-        kin.speed * hz, kin.cage_speed * hz, kin.spin_speed * hz, inner_orders=24, outer_orders=24
+        kin.speed_rad_s * hz, kin.cage_speed_rad_s * hz, kin.spin_speed_rad_s * hz, inner_orders=24, outer_orders=24
     ).line_frequency.isel(config=0)
     assert {c["line"] for c in campbell.crossings()} <= set(campbell.lines()) <= set(wide.peak.values)
     for name, multiple in campbell.lines().items():
@@ -257,7 +257,7 @@ def test_campbell_command_json(capsys):
     "argv, message",
     [
         (["campbell", "--speeds", "0:5000"], "--speeds '0:5000' is invalid"),
-        (["campbell", "--speeds", "0,-5"], "every speed must be in [0, 100000] rpm"),
+        (["campbell", "--speeds", "0,-5"], "--speeds = -5 rpm is out of range: must be in [0, 100000] rpm"),
         (["campbell", "--modes", "0"], "--modes = 0"),
     ],
 )

@@ -155,6 +155,7 @@ def test_stiffness_of_the_preloaded_bearing_is_physical():
     assert k[0, 4] == pytest.approx(-k[1, 3], rel=1e-10) and abs(k[0, 4]) > 0
 
 
+@pytest.mark.slow
 def test_batch_independence_alone_or_among_1000():
     rng = np.random.default_rng(7)
     n = 1000
@@ -234,7 +235,7 @@ def test_an_axial_pull_is_carried_on_the_other_flank_as_the_mirror_image():
     [
         (dict(load=[0, 0, 50, 0]), "load has shape"),
         (dict(load=[0, 0, np.nan, 0, 0]), r"load\[0, 2\] = nan is not finite"),
-        (dict(speed_rpm=-10.0), r"speed_rpm\[0\] = -10.0 rpm is out of range"),
+        (dict(speed_rpm=-10.0), r"speed_rpm\[0\] = -10 rpm is out of range"),
         (dict(speed_rpm=[0.0, 1.0], load=np.zeros((3, 5))), "batch sizes disagree"),
         (dict(formulation="literal"), "formulation"),
         (dict(tolerance=0.5), "tolerance = 0.5"),

@@ -156,9 +156,12 @@ INVALID = {
     ),
     "bad formulation": (
         lambda: ModelOptions(formulation="literal"),
-        ["model.formulation = 'literal'", "'consistent', 'paper'"],
+        ["model.formulation = 'literal'", "must be one of consistent, paper"],
     ),
-    "bad hertz": (lambda: ModelOptions(hertz="approx"), ["model.hertz = 'approx'", "'exact', 'hamrock-brewe'"]),
+    "bad hertz": (
+        lambda: ModelOptions(hertz="approx"),
+        ["model.hertz = 'approx'", "must be one of exact, hamrock-brewe"],
+    ),
     "offsets wrong length": (
         lambda: Parameters(waviness=Waviness(ball_phase_offsets=(0.1,) * 5)),
         ["waviness.ball_phase_offsets", "5 entries", "bearing.n_balls = 12"],
@@ -233,20 +236,23 @@ def test_replace_and_overrides_revalidate():
     assert r.bearing.ball_diameter == p.bearing.ball_diameter and p.bearing.n_balls == 12
     with pytest.raises(ValueError, match="n_balls = 1 "):
         p.with_overrides({"bearing": {"n_balls": 1}})
-    with pytest.raises(ValueError, match="unknown key 'bearng'"):
+    with pytest.raises(ValueError, match="bearng: unknown key"):
         p.replace(bearng=BearingGeometry())
 
 
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        ({"bearing": {"n_ball": 10}}, "unknown key 'bearing.n_ball' (did you mean 'bearing.n_balls'?)"),
-        ({"bearin": {"n_balls": 10}}, "unknown key 'bearin' (did you mean 'bearing'?)"),
-        ({"n_balls": 10}, "unknown key 'n_balls' (did you mean 'bearing.n_balls'?)"),
-        ({"nonsense": {}}, "unknown key 'nonsense'"),
+        (
+            {"bearing": {"n_ball": 10}},
+            "bearing.n_ball: unknown key, did you mean 'bearing.n_balls'? (valid: n_balls, ball_diameter, ",
+        ),
+        ({"bearin": {"n_balls": 10}}, "bearin: unknown key, did you mean 'bearing'? (valid: bearing, material, "),
+        ({"n_balls": 10}, "n_balls: unknown key, did you mean 'bearing.n_balls'? (valid: bearing, material, "),
+        ({"nonsense": {}}, "nonsense: unknown key (valid: bearing, material, "),
         (
             {"waviness": {"ball": [{"ordr": 1, "amplitude": 0.0}]}},
-            "unknown key 'waviness.ball[0].ordr' (did you mean 'waviness.ball[0].order'?)",
+            "waviness.ball[0].ordr: unknown key, did you mean 'waviness.ball[0].order'? (valid: order, ",
         ),
     ],
 )
@@ -333,11 +339,14 @@ def test_partial_toml_overrides_only_its_keys():
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("[bearing]\nn_ball = 10\n", "unknown key 'bearing.n_ball'"),
-        ("[bearings]\nn_balls = 10\n", "unknown key 'bearings' (did you mean 'bearing'?)"),
-        ("n_balls = 10\n", "unknown key 'n_balls'"),
-        ("[bearing.extra]\nx = 1\n", "unknown key 'bearing.extra'"),
-        ("[waviness]\nball = [{order = 1, amplitude = 0.0, phaze = 1.0}]\n", "unknown key 'waviness.ball[0].phaze'"),
+        ("[bearing]\nn_ball = 10\n", "bearing.n_ball: unknown key"),
+        ("[bearings]\nn_balls = 10\n", "bearings: unknown key, did you mean 'bearing'?"),
+        ("n_balls = 10\n", "n_balls: unknown key"),
+        ("[bearing.extra]\nx = 1\n", "bearing.extra: unknown key"),
+        (
+            "[waviness]\nball = [{order = 1, amplitude = 0.0, phaze = 1.0}]\n",
+            "waviness.ball[0].phaze: unknown key, did you mean 'waviness.ball[0].phase'?",
+        ),
         ("[bearing]\nball_diameter = -6e-3\n", "bearing.ball_diameter = -0.006 m is out of range"),
         ("[model]\nformulation = 'exact'\n", "model.formulation = 'exact'"),
         ("[bearing\nn_balls = 10\n", "invalid TOML"),

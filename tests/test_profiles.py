@@ -10,6 +10,7 @@ import pytest
 import xarray as xr
 
 import mwa_kernels as mk
+from mwa_kernels._config_io import parameters_from_dict
 from mwa_kernels.bearing import fit_profile
 from mwa_kernels.cli import main
 from mwa_kernels.io import read_profile
@@ -164,8 +165,17 @@ def test_profile_tables_in_a_parameter_file(tmp_path):
     (tmp_path / "bad.toml").write_text('[waviness]\nball = {profile = "none.csv"}\n', encoding="utf-8")
     with pytest.raises(FileNotFoundError, match="waviness.ball: .*none.csv"):
         mk.load_parameters(tmp_path / "bad.toml")
-    with pytest.raises(ValueError, match="unknown key 'waviness.ball.order'"):
-        mk.Waviness(ball={"profile": "x.csv", "order": 3})
+    with pytest.raises(
+        ValueError,
+        match=r"waviness.ball.order: unknown key, did you mean 'waviness.ball.orders'\? \(valid in a profile table: ",
+    ):
+        mk.parameters_from_toml('[waviness]\nball = {profile = "x.csv", order = 3}\n')
+    # the parameter objects read no files: from Python the fit is called, and gives the file's wheel
+    with pytest.raises(ValueError, match="waviness.ball is a table .*mwa_kernels.bearing.fit_profile"):
+        mk.Waviness(ball={"profile": "x.csv"})
+    fit = mk.bearing.fit_profile(read_profile(tmp_path / "profiles" / "inner_race.csv"), (2, 60), 1e-12)
+    measured = mk.Waviness(inner_radial=fit.harmonics(), profile_surfaces=("inner_radial",))
+    assert measured == p.waviness.with_surfaces(outer_radial=()), "the Python path differs from the file's"
 
 
 # --------------------------------------------------------------------------- the kernels read the profile
@@ -212,7 +222,7 @@ def test_kernels_read_the_fitted_profile_at_the_ball_positions(tmp_path, convent
     for j, true in enumerate(each):
         write_csv(tmp_path / f"ball{j}.csv", np.degrees(angle), profile_of(angle, true) * 1e6)
     table = {"profile": str(tmp_path / "race.csv"), "orders": [2, 30]}
-    waviness = mk.Waviness(
+    waviness = dict(
         inner_radial=table,
         inner_axial=table,
         outer_radial=table,
@@ -220,7 +230,9 @@ def test_kernels_read_the_fitted_profile_at_the_ball_positions(tmp_path, convent
         ball={"profile": str(tmp_path / "ball.csv"), "orders": [1, 10]},
         balls=[{"profile": str(tmp_path / f"ball{j}.csv"), "orders": [1, 10]} for j in range(12)],
     )
-    p = mk.Parameters.paper().replace(waviness=waviness, model=mk.ModelOptions(waviness_phase=convention))
+    # the profile tables as a parameter file gives them, fitted where it is read
+    p = parameters_from_dict({"waviness": waviness, "model": {"waviness_phase": convention}}, mk.Parameters.paper())
+    assert set(p.waviness.profile_surfaces) == {"inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball"}
     times = np.array([0.0, 0.00123, 0.0171])
     batch = pack_batch(
         [p] * 3, np.zeros((3, 5)), np.full(3, 5000.0), times, np.zeros(3, bool), 1e-10, runtime.dtype, runtime.precision
@@ -234,9 +246,9 @@ def test_kernels_read_the_fitted_profile_at_the_ball_positions(tmp_path, convent
 
     scale = 1e-9 * 0.2e-6
     for k, t in enumerate(times):
-        phi = kin.cage_speed * t + 2 * np.pi * np.arange(12) / 12  # the balls' azimuths
-        theta_outer = phi - kin.speed * t  # the contact's angle on the turning outer race
-        spin = kin.spin_speed * t
+        phi = kin.cage_speed_rad_s * t + 2 * np.pi * np.arange(12) / 12  # the balls' azimuths
+        theta_outer = phi - kin.speed_rad_s * t  # the contact's angle on the turning outer race
+        spin = kin.spin_speed_rad_s * t
 
         def ball(x, each=each):
             return profile_of(x, BALL_TRUE) + np.array([profile_of(x, e) for e in each])
@@ -253,7 +265,7 @@ def test_kernels_read_the_fitted_profile_at_the_ball_positions(tmp_path, convent
             fit = fit_profile(read_profile(tmp_path / "race.csv"), (2, 30))
             slots = 2 * np.pi * np.arange(12) / 12
             printed = sum(
-                a * np.cos(n * kin.cage_speed * t + slots + ph)
+                a * np.cos(n * kin.cage_speed_rad_s * t + slots + ph)
                 for n, a, ph in zip(fit.orders, fit.amplitudes, fit.phases)
             )
             np.testing.assert_allclose(out[k, :, 0], printed, rtol=0, atol=scale)

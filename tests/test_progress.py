@@ -7,28 +7,17 @@ import re
 import sys
 
 import pytest
+from conftest import study_toml
 
 from mwa_kernels import _progress
 from mwa_kernels.cli import main
 from mwa_kernels.study import parse_study, run_study
 
-# one chunk of two configurations, 0.3 s each: six integrator calls of 500 samples
-STUDY = """
-[study]
-name = "counted"
-[simulation]
-t_end = 0.3
-settle = 0.01
-[spectrum]
-natural_frequencies = false
-max_frequency = 600.0
-[design]
-kind = "list"
-[[design.config]]
-operation = {speed_rpm = 3000.0}
-[[design.config]]
-operation = {speed_rpm = 3500.0}
-"""
+# one chunk of two configurations of the default wheel, 0.3 s each: six integrator calls of 500 samples
+STUDY = study_toml(
+    "two_speed_list_study",
+    {"study.name": "counted", "study.wheel": None, "simulation.t_end": 0.3, "spectrum.max_frequency": 600.0},
+)
 _LINE = re.compile(r"^counted: +(\d+)% (\d+)/2 configurations")
 
 

@@ -97,6 +97,7 @@ def uninterrupted(study_text):
     return run_study(parse_study(study_text))
 
 
+@pytest.mark.slow
 def test_a_run_killed_mid_way_resumes_to_the_uninterrupted_result(
     tmp_path, study_text, uninterrupted, without_created, write_study
 ):

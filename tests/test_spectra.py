@@ -55,7 +55,10 @@ def maxima(values, depth=0.01):
 def kinematics_hz(speed_rpm):
     p = mk.Parameters.paper()
     k = [ball_kinematics(p.bearing, p.material, s) for s in np.atleast_1d(speed_rpm)]
-    return tuple(np.array([getattr(q, a) / (2 * math.pi) for q in k]) for a in ("speed", "cage_speed", "spin_speed"))
+    return tuple(
+        np.array([getattr(q, a) / (2 * math.pi) for q in k])
+        for a in ("speed_rad_s", "cage_speed_rad_s", "spin_speed_rad_s")
+    )
 
 
 @pytest.mark.parametrize("n, fs", [(1000, 1000.0), (4096, 512.0), (6001, 2000.0)])

@@ -77,6 +77,7 @@ PAPER = [c for c in REFERENCE["cases"] if "waviness" not in c]
 RANDOM = [c for c in REFERENCE["cases"] if "waviness" in c]
 
 
+@pytest.mark.slow
 def test_paper_case_both_formulations_and_conventions():
     assert len(PAPER) == 4
     for label, dev, above in _deviations(PAPER):

@@ -1,10 +1,10 @@
 """The harmonic balance on the torus (mwa_kernels/steady): the torus trick against the time-domain
-bearing force, grid refinement, convergence and the status of what it does not model."""
+bearing force, grid refinement, convergence and the status of what does not converge."""
 
 import numpy as np
 import pytest
 
-from mwa_kernels import Parameters
+from mwa_kernels import Parameters, Status
 from mwa_kernels._params import Harmonic, Waviness
 from mwa_kernels.kernels import _layout as L
 from mwa_kernels.spectra import wheel_line_catalogue
@@ -40,8 +40,8 @@ def test_torus_point_is_the_bearing_at_that_time(convention):
     times = np.array([0.0, 0.0123, 0.377, 1.91])
     torus = TorusBearings([p], np.array([5000.0]), 2, rt.dtype, rt.precision)
     for t in times:
-        torus.table[:, L.CAGE_SPEED] = kin.cage_speed * t
-        torus.table[:, L.SPEED] = kin.speed * t  # theta_c + theta_o = Omega t
+        torus.table[:, L.CAGE_SPEED] = kin.cage_speed_rad_s * t
+        torus.table[:, L.SPEED] = kin.speed_rad_s * t  # theta_c + theta_o = Omega t
         (f_l, f_u), (k_l, _), status, _ = torus.evaluate(np.broadcast_to(u, (1, 4, 5)), np.broadcast_to(u, (1, 4, 5)))
         ref = bearing_force(u, p, waviness_time=t)
         np.testing.assert_allclose(f_l[0, 0], ref.restoring_force.values[0], rtol=0, atol=1e-9)
@@ -60,6 +60,7 @@ def _lines(state, params):
     return out.peak_amplitude.values
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("convention", ["paper", "geometric"])
 def test_grid_refinement_changes_lines_below_1e4(convention):
     p = paper(convention)
@@ -108,7 +109,7 @@ def test_smooth_wheel_gives_the_linear_imbalance_response_and_nothing_else():
     x = 2 * s.dofs[0, s.index(1, 1)].real + s.dofs[0, s.index(0, 0)].real
     np.testing.assert_allclose(x[:5], q0[0, :5], rtol=2e-3, atol=1e-12)
     vib = np.abs(s.bearing[0]).max(axis=1)
-    others = np.ones(s.a.size, bool)
+    others = np.ones(s.cage_harmonic.size, bool)
     others[[s.index(0, 0), s.index(1, 1), s.index(-1, -1)]] = False
     assert vib[others].max() < 1e-2 * vib[s.index(1, 1)]
 
@@ -120,15 +121,16 @@ def test_ball_waviness_is_solved_on_the_spin_torus():
     s = harmonic_balance([p, paper()], harmonics=3, spin_harmonics=4)
     assert (s.status == 0).all() and s.spin_harmonics == 4
     assert list(s.config_spin_harmonics) == [4, 0]
-    assert np.abs(s.bearing[0, s.index(0, 0, 2)]).max() > 0 and (s.bearing[1, s.s != 0] == 0).all()
+    assert np.abs(s.bearing[0, s.index(0, 0, 2)]).max() > 0 and (s.bearing[1, s.spin_harmonic != 0] == 0).all()
 
 
 def test_not_converged_is_flagged():
     s = harmonic_balance(paper(), max_iterations=1)
-    assert s.status[0] == L.STATUS_HB_NOT_CONVERGED
-    assert "max_iterations" in L.STATUS_MESSAGES[L.STATUS_HB_NOT_CONVERGED]
+    assert s.status[0] == Status.HB_NOT_CONVERGED
+    assert "max_iterations" in Status.HB_NOT_CONVERGED.message
 
 
+@pytest.mark.slow
 def test_mean_and_krylov_jacobians_agree():
     p = paper("geometric")
     a, b = harmonic_balance(p, jacobian="mean"), harmonic_balance(p, jacobian="krylov")

@@ -57,9 +57,9 @@ def _deviation(coarse, fine, spin=12):
     harmonics with |s| <= ``spin``, the catalogue's spin orders, the static one left out), and the largest
     change relative to the channel's largest."""
     x, y = _channels(coarse), _channels(fine)
-    where = [fine.index(a, b, s) for a, b, s in zip(coarse.a, coarse.b, coarse.s)]
+    where = [fine.index(a, b, s) for a, b, s in zip(coarse.cage_harmonic, coarse.race_harmonic, coarse.spin_harmonic)]
     y = y[where]
-    vib = np.abs(coarse.s) <= spin
+    vib = np.abs(coarse.spin_harmonic) <= spin
     vib[coarse.index(0, 0, 0)] = False
     top = np.abs(y[vib]).max(axis=0)
     strong = vib[:, None] & (np.abs(y) > 1e-2 * top)
@@ -87,9 +87,9 @@ def test_torus_point_with_spin_is_the_bearing_at_that_time(convention):
     kin = ball_kinematics(p.bearing, p.material, 5000.0)
     torus = TorusBearings([p], np.array([5000.0]), 2, rt.dtype, rt.precision, spin_grid=2)
     for t in (0.0, 0.0123, 0.377, 1.91):
-        torus.table[:, L.CAGE_SPEED] = kin.cage_speed * t
-        torus.table[:, L.SPEED] = kin.speed * t  # theta_c + theta_o = Omega t
-        torus.table[:, L.SPIN_SPEED] = kin.spin_speed * t
+        torus.table[:, L.CAGE_SPEED] = kin.cage_speed_rad_s * t
+        torus.table[:, L.SPEED] = kin.speed_rad_s * t  # theta_c + theta_o = Omega t
+        torus.table[:, L.SPIN_SPEED] = kin.spin_speed_rad_s * t
         (f_l, _), _, status, _ = torus.evaluate(np.broadcast_to(u, (1, 8, 5)), np.broadcast_to(u, (1, 8, 5)))
         ref = bearing_force(u, p, waviness_time=t)
         np.testing.assert_allclose(f_l[0, 0], ref.restoring_force.values[0], rtol=0, atol=1e-9)
@@ -103,7 +103,7 @@ def test_two_torus_results_unchanged():
     race = Parameters.paper().with_values("operation", speed_rpm=5000.0)
     state = harmonic_balance([race, race.with_values("model", waviness_phase="geometric")], harmonics=6)
     assert (state.status == 0).all() and state.grid == 26 and state.spin_harmonics == 0 and state.spin_grid == 1
-    assert (state.s == 0).all() and state.a.size == 13 * 13
+    assert (state.spin_harmonic == 0).all() and state.cage_harmonic.size == 13 * 13
     stored = {
         (0, (1, 1)): [-0.7657295052194409 + 0.23177508415142464j, 0.23167759336604168 + 0.7661921569460087j],
         (0, (4, 0)): [1.473614336695666 + 1.8480336079009287j, 1.7730465587974518 - 3.0251415466061444j],
@@ -127,10 +127,10 @@ def test_two_torus_results_unchanged():
     alone = harmonic_balance(race, harmonics=3)
     assert (mixed.status == 0).all() and mixed.spin_harmonics == 4
     assert list(mixed.config_spin_harmonics) == [0, 4] and list(mixed.config_spin_grid) == [1, 18]
-    at = [mixed.index(a, b, 0) for a, b in zip(alone.a, alone.b)]
+    at = [mixed.index(a, b, 0) for a, b in zip(alone.cage_harmonic, alone.race_harmonic)]
     for name in ("dofs", "bearing", "interface"):
         np.testing.assert_array_equal(getattr(mixed, name)[0, at], getattr(alone, name)[0])
-        others = np.setdiff1d(np.arange(mixed.a.size), at)
+        others = np.setdiff1d(np.arange(mixed.cage_harmonic.size), at)
         assert (getattr(mixed, name)[0, others] == 0).all()
     np.testing.assert_array_equal(mixed.floor[0], alone.floor[0])
 
@@ -143,6 +143,7 @@ def against_integrator():
     return bench, labels, params, states, walls
 
 
+@pytest.mark.slow
 def test_reference_is_reproducible_by_the_benchmark(against_integrator):
     bench, labels, params, _, _ = against_integrator
     assert REFERENCE["hb_settings"] == bench.HB_SETTINGS
@@ -152,6 +153,7 @@ def test_reference_is_reproducible_by_the_benchmark(against_integrator):
         assert case["waviness"] == json.loads(json.dumps(bench.waviness_record(p)))
 
 
+@pytest.mark.slow
 def test_lines_against_the_integrator(against_integrator):
     """Every line at least 60 dB above the integrator's floor (and at least 1e-8 N or N m: 100 times the
     ball equilibria's residual tolerance, 1e-12 of the load scale, below which the integrator's own inner
@@ -178,6 +180,7 @@ def test_lines_against_the_integrator(against_integrator):
         assert np.median(dev) < 1e-3, case["label"]
 
 
+@pytest.mark.slow
 def test_spin_harmonics_and_grid_refinement():
     """S = 3 n_max (18 for orders up to 6) and N_s = 4 S + 2 (74), on the case with the strongest
     nonlinearity (every ball alike, geometric convention: the even orders load both contacts); S = 14
@@ -214,6 +217,7 @@ def test_default_harmonics_with_ball_waviness():
         harmonic_balance(ball, spin_harmonics=0)
 
 
+@pytest.mark.slow
 def test_per_ball_waviness_and_phase_offsets_match_the_shared_surface():
     """Every ball its own copy of a harmonic is the shared surface; phase offsets all theta are the shared
     surface with its phases turned by theta."""

@@ -33,6 +33,7 @@ def lines_result():
     return run_study(parse_study(STUDY.format(method="harmonic_balance", verify=1, natural="true")))
 
 
+@pytest.mark.slow
 def test_lines_study_has_the_response_variables(lines_result):
     ds = lines_result
     assert ds.attrs["analysis"] == "lines"
@@ -63,6 +64,7 @@ def test_lines_study_has_the_response_variables(lines_result):
     assert list(ds.speed_rpm.values) == [3000.0, 5000.0]
 
 
+@pytest.mark.slow
 def test_lines_study_verify_compares_with_the_integrator(lines_result):
     ds = lines_result
     assert ds.sizes["verify"] == 1
@@ -74,6 +76,7 @@ def test_lines_study_verify_compares_with_the_integrator(lines_result):
     assert np.isfinite(ds.attrs["verify_max_deviation"])
 
 
+@pytest.mark.slow
 def test_first_order_method_gives_the_same_layout_and_close_lines(lines_result):
     fo = run_study(parse_study(STUDY.format(method="first_order", verify=0, natural="true")))
     assert fo.attrs["analysis"] == "lines" and (fo.status.values == 0).all()

@@ -1,6 +1,7 @@
 """Study files: validation before anything runs, the designs and their sampling (no simulation)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -20,25 +21,29 @@ def _design(body: str, head: str = HEAD):
 @pytest.mark.parametrize(
     "body, message",
     [
-        ("[bogus]\nx = 1\n", "bogus: unknown key"),
+        ("[bogus]\nx = 1\n", "bogus: unknown key (valid: study, base, "),
+        (
+            "[simulation]\nt_ned = 1.0\n",
+            "simulation.t_ned: unknown key, did you mean 'simulation.t_end'? (valid: t_end, ",
+        ),
         ("[study2]\n", "study2: unknown key"),
-        ("[simulation]\nt_end = -1.0\n", "simulation.t_end: = -1.0 is out of range"),
-        ('[simulation]\nt_end = "long"\n', "simulation.t_end: must be a number"),
-        ("[simulation]\nsettle = 2.0\nt_end = 1.0\n", "simulation.settle: = 2.0 s must be < t_end"),
-        ("[simulation]\ndt = 2e-4\n", "simulation.dt: = 0.0002 s is out of range"),
-        ("[simulation]\nsample_rate = 3000.0\n", "simulation.sample_rate: = 3000.0 Hz must divide"),
-        ('[spectrum]\nwindow = "boxcar"\n', "spectrum.window: = 'boxcar' is not valid (valid: flattop, hann)"),
-        ("[spectrum]\nmax_frequency = 9000.0\n", "spectrum.max_frequency: = 9000.0 Hz is above the Nyquist"),
+        ("[simulation]\nt_end = -1.0\n", "simulation.t_end = -1 is out of range"),
+        ('[simulation]\nt_end = "long"\n', "simulation.t_end = 'long' has the wrong type str: expected a number"),
+        ("[simulation]\nsettle = 2.0\nt_end = 1.0\n", "simulation.settle = 2.0 s must be < t_end"),
+        ("[simulation]\ndt = 2e-4\n", "simulation.dt = 0.0002 s is out of range"),
+        ("[simulation]\nsample_rate = 3000.0\n", "simulation.sample_rate = 3000.0 Hz must divide"),
+        ('[spectrum]\nwindow = "boxcar"\n', "spectrum.window = 'boxcar' is not valid: must be one of flattop, hann"),
+        ("[spectrum]\nmax_frequency = 9000.0\n", "spectrum.max_frequency = 9000.0 Hz is above the Nyquist"),
         ("[base.operation]\npreload = -3.0\n", "base: operation.preload"),
-        ("[base.wheel]\nfly_mass = 3.0\n", "base: unknown key 'wheel.fly_mass'"),
-        ('[design]\nkind = "latin"\n', "design.kind: = 'latin' is not valid"),
+        ("[base.wheel]\nfly_mass = 3.0\n", "base: wheel.fly_mass: unknown key, did you mean 'wheel.flywheel_mass'?"),
+        ('[design]\nkind = "latin"\n', "design.kind = 'latin' is not valid"),
         (
             '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.speed"\nvalues = [1.0]\n',
-            "design.input[0].path: = 'operation.speed': unknown key (valid in [operation]: speed_rpm",
+            "design.input[0].path = 'operation.speed': unknown key (valid in [operation]: speed_rpm",
         ),
         (
             '[design]\nkind = "grid"\n[[design.input]]\npath = "waviness.inner.amplitude"\nvalues = [1.0]\n',
-            "design.input[0].path: = 'waviness.inner.amplitude': waviness inputs are",
+            "design.input[0].path = 'waviness.inner.amplitude': waviness inputs are",
         ),
         (
             '[design]\nkind = "grid"\n[[design.input]]\npath = "operation.preload"\n',
@@ -47,7 +52,7 @@ def _design(body: str, head: str = HEAD):
         (
             '[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
             'distribution = {kind = "gaussian"}\n',
-            "design.input[0].distribution.kind: = 'gaussian' is not valid",
+            "design.input[0].distribution.kind = 'gaussian' is not valid",
         ),
         (
             '[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
@@ -57,7 +62,7 @@ def _design(body: str, head: str = HEAD):
         (
             '[design]\nkind = "random"\nn = 10\n[[design.input]]\npath = "operation.preload"\n'
             'distribution = {kind = "uniform", low = 5.0, high = 1.0}\n',
-            "design.input[0].distribution.high: = 1.0 must be > low",
+            "design.input[0].distribution.high = 1.0 must be > low",
         ),
         (
             '[design]\nkind = "sobol"\n[[design.input]]\npath = "operation.preload"\nbounds = [1.0, 2.0]\n',
@@ -71,18 +76,14 @@ def _design(body: str, head: str = HEAD):
         (
             '[design]\nkind = "random"\n[[design.waviness]]\nsurface = "inner_radial"\ncount = 5\norders = [1, 3]\n'
             'amplitude = {kind = "uniform", low = 0.0, high = 1e-7}\n',
-            "design.waviness[0].count: = 5 distinct orders",
+            "design.waviness[0].count = 5 distinct orders",
         ),
     ],
 )
 def test_a_bad_study_file_is_an_error_naming_the_key_path(body, message):
     with pytest.raises(
         ValueError,
-        match=message.replace("(", r"\(")
-        .replace(")", r"\)")
-        .replace("[", r"\[")
-        .replace("]", r"\]")
-        .replace(".", r"\."),
+        match=re.escape(message),
     ):
         parse_study(HEAD + body, "study.toml")
 
@@ -186,7 +187,7 @@ def test_the_study_wheel_is_the_default_wheel_or_the_papers_case_with_base_appli
     on_default = parse_study(HEAD + body).base
     assert on_default == Parameters().with_values("operation", speed_rpm=3000.0)
     with pytest.raises(
-        ValueError, match=r"^study.toml: study.wheel: = 'papers' is not valid \(valid: default, paper\)"
+        ValueError, match=r"^study.toml: study.wheel = 'papers' is not valid: must be one of default, paper"
     ):
         parse_study(HEAD + 'wheel = "papers"\n', "study.toml")
 
@@ -197,7 +198,7 @@ def test_an_input_setting_the_harmonics_of_a_smooth_base_surface_is_refused(fiel
     with pytest.raises(ValueError) as info:
         parse_study(HEAD + body, "s.toml")
     message = str(info.value)
-    assert message.startswith(f"s.toml: design.input[0].path: = 'waviness.inner_radial.{field}' sets the {field}")
+    assert message.startswith(f"s.toml: design.input[0].path = 'waviness.inner_radial.{field}' sets the {field}")
     assert "[base.waviness]" in message and 'study.wheel = "paper"' in message
     # with harmonics to set (the paper's case, or given in [base.waviness]), or with the order varied too, it runs
     assert len(_design(body, PAPER_HEAD).params) == 2
@@ -210,7 +211,7 @@ def test_an_input_setting_the_harmonics_of_a_smooth_base_surface_is_refused(fiel
 
 def test_command_line_overrides_are_checked():
     spec = parse_study(HEAD)
-    with pytest.raises(ValueError, match="--n 5: only random, sobol and morris designs take a sample size"):
+    with pytest.raises(ValueError, match="n = 5: only random, sobol and morris designs take a sample size"):
         spec.with_settings(n=5)
-    with pytest.raises(ValueError, match="--seed: = -1 is out of range"):
+    with pytest.raises(ValueError, match="seed = -1 is out of range"):
         spec.with_settings(seed=-1)

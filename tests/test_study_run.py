@@ -4,6 +4,7 @@ NetCDF, through the library and the command line."""
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import study_toml
 
 from mwa_kernels.cli import main
 from mwa_kernels.io import read_dataset, write_dataset
@@ -91,13 +92,11 @@ def test_the_command_line_runs_summarises_and_plots_a_study(tmp_path, capsys, wr
     assert "does not fit this dataset" in capsys.readouterr().err
     study.write_text(STUDY.format(chunk=4).replace("t_end = 0.25", "t_end = -1.0"))
     assert main(["run", str(study), "-o", str(out)]) == 2
-    assert "simulation.t_end: = -1.0 is out of range" in capsys.readouterr().err
+    assert "simulation.t_end = -1 is out of range" in capsys.readouterr().err
 
 
 def test_a_campbell_study(tmp_path, capsys, write_study):
-    study = write_study(
-        '[study]\nname = "c"\nanalysis = "campbell"\n[campbell]\nspeeds = [0.0, 5000.0, 3]\nmodes = 5\n', "c.toml"
-    )
+    study = write_study(study_toml("campbell_study"), "c.toml")
     out = tmp_path / "c.nc"
     assert main(["run", str(study), "-o", str(out), "--no-progress"]) == 0
     ds = read_dataset(out)

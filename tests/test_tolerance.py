@@ -376,7 +376,7 @@ def test_cli_end_to_end_on_injected_gains(capsys, tmp_path, write_study):
     assert fig.stat().st_size > 1000
     assert "binding: IF_3" in ToleranceResult(ds).summary()  # the written result reads back
     assert main(["tolerance", str(study), "--gains-from", str(gains_nc), "--no-verify", "--wheels", "20"]) == 2
-    assert "--wheels: = 20 is too few" in capsys.readouterr().err
+    assert "--wheels = 20 is too few" in capsys.readouterr().err
     csv = tmp_path / "gains.csv"
     assert main(["tolerance", "--gains", "--gains-from", str(gains_nc), "-o", str(csv)]) == 0
     assert "IF_3 0.1" in capsys.readouterr().out
@@ -549,3 +549,20 @@ def test_bands_of_one_surface_are_separate_tolerances_and_one_wheel_in_the_check
     on_front = ds.pareto.values.astype(bool)
     assert on_front.any() and np.all(ds.verify_ratio_median.values[on_front] == 0.0)  # the fake sees no line
     assert np.all(np.isnan(ds.verify_ratio_median.values[~on_front]))  # a dominated ratio is never an answer
+
+
+def test_the_stages_of_a_design_import_each_other_one_way():
+    # spec -> coverage -> draw -> line model -> search -> verify -> assemble: no module of tolerance/
+    # reaches back to one that reaches it, directly or through any third module (in the package or not)
+    import itertools
+
+    import grimp  # import-linter's graph builder, a test dependency
+
+    graph = grimp.build_graph("mwa_kernels")
+    modules = sorted(m for m in graph.modules if m.startswith("mwa_kernels.tolerance."))
+    both = [
+        (a, b) for a, b in itertools.combinations(modules, 2) if graph.chain_exists(a, b) and graph.chain_exists(b, a)
+    ]
+    assert "mwa_kernels.tolerance._search" in modules and "mwa_kernels.tolerance._spec" in modules
+    assert both == []
+    assert graph.chain_exists("mwa_kernels.tolerance._search", "mwa_kernels.tolerance._line_model")

@@ -30,6 +30,7 @@ def geometric_wheel(speed=SPEED, imbalance=False):
     return p
 
 
+@pytest.mark.slow
 def test_the_lattice_is_the_selection_rules_and_reaches_twice_the_ball_pass():
     """Geometric convention, 12 balls: inner orders 11, 13 make IF_12, orders 23, 25 make IF_24 (at
     1187 Hz at 5000 rpm, above any 1 kHz cut); outer orders make OF_12, OF_24 and Omega +- OF_12, 24; the
@@ -152,7 +153,7 @@ def test_a_named_line_the_sources_do_not_make_is_an_error(race_gains):
         design_tolerance(_spec('{lines = ["IF_5"], channel = "interface_radial", limit = 0.05}'), race_gains)
     with pytest.raises(ValueError, match="tolerance.requirement\\[0\\]: needs lines"):
         _spec('{channel = "interface_radial", limit = 0.05}')
-    with pytest.raises(ValueError, match=r"driven_by\[0\]: = 'cage' is not valid"):
+    with pytest.raises(ValueError, match=r"driven_by\[0\] = 'cage' is not valid"):
         _spec('{driven_by = ["cage"], channel = "interface_radial", limit = 0.05}')
 
 
@@ -199,7 +200,7 @@ def test_a_search_too_large_for_memory_is_refused_before_work(race_gains):
     spec = _spec('{driven_by = ["outer_race"], channel = "interface_radial", limit = 0.05}').with_settings(
         wheels=10_000_000
     )
-    with pytest.raises(ValueError, match=r"tolerance.wheels \(--wheels\) = 10000000 needs about .* GiB"):
+    with pytest.raises(ValueError, match=r"^tolerance.wheels = 10000000 needs about .* GiB"):
         design_tolerance(spec, race_gains)
 
 

@@ -10,7 +10,6 @@ import pytest
 
 import mwa_kernels as mk
 from mwa_kernels._params import MAX_IMBALANCE_FRACTION, BearingGeometry, Wheel
-from mwa_kernels.kernels import _layout as L
 
 
 @pytest.mark.parametrize(
@@ -88,12 +87,12 @@ def test_a_solved_contact_angle_beyond_90_degrees_is_a_failure_not_a_result():
     ds = mk.solve_load_distribution(
         params, load=[[3e5, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, -50.0, 0.0, 0.0]], speed_rpm=0.0
     )
-    assert int(ds.status[0]) == L.STATUS_ANGLE_IMPLAUSIBLE
+    assert int(ds.status[0]) == mk.Status.ANGLE_IMPLAUSIBLE
     message = str(ds.status_message.values[0])
     assert "at or beyond 90 deg" in message and "beta_i = 180 deg" in message
     assert ds.attrs["failed"] == 1 and ds.attrs["converged"] == 1
     # a reversed axial load puts the balls on the other flank: beta < 0, a bearing's solution
-    assert int(ds.status[1]) == L.STATUS_CONVERGED
+    assert int(ds.status[1]) == mk.Status.CONVERGED
     beta = np.degrees(ds.beta_inner.values[1, : params.bearing.n_balls])
     assert np.all(beta < -10.0) and np.all(beta > -90.0)
 
@@ -110,6 +109,6 @@ def test_a_pure_radial_load_on_a_deep_groove_bearing_is_not_flagged():
     )
     params = dataclasses.replace(mk.Parameters(), bearing=geometry)
     ds = mk.solve_load_distribution(params, load=[1000.0, 0.0, 0.0, 0.0, 0.0], speed_rpm=0.0)
-    assert int(ds.status[0]) == L.STATUS_CONVERGED  # its loaded balls sit at the groove bottom, beta = 0
+    assert int(ds.status[0]) == mk.Status.CONVERGED  # its loaded balls sit at the groove bottom, beta = 0
     loaded = ds.ball_loaded.values[0]
     assert loaded.any() and np.allclose(ds.beta_inner.values[0][loaded], 0.0, atol=1e-12)

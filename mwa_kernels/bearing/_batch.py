@@ -20,7 +20,7 @@ from ._kinematics import BallKinematics, ball_kinematics
 from ._start import rigid_start
 
 #: Default relative tolerance of the race residual (of the load scale F_s), by precision.
-DEFAULT_TOLERANCE = {"f64": 1e-10, "f32": 1e-4}
+RACE_RESIDUAL_TOLERANCE = {"f64": 1e-10, "f32": 1e-4}
 #: Balls are solved 100 times tighter than the race (N_b ball errors add up in the race force),
 #: but not below what the precision resolves.
 BALL_TOLERANCE_FACTOR = 0.01
@@ -160,7 +160,7 @@ def pack_batch(
                         previous.outer,
                         loads[c],
                         previous.load_scale,
-                        previous.kinematics.cage_speed * times[c],
+                        previous.kinematics.cage_speed_rad_s * times[c],
                     )
                 constants.append(previous)
                 continue
@@ -192,7 +192,7 @@ def pack_batch(
                 for j, surface in enumerate(p.waviness.balls):
                     _pack_surface(harm[c, L.BALL_OWN + j], sorted(surface, key=lambda hm: hm.order))
         if starts:
-            start[c], fallback[c] = load_starts(g, inner, outer, loads[c], scale, kin.cage_speed * times[c])
+            start[c], fallback[c] = load_starts(g, inner, outer, loads[c], scale, kin.cage_speed_rad_s * times[c])
         constants.append(ConfigConstants(inner, outer, kin, h_i, h_o, scale))
     return BearingBatch(
         table.astype(dtype),
@@ -244,7 +244,7 @@ def _constant_slots(g: BearingGeometry, mat: Material, lubricant, hertz: str, sp
     row[L.TRACTION] = lubricant.traction_coefficient  # friction <= mu Q (docs/model.md, Friction)
     row[L.SATURATION_INNER] = saturation_load(row[L.FRICTION_INNER], row[L.TRACTION])
     row[L.SATURATION_OUTER] = saturation_load(row[L.FRICTION_OUTER], row[L.TRACTION])
-    row[L.CAGE_SPEED], row[L.SPIN_SPEED], row[L.SPEED] = kin.cage_speed, kin.spin_speed, kin.speed
+    row[L.CAGE_SPEED], row[L.SPIN_SPEED], row[L.SPEED] = kin.cage_speed_rad_s, kin.spin_speed_rad_s, kin.speed_rad_s
     row.flags.writeable = False
     return _ConstantSlots((inner, outer, kin, h_i, h_o), row)
 

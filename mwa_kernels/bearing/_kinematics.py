@@ -215,15 +215,15 @@ def rpm_to_rad_s(speed_rpm: float) -> float:
 class BallKinematics:
     """Ball motion and inertia loads at one wheel speed.
 
-    ``speed`` Omega [rad/s]; ``cage_speed`` omega_c [rad/s]; ``spin_speed`` omega_s [rad/s];
+    ``speed_rad_s`` Omega [rad/s]; ``cage_speed_rad_s`` omega_c [rad/s]; ``spin_speed_rad_s`` omega_s [rad/s];
     ``spin_axis_angle`` alpha [rad]; ``ball_mass`` m_b [kg]; ``ball_inertia`` I_b [kg m^2];
     ``centrifugal_force`` F_c [N]; ``gyroscopic_moment`` M_g [N m]; ``rolling_speed`` the
     entrainment speed u of the film [m/s].
     """
 
-    speed: float
-    cage_speed: float
-    spin_speed: float
+    speed_rad_s: float
+    cage_speed_rad_s: float
+    spin_speed_rad_s: float
     spin_axis_angle: float
     ball_mass: float
     ball_inertia: float
@@ -234,7 +234,7 @@ class BallKinematics:
     def _rates_hz(self) -> tuple[float, float, float]:
         """(f_c, f_o, f_s) [Hz], the rates of the line lattice."""
         hz = 1.0 / (2.0 * math.pi)
-        return self.cage_speed * hz, (self.speed - self.cage_speed) * hz, self.spin_speed * hz
+        return self.cage_speed_rad_s * hz, (self.speed_rad_s - self.cage_speed_rad_s) * hz, self.spin_speed_rad_s * hz
 
     def inner_frequency(self, n: int | np.ndarray) -> float | np.ndarray:
         """IF_n = n omega_c / 2 pi [Hz] (Eq. 47), from the one lattice (kinematic_lines)."""

@@ -16,11 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .._checks import bounds, check_range
 from .._errors import InputError
-from .._params import Parameters
+from .._params import MAX_SPEED_RPM, Parameters
 from .._runtime import ensure_runtime
+from .._status import Status, status_attrs
 from ..kernels import _layout as L
-from ._batch import DEFAULT_TOLERANCE, pack_batch
+from ._batch import RACE_RESIDUAL_TOLERANCE, pack_batch
 
 DOFS = ("u", "v", "w", "theta_u", "theta_v")
 FORCE_COMPONENTS = ("f_u", "f_v", "f_w", "m_u", "m_v")
@@ -110,16 +112,16 @@ def _prepare(
         if speed_rpm is None
         else _per_config("speed_rpm", speed_rpm, n)
     )
-    out_of_range = (speeds < 0) | (speeds > 1e5)
+    out_of_range = (speeds < 0) | (speeds > MAX_SPEED_RPM)
     if out_of_range.any():
         i = int(np.argmax(out_of_range))
-        raise InputError(f"speed_rpm[{i}] = {speeds[i]} rpm is out of range: must be in [0, 100000] rpm")
+        check_range(f"speed_rpm[{i}]", float(speeds[i]), "rpm", bounds(0.0, MAX_SPEED_RPM))
     smooth = np.full(n, waviness_time is None)
     times = np.zeros(n) if waviness_time is None else _per_config("waviness_time", waviness_time, n)
     if tolerance is not None and not (0.0 < float(tolerance) < 1e-2):
         raise InputError(f"tolerance = {tolerance} is out of range: must be in (0, 0.01)")
     runtime = ensure_runtime()
-    tol = DEFAULT_TOLERANCE[runtime.precision] if tolerance is None else float(tolerance)
+    tol = RACE_RESIDUAL_TOLERANCE[runtime.precision] if tolerance is None else float(tolerance)
     batch = pack_batch(plist, loads, speeds, times, smooth, tol, runtime.dtype, runtime.precision, starts=starts)
     return _Prepared(plist, loads, speeds, times, smooth, batch, runtime.dtype)
 
@@ -186,7 +188,7 @@ def solve_load_distribution(
     Raises
     ------
     ValueError
-        inputs of disagreeing batch sizes, non-finite values, speeds outside [0, 100000] rpm, an
+        inputs of disagreeing batch sizes, non-finite values, speeds outside [0, MAX_SPEED_RPM = 100000] rpm, an
         invalid option or tolerance. A configuration that does not converge is not an error: its
         status says why.
     """
@@ -198,14 +200,14 @@ def solve_load_distribution(
         else _per_config("initial_displacement", initial_displacement, n, (5,))
     )
     result = _run_kernel(prep.batch, np.ascontiguousarray(start, dtype=prep.dtype), prep.dtype)
-    failed = np.flatnonzero(result["status"] != L.STATUS_CONVERGED)
+    failed = np.flatnonzero(result["status"] != Status.CONVERGED)
     if initial_displacement is None and failed.size:
         # the other start (bearing/_batch.py, load_starts) for those that failed: a preloaded bearing's
         # start can miss a clearance bearing's solution and the other way round
         retry = _run_kernel(
             _rows(prep.batch, failed), np.ascontiguousarray(prep.batch.fallback_start[failed]), prep.dtype
         )
-        better = retry["status"] == L.STATUS_CONVERGED
+        better = retry["status"] == Status.CONVERGED
         for name, values in retry.items():
             result[name][failed[better]] = values[better]
     return _to_dataset(prep, result)
@@ -312,7 +314,7 @@ def _outputs(n: int, nb: int, dtype, displacement: np.ndarray) -> dict[str, np.n
         "force": np.full((n, 5), np.nan, dtype),
         "stiffness": np.full((n, 5, 5), np.nan, dtype),
         "stiffness_fd": np.full((n, 5), np.nan, dtype),
-        "status": np.zeros(n, np.int32),
+        "status": np.full(n, Status.CONVERGED, np.int32),
         "iterations": np.zeros(n, np.int32),
         "unloaded": np.zeros(n, np.int32),
         "residual": np.zeros((n, 2), dtype),
@@ -351,9 +353,9 @@ MAX_CONTACT_ANGLE = 0.5 * math.pi
 
 def _flag_implausible_angles(r: dict[str, np.ndarray], ball_valid: np.ndarray, threshold: np.ndarray) -> np.ndarray:
     """Set the status of every converged configuration with a loaded contact at an angle of at least
-    MAX_CONTACT_ANGLE (or not finite) to STATUS_ANGLE_IMPLAUSIBLE; returns each configuration's message,
+    MAX_CONTACT_ANGLE (or not finite) to Status.ANGLE_IMPLAUSIBLE; returns each configuration's message,
     the worst angle named there."""
-    messages = np.array([L.STATUS_MESSAGES[int(s)] for s in r["status"]], dtype=object)
+    messages = np.array(Status.messages(r["status"]), dtype=object)
     out = r["ball_out"].astype(float)
     worst = np.zeros(r["status"].shape, float)
     where = np.full(r["status"].shape, "", dtype=object)
@@ -365,10 +367,10 @@ def _flag_implausible_angles(r: dict[str, np.ndarray], ball_valid: np.ndarray, t
         for c in np.flatnonzero(size.max(axis=1) > worst):
             j = int(np.argmax(size[c]))
             worst[c], where[c] = size[c, j], f"ball {j}: beta_{side[0]} = {math.degrees(angle[c, j]):.4g} deg"
-    bad = (r["status"] == L.STATUS_CONVERGED) & (worst >= MAX_CONTACT_ANGLE)
-    r["status"][bad] = L.STATUS_ANGLE_IMPLAUSIBLE
+    bad = (r["status"] == Status.CONVERGED) & (worst >= MAX_CONTACT_ANGLE)
+    r["status"][bad] = Status.ANGLE_IMPLAUSIBLE
     for c in np.flatnonzero(bad):
-        messages[c] = f"{L.STATUS_MESSAGES[L.STATUS_ANGLE_IMPLAUSIBLE]} ({where[c]})"
+        messages[c] = f"{Status.ANGLE_IMPLAUSIBLE.message} ({where[c]})"
     return messages
 
 
@@ -387,7 +389,7 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
     scale = np.array([c.load_scale for c in batch.constants])
     threshold = (L.CONTACT_LOSS_FRACTION * scale)[:, None]
     messages = _flag_implausible_angles(r, ball_valid, threshold)  # a result only where a bearing can have it
-    ok = r["status"] == L.STATUS_CONVERGED
+    ok = r["status"] == Status.CONVERGED
     data = {}
     for k, name in enumerate(L.BALL_OUTPUTS):
         values = np.where(ball_valid, r["ball_out"][:, :, k], np.nan).astype(float)
@@ -468,7 +470,7 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
             "long_name": "stiffness the formulation uses (full matrix; diagonal FD under 'paper')",
         },
     )
-    data["status"] = (("config",), r["status"], L.status_attrs())
+    data["status"] = (("config",), r["status"], status_attrs())
     data["status_message"] = (("config",), messages)
     data["iterations"] = (("config",), r["iterations"], {"long_name": "Newton iterations of the race equilibrium"})
     data["balls_unloaded"] = (("config",), r["unloaded"], {"long_name": "balls with a lost contact"})
@@ -526,7 +528,7 @@ def _to_dataset(prep: _Prepared, r: dict[str, np.ndarray]) -> xr.Dataset:
         ),
         "centrifugal_force": ("config", [c.kinematics.centrifugal_force for c in consts], {"units": "N"}),
         "gyroscopic_moment": ("config", [c.kinematics.gyroscopic_moment for c in consts], {"units": "N m"}),
-        "cage_frequency": ("config", [c.kinematics.cage_speed / (2 * math.pi) for c in consts], {"units": "Hz"}),
+        "cage_frequency": ("config", [c.kinematics.cage_speed_rad_s / (2 * math.pi) for c in consts], {"units": "Hz"}),
         "load_scale": ("config", scale, {"units": "N", "long_name": "load scale F_s of the tolerances"}),
     }
     ds = xr.Dataset(data, coords=coords)

@@ -4,6 +4,7 @@ Load distribution and Friction)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -48,24 +49,28 @@ def bearing_load(
     radial: float = 0.0,
     moment: float = 0.0,
     default_preload: float = 0.0,
+    names: Mapping[str, str] | None = None,
 ) -> list[float]:
-    """The external load [F_u, F_v, F_w, M_u, M_v] [N, N m] of ``mwa bearing``: ``text`` "FU,FV,FW,MU,MV"
-    (--load), or else [radial, 0, preload, 0, moment] with ``default_preload`` for a preload not given.
-    Any value is accepted, zero axial load included (the wheel's own rule, preload > 0, is not a
+    """The external load [F_u, F_v, F_w, M_u, M_v] [N, N m] of a bearing (``mwa bearing``): ``text``
+    "FU,FV,FW,MU,MV", or else [radial, 0, preload, 0, moment] with ``default_preload`` for a preload not
+    given. Any value is accepted, zero axial load included (the wheel's own rule, preload > 0, is not a
     bearing's).
 
     Parameters
     ----------
     text : str or None
-        "FU,FV,FW,MU,MV" [N, N m] (--load): the whole load; None: built from the others.
+        "FU,FV,FW,MU,MV" [N, N m]: the whole load; None: built from the others.
     preload : float or None
-        the axial load F_w [N] (--preload/--axial); None: ``default_preload``.
+        the axial load F_w [N]; None: ``default_preload``.
     radial : float
         the radial load F_u [N].
     moment : float
         the moment M_v [N m].
     default_preload : float
         the axial load [N] where ``preload`` is None.
+    names : mapping of str to str, optional
+        the caller's name of ``text``, ``preload``, ``radial`` and ``moment`` in the messages (the command
+        line's ``{"text": "--load", ...}``); None: the argument names.
 
     Returns
     -------
@@ -78,16 +83,22 @@ def bearing_load(
         ``text`` together with ``preload``, ``radial`` or ``moment``, or ``text`` not five finite numbers.
     """
     if text is not None:
+        name = {"text": "text", "preload": "preload", "radial": "radial", "moment": "moment"} | dict(names or {})
         if preload is not None or radial or moment:
-            raise InputError("--load gives the whole load: not together with --preload/--axial, --radial, --moment")
+            raise InputError(
+                f"{name['text']} gives the whole load: not together with {name['preload']}, {name['radial']}, "
+                f"{name['moment']}"
+            )
         try:
             values = [float(x) for x in text.split(",")]
         except ValueError:
-            raise InputError(f"--load {text!r} is invalid: must be five numbers FU,FV,FW,MU,MV [N, N m]") from None
+            raise InputError(
+                f"{name['text']} {text!r} is invalid: must be five numbers FU,FV,FW,MU,MV [N, N m]"
+            ) from None
         if len(values) != 5:
-            raise InputError(f"--load {text!r} has {len(values)} values: must be five, FU,FV,FW,MU,MV [N, N m]")
-        for name, value in zip(("FU", "FV", "FW", "MU", "MV"), values):
+            raise InputError(f"{name['text']} {text!r} has {len(values)} values: must be five, FU,FV,FW,MU,MV [N, N m]")
+        for component, value in zip(("FU", "FV", "FW", "MU", "MV"), values):
             if not math.isfinite(value):
-                raise InputError(f"--load {name} = {value} is not finite")
+                raise InputError(f"{name['text']} {component} = {value} is not finite")
         return values
     return [float(radial), 0.0, float(default_preload if preload is None else preload), 0.0, float(moment)]

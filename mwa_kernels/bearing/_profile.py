@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import unknown_key
 from .._errors import InputError
 from .._params import Harmonic
 from ..io import Profile, read_profile
@@ -188,6 +189,15 @@ def fit_profile(profile: Profile, orders: tuple[int, int] | None = None, thresho
     """Least-squares Fourier fit of ``profile`` over ``orders`` = (n_0, N) (default ``default_orders``),
     keeping the harmonics of amplitude >= ``threshold`` [m] (module docstring).
 
+    This is how a measured profile enters a wheel from Python (the parameter objects read no files; a
+    parameter file's profile table is fitted by this function when the file is read)::
+
+        fit = fit_profile(read_profile("inner_race.csv"), orders=(2, 60), threshold=1e-9)
+        waviness = Waviness(inner_radial=fit.harmonics(), profile_surfaces=("inner_radial",))
+
+    ``profile_surfaces`` marks the phases as the surface's own angle, which ``Waviness.surface_harmonics``
+    turns into the configuration's phase convention.
+
     Parameters
     ----------
     profile : Profile
@@ -271,11 +281,12 @@ def _orders_of(label: str, value: Any) -> tuple[int, int]:
 def harmonics_from_profile_table(label: str, table: Mapping[str, Any]) -> tuple[Harmonic, ...]:
     """The harmonics (surface sense) of a profile table of a parameter file, e.g.
     ``{profile = "inner_race.csv", orders = [2, 60], threshold = 1e-9, deviation_unit = "um"}``; a
-    relative path is taken from the parameter file's directory (io.profile_directory). Errors name
+    relative path is taken from the parameter file's directory (io.profile_directory). The reader of
+    parameter files calls it (_config_io.py), before the parameter objects are built. Errors name
     ``label`` (the key path) and, for the file, its name and line."""
     for key in table:
         if key not in PROFILE_KEYS:
-            raise InputError(f"unknown key '{label}.{key}' (valid in a profile table: {', '.join(PROFILE_KEYS)})")
+            raise unknown_key(label, key, PROFILE_KEYS, where="in a profile table")
     if "profile" not in table:
         raise InputError(f"{label} is a table without 'profile': give profile = \"file.csv\" (or a list of harmonics)")
     path = table["profile"]

@@ -17,12 +17,14 @@ Pure numpy/xarray; no file I/O (mwa_kernels.io writes the results).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 import xarray as xr
 
 from .._errors import InputError
+from .._status import Status
 
 # family -> (kind, interface channels): a radial family's amplitude is read off its two channels'
 # ellipse, the axial one off its single channel
@@ -308,6 +310,38 @@ def _coincident_aliases(runup, names, keep) -> dict[str, str]:
     return {k: ", ".join(v) for k, v in aliases.items()}
 
 
+class _Settings(NamedTuple):
+    """fit_disturbance_model's checked settings."""
+
+    families: tuple[str, ...]
+    amplification_factor: float
+    min_speeds: int
+    min_above_floor: float
+
+
+class _Lines(NamedTuple):
+    """The run-up's lines to fit (every kind but natural), the same for every wheel."""
+
+    names: np.ndarray  # (line,) catalogue names
+    kinds: np.ndarray  # (line,) peak kinds
+    peaks: np.ndarray  # (line,) their positions along the run-up's peak dimension
+    ignored: list[str]  # the natural lines, left out
+    aliases: dict[str, str]  # first name -> the other names of the same line
+
+
+def _speed_tied_lines(runup: xr.Dataset) -> _Lines:
+    """The lines of the run-up's catalogue the model can hold: not the natural ones (a mode does not follow
+    the speed), and each coincident line once (``_coincident_aliases``)."""
+    names = np.asarray(
+        runup.indexes["peak"] if "peak" in runup.indexes else [f"peak_{p}" for p in range(runup.sizes["peak"])]
+    ).astype(str)
+    kinds = np.asarray(runup["peak_kind"].values).astype(str)
+    keep = kinds != "natural"
+    ignored = names[~keep].tolist()
+    aliases = _coincident_aliases(runup, names, keep)  # over every wheel: the same lines in each
+    return _Lines(names[keep], kinds[keep], np.nonzero(keep)[0], ignored, aliases)
+
+
 def fit_disturbance_model(
     runup: xr.Dataset,
     *,
@@ -373,20 +407,12 @@ def fit_disturbance_model(
         input that is not a run-up with interface channels, a wheel with fewer than ``min_speeds``
         distinct speeds, or bad settings.
     """
-    families = _check_families(families)
+    settings = _Settings(_check_families(families), amplification_factor, min_speeds, min_above_floor)
     _check_settings(amplification_factor, min_speeds, min_above_floor)
-    _check_runup(runup, families, min_speeds)
+    _check_runup(runup, settings.families, min_speeds)
     wheel, inputs = _wheels(runup)
     _check_wheel_speeds(runup, wheel, inputs, min_speeds)
-    names = np.asarray(
-        runup.indexes["peak"] if "peak" in runup.indexes else [f"peak_{p}" for p in range(runup.sizes["peak"])]
-    ).astype(str)
-    kinds = np.asarray(runup["peak_kind"].values).astype(str)
-    keep = kinds != "natural"
-    ignored = names[~keep].tolist()
-    aliases = _coincident_aliases(runup, names, keep)  # over every wheel: the same lines in each
-    lines = (names[keep], kinds[keep], np.nonzero(keep)[0], ignored, aliases)
-    settings = (families, amplification_factor, min_speeds, min_above_floor)
+    lines = _speed_tied_lines(runup)
     if wheel.max() == 0:
         return DisturbanceModel(_fit_wheel(runup, settings, lines))
     if "config" not in runup.indexes:
@@ -396,23 +422,35 @@ def fit_disturbance_model(
     return DisturbanceModel(_joined(parts, rows, wheel, inputs, runup))
 
 
-def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
-    """The model's dataset (fit_disturbance_model) of one wheel's configurations ``runup``; ``settings``
-    (families, amplification_factor, min_speeds, min_above_floor) checked, ``lines`` (names, kinds,
-    their peak positions, the ignored lines, the aliases) those of the whole run-up."""
-    families, amplification_factor, min_speeds, min_above_floor = settings
-    names, kinds, peaks, ignored, aliases = lines
-    speed = np.asarray(runup["speed_rpm"].values, dtype=float)
-    f_omega = speed / 60.0
-    omega = 2.0 * np.pi * f_omega  # rad/s: the unit the empirical coefficients are defined in
-    n_config = speed.size
-    n_line = names.size
+def _fit_wheel(runup: xr.Dataset, settings: _Settings, lines: _Lines) -> xr.Dataset:
+    """The model's dataset (fit_disturbance_model) of one wheel's configurations ``runup``: each line's
+    harmonic number, the configurations every family may use, each family's fit, gathered in one dataset."""
+    speed_rpm = np.asarray(runup["speed_rpm"].values, dtype=float)
+    harmonic, line_reason, present = _harmonic_numbers(runup, lines.peaks, speed_rpm)
+    usable = _usable_configurations(runup, lines.peaks, present & np.isfinite(harmonic)[None, :])
+    fits = [
+        _fit_family(runup, family, lines.peaks, speed_rpm, usable, harmonic, line_reason, settings)
+        for family in settings.families
+    ]
+    return _model_dataset(runup, settings, lines, speed_rpm, harmonic, fits)
 
+
+def _speed_omega(speed_rpm: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(f_Omega [Hz], Omega [rad/s], valid: a finite positive speed) of each configuration; Omega in rad/s
+    is the unit the empirical coefficients are defined in."""
+    f_omega = speed_rpm / 60.0
+    return f_omega, 2.0 * np.pi * f_omega, np.isfinite(f_omega) & (f_omega > 0)
+
+
+def _harmonic_numbers(runup: xr.Dataset, peaks: np.ndarray, speed_rpm: np.ndarray):
+    """(harmonic (line,) h_i, NaN where the line is not a fixed multiple of the speed; the reason (line,)
+    why not, '' where it is; present (config, line): the line is in the configuration's spectrum)."""
+    f_omega, _, valid_speed = _speed_omega(speed_rpm)
     line_hz = np.asarray(runup["line_frequency"].transpose("config", "peak").values, dtype=float)[:, peaks]
-    valid_speed = np.isfinite(f_omega) & (f_omega > 0)
     present = np.isfinite(line_hz) & (line_hz > 0) & valid_speed[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(present, line_hz / np.where(valid_speed, f_omega, 1.0)[:, None], np.nan)
+    n_line = peaks.size
     harmonic = np.full(n_line, np.nan)
     line_reason = np.full(n_line, "", dtype=object)
     for k in range(n_line):
@@ -429,87 +467,155 @@ def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
             )
         else:
             harmonic[k] = h
-    tied = np.isfinite(harmonic)
+    return harmonic, line_reason, present
 
-    status_ok = (np.asarray(runup["status"].values) == 0) if "status" in runup.variables else np.ones(n_config, bool)
+
+def _usable_configurations(runup: xr.Dataset, peaks: np.ndarray, tied: np.ndarray) -> np.ndarray:
+    """(config, line) where any family may use the line: the run converged, the line is present and tied
+    to the speed (``tied``) and its peak is separable."""
+    n_config, n_line = tied.shape
+    status_ok = (
+        (np.asarray(runup["status"].values) == Status.CONVERGED)
+        if "status" in runup.variables
+        else np.ones(n_config, bool)
+    )
     if "peak_separable" in runup.variables:
         separable = np.asarray(runup["peak_separable"].transpose("config", "peak").values, dtype=bool)[:, peaks]
     else:
         separable = np.ones((n_config, n_line), bool)
-    base_usable = status_ok[:, None] & present & separable & tied[None, :]
+    return status_ok[:, None] & tied & separable
+
+
+@dataclass(frozen=True)
+class _FamilyFit:
+    """One family's fit over one wheel's configurations (_fit_family): (line,) unless said."""
+
+    amplitude: np.ndarray  # (config, line) A [N or N m]
+    forward: np.ndarray | None  # (config, line) |a+|, None for an axial family
+    backward: np.ndarray | None  # (config, line) |a-|
+    coefficient: np.ndarray  # C, NaN where not fitted
+    residual: np.ndarray
+    forward_fraction: np.ndarray
+    speed_min_rpm: np.ndarray
+    speed_max_rpm: np.ndarray
+    n_speeds: np.ndarray
+    amplified: np.ndarray  # str ranges
+    attenuated: np.ndarray
+    reason: np.ndarray  # why not fitted, '' if fitted
+    usable: np.ndarray  # (config, line)
+    model_ratio: np.ndarray  # (config, line) A / (C Omega^2)
+
+
+def _channel_values(runup: xr.Dataset, name: str, channels, peaks: np.ndarray) -> np.ndarray:
+    """(config, line, channel) of the run-up variable ``name`` in the family's ``channels``."""
+    values = runup[name].sel(channel=list(channels)).transpose("config", "peak", "channel").values
+    return np.asarray(values, dtype=float)[:, peaks]
+
+
+def _fit_family(runup, family, peaks, speed_rpm, base_usable, harmonic, line_reason, settings: _Settings):
+    """One family's fit (_FamilyFit) over one wheel's configurations: its amplitudes, the configurations
+    it uses, the least-squares coefficients and each line's summary."""
+    channels = FAMILIES[family][1]
+    a, forward, backward = _family_amplitudes(
+        _channel_values(runup, "peak_amplitude", channels, peaks), _channel_values(runup, "peak_phase", channels, peaks)
+    )
+    usable = base_usable & np.isfinite(a)
+    if "peak_above_floor" in runup.variables:
+        above = _channel_values(runup, "peak_above_floor", channels, peaks)
+        usable &= np.nanmax(np.where(np.isfinite(above), above, -np.inf), axis=-1) >= settings.min_above_floor
+    if forward is not None:
+        usable &= np.isfinite(forward) & np.isfinite(backward)
+    n_speeds = _distinct_speeds(speed_rpm, usable)
+    c, fit, residual, forward_fraction, model_ratio = _least_squares(
+        speed_rpm, a, forward, usable, n_speeds >= settings.min_speeds
+    )
+    summary = _line_summaries(
+        speed_rpm, usable, model_ratio, c, fit, n_speeds, np.isfinite(harmonic), line_reason, settings
+    )
+    return _FamilyFit(
+        amplitude=a,
+        forward=forward,
+        backward=backward,
+        coefficient=np.where(fit, c, np.nan),
+        residual=np.where(fit, residual, np.nan),
+        forward_fraction=forward_fraction,
+        n_speeds=n_speeds,
+        usable=usable,
+        model_ratio=model_ratio,
+        **summary,
+    )
+
+
+def _least_squares(speed_rpm, a, forward, usable, fit):
+    """(c (line,) C = sum(A Omega^2) / sum(Omega^4) over the usable configurations, fit (line,) where it
+    was fitted: ``fit`` and a finite C; residual ||A - C Omega^2|| / ||A||; forward_fraction C+ / C of a
+    radial line, NaN for an axial one; model_ratio (config, line) A / (C Omega^2), NaN where C <= 0)."""
+    _, omega, valid_speed = _speed_omega(speed_rpm)
+    n_line = a.shape[1]
     w = np.where(valid_speed, omega, 0.0)[:, None] ** 2  # Omega^2, (config, 1)
+    au = np.where(usable, a, 0.0)
+    wu = np.where(usable, w, 0.0)
+    num, den = (au * wu).sum(axis=0), (wu * wu).sum(axis=0)
+    c = np.full(n_line, np.nan)
+    np.divide(num, den, out=c, where=fit & (den > 0))
+    fit = fit & np.isfinite(c)
+    dev = np.sqrt((np.where(usable, a - np.nan_to_num(c) * w, 0.0) ** 2).sum(axis=0))
+    norm = np.sqrt((au**2).sum(axis=0))
+    residual = np.where(norm > 0, dev / np.where(norm > 0, norm, 1.0), 0.0)  # all-zero amplitudes: C = 0, exact
+    forward_fraction = np.full(n_line, np.nan)
+    if forward is not None:
+        num_f = (np.where(usable, forward, 0.0) * wu).sum(axis=0)
+        np.divide(num_f, num, out=forward_fraction, where=fit & (num > 0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        model_ratio = a / (np.where(fit & (c > 0), c, np.nan)[None, :] * np.where(valid_speed[:, None], w, np.nan))
+    return c, fit, residual, forward_fraction, model_ratio
 
-    n_family = len(families)
-    shape = (n_family, n_line)
-    coefficient = np.full(shape, np.nan)
-    residual, forward_fraction = np.full(shape, np.nan), np.full(shape, np.nan)
-    speed_min, speed_max = np.full(shape, np.nan), np.full(shape, np.nan)
-    n_speeds = np.zeros(shape, np.int64)
-    amplified, attenuated = np.full(shape, "", dtype=object), np.full(shape, "", dtype=object)
-    reason = np.full(shape, "", dtype=object)
-    usable_all = np.zeros((n_family, n_line, n_config), bool)
-    model_ratio = np.full((n_family, n_line, n_config), np.nan)
-    per_family = {}
-    for i, family in enumerate(families):
-        kind, channels = FAMILIES[family]
-        amp = np.asarray(
-            runup["peak_amplitude"].sel(channel=list(channels)).transpose("config", "peak", "channel").values,
-            dtype=float,
-        )[:, peaks]
-        phase = np.asarray(
-            runup["peak_phase"].sel(channel=list(channels)).transpose("config", "peak", "channel").values, dtype=float
-        )[:, peaks]
-        a, forward, backward = _family_amplitudes(amp, phase)
-        per_family[family] = (a, forward, backward)
-        usable = base_usable & np.isfinite(a)
-        if "peak_above_floor" in runup.variables:
-            above = np.asarray(
-                runup["peak_above_floor"].sel(channel=list(channels)).transpose("config", "peak", "channel").values,
-                dtype=float,
-            )[:, peaks]
-            usable &= np.nanmax(np.where(np.isfinite(above), above, -np.inf), axis=-1) >= min_above_floor
-        if forward is not None:
-            usable &= np.isfinite(forward) & np.isfinite(backward)
-        n = _distinct_speeds(speed, usable)
-        fit = n >= min_speeds
-        au = np.where(usable, a, 0.0)
-        wu = np.where(usable, w, 0.0)
-        num, den = (au * wu).sum(axis=0), (wu * wu).sum(axis=0)
-        c = np.full(n_line, np.nan)
-        np.divide(num, den, out=c, where=fit & (den > 0))
-        fit &= np.isfinite(c)
-        dev = np.sqrt((np.where(usable, a - np.nan_to_num(c) * w, 0.0) ** 2).sum(axis=0))
-        norm = np.sqrt((au**2).sum(axis=0))
-        res = np.where(norm > 0, dev / np.where(norm > 0, norm, 1.0), 0.0)  # all-zero amplitudes: C = 0, exact
-        if forward is not None:
-            num_f = (np.where(usable, forward, 0.0) * wu).sum(axis=0)
-            frac = np.full(n_line, np.nan)
-            np.divide(num_f, num, out=frac, where=fit & (num > 0))
-            forward_fraction[i] = frac
-        coefficient[i] = np.where(fit, c, np.nan)
-        residual[i] = np.where(fit, res, np.nan)
-        n_speeds[i] = n
-        usable_all[i] = usable.T
-        with np.errstate(invalid="ignore", divide="ignore"):
-            q_all = a / (np.where(fit & (c > 0), c, np.nan)[None, :] * np.where(valid_speed[:, None], w, np.nan))
-        model_ratio[i] = q_all.T
-        for k in range(n_line):
-            if not tied[k]:
-                reason[i, k] = line_reason[k]
-                continue
-            if not fit[k]:
-                reason[i, k] = (
-                    f"too few usable speeds ({int(n[k])} < min_speeds = {min_speeds}; usable: status 0, "
-                    f"line present, separable, finite amplitude, >= {min_above_floor:g} x floor)"
-                )
-                continue
-            s = speed[usable[:, k]]
-            speed_min[i, k], speed_max[i, k] = float(s.min()), float(s.max())
-            if c[k] > 0:
-                q = q_all[usable[:, k], k]
-                amplified[i, k] = _ranges(s, q, q > amplification_factor, largest=True)
-                attenuated[i, k] = _ranges(s, q, q < 1.0 / amplification_factor, largest=False)
 
+def _line_summaries(speed_rpm, usable, model_ratio, c, fit, n_speeds, tied, line_reason, settings: _Settings) -> dict:
+    """Each line's speed span, amplified and attenuated ranges (``_ranges``) and, for a line not fitted,
+    the reason: _FamilyFit's speed_min_rpm, speed_max_rpm, amplified, attenuated, reason."""
+    n_line = c.size
+    out = {
+        "speed_min_rpm": np.full(n_line, np.nan),
+        "speed_max_rpm": np.full(n_line, np.nan),
+        "amplified": np.full(n_line, "", dtype=object),
+        "attenuated": np.full(n_line, "", dtype=object),
+        "reason": np.full(n_line, "", dtype=object),
+    }
+    factor = settings.amplification_factor
+    for k in range(n_line):
+        if not tied[k]:
+            out["reason"][k] = line_reason[k]
+            continue
+        if not fit[k]:
+            out["reason"][k] = (
+                f"too few usable speeds ({int(n_speeds[k])} < min_speeds = {settings.min_speeds}; usable: status 0, "
+                f"line present, separable, finite amplitude, >= {settings.min_above_floor:g} x floor)"
+            )
+            continue
+        s = speed_rpm[usable[:, k]]
+        out["speed_min_rpm"][k], out["speed_max_rpm"][k] = float(s.min()), float(s.max())
+        if c[k] > 0:
+            q = model_ratio[usable[:, k], k]
+            out["amplified"][k] = _ranges(s, q, q > factor, largest=True)
+            out["attenuated"][k] = _ranges(s, q, q < 1.0 / factor, largest=False)
+    return out
+
+
+def _model_dataset(runup, settings: _Settings, lines: _Lines, speed_rpm, harmonic, fits: list[_FamilyFit]):
+    """The model's dataset of one wheel: the harmonic numbers, the families' fits ``fits`` (in the order of
+    settings.families) and their amplitudes, with the lines and the speeds as coordinates."""
+    families, amplification_factor = settings.families, settings.amplification_factor
+
+    def stacked(field):  # (family, line) from each family's (line,)
+        return np.stack([getattr(f, field) for f in fits])
+
+    coefficient, residual, forward_fraction = stacked("coefficient"), stacked("residual"), stacked("forward_fraction")
+    speed_min, speed_max, n_speeds = stacked("speed_min_rpm"), stacked("speed_max_rpm"), stacked("n_speeds")
+    amplified, attenuated, reason = stacked("amplified"), stacked("attenuated"), stacked("reason")
+    usable_all = np.stack([f.usable.T for f in fits])  # (family, line, config)
+    model_ratio = np.stack([f.model_ratio.T for f in fits])
+    per_family = {family: (f.amplitude, f.forward, f.backward) for family, f in zip(families, fits)}
     fam_kind = [FAMILIES[f][0] for f in families]
     dims2 = ("family", "line")
     data = {
@@ -575,6 +681,14 @@ def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
             ),
         }
     )
+    data.update(_amplitude_variables(families, per_family))
+    return xr.Dataset(data, coords=_coordinates(runup, families, lines, speed_rpm), attrs=_attributes(settings, lines))
+
+
+def _amplitude_variables(families, per_family) -> dict:
+    """The families' amplitudes (line, config) the fit saw: ``<family>_amplitude`` and, for a radial family,
+    its whirl parts ``<family>_forward``, ``<family>_backward``."""
+    data = {}
     for family in families:
         kind = FAMILIES[family][0]
         a, forward, backward = per_family[family]
@@ -600,6 +714,13 @@ def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
                 backward.T,
                 {"units": unit, "long_name": f"backward whirl {label} amplitude |a-|"},
             )
+    return data
+
+
+def _coordinates(runup, families, lines: _Lines, speed_rpm) -> dict:
+    """The model dataset's coordinates: the families and their units, the lines, their kinds and aliases, the speeds."""
+    names, kinds, aliases = lines.names, lines.kinds, lines.aliases
+    fam_kind = [FAMILIES[f][0] for f in families]
     coords = {
         "family": ("family", list(families)),
         "line": ("line", names.tolist()),
@@ -611,10 +732,17 @@ def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
         ),
         "coefficient_unit": ("family", [COEFFICIENT_UNITS[k] for k in fam_kind]),
         "amplitude_unit": ("family", [AMPLITUDE_UNITS[k] for k in fam_kind]),
-        "speed_rpm": ("config", speed, {"units": "rpm", "long_name": "wheel speed"}),
+        "speed_rpm": ("config", speed_rpm, {"units": "rpm", "long_name": "wheel speed"}),
     }
     if "config" in runup.indexes:
         coords["config"] = ("config", np.asarray(runup.indexes["config"]))
+    return coords
+
+
+def _attributes(settings: _Settings, lines: _Lines) -> dict:
+    """The model dataset's attributes: its source and the settings it was fitted with."""
+    families, amplification_factor, min_speeds, min_above_floor = settings
+    ignored = lines.ignored
     attrs = {
         "title": "empirical harmonic disturbance model A_i = C_i Omega^2",
         "source": _SOURCE,
@@ -627,7 +755,7 @@ def _fit_wheel(runup: xr.Dataset, settings: tuple, lines: tuple) -> xr.Dataset:
         "radial_amplitude": "semi-major axis |a+| + |a-| of the line's ellipse, a+- = (X +- iY) / 2 with "
         "X = A_x e^(i phi_x), Y = A_y e^(i phi_y): the largest radial load over a period",
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return attrs
 
 
 # ----------------------------------------------------------------------------- result

@@ -1,6 +1,7 @@
 """Nonlinear time response of the wheel (docs/model.md section 7), its settings' validation and the
 physical screen every entry point uses."""
 
+from . import _warm_up  # noqa: F401  (registers the kernel sets with the compile phase)
 from ._screen import SCREEN_INSTANTS, ScreenResult, physical_screen
 from ._settings import MAX_DT, MAX_STEPS, MEMORY_BUDGET, MIN_DT, check_time_settings
 from ._simulate import CHANNELS, DEFAULT_DT, simulate

@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from .._params import Parameters
+from .._status import Status
 from ..bearing import contact_opened
 
 #: Instants per cage revolution at which the waviness is frozen for the quasi-static check.
@@ -41,7 +42,7 @@ class ScreenResult:
 def _instants(p: Parameters, speed_rpm: float) -> np.ndarray:
     from ..bearing import ball_kinematics
 
-    cage = ball_kinematics(p.bearing, p.material, speed_rpm).cage_speed
+    cage = ball_kinematics(p.bearing, p.material, speed_rpm).cage_speed_rad_s
     if cage <= 0.0:
         return np.zeros(1)
     # over one cage revolution, offset so that the instants do not fall on the ball slots
@@ -114,7 +115,7 @@ def physical_screen(
         pre = pre.assign_coords(config=np.arange(len(plist)))
     found: dict[int, str] = {}
     contact: set[int] = set()
-    for k in np.nonzero(pre.status.values != 0)[0]:
+    for k in np.nonzero(pre.status.values != Status.CONVERGED)[0]:
         found[int(k)] = f"the preload solve fails: {pre.status_message.values[k]}"
     wavy = [k for k in range(len(plist)) if k not in found and waviness and not plist[k].waviness.is_smooth]
     if wavy:
@@ -131,7 +132,7 @@ def physical_screen(
         nominal = np.nanmean(np.minimum(pre.Q_inner.values, pre.Q_outer.values), axis=1)
         least = np.nanmin(np.minimum(frozen.Q_inner.values, frozen.Q_outer.values), axis=1)
         scale = np.asarray(frozen.load_scale.values, float)
-        failed, opened = frozen.status.values != 0, contact_opened(least, scale)
+        failed, opened = frozen.status.values != Status.CONVERGED, contact_opened(least, scale)
         # the first failing instant of each configuration gives its reason (a solve failure first)
         for r in np.flatnonzero(failed | opened):
             k, t = rows[r]

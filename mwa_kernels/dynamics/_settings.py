@@ -9,11 +9,7 @@ import math
 import numbers
 
 from .._errors import InputError
-from ..system import CHANNELS, DOF_NAMES
-
-# what simulate() records per sample (kernels/_integrator.py N_CHANNELS, N_RECORD), known here without
-# importing the kernels, which would start Taichi: a study file is validated before the runtime starts
-N_CHANNELS, N_RECORD = len(CHANNELS), 3 * len(DOF_NAMES)
+from ..system import WHEEL_LAYOUT
 
 #: Largest RK4 step [s]: RK4 is stable for omega dt < 2.8 and the highest mode is ~4 kHz
 #: (omega_max ~ 2.5e4 rad/s), which puts the limit at 1.1e-4 s.
@@ -36,8 +32,10 @@ _NAMES = ("t_end", "dt", "sample_rate", "chunk_samples")
 
 
 def time_series_bytes(n_configs: int, n_samples: int, record_dofs: bool = False) -> int:
-    """Bytes of the recorded time series: n_configs x n_samples x channels x 8 (float64)."""
-    return int(n_configs) * int(n_samples) * (N_CHANNELS + (N_RECORD if record_dofs else 0)) * 8
+    """Bytes of the recorded time series: n_configs x n_samples x values per sample x 8 (float64), the
+    values of a sample the state layout's channels and, with ``record_dofs``, its record (q, q', q'')."""
+    per_sample = WHEEL_LAYOUT.n_channels + (WHEEL_LAYOUT.n_record if record_dofs else 0)
+    return int(n_configs) * int(n_samples) * per_sample * 8
 
 
 def _positive(name: str, value, unit: str) -> float:

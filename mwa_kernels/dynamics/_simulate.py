@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -14,9 +15,10 @@ from .._errors import InputError
 from .._params import Parameters
 from .._progress import compile_phase, kernels_ready, progress_bar, report_progress
 from .._runtime import ensure_runtime
-from ..bearing import DEFAULT_TOLERANCE, pack_batch
+from .._status import Status, status_attrs
+from ..bearing import RACE_RESIDUAL_TOLERANCE, pack_batch
 from ..kernels import _layout as L
-from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, DOF_UNITS, SystemModel
+from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, DOF_UNITS, WHEEL_LAYOUT, SystemModel
 from ._screen import physical_screen
 from ._settings import check_time_settings
 from ._start import steady_start
@@ -41,16 +43,73 @@ def _per_config(name, value, n, default):
 
 
 def _initial_state(initial_state, n: int):
-    """(q0, q0') (n, 13) each from ``initial_state``, checked."""
+    """(q0, q0') (n, n_dof) each from ``initial_state``, checked."""
+    n_dof = WHEEL_LAYOUT.n_dof
     try:
-        q0, v0 = (np.broadcast_to(np.asarray(x, float), (n, 13)).copy() for x in initial_state)
+        q0, v0 = (np.broadcast_to(np.asarray(x, float), (n, n_dof)).copy() for x in initial_state)
     except (TypeError, ValueError):
         raise InputError(
-            f"initial_state must be (q0, q0'), each of shape (13,) or ({n}, 13) [m, rad, m/s, rad/s]"
+            f"initial_state must be (q0, q0'), each of shape ({n_dof},) or ({n}, {n_dof}) [m, rad, m/s, rad/s]"
         ) from None
     if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
         raise InputError("initial_state must be finite")
     return q0, v0
+
+
+@dataclass
+class _Request:
+    """A checked request: one Parameters and speed [rpm] per configuration, steps per sample, samples,
+    and the caller's start state (None: computed)."""
+
+    plist: list
+    speeds_rpm: np.ndarray
+    every: int
+    n_samples: int
+    start_state: tuple | None
+
+    @property
+    def n(self) -> int:
+        return len(self.plist)
+
+
+@dataclass
+class _Start:
+    """What comes before the integration: the systems, the screen, each configuration's status and
+    message so far, the preload's pre-deflection, the static equilibrium and the start state."""
+
+    systems: list
+    screened: object
+    status: np.ndarray
+    messages: list
+    pre_deflection: np.ndarray
+    q_static: np.ndarray
+    q0: np.ndarray
+    v0: np.ndarray
+
+
+@dataclass
+class _KernelInputs:
+    """The integrator's arrays, in the runtime's precision: the bearing tables (``batch``), the model
+    matrices (``arrays``), the drive table, the state and the ball warm starts."""
+
+    batch: object
+    arrays: dict
+    drive: np.ndarray
+    q_state: np.ndarray
+    v_state: np.ndarray
+    balls: np.ndarray
+    ball_out: np.ndarray
+
+
+@dataclass
+class _Recorded:
+    """What the integration recorded: the channels, q, q', q'' (the state layout's record; one dummy
+    sample without record_dofs) and the counters of failed ball solves and lost contacts."""
+
+    channels: np.ndarray
+    dofs: np.ndarray
+    failures: np.ndarray
+    lost: np.ndarray
 
 
 def simulate(
@@ -146,6 +205,46 @@ def simulate(
         shorter than one sample, an unknown inner_solves, ...); a configuration that fails is not an
         error: it is flagged and the others go on.
     """
+    request = _check_request(
+        params,
+        speed_rpm,
+        formulation=formulation,
+        waviness_phase=waviness_phase,
+        inner_solves=inner_solves,
+        times=(t_end, dt, sample_rate),
+        record_dofs=record_dofs,
+        chunk_samples=chunk_samples,
+        initial_state=initial_state,
+    )
+    runtime = ensure_runtime()
+    kernel_sets = ("load_distribution", f"integrator {inner_solves}")
+    compile_phase(kernel_sets, progress)  # Taichi's compilation named, before the bar that measures the work
+    wall_start = _time.perf_counter()
+    start = _screen_and_start(request, waviness, allow_contact_loss, steady_start_state)
+    inputs = _kernel_inputs(request, start, waviness, runtime)
+    started = _time.perf_counter()
+    recorded = _integrate(inputs, start.status, request, dt, chunk_samples, record_dofs, inner_solves, progress)
+    kernels_ready(kernel_sets)
+    wall_integration = _time.perf_counter() - started
+    messages = _final_status(start.status, start.messages, recorded, inputs.batch)
+    return _dataset(
+        request,
+        start,
+        recorded,
+        messages,
+        record_dofs=record_dofs,
+        dt=dt,
+        waviness=waviness,
+        inner_solves=inner_solves,
+        allow_contact_loss=allow_contact_loss,
+        wall=(started - wall_start, wall_integration),
+    )
+
+
+def _check_request(
+    params, speed_rpm, *, formulation, waviness_phase, inner_solves, times, record_dofs, chunk_samples, initial_state
+) -> _Request:
+    """Step 1: every input checked, before any work; one Parameters and speed per configuration."""
     plist = [params or Parameters()] if not isinstance(params, (list, tuple)) else list(params)
     for i, p in enumerate(plist):
         if not isinstance(p, Parameters):
@@ -158,42 +257,46 @@ def simulate(
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     if inner_solves not in INNER_SOLVES:
         raise InputError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
+    t_end, dt, sample_rate = times
     every, n_samples = check_time_settings(
         t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs, chunk_samples=chunk_samples
     )
     start_state = None if initial_state is None else _initial_state(initial_state, n)
+    return _Request(plist, speeds, every, n_samples, start_state)
 
-    runtime = ensure_runtime()
-    kernel_sets = ("load_distribution", f"integrator {inner_solves}")
-    compile_phase(kernel_sets, progress)  # Taichi's compilation named, before the bar that measures the work
-    wall_start = _time.perf_counter()
-    # 1. quasi-static preload of one bearing at each configuration's speed (docs/model.md section 4), the
-    # waviness check and 2. the static equilibrium under gravity: the physical screen computes them
+
+def _screen_and_start(request: _Request, waviness, allow_contact_loss, steady_start_state) -> _Start:
+    """Step 2: the physical screen (the quasi-static preload of one bearing at each configuration's speed,
+    docs/model.md section 4; the waviness check; the static equilibrium under gravity), each
+    configuration's status and message from it, and the start state (docs/model.md section 7)."""
+    plist, speeds = request.plist, request.speeds_rpm
     screened = physical_screen(plist, speeds, waviness=waviness)
     pre, static = screened.preload, screened.static
-    status = np.where(pre.status.values == 0, L.STATUS_CONVERGED, pre.status.values).astype(np.int32)
-    messages = [L.STATUS_MESSAGES[int(c)] for c in status]
-    pre_deflection = pre.displacement.values
+    status = pre.status.values.astype(np.int32)
+    messages = Status.messages(status)
     systems = [SystemModel.from_parameters(p) for p in plist]
-    q_static, k_l, k_u = static.q, static.k_lower, static.k_upper
-    for i in np.nonzero((status == L.STATUS_CONVERGED) & ~static.converged)[0]:
-        status[i] = L.STATUS_STATIC_FAILED
+    for i in np.nonzero((status == Status.CONVERGED) & ~static.converged)[0]:
+        status[i] = Status.STATIC_FAILED
         messages[i] = f"static equilibrium under gravity did not converge: {static.reason[i]}"
     for i, reason in screened.failures(allow_contact_loss).items():
-        if status[i] == L.STATUS_CONVERGED:
-            status[i] = L.STATUS_SCREENED
+        if status[i] == Status.CONVERGED:
+            status[i] = Status.SCREENED
             messages[i] = f"fails the physical screen: {reason}" + (
                 " (allow_contact_loss runs it)" if i in screened.contact_lost else ""
             )
-    # 3. the start state
-    if start_state is not None:
-        q0, v0 = start_state
+    if request.start_state is not None:
+        q0, v0 = request.start_state
     elif steady_start_state:
-        q0, v0 = steady_start(systems, q_static, k_l, k_u, speeds, status == L.STATUS_CONVERGED)
+        q0, v0 = steady_start(systems, static.q, static.k_lower, static.k_upper, speeds, status == Status.CONVERGED)
     else:
-        q0, v0 = q_static.copy(), np.zeros_like(q_static)
+        q0, v0 = static.q.copy(), np.zeros_like(static.q)
+    return _Start(systems, screened, status, messages, pre.displacement.values, static.q, q0, v0)
 
-    dtype = runtime.dtype
+
+def _kernel_inputs(request: _Request, start: _Start, waviness, runtime) -> _KernelInputs:
+    """Step 3: the integrator's arrays: the bearing tables, the drive table, the model matrices, the
+    start state and the balls' warm starts there."""
+    plist, speeds, n, dtype = request.plist, request.speeds_rpm, request.n, runtime.dtype
     # the preload sets each bearing's load scale (the tolerances), as in the load distribution
     preloads = np.array([[0.0, 0.0, p.operation.preload, 0.0, 0.0] for p in plist])
     batch = pack_batch(
@@ -202,22 +305,12 @@ def simulate(
         speeds,
         np.zeros(n),
         np.full(n, not waviness),
-        DEFAULT_TOLERANCE[runtime.precision],
+        RACE_RESIDUAL_TOLERANCE[runtime.precision],
         dtype,
         runtime.precision,
         starts=False,  # the races move with the integrated state
     )
-    nb = batch.n_balls_max
-    from ..kernels import _integrator as K
-
-    drive = np.zeros((n, K.N_DRIVE))
-    for i, s in enumerate(systems):
-        unbalance = s.imbalance_amplitude(1.0)  # U e^{i phi} per unit Omega^2 (Eqs. 2-3)
-        drive[i, K.OMEGA] = 2 * math.pi * speeds[i] / 60
-        drive[i, K.STATIC_C], drive[i, K.STATIC_S] = unbalance[0].real, unbalance[0].imag
-        drive[i, K.DYNAMIC_C], drive[i, K.DYNAMIC_S] = unbalance[3].real, unbalance[3].imag
-        drive[i, K.PRE_DEFLECTION : K.PRE_DEFLECTION + 5] = pre_deflection[i]
-        drive[i, K.GRAVITY : K.GRAVITY + 13] = s.gravity_load()
+    systems = start.systems
     arrays = dict(
         minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
         k1=np.array([s.stiffness for s in systems]),
@@ -227,39 +320,69 @@ def simulate(
         tu=np.array([s.upper for s in systems]),
         interface=np.array([np.hstack(s.interface_matrices()) for s in systems]),
     )
-    arrays = {k: np.ascontiguousarray(v, dtype) for k, v in arrays.items()}
-    drive = np.ascontiguousarray(drive, dtype)
-    q_state, v_state = np.ascontiguousarray(q0, dtype), np.ascontiguousarray(v0, dtype)
-    balls = _warm_balls(batch, systems, q0, pre_deflection, dtype)
-    ball_out = np.zeros((n, 2 * nb, L.N_BALL_OUTPUTS), dtype)
+    return _KernelInputs(
+        batch=batch,
+        arrays={k: np.ascontiguousarray(v, dtype) for k, v in arrays.items()},
+        drive=np.ascontiguousarray(_drive_table(systems, speeds, start.pre_deflection), dtype),
+        q_state=np.ascontiguousarray(start.q0, dtype),
+        v_state=np.ascontiguousarray(start.v0, dtype),
+        balls=_warm_balls(batch, systems, start.q0, start.pre_deflection, dtype),
+        ball_out=np.zeros((n, 2 * batch.n_balls_max, L.N_BALL_OUTPUTS), dtype),
+    )
+
+
+def _drive_table(systems, speeds_rpm, pre_deflection) -> np.ndarray:
+    """The integrator's per-configuration drive table (kernels/_integrator.py): Omega, the imbalances,
+    the pre-deflection and the gravity load."""
+    from ..kernels import _integrator as K
+
+    drive = np.zeros((len(systems), K.N_DRIVE))
+    for i, s in enumerate(systems):
+        unbalance = s.imbalance_amplitude(1.0)  # U e^{i phi} per unit Omega^2 (Eqs. 2-3)
+        drive[i, K.OMEGA] = 2 * math.pi * speeds_rpm[i] / 60
+        drive[i, K.STATIC_C], drive[i, K.STATIC_S] = unbalance[0].real, unbalance[0].imag
+        drive[i, K.DYNAMIC_C], drive[i, K.DYNAMIC_S] = unbalance[3].real, unbalance[3].imag
+        drive[i, K.PRE_DEFLECTION : K.PRE_DEFLECTION + 5] = pre_deflection[i]
+        drive[i, K.GRAVITY : K.GRAVITY + WHEEL_LAYOUT.n_dof] = s.gravity_load()
+    return drive
+
+
+def _integrate(
+    inputs: _KernelInputs, status, request: _Request, dt, chunk_samples, record_dofs, inner_solves, progress
+) -> _Recorded:
+    """Step 4: the integration in blocks of ``chunk_samples`` samples, one kernel call each (the kernel
+    updates ``status``, the state and the warm starts in place)."""
+    from ..kernels import _integrator as K
+
+    n, n_samples, every = request.n, request.n_samples, request.every
+    dtype = inputs.q_state.dtype
+    n_channels, n_record = WHEEL_LAYOUT.n_channels, WHEEL_LAYOUT.n_record
     failures = np.zeros(n, np.int64)
     lost = np.zeros(n, np.int32)
-
     kernels = K.integrator_kernels()
-    channels = np.full((n, n_samples, len(CHANNELS)), np.nan)
-    dofs = np.full((n, n_samples if record_dofs else 1, K.N_RECORD), np.nan)
-    started = _time.perf_counter()
+    channels = np.full((n, n_samples, n_channels), np.nan)
+    dofs = np.full((n, n_samples if record_dofs else 1, n_record), np.nan)
     done = 0
     bar = progress_bar(n_samples * every * dt, "simulate", " s simulated", progress, decimals=4)
     while done < n_samples:
         m = min(chunk_samples, n_samples - done)
-        ch = np.zeros((n, m, len(CHANNELS)), dtype)
-        dq = np.zeros((n, m if record_dofs else 1, K.N_RECORD), dtype)
+        ch = np.zeros((n, m, n_channels), dtype)
+        dq = np.zeros((n, m if record_dofs else 1, n_record), dtype)
         kernels.advance(
-            batch.table,
-            batch.harmonics,
-            batch.ball_phase,
-            balls,
-            ball_out,
-            arrays["minv"],
-            arrays["k1"],
-            arrays["c1"],
-            arrays["tl"],
-            arrays["tu"],
-            drive,
-            arrays["interface"],
-            q_state,
-            v_state,
+            inputs.batch.table,
+            inputs.batch.harmonics,
+            inputs.batch.ball_phase,
+            inputs.balls,
+            inputs.ball_out,
+            inputs.arrays["minv"],
+            inputs.arrays["k1"],
+            inputs.arrays["c1"],
+            inputs.arrays["tl"],
+            inputs.arrays["tu"],
+            inputs.drive,
+            inputs.arrays["interface"],
+            inputs.q_state,
+            inputs.v_state,
             float(dt),
             done * every,
             m * every,
@@ -279,45 +402,27 @@ def simulate(
         bar.update(m * every * dt)
         report_progress(m / n_samples)  # a study's chunk, counted configuration by configuration (_progress.Bar)
     bar.close()
-    kernels_ready(kernel_sets)
-    wall_integration = _time.perf_counter() - started
-    # reason codes of the configurations that ran to the end but cannot be trusted
-    ran = status == L.STATUS_CONVERGED
-    status[ran & (failures > 0)] = L.STATUS_BALL_FAILED
+    return _Recorded(channels, dofs, failures, lost)
+
+
+def _final_status(status, messages, recorded: _Recorded, batch) -> list:
+    """Step 5: the reason codes of the configurations that ran to the end but cannot be trusted (ball
+    failures, every contact lost; the kernel set non-finite), set in ``status``, their messages, and the
+    records of every failed configuration NaN. Returns the messages."""
+    ran = status == Status.CONVERGED
+    status[ran & (recorded.failures > 0)] = Status.BALL_FAILED
     all_balls = 2 * batch.table[:, L.N_BALLS].astype(int)
-    status[ran & (lost >= all_balls)] = L.STATUS_CONTACT_LOST
-    # the reasons found while running (ball failures, non-finite, every contact lost)
+    status[ran & (recorded.lost >= all_balls)] = Status.CONTACT_LOST
     messages = [
-        L.STATUS_MESSAGES[int(c)] if c != L.STATUS_CONVERGED and m == L.STATUS_MESSAGES[L.STATUS_CONVERGED] else m
+        Status(int(c)).message if c != Status.CONVERGED and m == Status.CONVERGED.message else m
         for c, m in zip(status, messages)
     ]
     # nothing a failed configuration computed can be trusted (one frozen mid-way, or never run, left
     # zeros behind): NaN, as in every result of it
-    frozen = status != L.STATUS_CONVERGED
-    channels[frozen] = np.nan
-    dofs[frozen] = np.nan
-    contact = (lost > 0) | np.isin(np.arange(n), list(screened.contact_lost))
-    screen_text = np.array([screened.reasons.get(i, "") for i in range(n)], dtype=object)
-    return _dataset(
-        plist,
-        systems,
-        speeds,
-        channels,
-        dofs if record_dofs else None,
-        every * dt,
-        status,
-        messages,
-        failures,
-        lost,
-        contact,
-        screen_text,
-        q_static,
-        dt,
-        waviness,
-        inner_solves,
-        allow_contact_loss,
-        (started - wall_start, wall_integration),
-    )
+    frozen = status != Status.CONVERGED
+    recorded.channels[frozen] = np.nan
+    recorded.dofs[frozen] = np.nan
+    return messages
 
 
 def _warm_balls(batch, systems, q0, pre_deflection, dtype):
@@ -349,26 +454,27 @@ def _warm_balls(batch, systems, q0, pre_deflection, dtype):
 
 
 def _dataset(
-    plist,
-    systems,
-    speeds,
-    channels,
-    dofs,
-    sample_dt,
-    status,
+    request: _Request,
+    start: _Start,
+    recorded: _Recorded,
     messages,
-    failures,
-    lost,
-    contact,
-    screen,
-    q_static,
+    *,
+    record_dofs,
     dt,
     waviness,
     inner_solves,
     allow_contact_loss,
     wall,
 ) -> xr.Dataset:
+    """Step 6: the labelled Dataset (config, time, channel) of a run."""
+    plist, speeds, systems, status = request.plist, request.speeds_rpm, start.systems, start.status
+    channels, failures, lost = recorded.channels, recorded.failures, recorded.lost
+    dofs = recorded.dofs if record_dofs else None
     n, n_samples = channels.shape[:2]
+    sample_dt = request.every * dt
+    screened = start.screened
+    contact = (lost > 0) | np.isin(np.arange(n), list(screened.contact_lost))
+    screen = np.array([screened.reasons.get(i, "") for i in range(n)], dtype=object)
     data = {
         "channels": (
             ("config", "time", "channel"),
@@ -379,7 +485,7 @@ def _dataset(
                 "units_by_channel": "channel_unit",  # N or N m by channel: no one valid unit (io/_cf.py)
             },
         ),
-        "status": (("config",), status, L.status_attrs()),
+        "status": (("config",), status, status_attrs()),
         "status_message": (("config",), np.array(messages, dtype=object)),
         "ball_failures": (
             ("config",),
@@ -403,18 +509,17 @@ def _dataset(
         ),
         "q_static": (
             ("config", "dof"),
-            q_static,
+            start.q_static,
             {"units_by_dof": "dof_unit", "long_name": "static equilibrium under gravity"},
         ),
     }
     if dofs is not None:
-        data["dofs"] = (("config", "time", "dof"), dofs[..., :13], {"units_by_dof": "dof_unit"})
-        data["velocities"] = (("config", "time", "dof"), dofs[..., 13:26], {"units_by_dof": "dof_velocity_unit"})
-        data["accelerations"] = (
-            ("config", "time", "dof"),
-            dofs[..., 26:],
-            {"units_by_dof": "dof_acceleration_unit"},
-        )
+        for name, part, unit in (
+            ("dofs", "position", "dof_unit"),
+            ("velocities", "velocity", "dof_velocity_unit"),
+            ("accelerations", "acceleration", "dof_acceleration_unit"),
+        ):
+            data[name] = (("config", "time", "dof"), dofs[..., WHEEL_LAYOUT.record(part)], {"units_by_dof": unit})
     w = [p.wheel for p in plist]
     coords = {
         "config": np.arange(n),

@@ -10,8 +10,9 @@ import numpy as np
 
 from .._errors import InputError
 from .._runtime import ensure_runtime
-from ..bearing import DEFAULT_TOLERANCE, bearing_force, rpm_to_rad_s
-from ..system import SystemModel
+from .._status import Status
+from ..bearing import RACE_RESIDUAL_TOLERANCE, bearing_force, rpm_to_rad_s
+from ..system import WHEEL_LAYOUT, SystemModel
 
 _STATIC_ITERATIONS = 30
 
@@ -27,7 +28,9 @@ def _bearing_pair(systems, plist, q, pre_deflection, speeds):
     )
     f, k = ds.restoring_force.values, ds.stiffness.values
     ok = (
-        (ds.status.values[:n] == 0) & (ds.status.values[n:] == 0) & np.isfinite(f).all(axis=1).reshape(2, n).all(axis=0)
+        (ds.status.values[:n] == Status.CONVERGED)
+        & (ds.status.values[n:] == Status.CONVERGED)
+        & np.isfinite(f).all(axis=1).reshape(2, n).all(axis=0)
     )
     unloaded = ds.balls_unloaded.values[:n] + ds.balls_unloaded.values[n:]
     return f[:n], f[n:], k[:n], k[n:], ok, unloaded
@@ -38,7 +41,7 @@ def _bearing_pair(systems, plist, q, pre_deflection, speeds):
 #: forces come from the kernels in that precision, converged to it. Measured on the paper's case: f64
 #: reaches ~1e-14; f32 ~1e-7 at rest and ~7e-6 at 5000 rpm, where the f32 ball solves (converged to
 #: 1e-5 of F_s) set the floor.
-STATIC_TOLERANCE = dict(DEFAULT_TOLERANCE)
+STATIC_TOLERANCE = dict(RACE_RESIDUAL_TOLERANCE)
 
 
 @dataclass
@@ -98,7 +101,7 @@ def solve_static(
         raise InputError(f"tolerance = {tolerance!r} is out of range: must be in (0, 0.01)")
     plist = [s.params for s in systems]
     n = len(systems)
-    q = np.zeros((n, 13))
+    q = np.zeros((n, WHEEL_LAYOUT.n_dof))
     scale = np.array([np.abs(s.gravity_load()).max() + s.params.operation.preload for s in systems])
     done = np.zeros(n, bool)
     failed = np.zeros(n, bool)

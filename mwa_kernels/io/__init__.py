@@ -1,7 +1,9 @@
-"""Reading and writing result datasets (NetCDF); no physics here."""
+"""Reading and writing result datasets (NetCDF), tables (CSV) and profiles, and the one registry of output
+writers (io/_writers.py); no physics here."""
 
 from ._netcdf import (
     append_dataset,
+    append_file,
     atomic_output,
     check_target,
     dataset_summary,
@@ -12,6 +14,7 @@ from ._netcdf import (
 
 __all__ = [
     "append_dataset",
+    "append_file",
     "atomic_output",
     "check_target",
     "dataset_summary",
@@ -31,3 +34,7 @@ __all__ += ["Profile", "profile_directory", "read_profile"]
 from ._cf import string_widths  # noqa: E402
 
 __all__ += ["string_widths"]
+
+from ._writers import Writer, register_writer, write, write_figure, writer, writer_for, writers  # noqa: E402
+
+__all__ += ["Writer", "register_writer", "write", "write_figure", "writer", "writer_for", "writers"]

@@ -111,7 +111,7 @@ def standard_attrs(name: str, var: xr.Variable, is_coordinate: bool = False) -> 
         attribute -> value.
     """
     if name == "status" and var.dtype.kind in "iu":  # a configuration status code (a tolerance's is text)
-        from ..kernels._layout import status_attrs
+        from .._status import status_attrs
 
         out = status_attrs()
         out["flag_values"] = out["flag_values"].astype(var.dtype)  # CF: the variable's own type
@@ -150,7 +150,7 @@ def _command(history: str | None) -> str:
 
 
 def _global_attrs(attrs: dict, record: dict, history: str | None) -> None:
-    from .. import __version__
+    from .._version import __version__
 
     changes = record.setdefault("", {})
 
@@ -226,7 +226,17 @@ def _split(variables: dict, coords: set, name: str) -> None:
 
 def _text(values) -> bool:
     values = np.asarray(values)
-    return values.dtype.kind == "U" or (values.dtype.kind == "O" and all(isinstance(v, str) for v in values.flat))
+    # the distinct types, not an isinstance per value: a study's (config, peak) text has millions of values
+    return values.dtype.kind == "U" or (
+        values.dtype.kind == "O" and all(issubclass(t, str) for t in set(map(type, values.flat)))
+    )
+
+
+def _utf8(values) -> np.ndarray:
+    """Text ``values`` (str, or object of str) as UTF-8 bytes, ``S`` of the longest value's width (at least 1)."""
+    values = np.asarray(values)
+    raw = [v.encode("utf-8") for v in values.ravel().tolist()]  # faster than numpy's casts and str_len
+    return np.array(raw, dtype=f"S{max(1, max(map(len, raw), default=1))}").reshape(values.shape)
 
 
 def encode(
@@ -306,9 +316,8 @@ def encode(
     widths = dict(string_widths or {})
     for name, var in variables.items():
         if var.dtype.kind in "UO" and _text(var.values):
-            raw = [s.encode("utf-8") for s in np.asarray(var.values).ravel()]
-            width = max([1, widths.get(in_memory.get(name, name), 1), *map(len, raw)])
-            data = np.array(raw, dtype=f"S{width}").reshape(var.shape)
+            raw = _utf8(var.values)
+            data = raw.astype(f"S{max(raw.dtype.itemsize, widths.get(in_memory.get(name, name), 1))}")
             variables[name] = xr.Variable(var.dims, data, {**var.attrs, "_Encoding": "utf-8"})
             encoding[name] = {"dtype": "S1", "char_dim_name": f"{name}_strlen"}
     if record:
@@ -337,7 +346,7 @@ def string_widths(ds: xr.Dataset) -> dict[str, int]:
     out = {}
     for name, var in ds.variables.items():
         if var.dtype.kind in "UO" and _text(var.values):
-            out[name] = max([1, *(len(s.encode("utf-8")) for s in np.asarray(var.values).ravel())])
+            out[name] = _utf8(var.values).dtype.itemsize
     return out
 
 

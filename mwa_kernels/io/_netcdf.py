@@ -18,9 +18,14 @@ import numpy as np
 import xarray as xr
 
 from .._errors import InputError
+from .._status import Status
 from ._cf import decode, encode
 
 _ENGINE = "netcdf4"
+#: Bytes and rows at most of a chunk along the unlimited dimension of an appended file (write_dataset):
+#: one chunk per row would make a study's file millions of tiny chunks, each compressed, written and
+#: indexed on its own.
+_CHUNK_BYTES, _CHUNK_ROWS = 1 << 20, 16384
 
 
 #: errno values of a write that failed for want of space: the disk, or the user's quota.
@@ -205,6 +210,13 @@ def write_dataset(
     for name, var in {**ds.data_vars, **ds.coords}.items():
         if var.dtype.kind in "fiubS" and var.ndim > 0 and compression > 0:  # S: text as padded char arrays
             encoding[name] = {**encoding.get(name, {}), "zlib": True, "complevel": compression}
+    if unlimited:  # appended files: chunks of many rows (HDF5's default along an unlimited dimension is 1 row)
+        for name, var in {**ds.data_vars, **ds.coords}.items():
+            if unlimited in var.dims and var.dims[0] == unlimited:
+                row = var.dtype.itemsize * int(np.prod(var.shape[1:], dtype=np.int64))
+                rows = int(np.clip(_CHUNK_BYTES // max(row, 1), 1, _CHUNK_ROWS))
+                text = (var.dtype.itemsize,) if var.dtype.kind == "S" else ()  # the char dimension
+                encoding[name] = {**encoding.get(name, {}), "chunksizes": (rows, *var.shape[1:], *text)}
     unlimited_dims = [unlimited] if unlimited else None
     if not atomic:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -262,6 +274,61 @@ def append_dataset(ds: xr.Dataset, path: str | os.PathLike, dim: str) -> None:
                     )
                 target.set_auto_chartostring(False)
                 data = data.astype(f"S{width}").view("S1").reshape(*data.shape, width)  # bytes as they are: UTF-8
+            target[start : start + count, ...] = data
+
+
+def append_file(source: str | os.PathLike, path: str | os.PathLike, dim: str) -> None:
+    """Append the file ``source`` along the unlimited dimension ``dim`` of the file at ``path``, both
+    written by write_dataset from datasets of the same variables (``path`` with ``unlimited=dim``):
+    each variable along ``dim`` copied as it is stored (the file layout of io/_cf.py, no decoding),
+    one assignment per variable, text padded to the width of ``path``'s. The variables of ``source``
+    without ``dim`` are ``path``'s already and are not copied. Reading ``path`` then gives
+    append_dataset's result for the dataset of ``source``.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        the file to append.
+    path : str or os.PathLike
+        the file extended.
+    dim : str
+        its unlimited dimension.
+
+    Returns
+    -------
+    None
+        the file is extended in place.
+
+    Raises
+    ------
+    ValueError
+        a variable of ``source`` along ``dim`` that ``path`` lacks or that does not have ``dim`` first,
+        or text wider than ``path``'s (write_dataset's ``string_widths``).
+    """
+    import netCDF4
+
+    with netCDF4.Dataset(source) as src, _hdf_space_errors(Path(path), 0), netCDF4.Dataset(path, "a") as nc:
+        src.set_auto_maskandscale(False)  # the values as stored: fill values and all
+        src.set_auto_chartostring(False)
+        start, count = nc.dimensions[dim].size, src.dimensions[dim].size
+        for name, var in src.variables.items():
+            if dim not in var.dimensions:
+                continue
+            if var.dimensions[0] != dim or name not in nc.variables:
+                raise InputError(f"{path}: cannot append variable {name!r} {var.dimensions} along {dim!r}")
+            target = nc.variables[name]
+            target.set_auto_maskandscale(False)
+            target.set_auto_chartostring(False)
+            data = var[...]
+            if data.dtype.kind == "S" and data.shape[-1] != target.shape[-1]:  # a char array: pad to the file's
+                if data.shape[-1] > target.shape[-1]:
+                    raise InputError(
+                        f"{path}: variable {name!r} holds text of {data.shape[-1]} bytes, the file's is "
+                        f"{target.shape[-1]} wide: give write_dataset the string_widths of every part"
+                    )
+                padded = np.zeros((*data.shape[:-1], target.shape[-1]), "S1")
+                padded[..., : data.shape[-1]] = data
+                data = padded
             target[start : start + count, ...] = data
 
 
@@ -332,10 +399,10 @@ def dataset_summary(ds: xr.Dataset) -> str:
             lines.append(f"  input {name}: {', '.join(sorted(set(map(str, c.values))))[:80]}")
     if "status" in ds:
         status = ds.status.values
-        failed = int((status != 0).sum())
+        failed = int((status != Status.CONVERGED).sum())
         lines.append(f"  configurations: {status.size}, failed: {failed}")
         if failed and "status_message" in ds:
-            for message in sorted(set(np.asarray(ds.status_message.values)[status != 0].astype(str))):
+            for message in sorted(set(np.asarray(ds.status_message.values)[status != Status.CONVERGED].astype(str))):
                 lines.append(f"    {int((ds.status_message.values.astype(str) == message).sum())} x {message}")
     if "peak_amplitude" in ds:
         channel = "bearing_Fy" if "bearing_Fy" in ds.channel.values else str(ds.channel.values[0])

@@ -5,22 +5,34 @@ right-hand-side evaluation (both bearings, each ball warm-started from its last 
 time loop runs inside the kernel; the host calls it in chunks.
 """
 
+from .._status import Status
+from ..system._layout import WHEEL_LAYOUT
 from . import _layout as L
 from ._bearing import bearing_state, vec5
 from ._taichi import ti
 from ._waviness import WavinessClock, waviness_clock
 
-vec13 = ti.types.vector(13, float)
+# The sizes and offsets of the state, the channels and the record come from the wheel's state layout
+# (system/_layout.py). The kernels read them as Python ints, so Taichi folds them in at compile time:
+# nothing looks them up while stepping. A model with more coordinates (a mounting structure appended to
+# the layout) builds kernels of its own from its own layout; these are the wheel's.
+N_DOF = WHEEL_LAYOUT.n_dof
+_FLYWHEEL = WHEEL_LAYOUT.group("flywheel").start
+_SPINDLE = WHEEL_LAYOUT.group("spindle").start
+_BEARING_CHANNELS = WHEEL_LAYOUT.channel_group("bearing").start
+_INTERFACE_CHANNELS = WHEEL_LAYOUT.channel_group("interface").start
+_POSITIONS = WHEEL_LAYOUT.record("position").start
+_VELOCITIES = WHEEL_LAYOUT.record("velocity").start
+_ACCELERATIONS = WHEEL_LAYOUT.record("acceleration").start
+vecq = ti.types.vector(N_DOF, float)  # q, q' or q''
 mat5 = ti.types.matrix(5, 5, float)
 
 # columns of the per-configuration drive table
 OMEGA = 0  # Omega [rad/s]
 STATIC_C, STATIC_S, DYNAMIC_C, DYNAMIC_S = 1, 2, 3, 4  # U_s cos phi_s, U_s sin phi_s [kg m], U_d ... [kg m^2]
 PRE_DEFLECTION = 5  # 5 slots: u_o [m, rad]
-GRAVITY = 10  # 13 slots: F_g [N]
-N_DRIVE = 23
-N_CHANNELS = 10  # bearing loads (5) on the flywheel, interface loads (5) on the base
-N_RECORD = 39  # recorded state: q (13), q' (13), q'' (13)
+GRAVITY = PRE_DEFLECTION + 5  # N_DOF slots: F_g [N]
+N_DRIVE = GRAVITY + N_DOF
 
 
 @ti.func
@@ -40,7 +52,7 @@ def _rhs(model: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template(
     rel = vec5(0.0)
     u_o = vec5(0.0)
     for i in ti.static(range(5)):
-        rel[i] = q[i] - q[i + 5]
+        rel[i] = q[_FLYWHEEL + i] - q[_SPINDLE + i]
         u_o[i] = model.drive[c, PRE_DEFLECTION + i]
     fb = vec5(0.0)
     converged = 1
@@ -70,10 +82,10 @@ def _rhs(model: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template(
             converged = 0
         unloaded += state.unloaded
     omega = model.drive[c, OMEGA]
-    force = vec13(0.0)
+    force = vecq(0.0)
     for i in ti.static(range(5)):
-        force[i] = fb[i]
-        force[i + 5] = -fb[i]
+        force[_FLYWHEEL + i] = fb[i]
+        force[_SPINDLE + i] = -fb[i]
     # imbalance (Eqs. 2-3): Omega^2 U cos(Omega t + phi), Omega^2 U sin(Omega t + phi)
     co, so = ti.cos(omega * t), ti.sin(omega * t)
     w2 = omega * omega
@@ -81,10 +93,10 @@ def _rhs(model: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template(
     force[1] += w2 * (model.drive[c, STATIC_S] * co + model.drive[c, STATIC_C] * so)
     force[3] += w2 * (model.drive[c, DYNAMIC_C] * co - model.drive[c, DYNAMIC_S] * so)
     force[4] += w2 * (model.drive[c, DYNAMIC_S] * co + model.drive[c, DYNAMIC_C] * so)
-    acc = vec13(0.0)
-    for i in ti.static(range(13)):
+    acc = vecq(0.0)
+    for i in ti.static(range(N_DOF)):
         s = force[i] + model.drive[c, GRAVITY + i]
-        for k in ti.static(range(13)):
+        for k in ti.static(range(N_DOF)):
             s -= model.k1[c, i, k] * q[k] + model.c1[c, i, k] * v[k]
         acc[i] = s * model.minv[c, i]
     return acc, fb, converged, unloaded
@@ -182,7 +194,7 @@ class IntegratorKernels:
         (time = step * dt), recording the channels (and q, q', q'') of the state at the start of every
         ``every``-th step into sample ``(step - step0) // every`` (step counts are 64-bit: a long run
         at a fine step passes 2**31 steps, and the host bounds them, dynamics/_settings.py). The interface loads are
-        ``interface[c] @ [q, q']`` (``SystemModel.interface_matrices``, (5, 26) per configuration).
+        ``interface[c] @ [q, q']`` (``SystemModel.interface_matrices``, (5, 2 n_dof) per configuration).
         A configuration whose state turns non-finite is flagged and frozen. ``lost_contact[c]``: the most balls (both bearings) with a
         lost contact at any right-hand side. ``one_step`` (compile time): the ball and film solves
         take a small first Newton step unconfirmed (kernels/_ball.py); False iterates them to tolerance.
@@ -222,12 +234,12 @@ class IntegratorKernels:
     ):
         """``advance`` on the packed arrays."""
         for c in range(model.prm.shape[0]):
-            if carry.status[c] == L.STATUS_CONVERGED:
+            if carry.status[c] == Status.CONVERGED:
                 tl = _load_mat5(model.t_lower, c)
                 tu = _load_mat5(model.t_upper, c)
-                q = vec13(0.0)
-                v = vec13(0.0)
-                for i in ti.static(range(13)):
+                q = vecq(0.0)
+                v = vecq(0.0)
+                for i in ti.static(range(N_DOF)):
                     q[i] = carry.q_state[c, i]
                     v[i] = carry.v_state[c, i]
                 # a while loop: Taichi's range-for casts its bounds to i32, and a long run at a fine step
@@ -236,7 +248,7 @@ class IntegratorKernels:
                 while s < n_steps:
                     t0 = (step0 + s) * dt
                     qs, vs, ts = q, v, t0
-                    dq, dv = vec13(0.0), vec13(0.0)
+                    dq, dv = vecq(0.0), vecq(0.0)
                     clock = WavinessClock()
                     for stage in range(4):
                         if stage != 2:  # stages 1 and 2 share the time t0 + dt / 2
@@ -248,17 +260,17 @@ class IntegratorKernels:
                         if stage == 0 and s % every == 0:
                             m = s // every
                             for i in ti.static(range(5)):
-                                record.channels[c, m, i] = fb[i]
+                                record.channels[c, m, _BEARING_CHANNELS + i] = fb[i]
                             for i in ti.static(range(5)):
                                 load = 0.0
-                                for k in ti.static(range(13)):
-                                    load += model.interface[c, i, k] * q[k] + model.interface[c, i, 13 + k] * v[k]
-                                record.channels[c, m, 5 + i] = load
+                                for k in ti.static(range(N_DOF)):
+                                    load += model.interface[c, i, k] * q[k] + model.interface[c, i, N_DOF + k] * v[k]
+                                record.channels[c, m, _INTERFACE_CHANNELS + i] = load
                             if record.record_dofs != 0:
-                                for i in ti.static(range(13)):
-                                    record.dofs[c, m, i] = q[i]
-                                    record.dofs[c, m, 13 + i] = v[i]
-                                    record.dofs[c, m, 26 + i] = a[i]
+                                for i in ti.static(range(N_DOF)):
+                                    record.dofs[c, m, _POSITIONS + i] = q[i]
+                                    record.dofs[c, m, _VELOCITIES + i] = v[i]
+                                    record.dofs[c, m, _ACCELERATIONS + i] = a[i]
                         weight = 1.0 / 3.0
                         if stage == 0 or stage == 3:
                             weight = 1.0 / 6.0
@@ -273,14 +285,14 @@ class IntegratorKernels:
                     q += dt * dq
                     v += dt * dv
                     finite = 1
-                    for i in ti.static(range(13)):
+                    for i in ti.static(range(N_DOF)):
                         if not (ti.abs(q[i]) < 1e30 and ti.abs(v[i]) < 1e30):
                             finite = 0
                     if finite == 0:
-                        carry.status[c] = L.STATUS_NON_FINITE
+                        carry.status[c] = Status.NON_FINITE
                         break
                     s += 1
-                for i in ti.static(range(13)):
+                for i in ti.static(range(N_DOF)):
                     carry.q_state[c, i] = q[i]
                     carry.v_state[c, i] = v[i]
 

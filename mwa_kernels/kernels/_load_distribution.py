@@ -9,6 +9,7 @@ scaled residual. After convergence the kernel also takes the paper's stiffness, 
 difference of each f_k along its own u_k with the balls re-solved (the diagonal variant).
 """
 
+from .._status import Status
 from . import _layout as L
 from ._bearing import bearing_state, solve5, vec5
 from ._taichi import ti
@@ -74,7 +75,7 @@ class LoadDistributionKernels:
             lam = 1.0
             merit = 1e300
             mode = _NEWTON
-            code = L.STATUS_MAX_ITERATIONS
+            code = Status.MAX_ITERATIONS
             fd_index = 0
             fd_step = vec5(0.0)
             force_plus = vec5(0.0)
@@ -99,7 +100,7 @@ class LoadDistributionKernels:
                         unloaded[c] = state.unloaded
                         residual[c, 1] = state.ball_residual / fs
                         if last_merit <= tol and state.balls_converged == 1:
-                            code = L.STATUS_CONVERGED
+                            code = Status.CONVERGED
                             for i in ti.static(range(5)):
                                 force[c, i] = state.force[i]
                                 for k in ti.static(range(5)):
@@ -113,7 +114,7 @@ class LoadDistributionKernels:
                         else:
                             step, ok = solve5(state.stiffness, r)
                             if ok == 0:
-                                code = L.STATUS_SINGULAR
+                                code = Status.SINGULAR
                                 break
                             # Keep a step within an order of magnitude of the current deflection,
                             # so a nearly singular start cannot throw the races apart.
@@ -145,17 +146,17 @@ class LoadDistributionKernels:
                     fd_index += 1
                 else:  # the converged state once more, so the ball outputs describe u itself
                     if state.balls_converged == 0:
-                        code = L.STATUS_BALL_FAILED
+                        code = Status.BALL_FAILED
                     unloaded[c] = state.unloaded
                     residual[c, 1] = state.ball_residual / fs
                     break
-            if code == L.STATUS_MAX_ITERATIONS:
+            if code == Status.MAX_ITERATIONS:
                 if not (merit < 1e300):
-                    code = L.STATUS_NON_FINITE
+                    code = Status.NON_FINITE
             for i in ti.static(range(5)):
                 displacement[c, i] = u[i]
                 if not (ti.abs(u[i]) < 1e300):
-                    code = L.STATUS_NON_FINITE
+                    code = Status.NON_FINITE
             residual[c, 0] = last_merit
             status[c] = code
 
@@ -199,9 +200,9 @@ class LoadDistributionKernels:
                 force[c, i] = state.force[i]
                 for k in ti.static(range(5)):
                     stiffness[c, i, k] = state.stiffness[i, k]
-            status[c] = L.STATUS_CONVERGED
+            status[c] = Status.CONVERGED
             if state.balls_converged == 0:
-                status[c] = L.STATUS_BALL_FAILED
+                status[c] = Status.BALL_FAILED
             unloaded[c] = state.unloaded
             residual[c] = state.ball_residual / prm[c, L.FORCE_SCALE]
 

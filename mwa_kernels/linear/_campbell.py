@@ -75,7 +75,7 @@ def excitation_lines(gamma: float, inner_orders=range(1, 8), outer_orders=(3, 8)
 #: over the inner race, at N_b f_o over the outer one); k = 2 as the first harmonic of the varying compliance.
 BALL_PASS_HARMONICS = (1, 2)
 #: Highest order a line name given by the user may carry (IF_n, OF_m, BS_k): the sum of two waviness orders
-#: of the highest, the most the second-order lines of the spectra reach (spectra/_sources.py).
+#: of the highest, the most the second-order lines of the spectra reach (bearing/_selection.py).
 MAX_LINE_ORDER = 2 * MAX_WAVINESS_ORDER
 _ORDER = re.compile(r"_(\d+)$")
 
@@ -89,7 +89,7 @@ def _named_lattice(max_order: int) -> tuple[dict, dict]:
 def _spin_ratio(params: Parameters) -> float:
     """omega_s / Omega [1] of the bearing, from the ball kinematics (bearing/_kinematics.py)."""
     kin = ball_kinematics(params.bearing, params.material, 60.0)  # Omega = 2 pi rad/s: the rates are multiples
-    return kin.spin_speed / kin.speed
+    return kin.spin_speed_rad_s / kin.speed_rad_s
 
 
 def line_multiples(names: Sequence[str], gamma: float, spin_ratio: float) -> dict[str, float]:
@@ -137,8 +137,8 @@ def line_multiples(names: Sequence[str], gamma: float, spin_ratio: float) -> dic
 def wheel_line_names(params: Parameters) -> list[str]:
     """The excitation lines the wheel of ``params`` makes, in the order of the spectra's catalogue: Omega,
     2Omega, the ball-pass lines IF_{k N_b}, OF_{k N_b} and Omega +- each (k in BALL_PASS_HARMONICS), and the
-    lines its waviness and imbalance make in the bearing forces (spectra.pattern_lines of
-    spectra.source_patterns, docs/lines.md); each line once, under its first catalogue name. These are the
+    lines its waviness and imbalance make in the bearing forces (bearing.pattern_lines of
+    bearing.source_patterns, docs/lines.md); each line once, under its first catalogue name. These are the
     first-order lines, those a linear response carries, which is what a Campbell diagram is about; the
     second-order ones (products of two sources, spectra.reachable_lines) lie far below them at the waviness
     and imbalance of practice, and would bury the diagram (69 named lines in the paper's case): choose them by
@@ -154,7 +154,7 @@ def wheel_line_names(params: Parameters) -> list[str]:
     list of str
         the line names.
     """
-    from ..spectra import pattern_lines, source_patterns
+    from ..bearing import pattern_lines, source_patterns
 
     n = params.bearing.n_balls
     wanted = ["Omega", "2Omega"]
@@ -308,7 +308,7 @@ def modal_analysis(
     keep = np.arange(FLYWHEEL.stop) if rigid_spindle else np.arange(len(DOF_NAMES))
     mass = system.mass[np.ix_(keep, keep)]
     n = len(keep)
-    speeds = linear.speeds
+    speeds = linear.speeds_rad_s
     damping = (0.0 if undamped else 1.0) * system.damping[np.ix_(keep, keep)][None] + speeds[
         :, None, None
     ] * system.gyroscopic[np.ix_(keep, keep)][None]

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..system import FLYWHEEL, SPINDLE
 from ._linearize import LinearSystem
 
 
-def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequency: float) -> np.ndarray:
+def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequency_rad_s: float) -> np.ndarray:
     """Complex amplitude X (13,) of the response to F(t) = Re(force e^{i w t}) at speed ``index``
-    of ``linear``, w = ``frequency`` [rad/s]; ``force`` (13,) complex [N, N m].
+    of ``linear``, w = ``frequency_rad_s`` [rad/s]; ``force`` (13,) complex [N, N m].
 
     Parameters
     ----------
@@ -20,7 +21,7 @@ def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequ
         the speed of ``linear`` to use.
     force : ndarray
         (13,) complex load amplitude [N, N m].
-    frequency : float
+    frequency_rad_s : float
         excitation frequency w [rad/s].
 
     Returns
@@ -29,7 +30,7 @@ def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequ
         (13,) complex response amplitude X [m, rad].
     """
     system = linear.system
-    w = float(frequency)
+    w = float(frequency_rad_s)
     dynamic = -w * w * system.mass + 1j * w * linear.damping(index) + linear.stiffness[index]
     return np.linalg.solve(dynamic, np.asarray(force, complex))
 
@@ -51,7 +52,9 @@ def imbalance_response(linear: LinearSystem) -> dict[str, np.ndarray]:
         ``q`` (n, 13) and ``bearing_force`` (n, 5), complex amplitudes.
     """
     system = linear.system
-    q = np.array([harmonic_response(linear, i, system.imbalance_amplitude(w), w) for i, w in enumerate(linear.speeds)])
-    k_fw = linear.stiffness[:, :5, :5] - system.stiffness[None, :5, :5]
-    force = -np.einsum("nij,nj->ni", k_fw, q[:, :5] - q[:, 5:10])
+    q = np.array(
+        [harmonic_response(linear, i, system.imbalance_amplitude(w), w) for i, w in enumerate(linear.speeds_rad_s)]
+    )
+    k_fw = linear.stiffness[:, FLYWHEEL, FLYWHEEL] - system.stiffness[None, FLYWHEEL, FLYWHEEL]
+    force = -np.einsum("nij,nj->ni", k_fw, q[:, FLYWHEEL] - q[:, SPINDLE])
     return {"q": q, "bearing_force": force}

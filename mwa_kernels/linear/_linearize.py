@@ -10,6 +10,7 @@ import xarray as xr
 
 from .._errors import InputError
 from .._params import Parameters
+from .._status import Status
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..system import SystemModel
 
@@ -33,13 +34,13 @@ class LinearSystem:
     bearing: xr.Dataset = field(repr=False)
 
     @property
-    def speeds(self) -> np.ndarray:
+    def speeds_rad_s(self) -> np.ndarray:
         """Omega [rad/s] per speed."""
         return np.array([rpm_to_rad_s(s) for s in self.speeds_rpm])
 
     def damping(self, index: int) -> np.ndarray:
         """C1 + Omega G at speed ``index`` [N s/m]."""
-        return self.system.damping + self.speeds[index] * self.system.gyroscopic
+        return self.system.damping + self.speeds_rad_s[index] * self.system.gyroscopic
 
 
 def linearize(
@@ -87,7 +88,7 @@ def linearize(
     if speeds.size > MAX_SPEEDS:
         raise InputError(f"speeds_rpm has {speeds.size} speeds: more than the limit of {MAX_SPEEDS} (MAX_SPEEDS)")
     bearing = solve_load_distribution(params, speed_rpm=speeds)
-    failed = np.nonzero(bearing.status.values != 0)[0]
+    failed = np.nonzero(bearing.status.values != Status.CONVERGED)[0]
     if failed.size:
         raise RuntimeError(
             f"bearing load distribution failed at {speeds[failed]} rpm: {bearing.status_message.values[failed[0]]}"

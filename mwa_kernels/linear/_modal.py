@@ -6,11 +6,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from ..system import WHEEL_LAYOUT
+
 #: Relative gap below which two eigenvalues count as one degenerate whirl pair (at rest).
 DEGENERATE_GAP = 1e-7
 
 # Lateral coordinate pairs (x-like, y-like) of q and the index of their inertia on M's diagonal.
-LATERAL_PAIRS = ((0, 1), (3, 4), (5, 6), (8, 9), (10, 11))
+LATERAL_PAIRS = WHEEL_LAYOUT.lateral_pairs
 
 
 def quadratic_eigen(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray):

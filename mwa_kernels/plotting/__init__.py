@@ -4,8 +4,6 @@ draws on the axes it is given (``ax=`` / ``axes=``) or on a new ``matplotlib.fig
 from ._bearing import plot_load_distribution
 from ._campbell import plot_campbell
 from ._disturbance import plot_disturbance_model
-from ._figure import KINDS as FIGURE_KINDS
-from ._figure import study_figure
 from ._profile import plot_profile
 from ._psd import plot_psd
 from ._study import plot_effect, plot_spectrum, plot_waterfall
@@ -15,7 +13,6 @@ from ._tolerance import plot_tolerance
 
 __all__ = [
     "DEFAULT_CHANNEL",
-    "FIGURE_KINDS",
     "plot_campbell",
     "plot_distribution",
     "plot_disturbance_model",
@@ -27,5 +24,4 @@ __all__ = [
     "plot_spectrum",
     "plot_tolerance",
     "plot_waterfall",
-    "study_figure",
 ]

@@ -99,6 +99,39 @@ def plot_waterfall(
     _require(ds, ("spectrum", "frequency"))
     _check_channel(ds, channel)
     _check_input(ds, by, numeric=True)
+    names, mode_names = _waterfall_curves(ds, lines, modes)
+    if max_frequency_hz is not None and not max_frequency_hz > 0:
+        raise InputError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
+    sub, y, n_skipped = _sweep_by(ds, by)
+
+    fig, ax = _axes_or_new(ax, (9.0, 6.0))
+    x_range, y_range = _draw_waterfall_mesh(fig, ax, ds, sub, channel, y, max_frequency_hz)
+    top, side = _draw_curves(ax, sub, channel, y, names, mode_names, x_range)
+    texts, power = _top_labels(fig, ax, top, x_range)
+    more_texts, more_power = _side_labels(fig, ax, side, y_range)
+    texts, power = texts + more_texts, power + more_power
+
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(_input_label(ds, by))
+    title = f"{channel_words(channel)}: spectrum against {_words(by, ds[by].attrs.get('long_name'))}"
+    if mode_names:
+        title += "; dashed: natural frequencies"
+    if n_skipped:
+        title += f" ({_skipped_text(n_skipped)})"
+    ax.set_title(title, fontsize=10, pad=42 if top else 6)
+    if texts:
+        removed = _drop_colliding(texts, power, _layout(fig))
+        _note_below(
+            ax,
+            [texts[i].get_text() for i in sorted(removed, key=lambda k: -power[k])],
+            "lines drawn, not labelled for room",
+        )
+    return _finish(fig, path)
+
+
+def _waterfall_curves(ds, lines, modes) -> tuple[list[str], list[str]]:
+    """The catalogue lines a waterfall draws (``lines``, checked; default the paper's) and, with ``modes``,
+    the natural frequencies among the dataset's peaks (``peak_kind`` natural, or named ``mode_*``)."""
     if "peak" in ds.dims:
         names = _check_peaks(ds, lines, PAPER_LINES)
     elif lines:
@@ -119,9 +152,12 @@ def plot_waterfall(
         ]
     if names:
         _require(ds, ("line_frequency",))
-    if max_frequency_hz is not None and not max_frequency_hz > 0:
-        raise InputError(f"max_frequency_hz must be positive, got {max_frequency_hz!r}")
+    return names, mode_names
 
+
+def _sweep_by(ds, by):
+    """(the configurations that ran, in ascending ``by``; their values of ``by``; how many failed), each
+    value of ``by`` held by one configuration."""
     ok = _ok(ds)
     if not ok.any():
         raise InputError("every configuration failed: nothing to plot")
@@ -134,8 +170,13 @@ def plot_waterfall(
             f"value; select a sub-sweep first (e.g. ds.where(..., drop=True))"
         )
     order = np.argsort(y)
-    sub = sub.isel(config=order)
-    y = y[order]
+    return sub.isel(config=order), y[order], n_skipped
+
+
+def _draw_waterfall_mesh(fig, ax, ds, sub, channel, y, max_frequency_hz):
+    """The spectra of ``sub`` as a log-coloured mesh (frequency x, ``y`` up) with its colour bar, up to
+    ``max_frequency_hz`` (default: all); the axes' limits ((x_lo, x_hi), (y_lo, y_hi))."""
+    from matplotlib.colors import LogNorm
 
     freq = np.asarray(sub.frequency.values, float)
     z = np.asarray(sub.spectrum.sel(channel=channel).transpose("config", "frequency").values, float)
@@ -144,11 +185,6 @@ def plot_waterfall(
     freq, z = _pool_max(freq[keep], z[:, keep])
     low, high = _log_range(z, decades=6.0)
     z = np.clip(z, low, None)  # NaN stays NaN (drawn blank)
-
-    import matplotlib.patheffects as pe
-    from matplotlib.colors import LogNorm
-
-    fig, ax = _axes_or_new(ax, (9.0, 6.0))
     mesh = ax.pcolormesh(
         _edges(freq),
         _edges(y),
@@ -166,6 +202,15 @@ def plot_waterfall(
     y_lo, y_hi = float(_edges(y)[0]), float(_edges(y)[-1])
     ax.set_xlim(x_lo, x_hi)
     ax.set_ylim(y_lo, y_hi)
+    return (x_lo, x_hi), (y_lo, y_hi)
+
+
+def _draw_curves(ax, sub, channel, y, names, mode_names, x_range):
+    """Each line's frequency against ``y``, thin white (a natural frequency dashed orange), where it is
+    inside the frequency axis; (top, side): the labels of the curves that leave the axes at the top and at
+    the right edge, each (position, text, strength, colour, is_mode), position the frequency at the top
+    and the value of ``y`` at the side."""
+    x_lo, x_hi = x_range
 
     # the weaker of two colliding labels goes: a line's strength is its mean amplitude in the channel
     def strength(name):
@@ -176,7 +221,7 @@ def plot_waterfall(
         a = np.asarray(sub.peak_amplitude.sel(peak=name, channel=channel).values, float)
         return float(np.nanmean(a)) if np.isfinite(a).any() else 0.0
 
-    top, side = [], []  # (position, text, strength, colour) of the labels above the axes and at its right edge
+    top, side = [], []
     for name in names + mode_names:
         lf = np.asarray(sub.line_frequency.sel(peak=name).values, float)
         inside = np.isfinite(lf) & (lf >= x_lo) & (lf <= x_hi)
@@ -196,65 +241,68 @@ def plot_waterfall(
         last = int(np.nonzero(inside)[0][-1])
         entry = (lf[last], peak_label(name), strength(name), "tab:orange" if is_mode else "k", is_mode)
         (top if last == y.size - 1 else side).append(entry if last == y.size - 1 else (y[last],) + entry[1:])
-    stroke = [pe.withStroke(linewidth=2.0, foreground="k")]
-    texts, power = [], []
-    if top:
-        xf = (np.array([t[0] for t in top]) - x_lo) / (x_hi - x_lo)
-        ax.set_title(" ", fontsize=10, pad=42)  # the layout of the finished figure sets the axes' size
-        frame = ax.get_window_extent(_layout(fig))
-        gap = 9.5 * fig.dpi / 72.0 / frame.width  # one rotated line of 7-pt text, in axes fractions
-        xs = _spread(xf, gap, 0.0, 1.0)
-        for (x_line, text, p, colour, is_mode), x_text in zip(top, xs):
-            t = _edge_label(
-                ax,
-                text,
-                ((x_line - x_lo) / (x_hi - x_lo), 1.0),
-                (x_text, 1.02),
-                top=True,
-                color=colour,
-                line_color="0.4",
-                gid="mode-label" if is_mode else "line-label",
-            )
-            t.set_in_layout(False)  # the title's pad keeps their room
-            texts.append(t)
-            power.append(p)
-    if side:
-        yf = (np.array([s[0] for s in side]) - y_lo) / (y_hi - y_lo)
-        gap = 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height
-        ys = _spread(yf, gap, 0.0, 0.97)
-        for (_, text, p, colour, is_mode), y_text in zip(side, ys):
-            t = ax.text(
-                0.995,
-                y_text,
-                text,
-                transform=ax.transAxes,
-                ha="right",
-                va="bottom",
-                fontsize=7,
-                color="tab:orange" if is_mode else "w",
-                path_effects=stroke,
-                gid="mode-label" if is_mode else "line-label",
-            )
-            t.set_in_layout(False)
-            texts.append(t)
-            power.append(p)
+    return top, side
 
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(_input_label(ds, by))
-    title = f"{channel_words(channel)}: spectrum against {_words(by, ds[by].attrs.get('long_name'))}"
-    if mode_names:
-        title += "; dashed: natural frequencies"
-    if n_skipped:
-        title += f" ({_skipped_text(n_skipped)})"
-    ax.set_title(title, fontsize=10, pad=42 if top else 6)
-    if texts:
-        removed = _drop_colliding(texts, power, _layout(fig))
-        _note_below(
+
+def _top_labels(fig, ax, top, x_range):
+    """The labels of the curves leaving the axes at the top, spread apart above them with a leader line
+    each; (texts, strengths)."""
+    texts, power = [], []
+    if not top:
+        return texts, power
+    x_lo, x_hi = x_range
+    xf = (np.array([t[0] for t in top]) - x_lo) / (x_hi - x_lo)
+    ax.set_title(" ", fontsize=10, pad=42)  # the layout of the finished figure sets the axes' size
+    frame = ax.get_window_extent(_layout(fig))
+    gap = 9.5 * fig.dpi / 72.0 / frame.width  # one rotated line of 7-pt text, in axes fractions
+    xs = _spread(xf, gap, 0.0, 1.0)
+    for (x_line, text, p, colour, is_mode), x_text in zip(top, xs):
+        t = _edge_label(
             ax,
-            [texts[i].get_text() for i in sorted(removed, key=lambda k: -power[k])],
-            "lines drawn, not labelled for room",
+            text,
+            ((x_line - x_lo) / (x_hi - x_lo), 1.0),
+            (x_text, 1.02),
+            top=True,
+            color=colour,
+            line_color="0.4",
+            gid="mode-label" if is_mode else "line-label",
         )
-    return _finish(fig, path)
+        t.set_in_layout(False)  # the title's pad keeps their room
+        texts.append(t)
+        power.append(p)
+    return texts, power
+
+
+def _side_labels(fig, ax, side, y_range):
+    """The labels of the curves leaving the axes at the right edge, spread apart inside it; (texts,
+    strengths)."""
+    import matplotlib.patheffects as pe
+
+    texts, power = [], []
+    if not side:
+        return texts, power
+    y_lo, y_hi = y_range
+    stroke = [pe.withStroke(linewidth=2.0, foreground="k")]
+    yf = (np.array([s[0] for s in side]) - y_lo) / (y_hi - y_lo)
+    gap = 10.0 * fig.dpi / 72.0 / ax.get_window_extent(_layout(fig)).height
+    ys = _spread(yf, gap, 0.0, 0.97)
+    for (_, text, p, colour, is_mode), y_text in zip(side, ys):
+        t = ax.text(
+            0.995,
+            y_text,
+            text,
+            transform=ax.transAxes,
+            ha="right",
+            va="bottom",
+            fontsize=7,
+            color="tab:orange" if is_mode else "w",
+            path_effects=stroke,
+            gid="mode-label" if is_mode else "line-label",
+        )
+        t.set_in_layout(False)
+        texts.append(t)
+        power.append(p)
+    return texts, power
 
 
 # ----------------------------------------------------------------------------- one spectrum

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._errors import InputError
+from .._status import Status
 
 #: The channel a figure shows unless told (``mwa plot --channel``, every plotting function's ``channel``): the
 #: lateral force the wheel puts on its base, the interface load a user of the wheel designs for (the paper's
@@ -262,7 +263,7 @@ def _ok(ds) -> np.ndarray:
     """Configurations with status 0 and a finite spectrum."""
     ok = np.ones(ds.sizes["config"], bool)
     if "status" in ds.variables:
-        ok &= np.asarray(ds["status"].values) == 0
+        ok &= np.asarray(ds["status"].values) == Status.CONVERGED
     if "spectrum" in ds.variables:
         spec = np.asarray(ds["spectrum"].values)
         ok &= np.isfinite(spec.reshape(spec.shape[0], -1)).any(axis=1)

@@ -19,17 +19,17 @@ def analyse_lines(
     window: str = "flattop",
     fit_window: str = "hann",
     separation: float = 1.0,
-    max_frequency: float | None = None,
+    max_frequency_hz: float | None = None,
 ) -> xr.Dataset:
     """Line amplitudes of ``settled`` (config, time, channel; the window after the settling interval,
     finite: mask failed configurations before and after) for the catalogue ``lines`` (config, peak).
 
-    Every line below ``max_frequency`` [Hz] is fitted jointly (``fit_lines``, weight ``fit_window``, lines
+    Every line below ``max_frequency_hz`` [Hz] is fitted jointly (``fit_lines``, weight ``fit_window``, lines
     closer than ``separation`` / T not separable). The kinematic lines are the steady response; the
     natural-frequency lines (``mode_p``, at the linear model's frequencies) take up what is left of the
     start transient, which would otherwise leak into the lines near a lightly damped mode, and their
     amplitude is that ringing's. Returns: ``spectrum`` (config, frequency, channel) up to
-    ``max_frequency``, from the ``window`` FFT (for plots); per (config, peak, channel)
+    ``max_frequency_hz``, from the ``window`` FFT (for plots); per (config, peak, channel)
     ``peak_amplitude`` (single-sided peak, the signal's unit), ``peak_phase`` [rad] (the line is
     A cos(2 pi f t + phase), t the simulation time), ``peak_frequency`` [Hz], ``peak_floor`` (median of the
     spectrum of the fit's residual around the line, outside its search band), ``peak_above_floor`` [1];
@@ -50,7 +50,7 @@ def analyse_lines(
         weight of the line fit ('hann' or 'boxcar').
     separation : float
         lines closer than separation / T are not separable.
-    max_frequency : float, optional
+    max_frequency_hz : float, optional
         top of the fit and of the stored spectrum [Hz].
 
     Returns
@@ -60,12 +60,12 @@ def analyse_lines(
     """
     spectrum = amplitude_spectrum(settled, dim="time", window=window)
     frequency = lines["line_frequency"].transpose("config", "peak")
-    fitted_hz = frequency if max_frequency is None else frequency.where(frequency <= max_frequency)
+    fitted_hz = frequency if max_frequency_hz is None else frequency.where(frequency <= max_frequency_hz)
     fit = fit_lines(settled, fitted_hz, dim="time", window=fit_window, separation=separation, return_residual=True)
     residual = amplitude_spectrum(fit["residual"], dim="time", window=window)
-    if max_frequency is not None:
-        spectrum = spectrum.sel(frequency=slice(None, max_frequency))
-        residual = residual.sel(frequency=slice(None, max_frequency))
+    if max_frequency_hz is not None:
+        spectrum = spectrum.sel(frequency=slice(None, max_frequency_hz))
+        residual = residual.sel(frequency=slice(None, max_frequency_hz))
     floor = identify_peaks(residual, lines.assign(line_frequency=fitted_hz))["peak_floor"]
     amplitude = fit["line_amplitude"]
     # the signal's unit, or its pointer to per-channel units (units_by_channel, io/_cf.py)

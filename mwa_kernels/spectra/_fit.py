@@ -9,6 +9,8 @@ The fit resolves lines down to about 1/T apart (T the record length), where a fl
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import xarray as xr
 from scipy.signal import get_window
@@ -194,11 +196,22 @@ def fit_lines(
     ValueError
         inputs of the wrong type, dims or values (named in the message).
     """
+    dt, n = _check_fit_inputs(signal, dim, window, separation, return_residual)
+    record = _Record.of(signal, line_frequency, dim, dt, n)
+    fits = _LineFits.empty(record, return_residual)
+    weight = get_window(window, n, fftbins=False)
+    for c in range(record.n_config):
+        fits.fit_configuration(c, record, weight, float(separation))
+    return _fit_dataset(signal, record, fits, window, float(separation))
+
+
+def _check_fit_inputs(signal, dim: str, window: str, separation, return_residual) -> tuple[float, int]:
+    """fit_lines' arguments checked (its Raises): the signal's (time step [s], number of samples)."""
     if not isinstance(signal, xr.DataArray):
         raise InputError(f"signal is a {type(signal).__name__}: must be an xarray.DataArray")
     if window not in WEIGHTS:
         raise InputError(f"window = {window!r} is not supported: must be one of {list(WEIGHTS)}")
-    separation = _positive(separation, "separation")
+    _positive(separation, "separation")
     if not isinstance(return_residual, (bool, np.bool_)):
         raise InputError(f"return_residual = {return_residual!r} is not supported: must be True or False")
     dt, n = _time_step(signal, dim)
@@ -207,106 +220,186 @@ def fit_lines(
             f"signal dims = {list(signal.dims)} with dim = {dim!r}: 'config' cannot be the time dim "
             f"and 'peak' is the output's line dim, so neither may be used that way"
         )
-    sig = signal if "config" in signal.dims else signal.expand_dims("config")
-    n_config = sig.sizes["config"]
-    hz, names, line_coords = _lines(line_frequency, n_config, sig.indexes.get("config"))
-    others = [d for d in sig.dims if d not in ("config", dim)]
-    arr = sig.transpose("config", dim, *others)
-    x = arr.values
-    if np.iscomplexobj(x) or not np.issubdtype(x.dtype, np.number):
-        raise InputError(f"signal dtype = {x.dtype} is not supported: must be real")
-    other_shape = tuple(arr.sizes[d] for d in others)
-    n_peak, n_other = hz.shape[1], int(np.prod(other_shape, dtype=np.int64))
-    t = np.asarray(arr[dim].values, dtype=float)
-    record_s = n * dt
-    w = get_window(window, n, fftbins=False)
-    sqrt_w = np.sqrt(w)
-    present = np.isfinite(hz) & (hz > 0) & (hz < 0.5 / dt)
+    return dt, n
 
-    amp = np.full((n_config, n_peak, n_other), np.nan)
-    phase, rms = np.full_like(amp, np.nan), np.full((n_config, n_other), np.nan)
-    fitted, separable = np.zeros((n_config, n_peak), bool), np.zeros((n_config, n_peak), bool)
-    needed, vif_out = np.full((n_config, n_peak), np.nan), np.full((n_config, n_peak), np.nan)
-    cond_out = np.full(n_config, np.nan)
-    neighbour = np.full((n_config, n_peak), "", dtype=object)
-    coincident = np.full((n_config, n_peak), "", dtype=object)
-    residual = np.full((n_config, n, n_other), np.nan) if return_residual else None
-    for c in range(n_config):
-        xc = np.asarray(x[c], dtype=float).reshape(n, n_other)
+
+@dataclass
+class _Record:
+    """The signal as fit_lines reads it: ``x`` (config, time, other) with the dims other than config and
+    time flattened, the sample times ``t`` [s], the lines ``hz`` (config, peak) [Hz] and which are
+    ``present`` (finite, > 0, below Nyquist)."""
+
+    sig: xr.DataArray  # the signal with a config dim
+    dim: str
+    x: np.ndarray
+    t: np.ndarray
+    dt: float
+    n: int
+    others: list[str]
+    other_shape: tuple[int, ...]
+    hz: np.ndarray
+    present: np.ndarray
+    names: np.ndarray
+    line_coords: dict
+
+    @classmethod
+    def of(cls, signal: xr.DataArray, line_frequency, dim: str, dt: float, n: int) -> _Record:
+        sig = signal if "config" in signal.dims else signal.expand_dims("config")
+        hz, names, line_coords = _lines(line_frequency, sig.sizes["config"], sig.indexes.get("config"))
+        others = [d for d in sig.dims if d not in ("config", dim)]
+        arr = sig.transpose("config", dim, *others)
+        x = arr.values
+        if np.iscomplexobj(x) or not np.issubdtype(x.dtype, np.number):
+            raise InputError(f"signal dtype = {x.dtype} is not supported: must be real")
+        present = np.isfinite(hz) & (hz > 0) & (hz < 0.5 / dt)
+        t = np.asarray(arr[dim].values, dtype=float)
+        other_shape = tuple(arr.sizes[d] for d in others)
+        return cls(sig, dim, x, t, dt, n, others, other_shape, hz, present, names, line_coords)
+
+    @property
+    def n_config(self) -> int:
+        return self.hz.shape[0]
+
+    @property
+    def n_peak(self) -> int:
+        return self.hz.shape[1]
+
+    @property
+    def n_other(self) -> int:
+        return int(np.prod(self.other_shape, dtype=np.int64))
+
+    @property
+    def record_s(self) -> float:
+        return self.n * self.dt
+
+
+@dataclass
+class _LineFits:
+    """fit_lines' results, per configuration as they are fitted (NaN / False / "" until then)."""
+
+    amp: np.ndarray
+    phase: np.ndarray
+    rms: np.ndarray
+    fitted: np.ndarray
+    separable: np.ndarray
+    needed: np.ndarray
+    vif: np.ndarray
+    cond: np.ndarray
+    neighbour: np.ndarray
+    coincident: np.ndarray
+    residual: np.ndarray | None
+
+    @classmethod
+    def empty(cls, record: _Record, return_residual: bool) -> _LineFits:
+        n_config, n_peak, n_other = record.n_config, record.n_peak, record.n_other
+        amp = np.full((n_config, n_peak, n_other), np.nan)
+        return cls(
+            amp=amp,
+            phase=np.full_like(amp, np.nan),
+            rms=np.full((n_config, n_other), np.nan),
+            fitted=np.zeros((n_config, n_peak), bool),
+            separable=np.zeros((n_config, n_peak), bool),
+            needed=np.full((n_config, n_peak), np.nan),
+            vif=np.full((n_config, n_peak), np.nan),
+            cond=np.full(n_config, np.nan),
+            neighbour=np.full((n_config, n_peak), "", dtype=object),
+            coincident=np.full((n_config, n_peak), "", dtype=object),
+            residual=np.full((n_config, record.n, n_other), np.nan) if return_residual else None,
+        )
+
+    def fit_configuration(self, c: int, record: _Record, weight: np.ndarray, separation: float) -> None:
+        """Fit configuration ``c``'s lines and store them; one with a non-finite sample is left empty."""
+        n, n_peak, names = record.n, record.n_peak, record.names
+        xc = np.asarray(record.x[c], dtype=float).reshape(n, record.n_other)
         if not np.all(np.isfinite(xc)):
-            continue  # batch independence: this configuration alone is lost
-        line_d, group, nearest, distance, first, group_hz = _layout(hz[c], present[c], separation / record_s)
+            return  # batch independence: this configuration alone is lost
+        line_d, group, nearest, distance, first, group_hz = _layout(
+            record.hz[c], record.present[c], separation / record.record_s
+        )
         # one BLAS thread: a multithreaded product sums in an order that depends on the thread count, and a
         # configuration's result must not depend on the executor (in process, a Dask worker) or the batch
         with threadpool_limits(limits=1, user_api="blas"):
-            coef, model, vif, cond = _fit_one(t, sqrt_w, xc, group_hz)
+            coef, model, vif, cond = _fit_one(record.t, np.sqrt(weight), xc, group_hz)
         resid = xc - model
-        rms[c] = np.sqrt(w @ resid**2 / w.sum())
-        if residual is not None:
-            residual[c] = resid
-        cond_out[c] = cond
+        self.rms[c] = np.sqrt(weight @ resid**2 / weight.sum())
+        if self.residual is not None:
+            self.residual[c] = resid
+        self.cond[c] = cond
         lines = np.flatnonzero(line_d >= 0)
         g = group[line_d[lines]]
         a, b = coef[1 + 2 * g], coef[2 + 2 * g]
-        amp[c, lines], phase[c, lines] = np.hypot(a, b), np.arctan2(-b, a)
-        vif_out[c, lines] = 0.5 * (vif[1 + 2 * g] + vif[2 + 2 * g])
-        fitted[c, lines] = True
+        self.amp[c, lines], self.phase[c, lines] = np.hypot(a, b), np.arctan2(-b, a)
+        self.vif[c, lines] = 0.5 * (vif[1 + 2 * g] + vif[2 + 2 * g])
+        self.fitted[c, lines] = True
         group_size = np.bincount(group)
-        separable[c, lines] = group_size[g] == 1
+        self.separable[c, lines] = group_size[g] == 1
         d = distance[line_d[lines]]
-        needed[c, lines] = np.where(np.isfinite(d), separation / np.where(np.isfinite(d), d, 1.0), np.nan)
+        self.needed[c, lines] = np.where(np.isfinite(d), separation / np.where(np.isfinite(d), d, 1.0), np.nan)
         members = np.bincount(line_d[lines])
-        for p, dp, sep_p in zip(lines, line_d[lines], separable[c, lines]):
+        for p, dp, sep_p in zip(lines, line_d[lines], self.separable[c, lines]):
             if not sep_p:
-                neighbour[c, p] = names[first[nearest[dp]]]
+                self.neighbour[c, p] = names[first[nearest[dp]]]
             if members[dp] > 1:
-                coincident[c, p] = ",".join(names[(line_d == dp) & (np.arange(n_peak) != p)])
+                self.coincident[c, p] = ",".join(names[(line_d == dp) & (np.arange(n_peak) != p)])
 
+
+def _fit_dataset(signal: xr.DataArray, record: _Record, fits: _LineFits, window: str, separation: float) -> xr.Dataset:
+    """fit_lines' Dataset (its Returns) of the ``fits`` of ``record``."""
+    others, other_shape, n_config = record.others, record.other_shape, record.n_config
     dims = ("config", "peak", *others)
-    full = (n_config, n_peak, *other_shape)
+    full = (n_config, record.n_peak, *other_shape)
     # the signal's unit, or its pointer to per-channel units (units_by_channel, io/_cf.py)
     units = {k: v for k, v in signal.attrs.items() if k == "units" or k.startswith("units_by_")}
     cp = ("config", "peak")
     data = {
-        "line_amplitude": (dims, amp.reshape(full), {**units, "long_name": "fitted single-sided peak amplitude"}),
+        "line_amplitude": (dims, fits.amp.reshape(full), {**units, "long_name": "fitted single-sided peak amplitude"}),
         "line_phase": (
             dims,
-            phase.reshape(full),
+            fits.phase.reshape(full),
             {"units": "rad", "long_name": "phase phi of A cos(2 pi f t + phi), t the time coordinate"},
         ),
-        "line_frequency": (cp, np.where(present, hz, np.nan), {"units": "Hz", "long_name": "line frequency fitted"}),
-        "line_fitted": (cp, fitted, {"units": "1", "long_name": "line present and its configuration finite"}),
-        "line_separable": (cp, separable, {"units": "1", "long_name": "no other line within separation / T"}),
-        "line_neighbour": (cp, neighbour.astype(str), {"long_name": "nearest other line of its inseparable group"}),
+        "line_frequency": (
+            cp,
+            np.where(record.present, record.hz, np.nan),
+            {"units": "Hz", "long_name": "line frequency fitted"},
+        ),
+        "line_fitted": (cp, fits.fitted, {"units": "1", "long_name": "line present and its configuration finite"}),
+        "line_separable": (cp, fits.separable, {"units": "1", "long_name": "no other line within separation / T"}),
+        "line_neighbour": (
+            cp,
+            fits.neighbour.astype(str),
+            {"long_name": "nearest other line of its inseparable group"},
+        ),
         "line_coincident_with": (
             cp,
-            coincident.astype(str),
+            fits.coincident.astype(str),
             {"long_name": "lines at the same frequency, comma-separated"},
         ),
         "line_window_needed": (
             cp,
-            needed,
+            fits.needed,
             {"units": "s", "long_name": "record length separating the nearest other line"},
         ),
-        "line_variance_inflation": (cp, vif_out, {"units": "1", "long_name": "variance inflation of its pair"}),
+        "line_variance_inflation": (cp, fits.vif, {"units": "1", "long_name": "variance inflation of its pair"}),
         "fit_condition_number": (
             ("config",),
-            cond_out,
+            fits.cond,
             {"units": "1", "long_name": "condition number of the weighted design"},
         ),
         "fit_residual_rms": (
             ("config", *others),
-            rms.reshape(n_config, *other_shape),
+            fits.rms.reshape(n_config, *other_shape),
             {**units, "long_name": "weighted RMS of the fit residual"},
         ),
     }
+    sig, dim = record.sig, record.dim
     coords = {k: v for k, v in sig.coords.items() if dim not in v.dims}
-    coords.update({k: v for k, v in line_coords.items() if k not in coords})
+    coords.update({k: v for k, v in record.line_coords.items() if k not in coords})
     if "peak" not in coords:
-        coords["peak"] = ("peak", names)
-    if residual is not None:
+        coords["peak"] = ("peak", record.names)
+    if fits.residual is not None:
         res = xr.DataArray(
-            residual.reshape(n_config, n, *other_shape),
+            fits.residual.reshape(n_config, record.n, *other_shape),
             dims=("config", dim, *others),
             coords={k: v for k, v in sig.coords.items()},
             attrs={**units, "long_name": "signal minus the fitted lines and constant"},
@@ -317,7 +410,7 @@ def fit_lines(
     attrs = {
         "window": window,
         "separation": separation,
-        "record_length_s": record_s,
+        "record_length_s": record.record_s,
         "long_name": f"catalogue lines fitted to {name}",
         "method": _METHOD,
     }

@@ -2,7 +2,7 @@
 paper Eqs. 47-48 and Figs. 15-23).
 
 Inputs are plain frequencies in Hz so the catalogue does not depend on how they were obtained; from the
-model they are speed / 2 pi, cage_speed / 2 pi and spin_speed / 2 pi of
+model they are speed_rad_s / 2 pi, cage_speed_rad_s / 2 pi and spin_speed_rad_s / 2 pi of
 ``mwa_kernels.bearing.ball_kinematics`` (docs/model.md section 1: omega_c = (1 + gamma) Omega / 2,
 omega_s = (d_e / 2 d_b)(1 - gamma^2) Omega).
 """

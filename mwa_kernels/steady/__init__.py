@@ -7,7 +7,7 @@ catalogue lines in the layout of the study's ``response`` analysis; ``first_orde
 equilibrium, and their sum over many wheels (tolerance design).
 """
 
-from ._balance import DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, SteadyState, harmonic_balance
+from ._balance import DEFAULT_BALANCE_TOLERANCE, DEFAULT_MAX_ITERATIONS, SteadyState, harmonic_balance
 from ._gains import (
     first_order_gains,
     first_order_lattice,
@@ -30,7 +30,7 @@ from ._torus import TorusBearings, torus_angles
 
 __all__ = [
     "DEFAULT_MAX_ITERATIONS",
-    "DEFAULT_TOLERANCE",
+    "DEFAULT_BALANCE_TOLERANCE",
     "SteadyState",
     "TorusBearings",
     "choose_grid",

@@ -39,10 +39,11 @@ import numpy as np
 from .._errors import InputError
 from .._params import Parameters
 from .._runtime import ensure_runtime
+from .._status import Status
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..dynamics import MEMORY_BUDGET, static_equilibrium
 from ..kernels import _layout as L
-from ..system import FLYWHEEL, SPINDLE, SystemModel
+from ..system import FLYWHEEL, SPINDLE, WHEEL_LAYOUT, SystemModel
 from ._krylov import KRYLOV_RESTART, newton_step
 from ._lattice import (
     choose_grid,
@@ -56,7 +57,9 @@ from ._lattice import (
 )
 from ._torus import TorusBearings
 
-DEFAULT_TOLERANCE = 1e-6
+#: Default ``tolerance`` of the harmonic balance: the last Newton change relative to the largest vibration
+#: harmonic (see MAX_TOLERANCE).
+DEFAULT_BALANCE_TOLERANCE = 1e-6
 #: Largest ``tolerance``: the iteration stops when the last change is at most tolerance x the largest
 #: vibration harmonic, and that change bounds what is still wrong in every line, the weak ones included.
 #: Lines are read down to 60 dB below the largest (1e-3 of it, the verification's threshold): at 1e-4
@@ -79,10 +82,10 @@ MAX_SPIN_HARMONICS = 2**15
 POINT_WORK_BYTES = 2048
 #: Bytes per kept harmonic and configuration: D_abs, its inverse and their sum with K_B (13 x 13 complex,
 #: 2.7 kB each), the harmonics of the DOFs, loads and residuals (~1.8 kB).
-HARMONIC_BYTES = 3 * 13 * 13 * 16 + 1840
+HARMONIC_BYTES = 3 * WHEEL_LAYOUT.n_dof**2 * 16 + 1840
 #: Bytes per kept harmonic of the one configuration in its Krylov step: GMRES's basis of KRYLOV_RESTART
 #: vectors of 13 K complex unknowns and its work vectors.
-KRYLOV_BYTES = (KRYLOV_RESTART + 5) * 13 * 16
+KRYLOV_BYTES = (KRYLOV_RESTART + 5) * WHEEL_LAYOUT.n_dof * 16
 #: max |dQ| [m, rad] below which a configuration counts as converged whatever its vibration: the ball
 #: solves' round-off (1e-12 of the load scale over a bearing stiffness ~1e8 N/m is ~1e-18 m).
 ABSOLUTE_FLOOR = 1e-15
@@ -93,20 +96,22 @@ class SteadyState:
     """Harmonic-balance result of a batch (two-sided torus harmonics,
     signal = sum X e^{i(a theta_c + b theta_o + s theta_s)}).
 
-    ``a``, ``b``, ``s`` (K,): the harmonics of the batch's layout, |a|, |b| <= ``harmonics`` H,
-    |s| <= ``spin_harmonics`` S (0 without ball waviness), ascending a, b, s; ``frequency`` (n, K)
+    ``cage_harmonic`` a, ``race_harmonic`` b, ``spin_harmonic`` s (K,): the harmonics of the batch's
+    layout, the orders in the cage angle theta_c, the outer race's angle relative to the cage theta_o
+    and the ball spin angle theta_s; |a|, |b| <= ``harmonics`` H, |s| <= ``spin_harmonics`` S (0 without
+    ball waviness), ascending a, b, s; ``frequency`` (n, K)
     w_abs / 2 pi [Hz] (signed); ``dofs`` (n, K, 13) Q_abs [m, rad]; ``bearing`` (n, K, 5) the harmonics of
     f_L + f_U on the flywheel [N, N m]; ``interface`` (n, K, 5) those of the interface loads [N, N m];
     ``floor`` (n, 10) the convergence floor per channel (bearing then interface: the largest change of any
-    harmonic in the last iteration, plus 1e-12 of the largest harmonic); ``status`` (n,) layout codes;
+    harmonic in the last iteration, plus 1e-12 of the largest harmonic); ``status`` (n,) ``Status`` codes;
     ``iterations`` (n,); ``change`` (n,) the last max |dQ| / max |Q|; ``grid`` N and ``spin_grid`` N_s
     (1: the 2-torus), the largest of the batch; per configuration the H, N, S and N_s it was solved with
     (``config_harmonics``, ``config_grid``, ``config_spin_harmonics``, ``config_spin_grid``, (n,) each:
     its harmonics beyond them are zero, not solved for).
     """
 
-    a: np.ndarray
-    b: np.ndarray
+    cage_harmonic: np.ndarray
+    race_harmonic: np.ndarray
     frequency: np.ndarray
     dofs: np.ndarray
     bearing: np.ndarray
@@ -118,7 +123,7 @@ class SteadyState:
     balls_lost_contact: np.ndarray
     harmonics: int
     grid: int
-    s: np.ndarray
+    spin_harmonic: np.ndarray
     spin_harmonics: int
     spin_grid: int
     config_harmonics: np.ndarray
@@ -170,7 +175,7 @@ def harmonic_balance(
     spin_harmonics: int | None = None,
     spin_grid: int | None = None,
     lattice: np.ndarray | None = None,
-    tolerance: float = DEFAULT_TOLERANCE,
+    tolerance: float = DEFAULT_BALANCE_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     jacobian: str = "krylov",
 ) -> SteadyState:
@@ -197,7 +202,7 @@ def harmonic_balance(
     tolerance : float
         Stop when max |dQ| <= tolerance * max |Q| over the vibration harmonics (module docstring).
     max_iterations : int
-        Newton iterations at most; a configuration not converged by then gets STATUS_HB_NOT_CONVERGED.
+        Newton iterations at most; a configuration not converged by then gets Status.HB_NOT_CONVERGED.
     jacobian : {"krylov", "mean"}
         ``krylov`` (default): the exact Newton step by preconditioned GMRES (_krylov.py); ``mean``: the
         mean-stiffness step alone (cheaper per iteration, slower or no convergence where the waviness
@@ -206,7 +211,7 @@ def harmonic_balance(
     Returns
     -------
     SteadyState
-        Harmonics of the DOFs and the channels, the status per configuration (0 converged).
+        Harmonics of the DOFs and the channels, the status per configuration (``Status`` codes).
 
     Raises
     ------
@@ -248,9 +253,9 @@ def harmonic_balance(
         joined = {f: np.concatenate([getattr(p, f) for _, p in parts]) for f in fields}
         first = parts[0][1]
         return SteadyState(
-            a=first.a,
-            b=first.b,
-            s=first.s,
+            cage_harmonic=first.cage_harmonic,
+            race_harmonic=first.race_harmonic,
+            spin_harmonic=first.spin_harmonic,
             harmonics=first.harmonics,
             grid=first.grid,
             spin_harmonics=first.spin_harmonics,
@@ -410,11 +415,11 @@ def _frequency(plist, speeds, a, b, s):
     from ..bearing import ball_kinematics
 
     kin = [ball_kinematics(p.bearing, p.material, v) for p, v in zip(plist, speeds)]
-    omega_c = np.array([k.cage_speed for k in kin])
+    omega_c = np.array([k.cage_speed_rad_s for k in kin])
     omega = np.array([rpm_to_rad_s(v) for v in speeds])
     w = a[None, :] * omega_c[:, None] + b[None, :] * (omega - omega_c)[:, None]
     if np.any(s != 0):
-        w = w + s[None, :] * np.array([k.spin_speed for k in kin])[:, None]
+        w = w + s[None, :] * np.array([k.spin_speed_rad_s for k in kin])[:, None]
     return w
 
 
@@ -423,13 +428,15 @@ def _joined(parts, plist, speeds, h, k, fields) -> SteadyState:
     n = len(plist)
     a, b, s = torus_harmonics(h, 2 * h + 1, k, 2 * k + 1)
     out = {"frequency": _frequency(plist, speeds, a, b, s) / (2 * math.pi)}
-    for name, shape in (("dofs", 13), ("bearing", 5), ("interface", 5)):
+    for name, shape in (("dofs", WHEEL_LAYOUT.n_dof), ("bearing", 5), ("interface", 5)):
         out[name] = np.zeros((n, a.size, shape), complex)
     for chunk, part in parts:
-        where = ((part.a + h) * (2 * h + 1) + (part.b + h)) * (2 * k + 1) + (part.s + k)
+        where = ((part.cage_harmonic + h) * (2 * h + 1) + (part.race_harmonic + h)) * (2 * k + 1) + (
+            part.spin_harmonic + k
+        )
         for name in ("dofs", "bearing", "interface"):
             out[name][np.ix_(chunk, where)] = getattr(part, name)
-            out[name][chunk[part.status != 0]] = np.nan
+            out[name][chunk[part.status != Status.CONVERGED]] = np.nan
     for name in fields:
         if name not in out:
             first = getattr(parts[0][1], name)
@@ -438,7 +445,16 @@ def _joined(parts, plist, speeds, h, k, fields) -> SteadyState:
                 out[name][chunk] = getattr(part, name)
     grid = max(int(p.grid) for _, p in parts)
     spin_grid = max(int(p.spin_grid) for _, p in parts)
-    return SteadyState(a=a, b=b, s=s, harmonics=h, grid=grid, spin_harmonics=k, spin_grid=spin_grid, **out)
+    return SteadyState(
+        cage_harmonic=a,
+        race_harmonic=b,
+        spin_harmonic=s,
+        harmonics=h,
+        grid=grid,
+        spin_harmonics=k,
+        spin_grid=spin_grid,
+        **out,
+    )
 
 
 def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacobian) -> SteadyState:
@@ -449,12 +465,11 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     points = n_grid * n_grid * n_spin
     axes = tuple(range(1, len(shape) + 1))
     systems = [SystemModel.from_parameters(p) for p in plist]
-    status = np.zeros(n, np.int32)
     pre = solve_load_distribution(plist, speed_rpm=speeds)
-    status[(status == 0) & (pre.status.values != 0)] = pre.status.values[(status == 0) & (pre.status.values != 0)]
+    status = pre.status.values.astype(np.int32)
     u_o = pre.displacement.values
     q_static, k_l, k_u, static_ok, _ = static_equilibrium(systems, u_o, speeds)
-    status[(status == 0) & ~static_ok] = L.STATUS_STATIC_FAILED
+    status[(status == Status.CONVERGED) & ~static_ok] = Status.STATIC_FAILED
     w = _frequency(plist, speeds, a, b, s_spin)  # (n, K) [rad/s]
     omega = np.array([rpm_to_rad_s(s) for s in speeds])
     mass = np.array([s.mass for s in systems])
@@ -463,7 +478,7 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     dynamic = (
         -(w[..., None, None] ** 2) * mass[:, None] + 1j * w[..., None, None] * damping[:, None] + k1[:, None]
     )  # D_abs (n, K, 13, 13)
-    external = np.zeros((n, k_count, 13), complex)
+    external = np.zeros((n, k_count, WHEEL_LAYOUT.n_dof), complex)
     zero, one, minus = (int(np.flatnonzero((a == x) & (b == x) & (s_spin == 0))[0]) for x in (0, 1, -1))
     external[:, zero] = [s.gravity_load() for s in systems]
     for i, (s, om) in enumerate(zip(systems, omega)):
@@ -471,11 +486,11 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
         external[i, one] += fe / 2
         external[i, minus] += np.conj(fe) / 2
     # start: static equilibrium plus the linear imbalance response (dynamics.steady_start)
-    q = np.zeros((n, k_count, 13), complex)
+    q = np.zeros((n, k_count, WHEEL_LAYOUT.n_dof), complex)
     q[:, zero] = q_static
     for i, s in enumerate(systems):
         jac = dynamic[i, one] + s.bearing_stiffness_blocks(k_l[i], k_u[i])
-        if status[i] == 0:
+        if status[i] == Status.CONVERGED:
             x = np.linalg.solve(jac, 2 * external[i, one])
             q[i, one], q[i, minus] = x / 2, np.conj(x) / 2
     t_l, t_u = np.array([s.lower for s in systems]), np.array([s.upper for s in systems])
@@ -483,12 +498,12 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     bins = ((a % n_grid) * n_grid + (b % n_grid)) * n_spin + (s_spin % n_spin)
     vib = np.ones(k_count, bool)
     vib[zero] = False
-    active = status == 0
+    active = status == Status.CONVERGED
     iterations = np.zeros(n, np.int32)
     change = np.full(n, np.nan)
     lost = np.zeros(n, np.int64)
     bearing_h = np.zeros((n, k_count, 5), complex)
-    last_dq = np.zeros((n, k_count, 13), complex)
+    last_dq = np.zeros((n, k_count, WHEEL_LAYOUT.n_dof), complex)
     last_df = np.zeros((n, k_count, 5), complex)
     for it in range(max_iterations):
         if not active.any():
@@ -516,9 +531,10 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
                     dynamic[i], inverse[i], kl[i], ku[i], t_l[i], t_u[i], residual[i], bins, n_grid, dq[i], n_spin
                 )
         finite = np.isfinite(dq).all(axis=(1, 2)) & np.isfinite(fb_hat).all(axis=(1, 2))
-        status[active & (bad != 0)] = bad[active & (bad != 0)]
-        status[active & ~finite] = L.STATUS_HB_NOT_CONVERGED
-        step = active & (status == 0)
+        failed = active & (bad != Status.CONVERGED)
+        status[failed] = bad[failed]
+        status[active & ~finite] = Status.HB_NOT_CONVERGED
+        step = active & (status == Status.CONVERGED)
         q[step] += dq[step]
         last_dq[step] = dq[step]
         # the bearing load at the updated Q, to first order: f_L + f_U - K_fw (dq_fw - dq_s) (Eqs. 43-45)
@@ -532,9 +548,9 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
         # converged: relative to the vibration, or at the round-off of the ball solves (ABSOLUTE_FLOOR)
         small = np.abs(dq[:, vib]).max(axis=(1, 2)) <= ABSOLUTE_FLOOR
         active = step & ~((change <= tolerance) | small)
-    status[active] = L.STATUS_HB_NOT_CONVERGED
+    status[active] = Status.HB_NOT_CONVERGED
     all_balls = 2 * np.array([p.bearing.n_balls for p in plist])
-    status[(status == 0) & (lost >= all_balls)] = L.STATUS_CONTACT_LOST
+    status[(status == Status.CONVERGED) & (lost >= all_balls)] = Status.CONTACT_LOST
     a_k = np.array([s.interface_matrices()[0] for s in systems])
     a_c = np.array([s.interface_matrices()[1] for s in systems])
     interface = np.einsum("cij,ckj->cki", a_k, q) + 1j * w[..., None] * np.einsum("cij,ckj->cki", a_c, q)
@@ -542,14 +558,14 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     d_interface = np.einsum("cij,ckj->cki", a_k, last_dq) + 1j * w[..., None] * np.einsum("cij,ckj->cki", a_c, last_dq)
     floor = np.concatenate([np.abs(last_df).max(axis=1), np.abs(d_interface).max(axis=1)], axis=1)
     floor += 1e-12 * np.abs(np.concatenate([bearing_h[:, vib], interface[:, vib]], axis=2)).max(axis=1)
-    bad = status != 0
+    bad = status != Status.CONVERGED
     for arr in (q, bearing_h, interface):
         arr[bad] = np.nan
     floor[bad] = np.nan
     return SteadyState(
-        a=a,
-        b=b,
-        s=s_spin,
+        cage_harmonic=a,
+        race_harmonic=b,
+        spin_harmonic=s_spin,
         frequency=w / (2 * math.pi),
         dofs=q,
         bearing=bearing_h,

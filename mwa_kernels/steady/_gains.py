@@ -25,9 +25,10 @@ import numpy as np
 import xarray as xr
 
 from .._errors import InputError
-from .._params import Harmonic, Parameters, Waviness
+from .._params import Parameters, Waviness
+from .._status import Status
 from ..system import CHANNEL_UNITS, CHANNELS
-from ._first_order import DIFFERENCE_AMPLITUDE, GAIN_SURFACES, RACE_SURFACES, gain_grid, harmonic_responses
+from ._first_order import GAIN_SURFACES, RACE_SURFACES, gain_grid, harmonic_points, speed_responses
 
 #: Gains tables (wheel, surfaces, top order) and imbalance operators (wheel) kept per process for the chunks
 #: of a first-order lines study.
@@ -41,16 +42,10 @@ GAIN_FLOOR = 1e-6
 SIGN_TOLERANCE = 1e-3
 
 
-def _single_harmonic(smooth: Parameters, surface: str, order: int) -> Parameters:
-    """``smooth`` (no sources) with one harmonic of ``order`` on ``surface`` (the shared ball surface
-    for "ball"), for the selection rules of spectra.source_patterns."""
-    return smooth.replace(waviness=Waviness(**{surface: (Harmonic(int(order), DIFFERENCE_AMPLITUDE, 0.0),)}))
-
-
 def first_order_lattice(params: Parameters, surfaces: Sequence[str], orders) -> tuple[np.ndarray, np.ndarray]:
     """The lattice points (p, q, s) of every line that one harmonic of any of ``orders`` on any of
     ``surfaces`` makes at first order about the smooth wheel (the selection rules of docs/model.md
-    section 10, spectra.source_patterns and pattern_lines: the one definition), and which harmonic
+    section 10, bearing.source_patterns and pattern_lines: the one definition), and which harmonic
     reaches which.
 
     Parameters
@@ -68,18 +63,12 @@ def first_order_lattice(params: Parameters, surfaces: Sequence[str], orders) -> 
         (lattice (m, 3) int, canonical points, first non-zero entry positive, in the catalogue's order of
         their names; reach (surface, order, m) bool: the harmonic makes the line at first order).
     """
-    from ..spectra import pattern_lines, source_patterns
-
     smooth, orders = params.smooth_wheel(), [int(n) for n in orders]
     found: dict[tuple[int, int, int], None] = {}
     per_harmonic = []
     for surface in surfaces:
         for n in orders:
-            patterns, symmetry = source_patterns(_single_harmonic(smooth, surface, n))
-            # the harmonic's own rows: a pattern of ball sizes (a = 0, nu = 0, all zero) is the smooth
-            # wheel's, not the harmonic's, and its own lines are no waviness line
-            patterns = patterns[np.any(patterns != 0, axis=1)]
-            points = {tuple(int(x) for x in pt) for pt in pattern_lines(patterns, symmetry)}
+            points = {tuple(int(x) for x in pt) for pt in harmonic_points(smooth, surface, n)}
             per_harmonic.append(points)
             found.update(dict.fromkeys(sorted(points)))
     lattice = _in_catalogue_order(list(found))
@@ -176,6 +165,28 @@ def _peak_coords(lattice: np.ndarray, names: list[str]) -> dict:
     }
 
 
+def _gain_and_sign(lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(G, s) of one speed from the responses (surface, order, phase 0 and pi / 2, peak, channel): the
+    gain at psi = 0 and the phase sign from G e^{i s pi / 2} = i s G, both 0 below GAIN_FLOOR."""
+    g, g_quarter = lines[:, :, 0], lines[:, :, 1]
+    # s from the largest channel of each line
+    big = np.argmax(np.abs(g), axis=-1)[..., None]
+    ratio = (
+        np.take_along_axis(g_quarter, big, -1)
+        / (1j * np.where(np.take_along_axis(g, big, -1) != 0, np.take_along_axis(g, big, -1), 1))
+    )[..., 0]
+    s = np.where(
+        np.abs(ratio.real - 1) < SIGN_TOLERANCE,
+        1.0,
+        np.where(np.abs(ratio.real + 1) < SIGN_TOLERANCE, -1.0, np.nan),
+    )
+    # a line below GAIN_FLOOR of the harmonic's largest is the central difference's round-off: no line
+    scale = np.abs(g).max(axis=-1)
+    largest = scale.max()
+    keep = scale > GAIN_FLOOR * (largest if largest > 0 else np.inf)
+    return np.where(keep[..., None], g, 0.0), np.where(keep, s, 0.0)
+
+
 def first_order_gains(
     params: Parameters,
     speeds_rpm,
@@ -184,6 +195,7 @@ def first_order_gains(
     orders=range(1, 31),
     channels: Sequence[str] | None = None,
     lines: Sequence[str] = (),
+    sampling: str = "selection",
 ) -> xr.Dataset:
     """First-order gains per unit amplitude of each race or ball harmonic, on every line that any of
     the harmonics makes at first order (``first_order_lattice``: all of them, at any frequency; a line
@@ -208,6 +220,11 @@ def first_order_gains(
         Catalogue names of lines to hold besides the reachable ones (e.g. "Omega", the imbalance's
         line, for a wheel's own lines: ``wheel_first_order_lines``); their gains are computed alike
         (0 where no harmonic reaches them).
+    sampling : str
+        How each harmonic's torus is sampled (docs/model.md section 14, *First order: the blocked force on
+        the torus*): "selection" (default) on the few points its selection-rule frequencies need, checked,
+        and a harmonic that fails the check on the full grid; "grid": every harmonic on the full grid (the
+        reference; slower).
 
     Returns
     -------
@@ -219,7 +236,11 @@ def first_order_gains(
         spectra.analyse_lines) G A e^{i s psi}, G = gain_real + i gain_imag. ``line_frequency``
         (speed_rpm, peak) [Hz]; ``line_reachable`` (surface, order, peak) [1]: 1 where the harmonic makes
         the line by the selection rules; the catalogue's peak coordinates (peak_kind, peak_cage_order, ...).
+        Attribute ``harmonics_on_full_grid``: the (speed, harmonic) pairs that ``sampling = "selection"``
+        sent to the full grid (a harmonic counts once per phase, 0 and pi / 2).
     """
+    if sampling not in ("selection", "grid"):
+        raise InputError(f"sampling = {sampling!r} is not valid: must be 'selection' or 'grid'")
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
         raise InputError(f"speeds_rpm = {speeds_rpm!r} is out of range: must be finite speeds > 0 rpm")
@@ -245,31 +266,16 @@ def first_order_gains(
     gain, sign = np.zeros(shape, complex), np.zeros(shape[:-1])
     frequency = np.zeros((speeds.size, lattice.shape[0]))
     harmonics = [(s, int(n), ph) for s in surfaces for n in orders for ph in (0.0, np.pi / 2)]
+    on_grid = 0
     grid = gain_grid(np.r_[orders, np.abs(lattice[:, :2]).max(initial=0)])
-    for i, speed in enumerate(speeds):
-        if not lattice.shape[0]:  # no harmonic makes a line (none can: a smooth wheel's symmetry)
-            continue
-        lines, frequency[i] = harmonic_responses(params, float(speed), harmonics, lattice, grid)
-        lines = lines.reshape(len(surfaces), orders.size, 2, lattice.shape[0], len(CHANNELS))[..., pick]
-        g, g_quarter = lines[:, :, 0], lines[:, :, 1]
-        gain[i] = g
-        # G e^{i s pi / 2} = i s G: s from the largest channel of each line
-        big = np.argmax(np.abs(g), axis=-1)[..., None]
-        ratio = (
-            np.take_along_axis(g_quarter, big, -1)
-            / (1j * np.where(np.take_along_axis(g, big, -1) != 0, np.take_along_axis(g, big, -1), 1))
-        )[..., 0]
-        s = np.where(
-            np.abs(ratio.real - 1) < SIGN_TOLERANCE,
-            1.0,
-            np.where(np.abs(ratio.real + 1) < SIGN_TOLERANCE, -1.0, np.nan),
-        )
-        # a line below GAIN_FLOOR of the harmonic's largest is the central difference's round-off: no line
-        scale = np.abs(g).max(axis=-1)
-        largest = scale.max()
-        keep = scale > GAIN_FLOOR * (largest if largest > 0 else np.inf)
-        sign[i] = np.where(keep, s, 0.0)
-        gain[i] = np.where(keep[..., None], g, 0.0)
+    # no harmonic makes a line (none can: a smooth wheel's symmetry): nothing to compute
+    if lattice.shape[0]:
+        # every speed in one batched evaluation (speed_responses): each speed's table is the one it has alone
+        responses, frequency, full_grid = speed_responses(params, speeds, harmonics, lattice, grid, sampling=sampling)
+        on_grid = int(full_grid.sum())
+        responses = responses.reshape(speeds.size, len(surfaces), orders.size, 2, lattice.shape[0], len(CHANNELS))
+        for i in range(speeds.size):
+            gain[i], sign[i] = _gain_and_sign(responses[i][..., pick])
     dims = ("speed_rpm", "surface", "order", "peak", "channel")
     units = {"units_by_channel": "gain_unit"}  # N/m or N m/m by channel: no one valid unit (io/_cf.py)
     return xr.Dataset(
@@ -303,6 +309,7 @@ def first_order_gains(
             "gravity, driven by the blocked waviness force",
             "formulation": params.model.formulation,
             "waviness_phase": params.model.waviness_phase,
+            "harmonics_on_full_grid": on_grid,
         },
     )
 
@@ -535,7 +542,7 @@ def wheel_first_order_lines(params: Parameters, gains: xr.Dataset, *, exclude: S
     )
 
 
-def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_frequency: float | None = None):
+def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_frequency_hz: float | None = None):
     """(lines Dataset in steady_lines' layout, status (n,), extra) of a lines study with ``method =
     "first_order"``: the configurations grouped by what the gains depend on (wheel without waviness and
     imbalance, speed), one ``first_order_gains`` per group over the surfaces and orders its wheels carry,
@@ -550,7 +557,7 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
         the chunk's configurations.
     lines : xarray.Dataset
         their line catalogue (config, peak), the study's (study_catalogue).
-    max_frequency : float, optional
+    max_frequency_hz : float, optional
         lines above it [Hz] are left out.
 
     Returns
@@ -566,7 +573,7 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
     n, m = len(params), lines.sizes["peak"]
     amp = np.full((n, m, len(CHANNELS)), np.nan, complex)
     computed = np.zeros((n, m), bool)
-    status = np.zeros(n, np.int32)
+    status = np.full(n, Status.CONVERGED, np.int32)
     groups: dict = {}
     for c, p in enumerate(params):
         groups.setdefault(p.smooth_key(), []).append(c)
@@ -614,10 +621,10 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
         computed
         & np.isin(lines["peak_kind"].values, ("natural", "extra"), invert=True)[None, :]
         & np.isfinite(lines["line_frequency"].transpose("config", "peak").values)
-        & (status == 0)[:, None]
+        & (status == Status.CONVERGED)[:, None]
     )
     floor = np.zeros((n, len(CHANNELS)))
-    out = lines_dataset(amp, kept, floor, lines, max_frequency=max_frequency)
+    out = lines_dataset(amp, kept, floor, lines, max_frequency_hz=max_frequency_hz)
     out["peak_floor"].attrs["long_name"] = "0: the first-order lines have no numerical floor"
     out["peak_above_floor"] = out["peak_above_floor"].where(~kept[..., None], np.inf).where(kept[..., None])
     out["peak_found"].attrs["long_name"] = (

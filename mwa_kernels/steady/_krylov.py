@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, gmres
 
+from ..system import FLYWHEEL, SPINDLE
+
 #: GMRES: relative residual of the linear solve (an inexact Newton step: the outer iteration corrects
 #: it), the Krylov space size and the restarts (its Gram-Schmidt on 13 K unknowns dominates the cost).
 KRYLOV_RTOL = 1e-3
@@ -44,7 +46,7 @@ def newton_step(
     harmonics' flat FFT bins; ``start`` (K, 13) the first guess (the mean-stiffness step); ``grid``,
     ``spin_grid`` N and N_s (1: the 2-torus).
     """
-    k_count = dynamic.shape[0]
+    k_count, n_dof = dynamic.shape[:2]
     points = grid * grid * spin_grid
     shape = (grid, grid) if spin_grid == 1 else (grid, grid, spin_grid)
     axes = tuple(range(len(shape)))
@@ -53,23 +55,23 @@ def newton_step(
     stiff = t_lower.T @ k_lower @ t_lower + t_upper.T @ k_upper @ t_upper
 
     def matvec(x):
-        x = np.asarray(x).reshape(k_count, 13)
+        x = np.asarray(x).reshape(k_count, n_dof)
         spectrum = np.zeros((points, 5), complex)
-        spectrum[bins] = x[:, :5] - x[:, 5:10]
+        spectrum[bins] = x[:, FLYWHEEL] - x[:, SPINDLE]
         rel = np.fft.ifftn(spectrum.reshape(*shape, 5), axes=axes).reshape(points, 5) * points
         g = np.fft.fftn((stiff @ rel[..., None]).reshape(*shape, 5), axes=axes).reshape(points, 5)[bins] / points
         out = (dynamic @ x[..., None])[..., 0]
-        out[:, :5] += g
-        out[:, 5:10] -= g
+        out[:, FLYWHEEL] += g
+        out[:, SPINDLE] -= g
         return out.ravel()
 
     def precondition(x):
-        return (inverse @ np.asarray(x).reshape(k_count, 13, 1)).ravel()
+        return (inverse @ np.asarray(x).reshape(k_count, n_dof, 1)).ravel()
 
-    size = 13 * k_count
+    size = n_dof * k_count
     a = LinearOperator((size, size), matvec=matvec, dtype=complex)
     m = LinearOperator((size, size), matvec=precondition, dtype=complex)
     x, info = gmres(
         a, -residual.ravel(), x0=start.ravel(), M=m, rtol=KRYLOV_RTOL, maxiter=KRYLOV_MAXITER, restart=KRYLOV_RESTART
     )
-    return x.reshape(k_count, 13), int(info)
+    return x.reshape(k_count, n_dof), int(info)

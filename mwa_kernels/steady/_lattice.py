@@ -2,10 +2,10 @@
 
 A quasi-periodic response on the torus (theta_c, theta_o) is q = sum_{|a|, |b| <= H} Q_ab
 e^{i (a theta_c + b theta_o)}; harmonic (a, b) is the catalogue's lattice point (p, q) = (a, b) at the
-frequency a f_c + b f_o (paper Eqs. 47-48; spectra/_sources.py). H must hold every line asked for and
+frequency a f_c + b f_o (paper Eqs. 47-48; bearing/_selection.py). H must hold every line asked for and
 every line the waviness makes at first order (the waviness orders in the configuration's phase
 convention: paper inner order n acts at a = n - 1, outer order m at (-1, m); geometric orders at the
-multiples of N_b next to them, spectra/_sources.py), so that no first-order force is left out of the
+multiples of N_b next to them, bearing/_selection.py), so that no first-order force is left out of the
 balance, and a margin beyond (HARMONIC_MARGIN, BALL_PASS_MULTIPLES: the products that feed the kept
 lines). The grid N x N samples the bearing force; products of two kept harmonics reach 2H and of
 three 3H, which alias onto the kept ones unless N > 2H (two) or N > 4H (three: the Hertz contact's
@@ -15,7 +15,7 @@ doubled, N = 50 (4H + 2) by < 1e-4 (tests/test_steady_balance.py).
 
 Ball waviness adds the ball spin theta_s = omega_s t as a third angle (docs/model.md sections 3 and 14):
 q = sum Q_abs e^{i (a theta_c + b theta_o + s theta_s)}, |s| <= S, on an N x N x N_s grid. A ball
-harmonic of order n enters each contact as e^{+-i n theta_s} (spectra/_sources.py: the pattern
+harmonic of order n enters each contact as e^{+-i n theta_s} (bearing/_selection.py: the pattern
 (a, nu) = (0, n omega_s)), so the bearing force carries every multiple m n of it and the sums and
 differences of the orders. How strongly depends on the parity: the inner and outer contacts are opposite
 points of the ball, so the outer contact reads w_o = (-1)^n w_i (geometric convention) or -w_i (paper
@@ -41,8 +41,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._params import Parameters
-from ..bearing import canonical_points
-from ..spectra import pattern_lines, reachable_lines, source_patterns
+from ..bearing import canonical_points, pattern_lines, reachable_lines, source_patterns
 
 #: Smallest H: the imbalance's second harmonic (2 Omega = lattice (2, 2)) and its neighbours.
 MIN_HARMONICS = 3
@@ -112,7 +111,7 @@ def _has_race_waviness(params: Parameters) -> bool:
 
 def source_extent(params: Parameters) -> int:
     """Largest |a|, |b| of the first-order lines of the configuration's waviness and imbalance
-    (spectra/_sources.py ``source_patterns``: the per-ball patterns; a radial line where a +- 1, an
+    (bearing/_selection.py ``source_patterns``: the per-ball patterns; a radial line where a +- 1, an
     axial one where a is a multiple of N_b)."""
     patterns, symmetry = source_patterns(params, True)
     if patterns.size == 0:
@@ -130,7 +129,7 @@ def reach_extent(params: Parameters) -> int:
 
 def spin_extent(params: Parameters) -> int:
     """Largest ball waviness order of the configuration (shared and per-ball surfaces): the largest |s|
-    of its first-order lines (spectra/_sources.py, pattern (0, n omega_s)); 0 without ball waviness."""
+    of its first-order lines (bearing/_selection.py, pattern (0, n omega_s)); 0 without ball waviness."""
     w = params.waviness
     return max([h.order for h in w.ball] + [h.order for own in w.balls for h in own], default=0)
 

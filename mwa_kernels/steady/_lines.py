@@ -62,8 +62,8 @@ def line_harmonics(state: SteadyState, lines: xr.Dataset) -> tuple[np.ndarray, n
     return out, kept
 
 
-def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency: float | None = None) -> xr.Dataset:
-    """The ``response`` analysis's line variables from a harmonic balance (study/_run.py ``_reduce_chunk``).
+def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency_hz: float | None = None) -> xr.Dataset:
+    """The ``response`` analysis's line variables from a harmonic balance (study/_window.py ``settled_lines``).
 
     Parameters
     ----------
@@ -71,7 +71,7 @@ def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency: float 
         ``harmonic_balance`` of the configurations of ``lines``.
     lines : xr.Dataset
         Their catalogue (spectra.wheel_line_catalogue), (config, peak).
-    max_frequency : float, optional
+    max_frequency_hz : float, optional
         Lines above it [Hz] are not reported (as the response analysis's fit).
 
     Returns
@@ -87,7 +87,7 @@ def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency: float 
         ``hb_grid``, ``hb_spin_harmonics``, ``hb_spin_grid`` (the batch's largest H, N, S, N_s).
     """
     amp, kept = line_harmonics(state, lines)
-    out = lines_dataset(amp, kept, state.floor, lines, max_frequency=max_frequency)
+    out = lines_dataset(amp, kept, state.floor, lines, max_frequency_hz=max_frequency_hz)
     out["hb_iterations"] = (("config",), state.iterations, {"long_name": "harmonic-balance Newton iterations"})
     out["hb_change"] = (("config",), state.change, {"units": "1", "long_name": "last max |dQ| / max |Q|"})
     out.attrs = {
@@ -100,15 +100,15 @@ def steady_lines(state: SteadyState, lines: xr.Dataset, *, max_frequency: float 
 
 
 def lines_dataset(
-    amp: np.ndarray, kept: np.ndarray, floor: np.ndarray, lines: xr.Dataset, *, max_frequency: float | None = None
+    amp: np.ndarray, kept: np.ndarray, floor: np.ndarray, lines: xr.Dataset, *, max_frequency_hz: float | None = None
 ) -> xr.Dataset:
     """The response analysis's line variables from complex line amplitudes ``amp`` (config, peak, channel)
     (A e^{i phase}), where ``kept`` (config, peak), with a per-channel ``floor`` (config, channel)
     (``steady_lines`` says what each variable holds)."""
     amp, kept = amp.copy(), kept.copy()
     frequency = lines["line_frequency"].transpose("config", "peak")
-    if max_frequency is not None:
-        kept &= ~(frequency.values > max_frequency)
+    if max_frequency_hz is not None:
+        kept &= ~(frequency.values > max_frequency_hz)
     amp[~kept] = np.nan
     n, m, c = amp.shape
     dims = ("config", "peak", "channel")

@@ -19,7 +19,8 @@ import math
 import numpy as np
 
 from .._params import Parameters
-from ..bearing import DEFAULT_TOLERANCE, pack_batch
+from .._status import Status
+from ..bearing import RACE_RESIDUAL_TOLERANCE, pack_batch
 from ..kernels import _layout as L
 
 #: Waviness scales of the continuation that re-solves a failed cold start (``TorusBearings._continuation``).
@@ -97,7 +98,7 @@ class TorusBearings:
             np.asarray(speeds_rpm, float),
             np.zeros(n),
             np.zeros(n, bool),
-            DEFAULT_TOLERANCE[precision],
+            RACE_RESIDUAL_TOLERANCE[precision],
             np.float64,
             precision,
             starts=False,  # the races are held at the torus's displacements
@@ -126,10 +127,23 @@ class TorusBearings:
         self._ball_out = np.zeros((rows, self.n_balls, L.N_BALL_OUTPUTS), dtype)
         self._warm = False
 
+    @property
+    def ball_states(self) -> list[np.ndarray]:
+        """The balls' last states (lower, upper), each (n * P, balls, layout.N_WARM): the next warm start."""
+        return self._balls
+
+    def start_from(self, balls: list[np.ndarray]) -> None:
+        """Warm-start the next ``evaluate`` from given ball states: (lower, upper), each (n * P, balls,
+        layout.N_WARM), another TorusBearings' ball states of the same rows (e.g. the smooth wheel's, for
+        a small waviness)."""
+        for mine, given in zip(self._balls, balls):
+            mine[:] = given
+        self._warm = True
+
     def evaluate(self, u_lower: np.ndarray, u_upper: np.ndarray):
         """Restoring forces and stiffnesses of both bearings at outer-race displacements u_L, u_U
         (n, P, 5) [m, rad] (Eqs. 23, 25-26), P = N*N*N_s the grid points: returns (f_L, f_U) (n, P, 5)
-        [N, N m], (K_L, K_U) (n, P, 5, 5) [N/m, ...], status (n,) (STATUS_BALL_FAILED where a ball did
+        [N, N m], (K_L, K_U) (n, P, 5, 5) [N/m, ...], status (n,) (Status.BALL_FAILED where a ball did
         not converge at any point) and the most balls with a lost contact (both bearings, any point)
         (n,)."""
         from ..kernels import load_distribution_kernels
@@ -137,7 +151,7 @@ class TorusBearings:
         kernels = load_distribution_kernels()
         rows = self.n_configs * self.points
         forces, stiffnesses = [], []
-        status = np.zeros(self.n_configs, np.int32)
+        status = np.full(self.n_configs, Status.CONVERGED, np.int32)
         lost = np.zeros(self.n_configs, np.int64)
         for b, u in enumerate((u_lower, u_upper)):
             force = np.zeros((rows, 5), self.dtype)
@@ -160,12 +174,12 @@ class TorusBearings:
                 unloaded,
                 residual,
             )
-            if not self._warm and (codes != L.STATUS_CONVERGED).any():
+            if not self._warm and (codes != Status.CONVERGED).any():
                 self._continuation(b, u_rows, force, stiffness, codes, unloaded)
             forces.append(force.reshape(self.n_configs, self.points, 5).astype(float))
             stiffnesses.append(stiffness.reshape(self.n_configs, self.points, 5, 5).astype(float))
-            bad = (codes != L.STATUS_CONVERGED).reshape(self.n_configs, self.points).any(axis=1)
-            status[bad] = L.STATUS_BALL_FAILED
+            bad = (codes != Status.CONVERGED).reshape(self.n_configs, self.points).any(axis=1)
+            status[bad] = Status.BALL_FAILED
             lost += unloaded.reshape(self.n_configs, self.points).max(axis=1)
         self._warm = True
         return forces, stiffnesses, status, lost
@@ -175,7 +189,7 @@ class TorusBearings:
         a quarter of its amplitude): each step warm-starts the balls from the last."""
         from ..kernels import load_distribution_kernels
 
-        rows = np.flatnonzero(codes != L.STATUS_CONVERGED)
+        rows = np.flatnonzero(codes != Status.CONVERGED)
         table, ball_phase, u = self.table[rows], self.ball_phase[rows], u_rows[rows]
         balls = np.zeros((rows.size, self.n_balls, L.N_WARM), self.dtype)
         out = [

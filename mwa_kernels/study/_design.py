@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._config_io import parameters_from_dict
 from .._errors import InputError
 from .._params import Harmonic, Parameters
 from ._spec import Distribution, Input, StudySpec
@@ -192,7 +193,7 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
     for c in range(n):
         try:
             if spec.design == "list":
-                params.append(base.with_overrides(spec.configs[c]))
+                params.append(parameters_from_dict(spec.configs[c], base))
             else:
                 params.append(
                     apply_inputs(

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, Callable
 
 from .._errors import InputError
@@ -17,17 +17,20 @@ Task = tuple[int, tuple[Any, ...]]  # (chunk index, arguments of the chunk funct
 _ADDRESS = re.compile(r"(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9_.-]+|\[[0-9A-Fa-f:.]+\]):(\d{1,5})")
 
 
-def check_executor(workers: int | None, scheduler: str | None) -> None:
-    """A ValueError naming the option when ``workers`` and ``scheduler`` are not a valid choice of
+def check_executor(workers: int | None, scheduler: str | None, names: Mapping[str, str] | None = None) -> None:
+    """A ValueError naming the argument when ``workers`` and ``scheduler`` are not a valid choice of
     executor: at most one of them, a worker count >= 1, a scheduler address ``[tcp://]HOST:PORT``.
     Cheap, and called before anything is created, so a typo leaves nothing behind.
 
     Parameters
     ----------
     workers : int, optional
-        local Dask workers (``--workers``).
+        local Dask workers.
     scheduler : str, optional
-        the address of a running Dask scheduler (``--scheduler``).
+        the address of a running Dask scheduler.
+    names : mapping, optional
+        the caller's name of ``workers`` and ``scheduler`` in the messages (the command line's
+        ``{"workers": "--workers", "scheduler": "--scheduler"}``); None: the argument names.
 
     Returns
     -------
@@ -38,15 +41,18 @@ def check_executor(workers: int | None, scheduler: str | None) -> None:
     ValueError
         both given, a worker count < 1 or a malformed address.
     """
+    name = {"workers": "workers", "scheduler": "scheduler"} | dict(names or {})
     if workers is not None and scheduler is not None:
-        raise InputError("--workers and --scheduler exclude each other: a local cluster or an existing one")
+        raise InputError(
+            f"{name['workers']} and {name['scheduler']} exclude each other: a local cluster or an existing one"
+        )
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"--workers {workers!r} is out of range: must be an integer >= 1")
+        raise InputError(f"{name['workers']} = {workers!r} is out of range: must be an integer >= 1")
     if scheduler is not None:
         match = _ADDRESS.fullmatch(scheduler) if isinstance(scheduler, str) else None
         if match is None or not 1 <= int(match.group(1)) <= 65535:
             raise InputError(
-                f"--scheduler {scheduler!r} is not a scheduler address: use tcp://HOST:PORT "
+                f"{name['scheduler']} = {scheduler!r} is not a scheduler address: use tcp://HOST:PORT "
                 "(as the dask scheduler prints it)"
             )
 
@@ -70,7 +76,12 @@ _POLL = 1.0
 
 class ExecutorLost(RuntimeError):
     """The Dask cluster went away mid-run (no worker for too long, the scheduler lost, a chunk whose
-    workers keep dying): the chunks finished before are kept."""
+    workers keep dying): the chunks finished before are kept. ``where`` names the cluster (``scheduler
+    ADDRESS`` or ``N local workers``), ``what`` what happened; the message is ``where: what``."""
+
+    def __init__(self, where: str, what: str) -> None:
+        super().__init__(f"{where}: {what}")
+        self.where, self.what = where, what
 
 
 def run_dask(
@@ -106,7 +117,7 @@ def run_dask(
     for name, value in (("no_worker_timeout", no_worker_timeout), ("scheduler_timeout", scheduler_timeout)):
         if not (isinstance(value, (int, float)) and value > 0):
             raise InputError(f"{name} = {value!r} is out of range: must be > 0 s")
-    where = f"--scheduler {scheduler}" if scheduler else f"--workers {workers}"
+    where = f"scheduler {scheduler}" if scheduler else f"{workers} local workers"
     # the run's own progress line and messages say enough; distributed's reconnect errors (logged by its
     # client's thread, also after the run) are ours to word
     for name in [n for n in logging.root.manager.loggerDict if n.split(".")[0] == "distributed"]:
@@ -127,9 +138,7 @@ def run_dask(
             try:
                 client = Client(scheduler, timeout=scheduler_timeout)
             except (OSError, TimeoutError) as exc:  # no scheduler there: one line, not distributed's traceback
-                raise InputError(
-                    f"--scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?"
-                ) from None
+                raise InputError(f"scheduler {scheduler}: cannot connect ({exc}); is the scheduler running?") from None
     except BaseException:
         if cluster is not None:
             cluster.close()
@@ -142,7 +151,7 @@ def run_dask(
         total, pending, idle_since = len(futures), set(futures), None
 
         def lost(what: str) -> ExecutorLost:
-            return ExecutorLost(f"{where}: {what}: {len(pending)} of {total} chunks not run")
+            return ExecutorLost(where, f"{what}: {len(pending)} of {total} chunks not run")
 
         while pending:
             try:

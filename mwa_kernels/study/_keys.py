@@ -42,7 +42,16 @@ ANALYSES = ("response", "campbell", "lines")
 #: study.wheel: the wheel that [base] overrides, Parameters() or Parameters.paper()
 WHEELS = ("default", "paper")
 DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris", "list")
-DISTRIBUTION_KINDS = ("uniform", "normal", "lognormal", "choice", "integers")
+#: The distributions of a random input: kind -> (its required keys, its optional keys); the distribution
+#: table's keys (their ranges) are those of KEYS below.
+DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "uniform": (("low", "high"), ()),
+    "normal": (("mean", "std"), ("low", "high")),
+    "lognormal": (("median", "sigma"), ()),
+    "choice": (("values",), ()),
+    "integers": (("low", "high"), ()),
+}
+DISTRIBUTION_KINDS = tuple(DISTRIBUTIONS)
 SURFACES = Waviness.SURFACES
 WAVINESS_FIELDS = ("amplitude", "order", "phase")
 #: simulation.window = "separate": the window that separates the study's lines, at most this long [s]

@@ -1,21 +1,25 @@
 """The study's ``analysis = "lines"``: each chunk's catalogue lines from the steady-state solvers
-(mwa_kernels.steady), in the output layout of the ``response`` analysis (study/_run.py ``_reduce_chunk``),
-and the check of a few configurations against the time integrator (``[harmonic_balance] verify``)."""
+(mwa_kernels.steady: the harmonic balance, or the first-order gains), in the output layout of the
+``response`` analysis (study/_analyses.py), and the check of a few configurations against the time
+integrator (``[harmonic_balance] verify``). Each method is an entry of study/_analyses.py: its own solve
+(``harmonic_balance_chunk``, ``first_order_chunk``), the one reduction (``reduce_lines_chunk``)."""
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
 
 from .._params import Parameters
-from ..kernels import _layout as L
+from .._status import Status, status_attrs
 from ..system import CHANNELS
 
 
-def _line_spectrum(out: xr.Dataset, max_frequency: float, resolution: float) -> xr.DataArray:
+def _line_spectrum(out: xr.Dataset, max_frequency_hz: float, resolution: float) -> xr.DataArray:
     """A line spectrum (config, frequency, channel) for plots: each line's amplitude in the bin nearest its
     frequency (the largest where lines share a bin), zero elsewhere."""
-    bins = np.arange(0.0, max_frequency + resolution / 2, resolution)
+    bins = np.arange(0.0, max_frequency_hz + resolution / 2, resolution)
     amp = np.nan_to_num(out.peak_amplitude.transpose("config", "peak", "channel").values)
     hz = out.line_frequency.transpose("config", "peak").values
     spectrum = np.zeros((amp.shape[0] * bins.size, amp.shape[2]))
@@ -85,8 +89,6 @@ def check_lines_settings(spec, design) -> None:
     from ._run import chunk_members, study_catalogue
 
     hb = spec.harmonic_balance
-    if spec.analysis != "lines" or hb["method"] != "harmonic_balance":
-        return
     for members in chunk_members(spec, design):
         params = [design.params[c] for c in members]
         params, asked = _solved(spec, params, study_catalogue(spec, params, natural=False))
@@ -98,33 +100,108 @@ def check_lines_settings(spec, design) -> None:
             raise InputError(f"{spec.name}: [harmonic_balance] {what} ({where}); nothing was run") from None
 
 
-def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Dataset:
-    """One chunk of a lines study: the catalogue lines of every configuration from the harmonic balance
-    (or, with ``method = "first_order"``, the first-order gains), as study/_run.py's ``_reduce_chunk``
-    lays out a response chunk."""
+class SteadyChunk(NamedTuple):
+    """What a steady solver made of a chunk of a lines study, before it is laid out (``reduce_lines_chunk``)."""
+
+    #: the chunk's catalogue (config, peak): the response analysis's own (study_catalogue)
+    lines: xr.Dataset
+    #: the configurations as the solver took them (``_solved``)
+    params: list[Parameters]
+    #: the lines in steady.steady_lines' layout (config, peak, channel)
+    out: xr.Dataset
+    #: (config,) int status codes (kernels/_layout.py)
+    status: np.ndarray
+    #: further (config,) variables the solver reports (balls_lost_contact)
+    extra: dict
+
+
+def harmonic_balance_chunk(spec, params: list[Parameters], indices: list[int]) -> SteadyChunk:
+    """The catalogue lines of the chunk ``params`` (study indices ``indices``) from the harmonic balance
+    under the study's [harmonic_balance] settings (``method = "harmonic_balance"``).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        a lines study.
+    params : list of Parameters
+        the chunk's configurations.
+    indices : list of int
+        their study indices.
+
+    Returns
+    -------
+    SteadyChunk
+        the solved lines, for ``reduce_lines_chunk``.
+    """
     from ..steady import harmonic_balance, steady_lines
     from ._run import study_catalogue  # the response analysis's own catalogue
 
-    hb, sp = spec.harmonic_balance, spec.spectrum
+    hb = spec.harmonic_balance
     lines = study_catalogue(spec, params)
     params, asked = _solved(spec, params, lines)
-    if hb["method"] == "first_order":
-        from ..steady import first_order_study_lines
+    state = harmonic_balance(
+        params,
+        harmonics=hb["harmonics"] or None,
+        grid=hb["grid"] or None,
+        lattice=asked,
+        tolerance=hb["tolerance"],
+        max_iterations=hb["max_iterations"],
+    )
+    out = steady_lines(state, lines, max_frequency_hz=spec.spectrum["max_frequency"])
+    return SteadyChunk(lines, params, out, state.status, {"balls_lost_contact": state.balls_lost_contact})
 
-        out, status, extra = first_order_study_lines(params, lines, max_frequency=sp["max_frequency"])
-    else:
-        state = harmonic_balance(
-            params,
-            harmonics=hb["harmonics"] or None,
-            grid=hb["grid"] or None,
-            lattice=asked,
-            tolerance=hb["tolerance"],
-            max_iterations=hb["max_iterations"],
-        )
-        out = steady_lines(state, lines, max_frequency=sp["max_frequency"])
-        status, extra = state.status, {"balls_lost_contact": state.balls_lost_contact}
+
+def first_order_chunk(spec, params: list[Parameters], indices: list[int]) -> SteadyChunk:
+    """The catalogue lines of the chunk ``params`` (study indices ``indices``) from the first-order gains
+    (``method = "first_order"``: steady.first_order_study_lines).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        a lines study.
+    params : list of Parameters
+        the chunk's configurations.
+    indices : list of int
+        their study indices.
+
+    Returns
+    -------
+    SteadyChunk
+        the solved lines, for ``reduce_lines_chunk``.
+    """
+    from ..steady import first_order_study_lines
+    from ._run import study_catalogue
+
+    lines = study_catalogue(spec, params)
+    params, _ = _solved(spec, params, lines)
+    out, status, extra = first_order_study_lines(params, lines, max_frequency_hz=spec.spectrum["max_frequency"])
+    return SteadyChunk(lines, params, out, status, extra)
+
+
+def reduce_lines_chunk(chunk: SteadyChunk, spec, params: list[Parameters], indices: list[int]) -> xr.Dataset:
+    """A chunk of a lines study (``chunk``, a steady solver's) laid out as a response chunk: its lines, a
+    line spectrum for plots, the RMS of its lines, the status variables and the configurations' coordinates.
+
+    Parameters
+    ----------
+    chunk : SteadyChunk
+        the solver's lines (``harmonic_balance_chunk``, ``first_order_chunk``).
+    spec : StudySpec
+        a lines study.
+    params : list of Parameters
+        the chunk's configurations (as the study gave them).
+    indices : list of int
+        their study indices.
+
+    Returns
+    -------
+    xarray.Dataset
+        the chunk's result along ``config``.
+    """
+    hb, sp = spec.harmonic_balance, spec.spectrum
+    lines, params, out, status, extra = chunk
     out = out.assign_coords(config=np.array(indices))
-    ok = status == L.STATUS_CONVERGED
+    ok = status == Status.CONVERGED
     window = spec.simulation["t_end"] - spec.simulation["settle"] if spec.simulation["t_end"] else 1.0
     out["spectrum"] = _line_spectrum(out, sp["max_frequency"], 1.0 / window).assign_coords(config=out.config)
     two_sided = out.peak_amplitude.fillna(0.0) ** 2 / 2  # a line A cos(...) has mean square A^2 / 2
@@ -134,9 +211,9 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
         "units_by_channel": "channel_unit",
     }
     out["line_possible"] = lines["line_possible"].assign_coords(config=out.config)
-    out["status"] = ("config", status.astype(np.int32), L.status_attrs())
-    out["status_message"] = ("config", np.array([L.STATUS_MESSAGES[int(s)] for s in status], dtype=object))
-    out["ball_failures"] = ("config", (status == L.STATUS_BALL_FAILED).astype(np.int64))
+    out["status"] = ("config", status.astype(np.int32), status_attrs())
+    out["status_message"] = ("config", np.array(Status.messages(status), dtype=object))
+    out["ball_failures"] = ("config", (status == Status.BALL_FAILED).astype(np.int64))
     out["balls_lost_contact"] = ("config", np.asarray(extra.get("balls_lost_contact", np.zeros(len(params))), np.int64))
     speeds = np.array([p.operation.speed_rpm for p in params])
     out = out.assign_coords(
@@ -154,16 +231,16 @@ def run_lines_chunk(spec, params: list[Parameters], indices: list[int]) -> xr.Da
 
 def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
     """``ds`` (a finished lines study) with ``verify`` configurations re-run by the time integrator and
-    reduced by the response analysis (study/_run.py): random ones drawn with the study's seed plus the
+    reduced by the response analysis (study/_analyses.py): random ones drawn with the study's seed plus the
     converged one with the most Newton iterations. Adds ``verify_config`` (verify), ``verify_deviation``
     (verify, peak, channel) = lines / integrator - 1 for the lines at least 20 dB above the integrator's
     floor and separable in its window (NaN otherwise), ``verify_max_deviation`` (peak) [1] over those, and
     the attributes ``verify_max_deviation`` (all of them) and ``verify_max_deviation_60dB`` (the lines 60 dB
     above the floor)."""
-    from ._run import response_chunk
+    from ._analyses import analysis
 
     count = int(spec.harmonic_balance["verify"])
-    ok = np.flatnonzero(ds.status.values == L.STATUS_CONVERGED)
+    ok = np.flatnonzero(ds.status.values == Status.CONVERGED)
     if count == 0 or ok.size == 0:
         return ds
     rng = np.random.default_rng(spec.seed)
@@ -172,7 +249,7 @@ def verify_lines(ds: xr.Dataset, spec, design) -> xr.Dataset:
     picks = np.sort(np.concatenate([[worst], others]).astype(int))
     labels = ds.config.values[picks]
     params = [design.params[int(c)] for c in labels]
-    ref = response_chunk(spec, params, labels)
+    ref = analysis("response").run_chunk(spec, params, labels)
     mine = ds.isel(config=picks)
     common = [p for p in mine.peak.values if p in ref.peak.values]
     order = ("config", "peak", "channel")

@@ -266,14 +266,12 @@ def _table_schema(table: str) -> dict:
     if any(k.required for k in keys):
         node["required"] = [k.name for k in keys if k.required]
     if table == "distribution":
-        from ._spec import _OPTIONAL, DISTRIBUTIONS
-
         node["allOf"] = [
             {
                 "if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]},
-                "then": {"required": list(need), "propertyNames": {"enum": ["kind", *need, *_OPTIONAL.get(kind, ())]}},
+                "then": {"required": list(need), "propertyNames": {"enum": ["kind", *need, *optional]}},
             }
-            for kind, need in DISTRIBUTIONS.items()
+            for kind, (need, optional) in K.DISTRIBUTIONS.items()
         ]
     return node
 

@@ -1,6 +1,7 @@
-"""Running a study: its configurations in chunks through the batched integrator (or the linear model
-for a Campbell study), each chunk reduced at once to spectra and a peak catalogue, and everything
-gathered into one labelled Dataset with its provenance."""
+"""Running a study: its configurations in chunks through the study's analysis (the batched integrator,
+the steady solvers; or one computation, the linear model of a Campbell study), each chunk reduced at
+once to spectra and a peak catalogue, and everything gathered into one labelled Dataset with its
+provenance. What each analysis does is its entry in study/_analyses.py: this module names none."""
 
 from __future__ import annotations
 
@@ -8,19 +9,21 @@ import dataclasses
 import datetime
 import subprocess
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from .. import __version__
 from .._errors import InputError
 from .._params import Parameters
 from .._progress import compile_phase, progress_bar
-from ..kernels import _layout as L
+from .._status import Status
+from .._version import __version__
+from ._analyses import analysis_of
 from ._design import Design, build_design
 from ._spec import StudySpec
-from ._window import linear_modes, resolve_window, settled_analysis, settling_time
+from ._window import line_catalogue, linear_modes, resolve_window
 
 
 def _provenance(spec: StudySpec, design: Design) -> dict:
@@ -62,8 +65,6 @@ def study_catalogue(
     their sources can make, spectra.wheel_line_catalogue), with the linear model's natural frequencies
     when ``natural`` and spectrum.natural_frequencies ask for them (``natural_hz`` (config, mode) [Hz]:
     already computed). The one catalogue of the response and lines analyses and of the window a study needs."""
-    from ..spectra import wheel_line_catalogue
-
     sp = spec.spectrum
     modes = None
     if natural and sp["natural_frequencies"] and natural_hz is not None:
@@ -71,15 +72,7 @@ def study_catalogue(
     elif natural and sp["natural_frequencies"]:
         speeds = np.array([p.operation.speed_rpm for p in params])
         modes = _natural_frequencies(params, speeds, int(spec.campbell["modes"]))
-    return wheel_line_catalogue(
-        params,
-        waviness=spec.simulation["waviness"],
-        inner_orders=sp["inner_orders"],
-        outer_orders=sp["outer_orders"],
-        spin_orders=sp["spin_orders"],
-        combinations=sp["combinations"],
-        natural_hz=modes,
-    )
+    return line_catalogue(params, sp, waviness=spec.simulation["waviness"], natural_hz=modes)
 
 
 def resolve_catalogue(spec: StudySpec, design: Design) -> StudySpec:
@@ -107,50 +100,6 @@ def resolve_catalogue(spec: StudySpec, design: Design) -> StudySpec:
     if all(orders[k] == sp[k] for k in orders):
         return spec
     return dataclasses.replace(spec, spectrum={**sp, **orders})
-
-
-def _reduce_chunk(response: xr.Dataset, params: list[Parameters], spec: StudySpec) -> xr.Dataset:
-    """The line analysis of the settled window (``settled_analysis``, study/_window.py: the lines the
-    configuration's sources can make, fitted at their kinematic frequencies; the flat-top spectrum), the
-    RMS and, if asked, the power spectral densities."""
-    sim, sp = spec.simulation, spec.spectrum
-    mode_hz = decay = None
-    if sp["natural_frequencies"]:
-        speeds = np.array([p.operation.speed_rpm for p in params])
-        mode_hz, decay = linear_modes(params, speeds, int(spec.campbell["modes"]))
-    out = settled_analysis(
-        response,
-        study_catalogue(spec, params, natural_hz=mode_hz),
-        sim["settle"],
-        window=sp["window"],
-        fit_window=sp["fit_window"],
-        separation=sp["separation"],
-        max_frequency=sp["max_frequency"],
-        psd=sp["psd"],
-        psd_segment=sp["psd_segment"] or None,
-        psd_max_frequency=sp["max_frequency"],
-    )
-    if decay is not None:
-        # the start transient the window still holds (the fitted mode_p lines measure it): a line it biases
-        # above the line's floor is flagged, not only said, as mwa simulate does (one settling_time)
-        time = response.time.values
-        needed = settling_time(
-            out,
-            decay,
-            settle=sim["settle"],
-            time=time[time >= sim["settle"] - 1e-12],
-            fit_window=sp["fit_window"],
-            separation=sp["separation"],
-        )
-        out["peak_settle_needed"] = needed
-        out["peak_settled"] = (
-            ("config", "peak"),
-            (needed.values <= sim["settle"] * (1 + 1e-9)) & np.isfinite(needed.values),
-            {"units": "1", "long_name": "the start transient has fallen below the line's floor by simulation.settle"},
-        )
-    if sim["keep_time_series"]:
-        out["channels"] = response.channels
-    return out
 
 
 def prepare_design(spec: StudySpec, *, skip_invalid: bool = False, progress: bool = False) -> Design:
@@ -184,29 +133,19 @@ def prepare_design(spec: StudySpec, *, skip_invalid: bool = False, progress: boo
     from ._screen import SCREEN_BLOCK, screen
     from ._store import fingerprint_attrs
 
+    analysis = analysis_of(spec)
     design = build_design(spec, skip_invalid=True)
-    compile_phase(_kernel_sets(spec), progress)  # before the screen: its solves are the first launches
-    if spec.analysis in ("response", "lines"):
+    compile_phase(analysis.kernel_sets(spec), progress)  # before the screen: its solves are the first launches
+    if analysis.screen:
         design.invalid.update(
             screen(design, block=max(spec.chunk_size, SCREEN_BLOCK), waviness=spec.simulation["waviness"])
         )
     if design.invalid and not skip_invalid:
         raise InputError(invalid_report(design, nothing_ran=True))
-    if spec.analysis == "lines":  # every chunk's [harmonic_balance] settings, before anything runs
-        from ._lines import check_lines_settings
-
-        check_lines_settings(resolve_catalogue(spec, design), design)
+    if analysis.check is not None:  # settings that depend on the configurations, before anything runs
+        analysis.check(spec, design)
     design.attrs.update(fingerprint_attrs(spec.text, len(design.params), spec.seed, files=spec.files))
     return design
-
-
-def _kernel_sets(spec: StudySpec) -> tuple[str, ...]:
-    """The kernel sets (_progress.KERNEL_SETS) a run of ``spec`` launches in this process: the load
-    distribution (screen, preload, harmonic balance, linear model) and, for time responses (a response
-    study, a lines study's verification), the integrator."""
-    if spec.analysis == "response" or (spec.analysis == "lines" and spec.harmonic_balance["verify"]):
-        return ("load_distribution", f"integrator {spec.simulation['inner_solves']}")
-    return ("load_distribution",)
 
 
 def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arch: str | None = None) -> xr.Dataset:
@@ -233,52 +172,14 @@ def run_chunk(spec: StudySpec, params: list[Parameters], indices: list[int], arc
     from .._runtime import ensure_runtime
 
     ensure_runtime(arch)
-    if spec.analysis == "lines":  # steady-state lines without time integration (mwa_kernels/steady)
-        from ._lines import run_lines_chunk
-
-        return run_lines_chunk(spec, params, indices)
-    return response_chunk(spec, params, indices)
-
-
-def response_chunk(spec: StudySpec, params: list[Parameters], indices) -> xr.Dataset:
-    """The ``response`` analysis of the configurations ``params`` (study indices ``indices``): their time
-    responses in one batched integration, reduced to the line analysis (``_reduce_chunk``)."""
-    from ..dynamics import simulate
-
-    sim = spec.simulation
-    response = simulate(
-        params,
-        t_end=sim["t_end"],
-        dt=sim["dt"],
-        sample_rate=sim["sample_rate"],
-        waviness=sim["waviness"],
-        inner_solves=sim["inner_solves"],
-    )
-    return _reduce_chunk(response.assign_coords(config=np.asarray(indices)), params, spec)
+    return analysis_of(spec).run_chunk(spec, params, indices)
 
 
 def out_of_memory(spec: StudySpec, exc: MemoryError) -> str:
     """What a chunk that ran out of memory was asked for: the settings that size a chunk's work in this
-    analysis (a response chunk's time series, a lines chunk's torus), with their values, and numpy's
-    request (``exc``)."""
-    settings = [f"study.chunk_size = {spec.chunk_size}"]
-    if spec.analysis == "lines" and spec.harmonic_balance["method"] == "harmonic_balance":
-        hb = spec.harmonic_balance
-        settings += [
-            f"harmonic_balance.{k} = {hb[k]}" + (" (the default rule)" if not hb[k] else "")
-            for k in ("harmonics", "grid")
-        ]
-    elif spec.analysis == "response":
-        sim = spec.simulation
-        settings += [f"simulation.t_end = {sim['t_end']:g} s", f"simulation.sample_rate = {sim['sample_rate']:g} Hz"]
-        settings += [
-            f"{k} = true"
-            for k, on in (
-                ("simulation.keep_time_series", sim["keep_time_series"]),
-                ("spectrum.psd", spec.spectrum["psd"]),
-            )
-            if on
-        ]
+    analysis (its ``chunk_settings``: a response chunk's time series, a lines chunk's torus), with their
+    values, and numpy's request (``exc``)."""
+    settings = [f"study.chunk_size = {spec.chunk_size}", *analysis_of(spec).chunk_settings(spec)]
     detail = f"; {' '.join(str(exc).split())}" if str(exc) else ""
     return f"{spec.name}: a chunk with {', '.join(settings)}{detail}: lower them"
 
@@ -360,8 +261,9 @@ def run_study(
     spec = resolve_catalogue(spec, design)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
-    if spec.analysis == "campbell":
-        return _run_campbell(spec, design)
+    analysis = analysis_of(spec)
+    if not analysis.chunked:
+        return _run_whole(spec, design)
     members = chunk_members(spec, design)
     parts = {}
     # counts the configurations that run: the invalid ones (skip_invalid) never do
@@ -381,10 +283,8 @@ def run_study(
         join="override",
     )
     ds = _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
-    if spec.analysis == "lines":  # [harmonic_balance] verify: a few configurations by the integrator
-        from ._lines import verify_lines
-
-        ds = verify_lines(ds, spec, design)
+    if analysis.verifies(spec):  # e.g. [harmonic_balance] verify: a few configurations by the integrator
+        ds = analysis.verify(ds, spec, design)
     return ds
 
 
@@ -398,6 +298,7 @@ def run_study_to_file(
     workers: int | None = None,
     scheduler: str | None = None,
     arch: str | None = None,
+    names: Mapping[str, str] | None = None,
 ):
     """Run ``spec`` into the NetCDF file ``output`` with a checkpoint per chunk (study/_store.py):
     memory stays bounded by the chunk size, and ``resume`` after an interruption verifies the parts
@@ -425,6 +326,9 @@ def run_study_to_file(
         an existing dask.distributed scheduler.
     arch : str, optional
         the Taichi backend.
+    names : mapping, optional
+        the caller's name of ``output``, ``resume``, ``workers`` and ``scheduler`` in the messages (the
+        command line's ``{"output": "-o", "resume": "--resume", ...}``); None: the argument names.
 
     Returns
     -------
@@ -444,7 +348,7 @@ def run_study_to_file(
     from ._lock import OutputLock
     from ._store import PartStore, check_finished, fingerprint_attrs
 
-    check_executor(workers, scheduler)
+    check_executor(workers, scheduler, names)
     design = design or prepare_design(spec, progress=progress)
     spec = resolve_catalogue(spec, design)
     if spec.simulation["window"] == "separate":
@@ -455,18 +359,24 @@ def run_study_to_file(
         attrs={**design.attrs, **fingerprint_attrs(spec.text, len(design.params), spec.seed, arch, spec.files)},
     )
     output = Path(output)
-    if spec.analysis in ("response", "lines") and len(design.invalid) == len(design.params):
+    analysis = analysis_of(spec)
+    if analysis.chunked and len(design.invalid) == len(design.params):
         raise InputError(f"{spec.name}: every configuration is invalid, nothing to run")
-    members = chunk_members(spec, design) if spec.analysis in ("response", "lines") else []
+    members = chunk_members(spec, design) if analysis.chunked else []
     with OutputLock(output) as lock:
         for note in lock.notes:
             print(note, file=sys.stderr)
         if resume and output.is_file() and not output.with_name(output.name + ".parts").exists():
-            check_finished(output, design.attrs)
+            check_finished(output, design.attrs, names)
             return output  # the run it would resume had finished: its file is whole
-        if spec.analysis == "campbell":
-            return write_dataset(_run_campbell(spec, design), output)
-        store = PartStore(output, design.attrs, spec.chunk_size, members, resume=resume)
+        if not analysis.chunked:
+            return write_dataset(_run_whole(spec, design), output)
+        # part k holds its valid configurations and the invalid ones since the previous part (and, for the
+        # last, those after it), labelled, so that the file holds every configuration in order
+        ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]
+        rows = [np.arange(start, end + 1) for start, end in zip([0] + [e + 1 for e in ends[:-1]], ends)]
+        provenance = _provenance(spec, design)  # the parts': once, a git call and a time stamp, not one per part
+        store = PartStore(output, design.attrs, spec.chunk_size, [r.tolist() for r in rows], resume=resume, names=names)
         for note in store.notes:
             print(note, file=sys.stderr)
         missing = set(store.missing())
@@ -479,29 +389,19 @@ def run_study_to_file(
         try:
             with progress_bar(sum(len(m) for m in members), spec.name, " configurations", progress, done) as bar:
                 for chunk, ds in _executor(workers, scheduler, bar)(run_chunk, tasks()):
-                    store.write(chunk, ds)
+                    store.write(chunk, _label(_with_invalid(ds, design, rows[chunk]), spec, design, provenance))
                     bar.update(ds.sizes["config"])
         except BaseException as exc:
             store.discard_if_empty()  # no chunk finished: nothing to resume, nothing to block the next run
             if isinstance(exc, MemoryError):
                 raise MemoryError(out_of_memory(spec, exc)) from None
             raise
-        # part k carries its valid configurations and the invalid ones since the previous part (and, for
-        # the last, those after it), so that the file holds every configuration in order
-        ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]
-        starts = [0] + [e + 1 for e in ends[:-1]]
-        provenance = _provenance(spec, design)  # once: a git call and a time stamp, not one per part
-
-        def labelled(k: int, part: xr.Dataset) -> xr.Dataset:
-            return _label(_with_invalid(part, design, np.arange(starts[k], ends[k] + 1)), spec, design, provenance)
-
-        path = store.assemble(labelled)
+        path = store.assemble(_provenance(spec, design))  # this run's, created now, as if it had run every chunk
         store.remove()
-        if spec.analysis == "lines" and spec.harmonic_balance["verify"]:
+        if analysis.verifies(spec):
             from ..io import read_dataset
-            from ._lines import verify_lines
 
-            checked = verify_lines(read_dataset(path).load(), spec, design)
+            checked = analysis.verify(read_dataset(path).load(), spec, design)
             write_dataset(checked, path)
         return path
 
@@ -525,7 +425,7 @@ def _with_invalid(ds: xr.Dataset, design: Design, span: np.ndarray | None = None
             values = np.where(bad, "", out[name].values.astype(object)).astype(str)
             out = out.assign_coords({name: ("config", values, coord.attrs)})
     status = out.status.values.copy()
-    status[bad] = L.STATUS_INVALID
+    status[bad] = Status.INVALID
     message = np.array(out.status_message.values, dtype=object)
     for k in np.nonzero(bad)[0]:
         message[k] = f"invalid configuration, skipped: {design.invalid[int(span[k])]}"
@@ -590,13 +490,8 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design, provenance: dict) ->
     return ds
 
 
-def _run_campbell(spec: StudySpec, design: Design) -> xr.Dataset:
-    from ..linear import linearize, modal_analysis
-
-    start, stop, count = spec.campbell["speeds"]
-    speeds = np.linspace(float(start), float(stop), int(count))
-    campbell = modal_analysis(linearize(design.params[0], speeds))
-    ds = campbell.dataset.isel(mode=slice(0, int(spec.campbell["modes"])))
-    ds.attrs = {k: v for k, v in ds.attrs.items() if isinstance(v, (str, int, float))}
+def _run_whole(spec: StudySpec, design: Design) -> xr.Dataset:
+    """The result of an analysis that is one computation (its ``whole``), with the provenance."""
+    ds = analysis_of(spec).whole(spec, design)
     ds.attrs.update(_provenance(spec, design))
     return ds

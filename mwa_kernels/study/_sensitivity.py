@@ -18,6 +18,7 @@ import xarray as xr
 from scipy import stats
 
 from .._errors import InputError
+from .._status import Status
 
 __all__ = ["sensitivity_map", "rank_correlations", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
 
@@ -76,7 +77,7 @@ def _output(ds, peak, channel):
     _names("peak", peak, ds["peak"].values)
     _names("channel", channel, ds["channel"].values)
     v = ds[_OUT].sel(peak=peak, channel=channel).values.astype(float)
-    return v, (ds["status"].values != 0) | ~np.isfinite(v)
+    return v, (ds["status"].values != Status.CONVERGED) | ~np.isfinite(v)
 
 
 def _units(ds, channel):

@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from .._config_io import parameters_from_dict
 from .._errors import InputError
 from .._params import MAX_WAVINESS_ORDER, Parameters, Waviness
 from .._toml_checks import boolean as _bool
@@ -29,17 +30,7 @@ from .._toml_checks import table_keys as _keys
 from ..dynamics import check_time_settings
 from ..linear import MAX_SPEEDS
 from . import _keys as K
-from ._keys import ANALYSES, DESIGNS, SURFACES, WAVINESS_FIELDS, WHEELS
-
-DISTRIBUTIONS = {  # name -> required keys (optional keys in _OPTIONAL)
-    "uniform": ("low", "high"),
-    "normal": ("mean", "std"),
-    "lognormal": ("median", "sigma"),
-    "choice": ("values",),
-    "integers": ("low", "high"),
-}
-_OPTIONAL = {"normal": ("low", "high")}
-
+from ._keys import ANALYSES, DESIGNS, DISTRIBUTIONS, SURFACES, WAVINESS_FIELDS, WHEELS
 
 _NAME = re.compile(r"[\w.-]+")
 
@@ -58,8 +49,8 @@ class Distribution:
 def _distribution(path: str, table: Any) -> Distribution:
     table = _keys(path, table, K.allowed("distribution"), K.required("distribution"))
     kind = _choice(f"{path}.kind", table["kind"], tuple(DISTRIBUTIONS))
-    allowed = ("kind",) + DISTRIBUTIONS[kind] + _OPTIONAL.get(kind, ())
-    _keys(path, table, allowed, DISTRIBUTIONS[kind])
+    required, optional = DISTRIBUTIONS[kind]
+    _keys(path, table, ("kind",) + required + optional, required)
     args: dict[str, Any] = {}
     for key, value in table.items():
         if key == "kind":
@@ -69,12 +60,13 @@ def _distribution(path: str, table: Any) -> Distribution:
                 raise _fail(f"{path}.values", "must be a non-empty list")
             args[key] = tuple(_number(f"{path}.values[{i}]", v) for i, v in enumerate(value))
         else:
+            rule = K.key("distribution", key)
             args[key] = _number(
                 f"{path}.{key}",
                 value,
                 integer=kind == "integers",
-                low=0.0 if key in ("std", "sigma", "median") else None,
-                low_open=key in ("std", "sigma", "median"),
+                low=rule.minimum,
+                low_open=rule.exclusive_minimum,
             )
     if "low" in args and "high" in args and not args["low"] < args["high"]:
         raise _fail(f"{path}.high", f"= {args['high']!r} must be > low = {args['low']!r}")
@@ -165,30 +157,38 @@ class StudySpec:
     wheel: str = "default"  # study.wheel, what [base] overrides: Parameters() or ("paper") Parameters.paper()
 
     def with_settings(
-        self, *, n: int | None = None, seed: int | None = None, chunk_size: int | None = None
+        self,
+        *,
+        n: int | None = None,
+        seed: int | None = None,
+        chunk_size: int | None = None,
+        names: Mapping[str, str] | None = None,
     ) -> "StudySpec":
-        """A copy with the command line's ``--n``, ``--seed`` and ``--chunk-size`` applied (validated)."""
+        """A copy with the sample size ``n``, the ``seed`` and the ``chunk_size`` replaced (those not None),
+        validated as the study file's keys are; ``names`` gives the caller's name of each in the messages
+        (the command line's ``{"n": "--n", ...}``; None: the argument names)."""
+        name = {"n": "n", "seed": "seed", "chunk_size": "chunk_size"} | dict(names or {})
         changes: dict[str, Any] = {}
         if chunk_size is not None:
-            changes["chunk_size"] = _number("--chunk-size", chunk_size, low=1, integer=True)
+            changes["chunk_size"] = _number(name["chunk_size"], chunk_size, low=1, integer=True)
         if n is not None:
             if self.design not in ("random", "sobol", "morris"):
                 raise InputError(
-                    f"--n {n}: only random, sobol and morris designs take a sample size "
+                    f"{name['n']} = {n}: only random, sobol and morris designs take a sample size "
                     f"(this study's design is {self.design!r})"
                 )
-            changes["n"] = _number("--n", n, low=1, integer=True)
+            changes["n"] = _number(name["n"], n, low=1, integer=True)
             size = design_size(self.design, self.inputs, changes["n"], self.second_order, self.configs)
             if size > MAX_CONFIGS:
                 raise InputError(
-                    f"--n {n}: the {self.design} design would have {size} configurations, more than "
+                    f"{name['n']} = {n}: the {self.design} design would have {size} configurations, more than "
                     f"the limit of {MAX_CONFIGS} (MAX_CONFIGS); split the study"
                 )
         if seed is not None:
-            changes["seed"] = _seed("--seed", seed)
+            changes["seed"] = _seed(name["seed"], seed)
         spec = dataclasses.replace(self, **changes)
         if n is not None:
-            _check_design_memory(spec, f"--n {n}")
+            _check_design_memory(spec, f"{name['n']} = {n}")
         return spec
 
 
@@ -494,7 +494,7 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     chunk = _number("study.chunk_size", study["chunk_size"], low=1, integer=True)
     wheel = _choice("study.wheel", study["wheel"], WHEELS)
     try:
-        base = (Parameters.paper() if wheel == "paper" else Parameters()).with_overrides(data.get("base", {}))
+        base = parameters_from_dict(data.get("base", {}), Parameters.paper() if wheel == "paper" else Parameters())
     except (ValueError, TypeError) as exc:
         raise _fail("base", str(exc)) from None
     design_table = _keys("design", data.get("design", K.key("", "design").default), K.allowed("design"))

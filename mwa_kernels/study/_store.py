@@ -1,8 +1,9 @@
 """Checkpoints of a study run: one NetCDF file per finished chunk under ``OUT.nc.parts/`` with a
 manifest, each written to a temporary name and renamed, so a run killed at any instant (SIGKILL
-included) leaves only whole parts; ``--resume`` verifies the parts it finds and recomputes the
-chunks that are missing or damaged. The final file is assembled by appending one part after another
-(one part in memory at a time) and renamed into place when whole.
+included) leaves only whole parts; a resume verifies the parts it finds and recomputes the
+chunks that are missing or damaged. A part holds its rows of the final file as that file stores them;
+the final file is assembled by copying one part after another into it (one part in memory at a time)
+and renamed into place when whole.
 
 A resume must be the same computation: the study's text, the contents of every file it names (its
 measured profiles), its size and seed, the package version, git commit, precision and arch
@@ -18,14 +19,22 @@ import json
 import os
 import shutil
 import subprocess
+from collections.abc import Mapping
 from pathlib import Path
 
 import xarray as xr
 
 from .._errors import InputError
-from ..io import append_dataset, atomic_output, read_dataset, string_widths, write_dataset
+from ..io import append_file, atomic_output, no_space, read_dataset, string_widths, write_dataset
 
-_FORMAT = 2
+# the library's own names of run_study_to_file's arguments in the messages; the command line passes its flags
+_NAMES = {"output": "output", "resume": "resume=True"}
+
+_FORMAT = 3  # 3: the parts hold their configurations labelled (the final file's rows), with their text widths
+#: zlib level of the parts and the final file: a study's file is ~100 kB per configuration before compression,
+#: and level 1 compresses it at twice level 4's speed to a file ~30 % larger (the NaN and zero entries, most of
+#: it, compress alike at any level)
+_LEVEL = 1
 _PART_ATTR = "part_fingerprint"  # each part's own copy of the manifest's fingerprint
 FINGERPRINT, FINGERPRINT_ITEMS = "study_fingerprint", "study_fingerprint_items"  # the result's attributes
 
@@ -85,7 +94,7 @@ def fingerprint_attrs(
     (the measured profiles the study names, StudySpec.files), the size, seed, package version, git
     commit, precision and arch), so that a refusal can say what differs; and the precision and arch
     on their own (``precision``: f64 or f32, MWA_PRECISION; ``arch``), for whoever reads the result."""
-    from .. import __version__
+    from .._version import __version__
 
     arch_name, precision = runtime_settings(arch)
     items = {
@@ -144,17 +153,22 @@ def _differences(mine: dict, theirs) -> str:
     return "differs: " + "; ".join(found) if found else "its fingerprint differs"
 
 
-def check_finished(output: Path, attrs: dict) -> None:
-    """A ValueError unless ``output``, a finished file that ``--resume`` found, is the result of the
-    same computation (its ``study_fingerprint`` attribute equals ``attrs``')."""
+def check_finished(output: Path, attrs: dict, names: Mapping[str, str] | None = None) -> None:
+    """A ValueError unless ``output``, a finished file that a resume found, is the result of the
+    same computation (its ``study_fingerprint`` attribute equals ``attrs``'); ``names`` gives the
+    caller's name of ``output`` and ``resume`` in the messages (the command line's ``{"output": "-o",
+    "resume": "--resume"}``; None: the library's, ``output`` and ``resume=True``)."""
     import netCDF4
+
+    name = _NAMES | dict(names or {})
 
     try:
         with netCDF4.Dataset(output) as nc:
             theirs = {key: nc.getncattr(key) for key in (FINGERPRINT, FINGERPRINT_ITEMS) if key in nc.ncattrs()}
     except OSError as exc:
         raise InputError(
-            f"-o {output}: --resume found a file that cannot be read ({exc}): delete it to run this study"
+            f"{name['output']} {output}: {name['resume']} found a file that cannot be read ({exc}): "
+            "delete it to run this study"
         ) from None
     if theirs.get(FINGERPRINT) == attrs[FINGERPRINT]:
         return
@@ -164,8 +178,8 @@ def check_finished(output: Path, attrs: dict) -> None:
         else "it has no study fingerprint: another program's or an older mwa's"
     )
     raise InputError(
-        f"-o {output}: --resume found the finished result of another study or settings ({what}): "
-        "choose another -o, or delete the file to run this study"
+        f"{name['output']} {output}: {name['resume']} found the finished result of another study or settings "
+        f"({what}): choose another {name['output']}, or delete the file to run this study"
     )
 
 
@@ -176,7 +190,8 @@ def _part_name(chunk: int) -> str:
 class PartStore:
     """The parts folder of ``output`` (``OUT.nc.parts``) and its manifest. ``attrs``: the result's
     fingerprint (``fingerprint_attrs``), to which the parts add ``chunk_size`` and the number of
-    chunks; ``members``: the study indices of each chunk's configurations.
+    chunks; ``members``: the study indices of the configurations each chunk's part holds (its rows of
+    the final file, the invalid configurations among them included).
 
     Without ``resume`` an existing folder is an error. With it, a manifest of another fingerprint is
     refused (saying what differs), and every part found is verified (``_verify``): a damaged one is
@@ -185,18 +200,33 @@ class PartStore:
     to run, so that a run that fails before leaves nothing; one that fails before its first chunk
     finished removes it (``discard_if_empty``), and a folder found without a finished part (that run
     killed) is removed, saying so: there is nothing in it to resume, and it would block every later run
-    to this output, the corrected study's included."""
+    to this output, the corrected study's included. ``names``: the caller's name of ``resume`` in the
+    messages, as for ``check_finished``."""
 
     def __init__(
-        self, output: str | os.PathLike, attrs: dict, chunk_size: int, members: list[list[int]], *, resume: bool
+        self,
+        output: str | os.PathLike,
+        attrs: dict,
+        chunk_size: int,
+        members: list[list[int]],
+        *,
+        resume: bool,
+        names: Mapping[str, str] | None = None,
     ):
+        self.resume_name = (_NAMES | dict(names or {}))["resume"]
         self.output = Path(output)
         self.folder = self.output.with_name(self.output.name + ".parts")
         self.manifest_path = self.folder / "manifest.json"
         self.members, self.n_chunks = members, len(members)
-        self.items = {**json.loads(attrs[FINGERPRINT_ITEMS]), "chunk_size": chunk_size, "chunks": self.n_chunks}
+        self.items = {
+            **json.loads(attrs[FINGERPRINT_ITEMS]),
+            "chunk_size": chunk_size,
+            "chunks": self.n_chunks,
+            "part_format": _FORMAT,  # parts of another layout are another computation's
+        }
         self.fingerprint = _digest(self.items)
-        self.parts: dict[int, dict[str, str]] = {}  # chunk -> {"file": name, "sha256": of the file}
+        # chunk -> {"file": name, "sha256": of the file, "widths": {text variable: width [bytes]}}
+        self.parts: dict[int, dict] = {}
         self.notes: list[str] = []
         if self._holds_no_part():
             shutil.rmtree(self.folder)
@@ -207,7 +237,7 @@ class PartStore:
         if self.folder.exists():
             if not resume:
                 raise FileExistsError(
-                    f"{self.folder} holds the parts of an interrupted run: add --resume to "
+                    f"{self.folder} holds the parts of an interrupted run: add {self.resume_name} to "
                     "continue it, or delete the folder to start again"
                 )
             if not self.folder.is_dir():
@@ -243,12 +273,17 @@ class PartStore:
         if data["fingerprint"] != self.fingerprint:
             raise InputError(
                 f"{self.folder} belongs to another study or settings ({_differences(self.items, data.get('items'))}): "
-                f"--resume needs the same study file, settings and software, or delete {self.folder} "
+                f"{self.resume_name} needs the same study file, settings and software, or delete {self.folder} "
                 "to start again"
             )
         try:
             return {
-                int(k): {"file": str(v["file"]), "sha256": str(v["sha256"])} for k, v in data["parts"].items()
+                int(k): {
+                    "file": str(v["file"]),
+                    "sha256": str(v["sha256"]),
+                    **({"widths": {str(n): int(w) for n, w in v["widths"].items()}} if "widths" in v else {}),
+                }
+                for k, v in data["parts"].items()
             }, None
         except (KeyError, TypeError, ValueError, AttributeError):
             return {}, "is malformed"
@@ -265,7 +300,12 @@ class PartStore:
                 continue
             reason, foreign = self._verify(k, path, recorded.get(k, {}).get("sha256"))
             if reason is None:
-                self.parts[k] = {"file": path.name, "sha256": recorded.get(k, {}).get("sha256") or _file_sha256(path)}
+                self.parts[k] = {
+                    "file": path.name,
+                    "sha256": recorded.get(k, {}).get("sha256") or _file_sha256(path),
+                    # a part found without its manifest entry: its widths from its text, read once here
+                    "widths": recorded.get(k, {}).get("widths") or string_widths(read_dataset(path)),
+                }
             elif foreign and problem:  # no manifest to say whose folder this is, and the parts say another's
                 raise InputError(
                     f"{self.manifest_path} {problem} and {path} belongs to another study or settings: "
@@ -326,44 +366,47 @@ class PartStore:
         return [k for k in range(self.n_chunks) if k not in self.parts]
 
     def write(self, chunk: int, ds: xr.Dataset) -> None:
-        """Store a finished chunk (with the fingerprint), then record it and its checksum in the manifest."""
+        """Store a finished chunk, as the final file holds its configurations (labelled: ``assemble``
+        copies it as it is stored), with the fingerprint; then record it, its checksum and the width
+        of each text variable in the manifest."""
         self.create()
         path = self.folder / _part_name(chunk)
-        write_dataset(ds.assign_attrs({_PART_ATTR: self.fingerprint}), path, compression=1)  # whole or absent
-        self.parts[chunk] = {"file": path.name, "sha256": _file_sha256(path)}
+        write_dataset(ds.assign_attrs({_PART_ATTR: self.fingerprint}), path, compression=_LEVEL)  # whole or absent
+        self.parts[chunk] = {"file": path.name, "sha256": _file_sha256(path), "widths": string_widths(ds)}
         self._write_manifest()
 
-    def assemble(self, transform) -> Path:
-        """Write the output file from the parts in chunk order, one part in memory at a time:
-        ``transform(k, part)`` gives what part k contributes (labels added); the first creates the
-        file, the others are appended along config; renamed into place when whole. The parts are
-        read twice: first for the width of each text variable (a file's text has a fixed width, the
-        first part's is not the longest), then to write."""
+    def assemble(self, attrs: Mapping | None = None) -> Path:
+        """Write the output file from the parts in chunk order, each read once: the first read and
+        written with the width of each text variable the widest part has (recorded when each part was
+        written: a file's text has a fixed width, the first part's is not the longest) and the global
+        attributes ``attrs`` (the assembling run's provenance), the others' variables copied along
+        config as they are stored (io.append_file: no decoding); renamed into place when whole."""
         if self.missing():
             raise RuntimeError(f"chunks {self.missing()[:10]} have no part yet")
-
-        def pieces():
+        widths: dict[str, int] = {}
+        for k in range(self.n_chunks):
+            for name, width in self.parts[k]["widths"].items():
+                widths[name] = max(widths.get(name, 0), width)
+        with atomic_output(self.output) as tmp:
             for k in range(self.n_chunks):
                 path = self.folder / self.parts[k]["file"]
                 try:
-                    piece = read_dataset(path)
-                except (OSError, InputError) as exc:  # damaged since it was verified: --resume recomputes it
+                    if k == 0:
+                        first = read_dataset(path)
+                        first.attrs.pop(_PART_ATTR, None)
+                        first.attrs.update(attrs or {})
+                        write_dataset(
+                            first, tmp, compression=_LEVEL, unlimited="config", atomic=False, string_widths=widths
+                        )
+                    else:
+                        append_file(path, tmp, "config")
+                except (OSError, RuntimeError, InputError) as exc:
+                    if no_space(exc):
+                        raise
+                    # damaged since it was verified (netCDF says RuntimeError): a resume recomputes it
                     raise InputError(
-                        f"{path} cannot be read ({exc}): run again with --resume to recompute it"
+                        f"{path} cannot be read ({exc}): run again with {self.resume_name} to recompute it"
                     ) from None
-                piece.attrs.pop(_PART_ATTR, None)
-                yield k, transform(k, piece)
-
-        widths: dict[str, int] = {}
-        for _, piece in pieces():
-            for name, width in string_widths(piece).items():
-                widths[name] = max(widths.get(name, 0), width)
-        with atomic_output(self.output) as tmp:
-            for k, piece in pieces():
-                if k == 0:
-                    write_dataset(piece, tmp, unlimited="config", atomic=False, string_widths=widths)
-                else:
-                    append_dataset(piece, tmp, "config")
         return self.output
 
     def remove(self) -> None:

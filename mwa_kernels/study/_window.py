@@ -8,12 +8,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from .._errors import InputError
 from .._params import Parameters
+from .._status import Status
 from ._design import Design
 from ._keys import MAX_SEPARATING_WINDOW
 from ._spec import StudySpec
@@ -37,11 +40,12 @@ def needed_window(spec: StudySpec, design: Design) -> tuple[float, int | None]:
         (window [s], configuration index), or (nan, None).
     """
     from ..spectra import separating_window
+    from ._analyses import analysis_of
     from ._run import study_catalogue
 
     sp = spec.spectrum
     valid = [c for c in range(len(design.params)) if c not in design.invalid]
-    if not valid or spec.analysis != "response":
+    if not valid or not analysis_of(spec).windowed:
         return math.nan, None
     worst, where = -math.inf, None
     for first in range(0, len(valid), 1024):  # bounded memory for large designs
@@ -77,10 +81,12 @@ def resolve_window(spec: StudySpec, design: Design) -> tuple[StudySpec, list[str
     ValueError
         a separating window longer than MAX_SEPARATING_WINDOW.
     """
-    sim = spec.simulation
-    if spec.analysis != "response":
-        return spec, []
+    from ._analyses import analysis_of
     from ._run import resolve_catalogue
+
+    sim = spec.simulation
+    if not analysis_of(spec).windowed:  # no time window to fit
+        return spec, []
 
     window, config = needed_window(resolve_catalogue(spec, design), design)
     settle = sim["settle"]
@@ -110,7 +116,7 @@ def resolve_window(spec: StudySpec, design: Design) -> tuple[StudySpec, list[str
 _NOT_KINEMATIC = ("natural", "extra")  # peak kinds without a lattice point (spectra.PEAK_KINDS)
 
 
-def linear_modes(params: list[Parameters], speeds: np.ndarray, modes: int) -> tuple[np.ndarray, np.ndarray]:
+def linear_modes(params: list[Parameters], speeds_rpm: np.ndarray, modes: int) -> tuple[np.ndarray, np.ndarray]:
     """The first ``modes`` modes of the linearised wheel at each configuration's speed: (config, mode) damped
     natural frequencies Im(lambda) / 2 pi [Hz] and decay rates -Re(lambda) [1/s] (a mode's free response
     falls as exp(-rate t); the damping C1 = varsigma K1 is stiffness-proportional, so the rate is about
@@ -121,7 +127,7 @@ def linear_modes(params: list[Parameters], speeds: np.ndarray, modes: int) -> tu
     ----------
     params : list of Parameters
         the configurations.
-    speeds : numpy.ndarray
+    speeds_rpm : numpy.ndarray
         (config,) their speeds [rpm].
     modes : int
         modes per configuration (NaN beyond the model's).
@@ -135,7 +141,7 @@ def linear_modes(params: list[Parameters], speeds: np.ndarray, modes: int) -> tu
 
     frequency, rate = np.full((len(params), modes), np.nan), np.full((len(params), modes), np.nan)
     cache: dict = {}
-    for c, (p, speed) in enumerate(zip(params, speeds)):
+    for c, (p, speed) in enumerate(zip(params, speeds_rpm)):
         key = (
             p.replace(
                 waviness=dataclasses.replace(
@@ -307,6 +313,129 @@ def settling_time(
     )
 
 
+def line_catalogue(
+    params: list[Parameters],
+    spectrum: Mapping[str, Any],
+    *,
+    waviness: bool = True,
+    natural_hz: np.ndarray | None = None,
+) -> xr.Dataset:
+    """The lines the sources of the configurations ``params`` can make under the spectrum settings
+    ``spectrum`` (a study's [spectrum] table: inner_orders, outer_orders, spin_orders, combinations), with
+    the natural-frequency lines ``natural_hz`` (config, mode) [Hz] where given: spectra.wheel_line_catalogue.
+
+    Parameters
+    ----------
+    params : list of Parameters
+        the configurations.
+    spectrum : Mapping
+        the [spectrum] settings.
+    waviness : bool
+        the waviness lines (False: the smooth wheel's).
+    natural_hz : numpy.ndarray, optional
+        (config, mode) natural frequencies [Hz] to add as ``mode_p`` lines.
+
+    Returns
+    -------
+    xarray.Dataset
+        the catalogue (config, peak).
+    """
+    from ..spectra import wheel_line_catalogue
+
+    return wheel_line_catalogue(
+        params,
+        waviness=waviness,
+        inner_orders=spectrum["inner_orders"],
+        outer_orders=spectrum["outer_orders"],
+        spin_orders=spectrum["spin_orders"],
+        combinations=spectrum["combinations"],
+        natural_hz=natural_hz,
+    )
+
+
+def settled_lines(
+    response: xr.Dataset,
+    params: list[Parameters],
+    spectrum: Mapping[str, Any],
+    *,
+    settle: float,
+    modes: int,
+    waviness: bool = True,
+    psd_max_frequency_hz: float | None = None,
+    linear: tuple[np.ndarray, np.ndarray] | None = None,
+) -> xr.Dataset:
+    """The settled-window line analysis of the time responses ``response`` of the configurations ``params``
+    under the spectrum settings ``spectrum`` (a study's [spectrum] table): the catalogue of their sources'
+    lines (``line_catalogue``) with, where spectrum.natural_frequencies asks for them, the linear model's
+    first ``modes`` natural-frequency lines (``linear_modes``), analysed over the record from ``settle`` [s]
+    on (``settled_analysis``), and the start transient that record still holds: ``peak_settle_needed``
+    (config, peak) [s] (``settling_time``) and ``peak_settled``, false for a line the transient biases above
+    its floor at ``settle``. The one line analysis of a study's response chunks and of ``mwa simulate``.
+
+    Parameters
+    ----------
+    response : xarray.Dataset
+        dynamics.simulate's result (config, time, channel).
+    params : list of Parameters
+        its configurations, in order.
+    spectrum : Mapping
+        the [spectrum] settings (window, fit_window, separation, max_frequency, the orders, combinations,
+        natural_frequencies, psd, psd_segment [s], 0 for the default).
+    settle : float
+        start of the analysed window [s].
+    modes : int
+        natural-frequency lines per configuration (campbell.modes).
+    waviness : bool
+        the waviness lines in the catalogue.
+    psd_max_frequency_hz : float, optional
+        top of the stored PSD [Hz] (default: Nyquist).
+    linear : tuple of numpy.ndarray, optional
+        the configurations' ``linear_modes`` (frequency [Hz], decay rate [1/s]), each (config, mode),
+        where the caller has them already.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``settled_analysis``'s variables and, with the natural-frequency lines, ``peak_settle_needed`` and
+        ``peak_settled``.
+    """
+    mode_hz = decay = None
+    if spectrum["natural_frequencies"]:
+        speeds = np.array([p.operation.speed_rpm for p in params])
+        mode_hz, decay = linear if linear is not None else linear_modes(params, speeds, int(modes))
+    out = settled_analysis(
+        response,
+        line_catalogue(params, spectrum, waviness=waviness, natural_hz=mode_hz),
+        settle,
+        window=spectrum["window"],
+        fit_window=spectrum["fit_window"],
+        separation=spectrum["separation"],
+        max_frequency_hz=spectrum["max_frequency"],
+        psd=spectrum["psd"],
+        psd_segment=spectrum["psd_segment"] or None,
+        psd_max_frequency_hz=psd_max_frequency_hz,
+    )
+    if decay is not None:
+        # the start transient the window still holds (the fitted mode_p lines measure it): a line it biases
+        # above the line's floor is flagged, not only said
+        time = response.time.values
+        needed = settling_time(
+            out,
+            decay,
+            settle=settle,
+            time=time[time >= settle - 1e-12],
+            fit_window=spectrum["fit_window"],
+            separation=spectrum["separation"],
+        )
+        out["peak_settle_needed"] = needed
+        out["peak_settled"] = (
+            ("config", "peak"),
+            (needed.values <= settle * (1 + 1e-9)) & np.isfinite(needed.values),
+            {"units": "1", "long_name": "the start transient has fallen below the line's floor by simulation.settle"},
+        )
+    return out
+
+
 def settled_analysis(
     response: xr.Dataset,
     lines: xr.Dataset,
@@ -315,17 +444,17 @@ def settled_analysis(
     window: str = "flattop",
     fit_window: str = "hann",
     separation: float = 1.0,
-    max_frequency: float | None = None,
+    max_frequency_hz: float | None = None,
     psd: bool = False,
     psd_segment: float | None = None,
-    psd_max_frequency: float | None = None,
+    psd_max_frequency_hz: float | None = None,
 ) -> xr.Dataset:
     """The line analysis of the settled window of a time response (``response`` of dynamics.simulate): the
     record from ``settle`` [s] on, analysed by spectra.analyse_lines for the catalogue ``lines`` (config,
     peak), with its RMS (mean removed), ``line_possible``, the status variables and, with ``psd``, the
-    power spectral densities (Welch segment ``psd_segment`` [s], up to ``psd_max_frequency`` [Hz]) and
+    power spectral densities (Welch segment ``psd_segment`` [s], up to ``psd_max_frequency_hz`` [Hz]) and
     their cumulative RMS. Configurations that did not converge are fitted as zeros and masked (NaN)
-    after. The one analysis of study response chunks and ``mwa simulate``.
+    after. The analysis of ``settled_lines``, which adds the catalogue and the start transient's check.
 
     Parameters
     ----------
@@ -341,13 +470,13 @@ def settled_analysis(
         weight of the line fit ('hann' or 'boxcar').
     separation : float
         lines closer than separation / T are not separable.
-    max_frequency : float, optional
+    max_frequency_hz : float, optional
         top of the fit and of the stored spectrum [Hz].
     psd : bool
         add ``psd`` and ``cumulative_rms``.
     psd_segment : float, optional
         Welch segment length [s] (default spectra.power_spectral_density's).
-    psd_max_frequency : float, optional
+    psd_max_frequency_hz : float, optional
         top of the stored PSD [Hz] (default: Nyquist).
 
     Returns
@@ -356,17 +485,16 @@ def settled_analysis(
         the line analysis with ``rms``, ``line_possible``, ``status``, ``status_message``,
         ``ball_failures``, ``balls_lost_contact`` and the fit's settings as ``line_fit_*`` attributes.
     """
-    from ..kernels import _layout as L
     from ..spectra import analyse_lines, cumulative_rms, power_spectral_density
 
-    ok = response.status.values == L.STATUS_CONVERGED
+    ok = response.status.values == Status.CONVERGED
     settled = response.channels.sel(time=slice(settle - 1e-12, None))
     # failed (frozen) configurations are masked after the analysis, not fed to it as NaN
     settled = settled.where(xr.DataArray(ok, dims="config"), 0.0)
     settled.attrs = response.channels.attrs
     lines = lines.assign_coords(config=response.config.values)
     analysis = analyse_lines(
-        settled, lines, window=window, fit_window=fit_window, separation=separation, max_frequency=max_frequency
+        settled, lines, window=window, fit_window=fit_window, separation=separation, max_frequency_hz=max_frequency_hz
     )
     rms = settled.std("time")
     out = analysis.assign(rms=rms, line_possible=lines["line_possible"])
@@ -374,8 +502,8 @@ def settled_analysis(
     masked = ["spectrum", "rms", "peak_amplitude", "peak_phase", "peak_frequency", "peak_floor", "peak_above_floor"]
     if psd:
         density = power_spectral_density(settled, dim="time", segment_s=psd_segment)
-        if psd_max_frequency is not None:
-            density = density.sel(psd_frequency=slice(None, psd_max_frequency))
+        if psd_max_frequency_hz is not None:
+            density = density.sel(psd_frequency=slice(None, psd_max_frequency_hz))
         out["psd"], out["cumulative_rms"] = density, cumulative_rms(density)
         masked += ["psd", "cumulative_rms"]
     keep = ["status", "status_message", "ball_failures", "balls_lost_contact"]

@@ -1,14 +1,14 @@
 """The 13-DOF flywheel / spindle / bracket model (docs/model.md sections 5-6, paper Eqs. 25-40) and the
-interface loads it puts into the fixed base."""
+interface loads it puts into the fixed base. Its coordinates, channels and record, and every size that
+follows from them, are the state layout's (``StateLayout``, ``WHEEL_LAYOUT``: system/_layout.py)."""
 
+from ._layout import BEARING_CHANNELS, INTERFACE_CHANNELS, RECORD_PARTS, WHEEL_LAYOUT, StateLayout
 from ._model import (
-    BEARING_CHANNELS,
     CHANNEL_UNITS,
     CHANNELS,
     DOF_NAMES,
     DOF_UNITS,
     FLYWHEEL,
-    INTERFACE_CHANNELS,
     SPINDLE,
     SystemModel,
     bearing_transforms,
@@ -24,8 +24,11 @@ __all__ = [
     "DOF_UNITS",
     "FLYWHEEL",
     "INTERFACE_CHANNELS",
+    "RECORD_PARTS",
     "SPINDLE",
+    "StateLayout",
     "SystemModel",
+    "WHEEL_LAYOUT",
     "bearing_transforms",
     "imbalance_load",
     "rigid_body_modes",

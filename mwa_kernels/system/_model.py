@@ -2,7 +2,8 @@
 
 One place for them: the linear analysis and the time integrator both build on ``SystemModel``.
 Generalised coordinates q = [u_fw, v_fw, w_fw, theta_u_fw, theta_v_fw, u_s, v_s, w_s,
-theta_u_s, theta_v_s, u_f, v_f, w_f] (m, rad). A point at height z on a body moves by
+theta_u_s, theta_v_s, u_f, v_f, w_f] (m, rad), as the state layout defines them (system/_layout.py,
+``WHEEL_LAYOUT``). A point at height z on a body moves by
 (u + z theta_v, v - z theta_u).
 """
 
@@ -14,35 +15,18 @@ import numpy as np
 
 from .._errors import InputError
 from .._params import Parameters
+from ._layout import WHEEL_LAYOUT
 
-DOF_NAMES = (
-    "u_fw",
-    "v_fw",
-    "w_fw",
-    "theta_u_fw",
-    "theta_v_fw",
-    "u_s",
-    "v_s",
-    "w_s",
-    "theta_u_s",
-    "theta_v_s",
-    "u_f",
-    "v_f",
-    "w_f",
-)
-DOF_UNITS = ("m", "m", "m", "rad", "rad", "m", "m", "m", "rad", "rad", "m", "m", "m")
-N_DOF = 13
-FLYWHEEL = slice(0, 5)
-SPINDLE = slice(5, 10)
-BRACKET = slice(10, 13)
-#: Bearing-pair load on the flywheel, f_L + f_U (Eqs. 28-29): the paper's Figs. 15-23 show its Y force
-#: and X moment.
-BEARING_CHANNELS = ("bearing_Fx", "bearing_Fy", "bearing_Fz", "bearing_Mx", "bearing_My")
-#: Interface loads: the force and moment the wheel applies to the fixed base (docs/model.md, Interface loads).
-INTERFACE_CHANNELS = ("interface_Fx", "interface_Fy", "interface_Fz", "interface_Mx", "interface_My")
+# The sizes and index groups below come from the state layout (system/_layout.py), the one definition.
+DOF_NAMES = WHEEL_LAYOUT.dof_names
+DOF_UNITS = WHEEL_LAYOUT.dof_units
+N_DOF = WHEEL_LAYOUT.n_dof
+FLYWHEEL = WHEEL_LAYOUT.group("flywheel")
+SPINDLE = WHEEL_LAYOUT.group("spindle")
+BRACKET = WHEEL_LAYOUT.group("bracket")
 #: The recorded channels of a time response, in the integrator's order, and their units.
-CHANNELS = BEARING_CHANNELS + INTERFACE_CHANNELS
-CHANNEL_UNITS = ("N", "N", "N", "N m", "N m") * 2
+CHANNELS = WHEEL_LAYOUT.channels
+CHANNEL_UNITS = WHEEL_LAYOUT.channel_units
 
 
 def bearing_transforms(lower_offset: float, upper_offset: float, formulation: str = "consistent"):
@@ -137,15 +121,16 @@ def rigid_body_modes(lower_offset: float, reference_z: float) -> np.ndarray:
         (13, 5): translations X, Y, Z and rotations about X, Y, one per column.
     """
     modes = np.zeros((N_DOF, 5))
-    for body in (0, 5):  # flywheel, spindle
+    for body in (FLYWHEEL.start, SPINDLE.start):
         for axis in range(3):
             modes[body + axis, axis] = 1.0
         modes[body + 1, 3], modes[body + 3, 3] = reference_z, 1.0  # rotation about X
         modes[body + 0, 4], modes[body + 4, 4] = -reference_z, 1.0  # rotation about Y
+    bracket = BRACKET.start
     for axis in range(3):
-        modes[10 + axis, axis] = 1.0
-    modes[11, 3] = lower_offset + reference_z  # bracket at z = -l1: v = -(-l1 - z_ref)
-    modes[10, 4] = -lower_offset - reference_z
+        modes[bracket + axis, axis] = 1.0
+    modes[bracket + 1, 3] = lower_offset + reference_z  # bracket at z = -l1: v = -(-l1 - z_ref)
+    modes[bracket + 0, 4] = -lower_offset - reference_z
     return modes
 
 
@@ -257,12 +242,12 @@ class SystemModel:
         )
         return f
 
-    def imbalance_amplitude(self, speed: float) -> np.ndarray:
-        """Complex amplitude F of the imbalance load at ``speed`` Omega [rad/s] (``imbalance_load``)."""
-        return imbalance_load(self.params.wheel, speed)
+    def imbalance_amplitude(self, speed_rad_s: float) -> np.ndarray:
+        """Complex amplitude F of the imbalance load at ``speed_rad_s`` Omega [rad/s] (``imbalance_load``)."""
+        return imbalance_load(self.params.wheel, speed_rad_s)
 
 
-def imbalance_load(wheel, speed: float) -> np.ndarray:
+def imbalance_load(wheel, speed_rad_s: float) -> np.ndarray:
     """Complex amplitude F of the imbalance load F_e(t) = Re(F e^{i Omega t}) (Eqs. 2-3, 36; docs/model.md
     section 5): Omega^2 [U_s e^{i phi_s}, -i U_s e^{i phi_s}, 0, U_d e^{i phi_d}, -i U_d e^{i phi_d}, 0, ...].
     It needs the wheel's imbalance alone, not a SystemModel (a first-order study sums it over thousands
@@ -272,7 +257,7 @@ def imbalance_load(wheel, speed: float) -> np.ndarray:
     ----------
     wheel : Wheel
         the wheel section of the Parameters (its imbalances U_s [kg m], U_d [kg m^2] and phases [rad]).
-    speed : float
+    speed_rad_s : float
         the wheel speed Omega [rad/s].
 
     Returns
@@ -284,4 +269,4 @@ def imbalance_load(wheel, speed: float) -> np.ndarray:
     s = wheel.static_imbalance * np.exp(1j * wheel.static_imbalance_phase)
     d = wheel.dynamic_imbalance * np.exp(1j * wheel.dynamic_imbalance_phase)
     f[0], f[1], f[3], f[4] = s, -1j * s, d, -1j * d
-    return speed**2 * f
+    return speed_rad_s**2 * f

@@ -12,19 +12,29 @@ at each scale of the search (docs/model.md section 15). Several tolerances give 
 grid of tolerance ratios. A harmonic-balance hook verifies and corrects the answer of each Pareto point
 on a sample of wheels.
 
+A design runs in stages, each module handing its product to the next (``design_tolerance``, _design.py):
+the ``[tolerance]`` table read into a ToleranceSpec (_spec.py), the gains read against the requirement
+(Coverage, _coverage.py), the wheels drawn (UnitDraws, _draw.py), their first-order line model
+(LineModel, _line_model.py), the search along every tolerance direction (Search, _search.py), the
+harmonic-balance and time-integrator verification (Verification, _verify.py, through the hooks of
+_verifiers.py) and the result (ToleranceResult, _assemble.py, _result.py). The gains a design reads
+come from _gains.py; the binomial bound on P(exceed) from _binomial.py, the channels from _channels.py.
+
 ``design_tolerance(spec, gains, verify=...)`` -> ToleranceResult (``.dataset``, ``.summary()``,
 ``.plot(ax=)``); ``load_tolerance_study(path)`` reads the ``[tolerance]`` table of a study file;
 ``gains_table`` / ``gains_text`` give the gain table per micrometre of waviness.
 """
 
+from ._binomial import binomial_interval, upper_bound
+from ._channels import CHANNEL_NAMES, COMBINED_CHANNELS, semi_major
+from ._coverage import check_gains
 from ._design import design_tolerance
+from ._draw import UnitDraws, draw_units
 from ._gains import compute_gains, gains_table, gains_text, spec_gains
-from ._model import LineModel, UnitDraws, build_line_model, check_gains, draw_units, semi_major
+from ._line_model import LineModel, build_line_model
 from ._result import ToleranceResult
-from ._search import binomial_interval, bisect_scale, directions, pareto_mask, upper_bound
+from ._search import bisect_scale, directions, pareto_mask
 from ._spec import (
-    CHANNEL_NAMES,
-    COMBINED_CHANNELS,
     Requirement,
     ToleranceSpec,
     ToleranceVariable,
@@ -32,7 +42,8 @@ from ._spec import (
     parse_tolerance,
     parse_tolerance_study,
 )
-from ._verify import Verifier, hb_margins, integrator_check, integrator_verifier, steady_verifier, verify_answer
+from ._verifiers import Verifier, integrator_verifier, steady_verifier
+from ._verify import hb_margins, integrator_check, verify_answer
 
 __all__ = [
     "CHANNEL_NAMES",

@@ -9,8 +9,9 @@ import xarray as xr
 
 from .._errors import InputError
 from .._params import Waviness
-from ._model import check_gains, semi_major
-from ._spec import COMBINED_CHANNELS, IMBALANCE_LINES, ToleranceSpec, channel_unit, variable_unit
+from ._channels import COMBINED_CHANNELS, channel_unit, semi_major
+from ._coverage import check_gains
+from ._spec import IMBALANCE_LINES, ToleranceSpec, variable_unit
 
 #: the table is per micrometre of waviness (per kg m of imbalance)
 PER = 1e-6

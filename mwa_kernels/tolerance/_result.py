@@ -9,6 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from ._spec import Requirement
+
 #: Waviness amplitudes [m] below which a tolerance cannot be manufactured or inspected: super-finished
 #: races of precision bearings show race waviness of the order of 0.01-0.1 um per harmonic, and
 #: roundness instruments resolve a few nanometres (a rule of thumb, not a standard: ISO 492 and ABMA
@@ -26,8 +28,6 @@ def _fmt(value: float, unit: str) -> str:
 
 def _describe(r: dict) -> str:
     """A requirement's lines in words, from its attrs record (Requirement.describe)."""
-    from ._spec import Requirement
-
     band = r.get("frequency_hz")
     return Requirement(
         tuple(r["lines"]),

@@ -1,5 +1,6 @@
 """The ``[tolerance]`` table of a study file: a requirement on spectral lines, a probability and a
-confidence, and the tolerances to design (see ``studies/tolerance_paper_wheel.toml``).
+confidence, and the tolerances to design (see ``studies/tolerance_paper_wheel.toml``), read into the
+ToleranceSpec every stage of a design reads (``_design``).
 
 Validated like the rest of a study file (``mwa_kernels.study._spec``): an unknown key, a wrong type or
 an impossible value is a ValueError naming its key path (``tolerance.requirement[0].limit``).
@@ -35,29 +36,21 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from .._errors import InputError
-from .._params import Waviness
+from .._params import MAX_SPEED_RPM, Waviness
 from .._toml_checks import choice as _choice
 from .._toml_checks import fail as _fail
 from .._toml_checks import number as _number
 from .._toml_checks import seed as _seed
 from .._toml_checks import table_keys as _keys
 from ..study import StudySpec, allowed_keys, parse_study, required_keys
-from ..system import CHANNELS
+from ._binomial import upper_bound
+from ._channels import CHANNEL_NAMES
 
-#: Radial (and tilt) channels: the semi-major axis of the ellipse the two components trace,
-#: |a+| + |a-| with a± = (X ± iY) / 2 (X, Y the complex line amplitudes).
-COMBINED_CHANNELS = {
-    "interface_radial": ("interface_Fx", "interface_Fy"),
-    "interface_tilt": ("interface_Mx", "interface_My"),
-    "bearing_radial": ("bearing_Fx", "bearing_Fy"),
-    "bearing_tilt": ("bearing_Mx", "bearing_My"),
-}
-BASE_CHANNELS = CHANNELS
-CHANNEL_NAMES = BASE_CHANNELS + tuple(COMBINED_CHANNELS)
 #: Decision variables besides the waviness surfaces: the static imbalance U_s [kg m] (its line is Omega).
 OTHER_VARIABLES = {"static_imbalance": "kg m"}
 VARIABLES = Waviness.SURFACES + tuple(OTHER_VARIABLES)
@@ -74,11 +67,6 @@ DRIVERS = {
 IMBALANCE_LINES = ("Omega",)
 INTERVALS = ("wilson", "clopper-pearson")
 _LINE = re.compile(r"[\w+\-*?\[\]]+")
-
-
-def channel_unit(channel: str) -> str:
-    """Unit of a (base or combined) channel's line amplitude: N for forces, N m for moments."""
-    return "N m" if channel.endswith(("_Mx", "_My", "_tilt")) else "N"
 
 
 def variable_unit(surface: str) -> str:
@@ -149,13 +137,18 @@ class ToleranceSpec:
     study: StudySpec | None = None
     verify_integrator: int = 0
 
-    def with_settings(self, *, wheels: int | None = None, seed: int | None = None) -> "ToleranceSpec":
-        """A copy with the command line's ``--wheels`` and ``--seed`` applied (validated as the keys are)."""
+    def with_settings(
+        self, *, wheels: int | None = None, seed: int | None = None, names: Mapping[str, str] | None = None
+    ) -> "ToleranceSpec":
+        """A copy with ``wheels`` and ``seed`` replaced, validated as the keys are; ``names`` gives the
+        caller's name of each in the messages (the command line's ``{"wheels": "--wheels", ...}``; None:
+        the argument names)."""
+        name = {"wheels": "wheels", "seed": "seed"} | dict(names or {})
         changes: dict[str, Any] = {}
         if wheels is not None:
-            changes["wheels"] = _wheels("--wheels", wheels, self.probability, self.confidence, self.interval)
+            changes["wheels"] = _wheels(name["wheels"], wheels, self.probability, self.confidence, self.interval)
         if seed is not None:
-            changes["seed"] = _seed("--seed", seed)
+            changes["seed"] = _seed(name["seed"], seed)
         return dataclasses.replace(self, **changes)
 
     @property
@@ -172,7 +165,7 @@ _TOP = allowed_keys("tolerance")
 def _speeds(path: str, value: Any) -> tuple[float, ...]:
     if not isinstance(value, list) or not value:
         raise _fail(path, "must be a non-empty list of speeds [rpm]")
-    return tuple(_number(f"{path}[{i}]", v, low=0.0, low_open=True, high=1e5) for i, v in enumerate(value))
+    return tuple(_number(f"{path}[{i}]", v, low=0.0, low_open=True, high=MAX_SPEED_RPM) for i, v in enumerate(value))
 
 
 def _patterns(path: str, value: Any, what: str) -> tuple[str, ...]:
@@ -261,8 +254,6 @@ def _variable(path: str, table: Any) -> ToleranceVariable:
 def _wheels(path: str, value: Any, probability: float, confidence: float, interval: str) -> int:
     wheels = _number(path, value, low=10, high=10_000_000, integer=True)
     # with no wheel exceeding, the upper bound is about z^2 / (n + z^2): it must fit under 1 - p
-    from ._search import upper_bound
-
     if upper_bound(0, wheels, confidence, interval) > 1 - probability:
         need = next(
             n for n in (2**k for k in range(4, 40)) if upper_bound(0, n, confidence, interval) <= 1 - probability
@@ -391,8 +382,6 @@ def load_tolerance_study(path: str) -> ToleranceSpec:
 
 
 __all__ = [
-    "COMBINED_CHANNELS",
-    "CHANNEL_NAMES",
     "DRIVERS",
     "Requirement",
     "ToleranceSpec",

@@ -1,76 +1,83 @@
-"""The harmonic-balance check of a first-order tolerance answer: a hook that solves sample wheels
-(``steady_verifier``: mwa_kernels.steady), and the comparison of its margins with the first order."""
+"""Stage 5 of a tolerance design, the verification: the harmonic balance on sample wheels of every
+Pareto answer (``verify_pareto``, through a Verifier of ``_verifiers``), its margins against the first
+order's and the correction they give the tolerance; then the time integrator on the wheels of the
+reported answer, line by line against the harmonic balance (``integrate_answer``)."""
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
 from .._errors import InputError
-from ._model import LineModel, semi_major, wheel_harmonics
+from .._status import Status
+from ._channels import semi_major
+from ._draw import wheel_parameters
+from ._line_model import LineModel
+from ._search import Search
+from ._spec import ToleranceSpec
+from ._verifiers import Verifier
 
-#: verify(params) -> Dataset with peak_amplitude (config, peak, channel) [N or N m] (and optionally
-#: peak_phase [rad]) of the harmonic balance, one config per Parameters given, in their order.
-Verifier = Callable[[Sequence], xr.Dataset]
+
+@dataclass(frozen=True)
+class Verification:
+    """The harmonic-balance checks of a search: ``checked`` direction -> ``verify_answer``'s dict (the
+    directions verified), ``tolerance_corrected`` (direction, variable) [m or kg m] (NaN: not
+    corrected), and ``notes`` on the directions left unverified."""
+
+    checked: dict[int, dict]
+    tolerance_corrected: np.ndarray
+    notes: tuple[str, ...] = ()
 
 
-def steady_verifier(*, inner_orders: int | None = None, outer_orders: int | None = None) -> Verifier:
-    """A Verifier from mwa_kernels.steady: harmonic_balance of the wheels, steady_lines on their line
-    catalogue (spectra.wheel_line_catalogue with ``inner_orders``, ``outer_orders``).
+def verify_pareto(
+    spec: ToleranceSpec, model: LineModel, search: Search, verify: Verifier | None, base=None
+) -> Verification:
+    """The harmonic balance (``verify_answer``) on ``spec.verify_wheels`` wheels of each Pareto answer of
+    ``search`` (a dominated direction is never an answer), and the tolerances it corrects.
 
     Parameters
     ----------
-    inner_orders : int, optional
-        the inner-race orders of the line catalogue (IF_1 .. IF_n); default: enough for every
-        first-order line of the wheels' harmonics (their largest order plus one, at least 30).
-    outer_orders : int, optional
-        the outer-race orders of the line catalogue (OF_1 .. OF_m); default as ``inner_orders``.
+    spec : ToleranceSpec
+        the tolerance design (verify_wheels, its study's base wheel).
+    model : LineModel
+        the first-order line model of the search.
+    search : Search
+        the search's answers.
+    verify : Verifier or None
+        the harmonic-balance hook (``steady_verifier``); None: no verification.
+    base : Parameters, optional
+        the wheel verified (default: the study's base wheel).
 
     Returns
     -------
-    Verifier
-        verify(params) -> Dataset of peak_amplitude, peak_phase (config, peak, channel) and status
-        (config) (0: converged), one config per Parameters.
+    Verification
+        the checks per verified direction and the corrected tolerances.
 
     Raises
     ------
-    RuntimeError
-        mwa_kernels.steady is not available.
+    ValueError
+        no wheel to verify (``verify_answer``), or a verifier's output that does not fit (``hb_margins``).
     """
-    try:
-        from ..steady import harmonic_balance, steady_lines
-    except ImportError:
-        raise RuntimeError("mwa_kernels.steady (harmonic_balance) is not available: no verification") from None
-    from ..spectra import wheel_line_catalogue
-
-    def verify(params: Sequence) -> xr.Dataset:
-        # a race harmonic of order n makes its first-order lines up to order n + 1 (IF_{n+1}, Omega+OF_{n+1})
-        top = max(
-            [30]
-            + [
-                h.order + 1
-                for p in params
-                for s in ("inner_radial", "inner_axial", "outer_radial", "outer_axial")
-                for h in getattr(p.waviness, s)
-            ]
-        )
-        lines = wheel_line_catalogue(
-            list(params),
-            inner_orders=inner_orders or top,
-            outer_orders=outer_orders or top,
-            natural_hz=None,
-        )
-        lattice = np.stack([lines[f"peak_{k}_order"].values for k in ("cage", "outer", "spin")], axis=1)
-        state = harmonic_balance(list(params), lattice=lattice)
-        out = steady_lines(state, lines)
-        return out.assign(
-            status=("config", np.asarray(state.status), {"long_name": "harmonic balance status (0: converged)"})
-        )
-
-    return verify
+    checked: dict[int, dict] = {}
+    corrected = np.full(search.tolerance.shape, np.nan)
+    notes = []
+    for d in np.flatnonzero(search.pareto) if verify is not None and spec.verify_wheels > 0 else ():
+        # the scale as the answer states it (its tolerance over the direction's)
+        t_pass = float(search.tolerance[d][0] / search.u[d][0])
+        if search.status[d] == "upper_bound":
+            # the answer is the search's bound, not the requirement's: widen the bounds first (a
+            # harmonic balance at the largest amplitudes searched is also the slowest to converge)
+            notes.append(f"direction {d}: not verified: the upper tolerance bound meets the requirement")
+            continue
+        v = verify_answer(spec, model.draws, model, search.margins[d](t_pass), t_pass, search.u[d], verify, base)
+        checked[d] = v
+        if v["median"] > 0:  # 0: the harmonic balance shows none of the lines, nothing to scale by
+            corrected[d] = search.tolerance[d] / v["median"]
+    if verify is None or spec.verify_wheels == 0:
+        notes.append("no harmonic-balance verification (no solver given or verify_wheels = 0)")
+    return Verification(checked, corrected, tuple(notes))
 
 
 def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
@@ -112,23 +119,14 @@ def verify_answer(spec, draws, model, margins, t_pass, u, verify, base) -> dict:
     ValueError
         no wheel: ``base`` None and ``spec`` not read from a study file.
     """
-    from .._params import Harmonic
-
     base = base if base is not None else (spec.study.base if spec.study is not None else None)
     if base is None:
         raise InputError("verify needs the wheel's Parameters: pass base= or a spec read from a study file")
     m = min(spec.verify_wheels, spec.wheels)
     wheels = np.argsort(np.abs(np.asarray(margins) - 1.0), kind="stable")[:m]
-    params, speeds = [], list(model.speeds)
+    params, speeds = [], list(model.speeds_rpm)
     for w in wheels:
-        harmonics = wheel_harmonics(spec, draws, t_pass * u, int(w))
-        wheel = base
-        changes = {s: tuple(Harmonic(*h) for h in hs) for s, hs in harmonics.items() if s != "static_imbalance"}
-        if changes:
-            wheel = wheel.replace(waviness=dataclasses.replace(wheel.waviness, **changes))
-        if "static_imbalance" in harmonics:
-            ((_, amount, phase),) = harmonics["static_imbalance"]
-            wheel = wheel.with_values("wheel", static_imbalance=amount, static_imbalance_phase=phase)
+        wheel = wheel_parameters(base, spec, draws, t_pass * u, int(w))
         params += [wheel.with_values("operation", speed_rpm=s) for s in speeds]
     result = verify(params)
     checked = {"params": params, "result": result}
@@ -171,7 +169,7 @@ def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarra
     model : LineModel
         the first-order line model (its items, speeds and limits).
     n_wheels : int
-        the number of wheels: the configs are n_wheels x len(model.speeds).
+        the number of wheels: the configs are n_wheels x len(model.speeds_rpm).
 
     Returns
     -------
@@ -185,13 +183,13 @@ def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarra
     """
     if "peak_amplitude" not in result or set(result.peak_amplitude.dims) != {"config", "peak", "channel"}:
         raise InputError("the verifier must return a Dataset with peak_amplitude (config, peak, channel)")
-    n_speed = len(model.speeds)
+    n_speed = len(model.speeds_rpm)
     if result.sizes["config"] != n_wheels * n_speed:
         raise InputError(f"the verifier returned {result.sizes['config']} configs for {n_wheels * n_speed} asked")
     out = np.zeros(n_wheels)
     failed = np.zeros(n_wheels, bool)
     if "status" in result and result.status.dims == ("config",):
-        failed = (result.status.values != 0).reshape(n_wheels, n_speed).any(axis=1)
+        failed = (result.status.values != Status.CONVERGED).reshape(n_wheels, n_speed).any(axis=1)
     missing = sorted({p for item in model.items for p in item.peaks} - set(map(str, result.peak.values)))
     if missing:
         # a line the check cannot see would count as 0: the comparison would miss it silently
@@ -205,45 +203,12 @@ def hb_margins(result: xr.Dataset, model: LineModel, n_wheels: int) -> np.ndarra
             a = semi_major(z[..., 0], z[..., 1])
         else:
             a = a.max(axis=-1)
-        s = [model.speeds.index(x) for x in item.speeds]
+        s = [model.speeds_rpm.index(x) for x in item.speeds_rpm]
         a = np.nan_to_num(a[:, s], nan=0.0)  # NaN: a line the wheel's sources cannot make
         if item.within is not None:
             a = np.where(item.within[None], a, 0.0)
         out = np.maximum(out, a.reshape(n_wheels, -1).max(axis=1, initial=0.0) / item.limit)
     return np.where(failed, np.nan, out)
-
-
-def integrator_verifier(study, *, orders: int = 30) -> Verifier:
-    """A Verifier from the time integrator: the ``study``'s ``response`` analysis (mwa_kernels.study
-    run_chunk: its simulation settings, its line fit) of the wheels, with the line catalogue extended
-    to ``orders`` inner and outer orders (the tolerance's lines). Its output carries the fit's
-    peak_above_floor and peak_separable, which ``integrator_check`` uses to compare only the lines the
-    integrator measures.
-
-    Parameters
-    ----------
-    study : StudySpec
-        the tolerance's study (its base wheel, simulation and spectrum settings).
-    orders : int
-        the inner- and outer-race orders of the line catalogue.
-
-    Returns
-    -------
-    Verifier
-        integrate(params) -> the response analysis' Dataset (config, peak, channel), one config per
-        Parameters.
-    """
-    from ..study import run_chunk
-
-    spectrum = dict(study.spectrum)
-    spectrum["inner_orders"] = max(int(spectrum["inner_orders"]), orders)
-    spectrum["outer_orders"] = max(int(spectrum["outer_orders"]), orders)
-    response = dataclasses.replace(study, analysis="response", spectrum=spectrum)
-
-    def integrate(params: Sequence) -> xr.Dataset:
-        return run_chunk(response, list(params), list(range(len(params))))
-
-    return integrate
 
 
 #: Lines the integrator check compares: at least this far above the integrator's floor [1] (20 dB) and
@@ -291,7 +256,7 @@ def integrator_check(checked: dict, count: int, n_speeds: int, integrate: Verifi
     m_amp = mine.peak_amplitude.sel(peak=common, channel=channels).transpose(*order).values
     ok = np.isfinite(m_amp) & np.isfinite(r_amp) & (r_amp > 0)
     if "status" in mine:
-        ok &= (mine.status.values == 0)[:, None, None]
+        ok &= (mine.status.values == Status.CONVERGED)[:, None, None]
     with np.errstate(all="ignore"):
         dev = np.abs(m_amp / r_amp - 1)
 
@@ -307,3 +272,35 @@ def integrator_check(checked: dict, count: int, n_speeds: int, integrate: Verifi
         "deviation_60dB": largest(strong & (floor >= INTEGRATOR_CLEAR)),
         "binding_deviation": largest(at_binding),
     }
+
+
+def integrate_answer(
+    spec: ToleranceSpec, model: LineModel, checks: Verification, best: int, binding: str, integrate: Verifier | None
+) -> dict | None:
+    """The time integrator on the first ``spec.verify_integrator`` wheels the harmonic balance verified
+    at the reported answer ``best`` (``integrator_check``); None where it does not run (no hook, none
+    asked, or that direction not verified).
+
+    Parameters
+    ----------
+    spec : ToleranceSpec
+        the tolerance design (verify_integrator).
+    model : LineModel
+        the first-order line model (its speeds).
+    checks : Verification
+        the harmonic-balance checks (``verify_pareto``).
+    best : int
+        the reported direction (``ToleranceResult.best``).
+    binding : str
+        the binding line of that direction.
+    integrate : Verifier or None
+        the integrator hook (``integrator_verifier``).
+
+    Returns
+    -------
+    dict or None
+        ``integrator_check``'s dict, or None.
+    """
+    if integrate is None or spec.verify_integrator <= 0 or best not in checks.checked:
+        return None
+    return integrator_check(checks.checked[best], spec.verify_integrator, len(model.speeds_rpm), integrate, binding)
