@@ -323,8 +323,19 @@ CATALOGUE: tuple[Producer, ...] = (
             ("{python}", "benchmarks/throughput.py"),
             ("{python}", "benchmarks/throughput.py", "--sizes", "1024", "--t-end", "0.5"),
             ("{python}", "benchmarks/study_scaling.py"),
+            ("{python}", "benchmarks/step_costs.py"),
         ),
-        15.0,
+        16.0,
+    ),
+    Producer(
+        "first_order_speed",
+        (),
+        "docs/performance.md: first-order gains over speeds and the first-order Monte Carlo",
+        (
+            ("{python}", "benchmarks/first_order_speeds.py", "--speeds", "500,5000,46", "--orders", "30"),
+            ("{python}", "benchmarks/first_order_monte_carlo.py", "--n", "10000"),
+        ),
+        1.0,
     ),
     Producer(
         "lines_vs_response",

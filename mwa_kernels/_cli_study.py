@@ -10,7 +10,9 @@ import numpy as np
 
 from ._cli_checks import add_command, check_output, note
 from ._cli_plot import PLOT_KINDS  # the kinds study_figure draws (matplotlib not imported)
+from ._errors import InputError
 from ._status import Status
+from .io import writer, writer_for
 from .plotting import DEFAULT_CHANNEL  # the channel a figure shows unless told
 
 
@@ -102,6 +104,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         names={"n": "--n", "seed": "--seed", "chunk_size": "--chunk-size"},
     )
     output = Path(args.output) if args.output else Path("datasets") / f"{spec.name}.nc"
+    named = writer_for(output)
+    if named is not None and named is not writer("netcdf"):
+        raise InputError(f"-o {output}: names a {named.name} file: a study writes a NetCDF dataset (OUT.nc)")
     check_output("-o", output, {"STUDY.toml": args.study})
     ensure_runtime(args.arch)
     progress = not (args.no_progress or args.quiet)

@@ -69,6 +69,16 @@ def test_disturbance_writes_only_the_table_it_is_named_never_its_run_up(tmp_path
     assert files(tmp_path) == {"R.nc", "R.csv", "model.nc"}
 
 
+def test_a_study_is_not_written_under_another_formats_name(tmp_path, small_study, mwa):
+    # the writer registry owns the suffixes: a study writes NetCDF, never a file named as a table or a figure
+    study = tmp_path / "s.toml"
+    study.write_text(small_study("suffix"), encoding="utf-8")
+    for name, kind in (("out.csv", "csv"), ("out.png", "figure")):
+        code, _, err = mwa("run", study, "-o", tmp_path / name)
+        one_line_error(err, code, f"names a {kind} file: a study writes a NetCDF dataset")
+    assert files(tmp_path) == {"s.toml"}
+
+
 def test_the_gain_table_is_written_alone_never_over_its_gains(tmp_path, mwa):
     source = write_dataset(synthetic_gains(ONE_LINE), tmp_path / "X.nc")
     before = source.read_bytes()
