@@ -14,6 +14,8 @@ kernels are compiled by a 2-wheel run first; the gains table is computed inside 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import tempfile
 import time
 from collections import defaultdict
@@ -104,7 +106,8 @@ def run(folder: Path, n: int, chunk_size: int, speed: float) -> float:
     study.write_text(STUDY.format(n=n, chunk=chunk, speed=speed))
     output = folder / f"mc_{n}.nc"
     started = time.perf_counter()
-    code = mwa(["run", str(study), "-o", str(output), "--no-progress", "-q"])
+    with contextlib.redirect_stdout(io.StringIO()):  # its "wrote <temporary file>" is not a figure
+        code = mwa(["run", str(study), "-o", str(output), "--no-progress", "-q"])
     wall = time.perf_counter() - started
     if code != 0:
         raise SystemExit(f"mwa run exited {code}")

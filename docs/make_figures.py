@@ -486,7 +486,9 @@ def _step(command: tuple[str, ...], env: dict | None) -> dict:
     sys.stdout.write(done.stdout)
     print(f"  ({wall:.1f} s)", flush=True)
     done.check_returncode()
-    return {"command": " ".join(command), "wall_s": round(wall, 2), "stdout": done.stdout}
+    # the record names files relative to the repository, never where this checkout happens to be
+    stdout = done.stdout.replace(f"{ROOT}{os.sep}", "")
+    return {"command": " ".join(command), "wall_s": round(wall, 2), "stdout": stdout}
 
 
 def _record(name: str, entry: dict) -> None:
