@@ -1,22 +1,24 @@
 """What each piece of the contact physics costs the integrator per step: the batched integration of the
 paper's wheel (f64, default step, speeds spread over 1000-5000 rpm) with one piece taken out at a time.
 
-    python benchmarks/step_costs.py [--n 512] [--t-end 0.03] [--rounds 3]
+    python benchmarks/step_costs.py [--n 512] [--t-end 0.03] [--rounds 5]
 
 The pieces are taken out of the kernels' parameter table (kernels/_layout.py) after it is packed, so the
 kernels are the production ones and nothing is recompiled: ``film`` sets the film coefficient and its cap
 to 0 (the contacts dry: no film iteration, docs/model.md section 2); ``traction limit`` sets the saturation
 loads to 0 (every contact's friction taken as saturated, m = lambda M_g / d_b: the tanh never evaluated,
-docs/model.md, Friction); ``waviness`` runs the wheel without its waviness. Each variant's throughput is the
-median of ``--rounds`` rounds run interleaved with the others (the machine's load moves them together); the
+docs/model.md, Friction); ``waviness`` runs the wheel without its waviness. Each variant runs ``--rounds``
+rounds interleaved with the others (the machine's load moves them together); the
 cost of a piece is the share of a step that its removal saves. These are costs, not physics: a variant's
 results are not the wheel's.
+
+Each variant's figure is its best round (the least disturbed: on a shared virtual machine a round can lose a
+third to a neighbour, which the median of a few rounds does not remove).
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
 
 import numpy as np
 
@@ -38,7 +40,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=512, help="configurations per batch")
     parser.add_argument("--t-end", type=float, default=0.03, help="simulated time per configuration [s]")
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args()
 
     packed = simulate_module.pack_batch
@@ -66,14 +68,14 @@ def main() -> None:
         f"{args.n} configurations x {args.t_end:g} s, arch {info.arch}, precision {info.precision}, {args.rounds} rounds"
     )
     print()
-    print("| taken out | config-s / s (median) | rounds | share of a step it costs |")
+    print("| taken out | config-s / s (best round) | rounds | share of a step it costs |")
     print("|---|---:|---|---:|")
-    full = statistics.median(rates["full model"])
+    full = max(rates["full model"])
     for name, values in rates.items():
-        median = statistics.median(values)
-        share = "" if name == "full model" else f"{100 * (1 - full / median):.0f} %"
+        best = max(values)
+        share = "" if name == "full model" else f"{100 * (1 - full / best):.0f} %"
         print(
-            f"| {'nothing' if name == 'full model' else name} | {median:.2f} | {', '.join(f'{v:.2f}' for v in values)} | {share} |"
+            f"| {'nothing' if name == 'full model' else name} | {best:.2f} | {', '.join(f'{v:.2f}' for v in values)} | {share} |"
         )
 
 

@@ -317,15 +317,23 @@ CATALOGUE: tuple[Producer, ...] = (
     Producer(
         "performance",
         (),
-        "docs/performance.md: load distribution, throughput and study scaling",
+        "docs/performance.md: load distribution and study scaling",
         (
             ("{python}", "benchmarks/load_distribution.py"),
+            ("{python}", "benchmarks/study_scaling.py"),
+        ),
+        12.0,
+    ),
+    Producer(
+        "integrator_throughput",
+        (),
+        "README.md (the integrator's throughput) and docs/performance.md: time integration, step costs",
+        (
             ("{python}", "benchmarks/throughput.py"),
             ("{python}", "benchmarks/throughput.py", "--sizes", "1024", "--t-end", "0.5"),
-            ("{python}", "benchmarks/study_scaling.py"),
             ("{python}", "benchmarks/step_costs.py"),
         ),
-        16.0,
+        4.0,
     ),
     Producer(
         "first_order_speed",

@@ -315,7 +315,6 @@ def test_integrator_check_compares_the_lines_the_integrator_measures():
 
 @pytest.mark.slow
 def test_harmonic_balance_and_integrator_verify_a_real_answer():
-    steady = pytest.importorskip("mwa_kernels.steady")
     from mwa_kernels.tolerance import integrator_verifier, spec_gains, steady_verifier
 
     text = (
@@ -329,7 +328,6 @@ def test_harmonic_balance_and_integrator_verify_a_real_answer():
         .replace("seed = 5", 'seed = 5\nwheel = "paper"')
     )
     spec = parse_tolerance_study(text)
-    assert steady is not None
     result = design_tolerance(
         spec,
         spec_gains(spec),
@@ -398,9 +396,6 @@ def test_paper_wheel_study_is_valid():
 
 @pytest.mark.slow
 def test_end_to_end_with_the_steady_gains():
-    steady = pytest.importorskip("mwa_kernels.steady")
-    if not hasattr(steady, "first_order_gains"):
-        pytest.skip("mwa_kernels.steady.first_order_gains is not there yet")
     # the paper's case: its phase convention puts inner orders 1-4 on IF lines
     spec = parse_tolerance_study(
         STUDY.replace("orders = [3, 3]", "orders = [1, 4]")
@@ -475,9 +470,6 @@ def test_exceedance_plot_draws_into_the_given_axes():
 
 @pytest.mark.slow
 def test_the_steady_harmonic_balance_verifies_through_the_hook():
-    steady = pytest.importorskip("mwa_kernels.steady")
-    if not hasattr(steady, "harmonic_balance"):
-        pytest.skip("mwa_kernels.steady.harmonic_balance is not there")
     from mwa_kernels.tolerance import steady_verifier
 
     spec = parse_tolerance_study(STUDY.replace("verify_wheels = 4", "verify_wheels = 2"))
@@ -488,19 +480,13 @@ def test_the_steady_harmonic_balance_verifies_through_the_hook():
     assert int(ds.verify_wheels[0]) == 2 and int(ds.verify_failed[0]) in (0, 1, 2)
 
 
-def test_cli_gains_without_a_gains_source_is_one_line(capsys):
-    steady = pytest.importorskip("mwa_kernels.steady")
-    if hasattr(steady, "first_order_gains"):
-        pytest.skip("mwa_kernels.steady.first_order_gains exists: the gains would be computed")
-    assert main(["tolerance", "--gains", "--speeds", "3000"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--gains-from" in err
+def test_cli_gains_without_a_study_or_speeds_is_one_line(capsys):
     assert main(["tolerance", "--gains"]) == 2
-    assert "--speeds" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--speeds" in err
 
 
 def test_cli_gains_start_from_the_default_wheel_or_with_paper_from_the_papers_case(capsys, write_study):
-    pytest.importorskip("mwa_kernels.steady")
     argv = ["tolerance", "--gains", "--speeds", "3000", "--orders", "2:2", "--surfaces", "inner_radial"]
     assert main(argv) == 0
     default = capsys.readouterr().out

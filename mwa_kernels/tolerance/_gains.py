@@ -71,7 +71,7 @@ def gain_plan(spec: ToleranceSpec) -> dict:
         ``spec`` not read from a study file.
     """
     if spec.study is None:
-        raise InputError("spec_gains needs a spec read from a study file (its base wheel)")
+        raise InputError("the gains of a tolerance spec need a spec read from a study file (its base wheel)")
     base = spec.study.base
     toleranced = {v.surface for v in spec.variables}
     surfaces = list(dict.fromkeys(v.surface for v in spec.variables if v.surface in Waviness.SURFACES))
