@@ -23,6 +23,8 @@ nav:
   - The model: model.md
   - Line catalogue: lines.md
   - Study files: studies.md
+  - Campaign files: campaign.md
+  - From a test campaign to a calibrated wheel: identification.md
   - What the wheel puts into the spacecraft: disturbance.md
   - Validation: validation.md
   - Performance: performance.md
@@ -40,6 +42,7 @@ nav:
       - mwa_kernels.plotting: api/plotting.md
       - mwa_kernels.steady: api/steady.md
       - mwa_kernels.tolerance: api/tolerance.md
+      - mwa_kernels.identify: api/identify.md
 
 markdown_extensions:
   - tables

@@ -346,6 +346,41 @@ CATALOGUE: tuple[Producer, ...] = (
         1.0,
     ),
     Producer(
+        "campaign_example",
+        (),
+        "datasets/campaign_example/ (its records, wheel, truth and README: the shipped synthetic campaign)",
+        (("{python}", "studies/make_campaign_example.py"),),
+        0.5,
+    ),
+    Producer(
+        "identification",
+        ("docs/identification.png",),
+        "docs/identification.md: the output of mwa identify on the shipped campaign (paste it there); README.md",
+        (
+            (
+                "{mwa}",
+                "identify",
+                "datasets/campaign_example/campaign.toml",
+                "-o",
+                "datasets/campaign_example_identified.toml",
+                "--report",
+                "datasets/campaign_example_report.nc",
+                "--plot",
+                "docs/identification.png",
+            ),
+        ),
+        3.0,
+        needs=("campaign_example",),
+    ),
+    Producer(
+        "identify_campaign",
+        (),
+        "docs/identification.md and docs/performance.md: the identification's accuracy and wall time on the "
+        "issue's 11-speed campaign",
+        (("{python}", "benchmarks/identify_campaign.py"),),
+        6.0,
+    ),
+    Producer(
         "lines_vs_response",
         (),
         "docs/performance.md: line amplitudes without time integration (benchmarks/lines_vs_response.json)",

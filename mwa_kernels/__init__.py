@@ -45,6 +45,7 @@ SUBPACKAGES = (
     "plotting",
     "steady",
     "tolerance",
+    "identify",
 )
 
 __all__ = [

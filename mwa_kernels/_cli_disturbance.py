@@ -1,6 +1,9 @@
 """``mwa disturbance``: fit the empirical harmonic disturbance model (Masterson et al. 2002) to a run-up
-result, print its table, optionally write it (the table as CSV with -o, the model dataset as NetCDF with
---dataset) and plot it. Bad input gives one line on stderr and exit code 2."""
+result, or to the lines measured in a test campaign's records (a CAMPAIGN.toml argument: identify's
+read_campaign and measured_lines), print its table, optionally write it (the table as CSV with -o, the
+model dataset as NetCDF with --dataset) and plot it. With a campaign, ``--config WHEEL.toml`` fits the
+same model to that wheel's first-order lines at the measured speeds and prints its C beside the measured
+ones. Bad input gives one line on stderr and exit code 2."""
 
 from __future__ import annotations
 
@@ -15,9 +18,23 @@ from .disturbance import FAMILIES
 
 def add_disturbance_command(sub) -> None:
     """Add the ``disturbance`` subcommand to the subparsers ``sub`` (run it with run_disturbance)."""
-    p = add_command(sub, "disturbance", "fit the empirical disturbance model A_i = C_i Omega^2 to a run-up result")
+    p = add_command(
+        sub,
+        "disturbance",
+        "fit the empirical disturbance model A_i = C_i Omega^2 to a run-up result or a measured test campaign",
+    )
     p.add_argument(
-        "runup", metavar="RUNUP.nc", help="run-up study result (one configuration per speed; several wheels one by one)"
+        "runup",
+        metavar="RUNUP.nc | CAMPAIGN.toml",
+        help="run-up study result (one configuration per speed; several wheels one by one), or a test campaign "
+        "(docs/campaign.md; a .toml file): the lines measured in its records, at the speeds estimated from them",
+    )
+    p.add_argument(
+        "--config",
+        metavar="WHEEL.toml",
+        help="with a campaign: a parameter file (the drawing's wheel, or mwa identify's IDENTIFIED.toml) whose "
+        "first-order lines at the measured speeds are fitted too: its C beside the measured one (the table's "
+        "C_model and model_ratio = C_model / C)",
     )
     p.add_argument(
         "-o",
@@ -139,18 +156,33 @@ def _run(args: argparse.Namespace) -> int:
         raise InputError(f"-o {csv}: names the CSV table: the model dataset (NetCDF) is --dataset {csv}")
     if nc is not None and writer_for(nc) is writer("csv"):
         raise InputError(f"--dataset {nc}: names the NetCDF dataset: the table (CSV) is -o {nc}")
-    check_outputs({"-o": csv, "--dataset": nc, "--plot": args.plot}, {"RUNUP.nc": args.runup})
-    runup = _read_runup(args.runup)
-    families = (args.family,) if args.family else tuple(FAMILIES)
+    campaign = is_campaign(args.runup)
+    if args.config is not None and not campaign:
+        raise InputError(
+            f"--config {args.config}: the model's lines go beside a measured campaign's (CAMPAIGN.toml); a run-up "
+            "result is the model's own lines"
+        )
+    source = "CAMPAIGN.toml" if campaign else "RUNUP.nc"
+    check_outputs({"-o": csv, "--dataset": nc, "--plot": args.plot}, {source: args.runup, "--config": args.config})
+    if campaign:
+        runup, families, wheel = _campaign_lines(args)
+    else:
+        runup, wheel = _read_runup(args.runup), None
+        families = (args.family,) if args.family else tuple(FAMILIES)
     model = fit_disturbance_model(runup, families=families)
+    table = model.table()
+    if wheel is not None:
+        table = _beside_the_model(table, _model_lines(wheel, runup), families)
     if args.plot and args.wheel >= model.n_wheels:
         raise InputError(
             f"--wheel = {args.wheel} is out of range: the run-up holds {model.n_wheels} wheel"
             f"{'s' if model.n_wheels > 1 else ''} (0 .. {model.n_wheels - 1})"
         )
     print(disturbance_table_text(model))
+    if wheel is not None:
+        print(_model_table_text(table, args.config))
     if csv is not None:
-        write_table(model.table(), csv)
+        write_table(table, csv)
         note(args, f"wrote {csv}")
     if nc is not None:
         write_dataset(model.dataset, nc)
@@ -160,6 +192,139 @@ def _run(args: argparse.Namespace) -> int:
         _save_figure(model.wheel(args.wheel), family, args.top, Path(args.plot))
         note(args, f"wrote {args.plot}")
     return 0
+
+
+def is_campaign(path: str) -> bool:
+    """Whether ``mwa disturbance``'s input ``path`` is a test campaign (a campaign file, TOML) rather than a
+    run-up result.
+
+    Parameters
+    ----------
+    path : str
+        the command's input.
+
+    Returns
+    -------
+    bool
+        True for a name ending in .toml.
+    """
+    return str(path).lower().endswith(".toml")
+
+
+def _campaign_lines(args: argparse.Namespace):
+    """(the measured lines in the run-up layout, the families the campaign's channels hold, the --config
+    wheel or None), the campaign read and checked before the wheel file is."""
+    from .identify import measured_lines, read_campaign
+
+    campaign = read_campaign(args.runup)
+    # the campaign's wheel file and records are inputs too: none of them is overwritten
+    check_outputs(
+        {"-o": args.output, "--dataset": args.dataset, "--plot": args.plot},
+        {"the campaign's wheel file": campaign.wheel_path, **{f"record {r.name}": r.path for r in campaign.records}},
+    )
+    measured = set(campaign.channels)
+    if args.family:
+        lacking = [c for c in FAMILIES[args.family][1] if c not in measured]
+        if lacking:
+            raise InputError(
+                f"--family {args.family} needs the channels {list(FAMILIES[args.family][1])}: the campaign "
+                f"{args.runup} lacks {lacking} (it has {list(campaign.channels)})"
+            )
+        families = (args.family,)
+    else:  # the families whose channels were measured
+        families = tuple(f for f, (_, channels) in FAMILIES.items() if measured.issuperset(channels))
+        if not families:
+            raise InputError(
+                f"{args.runup}: the campaign's channels {list(campaign.channels)} hold no load family: each needs "
+                + "; ".join(f"{f} {list(c)}" for f, (_, c) in FAMILIES.items())
+            )
+    wheel = None
+    if args.config is not None:
+        from ._config_io import load_parameters
+
+        # the moments are measured about the campaign's reference point, whatever the file says
+        wheel = load_parameters(args.config).with_values(
+            "wheel", interface_reference_height=campaign.reference_height_m
+        )
+        waviness = wheel.waviness
+        if not (any(getattr(waviness, x) for x in waviness.SURFACES) or waviness.balls) and not (
+            wheel.wheel.static_imbalance or wheel.wheel.dynamic_imbalance
+        ):
+            raise InputError(
+                f"--config {args.config}: the wheel has no waviness and no imbalance: it makes no line at first order"
+            )
+    note(args, f"read {args.runup}: {len(campaign.records)} records, channels {', '.join(campaign.channels)}")
+    return measured_lines(campaign), families, wheel
+
+
+def _model_lines(params, runup):
+    """The wheel ``params``' first-order lines (steady.wheel_first_order_lines) at the run-up's speeds, in
+    its channels, in the run-up layout fit_disturbance_model reads."""
+    import numpy as np
+    import xarray as xr
+
+    from .steady import first_order_gains, wheel_first_order_lines
+    from .steady._first_order import GAIN_SURFACES
+
+    waviness = params.waviness
+    surfaces = [s for s in GAIN_SURFACES if getattr(waviness, s) or (s == "ball" and waviness.balls)]
+    harmonics = [h for s in surfaces for h in getattr(waviness, s)] + [h for ball in waviness.balls for h in ball]
+    highest = max([h.order for h in harmonics], default=1)
+    speeds = np.asarray(runup["speed_rpm"].values, float)
+    gains = first_order_gains(
+        params,
+        speeds,
+        surfaces=surfaces,
+        orders=range(1, highest + 1),
+        channels=[str(c) for c in runup["channel"].values],
+        lines=["Omega"],
+    )
+    lines = wheel_first_order_lines(params, gains).values  # (speed, peak, channel) complex
+    peak_coords = {k: ("peak", gains[k].values) for k in gains.coords if gains[k].dims == ("peak",) and k != "peak"}
+    return xr.Dataset(
+        {
+            "line_frequency": (("config", "peak"), gains["line_frequency"].values, {"units": "Hz"}),
+            "peak_amplitude": (("config", "peak", "channel"), np.abs(lines)),
+            "peak_phase": (("config", "peak", "channel"), np.angle(lines), {"units": "rad"}),
+        },
+        coords={
+            "speed_rpm": ("config", speeds, {"units": "rpm"}),
+            "peak": gains["peak"].values,
+            "channel": gains["channel"].values,
+            **peak_coords,
+        },
+    )
+
+
+def _beside_the_model(table, model_runup, families):
+    """The measured table with the model's C of each line (``C_model``, NaN where the model has no such
+    line) and ``model_ratio`` = C_model / C."""
+    from .disturbance import fit_disturbance_model
+
+    # the model's lines have no floor: every speed where it makes the line counts
+    model = fit_disturbance_model(model_runup, families=families, min_above_floor=0.0).table()
+    c_model = {(f, line): c for f, line, c in zip(model.family, model.line, model.C)}
+    table = table.copy()
+    table["C_model"] = [c_model.get((f, line), float("nan")) for f, line in zip(table.family, table.line)]
+    table["model_ratio"] = table["C_model"] / table["C"]
+    return table
+
+
+def _model_table_text(table, config: str) -> str:
+    lines = [
+        "",
+        f"The model's lines beside the measured ones: {config} at first order, at the measured speeds "
+        "(C_model; '-': no such line in the model)",
+    ]
+    width = max([4, *(len(str(x)) for x in table.line)])
+    head = f"{'family':<14} {'line':<{width}} {'C measured':>11} {'C model':>11} {'unit':<5} {'model/meas.':>11}"
+    lines += [head, "-" * len(head)]
+    for row in table.itertuples(index=False):
+        lines.append(
+            f"{row.family:<14} {row.line:<{width}} {_text(row.C, '11.4g')} {_text(row.C_model, '11.4g')} "
+            f"{row.unit:<5} {_text(row.model_ratio, '11.3f')}"
+        )
+    return "\n".join(lines)
 
 
 def run_disturbance(args: argparse.Namespace) -> int:

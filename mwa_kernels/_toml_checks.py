@@ -17,6 +17,19 @@ from ._errors import InputError
 SEED_LIMIT = 2**63
 
 
+def parse_toml(text: str, source: str) -> dict[str, Any]:
+    """The tables of a TOML file's ``text``; a syntax error (or nesting too deep for tomllib, which recurses
+    once per level of arrays and inline tables) an InputError "``source``: not valid TOML: ..."."""
+    import tomllib
+
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"{source}: not valid TOML: nested too deeply (arrays or inline tables)") from None
+
+
 def fail(path: str, message: str) -> InputError:
     """The InputError of the value at ``path`` (raise it): "``path`` = ..." where ``message`` starts with
     its value ("= 3 must be > low"), the one form of _checks.py; else "``path``: ``message``"."""

@@ -27,6 +27,8 @@ from ._cli_checks import (
 )
 from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
+from ._cli_identify import COMMANDS as IDENTIFY_COMMANDS
+from ._cli_identify import add_identify_command
 from ._cli_lines import COMMANDS as LINES_COMMANDS
 from ._cli_lines import add_lines_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
@@ -205,6 +207,7 @@ def _build_parser() -> argparse.ArgumentParser:
     add_waviness_command(sub)
     add_tolerance_command(sub)
     add_lines_command(sub)
+    add_identify_command(sub)
     return parser
 
 
@@ -685,6 +688,7 @@ _COMMANDS = {
     **WAVINESS_COMMANDS,
     **TOLERANCE_COMMANDS,
     **LINES_COMMANDS,
+    **IDENTIFY_COMMANDS,
 }
 
 

@@ -256,3 +256,75 @@ def test_the_writer_refuses_a_file_layout_it_would_garble(tmp_path):
     bad = xr.Dataset({"x": ("channel", [1.0], {"units_by_channel": "nowhere"})}, coords={"channel": ["a"]})
     with pytest.raises(ValueError, match="must name a coordinate along 'channel'"):
         write_dataset(bad, tmp_path / "bad.nc")
+
+
+def _utf8_one_by_one(values) -> np.ndarray:
+    """The encoding as it was written before it was vectorised (one str.encode per value): the reference."""
+    values = np.asarray(values)
+    raw = [v.encode("utf-8") for v in values.ravel().tolist()]
+    return np.array(raw, dtype=f"S{max(1, max(map(len, raw), default=1))}").reshape(values.shape)
+
+
+def _sparse_text(names, shape=(40, 19), fraction=0.05, seed=0) -> np.ndarray:
+    """A (config, peak)-like object array of text: mostly empty, ``fraction`` of it ``names``."""
+    rng = np.random.default_rng(seed)
+    out = np.full(shape, "", dtype=object)
+    chosen = rng.random(shape) < fraction
+    out[chosen] = [names[i] for i in rng.integers(0, len(names), chosen.sum())]
+    return out
+
+
+@pytest.mark.parametrize(
+    "values",
+    [
+        _sparse_text(["bearing_Fx_2x", "interface_Fz", "cage_1x"]),  # a study's peak_*_with: mostly empty
+        np.full((30, 7), "", dtype=object),  # all empty: width 1
+        _sparse_text(["é", "ω_mode_3", "日本語", "𝄞 clef", "plain"], fraction=0.3),  # 2, 3 and 4 byte characters
+        _sparse_text(["ascii", "ü"], fraction=1.0),  # none empty
+        np.array(["a\x00", "\x00", "b\x00c", "", "cd\x00\x00"], dtype=object),  # NULs kept, trailing ones too
+        np.array(["converged", "non-finite: ∞", "a\x00"]),  # numpy str (its trailing NULs are not the value's)
+        np.array([], dtype=object).reshape(0, 3),
+        np.array("ü", dtype=object),  # 0-d
+    ],
+    ids=["sparse", "empty", "non-ascii", "dense", "nul-object", "numpy-str", "size-0", "0-d"],
+)
+def test_text_is_encoded_as_one_encode_per_value_would(values):
+    from mwa_kernels.io._cf import _utf8, string_widths
+
+    expected = _utf8_one_by_one(values)
+    got = _utf8(values)
+    assert got.dtype == expected.dtype and got.shape == expected.shape
+    assert got.tobytes() == expected.tobytes()  # the bytes the file gets, padding and all
+    ds = xr.Dataset({"text": (tuple(f"d{i}" for i in range(values.ndim)), values)})
+    assert string_widths(ds) == {"text": expected.dtype.itemsize}
+
+
+def test_text_that_is_not_utf8_or_not_text_is_refused_as_before():
+    from mwa_kernels.io._cf import _utf8, string_widths
+
+    with pytest.raises(UnicodeEncodeError):  # a lone surrogate has no UTF-8
+        _utf8(np.array(["ok", "\ud800"], dtype=object))
+    # None, NaN or bytes among the values: not text, so no width (as before: the writer does not encode them)
+    for odd in (None, np.nan, b"bytes"):
+        ds = xr.Dataset({"text": ("x", np.array(["a", odd, ""], dtype=object)), "name": ("x", ["a", "bé", ""])})
+        assert string_widths(ds) == {"name": 3}
+
+    class Name(str):
+        pass
+
+    text = np.array([Name("ab"), np.str_("é"), ""], dtype=object)  # str subclasses are text
+    assert string_widths(xr.Dataset({"text": ("x", text)})) == {"text": 2}
+
+
+def test_a_file_holds_the_text_bytes_of_one_encode_per_value(tmp_path):
+    values = _sparse_text(["bearing_Fx_2x", "é ω 日本 𝄞", "x\x00y"], fraction=0.2)
+    ds = xr.Dataset({"with": (("config", "peak"), values)}, coords={"config": np.arange(values.shape[0])})
+    path = write_dataset(ds, tmp_path / "text.nc", compression=1, string_widths={"with": 20})
+    expected = _utf8_one_by_one(values).astype("S20")
+    with netCDF4.Dataset(path) as nc:
+        var = nc.variables["with"]
+        var.set_auto_chartostring(False)
+        chars = var[:]
+        assert var.dimensions == ("config", "peak", "with_strlen") and chars.shape[-1] == 20
+    assert np.ascontiguousarray(chars).tobytes() == expected.tobytes()
+    xr.testing.assert_identical(read_dataset(path), ds)

@@ -50,7 +50,9 @@ def _cases(kinds):
             continue
         for lang, line, code, marker in _blocks(path):
             if lang in kinds:
-                yield pytest.param(path, line, lang, code, marker, id=f"{path.relative_to(ROOT)}:{line}")
+                # <!-- docs-test: slow (REASON) -->: run with the slow checks (-m slow), not in the quick loop
+                marks = [pytest.mark.slow] if (marker or "").startswith("slow") else []
+                yield pytest.param(path, line, lang, code, marker, id=f"{path.relative_to(ROOT)}:{line}", marks=marks)
 
 
 def _skip_if_not_run(marker):
@@ -62,9 +64,12 @@ def _skip_if_not_run(marker):
 
 @pytest.fixture
 def workdir(tmp_path, monkeypatch):
-    """A temporary current folder with the repository's studies/ beside it (read only) and a datasets/."""
+    """A temporary current folder with the repository's studies/ beside it (read only) and a datasets/ with
+    the shipped datasets/campaign_example/ in it (read only)."""
     (tmp_path / "studies").symlink_to(ROOT / "studies")
     (tmp_path / "datasets").mkdir()
+    # the shipped campaign (docs/identification.md), read only like studies/
+    (tmp_path / "datasets" / "campaign_example").symlink_to(ROOT / "datasets" / "campaign_example")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     return tmp_path

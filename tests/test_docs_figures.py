@@ -76,7 +76,10 @@ def test_make_figures_runs_only_scripts_and_studies_that_exist_and_plans_what_a_
         assert producer.commands and producer.minutes > 0, producer.name
         for command in producer.commands:
             assert command[0] in ("{python}", "{mwa}"), command
-            files = [t for t in command if t.endswith((".py", ".toml")) or t.startswith("studies/")]
+            outputs = {command[k + 1] for k, t in enumerate(command[:-1]) if t in ("-o", "--output")}
+            files = [
+                t for t in command if (t.endswith((".py", ".toml")) or t.startswith("studies/")) and t not in outputs
+            ]
             assert all((ROOT / f).is_file() for f in files), command
     names = [p.name for p in module.plan(["paper_comparison"])]
     assert names == ["main_job", "paper_studies", "paper_comparison"]

@@ -74,3 +74,12 @@ def test_summary_names_the_inputs_and_failures():
     assert "1 x non-finite value in the solution" in text and "largest median peaks (bearing_Fy)" in text
     with pytest.raises(FileNotFoundError, match="no such dataset"):
         read_dataset("/nonexistent/x.nc")
+
+
+def test_text_variables_whose_names_hold_digits_round_trip(tmp_path):
+    """xarray reads the last number of a char dimension's name as the text width: record_sha256's must be it."""
+    ds = xr.Dataset({"record_sha256": ("config", ["ab" * 32, "cd" * 32]), "unit2_label": ("config", ["x", "yy"])})
+    path = write_dataset(ds, tmp_path / "digits.nc")  # warnings are errors: a naming mismatch fails here
+    back = read_dataset(path)
+    assert list(back.record_sha256.values) == ["ab" * 32, "cd" * 32]
+    assert list(back.unit2_label.values) == ["x", "yy"]

@@ -26,6 +26,7 @@ PACKAGES = (
     "mwa_kernels.plotting",
     "mwa_kernels.steady",
     "mwa_kernels.tolerance",
+    "mwa_kernels.identify",
 )
 
 

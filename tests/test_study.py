@@ -192,6 +192,30 @@ def test_the_study_wheel_is_the_default_wheel_or_the_papers_case_with_base_appli
         parse_study(HEAD + 'wheel = "papers"\n', "study.toml")
 
 
+def test_the_study_wheel_may_be_a_parameter_file_beside_the_study(tmp_path):
+    """study.wheel = "identified.toml": the file's wheel (as mwa identify writes it), relative to the study
+    file, with [base] applied on it and its contents in the result's fingerprint (StudySpec.files)."""
+    from mwa_kernels import dump_parameters
+    from mwa_kernels.study import load_study
+
+    measured = Parameters().with_values("operation", preload=91.5).with_values("wheel", static_imbalance=7e-6)
+    (tmp_path / "wheels").mkdir()
+    dump_parameters(measured, tmp_path / "wheels" / "identified.toml")
+    study = tmp_path / "study.toml"
+    study.write_text(HEAD + 'wheel = "wheels/identified.toml"\n[base.operation]\nspeed_rpm = 3000.0\n')
+    spec = load_study(study)
+    assert spec.wheel == "wheels/identified.toml"
+    assert spec.base == measured.with_values("operation", speed_rpm=3000.0)
+    assert str((tmp_path / "wheels" / "identified.toml").resolve()) in spec.files
+    study.write_text(HEAD + 'wheel = "missing.toml"\n')
+    with pytest.raises(ValueError, match=r"study.wheel = 'missing.toml': no parameter file at .*missing.toml"):
+        load_study(study)
+    (tmp_path / "bad.toml").write_text("[operation]\npreload = -1.0\n")
+    study.write_text(HEAD + 'wheel = "bad.toml"\n')
+    with pytest.raises(ValueError, match=r"study.wheel: .*bad.toml: .*preload"):
+        load_study(study)
+
+
 @pytest.mark.parametrize("field", ["amplitude", "phase"])
 def test_an_input_setting_the_harmonics_of_a_smooth_base_surface_is_refused(field):
     body = f'[design]\nkind = "grid"\n[[design.input]]\npath = "waviness.inner_radial.{field}"\nvalues = [1e-7, 2e-7]\n'

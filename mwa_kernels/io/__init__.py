@@ -1,5 +1,5 @@
-"""Reading and writing result datasets (NetCDF), tables (CSV) and profiles, and the one registry of output
-writers (io/_writers.py); no physics here."""
+"""Reading and writing result datasets (NetCDF), tables (CSV), profiles and measured records (io/_records.py),
+and the one registry of output writers (io/_writers.py); no physics here."""
 
 from ._netcdf import (
     append_dataset,
@@ -38,3 +38,23 @@ __all__ += ["string_widths"]
 from ._writers import Writer, register_writer, write, write_figure, writer, writer_for, writers  # noqa: E402
 
 __all__ += ["Writer", "register_writer", "write", "write_figure", "writer", "writer_for", "writers"]
+
+from ._records import (  # noqa: E402
+    RECORD_FORMATS,
+    UNITS,
+    read_record_columns,
+    record_columns,
+    record_format,
+    unit_scale,
+    write_record_columns,
+)
+
+__all__ += [
+    "RECORD_FORMATS",
+    "UNITS",
+    "read_record_columns",
+    "record_columns",
+    "record_format",
+    "unit_scale",
+    "write_record_columns",
+]

@@ -226,17 +226,55 @@ def _split(variables: dict, coords: set, name: str) -> None:
 
 def _text(values) -> bool:
     values = np.asarray(values)
-    # the distinct types, not an isinstance per value: a study's (config, peak) text has millions of values
-    return values.dtype.kind == "U" or (
-        values.dtype.kind == "O" and all(issubclass(t, str) for t in set(map(type, values.flat)))
-    )
+    if values.dtype.kind != "O":
+        return values.dtype.kind == "U"
+    # str.join takes str (and its subclasses) only: one C loop over a study's millions of (config, peak)
+    # values, where a type check per value in Python is ten times slower
+    try:
+        "".join(values.ravel().tolist())
+    except TypeError:
+        return False
+    return True
+
+
+def _utf8_parts(values: np.ndarray) -> tuple[np.ndarray, bytes, np.ndarray, int]:
+    """The non-empty text ``values`` (str, or object of str) in UTF-8: (their flat positions, their bytes
+    joined, the byte length of each, the width of all: the longest, at least 1).
+
+    One join and one encode for the whole array, not one per value: a study's (config, peak) text has
+    millions of values, nearly all empty (numpy's str casts, ``np.strings.encode`` and ``str_len`` are
+    slower than a Python loop on those)."""
+    flat = values.ravel()
+    text = "".join(flat.tolist())  # an empty value adds nothing: only the non-empty ones are in text
+    if not text:
+        return np.empty(0, np.intp), b"", np.empty(0, np.intp), 1
+    filled = np.flatnonzero(flat != "")
+    n_chars = np.fromiter(map(len, flat[filled].tolist()), dtype=np.intp, count=filled.size)
+    if text.isascii():
+        return filled, text.encode("ascii"), n_chars, max(1, int(n_chars.max()))
+    data = text.encode("utf-8")
+    raw = np.frombuffer(data, np.uint8)
+    # every byte but a continuation byte (0b10xxxxxx) starts a character: the byte offsets of the characters,
+    # looked up at each value's first and past-last character (len counts characters, not bytes)
+    offsets = np.append(np.flatnonzero((raw & 0xC0) != 0x80), raw.size)
+    ends = np.cumsum(n_chars)
+    lengths = offsets[ends] - offsets[ends - n_chars]
+    return filled, data, lengths, max(1, int(lengths.max()))
 
 
 def _utf8(values) -> np.ndarray:
     """Text ``values`` (str, or object of str) as UTF-8 bytes, ``S`` of the longest value's width (at least 1)."""
     values = np.asarray(values)
-    raw = [v.encode("utf-8") for v in values.ravel().tolist()]  # faster than numpy's casts and str_len
-    return np.array(raw, dtype=f"S{max(1, max(map(len, raw), default=1))}").reshape(values.shape)
+    filled, data, lengths, width = _utf8_parts(values)
+    rows = np.zeros((filled.size, width), np.uint8)
+    # row-major, the first ``length`` bytes of each row are where the joined bytes go, in their order
+    rows[np.arange(width) < lengths[:, None]] = np.frombuffer(data, np.uint8)
+    rows = rows.view(f"S{width}")[:, 0]
+    if filled.size == values.size:
+        return rows.reshape(values.shape)
+    out = np.zeros(values.size, f"S{width}")
+    out[filled] = rows
+    return out.reshape(values.shape)
 
 
 def encode(
@@ -319,7 +357,10 @@ def encode(
             raw = _utf8(var.values)
             data = raw.astype(f"S{max(raw.dtype.itemsize, widths.get(in_memory.get(name, name), 1))}")
             variables[name] = xr.Variable(var.dims, data, {**var.attrs, "_Encoding": "utf-8"})
-            encoding[name] = {"dtype": "S1", "char_dim_name": f"{name}_strlen"}
+            # xarray reads the last number in a char dimension's name as the text's width (and warns where it
+            # differs): a name with digits (record_sha256) gets its width as that number
+            strlen = f"{name}_strlen{data.dtype.itemsize}" if any(c.isdigit() for c in name) else f"{name}_strlen"
+            encoding[name] = {"dtype": "S1", "char_dim_name": strlen}
     if record:
         gattrs[RECORD] = json.dumps(record, sort_keys=True)
     out = xr.Dataset(
@@ -346,7 +387,7 @@ def string_widths(ds: xr.Dataset) -> dict[str, int]:
     out = {}
     for name, var in ds.variables.items():
         if var.dtype.kind in "UO" and _text(var.values):
-            out[name] = _utf8(var.values).dtype.itemsize
+            out[name] = _utf8_parts(np.asarray(var.values))[3]
     return out
 
 

@@ -4,6 +4,7 @@ draws on the axes it is given (``ax=`` / ``axes=``) or on a new ``matplotlib.fig
 from ._bearing import plot_load_distribution
 from ._campbell import plot_campbell
 from ._disturbance import plot_disturbance_model
+from ._identify import plot_identification
 from ._profile import plot_profile
 from ._psd import plot_psd
 from ._study import plot_effect, plot_spectrum, plot_waterfall
@@ -17,6 +18,7 @@ __all__ = [
     "plot_distribution",
     "plot_disturbance_model",
     "plot_effect",
+    "plot_identification",
     "plot_load_distribution",
     "plot_map",
     "plot_profile",

@@ -39,7 +39,7 @@ REQUIRED = _Required()
 DERIVED = _Derived()
 
 ANALYSES = ("response", "campbell", "lines")
-#: study.wheel: the wheel that [base] overrides, Parameters() or Parameters.paper()
+#: study.wheel: the wheel that [base] overrides, Parameters() or Parameters.paper() (or a parameter file's)
 WHEELS = ("default", "paper")
 DESIGNS = ("single", "grid", "zip", "random", "sobol", "morris", "list")
 #: The distributions of a random input: kind -> (its required keys, its optional keys); the distribution
@@ -171,8 +171,9 @@ KEYS: tuple[StudyKey, ...] = (
         "calibrated preload, smooth races and balls, the geometric phase convention: `Parameters()`, "
         "`mwa config --dump`); `paper`, the paper's case (that wheel with its section 4.1 waviness, 0.1 um on "
         "the orders 1-12 of both races, and its printed phase convention: `Parameters.paper()`, "
-        "`mwa config --dump --paper`)",
-        choices=WHEELS,
+        "`mwa config --dump --paper`); or a parameter file (`*.toml`, as `mwa config --dump` or `mwa identify` "
+        "writes it; relative to the study file), e.g. the wheel identified from a test campaign",
+        allowed="`default`, `paper` or a path ending in `.toml`",
     ),
     _k(
         "study",

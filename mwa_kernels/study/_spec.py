@@ -13,7 +13,6 @@ import dataclasses
 import math
 import os
 import re
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,6 +24,7 @@ from .._toml_checks import boolean as _bool
 from .._toml_checks import choice as _choice
 from .._toml_checks import fail as _fail
 from .._toml_checks import number as _number
+from .._toml_checks import parse_toml
 from .._toml_checks import seed as _seed
 from .._toml_checks import table_keys as _keys
 from ..dynamics import check_time_settings
@@ -154,7 +154,9 @@ class StudySpec:
     #: the measured-profile files the study's parameter tables name (absolute paths; study/_store.py puts
     #: their contents in the result's fingerprint)
     files: tuple[str, ...] = ()
-    wheel: str = "default"  # study.wheel, what [base] overrides: Parameters() or ("paper") Parameters.paper()
+    wheel: str = (
+        "default"  # study.wheel, what [base] overrides: Parameters(), ("paper") Parameters.paper(), or a file's
+    )
 
     def with_settings(
         self,
@@ -415,12 +417,7 @@ def parse_study(text: str, source: str = "study") -> StudySpec:
         invalid TOML, an unknown key, a wrong type or an impossible value, naming ``source`` and the
         key path.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{source}: not valid TOML: {exc}") from None
-    except RecursionError:  # tomllib recurses once per nesting level of arrays and inline tables
-        raise InputError(f"{source}: not valid TOML: nested too deeply (arrays or inline tables)") from None
+    data = parse_toml(text, source)
     try:
         spec = _with_variation(_parse(data, text), data)
         _check_design_memory(spec, f"design.n = {spec.n}" if spec.design in ("random", "sobol", "morris") else "design")
@@ -478,6 +475,28 @@ def _absolute_profiles(value: Any) -> tuple[Any, list[str]]:
     return walk(value), found
 
 
+def _wheel(value: Any) -> tuple[str, Parameters, str | None]:
+    """(study.wheel as given, the Parameters that [base] overrides, the parameter file's absolute path or
+    None): ``default``, ``paper``, or a parameter file (``*.toml``) relative to the study file."""
+    if isinstance(value, str) and value.lower().endswith(".toml"):
+        from .._config_io import load_parameters
+        from ..io._profiles import resolve_profile_path
+
+        path = os.path.abspath(resolve_profile_path(value))  # the study file's folder (load_study)
+        try:
+            return value, load_parameters(path), path
+        except FileNotFoundError:
+            raise _fail("study.wheel", f"= {value!r}: no parameter file at {path}") from None
+        except ValueError as exc:
+            raise _fail("study.wheel", str(exc)) from None
+    if isinstance(value, str) and value not in WHEELS:
+        raise _fail(
+            "study.wheel", f"= {value!r} is not valid: must be one of {', '.join(WHEELS)} or a parameter file *.toml"
+        )
+    wheel = _choice("study.wheel", value, WHEELS)  # a value of another type: its type error
+    return wheel, Parameters.paper() if wheel == "paper" else Parameters(), None
+
+
 def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     _keys("", data, K.allowed(""), K.required(""))
     study = _keys("study", data["study"], K.allowed("study"), K.required("study"))
@@ -492,9 +511,9 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     analysis = _choice("study.analysis", study["analysis"], ANALYSES)
     seed = _seed("study.seed", study["seed"])
     chunk = _number("study.chunk_size", study["chunk_size"], low=1, integer=True)
-    wheel = _choice("study.wheel", study["wheel"], WHEELS)
+    wheel, start, wheel_file = _wheel(study["wheel"])
     try:
-        base = parameters_from_dict(data.get("base", {}), Parameters.paper() if wheel == "paper" else Parameters())
+        base = parameters_from_dict(data.get("base", {}), start)
     except (ValueError, TypeError) as exc:
         raise _fail("base", str(exc)) from None
     design_table = _keys("design", data.get("design", K.key("", "design").default), K.allowed("design"))
@@ -513,7 +532,7 @@ def _parse(data: Mapping[str, Any], text: str) -> StudySpec:
     configs = design_table.get("config", [])
     # relative profile paths of [[design.config]] are the study file's (its designs are built later, anywhere)
     configs, files = _absolute_profiles(configs) if isinstance(configs, list) else (configs, [])
-    files += _absolute_profiles(data.get("base", {}))[1]
+    files += _absolute_profiles(data.get("base", {}))[1] + ([wheel_file] if wheel_file else [])
     if design == "list":
         if not isinstance(configs, list) or not configs or not all(isinstance(c, Mapping) for c in configs):
             raise _fail("design.config", "a list design needs [[design.config]] tables (overrides, like [base])")

@@ -377,8 +377,15 @@ def load_tolerance_study(path: str) -> ToleranceSpec:
     ValueError
         an invalid study (the message names the file and the key).
     """
+    import os
+
+    from ..io import profile_directory
+
     with open(path, encoding="utf-8") as fh:
-        return parse_tolerance_study(fh.read(), path)
+        text = fh.read()
+    # the files the study names (measured profiles, a study.wheel parameter file) are beside it, as load_study's
+    with profile_directory(os.path.dirname(os.path.abspath(path))):
+        return parse_tolerance_study(text, path)
 
 
 __all__ = [

@@ -1,0 +1,289 @@
+"""The issue's accuracy and speed goals for the identification (issue 22, section 5), on its campaign: the
+built wheel of ``identify.example_wheels`` (3 radial waviness harmonics per race of 0.05-0.3 um, the static
+and dynamic imbalance 1.5 and 0.7 times the drawing's, the preload 15 % above it) run by the integrator at 11
+speeds 1500-4800 rpm, 3 s records at 5 kHz, 1 % noise, stated speeds up to 0.3 % off (``make_campaign``).
+
+    python benchmarks/identify_campaign.py [--keep DIR [--reuse]] [--make-only] [--predict 2000,3300,4500] [--seed 0]
+
+Makes the campaign (in a temporary folder, or DIR with ``--keep``), prints the simulation's wall time and the
+campaign's size, then runs read_campaign -> measured_lines -> identify_wheel on it and prints every figure of
+the goals, each with the goal and PASS or FAIL beside it:
+
+- each true waviness amplitude against its estimate: relative error (<= 5 %), error / reported standard
+  uncertainty (<= 3) and uncertainty / amplitude (< 10 %: honest, not inflated);
+- U_s (<= 5 %) and U_d (<= 10 %), and the preload (no goal: for information);
+- the largest invented order (an order of the identified wheel that the truth lacks) against a fifth of the
+  smallest true amplitude;
+- the lines at speeds that were not in the campaign (``--predict``), simulated by the integrator from the
+  truth, against the identified wheel's first-order lines and its harmonic balance (<= 15 %), on every channel
+  where the line has at least LINE_SHARE of its strongest channel;
+- the identification's wall time, from the campaign file to the identified wheel (< 5 min on the 2-core
+  machine).
+
+Exit status 1 where a goal fails, 2 where the identification's modules are missing. ``--make-only`` stops after
+the campaign; ``--reuse`` identifies the campaign an earlier run left in ``--keep DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: The goals of the issue (section 5).
+AMPLITUDE_GOAL = 0.05
+SIGMA_GOAL = 3.0
+HONEST_GOAL = 0.10
+STATIC_GOAL = 0.05
+DYNAMIC_GOAL = 0.10
+INVENTED_GOAL = 0.2
+PREDICTION_GOAL = 0.15
+WALL_GOAL_S = 300.0
+#: A line is compared on the channels where its amplitude is at least this share of its strongest channel's.
+LINE_SHARE = 0.1
+SURFACES = ("inner_radial", "outer_radial")
+
+
+class Goals:
+    """The figures printed, and whether each met its goal."""
+
+    def __init__(self):
+        self.failed: list[str] = []
+
+    def check(self, label: str, value: float, ok: bool, goal: str) -> None:
+        """Print ``label`` = its value, the goal and PASS / FAIL."""
+        verdict = "PASS" if ok else "FAIL"
+        if not ok:
+            self.failed.append(label)
+        print(f"  {label:<52s} {value:>10.4g}   goal {goal:<12s} {verdict}")
+
+
+def _folder_size(folder: Path) -> tuple[int, int]:
+    files = [p for p in folder.iterdir() if p.is_file()]
+    return len(files), sum(p.stat().st_size for p in files)
+
+
+def make(args, folder: Path):
+    """The accuracy campaign in ``folder``: (campaign file, truth, drawing, settling time [s])."""
+    from mwa_kernels.identify import ACCURACY_SPEEDS_RPM, example_wheels, make_campaign, settling_time
+
+    truth, drawing = example_wheels()
+    started = time.perf_counter()
+    settle = settling_time(truth, ACCURACY_SPEEDS_RPM)
+    modal = time.perf_counter() - started
+    if args.reuse:
+        print(f"campaign: {folder / 'campaign.toml'} (made by an earlier run, --reuse)")
+        return folder / "campaign.toml", truth, drawing, settle
+    started = time.perf_counter()
+    path = make_campaign(
+        folder,
+        truth,
+        drawing,
+        ACCURACY_SPEEDS_RPM,
+        duration_s=args.duration,
+        sample_rate_hz=args.rate,
+        noise=args.noise,
+        seed=args.seed,
+        settle_s=settle,
+        overwrite=True,
+        name="issue 22 accuracy campaign",
+    )
+    wall = time.perf_counter() - started
+    n, size = _folder_size(folder)
+    print(
+        f"campaign: {len(ACCURACY_SPEEDS_RPM)} speeds {ACCURACY_SPEEDS_RPM[0]:g}-{ACCURACY_SPEEDS_RPM[-1]:g} rpm, "
+        f"{args.duration:g} s at {args.rate:g} Hz, {100 * args.noise:g} % noise, seed {args.seed}: {path}"
+    )
+    print(
+        f"  settling {settle:.2f} s (4 decay times of the slowest mode; modal analysis {modal:.1f} s); "
+        f"make_campaign {wall:.1f} s (one simulate batch of {len(ACCURACY_SPEEDS_RPM)} configurations x "
+        f"{settle + args.duration:.2f} s, and the writing); {n} files, {size / 1e6:.2f} MB"
+    )
+    return path, truth, drawing, settle
+
+
+def _true_harmonics(truth):
+    return {f"{s}_{h.order}": h.amplitude for s in SURFACES for h in getattr(truth.waviness, s)}
+
+
+def amplitudes(goals: Goals, report, truth, identified) -> None:
+    """Each true amplitude against its estimate; the imbalances, the preload; the invented orders."""
+    labels = [str(x) for x in report.parameter.values]
+    est, sig, seen = report.estimate.values, report.standard_uncertainty.values, report.observable.values
+    unobservable = str(report.attrs.get("unobservable", ""))
+    true = _true_harmonics(truth)
+    print("waviness amplitudes (truth -> estimate, um):")
+    for label, a in true.items():
+        if label not in labels or not seen[labels.index(label)]:
+            named = label.rsplit("_", 1)[1] in unobservable and label.rsplit("_", 1)[0] in unobservable
+            print(f"  {label}: {a * 1e6:.4f} um not identified" + (f" (reported: {unobservable})" if named else ""))
+            goals.failed.append(f"{label} not identified")
+            continue
+        k = labels.index(label)
+        print(f"  {label}: {a * 1e6:.4f} -> {est[k] * 1e6:.4f} +- {sig[k] * 1e6:.4f}")
+        goals.check(
+            f"{label} |error| / amplitude", abs(est[k] - a) / a, abs(est[k] - a) <= AMPLITUDE_GOAL * a, "<= 0.05"
+        )
+        goals.check(
+            f"{label} |error| / uncertainty", abs(est[k] - a) / sig[k], abs(est[k] - a) <= SIGMA_GOAL * sig[k], "<= 3"
+        )
+        goals.check(f"{label} uncertainty / amplitude", sig[k] / a, sig[k] < HONEST_GOAL * a, "< 0.1")
+    print("imbalance and preload:")
+    for label, value, goal in (
+        ("static_imbalance", truth.wheel.static_imbalance, STATIC_GOAL),
+        ("dynamic_imbalance", truth.wheel.dynamic_imbalance, DYNAMIC_GOAL),
+    ):
+        if label not in labels:
+            goals.failed.append(f"{label} not identified")
+            print(f"  {label}: not identified")
+            continue
+        k = labels.index(label)
+        print(f"  {label}: {value:.4g} -> {est[k]:.4g} +- {sig[k]:.2g} (SI)")
+        goals.check(
+            f"{label} |error| / truth", abs(est[k] - value) / value, abs(est[k] - value) <= goal * value, f"<= {goal:g}"
+        )
+    if "preload" in labels:
+        k = labels.index("preload")
+        print(
+            f"  preload: {truth.operation.preload:.4g} N -> {est[k]:.4g} +- {sig[k]:.2g} N "
+            f"(error {100 * (est[k] / truth.operation.preload - 1):+.2f} %; no goal)"
+        )
+    invented = {
+        f"{s}_{h.order}": h.amplitude
+        for s in SURFACES
+        for h in getattr(identified.waviness, s)
+        if f"{s}_{h.order}" not in true and h.amplitude > 0
+    }
+    largest = max(invented.values(), default=0.0)
+    which = max(invented, key=invented.get) if invented else "none"
+    limit = INVENTED_GOAL * min(true.values())
+    print(f"invented orders in the identified wheel: {len(invented)} ({', '.join(invented) or 'none'})")
+    goals.check(f"largest invented amplitude [um] ({which})", largest * 1e6, largest <= limit, f"<= {limit * 1e6:.3g}")
+
+
+def _truth_lines(truth, speeds, settle, args):
+    """(the integrator's lines of the truth at ``speeds``: (config, peak, channel) amplitudes, peak names)."""
+    from mwa_kernels.dynamics import simulate
+    from mwa_kernels.spectra import fit_lines, wheel_line_catalogue
+    from mwa_kernels.system import INTERFACE_CHANNELS
+
+    ds = simulate(truth, speed_rpm=speeds, t_end=settle + args.duration, sample_rate=args.rate)
+    kept = ds.channels.sel(channel=list(INTERFACE_CHANNELS)).isel(time=slice(int(round(settle * args.rate)), None))
+    catalogue = wheel_line_catalogue(
+        [truth.with_values("operation", speed_rpm=float(v)) for v in speeds], inner_orders=30, outer_orders=30
+    )
+    frequency = catalogue.line_frequency.where(catalogue.line_possible)
+    fit = fit_lines(kept, frequency.assign_coords(config=kept.config.values))
+    return fit.line_amplitude.transpose("config", "peak", "channel"), ds
+
+
+def predictions(goals: Goals, truth, identified, speeds, settle, args) -> None:
+    """The lines at the untested ``speeds``: integrator (truth) against the identified wheel's first order
+    and harmonic balance."""
+    from mwa_kernels.spectra import wheel_line_catalogue
+    from mwa_kernels.steady import first_order_gains, harmonic_balance, steady_lines, wheel_first_order_lines
+    from mwa_kernels.system import INTERFACE_CHANNELS
+
+    started = time.perf_counter()
+    measured, _ = _truth_lines(truth, speeds, settle, args)
+    orders = sorted({h.order for s in SURFACES for h in getattr(identified.waviness, s)} | {1})
+    truth_orders = sorted({h.order for s in SURFACES for h in getattr(truth.waviness, s)})
+    # the truth's own first-order lines name the lines its sources make (the ones compared)
+    own = wheel_first_order_lines(
+        truth,
+        first_order_gains(
+            truth, speeds, surfaces=SURFACES, orders=truth_orders, channels=list(INTERFACE_CHANNELS), lines=["Omega"]
+        ),
+    )
+    names = [str(p) for p in own.peak.values if np.isfinite(own.sel(peak=p).values).all()]
+    first = np.abs(
+        wheel_first_order_lines(
+            identified,
+            first_order_gains(
+                identified, speeds, surfaces=SURFACES, orders=orders, channels=list(INTERFACE_CHANNELS), lines=["Omega"]
+            ),
+        )
+    )
+    plist = [identified.with_values("operation", speed_rpm=float(v)) for v in speeds]
+    balance = steady_lines(
+        harmonic_balance(plist, speed_rpm=speeds), wheel_line_catalogue(plist, inner_orders=30, outer_orders=30)
+    )
+    balance = balance.peak_amplitude.sel(channel=list(INTERFACE_CHANNELS))
+    print(
+        f"lines at speeds not in the campaign ({', '.join(f'{v:g}' for v in speeds)} rpm; {time.perf_counter() - started:.0f} s):"
+    )
+    for method, predicted in (("first order", first), ("harmonic balance", balance)):
+        worst, where = 0.0, ""
+        for i, v in enumerate(speeds):
+            for name in names:
+                if name not in measured.peak.values or name not in predicted.peak.values:
+                    continue
+                m = measured.sel(peak=name).values[i]
+                p = predicted.sel(peak=name).values[i]
+                for j, c in enumerate(INTERFACE_CHANNELS):
+                    if not m[j] >= LINE_SHARE * np.nanmax(m):
+                        continue
+                    err = abs(p[j] - m[j]) / m[j] if np.isfinite(p[j]) else math.inf
+                    if err > worst:
+                        worst, where = err, f"{name} {c} at {v:g} rpm: {m[j]:.4g} -> {p[j]:.4g}"
+                    if args.verbose:
+                        print(
+                            f"    {method:16s} {v:6g} rpm {name:12s} {c:13s} {m[j]:10.4g} {p[j]:10.4g} {100 * err:6.2f} %"
+                        )
+        goals.check(f"{method}: largest line error", worst, worst <= PREDICTION_GOAL, "<= 0.15")
+        print(f"    (the worst: {where})")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--keep", type=Path, help="make the campaign in this folder and keep it")
+    ap.add_argument("--make-only", action="store_true", help="only make the campaign (and time it)")
+    ap.add_argument("--reuse", action="store_true", help="use the campaign an earlier run left in --keep DIR")
+    ap.add_argument("--predict", default="2000,3300,4500", help="speeds not in the campaign [rpm], comma-separated")
+    ap.add_argument("--seed", type=int, default=0, help="the campaign's seed")
+    ap.add_argument("--duration", type=float, default=3.0, help="record length [s]")
+    ap.add_argument("--rate", type=float, default=5000.0, help="sample rate [Hz]")
+    ap.add_argument("--noise", type=float, default=0.01, help="noise, fraction of each channel's AC RMS")
+    ap.add_argument("--verbose", action="store_true", help="print every line compared")
+    args = ap.parse_args(argv)
+    if args.reuse and not (args.keep and (args.keep / "campaign.toml").is_file()):
+        ap.error("--reuse needs --keep DIR holding a campaign.toml")
+    from mwa_kernels._runtime import ensure_runtime
+
+    ensure_runtime()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = args.keep or Path(tmp)
+        path, truth, drawing, settle = make(args, folder)
+        if args.make_only:
+            return 0
+        try:
+            from mwa_kernels.identify import identify_wheel, measured_lines, read_campaign
+        except ImportError as exc:
+            print(f"the identification is not available: {exc}")
+            return 2
+        goals = Goals()
+        started = time.perf_counter()
+        campaign = read_campaign(path)
+        read = time.perf_counter() - started
+        lines = measured_lines(campaign)
+        measured = time.perf_counter() - started - read
+        identification = identify_wheel(lines, campaign.params)
+        wall = time.perf_counter() - started
+        print(
+            f"identification: read_campaign {read:.1f} s, measured_lines {measured:.1f} s, identify_wheel "
+            f"{wall - read - measured:.1f} s"
+        )
+        goals.check("identification wall time [s]", wall, wall < WALL_GOAL_S, "< 300")
+        amplitudes(goals, identification.dataset, truth, identification.parameters)
+        predictions(goals, truth, identification.parameters, [float(v) for v in args.predict.split(",")], settle, args)
+    print("all goals met" if not goals.failed else f"{len(goals.failed)} goal(s) not met: {'; '.join(goals.failed)}")
+    return 1 if goals.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
