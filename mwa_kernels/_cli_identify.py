@@ -9,7 +9,6 @@ gives one line on stderr and exit code 2, before any work."""
 from __future__ import annotations
 
 import argparse
-import hashlib
 import math
 import sys
 import time
@@ -138,10 +137,6 @@ def _outputs(args: argparse.Namespace) -> dict:
     return {"-o": args.output, "--report": args.report, "--plot": args.plot}
 
 
-def _sha256(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def provenance(campaign, campaign_sha256: str) -> dict[str, str]:
     """The report's provenance attributes: the campaign (name, file, its text and sha256), each record's
     sha256 by name, the package version.
@@ -263,11 +258,11 @@ def _poor_lines(report) -> list[str]:
 def _run(args: argparse.Namespace) -> int:
     surfaces, orders = _check_arguments(args)
     from .identify import read_campaign
-    from .io import atomic_output, write
+    from .io import atomic_output, file_sha256, write
 
     timings: dict[str, float] = {}
     start = time.perf_counter()
-    campaign_sha256 = _sha256(args.campaign)  # a missing campaign file: one line, exit 2 (OSError)
+    campaign_sha256 = file_sha256(args.campaign)  # a missing campaign file: one line, exit 2 (OSError)
     campaign = read_campaign(args.campaign)
     # the wheel file and the records are inputs too: none of them is overwritten
     inputs = {

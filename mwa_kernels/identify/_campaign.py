@@ -12,7 +12,6 @@ N, N m; the tachometer in rpm), as measured otherwise: no offset removed, no fil
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -30,6 +29,7 @@ from .._toml_checks import fail as _fail
 from .._toml_checks import number as _number
 from .._toml_checks import parse_toml
 from .._toml_checks import table_keys as _keys
+from ..io import file_sha256
 from ..io._records import RECORD_FORMATS, read_record_columns, record_format, unit_scale
 from ..system import INTERFACE_CHANNELS
 
@@ -205,14 +205,6 @@ def _reference_height(value: Any) -> float:
     return height
 
 
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def _time_base(t: np.ndarray) -> tuple[float, float]:
     """(start [s], sample rate [Hz]) of the time column ``t`` [s], after checking that it increases
     uniformly (a problem as text, raised by the caller as InputError)."""
@@ -330,7 +322,7 @@ def _checked_record(
         sample_rate_hz=float(rate),
         channels=loads,
         tacho_rpm=tacho,
-        sha256=_sha256(entry.path),
+        sha256=file_sha256(entry.path),
     )
 
 

@@ -35,6 +35,10 @@ from ._cf import string_widths  # noqa: E402
 
 __all__ += ["string_widths"]
 
+from ._checksum import file_sha256  # noqa: E402
+
+__all__ += ["file_sha256"]
+
 from ._writers import Writer, register_writer, write, write_figure, writer, writer_for, writers  # noqa: E402
 
 __all__ += ["Writer", "register_writer", "write", "write_figure", "writer", "writer_for", "writers"]

@@ -26,6 +26,7 @@ import xarray as xr
 
 from .._errors import InputError
 from ..io import append_file, atomic_output, no_space, read_dataset, string_widths, write_dataset
+from ..io import file_sha256 as _file_sha256
 
 # the library's own names of run_study_to_file's arguments in the messages; the command line passes its flags
 _NAMES = {"output": "output", "resume": "resume=True"}
@@ -48,14 +49,6 @@ def _atomic_write_text(path: Path, text: str) -> None:
 
 def _digest(items: dict) -> str:
     return hashlib.sha256(json.dumps(items, sort_keys=True).encode()).hexdigest()
-
-
-def _file_sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def _git_commit() -> str:
