@@ -22,8 +22,9 @@ CAGE_RATIO_SEARCH = 5e-3
 
 
 def _bearing_at_cage_ratio(bearing: BearingGeometry, ratio: float) -> BearingGeometry:
-    """The bearing with the contact angle whose kinematics give the cage ratio ``ratio`` = (1 + gamma) / 2,
-    gamma = d_b cos(beta) / d_e (bearing.ball_kinematics)."""
+    """The bearing with the contact angle whose kinematics give the cage ratio ``ratio`` [-] =
+    (1 + gamma) / 2, gamma = d_b cos(beta) / d_e: bearing.cage_speed_ratio inverted (docs/model.md section 1,
+    Kinematics, Eqs. 47-48; section 16, measured lines)."""
     cos_beta = (2.0 * ratio - 1.0) * bearing.pitch_diameter / bearing.ball_diameter
     return dataclasses.replace(
         bearing, contact_angle_deg=math.degrees(math.acos(min(cos_beta, 1.0))), diametral_clearance=None
