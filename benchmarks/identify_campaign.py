@@ -4,6 +4,7 @@ and dynamic imbalance 1.5 and 0.7 times the drawing's, the preload 15 % above it
 speeds 1500-4800 rpm, 3 s records at 5 kHz, 1 % noise, stated speeds up to 0.3 % off (``make_campaign``).
 
     python benchmarks/identify_campaign.py [--keep DIR [--reuse]] [--make-only] [--predict 2000,3300,4500] [--seed 0]
+                                           [--model-floor]
 
 Makes the campaign (in a temporary folder, or DIR with ``--keep``), prints the simulation's wall time and the
 campaign's size, then runs read_campaign -> measured_lines -> identify_wheel on it and prints every figure of
@@ -18,7 +19,9 @@ the goals, each with the goal and PASS or FAIL beside it:
   truth, against the identified wheel's first-order lines and its harmonic balance (<= 15 %), on every channel
   where the line has at least LINE_SHARE of its strongest channel;
 - the identification's wall time, from the campaign file to the identified wheel (< 5 min on the 2-core
-  machine).
+  machine);
+- with ``--model-floor``, how closely the truth's own harmonic balance reproduces the campaign (no goal: the
+  floor that the model's agreement with the integrator sets under any fit of it).
 
 Exit status 1 where a goal fails, 2 where the identification's modules are missing. ``--make-only`` stops after
 the campaign; ``--reuse`` identifies the campaign an earlier run left in ``--keep DIR``.
@@ -239,6 +242,42 @@ def predictions(goals: Goals, truth, identified, speeds, settle, args) -> None:
         print(f"    (the worst: {where})")
 
 
+def model_floor(lines, truth, top: int = 5) -> None:
+    """How closely the model itself reproduces the campaign: the truth's own harmonic balance at each record's
+    estimated speed against the measured amplitudes, (|measured| - |balance|) / standard uncertainty on
+    every entry above its floor. A fit of this model cannot come closer than this; where it is many standard
+    uncertainties, "the truth within 3 reported standard uncertainties" asks the model (and the integrator
+    that made the records) to agree with each other better than the records' noise."""
+    from mwa_kernels.spectra import wheel_line_catalogue
+    from mwa_kernels.steady import harmonic_balance, steady_lines
+
+    started = time.perf_counter()
+    speeds = np.asarray(lines.speed_rpm.values, float)
+    plist = [truth.with_values("operation", speed_rpm=float(v)) for v in speeds]
+    balance = steady_lines(
+        harmonic_balance(plist, speed_rpm=speeds), wheel_line_catalogue(plist, inner_orders=30, outer_orders=30)
+    )
+    names = [str(n) for n in lines.peak.values if n in balance.peak.values]
+    channels = [str(c) for c in lines.channel.values]
+    dims = ("config", "peak", "channel")
+    measured = lines.peak_amplitude.sel(peak=names).transpose(*dims).values
+    sigma = lines.peak_amplitude_uncertainty.sel(peak=names).transpose(*dims).values
+    above = lines.peak_above_floor.sel(peak=names).transpose(*dims).values >= 3
+    model = balance.peak_amplitude.sel(peak=names, channel=channels).transpose(*dims).values
+    use = above & np.isfinite(model) & np.isfinite(measured) & (sigma > 0)
+    z = np.where(use, (measured - model) / np.where(use, sigma, 1), 0.0)
+    print(
+        f"the model's own floor (the truth's harmonic balance against the campaign, {time.perf_counter() - started:.0f} s): "
+        f"rms {np.sqrt(np.mean(z[use] ** 2)):.2f} standard uncertainties over {int(use.sum())} entries above their floor"
+    )
+    for i in np.argsort(-np.abs(z), axis=None)[:top]:
+        r, k, c = np.unravel_index(i, z.shape)
+        print(
+            f"    {names[k]:12s} {channels[c]:13s} at {speeds[r]:6.0f} rpm: {z[r, k, c]:+7.1f} "
+            f"({100 * (measured[r, k, c] - model[r, k, c]) / model[r, k, c]:+.3f} % of {model[r, k, c]:.4g})"
+        )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keep", type=Path, help="make the campaign in this folder and keep it")
@@ -250,6 +289,11 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=5000.0, help="sample rate [Hz]")
     ap.add_argument("--noise", type=float, default=0.01, help="noise, fraction of each channel's AC RMS")
     ap.add_argument("--verbose", action="store_true", help="print every line compared")
+    ap.add_argument(
+        "--model-floor",
+        action="store_true",
+        help="also print how closely the truth's own harmonic balance reproduces the campaign (about a minute)",
+    )
     args = ap.parse_args(argv)
     if args.reuse and not (args.keep and (args.keep / "campaign.toml").is_file()):
         ap.error("--reuse needs --keep DIR holding a campaign.toml")
@@ -278,8 +322,12 @@ def main(argv=None) -> int:
             f"identification: read_campaign {read:.1f} s, measured_lines {measured:.1f} s, identify_wheel "
             f"{wall - read - measured:.1f} s"
         )
+        for key in ("preload", "refinement", "uncertainty_scaled"):
+            print(f"  [{key}] {identification.dataset.attrs[key]}")
         goals.check("identification wall time [s]", wall, wall < WALL_GOAL_S, "< 300")
         amplitudes(goals, identification.dataset, truth, identification.parameters)
+        if args.model_floor:
+            model_floor(lines, truth)
         predictions(goals, truth, identification.parameters, [float(v) for v in args.predict.split(",")], settle, args)
     print("all goals met" if not goals.failed else f"{len(goals.failed)} goal(s) not met: {'; '.join(goals.failed)}")
     return 1 if goals.failed else 0
