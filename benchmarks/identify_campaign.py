@@ -21,7 +21,7 @@ the goals, each with the goal and PASS or FAIL beside it:
 - the identification's wall time, from the campaign file to the identified wheel (< 5 min on the 2-core
   machine);
 - with ``--model-floor``, how closely the truth's own harmonic balance reproduces the campaign (no goal: the
-  floor that the model's agreement with the integrator sets under any fit of it).
+  residuals the model's agreement with the integrator leaves at the truth).
 
 Exit status 1 where a goal fails, 2 where the identification's modules are missing. ``--make-only`` stops after
 the campaign; ``--reuse`` identifies the campaign an earlier run left in ``--keep DIR``.
@@ -245,9 +245,10 @@ def predictions(goals: Goals, truth, identified, speeds, settle, args) -> None:
 def model_floor(lines, truth, top: int = 5) -> None:
     """How closely the model itself reproduces the campaign: the truth's own harmonic balance at each record's
     estimated speed against the measured amplitudes, (|measured| - |balance|) / standard uncertainty on
-    every entry above its floor. A fit of this model cannot come closer than this; where it is many standard
-    uncertainties, "the truth within 3 reported standard uncertainties" asks the model (and the integrator
-    that made the records) to agree with each other better than the records' noise."""
+    every entry above its floor: the residuals a fit that recovered the truth exactly would leave. Where they
+    are many standard uncertainties, "the truth within 3 reported standard uncertainties" asks the model and
+    the integrator that made the records to agree better than the records' noise (a fit can only lower its
+    chi^2 below this by moving off the truth)."""
     from mwa_kernels.spectra import wheel_line_catalogue
     from mwa_kernels.steady import harmonic_balance, steady_lines
 
@@ -272,9 +273,10 @@ def model_floor(lines, truth, top: int = 5) -> None:
     )
     for i in np.argsort(-np.abs(z), axis=None)[:top]:
         r, k, c = np.unravel_index(i, z.shape)
+        share = (measured[r, k, c] - model[r, k, c]) / model[r, k, c] if model[r, k, c] > 0 else math.inf
         print(
             f"    {names[k]:12s} {channels[c]:13s} at {speeds[r]:6.0f} rpm: {z[r, k, c]:+7.1f} "
-            f"({100 * (measured[r, k, c] - model[r, k, c]) / model[r, k, c]:+.3f} % of {model[r, k, c]:.4g})"
+            f"({100 * share:+.3f} % of {model[r, k, c]:.4g})"
         )
 
 
