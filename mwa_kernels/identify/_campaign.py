@@ -31,7 +31,7 @@ from .._toml_checks import parse_toml
 from .._toml_checks import table_keys as _keys
 from ..io import file_sha256
 from ..io._records import RECORD_FORMATS, read_record_columns, record_format, unit_scale
-from ..system import INTERFACE_CHANNELS
+from ..system import CHANNEL_UNITS, CHANNELS, INTERFACE_CHANNELS
 
 __all__ = ["Campaign", "Record", "read_campaign"]
 
@@ -44,14 +44,12 @@ CHANNEL_ENTRY_KEYS = ("column", "unit")
 RECORD_KEYS = ("path", "speed_rpm", "format")
 RECORD_REQUIRED = ("path", "speed_rpm")
 
-#: The unit table (io/_records.py UNITS) of each channel, and the unit its values come back in.
+#: The unit table (io/_records.py UNITS) of each channel, and the unit its values come back in: the
+#: interface channels' from the system's own channel units (N a force, N m a moment).
+_KIND_OF_UNIT = {"N": "force", "N m": "moment"}
 CHANNEL_KIND = {
     "time": "time",
-    "interface_Fx": "force",
-    "interface_Fy": "force",
-    "interface_Fz": "force",
-    "interface_Mx": "moment",
-    "interface_My": "moment",
+    **{c: _KIND_OF_UNIT[CHANNEL_UNITS[CHANNELS.index(c)]] for c in INTERFACE_CHANNELS},
     "speed": "speed",
 }
 SI_UNIT = {"time": "s", "force": "N", "moment": "N m", "speed": "rpm"}
