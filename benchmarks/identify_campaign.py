@@ -1,10 +1,12 @@
 """The issue's accuracy and speed goals for the identification (issue 22, section 5), on its campaign: the
 built wheel of ``identify.example_wheels`` (3 radial waviness harmonics per race of 0.05-0.3 um, the static
 and dynamic imbalance 1.5 and 0.7 times the drawing's, the preload 15 % above it) run by the integrator at 11
-speeds 1500-4800 rpm, 3 s records at 5 kHz, 1 % noise, stated speeds up to 0.3 % off (``make_campaign``).
+speeds 1500-4800 rpm, 3 s records at 5 kHz, 1 % noise, stated speeds up to 0.3 % off (``make_campaign``), the
+integrator at a 2.5e-5 s step with converged ball solves (CAMPAIGN_DT: records as close to the model as their
+noise can tell).
 
     python benchmarks/identify_campaign.py [--keep DIR [--reuse]] [--make-only] [--predict 2000,3300,4500] [--seed 0]
-                                           [--model-floor]
+                                           [--model-floor] [--dt 2.5e-5] [--inner-solves converged]
 
 Makes the campaign (in a temporary folder, or DIR with ``--keep``), prints the simulation's wall time and the
 campaign's size, then runs read_campaign -> measured_lines -> identify_wheel on it and prints every figure of
@@ -47,6 +49,10 @@ DYNAMIC_GOAL = 0.10
 INVENTED_GOAL = 0.2
 PREDICTION_GOAL = 0.15
 WALL_GOAL_S = 300.0
+#: The campaign's integrator step [s] (with converged ball solves): the records within about 1e-4 of the
+#: model's steady state on their strong lines, as closely as 1 % noise over 3 s measures them (make_campaign's
+#: ``inner_solves``; the simulator's defaults leave them about 1e-3 off, 8-12 standard uncertainties).
+CAMPAIGN_DT = 2.5e-5
 #: A line is compared on the channels where its amplitude is at least this share of its strongest channel's.
 LINE_SHARE = 0.1
 SURFACES = ("inner_radial", "outer_radial")
@@ -95,6 +101,8 @@ def make(args, folder: Path):
         settle_s=settle,
         overwrite=True,
         name="issue 22 accuracy campaign",
+        dt=args.dt,
+        inner_solves=args.inner_solves,
     )
     wall = time.perf_counter() - started
     n, size = _folder_size(folder)
@@ -170,12 +178,20 @@ def amplitudes(goals: Goals, report, truth, identified) -> None:
 
 
 def _truth_lines(truth, speeds, settle, args):
-    """(the integrator's lines of the truth at ``speeds``: (config, peak, channel) amplitudes, peak names)."""
+    """(the integrator's lines of the truth at ``speeds``, run as the campaign was (``--dt``, ``--inner-solves``):
+    (config, peak, channel) amplitudes, the simulation)."""
     from mwa_kernels.dynamics import simulate
     from mwa_kernels.spectra import fit_lines, wheel_line_catalogue
     from mwa_kernels.system import INTERFACE_CHANNELS
 
-    ds = simulate(truth, speed_rpm=speeds, t_end=settle + args.duration, sample_rate=args.rate)
+    ds = simulate(
+        truth,
+        speed_rpm=speeds,
+        t_end=settle + args.duration,
+        dt=args.dt,
+        sample_rate=args.rate,
+        inner_solves=args.inner_solves,
+    )
     kept = ds.channels.sel(channel=list(INTERFACE_CHANNELS)).isel(time=slice(int(round(settle * args.rate)), None))
     catalogue = wheel_line_catalogue(
         [truth.with_values("operation", speed_rpm=float(v)) for v in speeds], inner_orders=30, outer_orders=30
@@ -280,6 +296,67 @@ def model_floor(lines, truth, top: int = 5) -> None:
         )
 
 
+def couplings(lines, truth, top: int = 6, step: float = 1e-3) -> None:
+    """How the truth's harmonic balance couples its sources: the elasticity d ln|line| / d ln a of the
+    ``top`` strongest measured entries (line, channel, record; one per line) to each
+    true waviness amplitude and imbalance, by a forward difference of ``step`` from the truth's balance
+    (warm-started, harmonic_balance's ``start``). The first order makes a line proportional to its own
+    sources and blind to the others; where an entry moves with another source, or with its own by more or
+    less than 1, a correction of the first order by a ratio per line cannot follow a fit."""
+    import dataclasses
+
+    from mwa_kernels.spectra import wheel_line_catalogue
+    from mwa_kernels.steady import harmonic_balance, steady_lines
+
+    started = time.perf_counter()
+    strength = (lines.peak_amplitude / lines.peak_amplitude_uncertainty).transpose("config", "peak", "channel")
+    values = np.nan_to_num(strength.values)
+    chosen, seen = [], set()
+    for i in np.argsort(-values, axis=None):
+        r, k, c = np.unravel_index(i, values.shape)
+        if k not in seen:
+            seen.add(k)
+            chosen.append((int(r), str(lines.peak.values[k]), str(lines.channel.values[c])))
+        if len(chosen) == top:
+            break
+    records = sorted({r for r, _, _ in chosen})
+    speeds = np.asarray(lines.speed_rpm.values, float)[records]
+
+    def scaled(label):
+        if label in ("static_imbalance", "dynamic_imbalance"):
+            return truth.replace(
+                wheel=dataclasses.replace(truth.wheel, **{label: getattr(truth.wheel, label) * (1 + step)})
+            )
+        surface, order = label.rsplit("_", 1)
+        harmonics = tuple(
+            dataclasses.replace(h, amplitude=h.amplitude * (1 + step)) if h.order == int(order) else h
+            for h in getattr(truth.waviness, surface)
+        )
+        return truth.replace(waviness=truth.waviness.with_surfaces(**{surface: harmonics}))
+
+    labels = list(_true_harmonics(truth)) + ["static_imbalance", "dynamic_imbalance"]
+    wheels = [truth] + [scaled(label) for label in labels]
+    plist = [w.with_values("operation", speed_rpm=float(v)) for w in wheels for v in speeds]
+    catalogue = wheel_line_catalogue(plist, inner_orders=30, outer_orders=30)
+    base = harmonic_balance(plist[: len(records)])
+    start = dataclasses.replace(base, dofs=np.tile(base.dofs, (len(wheels), 1, 1)))
+    state = harmonic_balance(plist, start=start)
+    amplitude = steady_lines(state, catalogue).peak_amplitude
+    print(
+        f"couplings of the truth's harmonic balance (d ln|line| / d ln a, {time.perf_counter() - started:.0f} s; "
+        "the first order: 1 on a line's own sources, 0 on the others):"
+    )
+    print("    " + " " * 38 + " ".join(f"{label[:15]:>15s}" for label in labels))
+    for r, peak, channel in chosen:
+        at = records.index(r)
+        a0 = float(amplitude.sel(peak=peak, channel=channel).values[at])
+        moved = [
+            (float(amplitude.sel(peak=peak, channel=channel).values[(1 + j) * len(records) + at]) / a0 - 1) / step
+            for j in range(len(labels))
+        ]
+        print(f"    {peak:12s} {channel:13s} at {speeds[at]:6.0f} rpm " + " ".join(f"{m:15.3f}" for m in moved))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keep", type=Path, help="make the campaign in this folder and keep it")
@@ -290,11 +367,23 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=3.0, help="record length [s]")
     ap.add_argument("--rate", type=float, default=5000.0, help="sample rate [Hz]")
     ap.add_argument("--noise", type=float, default=0.01, help="noise, fraction of each channel's AC RMS")
+    ap.add_argument("--dt", type=float, default=CAMPAIGN_DT, help="the integrator's step [s] for the campaign")
+    ap.add_argument(
+        "--inner-solves",
+        default="converged",
+        choices=("converged", "one-step"),
+        help="the integrator's ball and film solves for the campaign",
+    )
     ap.add_argument("--verbose", action="store_true", help="print every line compared")
     ap.add_argument(
         "--model-floor",
         action="store_true",
         help="also print how closely the truth's own harmonic balance reproduces the campaign (about a minute)",
+    )
+    ap.add_argument(
+        "--couplings",
+        action="store_true",
+        help="also print how the truth's harmonic balance couples its sources on the strongest lines (minutes)",
     )
     args = ap.parse_args(argv)
     if args.reuse and not (args.keep and (args.keep / "campaign.toml").is_file()):
@@ -330,6 +419,8 @@ def main(argv=None) -> int:
         amplitudes(goals, identification.dataset, truth, identification.parameters)
         if args.model_floor:
             model_floor(lines, truth)
+        if args.couplings:
+            couplings(lines, truth)
         predictions(goals, truth, identification.parameters, [float(v) for v in args.predict.split(",")], settle, args)
     print("all goals met" if not goals.failed else f"{len(goals.failed)} goal(s) not met: {'; '.join(goals.failed)}")
     return 1 if goals.failed else 0

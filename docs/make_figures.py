@@ -376,9 +376,9 @@ CATALOGUE: tuple[Producer, ...] = (
         "identify_campaign",
         (),
         "docs/identification.md and docs/performance.md: the identification's accuracy and wall time on the "
-        "issue's 11-speed campaign, and the model's own floor on it",
-        (("{python}", "benchmarks/identify_campaign.py", "--model-floor"),),
-        8.0,
+        "issue's 11-speed campaign, the model's own floor on it and the balance's couplings of its sources",
+        (("{python}", "benchmarks/identify_campaign.py", "--model-floor", "--couplings"),),
+        14.0,
     ),
     Producer(
         "lines_vs_response",

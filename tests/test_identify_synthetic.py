@@ -195,6 +195,7 @@ def test_same_seed_same_campaign(tmp_path, wheels, real):
         ({"truth": "wheel.toml"}, "truth is a str: must be mwa_kernels.Parameters"),
         ({"seed": -1}, "seed = -1 is not valid"),
         ({"significant_digits": 2}, "significant_digits = 2 is out of range: must be an integer in [3, 17]"),
+        ({"inner_solves": "exact"}, "inner_solves = 'exact' is not valid: must be one of one-step, converged"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_work(tmp_path, change, message):
@@ -241,3 +242,20 @@ def test_shipped_example_reads_and_holds_its_truth():
     assert list(table.record) == [r.name for r in campaign.records]
     assert sum(p.stat().st_size for p in EXAMPLE.iterdir()) < 5e6
     assert "truth" in (EXAMPLE / "README.md").read_text()
+
+
+def test_inner_solves_reach_the_integrator(tmp_path, wheels):
+    """``inner_solves = "converged"`` runs the integrator with its ball and film solves to tolerance: the same
+    campaign (seed, noise) as the one-step default, its samples a little different (the one-step solves'
+    error, well under the 1 % noise)."""
+    speeds = SPEEDS[:1]
+    one = make_campaign(tmp_path / "one", *wheels, speeds, **{**TINY, "noise": 0.0, "zero_offset": 0.0})
+    exact = make_campaign(
+        tmp_path / "exact", *wheels, speeds, inner_solves="converged", **{**TINY, "noise": 0.0, "zero_offset": 0.0}
+    )
+    name = "run_01_1500rpm.csv"
+    a = read_record_columns(one.parent / name, ["Fz"])["Fz"]
+    b = read_record_columns(exact.parent / name, ["Fz"])["Fz"]
+    vibration = np.std(a)
+    assert not np.array_equal(a, b)
+    assert np.max(np.abs(a - b)) < 1e-2 * vibration

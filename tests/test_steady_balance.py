@@ -9,6 +9,7 @@ from mwa_kernels._params import Harmonic, Waviness
 from mwa_kernels.kernels import _layout as L
 from mwa_kernels.spectra import wheel_line_catalogue
 from mwa_kernels.steady import (
+    DEFAULT_BALANCE_TOLERANCE,
     TorusBearings,
     choose_grid,
     choose_harmonics,
@@ -144,3 +145,37 @@ def test_mean_and_krylov_jacobians_agree():
 def test_bad_settings_are_named(name, value):
     with pytest.raises(ValueError, match=name):
         harmonic_balance(paper(), **{name: value})
+
+
+def test_a_warm_start_from_a_neighbour_reaches_the_same_balance_in_fewer_iterations():
+    """``start``: from its own solution a balance stops after one Newton step where it was; from a neighbour's
+    (one waviness amplitude 1e-3 up) it reaches the cold solve's balance in fewer iterations, to the
+    tolerance both stopped at (the last change <= 1e-6 of the largest harmonic: the lines to 1e-6 of the
+    strongest), a few hundred times finer than the change the perturbation makes (a derivative by warm starts)."""
+    p = paper("geometric")
+    up = p.replace(
+        waviness=p.waviness.with_surfaces(
+            inner_radial=tuple(Harmonic(h.order, h.amplitude * (1 + 1e-3), h.phase) for h in p.waviness.inner_radial)
+        )
+    )
+    cold, cold_up = harmonic_balance(p), harmonic_balance(up)
+    again = harmonic_balance(p, start=cold)
+    warm_up = harmonic_balance(up, start=cold)
+    assert (cold.status == 0).all() and (again.status == 0).all() and (warm_up.status == 0).all()
+    assert again.iterations[0] == 1 and warm_up.iterations[0] < cold_up.iterations[0]
+    base, lines_up, lines_warm = _lines(cold, [p]), _lines(cold_up, [up]), _lines(warm_up, [up])
+    strong = np.isfinite(base) & (base > 1e-3 * np.nanmax(base))
+    difference = np.max(np.abs(lines_warm[strong] - lines_up[strong]))
+    assert difference < DEFAULT_BALANCE_TOLERANCE * np.nanmax(base)
+    assert difference < 3e-3 * np.max(np.abs(lines_up[strong] - base[strong]))
+
+
+def test_a_start_of_another_batch_or_layout_is_refused_before_any_work():
+    p = paper()
+    state = harmonic_balance(p, harmonics=20)
+    with pytest.raises(ValueError, match="start has 1 configurations: must have the batch's 2"):
+        harmonic_balance([p, p], harmonics=20, start=state)
+    with pytest.raises(ValueError, match="start's layout"):
+        harmonic_balance(p, harmonics=21, start=state)
+    with pytest.raises(ValueError, match="start = dict"):
+        harmonic_balance(p, start={})

@@ -281,9 +281,11 @@ def _check(
     name,
     overwrite,
     dt,
+    inner_solves,
 ):
     """Every argument of make_campaign checked, before any work."""
     from ..dynamics._settings import check_time_settings
+    from ..dynamics._simulate import INNER_SOLVES
 
     for label, p in (("truth", truth), ("drawing", drawing)):
         if not isinstance(p, Parameters):
@@ -336,6 +338,7 @@ def _check(
     if not isinstance(name, str) or not name.strip():
         raise InputError(f"name = {name!r} is not valid: must be a non-empty string")
     check_choice("mat_version", mat_version, ("5", "7.3"))
+    check_choice("inner_solves", inner_solves, INNER_SOLVES)
     return _Settings(
         folder=folder,
         stated_rpm=stated,
@@ -375,6 +378,7 @@ def make_campaign(
     name: str = "synthetic campaign",
     overwrite: bool = False,
     dt: float | None = None,
+    inner_solves: str = "one-step",
     progress: bool = False,
 ) -> Path:
     """Simulate a force-platform test campaign on the built wheel ``truth`` and write it, with the errors
@@ -438,6 +442,14 @@ def make_campaign(
         replace a campaign already in ``folder`` (else an error).
     dt : float, optional
         the integrator's step [s] (default dynamics.DEFAULT_DT).
+    inner_solves : str
+        the integrator's ball and film solves (dynamics.simulate): "one-step" (default, as simulate) or
+        "converged". The defaults leave the strong lines of a record about 1e-3 off the model's steady state:
+        on the accuracy campaign of benchmarks/identify_campaign.py IF_12 on its resonance (3141 rpm, Fz)
+        -0.083 % (-0.017 % of it the step, the rest the one-step solves) and IF_24 near 1 kHz (4787 rpm, Fy)
+        +0.15 % (the step), against the harmonic balance; with dt = 2.5e-5 and "converged" -0.003 % and
+        +0.01 % (the simulation about 2.5 times longer). A campaign with 1 % noise over a few seconds measures
+        the strong lines to about 1e-4: a reference for an identification's accuracy needs the latter.
     progress : bool
         a progress bar of the simulation on stderr.
 
@@ -476,6 +488,7 @@ def make_campaign(
         name=name,
         overwrite=overwrite,
         dt=dt,
+        inner_solves=inner_solves,
     )
     rng = np.random.default_rng(seed)
     n = s.stated_rpm.size
@@ -486,7 +499,15 @@ def make_campaign(
     rate = s.sample_rate_hz
     starts = np.round((settle_s + rng.uniform(0.0, 1.0, n) * 60.0 / true_rpm) * rate).astype(int)
     total = int(starts.max()) + s.n_samples
-    ds = simulate(truth, speed_rpm=true_rpm, t_end=total / rate, dt=dt, sample_rate=rate, progress=progress)
+    ds = simulate(
+        truth,
+        speed_rpm=true_rpm,
+        t_end=total / rate,
+        dt=dt,
+        sample_rate=rate,
+        inner_solves=inner_solves,
+        progress=progress,
+    )
     failed = np.flatnonzero(ds.status.values != 0)
     if failed.size:
         said = "; ".join(f"{true_rpm[k]:.6g} rpm: {ds.status_message.values[k]}" for k in failed)

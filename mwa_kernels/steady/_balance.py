@@ -178,6 +178,7 @@ def harmonic_balance(
     tolerance: float = DEFAULT_BALANCE_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     jacobian: str = "krylov",
+    start: SteadyState | None = None,
 ) -> SteadyState:
     """Steady quasi-periodic response of each configuration (module docstring).
 
@@ -207,6 +208,17 @@ def harmonic_balance(
         ``krylov`` (default): the exact Newton step by preconditioned GMRES (_krylov.py); ``mean``: the
         mean-stiffness step alone (cheaper per iteration, slower or no convergence where the waviness
         modulates the stiffness strongly or near a lightly damped mode).
+    start : SteadyState, optional
+        A solution of as many configurations in the same harmonic layout (a balance of nearby
+        configurations with the same settings and lattice): each configuration's Newton iteration starts
+        from its harmonics instead of the static equilibrium and the linear imbalance response (one where
+        they are not finite starts as without). For a change of the waviness or the imbalance at the same
+        preload: from such a neighbour's solution the first exact Newton step is the linearised response to
+        the change, and the solve takes about half the iterations (2 against 4 on the identification's
+        wheel). Not shown to help where the preload changes too: in one trial (the identification's 11
+        speeds, the preload 0.2 % and some amplitudes 12 % from the start's) it took 100 s against 60 s
+        cold (the mean deflection, the (0, 0) harmonic, moves with the preload by more than the vibration:
+        a likely reason, not measured).
 
     Returns
     -------
@@ -238,13 +250,23 @@ def harmonic_balance(
     groups = balance_plan(
         plist, harmonics=harmonics, grid=grid, spin_harmonics=spin_harmonics, spin_grid=spin_grid, lattice=lattice
     )
+    _check_start(start, len(plist), groups)
     parts = []
     for members, h, n_grid, k, n_spin in groups:
         per_batch = max(1, MAX_ROWS // (n_grid * n_grid * n_spin))
         for first in range(0, members.size, per_batch):
             chunk = members[first : first + per_batch]
             solved = _solve(
-                [plist[i] for i in chunk], speeds[chunk], h, n_grid, k, n_spin, tolerance, max_iterations, jacobian
+                [plist[i] for i in chunk],
+                speeds[chunk],
+                h,
+                n_grid,
+                k,
+                n_spin,
+                tolerance,
+                max_iterations,
+                jacobian,
+                None if start is None else start.dofs[chunk],
             )
             parts.append((chunk, solved))
     fields = ("frequency", "dofs", "bearing", "interface", "floor", "status", "iterations", "change")
@@ -457,7 +479,25 @@ def _joined(parts, plist, speeds, h, k, fields) -> SteadyState:
     )
 
 
-def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacobian) -> SteadyState:
+def _check_start(start, n: int, groups) -> None:
+    """``start`` (harmonic_balance's) checked against the batch: as many configurations, one layout, the
+    batch's (before any work)."""
+    if start is None:
+        return
+    if not isinstance(start, SteadyState):
+        raise InputError(f"start = {type(start).__name__} is not valid: must be a SteadyState (harmonic_balance's)")
+    if start.dofs.shape[0] != n:
+        raise InputError(f"start has {start.dofs.shape[0]} configurations: must have the batch's {n}")
+    layouts = {(h, n_grid, k, n_spin) for _, h, n_grid, k, n_spin in groups}
+    own = (start.harmonics, start.grid, start.spin_harmonics, start.spin_grid)
+    if len(layouts) != 1 or own not in layouts:
+        raise InputError(
+            f"start's layout (H, N, S, N_s) = {own} is not valid: must be the batch's {sorted(layouts)} "
+            "(one layout: the same settings and lattice as the balance it came from)"
+        )
+
+
+def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacobian, start=None) -> SteadyState:
     runtime = ensure_runtime()
     a, b, s_spin = torus_harmonics(h, n_grid, k, n_spin)
     n, k_count = len(plist), a.size
@@ -493,6 +533,9 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
         if status[i] == Status.CONVERGED:
             x = np.linalg.solve(jac, 2 * external[i, one])
             q[i, one], q[i, minus] = x / 2, np.conj(x) / 2
+    if start is not None:  # a neighbour's solution (harmonic_balance's start)
+        warm = np.isfinite(start).all(axis=(1, 2))
+        q[warm] = start[warm]
     t_l, t_u = np.array([s.lower for s in systems]), np.array([s.upper for s in systems])
     torus = TorusBearings(plist, speeds, n_grid, runtime.dtype, runtime.precision, spin_grid=n_spin)
     bins = ((a % n_grid) * n_grid + (b % n_grid)) * n_spin + (s_spin % n_spin)
