@@ -6,7 +6,7 @@ integrator at a 2.5e-5 s step with converged ball solves (CAMPAIGN_DT: records a
 noise can tell).
 
     python benchmarks/identify_campaign.py [--keep DIR [--reuse]] [--make-only] [--predict 2000,3300,4500] [--seed 0]
-                                           [--model-floor] [--dt 2.5e-5] [--inner-solves converged]
+                                           [--model-floor] [--couplings] [--dt 2.5e-5] [--inner-solves converged]
 
 Makes the campaign (in a temporary folder, or DIR with ``--keep``), prints the simulation's wall time and the
 campaign's size, then runs read_campaign -> measured_lines -> identify_wheel on it and prints every figure of
@@ -23,7 +23,9 @@ the goals, each with the goal and PASS or FAIL beside it:
 - the identification's wall time, from the campaign file to the identified wheel (< 5 min on the 2-core
   machine);
 - with ``--model-floor``, how closely the truth's own harmonic balance reproduces the campaign (no goal: the
-  residuals the model's agreement with the integrator leaves at the truth).
+  residuals the model's agreement with the integrator leaves at the truth);
+- with ``--couplings``, the truth's balance elasticities of the strongest entry of each line to each true source
+  (no goal: why a correction of the first order by a ratio per line does not converge).
 
 Exit status 1 where a goal fails, 2 where the identification's modules are missing. ``--make-only`` stops after
 the campaign; ``--reuse`` identifies the campaign an earlier run left in ``--keep DIR``.

@@ -158,9 +158,10 @@ def test_a_warm_start_from_a_neighbour_reaches_the_same_balance_in_fewer_iterati
             inner_radial=tuple(Harmonic(h.order, h.amplitude * (1 + 1e-3), h.phase) for h in p.waviness.inner_radial)
         )
     )
-    cold, cold_up = harmonic_balance(p), harmonic_balance(up)
-    again = harmonic_balance(p, start=cold)
-    warm_up = harmonic_balance(up, start=cold)
+    settings = {"harmonics": 24}  # a small layout: the test is of the start, not of the truncation
+    cold, cold_up = harmonic_balance(p, **settings), harmonic_balance(up, **settings)
+    again = harmonic_balance(p, start=cold, **settings)
+    warm_up = harmonic_balance(up, start=cold, **settings)
     assert (cold.status == 0).all() and (again.status == 0).all() and (warm_up.status == 0).all()
     assert again.iterations[0] == 1 and warm_up.iterations[0] < cold_up.iterations[0]
     base, lines_up, lines_warm = _lines(cold, [p]), _lines(cold_up, [up]), _lines(warm_up, [up])
