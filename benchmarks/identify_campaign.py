@@ -58,6 +58,8 @@ CAMPAIGN_DT = 2.5e-5
 #: A line is compared on the channels where its amplitude is at least this share of its strongest channel's.
 LINE_SHARE = 0.1
 SURFACES = ("inner_radial", "outer_radial")
+#: The imbalances (wheel keys), the sources besides the waviness.
+IMBALANCES = ("static_imbalance", "dynamic_imbalance")
 
 
 class Goals:
@@ -267,6 +269,7 @@ def model_floor(lines, truth, top: int = 5) -> None:
     are many standard uncertainties, "the truth within 3 reported standard uncertainties" asks the model and
     the integrator that made the records to agree better than the records' noise (a fit can only lower its
     chi^2 below this by moving off the truth)."""
+    from mwa_kernels.identify._unknowns import ABOVE_FLOOR
     from mwa_kernels.spectra import wheel_line_catalogue
     from mwa_kernels.steady import harmonic_balance, steady_lines
 
@@ -281,7 +284,7 @@ def model_floor(lines, truth, top: int = 5) -> None:
     dims = ("config", "peak", "channel")
     measured = lines.peak_amplitude.sel(peak=names).transpose(*dims).values
     sigma = lines.peak_amplitude_uncertainty.sel(peak=names).transpose(*dims).values
-    above = lines.peak_above_floor.sel(peak=names).transpose(*dims).values >= 3
+    above = lines.peak_above_floor.sel(peak=names).transpose(*dims).values >= ABOVE_FLOOR
     model = balance.peak_amplitude.sel(peak=names, channel=channels).transpose(*dims).values
     use = above & np.isfinite(model) & np.isfinite(measured) & (sigma > 0)
     z = np.where(use, (measured - model) / np.where(use, sigma, 1), 0.0)
@@ -325,7 +328,7 @@ def couplings(lines, truth, top: int = 6, step: float = 1e-3) -> None:
     speeds = np.asarray(lines.speed_rpm.values, float)[records]
 
     def scaled(label):
-        if label in ("static_imbalance", "dynamic_imbalance"):
+        if label in IMBALANCES:
             return truth.replace(
                 wheel=dataclasses.replace(truth.wheel, **{label: getattr(truth.wheel, label) * (1 + step)})
             )
@@ -336,7 +339,7 @@ def couplings(lines, truth, top: int = 6, step: float = 1e-3) -> None:
         )
         return truth.replace(waviness=truth.waviness.with_surfaces(**{surface: harmonics}))
 
-    labels = list(_true_harmonics(truth)) + ["static_imbalance", "dynamic_imbalance"]
+    labels = list(_true_harmonics(truth)) + list(IMBALANCES)
     wheels = [truth] + [scaled(label) for label in labels]
     plist = [w.with_values("operation", speed_rpm=float(v)) for w in wheels for v in speeds]
     catalogue = wheel_line_catalogue(plist, inner_orders=30, outer_orders=30)
