@@ -381,6 +381,25 @@ CATALOGUE: tuple[Producer, ...] = (
         14.0,
     ),
     Producer(
+        "panel_coupling",
+        ("docs/panel_coupling.png",),
+        "README.md and docs/validation.md: the paper's wheel on a three-mode panel against the rigid base (what "
+        "studies/panel_coupling.py prints)",
+        (
+            _study("panel_runup"),
+            _study("panel_runup_rigid"),
+            ("{python}", "studies/panel_coupling.py", "--datasets", "datasets", "-o", "docs/panel_coupling.png"),
+        ),
+        2.0,
+    ),
+    Producer(
+        "structure_throughput",
+        (),
+        "docs/performance.md: the integrator's throughput with the wheel on a 10-mode structure against the rigid base",
+        (("{python}", "benchmarks/structure_throughput.py", "--sizes", "1,16,64"),),
+        4.0,
+    ),
+    Producer(
         "lines_vs_response",
         (),
         "docs/performance.md: line amplitudes without time integration (benchmarks/lines_vs_response.json)",

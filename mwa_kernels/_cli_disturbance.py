@@ -127,6 +127,14 @@ def disturbance_table_text(model, family: str | None = None) -> str:
             lines.append(f"  [{where}] {reason}: {', '.join(names)}")
     if attrs.get("ignored_lines"):
         lines.append(f"ignored (natural frequencies, not tied to the speed): {attrs['ignored_lines']}")
+    if attrs.get("structure_mode_frequency_hz"):
+        crossing = [f"{row.line}: {row.structure_crossings}" for row in table.itertuples() if row.structure_crossings]
+        lines += [
+            "",
+            f"mounting structure ({attrs.get('structure_kind', '')}): modes at {attrs['structure_mode_frequency_hz']} Hz "
+            "(the wheel removed); a line's C_i across a crossing is the coupled wheel's",
+            *(f"  {c}" for c in crossing),
+        ]
     return "\n".join(lines)
 
 

@@ -19,7 +19,7 @@ from typing import Any
 from ._errors import InputError
 from ._params import Harmonic, Parameters, Waviness
 from .bearing._profile import harmonics_from_profile_table
-from .io import profile_directory
+from .io import profile_directory, read_frf, read_modes, resolve_profile_path
 
 __all__ = [
     "parameters_to_dict",
@@ -46,6 +46,15 @@ def _harmonic_dict(h: Harmonic) -> dict[str, Any]:
     return {f.name: getattr(h, f.name) for f in dataclasses.fields(h)}
 
 
+def _table_dict(item: Any) -> dict[str, Any]:
+    """A structure mode or response point as a plain table (tuples as lists, nested ones too)."""
+
+    def plain(value):
+        return [plain(v) for v in value] if isinstance(value, tuple) else value
+
+    return {f.name: plain(getattr(item, f.name)) for f in dataclasses.fields(item)}
+
+
 def parameters_to_dict(params: Parameters) -> dict[str, dict[str, Any]]:
     """Nested plain dicts (section -> key -> value), the same shape as the TOML file."""
     out: dict[str, dict[str, Any]] = {}
@@ -58,6 +67,10 @@ def parameters_to_dict(params: Parameters) -> dict[str, dict[str, Any]]:
                 value = [_harmonic_dict(h) for h in value]
             elif f.metadata.get("kind") == "ball_harmonics":  # one surface per ball
                 value = [[_harmonic_dict(h) for h in surface] for surface in value]
+            elif f.metadata.get("kind") in ("modes", "points"):  # structure.mode, structure.point: tables
+                value = [_table_dict(item) for item in value]
+            elif f.metadata.get("kind") == "frf" and value is not None:  # structure.frf: one table
+                value = _table_dict(value)
             elif isinstance(value, tuple):
                 value = list(value)
             table[f.name] = value
@@ -118,7 +131,32 @@ def parameters_from_dict(data: Mapping[str, Any], base: Parameters | None = None
         a profile table naming no file.
     """
     base = Parameters() if base is None else base
-    return base.with_overrides(_fit_profile_tables(data, base.waviness))
+    return base.with_overrides(_read_modes_file(_fit_profile_tables(data, base.waviness)))
+
+
+def _read_modes_file(data: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``data`` with ``structure.modes_file`` (a CSV or NetCDF table of modes) and ``structure.frf_file`` (a
+    NetCDF receptance, accelerance or apparent mass), relative paths from the current
+    ``io.profile_directory`` (the parameter file's), replaced by what they hold (``structure.mode``,
+    ``structure.frf``); a file and its table together are refused. Here and not in :class:`Structure`: the
+    parameter objects read no files."""
+    table = data.get("structure") if isinstance(data, Mapping) else None
+    if not isinstance(table, Mapping) or not {"modes_file", "frf_file"} & set(table):
+        return data
+    table = dict(table)
+    for key, field_name, reader, what in (
+        ("modes_file", "mode", read_modes, "a CSV or NetCDF table of modes"),
+        ("frf_file", "frf", read_frf, "a NetCDF file of the receptance, accelerance or apparent mass"),
+    ):
+        if key not in table:
+            continue
+        path = table.pop(key)
+        if field_name in table:
+            raise InputError(f"structure.{key} and structure.{field_name} are both given: give them one way")
+        if not isinstance(path, str) or not path:
+            raise InputError(f"structure.{key} = {path!r} is not valid: must be the path of {what}")
+        table[field_name] = reader(resolve_profile_path(path), f"structure.{key}")
+    return {**data, "structure": table}
 
 
 def _toml_value(value: Any) -> str:
@@ -173,7 +211,7 @@ def parameters_to_toml(params: Parameters) -> str:
                 lines.append(f"{f.name} = [{_comment(f.metadata)}")
                 lines.extend(f"    {_toml_value(surface)}," for surface in value)
                 lines.append("]")
-            elif f.metadata.get("kind") == "harmonics" and value:
+            elif f.metadata.get("kind") in ("harmonics", "modes", "points") and value:
                 # One harmonic per line: a multi-line array, commented after its '['.
                 lines.append(f"{f.name} = [{_comment(f.metadata)}")
                 lines.extend(f"    {_toml_value(h)}," for h in value)

@@ -23,6 +23,7 @@ from ._checks import fmt as _fmt
 from ._checks import unknown_key as _unknown_key
 from ._checks import wrong_type as _wrong_type
 from ._errors import InputError
+from ._params_structure import ResponsePoint, Structure, StructureMode, table_items
 
 __all__ = [
     "BearingGeometry",
@@ -33,6 +34,9 @@ __all__ = [
     "Wheel",
     "Operation",
     "ModelOptions",
+    "Structure",
+    "StructureMode",
+    "ResponsePoint",
     "Parameters",
 ]
 
@@ -429,7 +433,6 @@ class Harmonic:
 
 
 _SURFACES = ("inner_radial", "inner_axial", "outer_radial", "outer_axial", "ball")
-_HARMONIC_KEYS = [f.name for f in dataclasses.fields(Harmonic)]
 
 
 def _surface(default_doc: str) -> Any:
@@ -555,23 +558,9 @@ def _to_harmonics(label: str, value: Any) -> tuple[Harmonic, ...]:
             "mwa_kernels.bearing.fit_profile and give its harmonics (and the surface in waviness.profile_surfaces), "
             "or name it in a parameter file (load_parameters)"
         )
-    out = []
-    for i, item in enumerate(_as_list(label, value, "a list of {order, amplitude, phase}")):
-        where = f"{label}[{i}]"
-        if isinstance(item, Harmonic):
-            out.append(item)
-            continue
-        if not isinstance(item, Mapping):
-            raise _wrong_type(where, item, "a table {order, amplitude, phase}")
-        _check_keys(where, item, _HARMONIC_KEYS)
-        missing = [k for k in ("order", "amplitude") if k not in item]
-        if missing:
-            raise InputError(f"{where} is missing the key(s) {', '.join(missing)}")
-        try:
-            out.append(Harmonic(**item))
-        except ValueError as exc:  # Harmonic names the bare field; add where it sits
-            raise InputError(f"{where}.{exc}") from None
-    return tuple(out)
+    return table_items(
+        label, value, Harmonic, "a list of {order, amplitude, phase}", "a table {order, amplitude, phase}"
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -723,6 +712,7 @@ class Parameters:
     wheel: Wheel = _section(Wheel, "moment wheel")
     operation: Operation = _section(Operation, "operating point")
     model: ModelOptions = _section(ModelOptions, "model options")
+    structure: Structure = _section(Structure, "mounting structure (docs/model.md section 17)")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -736,6 +726,7 @@ class Parameters:
                 raise InputError(
                     f"waviness.{name} has {count} entries: must be empty or one per ball (bearing.n_balls = {n_balls})"
                 )
+        self.structure.check_gravity(self.operation.gravity)
 
     @classmethod
     def paper(cls) -> Parameters:
@@ -767,7 +758,7 @@ class Parameters:
         wheel = tuple(
             getattr(self.wheel, f.name) for f in dataclasses.fields(self.wheel) if f.name not in self.IMBALANCE_FIELDS
         )
-        return (self.bearing, self.material, self.lubricant, self.operation, self.model, wheel)
+        return (self.bearing, self.material, self.lubricant, self.operation, self.model, self.structure, wheel)
 
     def smooth_wheel(self) -> Parameters:
         """These parameters without waviness and imbalance: the wheel that ``smooth_key`` stands for."""

@@ -355,3 +355,18 @@ def test_importing_the_model_and_its_command_does_not_import_matplotlib():
         "assert 'matplotlib' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_runup_on_a_structure_names_where_each_line_crosses_its_modes(data, tmp_path, capsys):
+    """A run-up of a wheel on a mounting structure records its modes (system.structure_attrs); the model
+    names, per line, the speeds at which the line (h f_Omega) crosses one inside the run-up."""
+    on_panel = data.assign_attrs(structure_kind="modal", structure_mode_frequency_hz="48,95,160")
+    table = fit_disturbance_model(on_panel).table()
+    omega = table[table.line == "Omega"].iloc[0]
+    low, high = SPEEDS.min(), SPEEDS.max()
+    expected = [f"{f:g} Hz at {60 * f:.0f} rpm" for f in (48.0, 95.0, 160.0) if low <= 60 * f <= high]
+    assert omega.structure_crossings == "; ".join(expected) and expected
+    assert (fit_disturbance_model(data).table().structure_crossings == "").all()  # the rigid base: none
+    code = _cli(["disturbance", str(write_dataset(on_panel, tmp_path / "panel.nc"))])
+    out = capsys.readouterr().out
+    assert code == 0 and "mounting structure (modal): modes at 48,95,160 Hz" in out and f"Omega: {expected[0]}" in out

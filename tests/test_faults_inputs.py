@@ -82,7 +82,7 @@ def test_the_kernel_counts_steps_in_64_bits(monkeypatch):
             channels[:] = args[18][:, : channels.shape[1]]
             seen.append(int(args[21][0]))
 
-    monkeypatch.setattr(K, "integrator_kernels", lambda: Spy())
+    monkeypatch.setattr(K, "integrator_kernels", lambda *layout: Spy())
     ds = simulate(unstable, t_end=5e-4, sample_rate=20_000.0, chunk_samples=1, waviness=False)
     assert seen[0] == mk.Status.NON_FINITE and int(ds.status[0]) == mk.Status.NON_FINITE
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from mwa_kernels.study import STUDY_KEYS, parse_study, study_json_schema, study_reference_markdown
+from mwa_kernels.study import STUDY_KEYS, load_study, parse_study, study_json_schema, study_reference_markdown
 from mwa_kernels.study import _keys as K
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -150,7 +150,7 @@ def test_the_shipped_studies_validate_against_the_schema(path):
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     errors = [e.message for e in validator.iter_errors(data)]
     assert not errors, errors
-    parse_study(path.read_text(encoding="utf-8"), str(path))
+    load_study(path)  # its files (a structure's modes table) relative to the study file, as `mwa run` reads it
 
 
 @pytest.mark.parametrize(

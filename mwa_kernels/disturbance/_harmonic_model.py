@@ -52,6 +52,7 @@ TABLE_COLUMNS = (
     "amplified_ranges",
     "attenuated_ranges",
     "aliases",
+    "structure_crossings",
 )
 _SOURCE = (
     "Masterson, Miller and Grogan, J. Sound Vib. 249(3), 2002 (empirical model); docs/model.md section "
@@ -624,6 +625,14 @@ def _model_dataset(runup, settings: _Settings, lines: _Lines, speed_rpm, harmoni
             harmonic,
             {"units": "1", "long_name": "line frequency over the wheel speed frequency f_Omega = speed_rpm / 60"},
         ),
+        "structure_crossings": (
+            "line",
+            _structure_crossings(runup, harmonic, speed_rpm),
+            {
+                "long_name": "speeds at which the line crosses a mode of the mounting structure (docs/model.md "
+                "section 17): '<f> Hz at <speed> rpm'; '' without one in the run-up's speed range"
+            },
+        ),
     }
     for kind in ("force", "moment"):
         if kind in fam_kind:
@@ -682,7 +691,35 @@ def _model_dataset(runup, settings: _Settings, lines: _Lines, speed_rpm, harmoni
         }
     )
     data.update(_amplitude_variables(families, per_family))
-    return xr.Dataset(data, coords=_coordinates(runup, families, lines, speed_rpm), attrs=_attributes(settings, lines))
+    attrs = _attributes(settings, lines)
+    attrs.update(
+        {k: str(runup.attrs[k]) for k in ("structure_kind", "structure_mode_frequency_hz") if k in runup.attrs}
+    )
+    return xr.Dataset(data, coords=_coordinates(runup, families, lines, speed_rpm), attrs=attrs)
+
+
+def _structure_modes(runup: xr.Dataset) -> np.ndarray:
+    """The run-up's structure modes [Hz] (its ``structure_mode_frequency_hz`` attribute, system.structure_attrs)."""
+    text = str(runup.attrs.get("structure_mode_frequency_hz", "")).strip()
+    return np.array([float(x) for x in text.split(",") if x.strip()]) if text else np.zeros(0)
+
+
+def _structure_crossings(runup: xr.Dataset, harmonic: np.ndarray, speed_rpm: np.ndarray) -> np.ndarray:
+    """(line,) str: where each line (harmonic number h: frequency h speed / 60) crosses a structure mode f
+    inside the run-up's speeds, "60 Hz at 3600 rpm; ...". There a line fitted as C Omega^2 is the coupled
+    wheel's, amplified by the mode: the table says so beside its amplified ranges."""
+    modes = _structure_modes(runup)
+    finite = speed_rpm[np.isfinite(speed_rpm) & (speed_rpm > 0)]
+    out = np.full(len(harmonic), "", dtype=object)
+    if modes.size == 0 or finite.size == 0:
+        return out.astype(str)
+    low, high = finite.min(), finite.max()
+    for k, h in enumerate(harmonic):
+        if np.isfinite(h) and h > 0:
+            crossing = 60.0 * modes / h
+            inside = (crossing >= low) & (crossing <= high)
+            out[k] = "; ".join(f"{f:g} Hz at {c:.0f} rpm" for f, c in zip(modes[inside], crossing[inside]))
+    return out.astype(str)
 
 
 def _amplitude_variables(families, per_family) -> dict:
@@ -929,6 +966,9 @@ class DisturbanceModel:
                         "amplified_ranges": str(one["amplified_ranges"].values[k]),
                         "attenuated_ranges": str(one["attenuated_ranges"].values[k]),
                         "aliases": str(ds["line_aliases"].values[k]) if "line_aliases" in ds else "",
+                        "structure_crossings": str(ds["structure_crossings"].values[k])
+                        if "structure_crossings" in ds
+                        else "",
                     }
                 )
         return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))

@@ -8,8 +8,10 @@ from __future__ import annotations
 import math
 import numbers
 
+import numpy as np
+
 from .._errors import InputError
-from ..system import WHEEL_LAYOUT
+from ..system import WHEEL_LAYOUT, SystemModel
 
 #: Largest RK4 step [s]: RK4 is stable for omega dt < 2.8 and the highest mode is ~4 kHz
 #: (omega_max ~ 2.5e4 rad/s), which puts the limit at 1.1e-4 s.
@@ -31,10 +33,10 @@ MEMORY_BUDGET = 4 * 2**30
 _NAMES = ("t_end", "dt", "sample_rate", "chunk_samples")
 
 
-def time_series_bytes(n_configs: int, n_samples: int, record_dofs: bool = False) -> int:
+def time_series_bytes(n_configs: int, n_samples: int, record_dofs: bool = False, layout=WHEEL_LAYOUT) -> int:
     """Bytes of the recorded time series: n_configs x n_samples x values per sample x 8 (float64), the
     values of a sample the state layout's channels and, with ``record_dofs``, its record (q, q', q'')."""
-    per_sample = WHEEL_LAYOUT.n_channels + (WHEEL_LAYOUT.n_record if record_dofs else 0)
+    per_sample = layout.n_channels + (layout.n_record if record_dofs else 0)
     return int(n_configs) * int(n_samples) * per_sample * 8
 
 
@@ -53,6 +55,7 @@ def check_time_settings(
     record_dofs: bool = False,
     chunk_samples: int | None = None,
     names: dict[str, str] | None = None,
+    layout=WHEEL_LAYOUT,
 ) -> tuple[int, int]:
     """(steps per sample, number of samples) of a run of ``t_end`` [s] at the RK4 step ``dt`` [s],
     recorded at ``sample_rate`` [Hz], after checking them: each finite and > 0; MIN_DT <= dt <= MAX_DT;
@@ -77,6 +80,9 @@ def check_time_settings(
         samples per chunk, an integer >= 1; None: not checked.
     names : dict or None
         the caller's name of each setting (``{"dt": "--dt"}``) for the messages; None: the parameter names.
+    layout : StateLayout
+        the state layout of the run (the wheel's, or the wheel on its structure): its channels and record
+        size the memory check.
 
     Returns
     -------
@@ -118,7 +124,7 @@ def check_time_settings(
             f"configuration: more than the limit of {MAX_STEPS:.0e} (MAX_STEPS, ~4 h of a CPU core); "
             f"shorten {name['t_end']} or use a coarser {name['dt']}"
         )
-    size = time_series_bytes(n_configs, n_samples, record_dofs)
+    size = time_series_bytes(n_configs, n_samples, record_dofs, layout)
     if size > MEMORY_BUDGET:
         what = "q, q', q'' and the channels" if record_dofs else "channels"
         raise InputError(
@@ -132,3 +138,53 @@ def check_time_settings(
     ):
         raise InputError(f"{name['chunk_samples']} = {chunk_samples!r} is out of range: must be an integer >= 1")
     return every, n_samples
+
+
+#: RK4 is stable for omega dt < 2.83; a mode a structure adds must stay below half of it (omega dt <= 1.4),
+#: where RK4's numerical damping, (omega dt)^6 / 144 per step, is 5 % of a cycle's amplitude at most.
+STRUCTURE_STEP_LIMIT = 1.4
+
+
+def _highest_angular_frequency(system: SystemModel) -> float:
+    """The highest natural angular frequency [rad/s] of the structural part M^-1 K (bearings removed)."""
+    return float(np.sqrt(max(np.max(np.linalg.eigvals(np.linalg.solve(system.mass, system.stiffness)).real), 0.0)))
+
+
+def check_structure_step(params, dt: float, name: str = "dt") -> None:
+    """Refuse a step that a mounting structure's modes cannot be integrated at (docs/model.md section 17):
+    the coupled system's highest natural frequency (structure, bracket and spindle springs, bearings
+    removed) must not rise above both the wheel's own and what RK4 carries, STRUCTURE_STEP_LIMIT / dt.
+    The message names the highest mode of the structure and the step it needs.
+
+    Parameters
+    ----------
+    params : Parameters
+        the configuration (its structure and wheel).
+    dt : float
+        the RK4 step [s].
+    name : str
+        the caller's name of the step, in the message (``dt``, ``--dt``, ``simulation.dt``).
+
+    Returns
+    -------
+    None
+        nothing: a step the structure cannot carry raises ValueError.
+    """
+    system = SystemModel.from_parameters(params)
+    if system.structure is None:
+        return
+    coupled = _highest_angular_frequency(system)
+    alone = _highest_angular_frequency(SystemModel.from_parameters(params.replace(structure=type(params.structure)())))
+    if coupled <= alone * (1 + 1e-9) or coupled * dt <= STRUCTURE_STEP_LIMIT:
+        return
+    modes = params.structure.modes_used
+    which = ""
+    if modes:
+        j = max(range(len(modes)), key=lambda k: modes[k].frequency_hz)
+        which = f" (structure.mode[{j}] at {modes[j].frequency_hz:g} Hz is the highest)"
+    raise InputError(
+        f"{name} = {dt!r} s is out of range for this structure: its coupled system has a mode at "
+        f"{coupled / (2 * math.pi):.4g} Hz{which}, which RK4 carries only with {name} <= "
+        f"{STRUCTURE_STEP_LIMIT / coupled:.3g} s (omega dt <= {STRUCTURE_STEP_LIMIT}); take a finer step or "
+        "leave out the modes far above the wheel's lines"
+    )

@@ -18,9 +18,9 @@ from .._runtime import ensure_runtime
 from .._status import Status, status_attrs
 from ..bearing import RACE_RESIDUAL_TOLERANCE, pack_batch
 from ..kernels import _layout as L
-from ..system import CHANNEL_UNITS, CHANNELS, DOF_NAMES, DOF_UNITS, WHEEL_LAYOUT, SystemModel
+from ..system import SystemModel, common_layout, structure_attrs
 from ._screen import physical_screen
-from ._settings import check_time_settings
+from ._settings import check_structure_step, check_time_settings
 from ._start import steady_start
 
 #: Default step [s]. RK4 is stable for omega dt < 2.8; the highest mode is ~4 kHz (omega_max ~ 2.5e4
@@ -42,9 +42,8 @@ def _per_config(name, value, n, default):
     return np.array(arr)
 
 
-def _initial_state(initial_state, n: int):
+def _initial_state(initial_state, n: int, n_dof: int):
     """(q0, q0') (n, n_dof) each from ``initial_state``, checked."""
-    n_dof = WHEEL_LAYOUT.n_dof
     try:
         q0, v0 = (np.broadcast_to(np.asarray(x, float), (n, n_dof)).copy() for x in initial_state)
     except (TypeError, ValueError):
@@ -59,13 +58,15 @@ def _initial_state(initial_state, n: int):
 @dataclass
 class _Request:
     """A checked request: one Parameters and speed [rpm] per configuration, steps per sample, samples,
-    and the caller's start state (None: computed)."""
+    the caller's start state (None: computed) and the state layout they share (the wheel's, or the wheel
+    on its structure: docs/model.md section 17)."""
 
     plist: list
     speeds_rpm: np.ndarray
     every: int
     n_samples: int
     start_state: tuple | None
+    layout: object
 
     @property
     def n(self) -> int:
@@ -257,12 +258,26 @@ def _check_request(
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     if inner_solves not in INNER_SOLVES:
         raise InputError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
+    distinct = [SystemModel.from_parameters(p) for p in _distinct_structures(plist)]
+    for system in distinct:
+        system.check_time_domain("the time response")
+    layout = common_layout(distinct)
     t_end, dt, sample_rate = times
     every, n_samples = check_time_settings(
-        t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs, chunk_samples=chunk_samples
+        t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs, chunk_samples=chunk_samples, layout=layout
     )
-    start_state = None if initial_state is None else _initial_state(initial_state, n)
-    return _Request(plist, speeds, every, n_samples, start_state)
+    for p in _distinct_structures(plist):
+        check_structure_step(p, dt)
+    start_state = None if initial_state is None else _initial_state(initial_state, n, layout.n_dof)
+    return _Request(plist, speeds, every, n_samples, start_state, layout)
+
+
+def _distinct_structures(plist) -> list:
+    """One Parameters per distinct (wheel, structure) of ``plist``: what sets a state layout and its modes."""
+    seen = {}
+    for p in plist:
+        seen.setdefault((p.wheel, p.structure), p)
+    return list(seen.values())
 
 
 def _screen_and_start(request: _Request, waviness, allow_contact_loss, steady_start_state) -> _Start:
@@ -312,13 +327,14 @@ def _kernel_inputs(request: _Request, start: _Start, waviness, runtime) -> _Kern
     )
     systems = start.systems
     arrays = dict(
+        # M is diagonal, on a structure too (its rigid-body mass about the interface point, its modal masses)
         minv=np.array([1.0 / np.diag(s.mass) for s in systems]),
         k1=np.array([s.stiffness for s in systems]),
         # C1 + Omega G: the gyroscopic coupling enters the kernel through the damping matrix
         c1=np.array([s.damping + 2 * math.pi * sp / 60 * s.gyroscopic for s, sp in zip(systems, speeds)]),
         tl=np.array([s.lower for s in systems]),
         tu=np.array([s.upper for s in systems]),
-        interface=np.array([np.hstack(s.interface_matrices()) for s in systems]),
+        interface=np.array([s.output_matrices() for s in systems]),
     )
     return _KernelInputs(
         batch=batch,
@@ -336,14 +352,15 @@ def _drive_table(systems, speeds_rpm, pre_deflection) -> np.ndarray:
     the pre-deflection and the gravity load."""
     from ..kernels import _integrator as K
 
-    drive = np.zeros((len(systems), K.N_DRIVE))
+    n_dof = systems[0].n_dof if systems else 0
+    drive = np.zeros((len(systems), K.drive_columns(n_dof)))
     for i, s in enumerate(systems):
         unbalance = s.imbalance_amplitude(1.0)  # U e^{i phi} per unit Omega^2 (Eqs. 2-3)
         drive[i, K.OMEGA] = 2 * math.pi * speeds_rpm[i] / 60
         drive[i, K.STATIC_C], drive[i, K.STATIC_S] = unbalance[0].real, unbalance[0].imag
         drive[i, K.DYNAMIC_C], drive[i, K.DYNAMIC_S] = unbalance[3].real, unbalance[3].imag
         drive[i, K.PRE_DEFLECTION : K.PRE_DEFLECTION + 5] = pre_deflection[i]
-        drive[i, K.GRAVITY : K.GRAVITY + WHEEL_LAYOUT.n_dof] = s.gravity_load()
+        drive[i, K.GRAVITY : K.GRAVITY + n_dof] = s.gravity_load()
     return drive
 
 
@@ -356,10 +373,10 @@ def _integrate(
 
     n, n_samples, every = request.n, request.n_samples, request.every
     dtype = inputs.q_state.dtype
-    n_channels, n_record = WHEEL_LAYOUT.n_channels, WHEEL_LAYOUT.n_record
+    n_channels, n_record = request.layout.n_channels, request.layout.n_record
     failures = np.zeros(n, np.int64)
     lost = np.zeros(n, np.int32)
-    kernels = K.integrator_kernels()
+    kernels = K.integrator_kernels(request.layout)
     channels = np.full((n, n_samples, n_channels), np.nan)
     dofs = np.full((n, n_samples if record_dofs else 1, n_record), np.nan)
     done = 0
@@ -468,6 +485,7 @@ def _dataset(
 ) -> xr.Dataset:
     """Step 6: the labelled Dataset (config, time, channel) of a run."""
     plist, speeds, systems, status = request.plist, request.speeds_rpm, start.systems, start.status
+    layout = request.layout
     channels, failures, lost = recorded.channels, recorded.failures, recorded.lost
     dofs = recorded.dofs if record_dofs else None
     n, n_samples = channels.shape[:2]
@@ -519,19 +537,20 @@ def _dataset(
             ("velocities", "velocity", "dof_velocity_unit"),
             ("accelerations", "acceleration", "dof_acceleration_unit"),
         ):
-            data[name] = (("config", "time", "dof"), dofs[..., WHEEL_LAYOUT.record(part)], {"units_by_dof": unit})
+            data[name] = (("config", "time", "dof"), dofs[..., layout.record(part)], {"units_by_dof": unit})
     w = [p.wheel for p in plist]
+    dof_units = layout.dof_units
     coords = {
         "config": np.arange(n),
         "time": ("time", np.arange(n_samples) * sample_dt, {"units": "s"}),
-        "channel": list(CHANNELS),
-        "channel_unit": ("channel", list(CHANNEL_UNITS)),
-        "dof": list(DOF_NAMES),
-        "dof_unit": ("dof", list(DOF_UNITS)),
+        "channel": list(layout.channels),
+        "channel_unit": ("channel", list(layout.channel_units)),
+        "dof": list(layout.dof_names),
+        "dof_unit": ("dof", list(dof_units)),
         **(
             {
-                "dof_velocity_unit": ("dof", [f"{u}/s" for u in DOF_UNITS]),
-                "dof_acceleration_unit": ("dof", [f"{u}/s^2" for u in DOF_UNITS]),
+                "dof_velocity_unit": ("dof", [f"{u}/s" for u in dof_units]),
+                "dof_acceleration_unit": ("dof", [f"{u}/s^2" for u in dof_units]),
             }
             if dofs is not None
             else {}
@@ -562,6 +581,7 @@ def _dataset(
             "configs_with_contact_loss": int(np.sum(contact)),
             "wall_time_start_s": wall[0],
             "wall_time_integration_s": wall[1],
-            "model": "docs/model.md sections 5 and 7",
+            "model": "docs/model.md sections 5, 7 and 17",
+            **structure_attrs(p.structure for p in plist),
         },
     )

@@ -12,7 +12,7 @@ from .._errors import InputError
 from .._runtime import ensure_runtime
 from .._status import Status
 from ..bearing import RACE_RESIDUAL_TOLERANCE, bearing_force, rpm_to_rad_s
-from ..system import WHEEL_LAYOUT, SystemModel
+from ..system import SystemModel, common_layout
 
 _STATIC_ITERATIONS = 30
 
@@ -101,7 +101,7 @@ def solve_static(
         raise InputError(f"tolerance = {tolerance!r} is out of range: must be in (0, 0.01)")
     plist = [s.params for s in systems]
     n = len(systems)
-    q = np.zeros((n, WHEEL_LAYOUT.n_dof))
+    q = np.zeros((n, common_layout(systems).n_dof))
     scale = np.array([np.abs(s.gravity_load()).max() + s.params.operation.preload for s in systems])
     done = np.zeros(n, bool)
     failed = np.zeros(n, bool)
@@ -133,7 +133,9 @@ def solve_static(
         if not active.any():
             break
         for i in np.nonzero(active)[0]:
-            jac = systems[i].stiffness + systems[i].bearing_stiffness_blocks(k_l[i], k_u[i])
+            # a free structure (docs/model.md section 17) floats: its rigid motions, which nothing loads at
+            # rest, are held at zero by the anchor (SystemModel.rigid_anchor; zero on any other)
+            jac = systems[i].stiffness + systems[i].bearing_stiffness_blocks(k_l[i], k_u[i]) + systems[i].rigid_anchor()
             try:
                 q[i] = q[i] + np.linalg.solve(jac, residual[i])
             except np.linalg.LinAlgError:

@@ -376,7 +376,9 @@ def _unit_lines_uncached(problem: _Problem, params: Parameters, preload: float, 
             operator = _imbalance_operator(p.with_values("operation", speed_rpm=float(speed)))
             omega = rpm_to_rad_s(float(speed))
             for label, wheel in wheels.items():
-                out[label][0][v, position["Omega"]] = (operator @ imbalance_load(wheel, omega))[pick] / UNIT_IMBALANCE
+                out[label][0][v, position["Omega"]] = (operator @ imbalance_load(wheel, omega, operator.shape[1]))[
+                    pick
+                ] / UNIT_IMBALANCE
     return out
 
 

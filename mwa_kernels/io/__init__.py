@@ -27,9 +27,17 @@ from ._tables import read_table, write_table  # noqa: E402
 
 __all__ += ["read_table", "write_table"]
 
-from ._profiles import Profile, profile_directory, read_profile  # noqa: E402
+from ._profiles import Profile, profile_directory, read_profile, resolve_profile_path  # noqa: E402
 
-__all__ += ["Profile", "profile_directory", "read_profile"]
+__all__ += ["Profile", "profile_directory", "read_profile", "resolve_profile_path"]
+
+from ._modes import read_modes  # noqa: E402
+
+__all__ += ["read_modes"]
+
+from ._frf import read_frf  # noqa: E402
+
+__all__ += ["read_frf"]
 
 from ._cf import string_widths  # noqa: E402
 

@@ -52,7 +52,16 @@ PART_OF_DIMENSION = "part_of_dimension"
 LABEL_OF_DIMENSION = "label_of_dimension"
 _BOOL_FLAGS = "false true"
 #: Names of the parts of a split variable by their unit.
-_KINDS = {"N": "force", "N m": "moment", "m": "length", "rad": "angle", "kg m": "imbalance"}
+_KINDS = {
+    "N": "force",
+    "N m": "moment",
+    "m": "length",
+    "rad": "angle",
+    "kg m": "imbalance",
+    # a structure's interface and response-point accelerations (docs/model.md section 17)
+    "m/s^2": "acceleration",
+    "rad/s^2": "angular_acceleration",
+}
 
 #: long_name and units of the coordinates and status variables the package writes, where a dataset
 #: lacks them (variables with a parameter's name take its description, see ``_parameter_docs``).

@@ -92,7 +92,19 @@ def profile_directory(directory: str | os.PathLike) -> Iterator[None]:
 
 def resolve_profile_path(path: str | os.PathLike) -> Path:
     """``path`` as given if absolute, else relative to the current profile_directory (or the working
-    directory outside one)."""
+    directory outside one): how a parameter or study file's relative paths (profiles, modes and FRF files)
+    are found.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        the path as the file gives it.
+
+    Returns
+    -------
+    Path
+        the path to open.
+    """
     path = Path(path)
     base = _DIRECTORY.get()
     return path if path.is_absolute() or base is None else Path(base) / path

@@ -1,5 +1,7 @@
-"""Linearised wheel: Campbell diagram, whirl, critical speeds, harmonic response (docs/model.md section 6)."""
+"""Linearised wheel: Campbell diagram, whirl, critical speeds, harmonic response, the interface's
+impedance and apparent mass (docs/model.md sections 6 and 17)."""
 
+from ._apparent_mass import apparent_mass, coupled_interface_load, interface_impedance
 from ._campbell import (
     Campbell,
     excitation_lines,
@@ -16,9 +18,12 @@ __all__ = [
     "Campbell",
     "LinearSystem",
     "MAX_SPEEDS",
+    "apparent_mass",
+    "coupled_interface_load",
     "excitation_lines",
     "harmonic_response",
     "imbalance_response",
+    "interface_impedance",
     "line_multiples",
     "linearize",
     "mac",

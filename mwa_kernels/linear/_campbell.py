@@ -21,7 +21,7 @@ from ..bearing import (
     lattice_frequency,
     point_names,
 )
-from ..system import DOF_NAMES, DOF_UNITS, FLYWHEEL
+from ..system import FLYWHEEL
 from ._linearize import LinearSystem
 from ._modal import circular_pairs, circularity, quadratic_eigen, track_modes, whirl_labels
 
@@ -301,13 +301,18 @@ def modal_analysis(
     ValueError
         a line name that is not a kinematic line.
     RuntimeError
-        a speed at which the system does not have 13 oscillating modes (overdamped or unstable).
+        a speed at which the system does not have one oscillating mode per coordinate (overdamped or
+        unstable; on a free structure, docs/model.md section 17, its 5 rigid-body motions are left out,
+        and with them the slow nutation they become under the wheel's momentum).
     """
     system = linear.system
+    system.check_time_domain("the Campbell diagram")  # its modes: a receptance table has none
     chosen = wheel_excitation_lines(system.params, lines)  # a bad name is refused before the eigenproblems
-    keep = np.arange(FLYWHEEL.stop) if rigid_spindle else np.arange(len(DOF_NAMES))
+    layout = system.layout
+    keep = np.arange(FLYWHEEL.stop) if rigid_spindle else np.arange(layout.n_dof)
     mass = system.mass[np.ix_(keep, keep)]
-    n = len(keep)
+    # a free structure's 5 rigid-body motions (the whole spacecraft moving) are no vibration modes
+    n = len(keep) - (5 if system.is_free and not rigid_spindle else 0)
     speeds = linear.speeds_rad_s
     damping = (0.0 if undamped else 1.0) * system.damping[np.ix_(keep, keep)][None] + speeds[
         :, None, None
@@ -316,13 +321,15 @@ def modal_analysis(
     lam, x = quadratic_eigen(mass, damping, stiffness)
     freqs, zetas, shapes, lams = [], [], [], []
     for s in range(len(speeds)):
-        upper = np.nonzero(lam[s].imag > 0)[0]
-        if upper.size != n:
+        upper = np.nonzero(lam[s].imag > 1e-9 * np.abs(lam[s]).max())[0]
+        if upper.size < n or (upper.size > n and not system.is_free):
             raise RuntimeError(
                 f"{upper.size} oscillating modes of {n} at {linear.speeds_rpm[s]} rpm: "
                 "an overdamped or unstable linear system"
             )
-        order = upper[np.argsort(lam[s, upper].imag)]
+        # on a free structure the rigid motions' nutation under the wheel's momentum (I_p Omega / I, far
+        # below the vibration modes) oscillates too: the n highest are the modes
+        order = upper[np.argsort(lam[s, upper].imag)][-n:]
         pair_lam, pair_x = circular_pairs(lam[s, order], x[s][:, order], np.diag(mass))
         lams.append(pair_lam)
         shapes.append(pair_x)
@@ -331,9 +338,9 @@ def modal_analysis(
     shapes = np.array([sh[:, o] for sh, o in zip(shapes, orders)])  # (speed, dof, mode)
     freqs = lams.imag / (2 * math.pi)
     zetas = -lams.real / np.abs(lams)
-    full = np.zeros((len(speeds), len(DOF_NAMES), n), complex)
+    full = np.zeros((len(speeds), layout.n_dof, n), complex)
     full[:, keep, :] = shapes
-    circ, share = zip(*(circularity(full[s], np.diag(system.mass)) for s in range(len(speeds))))
+    circ, share = zip(*(circularity(full[s], np.diag(system.mass), layout.lateral_pairs) for s in range(len(speeds))))
     circ, share = np.array(circ), np.array(share)
     whirl = np.array([whirl_labels(c, sh) for c, sh in zip(circ, share)])
     gamma = linear.system.params.bearing.gamma
@@ -354,8 +361,8 @@ def modal_analysis(
         coords={
             "speed_rpm": ("speed", linear.speeds_rpm, {"units": "rpm"}),
             "mode": np.arange(n),
-            "dof": list(DOF_NAMES),
-            "dof_unit": ("dof", list(DOF_UNITS)),
+            "dof": list(layout.dof_names),
+            "dof_unit": ("dof", list(layout.dof_units)),
         },
         attrs={
             "formulation": system.formulation,

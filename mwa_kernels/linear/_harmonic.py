@@ -32,6 +32,7 @@ def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequ
     system = linear.system
     w = float(frequency_rad_s)
     dynamic = -w * w * system.mass + 1j * w * linear.damping(index) + linear.stiffness[index]
+    dynamic = dynamic + system.base_correction(w)  # a structure known by its receptance (docs/model.md 17)
     return np.linalg.solve(dynamic, np.asarray(force, complex))
 
 

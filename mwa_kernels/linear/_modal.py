@@ -68,8 +68,9 @@ def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return num / np.outer(np.sum(np.abs(a) ** 2, axis=0), np.sum(np.abs(b) ** 2, axis=0))
 
 
-def circularity(x: np.ndarray, mass_diagonal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(c, lateral share) of mode shapes x (n, k).
+def circularity(x: np.ndarray, mass_diagonal: np.ndarray, pairs=LATERAL_PAIRS) -> tuple[np.ndarray, np.ndarray]:
+    """(c, lateral share) of mode shapes x (n, k); ``pairs`` the layout's lateral pairs (the wheel's by
+    default; a free structure adds its own, docs/model.md section 17).
 
     c in [-1, 1]: +1 a forward circle (the orbit turns with Omega, counterclockwise about +Z:
     x-like ~ cos, y-like ~ sin), -1 backward, 0 planar; inertia-weighted over the lateral pairs
@@ -78,7 +79,7 @@ def circularity(x: np.ndarray, mass_diagonal: np.ndarray) -> tuple[np.ndarray, n
     """
     sense = np.zeros(x.shape[-1])
     lateral = np.zeros(x.shape[-1])
-    for i, j in LATERAL_PAIRS:
+    for i, j in pairs:
         m = mass_diagonal[i]
         # x_i = Re(a e^{i w t}), x_j = Re(b e^{i w t}); counterclockwise <=> Im(conj(a) b) < 0
         sense += -2.0 * m * np.imag(np.conj(x[i]) * x[j])

@@ -43,7 +43,7 @@ from .._status import Status
 from ..bearing import rpm_to_rad_s, solve_load_distribution
 from ..dynamics import MEMORY_BUDGET, static_equilibrium
 from ..kernels import _layout as L
-from ..system import FLYWHEEL, SPINDLE, WHEEL_LAYOUT, SystemModel
+from ..system import FLYWHEEL, SPINDLE, WHEEL_LAYOUT, SystemModel, common_layout
 from ._krylov import KRYLOV_RESTART, newton_step
 from ._lattice import (
     choose_grid,
@@ -240,6 +240,9 @@ def harmonic_balance(
         np.asarray([p.operation.speed_rpm for p in plist] if speed_rpm is None else speed_rpm, float), (len(plist),)
     ).copy()
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
+    for p in {p.structure: p for p in plist}.values():
+        SystemModel.from_parameters(p).check_time_domain("the harmonic balance")
+    common_layout([SystemModel.from_parameters(p) for p in {p.structure: p for p in plist}.values()])
     _check("tolerance", tolerance, 0.0, float)
     if tolerance > MAX_TOLERANCE:
         raise InputError(
@@ -403,7 +406,16 @@ def balance_memory(
     row = 8 * (L.N_SLOTS + (L.BALL_OWN + own) * n_harm * 3 + n_balls * (L.N_PER_BALL + 2 * L.N_WARM + L.N_BALL_OUTPUTS))
     points = grid * grid * spin_grid
     count = (2 * harmonics + 1) ** 2 * (2 * spin_harmonics + 1)
-    return int(batch * points * (row + POINT_WORK_BYTES) + batch * count * HARMONIC_BYTES + count * KRYLOV_BYTES)
+    # the Newton blocks grow with the square of the coordinates, the Krylov basis with their number: a
+    # mounting structure's coordinates (docs/model.md section 17) scale the wheel's 13
+    scale = max(_n_dof(p) for p in params) / WHEEL_LAYOUT.n_dof
+    blocks, krylov = HARMONIC_BYTES * scale**2, KRYLOV_BYTES * scale
+    return int(batch * points * (row + POINT_WORK_BYTES) + batch * count * blocks + count * krylov)
+
+
+def _n_dof(p: Parameters) -> int:
+    """The coordinates of ``p``'s model: 13, plus its structure's."""
+    return SystemModel.from_parameters(p).n_dof if p.structure.kind != "rigid" else WHEEL_LAYOUT.n_dof
 
 
 def _check_spin_size(h, n_grid, k, n_spin, h_given, grid, s_given, spin_grid):
@@ -450,7 +462,8 @@ def _joined(parts, plist, speeds, h, k, fields) -> SteadyState:
     n = len(plist)
     a, b, s = torus_harmonics(h, 2 * h + 1, k, 2 * k + 1)
     out = {"frequency": _frequency(plist, speeds, a, b, s) / (2 * math.pi)}
-    for name, shape in (("dofs", WHEEL_LAYOUT.n_dof), ("bearing", 5), ("interface", 5)):
+    n_dof = parts[0][1].dofs.shape[2]  # the batch's one state layout (the wheel's, or on its structure)
+    for name, shape in (("dofs", n_dof), ("bearing", 5), ("interface", 5)):
         out[name] = np.zeros((n, a.size, shape), complex)
     for chunk, part in parts:
         where = ((part.cage_harmonic + h) * (2 * h + 1) + (part.race_harmonic + h)) * (2 * k + 1) + (
@@ -505,6 +518,7 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     points = n_grid * n_grid * n_spin
     axes = tuple(range(1, len(shape) + 1))
     systems = [SystemModel.from_parameters(p) for p in plist]
+    n_dof = common_layout(systems).n_dof  # the wheel's 13, or with its structure's coordinates
     pre = solve_load_distribution(plist, speed_rpm=speeds)
     status = pre.status.values.astype(np.int32)
     u_o = pre.displacement.values
@@ -517,16 +531,19 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     k1 = np.array([s.stiffness for s in systems])
     dynamic = (
         -(w[..., None, None] ** 2) * mass[:, None] + 1j * w[..., None, None] * damping[:, None] + k1[:, None]
-    )  # D_abs (n, K, 13, 13)
-    external = np.zeros((n, k_count, WHEEL_LAYOUT.n_dof), complex)
+    )  # D_abs (n, K, n_dof, n_dof)
+    external = np.zeros((n, k_count, n_dof), complex)
     zero, one, minus = (int(np.flatnonzero((a == x) & (b == x) & (s_spin == 0))[0]) for x in (0, 1, -1))
+    # a free structure floats: its mean (0, 0, 0) harmonic is held in the 5 rigid motions, which nothing
+    # loads there (SystemModel.rigid_anchor)
+    dynamic[:, zero] += np.array([s.rigid_anchor() for s in systems])
     external[:, zero] = [s.gravity_load() for s in systems]
     for i, (s, om) in enumerate(zip(systems, omega)):
         fe = s.imbalance_amplitude(om)  # F_e = Re(F e^{i Omega t}) = F/2 e^{i..} + conj(F)/2 e^{-i..}
         external[i, one] += fe / 2
         external[i, minus] += np.conj(fe) / 2
     # start: static equilibrium plus the linear imbalance response (dynamics.steady_start)
-    q = np.zeros((n, k_count, WHEEL_LAYOUT.n_dof), complex)
+    q = np.zeros((n, k_count, n_dof), complex)
     q[:, zero] = q_static
     for i, s in enumerate(systems):
         jac = dynamic[i, one] + s.bearing_stiffness_blocks(k_l[i], k_u[i])
@@ -546,7 +563,7 @@ def _solve(plist, speeds, h, n_grid, k, n_spin, tolerance, max_iterations, jacob
     change = np.full(n, np.nan)
     lost = np.zeros(n, np.int64)
     bearing_h = np.zeros((n, k_count, 5), complex)
-    last_dq = np.zeros((n, k_count, WHEEL_LAYOUT.n_dof), complex)
+    last_dq = np.zeros((n, k_count, n_dof), complex)
     last_df = np.zeros((n, k_count, 5), complex)
     for it in range(max_iterations):
         if not active.any():

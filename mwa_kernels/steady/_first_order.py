@@ -35,7 +35,7 @@ from .._runtime import ensure_runtime
 from .._status import Status
 from ..bearing import ball_kinematics, rpm_to_rad_s, solve_load_distribution
 from ..dynamics import static_equilibrium
-from ..system import FLYWHEEL, SPINDLE, WHEEL_LAYOUT, SystemModel
+from ..system import FLYWHEEL, SPINDLE, SystemModel
 from ._torus import TorusBearings
 
 RACE_SURFACES = tuple(s for s in Waviness.SURFACES if s != "ball")
@@ -393,7 +393,7 @@ def speed_responses(
         blocked[v, i // 2] = (grid_part[k] - grid_part[k + 1]) / (2 * DIFFERENCE_AMPLITUDE)
     full_grid = on_grid & (sampling == "selection")
 
-    def stacked(name):  # (V, 13, 13): each speed's system matrix
+    def stacked(name):  # (V, n_dof, n_dof): each speed's system matrix
         return np.stack([getattr(s, name) for s in systems])[:, None]
 
     mass, damping, gyroscopic, stiffness = map(stacked, ("mass", "damping", "gyroscopic", "stiffness"))
@@ -402,14 +402,14 @@ def speed_responses(
         + 1j * w[..., None, None] * (damping + omega[:, None, None, None] * gyroscopic)
         + stiffness
         + k_b[:, None]
-    )  # (V, m, 13, 13)
-    force = np.zeros(blocked.shape[:3] + (WHEEL_LAYOUT.n_dof,), complex)
+    ) + np.stack([s.base_correction(w[v]) for v, s in enumerate(systems)])  # (V, m, n_dof, n_dof)
+    force = np.zeros(blocked.shape[:3] + (systems[0].n_dof,), complex)  # 13, or with a structure's coordinates
     force[..., FLYWHEEL], force[..., SPINDLE] = blocked, -blocked
     # one factorisation per (speed, line), every harmonic a right-hand side: (V, H, m, 13)
     q = np.linalg.solve(dynamic, force.transpose(0, 2, 3, 1)).transpose(0, 3, 1, 2)
     k_fw = k_b[:, FLYWHEEL][:, :, FLYWHEEL]  # (V, 5, 5)
-    a_k, a_c = (np.stack(m) for m in zip(*(s.interface_matrices() for s in systems)))  # (V, 5, 13) each
+    operator = np.stack([s.interface_operator(w[v]) for v, s in enumerate(systems)])  # (V, m, 5, n_dof)
     bearing = blocked - np.einsum("vij,vhmj->vhmi", k_fw, q[..., FLYWHEEL] - q[..., SPINDLE])
-    interface = np.einsum("vij,vhmj->vhmi", a_k, q) + 1j * w[:, None, :, None] * np.einsum("vij,vhmj->vhmi", a_c, q)
+    interface = np.einsum("vmij,vhmj->vhmi", operator, q)
     lines = 2 * np.concatenate([bearing, interface], axis=3)
     return lines, w / (2 * math.pi), full_grid

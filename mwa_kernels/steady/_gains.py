@@ -390,7 +390,7 @@ def _with_operators(gains: xr.Dataset) -> tuple[xr.Dataset, tuple]:
 
 
 def _imbalance_operator(p: Parameters) -> np.ndarray:
-    """(10, 13) complex: the Omega line (lattice (1, 1)) of every channel per unit imbalance load amplitude
+    """(10, n_dof) complex: the Omega line (lattice (1, 1)) of every channel per unit imbalance load amplitude
     F_e (system.imbalance_load), for the wheel linearised at its static equilibrium
     (dynamics.steady_start): X = (D(Omega) + K_B)^{-1} F_e (Eqs. 2-3, 32, 43-45; docs/model.md sections 5-6);
     the line is Re(X e^{i Omega t}). Kept per wheel without its sources and speed (_GAINS_CACHE)."""
@@ -409,10 +409,15 @@ def _imbalance_operator_uncached(p: Parameters) -> np.ndarray:
     _, k_l, k_u, ok, _ = static_equilibrium([s], u_o, np.array([speed]))
     omega = rpm_to_rad_s(speed)
     k_b = s.bearing_stiffness_blocks(k_l[0], k_u[0])
-    response = np.linalg.inv(-(omega**2) * s.mass + 1j * omega * (s.damping + omega * s.gyroscopic) + s.stiffness + k_b)
-    a_k, a_c = s.interface_matrices()
+    response = np.linalg.inv(
+        -(omega**2) * s.mass
+        + 1j * omega * (s.damping + omega * s.gyroscopic)
+        + s.stiffness
+        + k_b
+        + s.base_correction(omega)  # a structure known by its receptance (docs/model.md section 17)
+    )
     bearing = -k_b[FLYWHEEL, FLYWHEEL] @ (response[FLYWHEEL] - response[SPINDLE])
-    return np.concatenate([bearing, (a_k + 1j * omega * a_c) @ response])
+    return np.concatenate([bearing, s.interface_operator(omega) @ response])
 
 
 def _ball_amplitudes(p: Parameters) -> dict[int, complex]:
@@ -476,7 +481,8 @@ def _imbalance_lines(p: Parameters, speeds_rpm) -> np.ndarray:
     out = []
     for speed in np.atleast_1d(speeds_rpm):
         key = p.smooth_wheel().with_values("operation", speed_rpm=float(speed))
-        out.append(_imbalance_operator(key) @ imbalance_load(p.wheel, rpm_to_rad_s(float(speed))))
+        operator = _imbalance_operator(key)  # (10, n_dof): 13, or with a structure's coordinates
+        out.append(operator @ imbalance_load(p.wheel, rpm_to_rad_s(float(speed)), operator.shape[1]))
     return np.array(out)
 
 
@@ -613,7 +619,7 @@ def first_order_study_lines(params: list[Parameters], lines: xr.Dataset, *, max_
             # the imbalance is linear in F_e: one operator per group
             operator = _imbalance_operator(key)
             omega = rpm_to_rad_s(key.operation.speed_rpm)
-            loads = np.array([imbalance_load(params[c].wheel, omega) for c in members])
+            loads = np.array([imbalance_load(params[c].wheel, omega, operator.shape[1]) for c in members])
             out[:, omega_index] += loads @ operator.T
             computed[members, omega_index] |= np.abs(loads).max(axis=1) > 0
         amp[members] = out

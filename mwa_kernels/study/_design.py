@@ -239,11 +239,25 @@ def build_design(spec: StudySpec, *, skip_invalid: bool = False) -> Design:
                 except ValueError as exc:
                     invalid[c] = str(exc)
                     params[c] = base
+    _check_one_layout(params)
     units = {i.name: _unit(base, i.path) for i in inputs}
     design = Design(params, table, units, harmonics, ball_phases, attrs, invalid, ball_sizes)
     if invalid and not skip_invalid:
         raise InputError(invalid_report(design, nothing_ran=True))
     return design
+
+
+def _check_one_layout(params: list[Parameters]) -> None:
+    """Every configuration of a study on one state layout (docs/model.md section 17): the kernels and arrays
+    of a batch are those of one layout, so a design that varies the structure's kind, its number of modes
+    or its response points is refused before any work (such designs run as separate studies)."""
+    from ..system import SystemModel, common_layout
+
+    distinct = {p.structure: p for p in params}
+    try:
+        common_layout([SystemModel.from_parameters(p) for p in distinct.values()])
+    except InputError as exc:
+        raise InputError(f"design: {exc}") from None
 
 
 def _with_drawn(

@@ -23,6 +23,11 @@ _PARAMETER_RULES = {
     "bearing.inner_groove_radius": "> ball_diameter / 2",
     "bearing.outer_groove_radius": "> ball_diameter / 2",
     "waviness.ball_phase_offsets": "empty or one per ball (bearing.n_balls)",
+    "structure.mass": "with inertia: kind = mass, or a free-free modal model (then operation.gravity = 0)",
+    "structure.inertia": "3 values > 0, with mass",
+    "structure.mode": "frequency_hz > 0 [Hz], damping_ratio in [0, 1), modal_mass > 0 [kg] (default 1), shape 5 values",
+    "structure.point": "name an identifier; shapes one 5-value list per mode; position 3 values [m]",
+    "structure.frf": "frequencies > 0 ascending [Hz]; real and imaginary parts, one 5 x 5 matrix per frequency",
 }
 _RANGE_TEXT = {"min": ">=", "min_exclusive": ">", "max": "<=", "max_exclusive": "<"}
 _HARMONICS = {"type": "array", "items": {"$ref": "#/$defs/harmonic"}}
@@ -38,6 +43,53 @@ _COMPOSITE = {
         {"type": "array", "items": {"anyOf": [_HARMONICS, {"type": "object"}]}},
     ),
     "floats": ("array of numbers", {"type": "array", "items": {"type": "number"}}),
+    # the [structure] section's receptance table, modes and response points (docs/model.md section 17)
+    "frf": (
+        "table {frequency_hz, receptance_real, receptance_imag}",
+        {
+            "type": "object",
+            "required": ["frequency_hz", "receptance_real", "receptance_imag"],
+            "properties": {
+                "frequency_hz": {"type": "array", "items": {"type": "number"}},
+                "receptance_real": {"type": "array"},
+                "receptance_imag": {"type": "array"},
+            },
+            "additionalProperties": False,
+        },
+    ),
+    "modes": (
+        "array of tables {frequency_hz, damping_ratio, modal_mass, shape}",
+        {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["frequency_hz"],
+                "properties": {
+                    "frequency_hz": {"type": "number", "exclusiveMinimum": 0},
+                    "damping_ratio": {"type": "number", "minimum": 0, "exclusiveMaximum": 1},
+                    "modal_mass": {"type": "number", "exclusiveMinimum": 0},
+                    "shape": {"type": "array", "items": {"type": "number"}, "minItems": 5, "maxItems": 5},
+                },
+                "additionalProperties": False,
+            },
+        },
+    ),
+    "points": (
+        "array of tables {name, shapes, position}",
+        {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["name"],
+                "properties": {
+                    "name": {"type": "string"},
+                    "shapes": {"type": "array", "items": {"type": "array", "items": {"type": "number"}}},
+                    "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                },
+                "additionalProperties": False,
+            },
+        },
+    ),
     "names": ("array of strings", {"type": "array", "items": {"type": "string"}}),
 }
 
@@ -142,7 +194,10 @@ def _parameter_rows() -> list[tuple[str, str, str, str, str, str]]:
                 default = _paper_text(kind, value) if value else "`[]`"
                 rules.append("order an integer >= 1, amplitude >= 0 [m], phase [rad] (default 0)")
             elif kind in _COMPOSITE:
-                type_, default = _COMPOSITE[kind][0], f"`{_literal(list(value))}`" if not value else "see description"
+                type_ = _COMPOSITE[kind][0]
+                default = (
+                    "not given" if value is None else (f"`{_literal(list(value))}`" if not value else "see description")
+                )
             elif kind == "optional":  # a number that may be left out: the class says what stands in for it
                 type_ = "number (optional)"
                 default = "not given" if f.default is None else f"`{_literal(f.default)}`"
@@ -153,6 +208,8 @@ def _parameter_rows() -> list[tuple[str, str, str, str, str, str]]:
             if paper_value != value:
                 default += ' (`wheel = "paper"`: ' + _paper_text(kind, paper_value) + ")"
             rows.append((path, type_, unit, default, "; ".join(rules), meta.get("doc", "")))
+        for name, (unit, doc) in getattr(section.metadata["type"], "FILE_KEYS", {}).items():
+            rows.append((f"{section.name}.{name}", "string", unit, "not given", "a path, relative to the file", doc))
     return rows
 
 
@@ -306,6 +363,8 @@ def _parameters_schema() -> dict:
                 meta.get("doc", ""), "" if unit == "-" else unit, _PARAMETER_RULES.get(f"{section.name}.{f.name}", "")
             )
             props[f.name] = node
+        for name, (_, doc) in getattr(section.metadata["type"], "FILE_KEYS", {}).items():
+            props[name] = {"type": "string", "description": doc}  # read by the file readers (_config_io.py)
         sections[section.name] = {
             "type": "object",
             "additionalProperties": False,

@@ -20,6 +20,7 @@ from .._params import Parameters
 from .._progress import compile_phase, progress_bar
 from .._status import Status
 from .._version import __version__
+from ..system import structure_attrs
 from ._analyses import analysis_of
 from ._design import Design, build_design
 from ._spec import StudySpec
@@ -48,6 +49,7 @@ def _provenance(spec: StudySpec, design: Design) -> dict:
         "study_file": spec.text,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "Conventions": "CF-1.8",
+        **structure_attrs(p.structure for p in design.params),
         **design.attrs,
     }
 

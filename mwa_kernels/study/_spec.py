@@ -456,8 +456,9 @@ def load_study(path: str) -> StudySpec:
 
 def _absolute_profiles(value: Any) -> tuple[Any, list[str]]:
     """``value`` (a parameter table: [base], [[design.config]]) with every measured-profile path
-    (``{profile = "file.csv", ...}``, bearing/_profile.py) made absolute (relative ones are taken from the
-    current profile_directory: the study file's folder), and those paths."""
+    (``{profile = "file.csv", ...}``, bearing/_profile.py) and structure modes file (``structure.modes_file``)
+    made absolute (relative ones are taken from the current profile_directory: the study file's folder), and
+    those paths."""
     from ..io._profiles import resolve_profile_path
 
     found: list[str] = []
@@ -467,6 +468,9 @@ def _absolute_profiles(value: Any) -> tuple[Any, list[str]]:
             if isinstance(item.get("profile"), str) and item["profile"]:
                 found.append(os.path.abspath(resolve_profile_path(item["profile"])))
                 return {**item, "profile": found[-1]}
+            if isinstance(item.get("modes_file"), str) and item["modes_file"]:  # a structure's modes table
+                found.append(os.path.abspath(resolve_profile_path(item["modes_file"])))
+                item = {**item, "modes_file": found[-1]}
             return {k: walk(v) for k, v in item.items()}
         if isinstance(item, list):
             return [walk(v) for v in item]

@@ -12,9 +12,12 @@ from ._model import (
     SPINDLE,
     SystemModel,
     bearing_transforms,
+    common_layout,
     imbalance_load,
+    interface_reference_z,
     rigid_body_modes,
 )
+from ._structure import StructureModel, motion_channels, structure_attrs
 
 __all__ = [
     "BEARING_CHANNELS",
@@ -29,7 +32,12 @@ __all__ = [
     "StateLayout",
     "SystemModel",
     "WHEEL_LAYOUT",
+    "StructureModel",
     "bearing_transforms",
+    "common_layout",
+    "interface_reference_z",
+    "motion_channels",
     "imbalance_load",
     "rigid_body_modes",
+    "structure_attrs",
 ]

@@ -117,6 +117,28 @@ class StateLayout:
             channel_groups=self.channel_groups,
         )
 
+    def with_channels(self, group: str, names, units) -> "StateLayout":
+        """This layout with the channels ``names`` (units ``units``) appended after the last one as the
+        channel group ``group`` (a structure's interface and response-point accelerations); every
+        coordinate and existing channel keeps its index."""
+        names, units = tuple(names), tuple(units)
+        if group in dict((g, None) for g, _, _ in self.channel_groups):
+            raise InputError(f"channel group = {group!r} is already in the layout: must be a new name")
+        start = self.n_channels
+        return StateLayout(
+            dof_names=self.dof_names,
+            dof_units=self.dof_units,
+            groups=self.groups,
+            lateral_pairs=self.lateral_pairs,
+            channels=self.channels + names,
+            channel_units=self.channel_units + units,
+            channel_groups=self.channel_groups + ((group, start, start + len(names)),),
+        )
+
+    def has_group(self, name: str) -> bool:
+        """True where the layout has the coordinate group ``name``."""
+        return any(g == name for g, _, _ in self.groups)
+
     @property
     def n_dof(self) -> int:
         """Number of generalised coordinates, the length of q."""
