@@ -559,3 +559,22 @@ def test_a_receptance_is_refused_where_it_cannot_serve():
     with pytest.raises(ValueError, match="kind = 'frf' takes the receptance alone"):
         ORBIT.with_overrides({"structure": {"kind": "frf", "frf": receptance_table(MODE, [5.0, 10.0]), "mode": [MODE]}})
     assert parameters_from_toml(parameters_to_toml(frf)) == frf
+
+
+def test_structures_of_other_sizes_share_one_kernel_size_class():
+    """Coordinates padded to 13 + 8k and channels to 10 + 10k (kernels/_integrator.py): the one-mode
+    structure with its point (14, 20) and the free body (18, 15) run on one compilation; the wheel alone on
+    its own, unpadded. (Every coupled test here runs padded: the formulas above check what the padding
+    leaves.)"""
+    from mwa_kernels._runtime import ensure_runtime
+
+    ensure_runtime()
+    from mwa_kernels.kernels import _integrator as K
+
+    one_mode = SystemModel.from_parameters(on_mode(ORBIT)).layout
+    body = SystemModel.from_parameters(on_body(ORBIT, 80.0)).layout
+    assert (one_mode.n_dof, one_mode.n_channels, body.n_dof, body.n_channels) == (14, 20, 18, 15)
+    assert K.kernel_size(one_mode) == K.kernel_size(body) == (21, 20)
+    assert K.kernel_size(mk.system.WHEEL_LAYOUT) == (13, 10)
+    assert K.integrator_kernels(one_mode) is K.integrator_kernels(body)
+    assert K.integrator_kernels(one_mode) is not K.integrator_kernels()

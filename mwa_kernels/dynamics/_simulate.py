@@ -18,7 +18,7 @@ from .._runtime import ensure_runtime
 from .._status import Status, status_attrs
 from ..bearing import RACE_RESIDUAL_TOLERANCE, pack_batch
 from ..kernels import _layout as L
-from ..system import SystemModel, common_layout, structure_attrs
+from ..system import WHEEL_LAYOUT, SystemModel, common_layout, structure_attrs
 from ._screen import physical_screen
 from ._settings import check_structure_step, check_time_settings
 from ._start import steady_start
@@ -336,15 +336,47 @@ def _kernel_inputs(request: _Request, start: _Start, waviness, runtime) -> _Kern
         tu=np.array([s.upper for s in systems]),
         interface=np.array([s.output_matrices() for s in systems]),
     )
+    from ..kernels import _integrator as K
+
+    drive, q0, v0 = _drive_table(systems, speeds, start.pre_deflection), start.q0, start.v0
+    n_kernel, channels_kernel = K.kernel_size(request.layout)
+    if n_kernel != request.layout.n_dof or channels_kernel != request.layout.n_channels:
+        arrays, drive, q0, v0 = _padded(arrays, drive, q0, v0, request.layout.n_dof, n_kernel, channels_kernel)
     return _KernelInputs(
         batch=batch,
         arrays={k: np.ascontiguousarray(v, dtype) for k, v in arrays.items()},
-        drive=np.ascontiguousarray(_drive_table(systems, speeds, start.pre_deflection), dtype),
-        q_state=np.ascontiguousarray(start.q0, dtype),
-        v_state=np.ascontiguousarray(start.v0, dtype),
+        drive=np.ascontiguousarray(drive, dtype),
+        q_state=np.ascontiguousarray(q0, dtype),
+        v_state=np.ascontiguousarray(v0, dtype),
         balls=_warm_balls(batch, systems, start.q0, start.pre_deflection, dtype),
         ball_out=np.zeros((n, 2 * batch.n_balls_max, L.N_BALL_OUTPUTS), dtype),
     )
+
+
+def _padded(arrays: dict, drive, q0, v0, n: int, n_kernel: int, channels_kernel: int):
+    """The integrator's arrays for ``n`` coordinates padded to the kernels' size class (kernels/_integrator.py,
+    ``kernel_size``): inert coordinates (unit mass, no stiffness or damping, no load, at rest: they stay at
+    zero and touch nothing) and zero output rows, so the real coordinates and channels are as unpadded."""
+    count = len(q0)
+    out = dict(arrays)
+    out["minv"] = np.ones((count, n_kernel))
+    out["minv"][:, :n] = arrays["minv"]
+    for name in ("k1", "c1"):
+        out[name] = np.zeros((count, n_kernel, n_kernel))
+        out[name][:, :n, :n] = arrays[name]
+    outputs = arrays["interface"]  # (count, rows, 3 n): [q, q', q''] columns
+    first_output = WHEEL_LAYOUT.channel_group("interface").start  # the output matrices' first channel
+    out["interface"] = np.zeros((count, channels_kernel - first_output, 3 * n_kernel))
+    for part in range(3):
+        out["interface"][:, : outputs.shape[1], part * n_kernel : part * n_kernel + n] = outputs[
+            :, :, part * n : (part + 1) * n
+        ]
+    from ..kernels import _integrator as K
+
+    padded_drive = np.zeros((count, K.drive_columns(n_kernel)))
+    padded_drive[:, : drive.shape[1]] = drive
+    pad = np.zeros((count, n_kernel - n))
+    return out, padded_drive, np.hstack([q0, pad]), np.hstack([v0, pad])
 
 
 def _drive_table(systems, speeds_rpm, pre_deflection) -> np.ndarray:
@@ -373,18 +405,23 @@ def _integrate(
 
     n, n_samples, every = request.n, request.n_samples, request.every
     dtype = inputs.q_state.dtype
-    n_channels, n_record = request.layout.n_channels, request.layout.n_record
+    layout = request.layout
+    n_channels, n_record = layout.n_channels, layout.n_record
+    # the kernels' size class (kernel_size: a structure's arrays padded, _padded): what they write is cut
+    # back to the layout's channels and coordinates
+    n_kernel, channels_kernel = K.kernel_size(layout)
+    keep = np.concatenate([np.arange(layout.n_dof) + part * n_kernel for part in range(3)])
     failures = np.zeros(n, np.int64)
     lost = np.zeros(n, np.int32)
-    kernels = K.integrator_kernels(request.layout)
+    kernels = K.integrator_kernels(layout)
     channels = np.full((n, n_samples, n_channels), np.nan)
     dofs = np.full((n, n_samples if record_dofs else 1, n_record), np.nan)
     done = 0
     bar = progress_bar(n_samples * every * dt, "simulate", " s simulated", progress, decimals=4)
     while done < n_samples:
         m = min(chunk_samples, n_samples - done)
-        ch = np.zeros((n, m, n_channels), dtype)
-        dq = np.zeros((n, m if record_dofs else 1, n_record), dtype)
+        ch = np.zeros((n, m, channels_kernel), dtype)
+        dq = np.zeros((n, m if record_dofs else 1, 3 * n_kernel), dtype)
         kernels.advance(
             inputs.batch.table,
             inputs.batch.harmonics,
@@ -412,9 +449,9 @@ def _integrate(
             lost,
             inner_solves == "one-step",
         )
-        channels[:, done : done + m] = ch
+        channels[:, done : done + m] = ch[..., :n_channels]
         if record_dofs:
-            dofs[:, done : done + m] = dq
+            dofs[:, done : done + m] = dq[..., keep]
         done += m
         bar.update(m * every * dt)
         report_progress(m / n_samples)  # a study's chunk, counted configuration by configuration (_progress.Bar)

@@ -3,9 +3,9 @@ sections 5, 7 and 17, paper Eq. 32).
 
 Classical RK4 with a fixed step; the bearing forces are re-solved ball by ball at every
 right-hand-side evaluation (both bearings, each ball warm-started from its last solution). The
-time loop runs inside the kernel; the host calls it in chunks. The kernels are built per state layout
-(``integrator_kernels(layout)``): its sizes are compile-time constants of the code, so a wheel on a
-structure (13 + n_s coordinates, more channels) has kernels of its own beside the wheel's.
+time loop runs inside the kernel; the host calls it in chunks. The kernels are built per size of the state
+(``integrator_kernels(layout)``, ``kernel_size``): the sizes are compile-time constants of the code, so a
+wheel on a structure (13 + n_s coordinates, more channels) has kernels of its own beside the wheel's.
 """
 
 from .._status import Status
@@ -105,20 +105,37 @@ CarryPack = ti.types.argpack(
 RecordPack = ti.types.argpack(channels=_ndarray(ndim=3), dofs=_ndarray(ndim=3), record_dofs=ti.i32)
 
 
-def _build(layout: StateLayout):
-    """The integrator kernels of ``layout``: its sizes are closure constants of the code below."""
-    n_dof = layout.n_dof
-    n_outputs = layout.n_channels - _INTERFACE_CHANNELS.start
-    positions = layout.record("position").start
-    velocities = layout.record("velocity").start
-    accelerations = layout.record("acceleration").start
+#: A structure's kernels come in size classes: coordinates padded to 13 + a multiple of STATE_PAD, channels
+#: to 10 + a multiple of CHANNEL_PAD, so that structures of other sizes (a test's, a study's variants) share
+#: one compilation (each takes as long as the wheel's, ~40 s on one core). The padding coordinates are inert
+#: (unit mass, no stiffness, at rest) and the padding channels zero rows: the host adds and strips them
+#: (dynamics/_simulate.py); the wheel alone is not padded.
+STATE_PAD = 8
+CHANNEL_PAD = 10
+
+
+def kernel_size(layout: StateLayout) -> tuple[int, int]:
+    """(coordinates, channels) of the kernels that integrate ``layout``: its own for the wheel alone, else
+    padded up to the size class (STATE_PAD, CHANNEL_PAD)."""
+    if layout.n_dof == N_DOF and layout.n_channels == WHEEL_LAYOUT.n_channels:
+        return N_DOF, WHEEL_LAYOUT.n_channels
+    extra_dof, extra_channels = layout.n_dof - N_DOF, layout.n_channels - WHEEL_LAYOUT.n_channels
+    return (
+        N_DOF + STATE_PAD * -(-extra_dof // STATE_PAD),
+        WHEEL_LAYOUT.n_channels + CHANNEL_PAD * max(1, -(-extra_channels // CHANNEL_PAD)),
+    )
+
+
+def _build(n_dof: int, n_channels: int):
+    """The integrator kernels of a state of ``n_dof`` coordinates and ``n_channels`` channels (the wheel's
+    first): the sizes are closure constants of the code below."""
+    n_outputs = n_channels - _INTERFACE_CHANNELS.start
+    positions, velocities, accelerations = 0, n_dof, 2 * n_dof  # the record q, q', q'' (StateLayout.record)
     vec_state = ti.types.vector(n_dof, float)  # q, q' or q''
     # The wheel's 13 x 13 products are unrolled (compile-time indices, as they always were); a structure's
     # larger state loops at run time over dynamically indexed vectors: unrolled, 23 coordinates took 80 s
     # to compile here against a few for the wheel, for the same stepping cost.
     unrolled = n_dof <= N_DOF
-    if layout.channel_group("bearing") != _BEARING_CHANNELS or layout.channel_group("interface") != _INTERFACE_CHANNELS:
-        raise ValueError("a layout's first channels must be the wheel's (bearing, then interface)")
 
     @ti.func
     def _rhs(model: ti.template(), c, tl, tu, q, v, t, clock, one_step: ti.template()):
@@ -353,8 +370,11 @@ _instances: dict = {}
 
 
 def integrator_kernels(layout: StateLayout = WHEEL_LAYOUT):
-    """The process's integrator kernel object for ``layout`` (the wheel's by default), built once."""
-    key = (layout.n_dof, layout.n_channels)
+    """The process's integrator kernel object for ``layout`` (the wheel's by default), built once per size
+    class (``kernel_size``: the host pads a structure's arrays to it)."""
+    if layout.channel_group("bearing") != _BEARING_CHANNELS or layout.channel_group("interface") != _INTERFACE_CHANNELS:
+        raise ValueError("a layout's first channels must be the wheel's (bearing, then interface)")
+    key = kernel_size(layout)
     if key not in _instances:
-        _instances[key] = _build(layout)
+        _instances[key] = _build(*key)
     return _instances[key]
