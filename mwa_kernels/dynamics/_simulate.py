@@ -143,7 +143,7 @@ def simulate(
     and not run; with ``allow_contact_loss`` one whose only fault is a lost contact (balls unloaded at
     the static equilibrium, contacts opened by the waviness) runs, and says so (``contact_lost``).
     The start is the static equilibrium under gravity plus, with ``steady_start_state``, the linear
-    steady imbalance response; ``initial_state`` (q0, q0') [m, rad, m/s, rad/s], each (n, 13) or (13,),
+    steady imbalance response; ``initial_state`` (q0, q0') [m, rad, m/s, rad/s], each (n, n_dof) or (n_dof,) (n_dof 13, or with the structure's coordinates),
     replaces it. ``record_dofs`` also records q, q' and q'' (variables ``dofs``, ``velocities``,
     ``accelerations``). The channels are the bearing-pair load on the flywheel (``bearing_*``) and the
     interface loads the wheel applies to the fixed base (``interface_*``, docs/model.md, Interface loads).
@@ -181,7 +181,7 @@ def simulate(
         start from the static equilibrium plus the steady imbalance response (False: the static
         equilibrium at rest).
     initial_state : tuple of ndarray, optional
-        (q0, q0'), each (n, 13) or (13,), instead.
+        (q0, q0'), each (n, n_dof) or (n_dof,), instead.
     chunk_samples : int
         samples per kernel call.
     progress : bool

@@ -18,7 +18,7 @@ _STATIC_ITERATIONS = 30
 
 
 def _bearing_pair(systems, plist, q, pre_deflection, speeds):
-    """Bearing forces and stiffnesses of both bearings at states q (n, 13), balls in equilibrium,
+    """Bearing forces and stiffnesses of both bearings at states q (n, n_dof), balls in equilibrium,
     smooth races (the static state), one batched call; and per configuration whether both solves
     converged and how many balls (both bearings) lost a contact."""
     u_l, u_u = zip(*(s.bearing_displacements(qi, po) for s, qi, po in zip(systems, q, pre_deflection)))
@@ -46,7 +46,7 @@ STATIC_TOLERANCE = dict(RACE_RESIDUAL_TOLERANCE)
 
 @dataclass
 class StaticEquilibrium:
-    """The static equilibrium of a batch (see ``solve_static``): per configuration ``q`` (n, 13) [m, rad],
+    """The static equilibrium of a batch (see ``solve_static``): per configuration ``q`` (n, n_dof) [m, rad],
     the lower/upper bearing stiffness there (n, 5, 5) each, ``converged``, ``unloaded`` (balls, both
     bearings, with a lost contact at the equilibrium), ``residual`` (the last |residual| over the load
     scale) and, for one that failed, ``reason`` (why, in a few words; "" where converged)."""
@@ -87,7 +87,7 @@ def solve_static(
     Returns
     -------
     StaticEquilibrium
-        q (n, 13) [m, rad], the bearing stiffness there, converged, unloaded balls, the relative
+        q (n, n_dof) [m, rad], the bearing stiffness there, converged, unloaded balls, the relative
         residual and the reason of each failure.
 
     Raises
@@ -152,7 +152,7 @@ def solve_static(
 def static_equilibrium(
     systems: list[SystemModel], pre_deflection: np.ndarray, speeds_rpm: np.ndarray, tolerance: float | None = None
 ):
-    """``solve_static`` as a tuple: q (n, 13) [m, rad], the lower/upper bearing stiffness there
+    """``solve_static`` as a tuple: q (n, n_dof) [m, rad], the lower/upper bearing stiffness there
     (n, 5, 5) each, ``converged`` (bool) and ``unloaded`` (balls, both bearings, with a lost contact
     at the equilibrium) per configuration.
 
@@ -170,7 +170,7 @@ def static_equilibrium(
     Returns
     -------
     tuple
-        (q (n, 13), lower bearing stiffness (n, 5, 5), upper bearing stiffness (n, 5, 5), converged
+        (q (n, n_dof), lower bearing stiffness (n, 5, 5), upper bearing stiffness (n, 5, 5), converged
         (n,) bool, unloaded (n,) int).
     """
     s = solve_static(systems, pre_deflection, speeds_rpm, tolerance)
@@ -185,7 +185,7 @@ def steady_start(
     speeds_rpm: np.ndarray,
     valid: np.ndarray | None = None,
 ):
-    """(q0, q0') (n, 13): the static equilibrium plus the steady response of the wheel linearised
+    """(q0, q0') (n, n_dof): the static equilibrium plus the steady response of the wheel linearised
     there to the imbalance at Omega, q = Re(X e^{i Omega t}), so that the barely damped flywheel
     modes start near their steady state instead of ringing for seconds. Configurations not ``valid``
     (failed before, default: none) keep the static state.
@@ -195,7 +195,7 @@ def steady_start(
     systems : list of SystemModel
         one per configuration.
     q_static : ndarray
-        (n, 13) static equilibrium [m, rad].
+        (n, n_dof) static equilibrium [m, rad].
     k_lower : ndarray
         (n, 5, 5) lower bearing stiffness there.
     k_upper : ndarray
@@ -208,7 +208,7 @@ def steady_start(
     Returns
     -------
     tuple of ndarray
-        (q0, q0'), each (n, 13) [m, rad; m/s, rad/s].
+        (q0, q0'), each (n, n_dof) [m, rad; m/s, rad/s].
     """
     q0, v0 = q_static.copy(), np.zeros_like(q_static)
     for i, (s, speed) in enumerate(zip(systems, speeds_rpm)):

@@ -10,8 +10,9 @@ from ._linearize import LinearSystem
 
 
 def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequency_rad_s: float) -> np.ndarray:
-    """Complex amplitude X (13,) of the response to F(t) = Re(force e^{i w t}) at speed ``index``
-    of ``linear``, w = ``frequency_rad_s`` [rad/s]; ``force`` (13,) complex [N, N m].
+    """Complex amplitude X (n_dof,) of the response to F(t) = Re(force e^{i w t}) at speed ``index`` of
+    ``linear``, w = ``frequency_rad_s`` [rad/s]; ``force`` (n_dof,) complex [N, N m] (n_dof: 13, or with a
+    mounting structure's coordinates; a structure known by its receptance adds its base correction).
 
     Parameters
     ----------
@@ -20,14 +21,14 @@ def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequ
     index : int
         the speed of ``linear`` to use.
     force : ndarray
-        (13,) complex load amplitude [N, N m].
+        (n_dof,) complex load amplitude [N, N m].
     frequency_rad_s : float
         excitation frequency w [rad/s].
 
     Returns
     -------
     ndarray
-        (13,) complex response amplitude X [m, rad].
+        (n_dof,) complex response amplitude X [m, rad].
     """
     system = linear.system
     w = float(frequency_rad_s)
@@ -39,7 +40,7 @@ def harmonic_response(linear: LinearSystem, index: int, force: np.ndarray, frequ
 def imbalance_response(linear: LinearSystem) -> dict[str, np.ndarray]:
     """Steady response to the static and dynamic imbalance at every speed of ``linear`` (w = Omega).
 
-    Returns ``q`` (n, 13) complex amplitudes [m, rad] and ``bearing_force`` (n, 5) complex amplitudes
+    Returns ``q`` (n, n_dof) complex amplitudes [m, rad] and ``bearing_force`` (n, 5) complex amplitudes
     of the linearised total bearing force on the flywheel, -K_fw (q_fw - q_s) [N, N m].
 
     Parameters
@@ -50,7 +51,7 @@ def imbalance_response(linear: LinearSystem) -> dict[str, np.ndarray]:
     Returns
     -------
     dict
-        ``q`` (n, 13) and ``bearing_force`` (n, 5), complex amplitudes.
+        ``q`` (n, n_dof) and ``bearing_force`` (n, 5), complex amplitudes.
     """
     system = linear.system
     q = np.array(

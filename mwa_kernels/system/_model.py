@@ -331,7 +331,7 @@ class SystemModel:
         return np.vstack(rows)
 
     def interface_load(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Interface loads (..., 5) [N, N m] at states q, q' (..., 13) (``interface_matrices``)."""
+        """Interface loads (..., 5) [N, N m] at states q, q' (..., n_dof) (``interface_matrices``)."""
         a_k, a_c = self.interface_matrices()
         return np.asarray(q) @ a_k.T + np.asarray(v) @ a_c.T
 
@@ -352,12 +352,12 @@ class SystemModel:
         return out
 
     def bearing_displacements(self, q: np.ndarray, pre_deflection: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(u_L, u_U): outer-race displacements of the two bearings at state q (..., 13) (Eqs. 25-26)."""
+        """(u_L, u_U): outer-race displacements of the two bearings at state q (..., n_dof) (Eqs. 25-26)."""
         rel = np.asarray(q)[..., FLYWHEEL] - np.asarray(q)[..., SPINDLE]
         return rel @ self.lower.T + pre_deflection, rel @ self.upper.T + pre_deflection
 
     def bearing_load(self, f_lower: np.ndarray, f_upper: np.ndarray) -> np.ndarray:
-        """F_b (..., 13): f_L + f_U = T_L^T f(u_L) + T_U^T f(u_U) on the flywheel, the opposite on the
+        """F_b (..., n_dof): f_L + f_U = T_L^T f(u_L) + T_U^T f(u_U) on the flywheel, the opposite on the
         spindle (Eqs. 28-32)."""
         fb = np.asarray(f_lower) @ self.lower + np.asarray(f_upper) @ self.upper
         out = np.zeros(fb.shape[:-1] + (self.n_dof,))
