@@ -258,7 +258,8 @@ def _check_request(
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
     if inner_solves not in INNER_SOLVES:
         raise InputError(f"inner_solves = {inner_solves!r} is not valid: must be one of {', '.join(INNER_SOLVES)}")
-    distinct = [SystemModel.from_parameters(p) for p in _distinct_structures(plist)]
+    structures = _distinct_structures(plist)
+    distinct = [SystemModel.from_parameters(p) for p in structures]
     for system in distinct:
         system.check_time_domain("the time response")
     layout = common_layout(distinct)
@@ -266,7 +267,7 @@ def _check_request(
     every, n_samples = check_time_settings(
         t_end, dt, sample_rate, n_configs=n, record_dofs=record_dofs, chunk_samples=chunk_samples, layout=layout
     )
-    for p in _distinct_structures(plist):
+    for p in structures:
         check_structure_step(p, dt)
     start_state = None if initial_state is None else _initial_state(initial_state, n, layout.n_dof)
     return _Request(plist, speeds, every, n_samples, start_state, layout)

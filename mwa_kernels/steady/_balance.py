@@ -240,9 +240,10 @@ def harmonic_balance(
         np.asarray([p.operation.speed_rpm for p in plist] if speed_rpm is None else speed_rpm, float), (len(plist),)
     ).copy()
     plist = [p.with_values("operation", speed_rpm=float(s)) for p, s in zip(plist, speeds)]
-    for p in {p.structure: p for p in plist}.values():
-        SystemModel.from_parameters(p).check_time_domain("the harmonic balance")
-    common_layout([SystemModel.from_parameters(p) for p in {p.structure: p for p in plist}.values()])
+    distinct = [SystemModel.from_parameters(p) for p in {p.structure: p for p in plist}.values()]
+    for system in distinct:
+        system.check_time_domain("the harmonic balance")
+    common_layout(distinct)
     _check("tolerance", tolerance, 0.0, float)
     if tolerance > MAX_TOLERANCE:
         raise InputError(
@@ -408,7 +409,7 @@ def balance_memory(
     count = (2 * harmonics + 1) ** 2 * (2 * spin_harmonics + 1)
     # the Newton blocks grow with the square of the coordinates, the Krylov basis with their number: a
     # mounting structure's coordinates (docs/model.md section 17) scale the wheel's 13
-    scale = max(_n_dof(p) for p in params) / WHEEL_LAYOUT.n_dof
+    scale = max(_n_dof(p) for p in {p.structure: p for p in params}.values()) / WHEEL_LAYOUT.n_dof
     blocks, krylov = HARMONIC_BYTES * scale**2, KRYLOV_BYTES * scale
     return int(batch * points * (row + POINT_WORK_BYTES) + batch * count * blocks + count * krylov)
 
