@@ -26,6 +26,8 @@ nav:
   - Campaign files: campaign.md
   - From a test campaign to a calibrated wheel: identification.md
   - What the wheel puts into the spacecraft: disturbance.md
+  - Into Basilisk, s2e-core, 42 and ROSS: export.md
+  - A report of a result: report.md
   - Validation: validation.md
   - Performance: performance.md
   - API reference:
@@ -43,6 +45,8 @@ nav:
       - mwa_kernels.steady: api/steady.md
       - mwa_kernels.tolerance: api/tolerance.md
       - mwa_kernels.identify: api/identify.md
+      - mwa_kernels.export: api/export.md
+      - mwa_kernels.report: api/report.md
 
 markdown_extensions:
   - tables

@@ -234,6 +234,18 @@ CATALOGUE: tuple[Producer, ...] = (
         1.5,
     ),
     Producer(
+        "report_example",
+        ("docs/report_example.png",),
+        "docs/report.md: the example report docs/report_example.html (mwa report of the disturbance producer's "
+        "run-up) and its screenshot (headless Chromium: apt-get install -y chromium)",
+        (
+            ("{mwa}", "report", "datasets/runup_disturbance.nc", "-o", "docs/report_example.html"),
+            ("{python}", "docs/figures/report_screenshot.py", "docs/report_example.html", "docs/report_example.png"),
+        ),
+        0.5,
+        needs=("disturbance",),
+    ),
+    Producer(
         "sobol_tolerances",
         (),
         "docs/studies.md: the wall time of sobol_tolerances",

@@ -8,8 +8,10 @@ bearing physics), ``mk.system`` (the 13-DOF matrices, interface loads), ``mk.lin
 diagram, harmonic response), ``mk.dynamics`` (time integration), ``mk.spectra`` (spectra, line
 catalogue, line fit, PSD), ``mk.study`` (study files, runs, sensitivity and tolerance statistics),
 ``mk.io`` (NetCDF and tables), ``mk.disturbance`` (the harmonic disturbance model), ``mk.plotting``
-(figures), ``mk.steady`` (steady-state line amplitudes by harmonic balance) and ``mk.tolerance``
-(tolerance design). None of them starts Taichi when imported.
+(figures), ``mk.steady`` (steady-state line amplitudes by harmonic balance), ``mk.tolerance``
+(tolerance design), ``mk.identify`` (a wheel from a test campaign), ``mk.export`` (the wheel model for
+Basilisk, s2e-core, 42, ROSS and as a plain table) and ``mk.report`` (a self-contained HTML report of a
+result). None of them starts Taichi when imported.
 """
 
 import importlib as _importlib
@@ -49,6 +51,8 @@ SUBPACKAGES = (
     "steady",
     "tolerance",
     "identify",
+    "export",
+    "report",
 )
 
 __all__ = [

@@ -157,6 +157,8 @@ def provenance(campaign, campaign_sha256: str) -> dict[str, str]:
 
     return {
         "title": f"mwa_kernels identification of campaign {campaign.name}",
+        "summary": f"the waviness and imbalance of a wheel identified from the force-platform records of test "
+        f"campaign {campaign.name} (docs/identification.md), with their uncertainties and the lines' fit",
         "campaign_name": campaign.name,
         "campaign_path": str(campaign.path),
         "campaign_sha256": campaign_sha256,

@@ -5,8 +5,6 @@ flags (``--kind``, ``--peak``, ``--by``)."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from ._errors import InputError
 from ._status import Status
 from .plotting import DEFAULT_CHANNEL
@@ -26,32 +24,11 @@ def _need(kind: str, **given) -> None:
 PLOT_KINDS_TAKING_PEAK = ("effect", "map", "mc")
 
 
-def _follows(by_values, values) -> bool:
-    """True when ``values`` is a function of ``by_values`` (one value for each value of by): a
-    coordinate derived from the input, e.g. static_imbalance = m_fw e of a static_eccentricity sweep."""
-    seen = {}
-    for b, v in zip(by_values.tolist(), values.tolist()):
-        if seen.setdefault(str(b), str(v)) != str(v):
-            return False
-    return True
-
-
 def _one_per_value(ds, by: str):
-    """The configurations where every other varied input keeps its value at config 0 (the base of a
-    one-at-a-time comparison), so that each value of ``by`` picks one configuration. Coordinates that
-    follow ``by`` (derived from it) are not other inputs: they change with it."""
-    if by not in ds.coords or ds[by].dims != ("config",):
-        inputs = [k for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
-        raise InputError(f"--by {by!r} is not an input of this dataset (inputs: {', '.join(inputs)})")
-    by_values = ds[by].values
-    keep = np.ones(ds.sizes["config"], bool)
-    for name, coord in ds.coords.items():
-        if name in (by, "config") or coord.dims != ("config",):
-            continue
-        values = coord.values
-        if len(set(values.tolist())) > 1 and not _follows(by_values, values):
-            keep &= values == values[0]
-    return ds.isel(config=np.nonzero(keep)[0])
+    """study.one_at_a_time, its message naming --by: the base configurations of a comparison over ``by``."""
+    from .study import one_at_a_time
+
+    return one_at_a_time(ds, by, name="--by")
 
 
 def study_figure(

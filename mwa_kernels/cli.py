@@ -27,10 +27,14 @@ from ._cli_checks import (
 )
 from ._cli_disturbance import COMMANDS as DISTURBANCE_COMMANDS
 from ._cli_disturbance import add_disturbance_command
+from ._cli_export import COMMANDS as EXPORT_COMMANDS
+from ._cli_export import add_export_command
 from ._cli_identify import COMMANDS as IDENTIFY_COMMANDS
 from ._cli_identify import add_identify_command
 from ._cli_lines import COMMANDS as LINES_COMMANDS
 from ._cli_lines import add_lines_command
+from ._cli_report import COMMANDS as REPORT_COMMANDS
+from ._cli_report import add_report_command
 from ._cli_study import COMMANDS as STUDY_COMMANDS
 from ._cli_study import add_study_commands
 from ._cli_tolerance import COMMANDS as TOLERANCE_COMMANDS
@@ -204,10 +208,12 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     add_study_commands(sub)
     add_disturbance_command(sub)
+    add_export_command(sub)
     add_waviness_command(sub)
     add_tolerance_command(sub)
     add_lines_command(sub)
     add_identify_command(sub)
+    add_report_command(sub)
     return parser
 
 
@@ -685,10 +691,12 @@ _COMMANDS = {
     "simulate": _cmd_simulate,
     **STUDY_COMMANDS,
     **DISTURBANCE_COMMANDS,
+    **EXPORT_COMMANDS,
     **WAVINESS_COMMANDS,
     **TOLERANCE_COMMANDS,
     **LINES_COMMANDS,
     **IDENTIFY_COMMANDS,
+    **REPORT_COMMANDS,
 }
 
 

@@ -112,12 +112,41 @@ def write_study(tmp_path):
 
 @pytest.fixture(scope="session")
 def without_created():
-    """``without_created(ds)``: a copy of a result without its ``created`` attribute, the one thing two
-    runs of one study differ in."""
+    """``without_created(ds)``: a copy of a result without its ``created`` and ``run_wall_time_s``
+    attributes, the things two runs of one study differ in."""
 
     def strip(ds):
         ds = ds.copy()
         ds.attrs.pop("created", None)
+        ds.attrs.pop("run_wall_time_s", None)
         return ds
 
     return strip
+
+
+@pytest.fixture(scope="session")
+def export_runup():
+    """A run-up result for the exports (tests/test_export*.py): test_disturbance's synthetic run-up (its
+    lines' C_i known, Omega+IF_2 amplified x4 at 2400-2800 rpm), with its floor and the provenance a study result has
+    and the study file of the paper wheel's run-up (studies/runup_disturbance.toml), whose wheel it names."""
+    from test_disturbance import FLOOR, runup
+
+    study = Path(__file__).resolve().parents[1] / "studies" / "runup_disturbance.toml"
+    ds = runup()
+    # the run-up's floor, as a study result has it: the lines a channel does not carry are left out
+    ds["peak_above_floor"] = ds["peak_amplitude"] / FLOOR
+    return ds.assign_attrs(
+        study_name="runup_disturbance",
+        study_file=study.read_text(encoding="utf-8"),
+        package_version="0.0.test",
+        git_commit="0123456789abcdef0123456789abcdef01234567",
+        formulation="consistent",
+    )
+
+
+@pytest.fixture(scope="session")
+def export_source(export_runup):
+    """export.export_source of ``export_runup``: the paper wheel, its fitted disturbance model, 39 speeds."""
+    from mwa_kernels.export import export_source as source
+
+    return source(export_runup)

@@ -117,6 +117,39 @@ def test_the_files_pass_the_cf_checker_and_carry_the_standard_attributes(outputs
                 assert "see" not in var.units and "," not in var.units, (name, var.units)
 
 
+#: ACDD-1.3's highly recommended global attributes, and the recommended ones that apply to a model's output
+#: (not the geospatial and time-coverage ones, which a wheel's vibration has not)
+ACDD_HIGHLY_RECOMMENDED = ("title", "summary", "keywords", "Conventions")
+ACDD_RECOMMENDED = ("history", "source", "processing_level", "license", "date_created", "references")
+
+
+@pytest.mark.parametrize("kind", ["study", "simulate", "disturbance", "campbell"])
+def test_the_files_carry_the_acdd_discovery_attributes(outputs, kind):
+    with netCDF4.Dataset(outputs[kind]) as nc:
+        attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
+    assert "ACDD-1.3" in [c.strip() for c in attrs["Conventions"].split(",")]
+    for key in ACDD_HIGHLY_RECOMMENDED + ACDD_RECOMMENDED + ("product_version",):
+        assert isinstance(attrs.get(key), str) and attrs[key].strip(), key
+    assert attrs["summary"] != attrs["title"] and len(attrs["summary"]) > len(attrs["title"])  # a sentence of its own
+    assert "reaction wheel" in attrs["keywords"] and attrs["license"]
+    import datetime
+
+    datetime.datetime.fromisoformat(attrs["date_created"].replace("Z", "+00:00"))  # ISO 8601
+    assert "creator_name" not in attrs  # none configured here: none invented
+
+
+def test_the_creator_is_stated_where_configured_and_reading_back_drops_what_the_writer_added(tmp_path, monkeypatch):
+    monkeypatch.setenv("MWA_CREATOR_NAME", "A. Engineer")
+    monkeypatch.setenv("MWA_CREATOR_INSTITUTION", "Wheel Lab")
+    monkeypatch.setenv("MWA_LICENSE", "CC-BY-4.0")
+    ds = xr.Dataset({"x": ("config", np.arange(2.0), {"units": "m"})}, attrs={"title": "t", "summary": "own words"})
+    path = write_dataset(ds, tmp_path / "x.nc")
+    with netCDF4.Dataset(path) as nc:
+        assert nc.creator_name == "A. Engineer" and nc.institution == "Wheel Lab" == nc.creator_institution
+        assert nc.license == "CC-BY-4.0" and nc.summary == "own words"  # the dataset's own summary kept
+    assert read_dataset(path).attrs == ds.attrs
+
+
 def test_a_study_file_splits_the_mixed_variables_by_unit(outputs):
     with netCDF4.Dataset(outputs["study"]) as nc:
         v = nc.variables

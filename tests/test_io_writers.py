@@ -41,9 +41,44 @@ def test_write_refuses_what_its_writer_does_not_write(tmp_path):
         write(pd.DataFrame({"a": [1]}), tmp_path / "d.nc")
     with pytest.raises(ValueError, match=r"no output format has the suffix '\.toml': use one of netcdf \(\.nc"):
         write(pd.DataFrame({"a": [1]}), tmp_path / "t.toml")
-    with pytest.raises(ValueError, match=r"format = 'basilisk' is not an output format: must be one of"):
-        write(pd.DataFrame({"a": [1]}), tmp_path / "t.csv", format="basilisk")
+    with pytest.raises(ValueError, match=r"format = 'nastran' is not an output format: must be one of"):
+        write(pd.DataFrame({"a": [1]}), tmp_path / "t.csv", format="nastran")
+    with pytest.raises(ValueError, match=r"the basilisk writer writes an export source .*, not a DataFrame"):
+        write(pd.DataFrame({"a": [1]}), tmp_path / "t.json", format="basilisk")
     assert not list(tmp_path.iterdir())
+
+
+def test_the_layers_above_io_register_their_writers_through_the_entry_points():
+    # nothing of the export or report layers imported by hand: the registry finds them (pyproject's
+    # mwa_kernels.writers entry points), in a fresh interpreter where nothing else could have imported them
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from mwa_kernels import io; names = [w.name for w in io.writers()]; "
+        "print(' '.join(names)); print('mwa_kernels.export' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert set(out[0].split()) >= {"netcdf", "csv", "figure", "basilisk", "s2e", "42", "ross", "html"}
+    assert out[1] == "True"
+
+
+def test_a_table_comment_block_is_written_before_the_header_and_read_back(tmp_path):
+    table = pd.DataFrame({"C [kg m]": [2e-6, np.nan], "line": ["Omega", ""]})
+    table.attrs["comments"] = ["what: a table", "", "units: kg m"]
+    write(table, tmp_path / "t.csv")
+    assert (tmp_path / "t.csv").read_text().splitlines()[:4] == [
+        "# what: a table",
+        "#",
+        "# units: kg m",
+        "C [kg m],line",
+    ]
+    back = read_table(tmp_path / "t.csv")
+    pd.testing.assert_frame_equal(back, table)
+    assert back.attrs["comments"] == table.attrs["comments"]
+    table.attrs["comments"] = ["two\nlines"]
+    with pytest.raises(ValueError, match="line break"):
+        write(table, tmp_path / "u.csv")
 
 
 def test_a_new_format_is_one_entry(tmp_path, monkeypatch):

@@ -27,6 +27,8 @@ PACKAGES = (
     "mwa_kernels.steady",
     "mwa_kernels.tolerance",
     "mwa_kernels.identify",
+    "mwa_kernels.report",
+    "mwa_kernels.export",
 )
 
 

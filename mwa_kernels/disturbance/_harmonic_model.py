@@ -54,6 +54,17 @@ TABLE_COLUMNS = (
     "aliases",
     "structure_crossings",
 )
+#: The run-up's attributes its model keeps: the mounting structure the lines were computed on, and the
+#: provenance an export of the model states (which study, which wheel, which model version).
+RUNUP_ATTRS = (
+    "structure_kind",
+    "structure_mode_frequency_hz",
+    "study_name",
+    "study_file",
+    "package_version",
+    "git_commit",
+    "formulation",
+)
 _SOURCE = (
     "Masterson, Miller and Grogan, J. Sound Vib. 249(3), 2002 (empirical model); docs/model.md section "
     "'Disturbance model'"
@@ -692,9 +703,7 @@ def _model_dataset(runup, settings: _Settings, lines: _Lines, speed_rpm, harmoni
     )
     data.update(_amplitude_variables(families, per_family))
     attrs = _attributes(settings, lines)
-    attrs.update(
-        {k: str(runup.attrs[k]) for k in ("structure_kind", "structure_mode_frequency_hz") if k in runup.attrs}
-    )
+    attrs.update({k: str(runup.attrs[k]) for k in RUNUP_ATTRS if k in runup.attrs})
     return xr.Dataset(data, coords=_coordinates(runup, families, lines, speed_rpm), attrs=attrs)
 
 
@@ -782,6 +791,9 @@ def _attributes(settings: _Settings, lines: _Lines) -> dict:
     ignored = lines.ignored
     attrs = {
         "title": "empirical harmonic disturbance model A_i = C_i Omega^2",
+        "summary": "the empirical harmonic disturbance model of a reaction wheel (Masterson et al. 2002) fitted to a "
+        "run-up: per load family and line the harmonic number h_i and the coefficient C_i of A_i = C_i Omega^2 "
+        "(Omega in rad/s), with the fits' residuals and the speed ranges where the lines leave the model",
         "source": _SOURCE,
         "amplification_factor": float(amplification_factor),
         "min_speeds": int(min_speeds),

@@ -611,6 +611,8 @@ def _dataset(
         coords=coords,
         attrs={
             "title": "mwa_kernels time response",
+            "summary": f"time response of {len(plist)} wheel configuration{'s' if len(plist) != 1 else ''} on "
+            "nonlinear ball bearings (docs/model.md): states and loads over time, integrated with fixed-step RK4",
             "dt_s": dt,
             "integrator": "RK4, fixed step",
             "waviness": int(waviness),

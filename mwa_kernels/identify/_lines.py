@@ -490,6 +490,8 @@ def _dataset(
         },
         attrs={
             "title": "lines measured in a test campaign",
+            "summary": f"the disturbance lines measured in the records of test campaign {campaign.name}: their "
+            "amplitudes and phases per channel at the wheel speeds estimated from the records (docs/campaign.md)",
             "campaign": str(campaign.name),
             "campaign_file": str(getattr(campaign, "path", "")),
             "method": _METHOD,

@@ -39,9 +39,9 @@ from ._frf import read_frf  # noqa: E402
 
 __all__ += ["read_frf"]
 
-from ._cf import string_widths  # noqa: E402
+from ._cf import CONVENTIONS, string_widths  # noqa: E402
 
-__all__ += ["string_widths"]
+__all__ += ["CONVENTIONS", "string_widths"]
 
 from ._checksum import file_sha256  # noqa: E402
 

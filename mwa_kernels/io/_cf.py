@@ -1,5 +1,7 @@
 """The CF layout of the files the package writes, in one place: the attributes every file carries
-(``STANDARD_ATTRS``, the global ``Conventions``, ``source``, ``references``, ``history``) and the
+(``STANDARD_ATTRS``, the global ``Conventions``, ``source``, ``references``, ``history`` and the ACDD-1.3
+discovery attributes: ``summary``, ``keywords``, ``date_created``, ``license``, the creator where
+configured) and the
 mapping between a dataset in memory and in its file (``encode`` on write, ``decode`` on read), so
 that every writer gives a CF-1.8 file and reading it back gives the dataset that was written.
 
@@ -37,12 +39,34 @@ import xarray as xr
 
 from .._errors import InputError
 
-#: The CF version of the files: the newest that the CF checker (cfchecker 4.1) checks against.
-CONVENTIONS = "CF-1.8"
+#: The conventions of the files: CF 1.8, the newest that the CF checker (cfchecker 4.1) checks against,
+#: and the Attribute Convention for Data Discovery 1.3 for their global attributes (``ACDD``).
+CF_VERSION = "CF-1.8"
+CONVENTIONS = f"{CF_VERSION}, ACDD-1.3"
 #: The paper the model restates (the global ``references`` attribute).
 REFERENCES = (
     "Wang, Han, Luo and Qing, Dynamic modeling of moment wheel assemblies with nonlinear rolling bearing "
     "supports, J. Sound Vib. 406 (2017) 124-145"
+)
+#: ACDD-1.3 ``keywords`` of every file (free text: no controlled vocabulary covers wheel micro-vibration).
+KEYWORDS = (
+    "reaction wheel, moment wheel assembly, ball bearing, micro-vibration, jitter, disturbance, rotordynamics, "
+    "waviness, imbalance, spacecraft"
+)
+#: The ACDD attributes of the file's creator, each set from an environment variable where configured
+#: (none is invented): {attribute: variable}.
+CREATOR_VARIABLES = {
+    "creator_name": "MWA_CREATOR_NAME",
+    "creator_email": "MWA_CREATOR_EMAIL",
+    "creator_url": "MWA_CREATOR_URL",
+    "creator_institution": "MWA_CREATOR_INSTITUTION",
+    "institution": "MWA_CREATOR_INSTITUTION",
+    "project": "MWA_PROJECT",
+    "license": "MWA_LICENSE",
+}
+#: The ``license`` of a file whose creator has not configured one (MWA_LICENSE).
+DEFAULT_LICENSE = (
+    "not stated by the creator of the data (set MWA_LICENSE); mwa_kernels, the software that wrote it, is MIT-licensed"
 )
 #: The global attribute that lists what the writer added: {variable or "": {attribute: value before or null}}.
 RECORD = "mwa_added_attributes"
@@ -172,6 +196,7 @@ def _global_attrs(attrs: dict, record: dict, history: str | None) -> None:
         put("Conventions", CONVENTIONS)
     if "title" not in attrs:
         put("title", "mwa_kernels dataset")
+    _acdd_attrs(attrs, put)
     # the package and the paper on every file: before what a dataset says there already (the
     # disturbance model's source names the empirical model's paper)
     for key, value in (("source", f"mwa_kernels {__version__}"), ("references", REFERENCES)):
@@ -186,6 +211,35 @@ def _global_attrs(attrs: dict, record: dict, history: str | None) -> None:
     put("history", f"{str(before).rstrip()}\n{line}" if before else line)
     if not changes:
         del record[""]
+
+
+def _acdd_attrs(attrs: dict, put) -> None:
+    """The ACDD-1.3 global attributes a dataset lacks (``put(key, value)`` sets and records one): its
+    summary (the dataset's own where its producer wrote one, else its title and variables), keywords,
+    creation date (a study's ``created``, else now), the creator where configured (CREATOR_VARIABLES),
+    license, product version and processing level."""
+    import os
+
+    from .._version import __version__
+
+    if not str(attrs.get("summary", "")).strip():
+        put("summary", f"{attrs['title']}, written by mwa_kernels {__version__}")
+    if "keywords" not in attrs:
+        put("keywords", KEYWORDS)
+    if "date_created" not in attrs:
+        created = str(attrs.get("created", "")).strip()
+        now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+        put("date_created", created or now)
+    for key, variable in CREATOR_VARIABLES.items():
+        value = os.environ.get(variable, "").strip()
+        if key not in attrs and value:
+            put(key, value)
+    if "license" not in attrs:
+        put("license", DEFAULT_LICENSE)
+    if "product_version" not in attrs:
+        put("product_version", str(attrs.get("package_version") or __version__))
+    if "processing_level" not in attrs:
+        put("processing_level", "model output: computed by mwa_kernels from the parameters it states")
 
 
 def _split(variables: dict, coords: set, name: str) -> None:

@@ -404,7 +404,7 @@ def dataset_summary(ds: xr.Dataset) -> str:
         if failed and "status_message" in ds:
             for message in sorted(set(np.asarray(ds.status_message.values)[status != Status.CONVERGED].astype(str))):
                 lines.append(f"    {int((ds.status_message.values.astype(str) == message).sum())} x {message}")
-    if "peak_amplitude" in ds:
+    if "peak_amplitude" in ds and set(ds.peak_amplitude.dims) == {"config", "peak", "channel"}:  # a study's lines
         channel = "bearing_Fy" if "bearing_Fy" in ds.channel.values else str(ds.channel.values[0])
         amp = ds.peak_amplitude.sel(channel=channel).median("config")
         top = amp.fillna(0).argsort().values[::-1][:8]

@@ -3,9 +3,9 @@ its write function) is one entry, and whatever writes a result file picks its wr
 suffix (``writer_for``) or by the format's name (``write(obj, path, format=...)``). Every writer writes as
 every file of the package is written (io.atomic_output: under a temporary name renamed at the end).
 
-Adding a format (the exports of issue 24, Basilisk, s2e-core, 42, ROSS, are entries of this kind): write
-``write(obj, path) -> pathlib.Path`` in a module of its own (under io/, or in the layer whose objects it
-exports, which then registers it on import), and register it::
+Adding a format (the exports to Basilisk, s2e-core, 42 and ROSS, export/, and the HTML report, report/,
+are entries of this kind): write ``write(obj, path) -> pathlib.Path`` in a module of its own (under io/,
+or in the layer whose objects it exports, which then registers it on import), and register it::
 
     register_writer(
         "ross",
@@ -18,6 +18,10 @@ exports, which then registers it on import), and register it::
 A suffix belongs to one writer (a second registration is refused); a compound suffix (".ross.json") is
 matched before its last part (".json"). ``write(obj, path, format="ross")`` then writes it, and a command
 that takes an output path asks ``writer_for(path)`` which format that path means.
+
+The layers above io register their writers when imported; so that every lookup sees them all, the registry
+first imports the modules named by the entry points of the group ``mwa_kernels.writers`` (pyproject.toml:
+this package's export and report layers, and any other installed package's writers).
 """
 
 from __future__ import annotations
@@ -61,6 +65,23 @@ class Writer:
 
 
 _WRITERS: dict[str, Writer] = {}
+#: The entry-point group whose modules register writers when imported (the layers above io).
+PLUGIN_GROUP = "mwa_kernels.writers"
+_PLUGINS_LOADED = False
+
+
+def _load_plugins() -> None:
+    """Import the modules of the ``PLUGIN_GROUP`` entry points once: each registers its writers. An
+    entry point is discovery, not a dependency of io: the registry stays the one place formats are listed
+    while the code that writes them stays in the layer of the objects it writes."""
+    global _PLUGINS_LOADED
+    if _PLUGINS_LOADED:
+        return
+    _PLUGINS_LOADED = True
+    from importlib.metadata import entry_points
+
+    for point in entry_points(group=PLUGIN_GROUP):
+        point.load()
 
 
 def register_writer(
@@ -119,6 +140,7 @@ def writers() -> tuple[Writer, ...]:
     tuple of Writer
         the registry's entries.
     """
+    _load_plugins()
     return tuple(_WRITERS.values())
 
 
@@ -140,6 +162,7 @@ def writer(name: str) -> Writer:
     ValueError
         no such format, naming the registered ones.
     """
+    _load_plugins()
     if name not in _WRITERS:
         raise InputError(f"format = {name!r} is not an output format: must be one of {sorted(_WRITERS)}")
     return _WRITERS[name]
@@ -158,6 +181,7 @@ def writer_for(path: str | os.PathLike) -> Writer | None:
     Writer or None
         the writer that owns the path's suffix; None if none does.
     """
+    _load_plugins()
     name = Path(path).name.lower()
     matches = [(len(s), w) for w in _WRITERS.values() for s in w.suffixes if name.endswith(s) and len(name) > len(s)]
     return max(matches, key=lambda m: m[0])[1] if matches else None
@@ -187,6 +211,7 @@ def write(obj: Any, path: str | os.PathLike, format: str | None = None) -> Path:
         writer does not write.
     """
     path = Path(path)
+    _load_plugins()
     entry = writer(format) if format is not None else writer_for(path)
     if entry is None:
         known = ", ".join(f"{w.name} ({' '.join(w.suffixes)})" for w in _WRITERS.values() if w.suffixes)
@@ -205,9 +230,10 @@ def _is_dataset(obj: Any) -> bool:
 
 
 def _is_table(obj: Any) -> bool:
+    """A DataFrame, or an object that gives one (``to_table()``: an export source, export.ExportSource)."""
     import pandas as pd
 
-    return isinstance(obj, pd.DataFrame)
+    return isinstance(obj, pd.DataFrame) or callable(getattr(obj, "to_table", None))
 
 
 def _is_figure(obj: Any) -> bool:
@@ -252,9 +278,11 @@ def _write_netcdf(ds, path: Path) -> Path:
 
 
 def _write_csv(table, path: Path) -> Path:
+    import pandas as pd
+
     from ._tables import write_table
 
-    return write_table(table, path)
+    return write_table(table if isinstance(table, pd.DataFrame) else table.to_table(), path)
 
 
 register_writer(
@@ -267,9 +295,10 @@ register_writer(
 register_writer(
     "csv",
     suffixes=(".csv",),
-    accepts=("a pandas.DataFrame", _is_table),
+    accepts=("a pandas.DataFrame (or an object with to_table())", _is_table),
     write=_write_csv,
-    description="CSV (io.write_table): result tables",
+    description="CSV (io.write_table): result tables, and an export's harmonic disturbance table with its units "
+    "(mwa export --to csv)",
 )
 register_writer(
     "figure",

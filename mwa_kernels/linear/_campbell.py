@@ -372,6 +372,8 @@ def modal_analysis(
             "spin_speed_ratio": _spin_ratio(system.params),
             "rigid_spindle": int(rigid_spindle),
             "title": "mwa_kernels Campbell diagram",
+            "summary": "Campbell diagram of the linearised wheel (docs/model.md section 6): the damped natural "
+            "frequencies, damping ratios and whirl of its modes over speed, and the excitation lines that cross them",
             "model": "docs/model.md section 6",
         },
     )

@@ -27,10 +27,24 @@ __all__ = [
     "run_study_to_file",
 ]
 
-# The post-processing of a result: sensitivity maps and indices, tolerance statistics.
-from ._sensitivity import rank_correlations, sensitivity_map, sobol_indices, tolerance_statistics, tolerance_summary  # noqa: E402
+# The post-processing of a result: one-at-a-time selections, sensitivity maps and indices, tolerance statistics.
+from ._sensitivity import (  # noqa: E402
+    one_at_a_time,
+    rank_correlations,
+    sensitivity_map,
+    sobol_indices,
+    tolerance_statistics,
+    tolerance_summary,
+)
 
-__all__ += ["rank_correlations", "sensitivity_map", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
+__all__ += [
+    "one_at_a_time",
+    "rank_correlations",
+    "sensitivity_map",
+    "sobol_indices",
+    "tolerance_statistics",
+    "tolerance_summary",
+]
 
 # The study-file reference (docs/studies.md) and its JSON Schema (docs/study.schema.json).
 from ._keys import KEYS as STUDY_KEYS  # noqa: E402

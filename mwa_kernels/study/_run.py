@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import subprocess
 import sys
+import time
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -20,6 +20,7 @@ from .._params import Parameters
 from .._progress import compile_phase, progress_bar
 from .._status import Status
 from .._version import __version__
+from ..io import CONVENTIONS
 from ..system import structure_attrs
 from ._analyses import analysis_of
 from ._design import Design, build_design
@@ -27,30 +28,33 @@ from ._spec import StudySpec
 from ._window import line_catalogue, linear_modes, resolve_window
 
 
-def _provenance(spec: StudySpec, design: Design) -> dict:
-    try:
-        commit = (
-            subprocess.run(
-                ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10
-            ).stdout.strip()
-            or "unknown"
-        )
-    except (OSError, subprocess.SubprocessError):
-        commit = "unknown"
+def _provenance(spec: StudySpec, design: Design, started: float | None = None) -> dict:
+    """The result's provenance attributes; with ``started`` (time.monotonic() when the run began) its wall time."""
+    # the package's checkout: its commit and whether tracked files differ from it (git_state)
+    from ._store import git_output
+
+    commit = git_output("rev-parse", "HEAD") or "unknown"
+    changes = git_output("status", "--porcelain", "--untracked-files=no") if commit != "unknown" else None
+    git_state = "unknown" if changes is None else ("modified" if changes else "clean")
     formulations = sorted({p.model.formulation for p in design.params})
     return {
         "title": f"mwa_kernels study {spec.name}",
+        "summary": f"study {spec.name} of mwa_kernels: the {spec.analysis} analysis of the {spec.design} design's "
+        f"{len(design.params)} wheel configurations (docs/studies.md)"
+        + (f": {spec.description}" if spec.description else ""),
         "study_name": spec.name,
         "description": spec.description,
         "analysis": spec.analysis,
         "package_version": __version__,
         "git_commit": commit,
+        "git_state": git_state,
         "formulation": ",".join(formulations),
         "study_file": spec.text,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "Conventions": "CF-1.8",
+        "Conventions": CONVENTIONS,
         **structure_attrs(p.structure for p in design.params),
         **design.attrs,
+        **({} if started is None else {"run_wall_time_s": round(time.monotonic() - started, 3)}),
     }
 
 
@@ -259,13 +263,14 @@ def run_study(
     ValueError
         invalid configurations or settings, before anything runs.
     """
+    started = time.monotonic()
     design = design or prepare_design(spec, progress=progress)
     spec = resolve_catalogue(spec, design)
     if spec.simulation["window"] == "separate":
         spec = resolve_window(spec, design)[0]
     analysis = analysis_of(spec)
     if not analysis.chunked:
-        return _run_whole(spec, design)
+        return _run_whole(spec, design, started)
     members = chunk_members(spec, design)
     parts = {}
     # counts the configurations that run: the invalid ones (skip_invalid) never do
@@ -284,7 +289,7 @@ def run_study(
         compat="override",
         join="override",
     )
-    ds = _label(_with_invalid(ds, design), spec, design, _provenance(spec, design))
+    ds = _label(_with_invalid(ds, design), spec, design, _provenance(spec, design, started))
     if analysis.verifies(spec):  # e.g. [harmonic_balance] verify: a few configurations by the integrator
         ds = analysis.verify(ds, spec, design)
     return ds
@@ -351,6 +356,7 @@ def run_study_to_file(
     from ._store import PartStore, check_finished, fingerprint_attrs
 
     check_executor(workers, scheduler, names)
+    started = time.monotonic()
     design = design or prepare_design(spec, progress=progress)
     spec = resolve_catalogue(spec, design)
     if spec.simulation["window"] == "separate":
@@ -372,7 +378,7 @@ def run_study_to_file(
             check_finished(output, design.attrs, names)
             return output  # the run it would resume had finished: its file is whole
         if not analysis.chunked:
-            return write_dataset(_run_whole(spec, design), output)
+            return write_dataset(_run_whole(spec, design, started), output)
         # part k holds its valid configurations and the invalid ones since the previous part (and, for the
         # last, those after it), labelled, so that the file holds every configuration in order
         ends = [m[-1] for m in members[:-1]] + [len(design.params) - 1]
@@ -398,7 +404,9 @@ def run_study_to_file(
             if isinstance(exc, MemoryError):
                 raise MemoryError(out_of_memory(spec, exc)) from None
             raise
-        path = store.assemble(_provenance(spec, design))  # this run's, created now, as if it had run every chunk
+        # this run's, created now, as if it had run every chunk; the wall time is this process's (a resumed run's
+        # own part of the work)
+        path = store.assemble(_provenance(spec, design, started))
         store.remove()
         if analysis.verifies(spec):
             from ..io import read_dataset
@@ -492,8 +500,8 @@ def _label(ds: xr.Dataset, spec: StudySpec, design: Design, provenance: dict) ->
     return ds
 
 
-def _run_whole(spec: StudySpec, design: Design) -> xr.Dataset:
+def _run_whole(spec: StudySpec, design: Design, started: float | None = None) -> xr.Dataset:
     """The result of an analysis that is one computation (its ``whole``), with the provenance."""
     ds = analysis_of(spec).whole(spec, design)
-    ds.attrs.update(_provenance(spec, design))
+    ds.attrs.update(_provenance(spec, design, started))
     return ds

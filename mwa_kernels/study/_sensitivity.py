@@ -20,7 +20,14 @@ from scipy import stats
 from .._errors import InputError
 from .._status import Status
 
-__all__ = ["sensitivity_map", "rank_correlations", "sobol_indices", "tolerance_statistics", "tolerance_summary"]
+__all__ = [
+    "one_at_a_time",
+    "sensitivity_map",
+    "rank_correlations",
+    "sobol_indices",
+    "tolerance_statistics",
+    "tolerance_summary",
+]
 
 _OUT = "peak_amplitude"
 _MIN_CORR = 4  # the Fisher-z variance 1.06/(n-3) needs n > 3
@@ -93,6 +100,55 @@ def _spread_in_cells(values, cell, size):
     np.minimum.at(lo, cell, codes)
     np.maximum.at(hi, cell, codes)
     return bool(np.any(hi > lo))
+
+
+def _follows(by_values, values) -> bool:
+    """True when ``values`` is a function of ``by_values`` (one value for each value of by): a
+    coordinate derived from the input, e.g. static_imbalance = m_fw e of a static_eccentricity sweep."""
+    seen = {}
+    for b, v in zip(by_values.tolist(), values.tolist()):
+        if seen.setdefault(str(b), str(v)) != str(v):
+            return False
+    return True
+
+
+def one_at_a_time(ds, by: str, *, name: str = "by"):
+    """The configurations of a study result where every other varied input keeps its value at config 0
+    (the base of a one-at-a-time comparison), so that each value of ``by`` picks one configuration: what
+    an effect figure or a waterfall over ``by`` compares. Coordinates that follow ``by`` (derived from it)
+    are not other inputs: they change with it.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a study result (inputs as 1-D coordinates along ``config``).
+    by : str
+        the input compared.
+    name : str
+        what the caller calls ``by`` in the message of a bad one (the command line's ``--by``).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``ds`` at those configurations.
+
+    Raises
+    ------
+    ValueError
+        ``by`` that is not an input of ``ds``.
+    """
+    if by not in ds.coords or ds[by].dims != ("config",):
+        inputs = [k for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
+        raise InputError(f"{name} = {by!r} is not an input of this dataset (inputs: {', '.join(inputs)})")
+    by_values = ds[by].values
+    keep = np.ones(ds.sizes["config"], bool)
+    for key, coord in ds.coords.items():
+        if key in (by, "config") or coord.dims != ("config",):
+            continue
+        values = coord.values
+        if len(set(values.tolist())) > 1 and not _follows(by_values, values):
+            keep &= values == values[0]
+    return ds.isel(config=np.nonzero(keep)[0])
 
 
 def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str | None = None):

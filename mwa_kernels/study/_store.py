@@ -51,17 +51,19 @@ def _digest(items: dict) -> str:
     return hashlib.sha256(json.dumps(items, sort_keys=True).encode()).hexdigest()
 
 
+def git_output(*args: str) -> str | None:
+    """The output of ``git args`` in the package's folder (stripped), or None where git or a checkout is not
+    there: the provenance's commit and state (study/_run.py) and the fingerprint's commit."""
+    try:
+        run = subprocess.run(["git", *args], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return run.stdout.strip() if run.returncode == 0 else None
+
+
 def _git_commit() -> str:
     """The package checkout's commit, as the provenance records it ("unknown" outside a git checkout)."""
-    try:
-        return (
-            subprocess.run(
-                ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10
-            ).stdout.strip()
-            or "unknown"
-        )
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    return git_output("rev-parse", "HEAD") or "unknown"
 
 
 def runtime_settings(arch: str | None = None) -> tuple[str, str]:

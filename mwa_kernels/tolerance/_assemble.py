@@ -178,6 +178,10 @@ def _dataset(spec, u, curve_t, out, scalars, ints, texts, curve, traces, pareto,
         for r in spec.requirements
     ]
     attrs = {
+        "title": "mwa_kernels tolerance design",
+        "summary": "the bearing tolerances that keep a wheel's disturbance lines under their requirements with "
+        f"probability {spec.probability:g} at confidence {spec.confidence:g} (docs/guide.md): the answer, the "
+        "Pareto set, the exceedance curves and the search",
         "probability": spec.probability,
         "confidence": spec.confidence,
         "allowed_exceedance": 1 - spec.probability,
