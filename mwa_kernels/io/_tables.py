@@ -48,9 +48,11 @@ def write_table(table: pd.DataFrame, path: str | os.PathLike) -> Path:
     if bad:
         raise InputError(f"table.attrs['comments'] has a line break in {bad[0]!r}: give one line per entry")
     path = Path(path)
-    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as f:
-        f.writelines(f"{COMMENT}{c}".rstrip() + "\n" for c in comments)
-        table.to_csv(f, index=False, na_rep=_NAN, lineterminator="\n")
+    with atomic_output(path) as tmp:
+        if comments:
+            with open(tmp, "w", encoding="utf-8", newline="") as f:
+                f.writelines(f"{COMMENT}{c}".rstrip() + "\n" for c in comments)
+        table.to_csv(tmp, mode="a" if comments else "w", index=False, na_rep=_NAN, lineterminator="\n")
     return path
 
 
