@@ -39,8 +39,8 @@ def add_export_command(sub) -> None:
         required=True,
         choices=FORMAT_NAMES,
         help="basilisk: rwFactory's custom wheel (X.json and the script X.py); s2e: a directory with the RW "
-        "jitter tables and ini keys; 42: a wheel file; ross: BearingElement TOML and the terms ROSS cannot take "
-        "(beside it); csv: the harmonic table with units",
+        "jitter tables and ini section; 42: its wheel drag-and-jitter file (Whl_*.txt); ross: BearingElement TOML "
+        "per bearing and the terms ROSS cannot take (beside them); csv: the harmonic table with units",
     )
     p.add_argument("-o", "--output", required=True, metavar="PATH", help="the file to write (s2e: a directory)")
     p.add_argument(

@@ -1,5 +1,5 @@
-"""The ``mwa`` command line: ``mwa config``, ``bearing``, ``campbell``, ``simulate``, the study and
-disturbance commands. Bad arguments give one line on stderr and exit code 2; a result with a failed
+"""The ``mwa`` command line: ``mwa config``, ``bearing``, ``campbell``, ``simulate``, the study,
+disturbance, tolerance, identification, export and report commands. Bad arguments give one line on stderr and exit code 2; a result with a failed
 configuration, one that fails the physical screen or balls that lost contact exits with 1 unless
 ``--allow-contact-loss`` expects the lost contacts (_cli_checks.py)."""
 

@@ -215,7 +215,7 @@ def _global_attrs(attrs: dict, record: dict, history: str | None) -> None:
 
 def _acdd_attrs(attrs: dict, put) -> None:
     """The ACDD-1.3 global attributes a dataset lacks (``put(key, value)`` sets and records one): its
-    summary (the dataset's own where its producer wrote one, else its title and variables), keywords,
+    summary (the dataset's own where its producer wrote one, else its title and the package), keywords,
     creation date (a study's ``created``, else now), the creator where configured (CREATOR_VARIABLES),
     license, product version and processing level."""
     import os
