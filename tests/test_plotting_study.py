@@ -173,6 +173,12 @@ def test_spectrum_marks_the_identified_peaks(runup, tmp_path):
     assert ax.get_title() == "lateral force Y on the base (interface_Fy): 5000 rpm"  # words, not "config 19"
 
 
+def test_spectrum_of_a_result_without_the_fitted_peak_frequencies_marks_the_catalogue_ones(runup):
+    full = plot_spectrum(runup, config=19)
+    trimmed = plot_spectrum(runup.drop_vars("peak_frequency"), config=19)
+    assert sorted(labels(trimmed, "peak-label")) == sorted(labels(full, "peak-label"))
+
+
 def test_spectrum_threshold_and_band_select_the_peaks(runup):
     # with an unreachable threshold only the paper's lines are labelled; the band drops those above it
     fig = plot_spectrum(runup, config=19, min_above_floor=1e12, max_frequency_hz=500.0)

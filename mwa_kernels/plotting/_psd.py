@@ -67,8 +67,8 @@ def plot_psd(
     right.set_ylim(bottom=0)
     speed = float(one.speed_rpm) if "speed_rpm" in one.coords else float("nan")
     attrs = ds.psd.attrs
-    ax.set_title(
-        f"{channel_words(channel)} at {speed:g} rpm: Welch PSD ({attrs.get('window', '')} window, "
+    ax.set_title(  # two lines: one is wider than the axes of a figure of the usual size, and is clipped
+        f"{channel_words(channel)} at {speed:g} rpm:\nWelch PSD ({attrs.get('window', '')} window, "
         f"{attrs.get('bin_hz', float('nan')):.3g} Hz bins) and cumulative RMS"
     )
     return _finish(fig, path)

@@ -407,12 +407,18 @@ def plot_spectrum(
         resolved = (
             np.asarray(one.peak_resolved.values, bool) if "peak_resolved" in ds.variables else np.ones(len(names), bool)
         )
-        pf = np.asarray(one.peak_frequency.sel(channel=channel).values, float)
         pa = np.asarray(one.peak_amplitude.sel(channel=channel).values, float)
         lf = (
             np.asarray(one.line_frequency.values, float)
             if "line_frequency" in ds.variables
             else np.full(len(names), np.nan)
+        )
+        # where the fit found each line in the channel; a result without it (a hand-made or trimmed
+        # dataset) marks the lines at their catalogue frequency
+        pf = (
+            np.asarray(one.peak_frequency.sel(channel=channel).values, float)
+            if "peak_frequency" in ds.variables
+            else lf
         )
         for i, name in enumerate(names):
             strong = np.isfinite(above[i]) and above[i] >= min_above_floor
