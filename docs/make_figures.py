@@ -405,6 +405,15 @@ CATALOGUE: tuple[Producer, ...] = (
         2.0,
     ),
     Producer(
+        "exports",
+        (),
+        "README.md and docs/export.md: what the exports of the paper wheel's rigid run-up hand over (the lines "
+        "fitted across a resonance, s2e's structural resonance)",
+        (("{python}", "studies/export_summary.py", "datasets/panel_runup_rigid.nc"),),
+        0.2,
+        needs=("panel_coupling",),
+    ),
+    Producer(
         "structure_throughput",
         (),
         "docs/performance.md: the integrator's throughput with the wheel on a 10-mode structure against the rigid base",

@@ -10,6 +10,7 @@ from ._harmonic_model import (
     TABLE_COLUMNS,
     DisturbanceModel,
     fit_disturbance_model,
+    is_disturbance_model,
 )
 
 __all__ = [
@@ -20,4 +21,5 @@ __all__ = [
     "TABLE_COLUMNS",
     "DisturbanceModel",
     "fit_disturbance_model",
+    "is_disturbance_model",
 ]

@@ -810,6 +810,29 @@ def _attributes(settings: _Settings, lines: _Lines) -> dict:
 # ----------------------------------------------------------------------------- result
 
 
+def is_disturbance_model(ds) -> bool:
+    """Whether ``ds`` is a disturbance model's dataset (fit_disturbance_model's, or one read back from
+    ``mwa disturbance --dataset``): dims family and line, with harmonic_number and fit_residual. The one
+    test of it: DisturbanceModel, the exports and the report ask it.
+
+    Parameters
+    ----------
+    ds : Any
+        what to test.
+
+    Returns
+    -------
+    bool
+        True for a disturbance model's dataset.
+    """
+    return (
+        isinstance(ds, xr.Dataset)
+        and {"family", "line"} <= set(ds.dims)
+        and "harmonic_number" in ds
+        and "fit_residual" in ds
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class DisturbanceModel:
     """The fitted empirical model (fit_disturbance_model). ``dataset`` (dims family, line; config for
@@ -819,13 +842,7 @@ class DisturbanceModel:
     dataset: xr.Dataset
 
     def __post_init__(self):
-        ds = self.dataset
-        if (
-            not isinstance(ds, xr.Dataset)
-            or not {"family", "line"} <= set(ds.dims)
-            or "harmonic_number" not in ds
-            or "fit_residual" not in ds
-        ):
+        if not is_disturbance_model(self.dataset):
             raise InputError(
                 "dataset is not a disturbance model: must have dims family, line and harmonic_number, "
                 "fit_residual (from fit_disturbance_model)"

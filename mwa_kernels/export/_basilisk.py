@@ -25,14 +25,14 @@ What reads them, in Basilisk (src/ of AVSLab/basilisk; the same in bsk 2.12.1 on
   and U_d as its product of inertia J13 (the JSON's ``rotor_imbalance`` holds the wheel's own for it);
   ``ConfigureRWRequests`` stops the motor accelerating the wheel past Omega_max.
 
-The values: U_s is the fitted C of the radial_force Omega line [kg m], U_d that of the radial_moment Omega
-line [kg m^2] (Masterson et al. 2002: A = C Omega^2, Omega in rad/s; the radial amplitude is the semi-major
-axis of the line's ellipse, Basilisk's force a circle that turns forward with the wheel), Js the flywheel's
-polar inertia, Jt = Jg its diametral inertia, mass the flywheel's mass, Omega_max the source's highest speed
-[RPM]. The radial moments (and so U_d) are taken about the model's interface point on the spin axis
-(system.interface_reference_z), which is where rWB_B belongs. Basilisk's jitter models carry the 1x line
-only: every other fitted line is in the JSON's ``lines_not_in_basilisk`` table (h, C, units), which no
-Basilisk model reads.
+The values (docs/model.md section 12, "The model in other tools' units"): U_s is the fitted C of the
+radial_force Omega line [kg m], U_d that of the radial_moment Omega line [kg m^2] (Masterson et al. 2002: A =
+C Omega^2, Omega in rad/s; the radial amplitude is the semi-major axis of the line's ellipse, Basilisk's force
+a circle that turns forward with the wheel), Js the flywheel's polar inertia, Jt = Jg its diametral inertia,
+mass the flywheel's mass, Omega_max the source's highest speed [RPM]. The radial moments (and so U_d) are
+taken about the model's interface point on the spin axis (system.interface_reference_z), which is where rWB_B
+belongs. Basilisk's jitter models carry the 1x line only: every other fitted line is in the JSON's
+``lines_not_in_basilisk`` table (h, C, units), which no Basilisk model reads.
 """
 
 from __future__ import annotations

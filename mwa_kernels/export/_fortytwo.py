@@ -24,17 +24,19 @@ How 42 reads and applies it (ericstoneking/42 at 11e3cc39, 2025-03-27; the jitte
   turning with the wheel) is (n OM)^2 Ks [-cos rho + ...] through the lateral mode's transmissibility, the
   torque (n OM)^2 Kd through the rocking mode's; a harmonic is dropped while n OM >= 0.1 2 pi / DTSIM.
 
-The conversion (Masterson et al. 2002: A_i = C_i Omega^2, Omega in rad/s): 42's amplitude is Ks (n Omega)^2,
-so Ks = C_i / h_i^2 [kg m] = 1e5 C_i / h_i^2 [g cm] and Kd = 1e7 C_i / h_i^2 [g cm^2] (C_i in kg m^2); for
-the Omega line (h = 1) they are the static imbalance U_s and the dynamic imbalance U_d. One harmonic per
-line, the radial_force and radial_moment coefficients of the line merged (0 where the family has none); the
-axial force is not in 42's wheel model and is left out (listed in the notes). A radial amplitude is the
-semi-major axis of the line's ellipse: 42 turns it into a circle of that radius turning with the wheel
-(conservative; the line's forward-whirl fraction is in the notes). The phases are 0: the model fits none
-(Masterson's phases are random). The lateral and rocking modes are put far above every line (the fitted
-C_i are the loads the wheel on its bearings puts into the spacecraft already: 42's own modes would amplify
-them twice), so 42 applies C_i Omega^2 to 1e-6. The wheel: gamma = 2 I_d / I_p from the parameters; J
-(the flywheel's polar inertia), Hmax and the rest of the SC file's wheel block are in the notes."""
+The conversion (Masterson et al. 2002: A_i = C_i Omega^2, Omega in rad/s; docs/model.md section 12, "The model
+in other tools' units"): 42's amplitude is Ks (n Omega)^2, so Ks = C_i / h_i^2 [kg m] = 1e5 C_i / h_i^2 [g cm]
+and Kd = 1e7 C_i / h_i^2 [g cm^2] (C_i in kg m^2); for the Omega line (h = 1) they are the static imbalance
+U_s and the dynamic imbalance U_d. One harmonic per line, the radial_force and radial_moment coefficients of
+the line merged (0 where the family has none); the axial force is not in 42's wheel model and is left out
+(listed in the notes). A radial amplitude is the semi-major axis of the line's ellipse: 42 turns it into a
+circle of that radius turning with the wheel (conservative; the line's forward-whirl fraction is in the
+notes). The phases are 0: the model fits none (Masterson's phases are random). The lateral and rocking modes
+are put far above every line (the fitted C_i are the loads the wheel on its bearings puts into the spacecraft
+already: 42's own modes would amplify them twice), so 42 applies C_i Omega^2 to 1e-6. The wheel: gamma = 2 I_d
+/ I_p from the parameters; J (the flywheel's polar inertia), Hmax and the rest of the SC file's wheel block
+are in the notes.
+"""
 
 from __future__ import annotations
 

@@ -44,7 +44,8 @@ random phase: the peak load of each line is kept, its whirl sense and ellipse ar
 are about the model's interface point on the spin axis (system.interface_reference_z), which is the point
 to give as the wheel's position_b_m (s2e adds position_b_m x force).
 
-The structural resonance: s2e's filter is one fixed frequency, so it stands for the wheel's lateral mode
+The structural resonance (docs/model.md section 12, "The model in other tools' units"; the modes of section
+6): s2e's filter is one fixed frequency, so it stands for the wheel's lateral mode
 whose frequency the speed does not move: the lowest mode of the linearised wheel (linear.linearize,
 linear.modal_analysis: the Campbell diagram at the source's lowest and highest speeds) with lateral share
 >= 0.5 whose frequency varies by at most 5 % between them (on the paper's wheel the radial translation

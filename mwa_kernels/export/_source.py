@@ -21,7 +21,7 @@ import xarray as xr
 from .._errors import InputError
 from .._params import Parameters
 from .._version import __version__
-from ..disturbance import DisturbanceModel, fit_disturbance_model
+from ..disturbance import DisturbanceModel, fit_disturbance_model, is_disturbance_model
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -179,7 +179,8 @@ class ExportSource:
         order = ("wheel", "speeds", "result", "study_name", "model_version", "git_commit", "formulation")
         pairs = [(k, str(self.provenance[k])) for k in order if self.provenance.get(k)]
         pairs += [(k, str(v)) for k, v in self.provenance.items() if k not in order and v]
-        if self.resonance_warnings():
+        warnings = self.resonance_warnings()
+        if warnings:
             pairs.append(
                 (
                     "warning",
@@ -187,7 +188,7 @@ class ExportSource:
                     "(the model misses the peak): check them against the run-up",
                 )
             )
-            pairs += [("warning", w) for w in self.resonance_warnings()]
+            pairs += [("warning", w) for w in warnings]
         return pairs
 
 
@@ -230,10 +231,6 @@ def _study_wheel(ds: xr.Dataset, folder: str, configs: Sequence[int]) -> tuple[P
 
 def _is_runup(ds: xr.Dataset) -> bool:
     return "peak_amplitude" in ds and "config" in ds.dims and "speed_rpm" in ds
-
-
-def _is_model(ds: xr.Dataset) -> bool:
-    return {"family", "line"} <= set(ds.dims) and "harmonic_number" in ds
 
 
 def export_source(
@@ -305,7 +302,7 @@ def export_source(
         raise InputError(f"{name} is a result: its speeds are its own (drop --speeds)")
     if _is_runup(result):
         model = fit_disturbance_model(result)
-    elif _is_model(result):
+    elif is_disturbance_model(result):
         model = DisturbanceModel(result)
     else:
         raise InputError(

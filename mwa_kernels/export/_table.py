@@ -1,8 +1,8 @@
-"""The ``csv`` export: the harmonic disturbance table (Masterson et al. 2002, A_i = C_i Omega^2) for any
-other tool, MATLAB included: one row per family and line, one unit per column and the unit in the column's
-name (``C_force [kg m]``), the provenance and the model's conventions in ``#`` lines before the header
-(io.write_table; MATLAB's ``readtable(f, "CommentStyle", "#", "VariableNamingRule", "preserve")`` and
-pandas' ``read_csv(f, comment="#")`` skip them).
+"""The ``csv`` export: the harmonic disturbance table (Masterson et al. 2002, A_i = C_i Omega^2; docs/model.md
+section 12) for any other tool, MATLAB included: one row per family and line, one unit per column and the unit
+in the column's name (``C_force [kg m]``), the provenance and the model's conventions in ``#`` lines before
+the header (io.write_table; MATLAB's ``readtable(f, "CommentStyle", "#", "VariableNamingRule", "preserve")``
+and pandas' ``read_csv(f, comment="#")`` skip them).
 
 The registry's ``csv`` writer (io/_writers.py) writes it: an ExportSource is a table-like object (its
 ``to_table`` is ``disturbance_table`` here), so the export is no second CSV writer."""

@@ -178,6 +178,26 @@ def cell(value, source: dict | None = None) -> Cell:
     return Cell(value, source)
 
 
+def dataset_cell(ds, name: str, *index: int) -> Cell:
+    """The cell of the number ``ds[name]`` at the positions ``index``, with its reference into the dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        the result.
+    name : str
+        the variable.
+    *index : int
+        its positions along its dims.
+
+    Returns
+    -------
+    Cell
+        the cell.
+    """
+    return cell(ds[name].values[index], ref("dataset", var=name, index=list(index)))
+
+
 def table(header, rows, *, caption: str | None = None) -> str:
     """An HTML table: ``header`` (column titles, each with its unit) and ``rows`` (sequences of Cells,
     or plain text for a text cell).

@@ -10,7 +10,7 @@ import numpy as np
 
 from ._common import attribute_cell, unit_text
 from ._figure import figure_or_note
-from ._html import Section, cell, ref, table
+from ._html import Section, dataset_cell, table
 
 #: The per-parameter numbers (dataset variable along ``parameter``, heading).
 PARAMETER_COLUMNS = (
@@ -37,10 +37,6 @@ FINDINGS = (
 WORST_LINES = 12
 
 
-def _var(ds, name: str, *index: int):
-    return cell(ds[name].values[index], ref("dataset", var=name, index=list(index)))
-
-
 def identification_sections(ds) -> list[Section]:
     """The estimates, the records, the lines' fit with the figure, and the findings.
 
@@ -64,7 +60,7 @@ def identification_sections(ds) -> list[Section]:
         [
             names[k],
             units[k],
-            *(_var(ds, v, k) for v, _ in columns),
+            *(dataset_cell(ds, v, k) for v, _ in columns),
             *("yes" if bool(ds[f].values[k]) else "no" for f in flags),
         ]
         for k in range(len(names))
@@ -84,14 +80,14 @@ def identification_sections(ds) -> list[Section]:
     rows = []
     for r in range(ds.sizes["record"]):
         label = str(ds["record_name"].values[r]) if "record_name" in ds.variables else f"record {r}"
-        rows.append([label, *(_var(ds, v, r) for v in record_vars)])
+        rows.append([label, *(dataset_cell(ds, v, r) for v in record_vars)])
     header = ["record", *(f"{v} [{unit_text(ds[v])}]" for v in record_vars)]
     records = Section("records", "Records", [table(header, rows)])
     parts = []
     if "line_adequacy" in ds:
         q = np.asarray(ds["line_adequacy"].values, float)
         worst = [k for k in np.argsort(-np.where(np.isfinite(q), q, -np.inf), kind="stable") if np.isfinite(q[k])]
-        rows = [[str(ds["peak"].values[k]), _var(ds, "line_adequacy", int(k))] for k in worst[:WORST_LINES]]
+        rows = [[str(ds["peak"].values[k]), dataset_cell(ds, "line_adequacy", int(k))] for k in worst[:WORST_LINES]]
         parts.append(
             table(
                 ["line", "RMS normalised residual [1]"],

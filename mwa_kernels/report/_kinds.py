@@ -35,17 +35,6 @@ def _is_study(ds) -> bool:
     )
 
 
-def _is_disturbance_model(ds) -> bool:
-    from .._errors import InputError
-    from ..disturbance import DisturbanceModel
-
-    try:
-        DisturbanceModel(ds)
-    except InputError:
-        return False
-    return True
-
-
 def result_kind(ds) -> str:
     """The kind of result ``ds`` is (a key of KINDS): a tolerance design (dims direction and variable with
     its tolerances and Pareto flags), an identification report (dims record and parameter with the
@@ -63,6 +52,7 @@ def result_kind(ds) -> str:
     str
         its kind.
     """
+    from ..disturbance import is_disturbance_model
     from ._study import is_runup
 
     dims = set(ds.dims)
@@ -70,7 +60,7 @@ def result_kind(ds) -> str:
         return "tolerance"
     if {"record", "parameter"} <= dims and {"estimate", "measured_amplitude"} <= set(ds.data_vars):
         return "identification"
-    if {"family", "line"} <= dims and _is_disturbance_model(ds):
+    if is_disturbance_model(ds):
         return "disturbance_model"
     if "frequency_hz" in ds and ds["frequency_hz"].dims == ("speed", "mode") and "speed_rpm" in ds.coords:
         return "campbell"

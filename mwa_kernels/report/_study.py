@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._status import Status
+from ..study import input_names
 from ._common import finite_range, unit_cell, unit_text
 from ._figure import figure_or_note
 from ._html import Section, cell, heading, paragraph, ref, table
@@ -30,22 +31,6 @@ SECOND_CHANNEL = "interface_Mx"
 _NOT_LINES = ("natural", "extra")
 
 
-def inputs(ds) -> list[str]:
-    """The inputs of a study result: its 1-D coordinates along ``config`` (the config index aside).
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        a study result.
-
-    Returns
-    -------
-    list of str
-        the coordinate names.
-    """
-    return [str(k) for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
-
-
 def _distinct(values) -> int:
     return len(set(np.asarray(values).tolist()))
 
@@ -63,7 +48,7 @@ def varied_inputs(ds) -> list[str]:
     list of str
         the coordinate names.
     """
-    return [k for k in inputs(ds) if _distinct(ds[k].values) > 1]
+    return [k for k in input_names(ds) if _distinct(ds[k].values) > 1]
 
 
 def independent_inputs(ds) -> list[str]:
@@ -124,7 +109,7 @@ def is_runup(ds) -> bool:
     """
     from ..study import one_at_a_time
 
-    if "speed_rpm" not in inputs(ds):
+    if "speed_rpm" not in input_names(ds):
         return False
     return _distinct(one_at_a_time(ds, "speed_rpm")["speed_rpm"].values) >= RUNUP_SPEEDS
 
@@ -205,7 +190,7 @@ def design_section(ds) -> Section:
     ]
     parts = [table(["item", "value"], rows)]
     entries = []
-    for name in inputs(ds):
+    for name in input_names(ds):
         values = ds[name].values
         span = finite_range(values)
         if span is None:  # text (a formulation), or no finite value: its values in words

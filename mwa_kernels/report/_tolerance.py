@@ -11,7 +11,7 @@ import numpy as np
 
 from ._common import attribute_cell
 from ._figure import figure_or_note
-from ._html import Section, cell, paragraph, preformatted, ref, table
+from ._html import Section, cell, dataset_cell, paragraph, preformatted, ref, table
 
 #: The answer's columns per variable: the dataset variable (direction, variable) and its heading.
 ANSWER_COLUMNS = (
@@ -47,16 +47,12 @@ VERIFY_COLUMNS = (
 _BINDING = ("binding_line", "binding_channel", "status")
 
 
-def _var(ds, name: str, *index: int):
-    return cell(ds[name].values[index], ref("dataset", var=name, index=list(index)))
-
-
 def _direction_rows(ds, directions, columns, texts: tuple[str, ...] = ()) -> list[list]:
     """A row per direction: its number, the numbers of ``columns`` and the text variables ``texts``."""
     return [
         [
-            _var(ds, "direction", int(d)),
-            *(_var(ds, name, int(d)) for name, _ in columns),
+            dataset_cell(ds, "direction", int(d)),
+            *(dataset_cell(ds, name, int(d)) for name, _ in columns),
             *(str(ds[t].values[d]) for t in texts),
         ]
         for d in directions
@@ -87,7 +83,7 @@ def tolerance_sections(ds) -> list[Section]:
             names[k],
             str(ds["variable_surface"].values[k]) if "variable_surface" in ds.coords else "",
             units[k],
-            *(_var(ds, name, best, k) for name, _ in ANSWER_COLUMNS),
+            *(dataset_cell(ds, name, best, k) for name, _ in ANSWER_COLUMNS),
         ]
         for k in range(len(names))
     ]
@@ -140,11 +136,11 @@ def tolerance_sections(ds) -> list[Section]:
         ]
         rows = [
             [
-                _var(ds, "direction", int(d)),
-                *(_var(ds, "tolerance", int(d), k) for k in range(len(names))),
-                _var(ds, "exceed_probability", int(d)),
+                dataset_cell(ds, "direction", int(d)),
+                *(dataset_cell(ds, "tolerance", int(d), k) for k in range(len(names))),
+                dataset_cell(ds, "exceed_probability", int(d)),
                 str(ds["binding_line"].values[d]),
-                _var(ds, "binding_speed_rpm", int(d)),
+                dataset_cell(ds, "binding_speed_rpm", int(d)),
                 str(ds["status"].values[d]),
             ]
             for d in front

@@ -27,8 +27,9 @@ __all__ = [
     "run_study_to_file",
 ]
 
-# The post-processing of a result: one-at-a-time selections, sensitivity maps and indices, tolerance statistics.
+# The post-processing of a result: its inputs, one-at-a-time selections, sensitivity maps and indices, tolerance statistics.
 from ._sensitivity import (  # noqa: E402
+    input_names,
     one_at_a_time,
     rank_correlations,
     sensitivity_map,
@@ -38,6 +39,7 @@ from ._sensitivity import (  # noqa: E402
 )
 
 __all__ += [
+    "input_names",
     "one_at_a_time",
     "rank_correlations",
     "sensitivity_map",

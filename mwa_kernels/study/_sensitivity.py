@@ -21,6 +21,7 @@ from .._errors import InputError
 from .._status import Status
 
 __all__ = [
+    "input_names",
     "one_at_a_time",
     "sensitivity_map",
     "rank_correlations",
@@ -73,8 +74,21 @@ def _check_level(name, value):
         raise InputError(f"{name}={value!r}; must lie strictly between 0 and 1")
 
 
-def _inputs(ds, numeric=False):
-    """Input coordinates: every 1-D coordinate along config except the config index itself."""
+def input_names(ds, numeric: bool = False) -> list[str]:
+    """The inputs of a study result: every 1-D coordinate along config except the config index itself.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        a study result.
+    numeric : bool
+        only the numeric ones.
+
+    Returns
+    -------
+    list of str
+        the coordinate names, in the dataset's order.
+    """
     out = [str(k) for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
     return [k for k in out if ds[k].dtype.kind in "iuf"] if numeric else out
 
@@ -138,8 +152,7 @@ def one_at_a_time(ds, by: str, *, name: str = "by"):
         ``by`` that is not an input of ``ds``.
     """
     if by not in ds.coords or ds[by].dims != ("config",):
-        inputs = [k for k, c in ds.coords.items() if c.dims == ("config",) and k != "config"]
-        raise InputError(f"{name} = {by!r} is not an input of this dataset (inputs: {', '.join(inputs)})")
+        raise InputError(f"{name} = {by!r} is not an input of this dataset (inputs: {', '.join(input_names(ds))})")
     by_values = ds[by].values
     keep = np.ones(ds.sizes["config"], bool)
     for key, coord in ds.coords.items():
@@ -184,7 +197,7 @@ def sensitivity_map(ds, x: str, y: str, peak: str, channel: str, *, reduce: str 
         not a grid design, unknown names, or repeated cells without ``reduce``.
     """
     _check_study(ds, ("grid",))
-    inputs = _inputs(ds)
+    inputs = input_names(ds)
     _names("input", [x, y], inputs)
     if x == y:
         raise InputError(f"x and y must be different inputs; both are {x!r}")
@@ -259,11 +272,11 @@ def rank_correlations(
         unknown names, a bad confidence or too few usable configurations.
     """
     _check_study(ds, confidence=confidence)
-    numeric = _inputs(ds, numeric=True)
+    numeric = input_names(ds, numeric=True)
     if inputs is None:
         inputs = [k for k in numeric if np.unique(ds[k].values).size > 1]
         if not inputs:
-            raise InputError(f"no numeric input coordinate varies along config; inputs: {_inputs(ds)}")
+            raise InputError(f"no numeric input coordinate varies along config; inputs: {input_names(ds)}")
     else:
         inputs = _names("numeric input", inputs, numeric)
     peaks = _names("peak", peaks, ds["peak"].values)
@@ -336,7 +349,7 @@ def _problem(ds):
     # SALib's morris.sample writes groups = names into the problem it is given: that is ungrouped.
     if prob.get("groups") is not None and list(prob["groups"]) != names:
         raise InputError(f"salib_problem groups={prob['groups']!r}; grouped designs are not supported")
-    _names("salib_problem input", names, _inputs(ds, numeric=True))
+    _names("salib_problem input", names, input_names(ds, numeric=True))
     return {"num_vars": len(names), "names": names, "bounds": [[float(b) for b in bd] for bd in bounds]}
 
 

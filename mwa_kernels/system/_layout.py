@@ -9,8 +9,9 @@ The seam for coordinates of a mounting structure (a modal model, n_dof = 13 + n_
 ``with_coordinates`` appends a group after the wheel's, so every wheel coordinate keeps its index (the
 index literals of the wheel's matrices, ``SystemModel``, stay true) and only the sizes grow. Code sizes
 its arrays, loops and record slices from a layout, never from literals. The Taichi integrator types its
-state vector at compile time from ``WHEEL_LAYOUT`` (kernels/_integrator.py); a coupled model builds
-its own kernels from its own layout.
+state vector at compile time from ``WHEEL_LAYOUT`` (kernels/_integrator.py); a coupled model's kernels
+are built for its layout's size class (``kernel_size`` there: the structure's coordinates and channels
+padded, so that structures of other sizes share one compilation).
 """
 
 from __future__ import annotations
